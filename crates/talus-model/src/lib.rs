@@ -1,1 +1,69 @@
-//! talus-model
+//! talus-model: the multibody model of talus.
+//!
+//! What it does: bodies with mass properties, joints (weld, pin, slider, universal, ball,
+//! gimbal, planar, free and OpenSim's CustomJoint, all expressed as one [`SpatialTransform`]),
+//! coordinates, the functions that drive joints and paths ([`Function`], OpenSim parity),
+//! markers, path points and the *parameters* of path-based forces (ligaments, path
+//! actuators, muscles). A [`ModelBuilder`] resolves names and validates; [`Model`] is
+//! immutable, topologically ordered and `Send + Sync`.
+//!
+//! What it does not do: kinematics, dynamics and force laws (talus-dynamics), file formats
+//! (talus-io, talus-osim).
+
+pub mod function;
+pub mod model;
+pub mod spatial;
+
+pub use function::{CubicSpline, Function, PiecewiseLinear, SplineKind};
+pub use model::*;
+pub use spatial::{Mat3, Transform, Vec3};
+
+/// Errors raised while building a model or a function.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ModelError {
+    /// Two entities of one kind share a name.
+    #[error("duplicate {kind} name '{name}'")]
+    Duplicate {
+        /// Entity kind.
+        kind: &'static str,
+        /// The name.
+        name: String,
+    },
+    /// A name refers to nothing.
+    #[error("unknown {kind} '{name}' in {context}")]
+    Unknown {
+        /// Entity kind.
+        kind: &'static str,
+        /// The name.
+        name: String,
+        /// Where it was referenced.
+        context: String,
+    },
+    /// A body is invalid.
+    #[error("body '{body}': {message}")]
+    InvalidBody {
+        /// Body.
+        body: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A joint is invalid.
+    #[error("joint '{joint}': {message}")]
+    InvalidJoint {
+        /// Joint.
+        joint: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A path is invalid.
+    #[error("{force}: {message}")]
+    InvalidPath {
+        /// The force owning the path.
+        force: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A function's data is invalid.
+    #[error("invalid function: {0}")]
+    InvalidFunction(String),
+}

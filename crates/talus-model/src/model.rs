@@ -1,0 +1,1208 @@
+//! The immutable multibody model and its builder.
+
+use std::collections::HashMap;
+
+use crate::ModelError;
+use crate::function::Function;
+use crate::spatial::{Mat3, Transform, Vec3};
+
+macro_rules! id_type {
+    ($(#[$m:meta])* $name:ident) => {
+        $(#[$m])*
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+        pub struct $name(pub u32);
+        impl $name {
+            /// The index into the model's array of this entity.
+            #[inline]
+            pub fn index(self) -> usize {
+                self.0 as usize
+            }
+        }
+    };
+}
+id_type!(
+    /// A body; `BodyId(0)` is always ground.
+    BodyId
+);
+id_type!(
+    /// A joint; joint `j` moves body `j + 1` (bodies are in topological order).
+    JointId
+);
+id_type!(
+    /// A generalized coordinate; its index is its position in q (Simbody's mobility order).
+    CoordId
+);
+id_type!(
+    /// A marker.
+    MarkerId
+);
+id_type!(
+    /// A ligament (passive path force).
+    LigamentId
+);
+id_type!(
+    /// A path actuator (an intrinsic muscle modelled as OpenSim's `PathActuator`).
+    ActuatorId
+);
+id_type!(
+    /// A muscle (Hill-type parameters with a path).
+    MuscleId
+);
+
+/// A rigid body. Mass properties are in the body frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Body {
+    /// Name as in the model file.
+    pub name: String,
+    /// Mass (kg).
+    pub mass: f64,
+    /// Centre of mass in the body frame (m).
+    pub com: Vec3,
+    /// Inertia about the centre of mass, in body-frame axes (kg m^2).
+    pub inertia: Mat3,
+    /// Parent body (None for ground).
+    pub parent: Option<BodyId>,
+    /// The joint that moves this body (None for ground).
+    pub joint: Option<JointId>,
+}
+
+/// Whether a coordinate is an angle or a length.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MotionType {
+    /// Radians.
+    Rotational,
+    /// Metres.
+    Translational,
+    /// OpenSim's "coupled": the coordinate drives a function (unit-less in general).
+    Coupled,
+}
+
+/// A generalized coordinate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Coordinate {
+    /// Name.
+    pub name: String,
+    /// The joint it belongs to.
+    pub joint: JointId,
+    /// Rotational (rad) or translational (m).
+    pub motion_type: MotionType,
+    /// Default value (rad or m).
+    pub default_value: f64,
+    /// Default speed.
+    pub default_speed: f64,
+    /// Range [min, max].
+    pub range: [f64; 2],
+    /// Clamped to the range during IK.
+    pub clamped: bool,
+    /// Locked at its default value.
+    pub locked: bool,
+    /// Prescribed by a function of time (not solved for).
+    pub prescribed: Option<Function>,
+}
+
+/// One of the six axes of a [`SpatialTransform`]: `f(q_c)` along or about `axis`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TransformAxis {
+    /// Unit axis in the joint's parent (F) frame.
+    pub axis: Vec3,
+    /// The coordinate driving the function (None: the function is constant).
+    pub coordinate: Option<CoordId>,
+    /// Function of the coordinate: rotation angle (rad) or translation (m).
+    pub function: Function,
+}
+
+/// OpenSim's CustomJoint motion: three rotations applied in sequence (body-fixed: each axis
+/// in the frame already rotated by the previous ones) and three translations along fixed
+/// axes of the parent frame F. `X_FM = (R1 R2 R3, sum t_i a_i)` — Simbody's FunctionBased
+/// mobilizer.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpatialTransform {
+    /// rotation1, rotation2, rotation3, translation1, translation2, translation3.
+    pub axes: [TransformAxis; 6],
+}
+
+/// The OpenSim joint type a joint was made from (every joint is a [`SpatialTransform`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JointType {
+    /// No relative motion.
+    Weld,
+    /// One rotation about F's z axis.
+    Pin,
+    /// One translation along F's x axis.
+    Slider,
+    /// Rotation about x then about the rotated y.
+    Universal,
+    /// Three body-fixed X-Y-Z rotations (speeds are Euler-angle rates, see NOTATION.md).
+    Ball,
+    /// Body-fixed X-Y-Z Euler angles.
+    Gimbal,
+    /// Rotation about z, translations along x and y.
+    Planar,
+    /// Three rotations and three translations (Euler-angle rates as speeds, see NOTATION.md).
+    Free,
+    /// OpenSim's CustomJoint.
+    Custom,
+}
+
+/// A joint between a parent frame and a child frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Joint {
+    /// Name.
+    pub name: String,
+    /// The OpenSim type it came from.
+    pub joint_type: JointType,
+    /// Parent body.
+    pub parent: BodyId,
+    /// Child body (the body this joint moves).
+    pub child: BodyId,
+    /// Joint frame F in the parent body: `parent_from_f`.
+    pub parent_from_f: Transform,
+    /// Joint frame M in the child body: `child_from_m`.
+    pub child_from_m: Transform,
+    /// The motion `f_from_m(q)`.
+    pub transform: SpatialTransform,
+    /// Coordinates in mobility order (contiguous indices in q).
+    pub coordinates: Vec<CoordId>,
+}
+
+/// A point fixed on a body.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Marker {
+    /// Name.
+    pub name: String,
+    /// Body.
+    pub body: BodyId,
+    /// Location in the body frame (m).
+    pub location: Vec3,
+    /// Not moved by marker placement.
+    pub fixed: bool,
+}
+
+/// A point of a geometry path.
+#[derive(Debug, Clone, PartialEq)]
+#[allow(clippy::large_enum_variant)] // built once per model; not moved in hot loops
+pub enum PathPoint {
+    /// A point fixed on a body.
+    Fixed {
+        /// Name.
+        name: String,
+        /// Body.
+        body: BodyId,
+        /// Location in the body frame (m).
+        location: Vec3,
+    },
+    /// Active only while `coordinate` is within `range` (inclusive), as OpenSim's
+    /// ConditionalPathPoint.
+    Conditional {
+        /// Name.
+        name: String,
+        /// Body.
+        body: BodyId,
+        /// Location in the body frame (m).
+        location: Vec3,
+        /// The coordinate tested.
+        coordinate: CoordId,
+        /// Active range [min, max].
+        range: [f64; 2],
+    },
+    /// Location components as functions of coordinates (OpenSim's MovingPathPoint); a missing
+    /// function means a constant component `default`.
+    Moving {
+        /// Name.
+        name: String,
+        /// Body.
+        body: BodyId,
+        /// Per component: coordinate and function (None: constant).
+        components: [Option<(CoordId, Function)>; 3],
+        /// Constant value of components with no function (m).
+        default: Vec3,
+    },
+}
+
+impl PathPoint {
+    /// The body the point is attached to.
+    pub fn body(&self) -> BodyId {
+        match self {
+            PathPoint::Fixed { body, .. }
+            | PathPoint::Conditional { body, .. }
+            | PathPoint::Moving { body, .. } => *body,
+        }
+    }
+    /// The point's name.
+    pub fn name(&self) -> &str {
+        match self {
+            PathPoint::Fixed { name, .. }
+            | PathPoint::Conditional { name, .. }
+            | PathPoint::Moving { name, .. } => name,
+        }
+    }
+}
+
+/// A wrap object as parsed; not yet used by path computations (a warning says so at import).
+#[derive(Debug, Clone, PartialEq)]
+pub struct WrapObject {
+    /// Name.
+    pub name: String,
+    /// OpenSim type (WrapCylinder, WrapEllipsoid, ...).
+    pub kind: String,
+    /// Body.
+    pub body: BodyId,
+    /// Pose in the body frame.
+    pub body_from_wrap: Transform,
+    /// Radius or semi-axes (m), as the type defines.
+    pub dimensions: Vec<f64>,
+}
+
+/// An ordered list of path points (wrapping not applied).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct GeometryPath {
+    /// Points from origin to insertion.
+    pub points: Vec<PathPoint>,
+    /// Names of the wrap objects the file lists for this path (not applied yet).
+    pub wraps: Vec<String>,
+}
+
+/// OpenSim's `Ligament`: tension = `pcsa_force * curve(L / resting_length)` for L above the
+/// resting length, zero otherwise (see NOTATION.md for the strain definition).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Ligament {
+    /// Name.
+    pub name: String,
+    /// Path.
+    pub path: GeometryPath,
+    /// Resting (slack) length L0 (m).
+    pub resting_length: f64,
+    /// Force scale (N).
+    pub pcsa_force: f64,
+    /// Normalised force as a function of normalised length L/L0.
+    pub force_length_curve: Function,
+}
+
+/// OpenSim's `PathActuator`: tension = `optimal_force * control`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PathActuator {
+    /// Name.
+    pub name: String,
+    /// Path.
+    pub path: GeometryPath,
+    /// Optimal force (N).
+    pub optimal_force: f64,
+    /// Control bounds.
+    pub control_range: [f64; 2],
+}
+
+/// A Hill-type muscle's parameters (force law not evaluated by the model crate).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Muscle {
+    /// Name.
+    pub name: String,
+    /// OpenSim class (Thelen2003Muscle, Millard2012EquilibriumMuscle, ...).
+    pub kind: String,
+    /// Path.
+    pub path: GeometryPath,
+    /// Maximum isometric force (N).
+    pub max_isometric_force: f64,
+    /// Optimal fibre length (m).
+    pub optimal_fiber_length: f64,
+    /// Tendon slack length (m).
+    pub tendon_slack_length: f64,
+    /// Pennation angle at optimal fibre length (rad).
+    pub pennation_angle_at_optimal: f64,
+    /// Maximum contraction velocity (optimal fibre lengths per second).
+    pub max_contraction_velocity: f64,
+}
+
+/// OpenSim's CoordinateCouplerConstraint: `q_dep = f(q_indep)`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CoordinateCoupler {
+    /// Name.
+    pub name: String,
+    /// Independent coordinate.
+    pub independent: CoordId,
+    /// Dependent coordinate.
+    pub dependent: CoordId,
+    /// Coupling function.
+    pub function: Function,
+    /// Enforced.
+    pub enforced: bool,
+}
+
+/// An immutable, topologically ordered multibody model (`parent < child` for every body).
+/// Send + Sync; shared as `&Model`.
+#[derive(Debug, Clone)]
+pub struct Model {
+    /// Model name.
+    pub name: String,
+    /// Gravity in ground (m/s^2).
+    pub gravity: Vec3,
+    pub(crate) bodies: Vec<Body>,
+    pub(crate) joints: Vec<Joint>,
+    pub(crate) coordinates: Vec<Coordinate>,
+    pub(crate) markers: Vec<Marker>,
+    pub(crate) ligaments: Vec<Ligament>,
+    pub(crate) actuators: Vec<PathActuator>,
+    pub(crate) muscles: Vec<Muscle>,
+    pub(crate) wrap_objects: Vec<WrapObject>,
+    pub(crate) couplers: Vec<CoordinateCoupler>,
+    body_names: HashMap<String, BodyId>,
+    coord_names: HashMap<String, CoordId>,
+    marker_names: HashMap<String, MarkerId>,
+}
+
+impl Model {
+    /// Bodies, ground first, in topological order.
+    pub fn bodies(&self) -> &[Body] {
+        &self.bodies
+    }
+    /// Joints; joint `j` moves body `j + 1`.
+    pub fn joints(&self) -> &[Joint] {
+        &self.joints
+    }
+    /// Coordinates in q order.
+    pub fn coordinates(&self) -> &[Coordinate] {
+        &self.coordinates
+    }
+    /// Markers.
+    pub fn markers(&self) -> &[Marker] {
+        &self.markers
+    }
+    /// Ligaments.
+    pub fn ligaments(&self) -> &[Ligament] {
+        &self.ligaments
+    }
+    /// Path actuators.
+    pub fn actuators(&self) -> &[PathActuator] {
+        &self.actuators
+    }
+    /// Muscles.
+    pub fn muscles(&self) -> &[Muscle] {
+        &self.muscles
+    }
+    /// Wrap objects (parsed, not applied).
+    pub fn wrap_objects(&self) -> &[WrapObject] {
+        &self.wrap_objects
+    }
+    /// Coordinate couplers.
+    pub fn couplers(&self) -> &[CoordinateCoupler] {
+        &self.couplers
+    }
+    /// Number of generalized coordinates (= number of generalized speeds).
+    pub fn nq(&self) -> usize {
+        self.coordinates.len()
+    }
+    /// Number of bodies including ground.
+    pub fn nbodies(&self) -> usize {
+        self.bodies.len()
+    }
+    /// The body with this name.
+    pub fn find_body(&self, name: &str) -> Option<BodyId> {
+        self.body_names.get(name).copied()
+    }
+    /// The coordinate with this name.
+    pub fn find_coordinate(&self, name: &str) -> Option<CoordId> {
+        self.coord_names.get(name).copied()
+    }
+    /// The marker with this name.
+    pub fn find_marker(&self, name: &str) -> Option<MarkerId> {
+        self.marker_names.get(name).copied()
+    }
+    /// A body.
+    pub fn body(&self, id: BodyId) -> &Body {
+        &self.bodies[id.index()]
+    }
+    /// A coordinate.
+    pub fn coordinate(&self, id: CoordId) -> &Coordinate {
+        &self.coordinates[id.index()]
+    }
+    /// Default q (each coordinate's default value).
+    pub fn default_q(&self) -> Vec<f64> {
+        self.coordinates.iter().map(|c| c.default_value).collect()
+    }
+    /// Total mass (kg).
+    pub fn total_mass(&self) -> f64 {
+        self.bodies.iter().map(|b| b.mass).sum()
+    }
+    /// Returns a copy with the markers replaced (for marker placement and marker-set files).
+    pub fn with_markers(&self, markers: Vec<Marker>) -> Model {
+        let mut m = self.clone();
+        m.marker_names = markers
+            .iter()
+            .enumerate()
+            .map(|(i, mk)| (mk.name.clone(), MarkerId(i as u32)))
+            .collect();
+        m.markers = markers;
+        m
+    }
+    /// Returns a copy without ligaments (inverse dynamics "without ligaments").
+    pub fn without_ligaments(&self) -> Model {
+        let mut m = self.clone();
+        m.ligaments.clear();
+        m
+    }
+}
+
+/// A coordinate as given to the builder, before it has an index.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CoordinateSpec {
+    /// Name (unique in the model).
+    pub name: String,
+    /// Rotational / translational / coupled.
+    pub motion_type: MotionType,
+    /// Default value.
+    pub default_value: f64,
+    /// Default speed.
+    pub default_speed: f64,
+    /// Range.
+    pub range: [f64; 2],
+    /// Clamped.
+    pub clamped: bool,
+    /// Locked.
+    pub locked: bool,
+    /// Prescribed function of time.
+    pub prescribed: Option<Function>,
+}
+
+impl CoordinateSpec {
+    /// A free coordinate with default 0 and an unbounded range.
+    pub fn new(name: impl Into<String>, motion_type: MotionType) -> Self {
+        Self {
+            name: name.into(),
+            motion_type,
+            default_value: 0.0,
+            default_speed: 0.0,
+            range: [f64::NEG_INFINITY, f64::INFINITY],
+            clamped: false,
+            locked: false,
+            prescribed: None,
+        }
+    }
+}
+
+/// One transform axis as given to the builder: the coordinate is an index into the joint's
+/// `coordinates` list (None: constant function).
+#[derive(Debug, Clone, PartialEq)]
+pub struct AxisSpec {
+    /// Axis in F (need not be unit; normalised at build).
+    pub axis: Vec3,
+    /// Index into the joint's coordinate list.
+    pub coordinate: Option<usize>,
+    /// Function of that coordinate.
+    pub function: Function,
+}
+
+impl AxisSpec {
+    /// `f(q) = q` about/along `axis`, driven by joint coordinate `c`.
+    pub fn driven(axis: Vec3, c: usize) -> Self {
+        Self {
+            axis,
+            coordinate: Some(c),
+            function: Function::identity(),
+        }
+    }
+    /// A constant-zero axis.
+    pub fn zero(axis: Vec3) -> Self {
+        Self {
+            axis,
+            coordinate: None,
+            function: Function::Constant(0.0),
+        }
+    }
+}
+
+/// A joint as given to the builder.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointSpec {
+    /// Name.
+    pub name: String,
+    /// OpenSim type.
+    pub joint_type: JointType,
+    /// Parent body name.
+    pub parent: String,
+    /// Child body name.
+    pub child: String,
+    /// `parent_from_f`.
+    pub parent_from_f: Transform,
+    /// `child_from_m`.
+    pub child_from_m: Transform,
+    /// The coordinates this joint owns.
+    pub coordinates: Vec<CoordinateSpec>,
+    /// The six axes (rotation1..3, translation1..3).
+    pub axes: [AxisSpec; 6],
+}
+
+impl JointSpec {
+    /// A joint of a standard OpenSim type with its standard axes and the given coordinates
+    /// (names in the type's order: e.g. Free = rx, ry, rz, tx, ty, tz).
+    ///
+    /// # Errors
+    /// [`ModelError::InvalidJoint`] if the number of coordinates does not fit the type or the
+    /// type is `Custom` (use the struct literal with explicit axes).
+    pub fn standard(
+        name: impl Into<String>,
+        joint_type: JointType,
+        parent: impl Into<String>,
+        parent_from_f: Transform,
+        child: impl Into<String>,
+        child_from_m: Transform,
+        coordinates: Vec<CoordinateSpec>,
+    ) -> Result<Self, ModelError> {
+        let name = name.into();
+        let (x, y, z) = (Vec3::x(), Vec3::y(), Vec3::z());
+        let d = AxisSpec::driven;
+        let o = AxisSpec::zero;
+        let (axes, n) = match joint_type {
+            JointType::Weld => ([o(x), o(y), o(z), o(x), o(y), o(z)], 0),
+            JointType::Pin => ([d(z, 0), o(x), o(y), o(x), o(y), o(z)], 1),
+            JointType::Slider => ([o(x), o(y), o(z), d(x, 0), o(y), o(z)], 1),
+            JointType::Universal => ([d(x, 0), d(y, 1), o(z), o(x), o(y), o(z)], 2),
+            JointType::Ball | JointType::Gimbal => {
+                ([d(x, 0), d(y, 1), d(z, 2), o(x), o(y), o(z)], 3)
+            }
+            JointType::Planar => ([d(z, 0), o(x), o(y), d(x, 1), d(y, 2), o(z)], 3),
+            JointType::Free => ([d(x, 0), d(y, 1), d(z, 2), d(x, 3), d(y, 4), d(z, 5)], 6),
+            JointType::Custom => {
+                return Err(ModelError::InvalidJoint {
+                    joint: name,
+                    message: "a CustomJoint needs explicit axes".into(),
+                });
+            }
+        };
+        if coordinates.len() != n {
+            return Err(ModelError::InvalidJoint {
+                joint: name,
+                message: format!(
+                    "{joint_type:?} joint needs {n} coordinates, got {}",
+                    coordinates.len()
+                ),
+            });
+        }
+        Ok(Self {
+            name,
+            joint_type,
+            parent: parent.into(),
+            child: child.into(),
+            parent_from_f,
+            child_from_m,
+            coordinates,
+            axes,
+        })
+    }
+}
+
+/// A path point as given to the builder (body and coordinates by name).
+#[derive(Debug, Clone, PartialEq)]
+#[allow(clippy::large_enum_variant)] // builder input
+pub enum PathPointSpec {
+    /// Fixed point.
+    Fixed {
+        /// Name.
+        name: String,
+        /// Body name.
+        body: String,
+        /// Location (m).
+        location: Vec3,
+    },
+    /// Conditional point.
+    Conditional {
+        /// Name.
+        name: String,
+        /// Body name.
+        body: String,
+        /// Location (m).
+        location: Vec3,
+        /// Coordinate name.
+        coordinate: String,
+        /// Active range.
+        range: [f64; 2],
+    },
+    /// Moving point.
+    Moving {
+        /// Name.
+        name: String,
+        /// Body name.
+        body: String,
+        /// Per component: coordinate name and function.
+        components: [Option<(String, Function)>; 3],
+        /// Constant components.
+        default: Vec3,
+    },
+}
+
+/// A path as given to the builder.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct PathSpec {
+    /// Points.
+    pub points: Vec<PathPointSpec>,
+    /// Wrap object names.
+    pub wraps: Vec<String>,
+}
+
+/// Builds a [`Model`]; all names are resolved and the model validated in [`ModelBuilder::build`].
+#[derive(Debug, Clone, Default)]
+pub struct ModelBuilder {
+    name: String,
+    gravity: Vec3,
+    bodies: Vec<(String, f64, Vec3, Mat3)>,
+    joints: Vec<JointSpec>,
+    markers: Vec<(String, String, Vec3, bool)>,
+    ligaments: Vec<(String, PathSpec, f64, f64, Function)>,
+    actuators: Vec<(String, PathSpec, f64, [f64; 2])>,
+    muscles: Vec<(Muscle, PathSpec)>,
+    wraps: Vec<(String, String, String, Transform, Vec<f64>)>,
+    couplers: Vec<(String, String, String, Function, bool)>,
+}
+
+impl ModelBuilder {
+    /// A new model with ground (named "ground") and gravity (0, -9.80665, 0).
+    pub fn new(name: impl Into<String>) -> Self {
+        Self {
+            name: name.into(),
+            gravity: Vec3::new(0.0, -9.80665, 0.0),
+            ..Default::default()
+        }
+    }
+    /// Sets gravity (m/s^2, in ground).
+    pub fn set_gravity(&mut self, g: Vec3) -> &mut Self {
+        self.gravity = g;
+        self
+    }
+    /// Adds a body (mass kg, centre of mass m, inertia about the COM kg m^2, body axes).
+    pub fn add_body(
+        &mut self,
+        name: impl Into<String>,
+        mass: f64,
+        com: Vec3,
+        inertia: Mat3,
+    ) -> &mut Self {
+        self.bodies.push((name.into(), mass, com, inertia));
+        self
+    }
+    /// Adds a joint.
+    pub fn add_joint(&mut self, joint: JointSpec) -> &mut Self {
+        self.joints.push(joint);
+        self
+    }
+    /// Adds a marker on a body (location in the body frame, m).
+    pub fn add_marker(
+        &mut self,
+        name: impl Into<String>,
+        body: impl Into<String>,
+        location: Vec3,
+        fixed: bool,
+    ) -> &mut Self {
+        self.markers
+            .push((name.into(), body.into(), location, fixed));
+        self
+    }
+    /// Adds a ligament.
+    pub fn add_ligament(
+        &mut self,
+        name: impl Into<String>,
+        path: PathSpec,
+        resting_length: f64,
+        pcsa_force: f64,
+        curve: Function,
+    ) -> &mut Self {
+        self.ligaments
+            .push((name.into(), path, resting_length, pcsa_force, curve));
+        self
+    }
+    /// Adds a path actuator.
+    pub fn add_actuator(
+        &mut self,
+        name: impl Into<String>,
+        path: PathSpec,
+        optimal_force: f64,
+        control_range: [f64; 2],
+    ) -> &mut Self {
+        self.actuators
+            .push((name.into(), path, optimal_force, control_range));
+        self
+    }
+    /// Adds a muscle (its `path` field is ignored; the spec's path is used).
+    pub fn add_muscle(&mut self, muscle: Muscle, path: PathSpec) -> &mut Self {
+        self.muscles.push((muscle, path));
+        self
+    }
+    /// Adds a wrap object (kept for export and scaling; not applied to paths yet).
+    pub fn add_wrap_object(
+        &mut self,
+        name: impl Into<String>,
+        kind: impl Into<String>,
+        body: impl Into<String>,
+        body_from_wrap: Transform,
+        dimensions: Vec<f64>,
+    ) -> &mut Self {
+        self.wraps.push((
+            name.into(),
+            kind.into(),
+            body.into(),
+            body_from_wrap,
+            dimensions,
+        ));
+        self
+    }
+    /// Adds a coordinate coupler `dependent = f(independent)`.
+    pub fn add_coupler(
+        &mut self,
+        name: impl Into<String>,
+        independent: impl Into<String>,
+        dependent: impl Into<String>,
+        function: Function,
+        enforced: bool,
+    ) -> &mut Self {
+        self.couplers.push((
+            name.into(),
+            independent.into(),
+            dependent.into(),
+            function,
+            enforced,
+        ));
+        self
+    }
+
+    /// Validates and builds the model: resolves names, orders bodies by tree depth (as Simbody
+    /// does; within a depth, depth-first in joint order), so each parent precedes its
+    /// children, and numbers the
+    /// coordinates in Simbody's mobility order (joint by joint in body order; inside a joint,
+    /// the order in which the transform axes first name them, as OpenSim's SpatialTransform).
+    ///
+    /// # Errors
+    /// A [`ModelError`] naming the offending element: duplicate names, unknown bodies or
+    /// coordinates, a body with no joint or two, a loop, non-finite or negative mass, a
+    /// non-symmetric inertia, collinear axes.
+    pub fn build(&self) -> Result<Model, ModelError> {
+        // ---- bodies by name (ground is implicit) ----
+        let mut input_idx: HashMap<&str, usize> = HashMap::new();
+        for (i, (name, mass, com, inertia)) in self.bodies.iter().enumerate() {
+            if name == "ground" || input_idx.insert(name.as_str(), i).is_some() {
+                return Err(ModelError::Duplicate {
+                    kind: "body",
+                    name: name.clone(),
+                });
+            }
+            if !mass.is_finite() || *mass < 0.0 {
+                return Err(ModelError::InvalidBody {
+                    body: name.clone(),
+                    message: format!("mass {mass} must be finite and >= 0"),
+                });
+            }
+            if com.iter().chain(inertia.iter()).any(|v| !v.is_finite()) {
+                return Err(ModelError::InvalidBody {
+                    body: name.clone(),
+                    message: "non-finite centre of mass or inertia".into(),
+                });
+            }
+            if (inertia - inertia.transpose()).abs().max() > 1e-12 * inertia.abs().max().max(1.0) {
+                return Err(ModelError::InvalidBody {
+                    body: name.clone(),
+                    message: "inertia is not symmetric".into(),
+                });
+            }
+        }
+        // ---- which joint moves each body ----
+        let mut joint_of: Vec<Option<usize>> = vec![None; self.bodies.len()];
+        let mut joint_names: HashMap<&str, ()> = HashMap::new();
+        let body_ref = |name: &str, joint: &str| -> Result<Option<usize>, ModelError> {
+            if name == "ground" {
+                Ok(None)
+            } else {
+                input_idx
+                    .get(name)
+                    .copied()
+                    .map(Some)
+                    .ok_or_else(|| ModelError::Unknown {
+                        kind: "body",
+                        name: name.to_string(),
+                        context: format!("joint '{joint}'"),
+                    })
+            }
+        };
+        let mut parent_of: Vec<Option<usize>> = vec![None; self.bodies.len()];
+        for (j, js) in self.joints.iter().enumerate() {
+            if joint_names.insert(js.name.as_str(), ()).is_some() {
+                return Err(ModelError::Duplicate {
+                    kind: "joint",
+                    name: js.name.clone(),
+                });
+            }
+            let child = body_ref(&js.child, &js.name)?.ok_or_else(|| ModelError::InvalidJoint {
+                joint: js.name.clone(),
+                message: "ground cannot be a joint's child (reversed joints are not supported)"
+                    .into(),
+            })?;
+            let parent = body_ref(&js.parent, &js.name)?;
+            if let Some(prev) = joint_of[child] {
+                return Err(ModelError::InvalidJoint {
+                    joint: js.name.clone(),
+                    message: format!(
+                        "body '{}' already has joint '{}' (closed loops are not supported)",
+                        js.child, self.joints[prev].name
+                    ),
+                });
+            }
+            joint_of[child] = Some(j);
+            parent_of[child] = parent;
+        }
+        if let Some(b) = joint_of.iter().position(|j| j.is_none()) {
+            return Err(ModelError::InvalidBody {
+                body: self.bodies[b].0.clone(),
+                message: "no joint connects this body to the model".into(),
+            });
+        }
+        // ---- topological order: depth-first from ground, children in joint order ----
+        let mut order: Vec<usize> = Vec::with_capacity(self.bodies.len());
+        let mut placed = vec![false; self.bodies.len()];
+        let mut frontier: Vec<Option<usize>> = vec![None];
+        while let Some(cur) = frontier.pop() {
+            // children of `cur` in joint order, pushed reversed so the first is visited first
+            let mut kids: Vec<usize> = (0..self.bodies.len())
+                .filter(|&b| parent_of[b] == cur && !placed[b])
+                .collect();
+            kids.sort_by_key(|&b| joint_of[b]);
+            for &k in kids.iter().rev() {
+                frontier.push(Some(k));
+            }
+            if let Some(c) = cur {
+                placed[c] = true;
+                order.push(c);
+            }
+        }
+        // Simbody numbers mobilities level by level (all bodies at tree depth 1, then depth
+        // 2, ...), so q follows that order; within a level, depth-first joint order.
+        let depth_of = |mut b: usize| {
+            let mut d = 0usize;
+            while let Some(p) = parent_of[b] {
+                d += 1;
+                b = p;
+                if d > parent_of.len() {
+                    break;
+                }
+            }
+            d
+        };
+        order.sort_by_key(|&b| depth_of(b));
+        if let Some(b) = placed.iter().position(|p| !p) {
+            return Err(ModelError::InvalidBody {
+                body: self.bodies[b].0.clone(),
+                message: "body is in a kinematic loop not connected to ground".into(),
+            });
+        }
+        // new index of input body b = position in order + 1
+        let mut new_idx = vec![0usize; self.bodies.len()];
+        for (k, &b) in order.iter().enumerate() {
+            new_idx[b] = k + 1;
+        }
+        let mut bodies = vec![Body {
+            name: "ground".into(),
+            mass: 0.0,
+            com: Vec3::zeros(),
+            inertia: Mat3::zeros(),
+            parent: None,
+            joint: None,
+        }];
+        let mut body_names = HashMap::new();
+        body_names.insert("ground".to_string(), BodyId(0));
+        for (k, &b) in order.iter().enumerate() {
+            let (name, mass, com, inertia) = &self.bodies[b];
+            let parent = parent_of[b].map_or(BodyId(0), |p| BodyId(new_idx[p] as u32));
+            bodies.push(Body {
+                name: name.clone(),
+                mass: *mass,
+                com: *com,
+                inertia: *inertia,
+                parent: Some(parent),
+                joint: Some(JointId(k as u32)),
+            });
+            body_names.insert(name.clone(), BodyId(k as u32 + 1));
+        }
+        // ---- joints and coordinates in mobility order ----
+        let mut joints = Vec::with_capacity(order.len());
+        let mut coordinates: Vec<Coordinate> = Vec::new();
+        let mut coord_names: HashMap<String, CoordId> = HashMap::new();
+        for (k, &b) in order.iter().enumerate() {
+            let js = &self.joints[joint_of[b].unwrap_or_default()];
+            let jid = JointId(k as u32);
+            // mobility order: first appearance in the axes, then any unused coordinates
+            let mut mob: Vec<usize> = Vec::new();
+            for ax in &js.axes {
+                if let Some(c) = ax.coordinate {
+                    if c >= js.coordinates.len() {
+                        return Err(ModelError::InvalidJoint {
+                            joint: js.name.clone(),
+                            message: format!(
+                                "transform axis names coordinate #{c}, joint has {}",
+                                js.coordinates.len()
+                            ),
+                        });
+                    }
+                    if !mob.contains(&c) {
+                        mob.push(c);
+                    }
+                }
+            }
+            for c in 0..js.coordinates.len() {
+                if !mob.contains(&c) {
+                    return Err(ModelError::InvalidJoint {
+                        joint: js.name.clone(),
+                        message: format!(
+                            "coordinate '{}' drives no transform axis",
+                            js.coordinates[c].name
+                        ),
+                    });
+                }
+            }
+            let mut local_to_global = vec![CoordId(0); js.coordinates.len()];
+            let mut ids = Vec::new();
+            for &c in &mob {
+                let cs = &js.coordinates[c];
+                let id = CoordId(coordinates.len() as u32);
+                if coord_names.insert(cs.name.clone(), id).is_some() {
+                    return Err(ModelError::Duplicate {
+                        kind: "coordinate",
+                        name: cs.name.clone(),
+                    });
+                }
+                local_to_global[c] = id;
+                ids.push(id);
+                coordinates.push(Coordinate {
+                    name: cs.name.clone(),
+                    joint: jid,
+                    motion_type: cs.motion_type,
+                    default_value: cs.default_value,
+                    default_speed: cs.default_speed,
+                    range: cs.range,
+                    clamped: cs.clamped,
+                    locked: cs.locked,
+                    prescribed: cs.prescribed.clone(),
+                });
+            }
+            let mut axes: Vec<TransformAxis> = Vec::with_capacity(6);
+            for (i, ax) in js.axes.iter().enumerate() {
+                let n = ax.axis.norm();
+                if !n.is_finite() || n < 1e-12 {
+                    return Err(ModelError::InvalidJoint {
+                        joint: js.name.clone(),
+                        message: format!(
+                            "transform axis {} has zero or non-finite direction",
+                            i + 1
+                        ),
+                    });
+                }
+                axes.push(TransformAxis {
+                    axis: ax.axis / n,
+                    coordinate: ax.coordinate.map(|c| local_to_global[c]),
+                    function: ax.function.clone(),
+                });
+            }
+            // Non-collinear rotation axes and translation axes (as OpenSim checks, tol 1e-5).
+            for s in [0usize, 3] {
+                for (a, bb) in [(0usize, 1usize), (0, 2), (1, 2)] {
+                    if axes[s + a].axis.cross(&axes[s + bb].axis).norm() < 1e-5 {
+                        return Err(ModelError::InvalidJoint {
+                            joint: js.name.clone(),
+                            message: "collinear transform axes".into(),
+                        });
+                    }
+                }
+            }
+            let axes: [TransformAxis; 6] =
+                axes.try_into().map_err(|_| ModelError::InvalidJoint {
+                    joint: js.name.clone(),
+                    message: "needs six transform axes".into(),
+                })?;
+            let parent = bodies[k + 1].parent.unwrap_or(BodyId(0));
+            joints.push(Joint {
+                name: js.name.clone(),
+                joint_type: js.joint_type,
+                parent,
+                child: BodyId(k as u32 + 1),
+                parent_from_f: js.parent_from_f,
+                child_from_m: js.child_from_m,
+                transform: SpatialTransform { axes },
+                coordinates: ids,
+            });
+        }
+        let find_body = |name: &str, ctx: &str| -> Result<BodyId, ModelError> {
+            body_names
+                .get(name)
+                .copied()
+                .ok_or_else(|| ModelError::Unknown {
+                    kind: "body",
+                    name: name.into(),
+                    context: ctx.into(),
+                })
+        };
+        let find_coord = |name: &str, ctx: &str| -> Result<CoordId, ModelError> {
+            coord_names
+                .get(name)
+                .copied()
+                .ok_or_else(|| ModelError::Unknown {
+                    kind: "coordinate",
+                    name: name.into(),
+                    context: ctx.into(),
+                })
+        };
+        // ---- markers ----
+        let mut markers = Vec::new();
+        let mut marker_names = HashMap::new();
+        for (name, body, loc, fixed) in &self.markers {
+            let ctx = format!("marker '{name}'");
+            if marker_names
+                .insert(name.clone(), MarkerId(markers.len() as u32))
+                .is_some()
+            {
+                return Err(ModelError::Duplicate {
+                    kind: "marker",
+                    name: name.clone(),
+                });
+            }
+            markers.push(Marker {
+                name: name.clone(),
+                body: find_body(body, &ctx)?,
+                location: *loc,
+                fixed: *fixed,
+            });
+        }
+        let build_path = |spec: &PathSpec, ctx: &str| -> Result<GeometryPath, ModelError> {
+            let mut points = Vec::new();
+            for p in &spec.points {
+                points.push(match p {
+                    PathPointSpec::Fixed {
+                        name,
+                        body,
+                        location,
+                    } => PathPoint::Fixed {
+                        name: name.clone(),
+                        body: find_body(body, ctx)?,
+                        location: *location,
+                    },
+                    PathPointSpec::Conditional {
+                        name,
+                        body,
+                        location,
+                        coordinate,
+                        range,
+                    } => PathPoint::Conditional {
+                        name: name.clone(),
+                        body: find_body(body, ctx)?,
+                        location: *location,
+                        coordinate: find_coord(coordinate, ctx)?,
+                        range: *range,
+                    },
+                    PathPointSpec::Moving {
+                        name,
+                        body,
+                        components,
+                        default,
+                    } => {
+                        let mut comps: [Option<(CoordId, Function)>; 3] = [None, None, None];
+                        for (i, c) in components.iter().enumerate() {
+                            if let Some((cn, f)) = c {
+                                comps[i] = Some((find_coord(cn, ctx)?, f.clone()));
+                            }
+                        }
+                        PathPoint::Moving {
+                            name: name.clone(),
+                            body: find_body(body, ctx)?,
+                            components: comps,
+                            default: *default,
+                        }
+                    }
+                });
+            }
+            if points.len() < 2 {
+                return Err(ModelError::InvalidPath {
+                    force: ctx.into(),
+                    message: format!("a path needs at least 2 points, has {}", points.len()),
+                });
+            }
+            Ok(GeometryPath {
+                points,
+                wraps: spec.wraps.clone(),
+            })
+        };
+        let mut force_names: HashMap<String, ()> = HashMap::new();
+        let mut check_force_name = |n: &str| -> Result<(), ModelError> {
+            if force_names.insert(n.to_string(), ()).is_some() {
+                Err(ModelError::Duplicate {
+                    kind: "force",
+                    name: n.into(),
+                })
+            } else {
+                Ok(())
+            }
+        };
+        let mut ligaments = Vec::new();
+        for (name, path, l0, f, curve) in &self.ligaments {
+            check_force_name(name)?;
+            if !(l0.is_finite() && *l0 > 0.0) {
+                return Err(ModelError::InvalidPath {
+                    force: format!("ligament '{name}'"),
+                    message: format!("resting length {l0} must be > 0"),
+                });
+            }
+            ligaments.push(Ligament {
+                name: name.clone(),
+                path: build_path(path, &format!("ligament '{name}'"))?,
+                resting_length: *l0,
+                pcsa_force: *f,
+                force_length_curve: curve.clone(),
+            });
+        }
+        let mut actuators = Vec::new();
+        for (name, path, f, cr) in &self.actuators {
+            check_force_name(name)?;
+            actuators.push(PathActuator {
+                name: name.clone(),
+                path: build_path(path, &format!("path actuator '{name}'"))?,
+                optimal_force: *f,
+                control_range: *cr,
+            });
+        }
+        let mut muscles = Vec::new();
+        for (m, path) in &self.muscles {
+            check_force_name(&m.name)?;
+            let mut m = m.clone();
+            m.path = build_path(path, &format!("muscle '{}'", m.name))?;
+            muscles.push(m);
+        }
+        let mut wrap_objects = Vec::new();
+        for (name, kind, body, x, dims) in &self.wraps {
+            wrap_objects.push(WrapObject {
+                name: name.clone(),
+                kind: kind.clone(),
+                body: find_body(body, &format!("wrap object '{name}'"))?,
+                body_from_wrap: *x,
+                dimensions: dims.clone(),
+            });
+        }
+        let mut couplers = Vec::new();
+        for (name, ind, dep, f, en) in &self.couplers {
+            let ctx = format!("constraint '{name}'");
+            couplers.push(CoordinateCoupler {
+                name: name.clone(),
+                independent: find_coord(ind, &ctx)?,
+                dependent: find_coord(dep, &ctx)?,
+                function: f.clone(),
+                enforced: *en,
+            });
+        }
+        Ok(Model {
+            name: self.name.clone(),
+            gravity: self.gravity,
+            bodies,
+            joints,
+            coordinates,
+            markers,
+            ligaments,
+            actuators,
+            muscles,
+            wrap_objects,
+            couplers,
+            body_names,
+            coord_names,
+            marker_names,
+        })
+    }
+}
