@@ -1,0 +1,673 @@
+//! OpenSim 4.6's `Storage` / `Signal` processing, reproduced to rounding.
+//!
+//! Every function here names the OpenSim routine it reproduces. Columns are slices of samples
+//! sharing one time column; all arithmetic follows OpenSim's operation order.
+
+use crate::error::{Result, SignalError, check_finite, check_increasing};
+use crate::gcv::GcvSpline;
+
+/// `SimTK::Eps`, the machine epsilon OpenSim compares time steps with.
+pub const SIMTK_EPS: f64 = f64::EPSILON;
+
+/// `Storage::MAX_RESAMPLE_SIZE`: resampling never makes more than this many intervals.
+pub const MAX_RESAMPLE_SIZE: usize = 100_000;
+
+/// `SimTK_DEGREE_TO_RADIAN` as OpenSim applies it (`multiplyColumn(i, double)` receives the
+/// long-double constant rounded to double, which is `pi/180` in f64).
+pub const DEGREES_TO_RADIANS: f64 = std::f64::consts::PI / 180.0;
+
+/// 64-bit significand of the x87 long double nearest to pi (`SimTK_PI` is a long-double
+/// literal): pi_ld = PI_LD_SIGNIFICAND * 2^-62.
+const PI_LD_SIGNIFICAND: u64 = 0xc90f_daa2_2168_c235;
+
+/// Reflect-and-negate padding exactly as `Signal::Pad(int, Array<double>&)` (used by
+/// `Storage::pad` on the time column and on every data column).
+///
+/// With `s` the signal (length `n`) and `p = pad`: the result has `n + 2p` samples,
+/// `out[i] = 2 s[0] - s[p - i]` for `i < p`, then `s`, then
+/// `out[p + n + i] = 2 s[n-1] - s[n - 2 - i]` for `i < p`. This keeps value and slope at both
+/// ends (odd extension). Applied to times it mirrors them about the first and last time, so the
+/// padded rows have times `2 t_0 - t_{p-i}` and `2 t_{n-1} - t_{n-2-i}`.
+/// When `pad >= n`, OpenSim pads repeatedly by `n - 1` (then by what is still missing, at most
+/// `size - 1` each time) until `n + 2 pad` samples exist; this is reproduced.
+///
+/// Errors: [`SignalError::TooFewSamples`] when `pad > 0` and `n < 2` (OpenSim loops forever).
+pub fn pad_reflect(signal: &[f64], pad: usize) -> Result<Vec<f64>> {
+    if pad == 0 {
+        return Ok(signal.to_vec());
+    }
+    let n = signal.len();
+    if n < 2 {
+        return Err(SignalError::TooFewSamples {
+            what: "pad_reflect",
+            needed: 2,
+            found: n,
+        });
+    }
+    if pad < n {
+        return Ok(pad_once(signal, pad));
+    }
+    let target = n + 2 * pad;
+    let mut s = signal.to_vec();
+    let mut step = n - 1;
+    while s.len() < target {
+        s = pad_once(&s, step);
+        let size = s.len();
+        step = (target - size) / 2;
+        if step >= size {
+            step = size - 1;
+        }
+        if step == 0 && s.len() < target {
+            // Cannot happen for target - size even (it always is); guard against a stall.
+            break;
+        }
+    }
+    Ok(s)
+}
+
+fn pad_once(s: &[f64], pad: usize) -> Vec<f64> {
+    let n = s.len();
+    let mut out = Vec::with_capacity(n + 2 * pad);
+    for i in 0..pad {
+        out.push(2.0 * s[0] - s[pad - i]);
+    }
+    out.extend_from_slice(s);
+    for i in 0..pad {
+        out.push(2.0 * s[n - 1] - s[n - 2 - i]);
+    }
+    out
+}
+
+/// `Storage::getMinTimeStep`: the smallest difference between consecutive times
+/// (`+inf` for fewer than two samples).
+pub fn min_time_step(time: &[f64]) -> f64 {
+    let mut dtmin = f64::INFINITY;
+    for w in time.windows(2) {
+        let dt = w[1] - w[0];
+        if dt < dtmin {
+            dtmin = dt;
+        }
+    }
+    dtmin
+}
+
+/// `Storage::findIndex(double t)`: index of the last row whose time is `<= t`, or 0 if `t` is
+/// before the first row. `None` for an empty time column.
+pub fn find_index(time: &[f64], t: f64) -> Option<usize> {
+    if time.is_empty() {
+        return None;
+    }
+    let i = time.iter().position(|&ti| t < ti).unwrap_or(time.len());
+    Some(i.saturating_sub(1))
+}
+
+/// `2 * SimTK_PI * fc` as OpenSim computes it: in x87 long double (64-bit significand), then
+/// rounded to double on assignment. Emulated exactly with integer arithmetic.
+fn two_pi_long_double(fc: f64) -> f64 {
+    if fc == 0.0 || !fc.is_finite() {
+        return 2.0 * std::f64::consts::PI * fc;
+    }
+    let bits = fc.abs().to_bits();
+    let biased = ((bits >> 52) & 0x7ff) as i32;
+    let frac = bits & ((1u64 << 52) - 1);
+    let (mant, exp) = if biased == 0 {
+        (frac, -1074)
+    } else {
+        (frac | (1u64 << 52), biased - 1075)
+    };
+    let product = u128::from(PI_LD_SIGNIFICAND) * u128::from(mant);
+    let (p64, s1) = round_to_bits(product, 64);
+    let (p53, s2) = round_to_bits(p64, 53);
+    // 2 * pi_ld * fc = product * 2^(exp - 61)
+    let magnitude = (p53 as f64) * 2f64.powi(exp + s1 + s2 - 61);
+    if fc < 0.0 { -magnitude } else { magnitude }
+}
+
+/// Rounds `v` to `bits` significant bits (nearest, ties to even); returns the rounded
+/// significand and the binary exponent shift applied.
+fn round_to_bits(v: u128, bits: u32) -> (u128, i32) {
+    let len = 128 - v.leading_zeros();
+    if len <= bits {
+        return (v, 0);
+    }
+    let shift = len - bits;
+    let q = v >> shift;
+    let rem = v & ((1u128 << shift) - 1);
+    let half = 1u128 << (shift - 1);
+    let q = if rem > half || (rem == half && q & 1 == 1) {
+        q + 1
+    } else {
+        q
+    };
+    (q, shift as i32)
+}
+
+/// Coefficients `(a, b)` of OpenSim's third-order low-pass (`Signal::LowpassIIR`): a bilinear
+/// transform with pre-warped cutoff `wa = tan(pi fc dt)`. `b[0] = 1`.
+fn iir_coefficients(dt: f64, fc: f64) -> ([f64; 4], [f64; 4]) {
+    let wc = two_pi_long_double(fc);
+    let wa = (wc * dt / 2.0).tan();
+    let wa2 = wa * wa;
+    let wa3 = wa * wa * wa;
+    let denom = (wa + 1.0) * (wa * wa + wa + 1.0);
+    let a = [
+        wa3 / denom,
+        3.0 * wa3 / denom,
+        3.0 * wa3 / denom,
+        wa3 / denom,
+    ];
+    let b = [
+        1.0,
+        (3.0 * wa3 + 2.0 * wa2 - 2.0 * wa - 3.0) / denom,
+        (3.0 * wa3 - 2.0 * wa2 - 2.0 * wa + 3.0) / denom,
+        (wa - 1.0) * (wa2 - wa + 1.0) / denom,
+    ];
+    (a, b)
+}
+
+fn iir_pass(a: &[f64; 4], b: &[f64; 4], s: &[f64]) -> Vec<f64> {
+    let mut f = s.to_vec();
+    for i in 3..s.len() {
+        f[i] = a[0] * s[i] + a[1] * s[i - 1] + a[2] * s[i - 2] + a[3] * s[i - 3]
+            - b[1] * f[i - 1]
+            - b[2] * f[i - 2]
+            - b[3] * f[i - 3];
+    }
+    f
+}
+
+/// `Signal::LowpassIIR`: OpenSim's zero-lag low-pass of a uniformly sampled signal.
+///
+/// * `signal`: samples (any unit), at least 4.
+/// * `dt`: sample interval in s (> 0).
+/// * `cutoff_hz`: cutoff in Hz; if `>= 0.5 / dt` it is replaced by `0.49 / dt` (as OpenSim does,
+///   with a warning there).
+///
+/// A third-order Butterworth-type recursive filter (bilinear transform, pre-warped) is run
+/// forward, then on the reversed result, and the output reversed back. Each pass starts by
+/// copying the first three input samples to the output unchanged (no initial-condition
+/// matching): this is OpenSim's initialisation, which is why it pads before filtering.
+///
+/// Errors: [`SignalError::TooFewSamples`] (< 4 samples), [`SignalError::InvalidParameter`]
+/// (`dt` not positive and finite, `cutoff_hz` negative or not finite).
+pub fn lowpass_iir_opensim(signal: &[f64], dt: f64, cutoff_hz: f64) -> Result<Vec<f64>> {
+    if signal.len() < 4 {
+        return Err(SignalError::TooFewSamples {
+            what: "lowpass_iir_opensim",
+            needed: 4,
+            found: signal.len(),
+        });
+    }
+    if !(dt > 0.0 && dt.is_finite()) {
+        return Err(SignalError::InvalidParameter {
+            name: "dt",
+            value: dt,
+            expected: "a positive, finite sample interval in s",
+        });
+    }
+    if !(cutoff_hz >= 0.0 && cutoff_hz.is_finite()) {
+        return Err(SignalError::InvalidParameter {
+            name: "cutoff_hz",
+            value: cutoff_hz,
+            expected: "a non-negative, finite frequency in Hz",
+        });
+    }
+    let fs = 1.0 / dt;
+    let fc = if cutoff_hz >= 0.5 * fs {
+        0.49 * fs
+    } else {
+        cutoff_hz
+    };
+    let (a, b) = iir_coefficients(dt, fc);
+    let mut forward = iir_pass(&a, &b, signal);
+    forward.reverse();
+    let mut backward = iir_pass(&a, &b, &forward);
+    backward.reverse();
+    Ok(backward)
+}
+
+/// A table of samples: one time column and data columns of the same length
+/// (the part of an OpenSim `Storage` that the signal processing touches).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Table {
+    /// Time of each row in s.
+    pub time: Vec<f64>,
+    /// Data columns, `columns[c][row]`.
+    pub columns: Vec<Vec<f64>>,
+}
+
+impl Table {
+    /// Builds a table, checking that every column has one value per time.
+    ///
+    /// Errors: [`SignalError::LengthMismatch`] naming the first bad column (0-based data index).
+    pub fn new<C: AsRef<[f64]>>(time: &[f64], columns: &[C]) -> Result<Self> {
+        for (c, col) in columns.iter().enumerate() {
+            if col.as_ref().len() != time.len() {
+                return Err(SignalError::LengthMismatch {
+                    what: format!("column {c}"),
+                    expected: time.len(),
+                    found: col.as_ref().len(),
+                });
+            }
+        }
+        Ok(Self {
+            time: time.to_vec(),
+            columns: columns.iter().map(|c| c.as_ref().to_vec()).collect(),
+        })
+    }
+
+    /// Number of rows.
+    pub fn len(&self) -> usize {
+        self.time.len()
+    }
+
+    /// True when the table has no rows.
+    pub fn is_empty(&self) -> bool {
+        self.time.is_empty()
+    }
+
+    /// `Storage::pad(pad)`: [`pad_reflect`] of the time column and of every data column.
+    ///
+    /// Errors: as [`pad_reflect`].
+    pub fn pad(&self, pad: usize) -> Result<Self> {
+        Ok(Self {
+            time: pad_reflect(&self.time, pad)?,
+            columns: self
+                .columns
+                .iter()
+                .map(|c| pad_reflect(c, pad))
+                .collect::<Result<_>>()?,
+        })
+    }
+
+    /// `Storage::resample(dt, degree)`: fits an OpenSim GCV spline of `degree` (error variance
+    /// 0) to every column and evaluates it on the grid `t = t_0; while t <= t_last { t += dt }`
+    /// (the accumulated sum, as `GCVSplineSet::constructStorage` steps). If the range would need
+    /// more than [`MAX_RESAMPLE_SIZE`] steps, `dt = (t_last - t_0) / MAX_RESAMPLE_SIZE`.
+    /// Returns the resampled table and the `dt` used.
+    ///
+    /// Errors: as [`GcvSpline::opensim`]; [`SignalError::InvalidParameter`] for `dt <= 0`.
+    pub fn resample_gcv(&self, dt: f64, degree: usize) -> Result<(Self, f64)> {
+        if self.time.len() <= 1 {
+            return Ok((self.clone(), dt));
+        }
+        if !(dt > 0.0 && dt.is_finite()) {
+            return Err(SignalError::InvalidParameter {
+                name: "dt",
+                value: dt,
+                expected: "a positive, finite time step in s",
+            });
+        }
+        let first = self.time[0];
+        let last = self.time[self.time.len() - 1];
+        let mut dt = dt;
+        if (last - first) / dt > MAX_RESAMPLE_SIZE as f64 {
+            dt = (last - first) / MAX_RESAMPLE_SIZE as f64;
+        }
+        let splines = self
+            .columns
+            .iter()
+            .map(|c| GcvSpline::opensim(&self.time, c, degree))
+            .collect::<Result<Vec<_>>>()?;
+        let mut grid = Vec::new();
+        let mut x = first;
+        while x <= last {
+            grid.push(x);
+            x += dt;
+        }
+        let columns = splines
+            .iter()
+            .map(|s| grid.iter().map(|&t| s.value(t)).collect())
+            .collect();
+        Ok((
+            Self {
+                time: grid,
+                columns,
+            },
+            dt,
+        ))
+    }
+
+    /// `Storage::lowpassIIR(cutoff)`: if the sampling is not uniform
+    /// (`mean step - min step > SimTK::Eps`), first [`Table::resample_gcv`] at the minimum step
+    /// with degree 5; then [`lowpass_iir_opensim`] of every column with `dt` = that step.
+    /// Returns the filtered table, the `dt` used and whether it was resampled.
+    ///
+    /// Errors: [`SignalError::TooFewSamples`] (< 4 rows, before or after resampling),
+    /// [`SignalError::InvalidParameter`] when the minimum step is below `SimTK::Eps` (OpenSim
+    /// logs "storage cannot be resampled" and leaves the data unfiltered; we refuse instead),
+    /// and the errors of the steps.
+    pub fn lowpass_iir(&self, cutoff_hz: f64) -> Result<(Self, f64, bool)> {
+        let n = self.time.len();
+        if n < 4 {
+            return Err(SignalError::TooFewSamples {
+                what: "Storage::lowpassIIR",
+                needed: 4,
+                found: n,
+            });
+        }
+        let mut dtmin = min_time_step(&self.time);
+        let avg = (self.time[n - 1] - self.time[0]) / (n - 1) as f64;
+        if dtmin < SIMTK_EPS {
+            return Err(SignalError::InvalidParameter {
+                name: "minimum time step",
+                value: dtmin,
+                expected: "at least SimTK::Eps (2.2e-16 s)",
+            });
+        }
+        let mut table = self.clone();
+        let resampled = avg - dtmin > SIMTK_EPS;
+        if resampled {
+            let (t, dt) = self.resample_gcv(dtmin, 5)?;
+            table = t;
+            dtmin = dt;
+        }
+        if table.len() < 4 {
+            return Err(SignalError::TooFewSamples {
+                what: "Storage::lowpassIIR after resampling",
+                needed: 4,
+                found: table.len(),
+            });
+        }
+        for c in &mut table.columns {
+            *c = lowpass_iir_opensim(c, dtmin, cutoff_hz)?;
+        }
+        Ok((table, dtmin, resampled))
+    }
+}
+
+/// Inputs of [`opensim_id_coordinate_pipeline`] besides the data.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IdCoordinateOptions {
+    /// `lowpass_cutoff_frequency_for_coordinates` in Hz. Negative (OpenSim's default -1) means
+    /// no padding, no resampling and no filtering.
+    pub lowpass_cutoff_hz: f64,
+    /// `time_range` of the setup in s (OpenSim's default is `(-inf, inf)`).
+    pub time_range: (f64, f64),
+    /// Whether the coordinate file says `inDegrees=yes`.
+    pub in_degrees: bool,
+    /// Per data column: true when the column is a rotational coordinate of the model
+    /// (`Coordinate::Rotational`); those are multiplied by pi/180 when `in_degrees`. Columns that
+    /// are not model coordinates, or are translational, are false. Length = number of columns.
+    pub rotational: Vec<bool>,
+}
+
+impl Default for IdCoordinateOptions {
+    fn default() -> Self {
+        Self {
+            lowpass_cutoff_hz: -1.0,
+            time_range: (f64::NEG_INFINITY, f64::INFINITY),
+            in_degrees: false,
+            rotational: Vec::new(),
+        }
+    }
+}
+
+/// Output of [`opensim_id_coordinate_pipeline`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct IdCoordinates {
+    /// Output times (s): the rows of the processed table from `findIndex(start)` to
+    /// `findIndex(end)`. These are the rows of OpenSim's ID output file.
+    pub time: Vec<f64>,
+    /// `q[c][r]`: value of column `c` at `time[r]` (rad for converted columns, else file unit).
+    pub q: Vec<Vec<f64>>,
+    /// First time derivative (unit/s).
+    pub qd: Vec<Vec<f64>>,
+    /// Second time derivative (unit/s^2).
+    pub qdd: Vec<Vec<f64>>,
+    /// The quintic splines of each column (knots = `processed.time`), for evaluation at other
+    /// times (e.g. speeds for joint reaction reporting).
+    pub splines: Vec<GcvSpline>,
+    /// The table the splines were fitted to (padded, resampled, filtered, in radians).
+    pub processed: Table,
+    /// Sample interval the filter used (s), `None` without filtering.
+    pub filter_dt: Option<f64>,
+    /// Whether `Storage::lowpassIIR` resampled (non-uniform input times).
+    pub resampled: bool,
+    /// Index in `processed` of the first output row.
+    pub start_index: usize,
+}
+
+/// The coordinate processing of OpenSim 4.6's `InverseDynamicsTool::run`, step by step:
+///
+/// 1. If `lowpass_cutoff_hz >= 0`: `pad(n / 2)` ([`Table::pad`], integer division), then
+///    `lowpassIIR(cutoff)` ([`Table::lowpass_iir`]: resample at the smallest time step with
+///    quintic GCV splines if the padded times are not uniform, then [`lowpass_iir_opensim`]).
+/// 2. If `in_degrees`: multiply the rotational columns by pi/180 (after filtering).
+/// 3. `GCVSplineSet(5, storage)`: a quintic [`GcvSpline::opensim`] (error variance 0) per column.
+/// 4. Rows: `start = max(first time, time_range.0)`, `end = min(last time, time_range.1)`;
+///    output rows are `findIndex(start) ..= findIndex(end)` of the processed table
+///    ([`find_index`]: last row at or before the time), so the first row can lie before
+///    `time_range.0`.
+/// 5. q, qd, qdd = spline value, first and second derivative at those row times.
+///
+/// * `time`: time column in s (strictly increasing), `columns[c][row]`: the coordinate file's
+///   data columns.
+///
+/// Errors: [`SignalError::LengthMismatch`] (a column or `rotational` of the wrong length),
+/// [`SignalError::NotIncreasing`], [`SignalError::NonFinite`], [`SignalError::TooFewSamples`]
+/// (fewer than 6 rows), [`SignalError::EmptyTimeRange`] (`time_range.0 > time_range.1` beyond
+/// the data), and the errors of the steps.
+pub fn opensim_id_coordinate_pipeline<C: AsRef<[f64]>>(
+    time: &[f64],
+    columns: &[C],
+    options: &IdCoordinateOptions,
+) -> Result<IdCoordinates> {
+    let input = Table::new(time, columns)?;
+    if options.rotational.len() != input.columns.len() {
+        return Err(SignalError::LengthMismatch {
+            what: "IdCoordinateOptions::rotational".into(),
+            expected: input.columns.len(),
+            found: options.rotational.len(),
+        });
+    }
+    check_finite("time", &input.time)?;
+    check_increasing("coordinate time column", &input.time)?;
+    for (c, col) in input.columns.iter().enumerate() {
+        check_finite(&format!("column {c}"), col)?;
+    }
+    let (mut table, filter_dt, resampled) = if options.lowpass_cutoff_hz >= 0.0 {
+        let padded = input.pad(input.len() / 2)?;
+        let (t, dt, r) = padded.lowpass_iir(options.lowpass_cutoff_hz)?;
+        (t, Some(dt), r)
+    } else {
+        (input, None, false)
+    };
+    if options.in_degrees {
+        for (col, &rot) in table.columns.iter_mut().zip(&options.rotational) {
+            if rot {
+                for v in col.iter_mut() {
+                    *v *= DEGREES_TO_RADIANS;
+                }
+            }
+        }
+    }
+    let splines = table
+        .columns
+        .iter()
+        .map(|c| GcvSpline::opensim(&table.time, c, 5))
+        .collect::<Result<Vec<_>>>()?;
+    if table.time.len() < 6 {
+        return Err(SignalError::TooFewSamples {
+            what: "InverseDynamicsTool coordinates",
+            needed: 6,
+            found: table.time.len(),
+        });
+    }
+    let first = table.time[0];
+    let last = table.time[table.time.len() - 1];
+    let start = if first > options.time_range.0 {
+        first
+    } else {
+        options.time_range.0
+    };
+    let end = if last < options.time_range.1 {
+        last
+    } else {
+        options.time_range.1
+    };
+    let empty = || SignalError::EmptyTimeRange {
+        start: options.time_range.0,
+        end: options.time_range.1,
+        first,
+        last,
+    };
+    let i0 = find_index(&table.time, start).ok_or_else(empty)?;
+    let i1 = find_index(&table.time, end).ok_or_else(empty)?;
+    if i1 < i0 {
+        return Err(empty());
+    }
+    let out_time = table.time[i0..=i1].to_vec();
+    let eval = |order: usize| -> Vec<Vec<f64>> {
+        splines
+            .iter()
+            .map(|s| out_time.iter().map(|&t| s.derivative(order, t)).collect())
+            .collect()
+    };
+    Ok(IdCoordinates {
+        q: eval(0),
+        qd: eval(1),
+        qdd: eval(2),
+        time: out_time,
+        splines,
+        processed: table,
+        filter_dt,
+        resampled,
+        start_index: i0,
+    })
+}
+
+/// A function of time built by OpenSim's `ExternalForce` from one data column of the loads
+/// file (force, point or torque component).
+#[derive(Debug, Clone, PartialEq)]
+pub enum LoadFunction {
+    /// One row: `Constant`.
+    Constant(f64),
+    /// Two or three rows: `PiecewiseLinearFunction` (linear extrapolation outside).
+    PiecewiseLinear {
+        /// Times (s).
+        x: Vec<f64>,
+        /// Values.
+        y: Vec<f64>,
+        /// Slope of each segment (the last repeats the one before).
+        slopes: Vec<f64>,
+    },
+    /// Four or more rows: `GCVSpline(3, ...)` with error variance 0.
+    Spline(GcvSpline),
+}
+
+impl LoadFunction {
+    /// Builds the function exactly as `ExternalForce::extendConnectToModel` does for a column:
+    /// `n == 1` constant, `n == 2 | 3` piecewise linear, else a cubic [`GcvSpline::opensim`].
+    /// No filtering or resampling is applied to loads in OpenSim 4.6 (the ExternalLoads
+    /// property `lowpass_cutoff_frequency_for_load_kinematics` is read and ignored).
+    ///
+    /// * `time`: times in s (strictly increasing), `values`: one column, same length.
+    ///
+    /// Errors: [`SignalError::TooFewSamples`] (empty), [`SignalError::LengthMismatch`], and
+    /// the errors of [`GcvSpline::opensim`].
+    pub fn opensim(time: &[f64], values: &[f64]) -> Result<Self> {
+        if values.len() != time.len() {
+            return Err(SignalError::LengthMismatch {
+                what: "load column".into(),
+                expected: time.len(),
+                found: values.len(),
+            });
+        }
+        check_finite("load time", time)?;
+        check_finite("load column", values)?;
+        match time.len() {
+            0 => Err(SignalError::TooFewSamples {
+                what: "ExternalForce function",
+                needed: 1,
+                found: 0,
+            }),
+            1 => Ok(Self::Constant(values[0])),
+            2 | 3 => {
+                let n = time.len();
+                let mut slopes: Vec<f64> = (0..n - 1)
+                    .map(|i| (values[i + 1] - values[i]) / (time[i + 1] - time[i]).max(1e-7))
+                    .collect();
+                slopes.push(slopes[n - 2]);
+                Ok(Self::PiecewiseLinear {
+                    x: time.to_vec(),
+                    y: values.to_vec(),
+                    slopes,
+                })
+            }
+            _ => Ok(Self::Spline(GcvSpline::opensim(time, values, 3)?)),
+        }
+    }
+
+    /// Value at time `t` (s), as `Function::calcValue`.
+    pub fn value(&self, t: f64) -> f64 {
+        match self {
+            Self::Constant(c) => *c,
+            Self::Spline(s) => s.value(t),
+            Self::PiecewiseLinear { x, y, slopes } => {
+                let n = x.len();
+                if t < x[0] {
+                    return y[0] + (t - x[0]) * slopes[0];
+                }
+                if t > x[n - 1] {
+                    return y[n - 1] + (t - x[n - 1]) * slopes[n - 1];
+                }
+                const ROUNDOFF: f64 = 0.0000000000002;
+                if (t - x[0]).abs() <= ROUNDOFF {
+                    return y[0];
+                }
+                if (t - x[n - 1]).abs() <= ROUNDOFF {
+                    return y[n - 1];
+                }
+                let k = (x.partition_point(|&xi| xi <= t).max(1) - 1).min(n - 2);
+                y[k] + (t - x[k]) * slopes[k]
+            }
+        }
+    }
+}
+
+/// [`LoadFunction::opensim`] for every column of a loads table (e.g. all 18 columns of a GRF
+/// `.mot`). Errors: as [`LoadFunction::opensim`], the first failing column.
+pub fn opensim_external_load_functions<C: AsRef<[f64]>>(
+    time: &[f64],
+    columns: &[C],
+) -> Result<Vec<LoadFunction>> {
+    columns
+        .iter()
+        .map(|c| LoadFunction::opensim(time, c.as_ref()))
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn long_double_two_pi_differs_where_x87_does() {
+        // Reference values computed with numpy.longdouble (80-bit) on x86-64:
+        // float(2 * longdouble(pi) * 13.7) = 86.07963870836033 while 2*pi*13.7 in f64 is
+        // 86.07963870836032. Exact equality: the emulation must be bit exact.
+        assert_eq!(two_pi_long_double(13.7), 86.07963870836033);
+        assert_eq!(2.0 * std::f64::consts::PI * 13.7, 86.07963870836032);
+        assert_eq!(two_pi_long_double(6.0), 37.69911184307752);
+        assert_eq!(two_pi_long_double(-6.0), -37.69911184307752);
+    }
+
+    #[test]
+    fn pad_small_example() {
+        let s = [1.0, 2.0, 4.0, 7.0];
+        let p = pad_reflect(&s, 2).unwrap();
+        // 2*1-4, 2*1-2, signal, 2*7-4, 2*7-2 (exact small integers)
+        assert_eq!(p, vec![-2.0, 0.0, 1.0, 2.0, 4.0, 7.0, 10.0, 12.0]);
+    }
+
+    #[test]
+    fn find_index_semantics() {
+        let t = [0.0, 1.0, 2.0];
+        assert_eq!(find_index(&t, -1.0), Some(0));
+        assert_eq!(find_index(&t, 1.0), Some(1));
+        assert_eq!(find_index(&t, 1.5), Some(1));
+        assert_eq!(find_index(&t, 9.0), Some(2));
+        assert_eq!(find_index(&[], 0.0), None);
+    }
+}
