@@ -1,1 +1,34 @@
-//! talus-io
+//! talus-io: the file-format layer of talus.
+//!
+//! Readers and writers for OpenSim `.sto`/`.mot` time series ([`Table`]), `.trc` marker files
+//! ([`Trc`]), OpenSim `ExternalLoads` XML ([`ExternalLoads`]) and C3D files ([`C3d`], read
+//! only), plus a [`DataFileInfo`] summary. Every reader has a `parse_*` variant working on
+//! in-memory text/bytes with a display path for messages and a `read_*` variant taking a path;
+//! errors ([`IoError`]) name the file and the line (or byte offset) and never panic. Writers
+//! write atomically. Inside, lengths are metres and times seconds; `.sto` angles are kept as
+//! written (see [`TableMeta::in_degrees`]).
+
+#![warn(missing_docs)]
+
+mod atomic;
+pub mod c3d;
+mod error;
+pub mod external_loads;
+pub mod info;
+pub mod sto;
+mod table;
+pub mod trc;
+
+pub use atomic::write_atomic;
+pub use c3d::{
+    C3d, C3dAnalog, C3dParameter, C3dPoints, C3dValue, ForcePlate, GroundReaction, Processor,
+    parse_c3d, read_c3d,
+};
+pub use error::{IoError, ShapeError};
+pub use external_loads::{ExternalForce, ExternalLoads, parse_external_loads, read_external_loads};
+pub use info::{DataFileInfo, DataKind, ForcePlateInfo, data_file_info};
+pub use sto::{format_number, parse_sto, parse_sto_bytes, read_sto, sto_to_string, write_sto};
+pub use table::{Table, TableMeta};
+pub use trc::{
+    Trc, parse_trc, parse_trc_bytes, read_trc, trc_to_string, unit_to_metres, write_trc,
+};

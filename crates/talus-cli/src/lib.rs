@@ -1,0 +1,8 @@
+//! talus-cli: the `talus` command. The only crate that knows about paths, working directories
+//! and terminals; everything it computes comes from the library crates.
+
+pub mod demo;
+pub mod id_cmd;
+pub mod info;
+pub mod inspect;
+pub mod setup;

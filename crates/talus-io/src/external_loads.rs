@@ -1,0 +1,147 @@
+//! OpenSim `<ExternalLoads>` XML files (the ground-reaction set-up of inverse dynamics).
+
+use crate::IoError;
+use crate::atomic::{display_name, read_to_string};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// One `<ExternalForce>` of an ExternalLoads file. Text values are trimmed; an element that is
+/// absent or empty gives `None` (for the identifiers this means "not applied", as in OpenSim).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct ExternalForce {
+    /// `name` attribute.
+    pub name: String,
+    /// `<isDisabled>` (false when absent).
+    pub is_disabled: bool,
+    /// `<applied_to_body>`: body that receives the force.
+    pub applied_to_body: String,
+    /// `<force_expressed_in_body>` (OpenSim's default `ground` when absent).
+    pub force_expressed_in_body: String,
+    /// `<point_expressed_in_body>` (default `ground`).
+    pub point_expressed_in_body: String,
+    /// `<force_identifier>`: column prefix of the force, e.g. `ground_force_v` (columns
+    /// `ground_force_vx/vy/vz`).
+    pub force_identifier: Option<String>,
+    /// `<point_identifier>`: column prefix of the point of application.
+    pub point_identifier: Option<String>,
+    /// `<torque_identifier>`: column prefix of the torque.
+    pub torque_identifier: Option<String>,
+    /// `<data_source_name>` (often `Unassigned`).
+    pub data_source_name: Option<String>,
+}
+
+/// Content of an OpenSim ExternalLoads XML file. Paths are kept as written: resolve them
+/// relative to the XML file's folder.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct ExternalLoads {
+    /// `name` attribute of `<ExternalLoads>` (may be empty).
+    pub name: String,
+    /// The `<ExternalForce>` entries, in file order.
+    pub forces: Vec<ExternalForce>,
+    /// `<datafile>`: the `.mot`/`.sto` file holding the force data, as written.
+    pub datafile: Option<String>,
+    /// `<external_loads_model_kinematics_file>`, as written.
+    pub external_loads_model_kinematics_file: Option<String>,
+    /// `<lowpass_cutoff_frequency_for_load_kinematics>` in Hz (OpenSim: negative = no filter).
+    pub lowpass_cutoff_frequency_for_load_kinematics: Option<f64>,
+}
+
+/// Reads an ExternalLoads XML file; see [`parse_external_loads`].
+///
+/// # Errors
+/// [`IoError::Io`] if unreadable; otherwise as [`parse_external_loads`].
+pub fn read_external_loads(path: impl AsRef<Path>) -> Result<ExternalLoads, IoError> {
+    let path = path.as_ref();
+    let text = read_to_string(path)?;
+    parse_external_loads(&text, &display_name(path))
+}
+
+/// Parses ExternalLoads XML text (with or without an `<OpenSimDocument>` root); `path` is used
+/// in messages.
+///
+/// # Errors
+/// [`IoError::Parse`] naming `path` and the line: malformed XML, no `<ExternalLoads>` element,
+/// an `<ExternalForce>` without `applied_to_body`, a non-numeric cutoff frequency or
+/// `isDisabled` that is not true/false.
+pub fn parse_external_loads(text: &str, path: &str) -> Result<ExternalLoads, IoError> {
+    let doc = roxmltree::Document::parse(text).map_err(|e| {
+        let p = e.pos();
+        IoError::parse(path, p.row as usize, format!("malformed XML: {e}"))
+    })?;
+    let line_of = |n: roxmltree::Node| doc.text_pos_at(n.range().start).row as usize;
+    let root = doc
+        .descendants()
+        .find(|n| n.has_tag_name("ExternalLoads"))
+        .ok_or_else(|| IoError::parse(path, 1, "no <ExternalLoads> element"))?;
+    let mut out = ExternalLoads {
+        name: root.attribute("name").unwrap_or("").to_string(),
+        ..ExternalLoads::default()
+    };
+    let child_text = |n: roxmltree::Node, tag: &str| -> Option<(String, usize)> {
+        n.children()
+            .find(|c| c.has_tag_name(tag))
+            .map(|c| (c.text().unwrap_or("").trim().to_string(), line_of(c)))
+    };
+    let non_empty = |v: Option<(String, usize)>| v.map(|(s, _)| s).filter(|s| !s.is_empty());
+    out.datafile = non_empty(child_text(root, "datafile"));
+    out.external_loads_model_kinematics_file =
+        non_empty(child_text(root, "external_loads_model_kinematics_file"));
+    if let Some((s, line)) = child_text(root, "lowpass_cutoff_frequency_for_load_kinematics")
+        && !s.is_empty()
+    {
+        let v = s.parse::<f64>().map_err(|_| {
+            IoError::parse(
+                path,
+                line,
+                format!(
+                    "<lowpass_cutoff_frequency_for_load_kinematics>: cannot parse '{s}' as a number"
+                ),
+            )
+        })?;
+        out.lowpass_cutoff_frequency_for_load_kinematics = Some(v);
+    }
+    for f in root
+        .descendants()
+        .filter(|n| n.has_tag_name("ExternalForce"))
+    {
+        let line = line_of(f);
+        let name = f.attribute("name").unwrap_or("").to_string();
+        let is_disabled = match child_text(f, "isDisabled") {
+            None => false,
+            Some((s, l)) => match s.to_ascii_lowercase().as_str() {
+                "" | "false" | "0" => false,
+                "true" | "1" => true,
+                _ => {
+                    return Err(IoError::parse(
+                        path,
+                        l,
+                        format!(
+                            "ExternalForce '{name}': <isDisabled> is '{s}', expected true or false"
+                        ),
+                    ));
+                }
+            },
+        };
+        let applied_to_body = non_empty(child_text(f, "applied_to_body")).ok_or_else(|| {
+            IoError::parse(
+                path,
+                line,
+                format!("ExternalForce '{name}': missing or empty <applied_to_body>"),
+            )
+        })?;
+        out.forces.push(ExternalForce {
+            is_disabled,
+            applied_to_body,
+            force_expressed_in_body: non_empty(child_text(f, "force_expressed_in_body"))
+                .unwrap_or_else(|| "ground".into()),
+            point_expressed_in_body: non_empty(child_text(f, "point_expressed_in_body"))
+                .unwrap_or_else(|| "ground".into()),
+            force_identifier: non_empty(child_text(f, "force_identifier")),
+            point_identifier: non_empty(child_text(f, "point_identifier")),
+            torque_identifier: non_empty(child_text(f, "torque_identifier")),
+            data_source_name: non_empty(child_text(f, "data_source_name")),
+            name,
+        });
+    }
+    Ok(out)
+}

@@ -1,0 +1,402 @@
+//! OpenSim `.sto` / `.mot` time-series files: reader (OpenSim 4 and old OpenSim 3/SIMM headers)
+//! and writer (OpenSim 4 format).
+
+use crate::atomic::{display_name, read_to_string, write_atomic};
+use crate::{IoError, Table, TableMeta};
+use std::path::Path;
+
+/// SIMM/OpenSim 3 header keywords written as `keyword value` (no `=`).
+const SIMM_KEYS: &[&str] = &[
+    "name",
+    "datacolumns",
+    "datarows",
+    "range",
+    "otherdata",
+    "units",
+    "wrapobject",
+    "enforce_loops",
+    "enforce_constraints",
+    "calc_derivatives",
+];
+
+/// Header keys the writer computes itself and so never copies from `meta.header`.
+const DERIVED_KEYS: &[&str] = &[
+    "version",
+    "nRows",
+    "nColumns",
+    "inDegrees",
+    "name",
+    "datacolumns",
+    "datarows",
+    "range",
+    "otherdata",
+    "endheader",
+];
+
+/// Reads a `.sto`/`.mot` file. See [`parse_sto`] for the accepted format.
+///
+/// # Errors
+/// [`IoError::Io`] if the file cannot be read; otherwise as [`parse_sto`], naming `path`.
+pub fn read_sto(path: impl AsRef<Path>) -> Result<Table, IoError> {
+    let path = path.as_ref();
+    let text = read_to_string(path)?;
+    parse_sto(&text, &display_name(path))
+}
+
+/// Parses `.sto`/`.mot` bytes (invalid UTF-8 is replaced, not rejected); see [`parse_sto`].
+pub fn parse_sto_bytes(bytes: &[u8], path: &str) -> Result<Table, IoError> {
+    parse_sto(&String::from_utf8_lossy(bytes), path)
+}
+
+/// Parses the text of an OpenSim `.sto`/`.mot` file; `path` is only used in error messages.
+///
+/// Accepted: an OpenSim 4 header (first line = name, `version=1`, `inDegrees=yes|no`, `nRows=`,
+/// `nColumns=`, any other `key=value`, free text) or an OpenSim 3/SIMM header (`name …`,
+/// `datacolumns N`, `datarows N`, `range a b`, …), closed by `endheader`; then a line of column
+/// labels (tab-separated, or whitespace-separated if it has no tab) whose first column is time;
+/// then one line per row, fields separated by tabs and/or spaces. `NaN`/`nan`/`inf` are accepted.
+/// Times are kept in seconds and values as written (degrees stay degrees; see
+/// `meta.in_degrees`).
+///
+/// Non-fatal problems are recorded in `meta.warnings`: `nRows`/`datarows` or
+/// `nColumns`/`datacolumns` disagreeing with the data, a first column not called `time` (it is
+/// used as time all the same), an unparsable `version`/`inDegrees`.
+///
+/// # Errors
+/// [`IoError::Parse`] naming `path` and the 1-based line: no `endheader`, no label line, a row
+/// with the wrong number of fields (says expected and found), a field that is not a number
+/// (names the 1-based column and its label).
+pub fn parse_sto(text: &str, path: &str) -> Result<Table, IoError> {
+    let lines: Vec<&str> = text.lines().collect();
+    let end = lines
+        .iter()
+        .position(|l| l.trim().eq_ignore_ascii_case("endheader"))
+        .ok_or_else(|| {
+            IoError::parse(
+                path,
+                1,
+                "no 'endheader' line: expected an OpenSim/SIMM header closed by 'endheader'",
+            )
+        })?;
+    let mut meta = TableMeta::default();
+    for (i, raw) in lines[..end].iter().enumerate() {
+        let line = raw.trim();
+        if i == 0 && !line.contains('=') {
+            meta.name = line.to_string();
+            continue;
+        }
+        if line.is_empty() {
+            continue;
+        }
+        if let Some((k, v)) = line.split_once('=') {
+            let (k, v) = (k.trim(), v.trim());
+            match k {
+                "version" => match v.parse::<u32>() {
+                    Ok(n) => meta.version = Some(n),
+                    Err(_) => {
+                        meta.warnings.push(format!(
+                            "{path}:{}: version '{v}' is not an integer; kept as text",
+                            i + 1
+                        ));
+                        meta.header.push((k.to_string(), v.to_string()));
+                    }
+                },
+                "inDegrees" => match v.to_ascii_lowercase().as_str() {
+                    "yes" | "true" => meta.in_degrees = Some(true),
+                    "no" | "false" => meta.in_degrees = Some(false),
+                    _ => {
+                        meta.warnings.push(format!(
+                            "{path}:{}: inDegrees '{v}' is not yes/no; ignored",
+                            i + 1
+                        ));
+                        meta.header.push((k.to_string(), v.to_string()));
+                    }
+                },
+                _ => meta.header.push((k.to_string(), v.to_string())),
+            }
+            continue;
+        }
+        let mut parts = line.splitn(2, char::is_whitespace);
+        let key = parts.next().unwrap_or("");
+        let rest = parts.next().unwrap_or("").trim();
+        if SIMM_KEYS.contains(&key) {
+            if key == "name" && meta.name.is_empty() {
+                meta.name = rest.to_string();
+            }
+            meta.header.push((key.to_string(), rest.to_string()));
+        } else {
+            meta.comments.push(line.to_string());
+        }
+    }
+
+    // Label line: first non-empty line after endheader.
+    let mut idx = end + 1;
+    while idx < lines.len() && lines[idx].trim().is_empty() {
+        idx += 1;
+    }
+    if idx >= lines.len() {
+        return Err(IoError::parse(
+            path,
+            end + 2,
+            "expected a line of column labels after 'endheader', found end of file",
+        ));
+    }
+    let labels = split_labels(lines[idx]);
+    let label_line = idx + 1;
+    if labels.is_empty() {
+        return Err(IoError::parse(path, label_line, "empty column-label line"));
+    }
+    let time_label = labels[0].clone();
+    if !time_label.eq_ignore_ascii_case("time") {
+        meta.warnings.push(format!(
+            "{path}:{label_line}: first column is '{time_label}', not 'time'; it is used as time"
+        ));
+    }
+    meta.time_label = time_label;
+    let data_labels: Vec<String> = labels[1..].to_vec();
+    let nfields = labels.len();
+    let mut table = Table {
+        labels: data_labels,
+        time: Vec::new(),
+        data: Vec::new(),
+        meta: TableMeta::default(),
+    };
+    for (j, raw) in lines.iter().enumerate().skip(idx + 1) {
+        let line_no = j + 1;
+        if raw.trim().is_empty() {
+            continue;
+        }
+        let mut n = 0usize;
+        let start = table.data.len();
+        for (c, field) in raw.split_whitespace().enumerate() {
+            n += 1;
+            if c >= nfields {
+                continue;
+            }
+            let v = parse_number(field).ok_or_else(|| {
+                IoError::parse(
+                    path,
+                    line_no,
+                    format!(
+                        "column {} ('{}'): cannot parse '{}' as a number",
+                        c + 1,
+                        labels[c],
+                        truncate(field)
+                    ),
+                )
+            })?;
+            if c == 0 {
+                table.time.push(v);
+            } else {
+                table.data.push(v);
+            }
+        }
+        if n != nfields {
+            let _ = start;
+            return Err(IoError::parse(
+                path,
+                line_no,
+                format!(
+                    "row has {n} fields, expected {nfields} (time + {} columns as in the label line {label_line})",
+                    nfields - 1
+                ),
+            ));
+        }
+    }
+    check_counts(&mut meta, &table, path);
+    // OpenSim's Storage treats a `.mot` file without a `version` (a SIMM motion file) as being
+    // in degrees when it does not say (Storage.cpp: "Motion files from SIMM are in degrees").
+    if meta.in_degrees.is_none()
+        && meta.version.is_none()
+        && path.to_ascii_lowercase().ends_with(".mot")
+    {
+        meta.in_degrees = Some(true);
+        meta.warnings.push(format!(
+            "{path}: SIMM-format .mot without inDegrees: rotations taken as degrees, as OpenSim does"
+        ));
+    }
+    table.meta = meta;
+    Ok(table)
+}
+
+fn check_counts(meta: &mut TableMeta, table: &Table, path: &str) {
+    for key in ["nRows", "datarows"] {
+        if let Some(v) = meta.get(key) {
+            match v.trim().parse::<usize>() {
+                Ok(n) if n == table.nrows() => {}
+                _ => meta.warnings.push(format!(
+                    "{path}: header says {key}={v} but the file has {} data rows",
+                    table.nrows()
+                )),
+            }
+        }
+    }
+    for key in ["nColumns", "datacolumns"] {
+        if let Some(v) = meta.get(key) {
+            match v.trim().parse::<usize>() {
+                Ok(n) if n == table.ncols() + 1 => {}
+                _ => meta.warnings.push(format!(
+                    "{path}: header says {key}={v} but the file has {} columns (time included)",
+                    table.ncols() + 1
+                )),
+            }
+        }
+    }
+}
+
+/// Splits a label line: on tabs if it contains one (labels may then contain spaces), otherwise
+/// on whitespace. Fields are trimmed and trailing empty fields dropped.
+pub(crate) fn split_labels(line: &str) -> Vec<String> {
+    let mut v: Vec<String> = if line.contains('\t') {
+        line.split('\t').map(|s| s.trim().to_string()).collect()
+    } else {
+        line.split_whitespace().map(|s| s.to_string()).collect()
+    };
+    while v.last().is_some_and(|s| s.is_empty()) {
+        v.pop();
+    }
+    v
+}
+
+/// Shortens a field for an error message.
+pub(crate) fn truncate(s: &str) -> String {
+    if s.chars().count() > 40 {
+        let t: String = s.chars().take(40).collect();
+        format!("{t}…")
+    } else {
+        s.to_string()
+    }
+}
+
+/// Parses a decimal number; also accepts NaN/inf spellings of C, MSVC and Rust.
+pub(crate) fn parse_number(s: &str) -> Option<f64> {
+    if let Ok(v) = s.parse::<f64>() {
+        return Some(v);
+    }
+    let l = s.to_ascii_lowercase();
+    let body = l.trim_start_matches(['-', '+']);
+    if body.starts_with("nan") || body.contains("#ind") || body.contains("#qnan") {
+        return Some(f64::NAN);
+    }
+    if body.contains("#inf") {
+        return Some(if l.starts_with('-') {
+            f64::NEG_INFINITY
+        } else {
+            f64::INFINITY
+        });
+    }
+    None
+}
+
+/// Formats a number so that it reads back to the same `f64` (shortest round-trip
+/// representation), in plain decimal for magnitudes in [1e-4, 1e15) and in exponent form
+/// otherwise; `NaN`, `inf`, `-inf` for non-finite values.
+pub fn format_number(v: f64) -> String {
+    if v.is_nan() {
+        "NaN".to_string()
+    } else if v.is_infinite() {
+        if v > 0.0 { "inf".into() } else { "-inf".into() }
+    } else if v == 0.0 {
+        "0".to_string()
+    } else if (1e-4..1e15).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
+/// Renders a table as OpenSim 4 `.sto`/`.mot` text: name line, `version=1`, `nRows`,
+/// `nColumns` (time included), `inDegrees` (if known), the other `meta.header` pairs as
+/// `key=value` (derived keys such as `nRows` or SIMM `datacolumns` are recomputed, not copied),
+/// free-text comments without `=`, `endheader`, the label line and tab-separated rows, numbers in
+/// shortest round-trip form (see [`format_number`]).
+pub fn sto_to_string(table: &Table) -> String {
+    use std::fmt::Write as _;
+    let m = &table.meta;
+    let mut s = String::new();
+    let name = if m.name.trim().is_empty() {
+        "talus"
+    } else {
+        m.name.trim()
+    };
+    let _ = writeln!(s, "{}", name.replace(['\n', '\r'], " "));
+    let _ = writeln!(s, "version={}", m.version.unwrap_or(1));
+    let _ = writeln!(s, "nRows={}", table.nrows());
+    let _ = writeln!(s, "nColumns={}", table.ncols() + 1);
+    if let Some(d) = m.in_degrees {
+        let _ = writeln!(s, "inDegrees={}", if d { "yes" } else { "no" });
+    }
+    for (k, v) in &m.header {
+        if DERIVED_KEYS.contains(&k.as_str()) || k.is_empty() {
+            continue;
+        }
+        let _ = writeln!(
+            s,
+            "{}={}",
+            k.replace(['\n', '\r'], " "),
+            v.replace(['\n', '\r'], " ")
+        );
+    }
+    for c in &m.comments {
+        if !c.contains('=') && !c.trim().eq_ignore_ascii_case("endheader") {
+            let _ = writeln!(s, "{}", c.replace(['\n', '\r'], " "));
+        }
+    }
+    let _ = writeln!(s, "endheader");
+    let tl = if m.time_label.is_empty() {
+        "time"
+    } else {
+        m.time_label.as_str()
+    };
+    s.push_str(tl);
+    for l in &table.labels {
+        s.push('\t');
+        s.push_str(l);
+    }
+    s.push('\n');
+    let nc = table.ncols();
+    for (r, t) in table.time.iter().enumerate() {
+        s.push_str(&format_number(*t));
+        for c in 0..nc {
+            s.push('\t');
+            s.push_str(&format_number(
+                table.data.get(r * nc + c).copied().unwrap_or(f64::NAN),
+            ));
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// Writes a table atomically as an OpenSim 4 `.sto`/`.mot` file (see [`sto_to_string`]).
+///
+/// # Errors
+/// [`IoError::Format`] if `data.len() != nrows() * ncols()` or a label contains a tab or newline;
+/// [`IoError::Io`] if the file cannot be written.
+pub fn write_sto(path: impl AsRef<Path>, table: &Table) -> Result<(), IoError> {
+    let path = path.as_ref();
+    let p = display_name(path);
+    if table.data.len() != table.nrows() * table.ncols() {
+        return Err(IoError::format(
+            &p,
+            format!(
+                "table data has {} values, expected {} rows x {} columns",
+                table.data.len(),
+                table.nrows(),
+                table.ncols()
+            ),
+        ));
+    }
+    if let Some(l) = table
+        .labels
+        .iter()
+        .chain(std::iter::once(&table.meta.time_label))
+        .find(|l| l.contains(['\t', '\n', '\r']))
+    {
+        return Err(IoError::format(
+            &p,
+            format!("label {l:?} contains a tab or newline"),
+        ));
+    }
+    write_atomic(path, sto_to_string(table).as_bytes())
+}

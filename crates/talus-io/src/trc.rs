@@ -1,0 +1,408 @@
+//! `.trc` marker-trajectory files (OpenSim / Motion Analysis "PathFileType 4" format).
+
+use crate::IoError;
+use crate::atomic::{display_name, read_to_string, write_atomic};
+use crate::sto::{format_number, parse_number, split_labels, truncate};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Marker trajectories of a `.trc` file, positions in metres.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Trc {
+    /// Marker names in file order (from the 4th line).
+    pub marker_names: Vec<String>,
+    /// `DataRate` in Hz.
+    pub data_rate: f64,
+    /// `CameraRate` in Hz (equal to `data_rate` when the file does not give it).
+    pub camera_rate: f64,
+    /// Unit the file was written in (`mm`, `cm` or `m`); positions were converted from it.
+    pub units_original: String,
+    /// `OrigDataRate` in Hz, if given.
+    pub orig_data_rate: Option<f64>,
+    /// `OrigDataStartFrame`, if given.
+    pub orig_data_start_frame: Option<f64>,
+    /// `OrigNumFrames`, if given.
+    pub orig_num_frames: Option<f64>,
+    /// The file name written on the first line (`PathFileType 4 (X/Y/Z) <name>`), may be empty.
+    pub file_name: String,
+    /// All key/value pairs of header lines 2–3, as written, in order.
+    pub header: Vec<(String, String)>,
+    /// `Frame#` of each frame.
+    pub frame_numbers: Vec<i64>,
+    /// Time of each frame in seconds.
+    pub time: Vec<f64>,
+    /// Positions, row-major frames × markers (`positions[f * nmarkers + m]`), in metres; a
+    /// missing coordinate is NaN.
+    pub positions: Vec<[f64; 3]>,
+    /// Non-fatal problems found while reading (e.g. `NumFrames` disagreeing with the data).
+    pub warnings: Vec<String>,
+}
+
+impl Trc {
+    /// Number of frames.
+    pub fn nframes(&self) -> usize {
+        self.time.len()
+    }
+
+    /// Number of markers.
+    pub fn nmarkers(&self) -> usize {
+        self.marker_names.len()
+    }
+
+    /// Index of the marker called `name` (exact match).
+    pub fn marker_index(&self, name: &str) -> Option<usize> {
+        self.marker_names.iter().position(|n| n == name)
+    }
+
+    /// Position (m) of marker `idx` at frame `frame`; `None` if out of range or if any
+    /// coordinate is missing (NaN).
+    pub fn marker(&self, frame: usize, idx: usize) -> Option<[f64; 3]> {
+        if frame >= self.nframes() || idx >= self.nmarkers() {
+            return None;
+        }
+        let p = *self.positions.get(frame * self.nmarkers() + idx)?;
+        if p.iter().any(|v| v.is_nan()) {
+            None
+        } else {
+            Some(p)
+        }
+    }
+
+    /// Trajectory (m, NaN = missing) of marker `idx` over all frames; empty if out of range.
+    pub fn trajectory(&self, idx: usize) -> Vec<[f64; 3]> {
+        let nm = self.nmarkers();
+        if idx >= nm {
+            return Vec::new();
+        }
+        (0..self.nframes())
+            .filter_map(|f| self.positions.get(f * nm + idx).copied())
+            .collect()
+    }
+}
+
+/// Metres per unit for a length unit name, or `None` if unknown.
+pub fn unit_to_metres(unit: &str) -> Option<f64> {
+    match unit.trim().to_ascii_lowercase().as_str() {
+        "mm" | "millimeters" | "millimetres" => Some(1e-3),
+        "cm" | "centimeters" | "centimetres" => Some(1e-2),
+        "dm" => Some(1e-1),
+        "m" | "meters" | "metres" => Some(1.0),
+        _ => None,
+    }
+}
+
+/// Reads a `.trc` file; see [`parse_trc`].
+///
+/// # Errors
+/// [`IoError::Io`] if the file cannot be read; otherwise as [`parse_trc`].
+pub fn read_trc(path: impl AsRef<Path>) -> Result<Trc, IoError> {
+    let path = path.as_ref();
+    let text = read_to_string(path)?;
+    parse_trc(&text, &display_name(path))
+}
+
+/// Parses `.trc` bytes (invalid UTF-8 is replaced, not rejected); see [`parse_trc`].
+pub fn parse_trc_bytes(bytes: &[u8], path: &str) -> Result<Trc, IoError> {
+    parse_trc(&String::from_utf8_lossy(bytes), path)
+}
+
+/// Parses the text of a `.trc` file; `path` is only used in messages.
+///
+/// Layout: line 1 `PathFileType 4 (X/Y/Z) name`; line 2 header keys (`DataRate CameraRate
+/// NumFrames NumMarkers Units OrigDataRate …`); line 3 their values; line 4 `Frame# Time` and
+/// marker names (tab-separated, each name followed by two empty fields); line 5 `X1 Y1 Z1 …`;
+/// then data rows `frame time x y z …` (blank lines skipped). Empty fields, and fields missing
+/// at the end of a row, are missing coordinates (NaN). Positions are converted from `Units`
+/// (mm, cm or m) to metres.
+///
+/// # Errors
+/// [`IoError::Parse`] naming `path` and the line: missing header lines, no `DataRate`, an
+/// unknown unit, a non-numeric field (names the column and the marker/coordinate), a row with
+/// more fields than `2 + 3 × markers`.
+pub fn parse_trc(text: &str, path: &str) -> Result<Trc, IoError> {
+    let lines: Vec<&str> = text.lines().collect();
+    let first = lines.first().map(|l| l.trim()).unwrap_or("");
+    if !first.starts_with("PathFileType") {
+        return Err(IoError::parse(
+            path,
+            1,
+            format!(
+                "expected a TRC header starting with 'PathFileType', found '{}'",
+                truncate(first)
+            ),
+        ));
+    }
+    let mut trc = Trc {
+        file_name: split_labels(first).get(3).cloned().unwrap_or_default(),
+        ..Trc::default()
+    };
+    let need = |i: usize, what: &str| -> Result<&str, IoError> {
+        lines.get(i).copied().ok_or_else(|| {
+            IoError::parse(path, i + 1, format!("expected {what}, found end of file"))
+        })
+    };
+    let keys = split_labels(need(1, "the header-key line (DataRate CameraRate …)")?);
+    let vals = split_labels(need(2, "the header-value line")?);
+    for (i, k) in keys.iter().enumerate() {
+        trc.header
+            .push((k.clone(), vals.get(i).cloned().unwrap_or_default()));
+    }
+    let get_num = |key: &str| -> Result<Option<f64>, IoError> {
+        match keys.iter().position(|k| k == key) {
+            None => Ok(None),
+            Some(i) => {
+                let v = vals.get(i).map(|s| s.as_str()).unwrap_or("");
+                parse_number(v).map(Some).ok_or_else(|| {
+                    IoError::parse(
+                        path,
+                        3,
+                        format!(
+                            "column {} ('{key}'): cannot parse '{}' as a number",
+                            i + 1,
+                            truncate(v)
+                        ),
+                    )
+                })
+            }
+        }
+    };
+    trc.data_rate = get_num("DataRate")?
+        .ok_or_else(|| IoError::parse(path, 2, "header has no 'DataRate' key"))?;
+    trc.camera_rate = get_num("CameraRate")?.unwrap_or(trc.data_rate);
+    trc.orig_data_rate = get_num("OrigDataRate")?;
+    trc.orig_data_start_frame = get_num("OrigDataStartFrame")?;
+    trc.orig_num_frames = get_num("OrigNumFrames")?;
+    let num_frames = get_num("NumFrames")?;
+    let num_markers = get_num("NumMarkers")?;
+    let unit_col = keys.iter().position(|k| k == "Units");
+    let units = match unit_col {
+        Some(i) => vals.get(i).cloned().unwrap_or_default(),
+        None => {
+            trc.warnings
+                .push(format!("{path}:2: no 'Units' key; assuming mm"));
+            "mm".to_string()
+        }
+    };
+    let scale = unit_to_metres(&units).ok_or_else(|| {
+        IoError::parse(
+            path,
+            3,
+            format!(
+                "column {} ('Units'): unknown length unit '{}', expected mm, cm or m",
+                unit_col.map(|i| i + 1).unwrap_or(0),
+                truncate(&units)
+            ),
+        )
+    })?;
+    trc.units_original = units;
+
+    let names_line = need(3, "the marker-name line (Frame# Time names…)")?;
+    let names = split_labels(names_line);
+    if names.len() < 2 || !names[0].to_ascii_lowercase().starts_with("frame") {
+        return Err(IoError::parse(
+            path,
+            4,
+            format!(
+                "expected 'Frame#' 'Time' and marker names, found '{}'",
+                truncate(names_line.trim())
+            ),
+        ));
+    }
+    trc.marker_names = names[2..]
+        .iter()
+        .filter(|s| !s.is_empty())
+        .cloned()
+        .collect();
+    let nm = trc.marker_names.len();
+    if let Some(n) = num_markers
+        && n != nm as f64
+    {
+        trc.warnings.push(format!(
+            "{path}: NumMarkers={n} but the name line lists {nm} markers"
+        ));
+    }
+    need(4, "the coordinate line (X1 Y1 Z1 …)")?;
+    let max_fields = 2 + 3 * nm;
+    let coord = ["X", "Y", "Z"];
+    for (j, raw) in lines.iter().enumerate().skip(5) {
+        let line_no = j + 1;
+        if raw.trim().is_empty() {
+            continue;
+        }
+        let fields: Vec<&str> = if raw.contains('\t') {
+            raw.split('\t').map(|s| s.trim()).collect()
+        } else {
+            raw.split_whitespace().collect()
+        };
+        let used = fields
+            .iter()
+            .rposition(|s| !s.is_empty())
+            .map(|p| p + 1)
+            .unwrap_or(0);
+        if used > max_fields {
+            return Err(IoError::parse(
+                path,
+                line_no,
+                format!(
+                    "row has {used} fields, expected at most {max_fields} (Frame#, Time and 3 × {nm} markers)"
+                ),
+            ));
+        }
+        if used < 2 {
+            return Err(IoError::parse(
+                path,
+                line_no,
+                format!("row has {used} fields, expected at least Frame# and Time"),
+            ));
+        }
+        let frame = parse_number(fields[0])
+            .filter(|v| v.is_finite() && v.fract() == 0.0 && v.abs() < 9.0e15)
+            .ok_or_else(|| {
+                IoError::parse(
+                    path,
+                    line_no,
+                    format!(
+                        "column 1 ('Frame#'): cannot parse '{}' as a frame number",
+                        truncate(fields[0])
+                    ),
+                )
+            })?;
+        let t = parse_number(fields[1]).ok_or_else(|| {
+            IoError::parse(
+                path,
+                line_no,
+                format!(
+                    "column 2 ('Time'): cannot parse '{}' as a number",
+                    truncate(fields[1])
+                ),
+            )
+        })?;
+        trc.frame_numbers.push(frame as i64);
+        trc.time.push(t);
+        for m in 0..nm {
+            let mut p = [f64::NAN; 3];
+            for (k, pk) in p.iter_mut().enumerate() {
+                let c = 2 + 3 * m + k;
+                let f = fields.get(c).copied().unwrap_or("");
+                if f.is_empty() {
+                    continue;
+                }
+                let v = parse_number(f).ok_or_else(|| {
+                    IoError::parse(
+                        path,
+                        line_no,
+                        format!(
+                            "column {} ('{}' {}{}): cannot parse '{}' as a number",
+                            c + 1,
+                            trc.marker_names[m],
+                            coord[k],
+                            m + 1,
+                            truncate(f)
+                        ),
+                    )
+                })?;
+                *pk = v * scale;
+            }
+            trc.positions.push(p);
+        }
+    }
+    if let Some(n) = num_frames
+        && n != trc.nframes() as f64
+    {
+        trc.warnings.push(format!(
+            "{path}: NumFrames={n} but the file has {} data rows",
+            trc.nframes()
+        ));
+    }
+    Ok(trc)
+}
+
+/// Renders a [`Trc`] as `.trc` text in its `units_original` unit (metres if that is unknown),
+/// missing coordinates as empty fields, numbers in shortest round-trip form.
+pub fn trc_to_string(trc: &Trc) -> String {
+    use std::fmt::Write as _;
+    let (unit, scale) = match unit_to_metres(&trc.units_original) {
+        Some(s) => (trc.units_original.trim().to_string(), s),
+        None => ("m".to_string(), 1.0),
+    };
+    let nm = trc.nmarkers();
+    let nf = trc.nframes();
+    let mut s = String::new();
+    let _ = writeln!(s, "PathFileType\t4\t(X/Y/Z)\t{}", trc.file_name);
+    let _ = writeln!(
+        s,
+        "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\tOrigDataStartFrame\tOrigNumFrames"
+    );
+    let _ = writeln!(
+        s,
+        "{}\t{}\t{}\t{}\t{}\t{}\t{}\t{}",
+        format_number(trc.data_rate),
+        format_number(trc.camera_rate),
+        nf,
+        nm,
+        unit,
+        format_number(trc.orig_data_rate.unwrap_or(trc.data_rate)),
+        format_number(trc.orig_data_start_frame.unwrap_or(1.0)),
+        format_number(trc.orig_num_frames.unwrap_or(nf as f64)),
+    );
+    s.push_str("Frame#\tTime");
+    for n in &trc.marker_names {
+        let _ = write!(s, "\t{n}\t\t");
+    }
+    s.push_str("\n\t");
+    for i in 1..=nm {
+        let _ = write!(s, "\tX{i}\tY{i}\tZ{i}");
+    }
+    s.push_str("\n\n");
+    for f in 0..nf {
+        let frame = trc.frame_numbers.get(f).copied().unwrap_or(f as i64 + 1);
+        let _ = write!(s, "{}\t{}", frame, format_number(trc.time[f]));
+        for m in 0..nm {
+            let p = trc
+                .positions
+                .get(f * nm + m)
+                .copied()
+                .unwrap_or([f64::NAN; 3]);
+            for v in p {
+                s.push('\t');
+                if !v.is_nan() {
+                    s.push_str(&format_number(v / scale));
+                }
+            }
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// Writes a [`Trc`] atomically (see [`trc_to_string`]).
+///
+/// # Errors
+/// [`IoError::Format`] if `positions.len() != nframes() × nmarkers()` or a marker name contains
+/// a tab/newline; [`IoError::Io`] if the file cannot be written.
+pub fn write_trc(path: impl AsRef<Path>, trc: &Trc) -> Result<(), IoError> {
+    let path = path.as_ref();
+    let p = display_name(path);
+    if trc.positions.len() != trc.nframes() * trc.nmarkers() {
+        return Err(IoError::format(
+            &p,
+            format!(
+                "{} positions, expected {} frames x {} markers",
+                trc.positions.len(),
+                trc.nframes(),
+                trc.nmarkers()
+            ),
+        ));
+    }
+    if let Some(n) = trc
+        .marker_names
+        .iter()
+        .find(|n| n.is_empty() || n.contains(['\t', '\n', '\r']))
+    {
+        return Err(IoError::format(
+            &p,
+            format!("marker name {n:?} is empty or contains a tab/newline"),
+        ));
+    }
+    write_atomic(path, trc_to_string(trc).as_bytes())
+}

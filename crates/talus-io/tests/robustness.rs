@@ -1,0 +1,180 @@
+//! Truncated, garbled and header-less versions of the real files (made in memory): errors must
+//! name the file and the line (text) or byte offset (C3D), and nothing may panic.
+
+mod common;
+use common::*;
+use talus_io::*;
+
+const GRF: &str = "data/opensim/subject01_gait2354/subject01_walk1_grf.mot";
+const WALK: &str = "data/opensim/subject01_gait2354/subject01_walk1.trc";
+const XML: &str = "data/opensim/subject01_gait2354/subject01_walk1_grf.xml";
+const C3D: &str = "data/c3d/walking5.c3d";
+
+fn read(rel: &str) -> Option<String> {
+    Some(std::fs::read_to_string(shared_file(rel)?).unwrap())
+}
+
+/// Replaces the `field`-th whitespace-separated field of 1-based line `line` with `with`.
+fn garble(text: &str, line: usize, field: usize, with: &str) -> String {
+    text.lines()
+        .enumerate()
+        .map(|(i, l)| {
+            if i + 1 == line {
+                let mut f: Vec<&str> = l.split('\t').collect();
+                f[field] = with;
+                f.join("\t")
+            } else {
+                l.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+fn cut_half(text: &str) -> &str {
+    let mut n = text.len() / 2;
+    while !text.is_char_boundary(n) {
+        n -= 1;
+    }
+    &text[..n]
+}
+
+#[test]
+fn sto_truncated_garbled_headerless() {
+    let Some(text) = read(GRF) else { return };
+    let name = "subject01_walk1_grf.mot";
+    // Cut at half: either the cut ends a line (fewer rows: nRows warning) or it splits a row
+    // (error at the last line, which has too few fields).
+    let half = cut_half(&text);
+    let last_line = half.lines().count();
+    let last = half.lines().last().unwrap();
+    match parse_sto(half, name) {
+        Ok(t) => {
+            assert_eq!(last.split_whitespace().count(), t.ncols() + 1);
+            assert!(t.meta.warnings.iter().any(|w| w.contains("nRows")));
+        }
+        Err(e) => {
+            assert_eq!(e.path(), name);
+            assert_eq!(e.line(), Some(last_line), "{e}");
+            assert!(e.to_string().contains("fields, expected 19"), "{e}");
+        }
+    }
+    // Garbage in line 20, field 6 (0-based 5 -> column 6, 'ground_force_py').
+    let bad = garble(&text, 20, 5, "1.2.3");
+    let e = parse_sto(&bad, name).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        format!("{name}:20: column 6 ('ground_force_py'): cannot parse '1.2.3' as a number")
+    );
+    // Header dropped.
+    let end = text.lines().position(|l| l.trim() == "endheader").unwrap();
+    let headerless: String = text.lines().skip(end + 1).collect::<Vec<_>>().join("\n");
+    let e = parse_sto(&headerless, name).unwrap_err();
+    assert_eq!(e.line(), Some(1));
+    assert!(
+        e.to_string()
+            .starts_with(&format!("{name}:1: no 'endheader'")),
+        "{e}"
+    );
+    // Empty input.
+    assert_eq!(parse_sto("", name).unwrap_err().line(), Some(1));
+}
+
+#[test]
+fn trc_truncated_garbled_headerless() {
+    let Some(text) = read(WALK) else { return };
+    let name = "subject01_walk1.trc";
+    // Cut at half: a short last row is read as missing markers (the format allows it), and the
+    // NumFrames disagreement is reported.
+    let t = parse_trc(cut_half(&text), name).unwrap();
+    assert!(t.nframes() < 151);
+    assert!(
+        t.warnings.iter().any(|w| w.contains("NumFrames=151")),
+        "{:?}",
+        t.warnings
+    );
+    // Garbage in data line 10, field 6 (0-based; column 7 = 'L.ASIS' Y2).
+    let bad = garble(&text, 10, 6, "abc");
+    let e = parse_trc(&bad, name).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        format!("{name}:10: column 7 ('L.ASIS' Y2): cannot parse 'abc' as a number")
+    );
+    // Header dropped (first 5 lines).
+    let headerless: String = text.lines().skip(5).collect::<Vec<_>>().join("\n");
+    let e = parse_trc(&headerless, name).unwrap_err();
+    assert_eq!(e.line(), Some(1));
+    assert!(e.to_string().contains("PathFileType"), "{e}");
+    // Only the first three header lines.
+    let short: String = text.lines().take(3).collect::<Vec<_>>().join("\n");
+    let e = parse_trc(&short, name).unwrap_err();
+    assert_eq!(e.line(), Some(4), "{e}");
+    // A bad DataRate names line 3.
+    let e = parse_trc(&garble(&text, 3, 0, "fast"), name).unwrap_err();
+    assert_eq!(e.line(), Some(3), "{e}");
+}
+
+#[test]
+fn xml_truncated() {
+    let Some(text) = read(XML) else { return };
+    let half = cut_half(&text);
+    let e = parse_external_loads(half, "grf.xml").unwrap_err();
+    assert_eq!(e.path(), "grf.xml");
+    let line = e.line().unwrap();
+    // roxmltree reports where the document ended: the last line of the cut text, or the
+    // line after it.
+    let n = half.lines().count();
+    assert!(line == n || line == n + 1, "{e} (text has {n} lines)");
+}
+
+#[test]
+fn c3d_truncated_and_garbled() {
+    let Some(p) = shared_file(C3D) else { return };
+    let bytes = std::fs::read(p).unwrap();
+    let name = "walking5.c3d";
+    // Cut at half: the data section is too short.
+    let e = parse_c3d(&bytes[..bytes.len() / 2], name).unwrap_err();
+    assert_eq!(e.path(), name);
+    match &e {
+        IoError::Binary { msg, .. } => assert!(msg.contains("truncated"), "{e}"),
+        other => panic!("expected a Binary error, got {other}"),
+    }
+    // Processor byte garbled.
+    let mut b = bytes.clone();
+    let pstart = (b[0] as usize - 1) * 512;
+    b[pstart + 3] = 0;
+    let e = parse_c3d(&b, name).unwrap_err();
+    assert!(
+        matches!(e, IoError::Binary { offset, .. } if offset == pstart + 3),
+        "{e}"
+    );
+    // Group id -128 in the first parameter record (found by fuzzing: it overflowed a negation).
+    let mut b = bytes.clone();
+    b[pstart + 5] = 0x80;
+    let _ = parse_c3d(&b, name);
+    // Header only / empty.
+    assert!(parse_c3d(&bytes[..512], name).is_err());
+    assert!(parse_c3d(&[], name).is_err());
+    // Deterministic random corruption of header and parameter bytes: must never panic.
+    let mut seed: u64 = 0x9e37_79b9_7f4a_7c15;
+    let mut next = || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        seed
+    };
+    let data_start = 512 * (u16::from_le_bytes([bytes[16], bytes[17]]) as usize - 1);
+    let mut errors = 0;
+    for _ in 0..300 {
+        let mut b = bytes[..data_start + 4096.min(bytes.len() - data_start)].to_vec();
+        for _ in 0..4 {
+            let i = (next() as usize) % data_start;
+            b[i] = next() as u8;
+        }
+        if parse_c3d(&b, name).is_err() {
+            errors += 1;
+        }
+    }
+    // The cut data section makes every corrupted copy fail (with an error, not a panic).
+    assert_eq!(errors, 300);
+}

@@ -1,0 +1,456 @@
+//! From an [`OsimDocument`] to a [`talus_model::Model`].
+//!
+//! Every element is either converted, or reported: a [`Warning`] for something talus reads
+//! but does not use (wrap objects, muscles' force laws, unsupported forces), an [`OsimError`]
+//! (with file, line and element) for something it cannot represent faithfully (a function of
+//! several coordinates, a GCVSpline on a joint, a reversed joint).
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use talus_model as tm;
+use talus_model::{
+    AxisSpec, CoordinateSpec, JointSpec, Mat3, ModelBuilder, PathPointSpec, PathSpec, Transform,
+    Vec3,
+};
+
+use crate::doc::{self, Force, OsimDocument, OsimError, PathPointKind, Warning};
+
+/// A model read from a `.osim` file, with everything talus noticed while reading it.
+#[derive(Debug, Clone)]
+pub struct LoadedModel {
+    /// The model.
+    pub model: tm::Model,
+    /// Warnings from parsing and conversion, in file order.
+    pub warnings: Vec<Warning>,
+    /// The parsed document (kept for `inspect` and export).
+    pub document: OsimDocument,
+}
+
+/// Reads and converts a `.osim` file.
+///
+/// # Errors
+/// [`OsimError`] naming the file, line and element for unreadable or unsupported content.
+pub fn load_model(path: impl AsRef<Path>) -> Result<LoadedModel, OsimError> {
+    let document = OsimDocument::read(path.as_ref())?;
+    let (model, warnings) = to_model(&document)?;
+    Ok(LoadedModel {
+        model,
+        warnings,
+        document,
+    })
+}
+
+fn err(doc: &OsimDocument, line: u32, element: &str, message: impl Into<String>) -> OsimError {
+    OsimError {
+        path: doc.display_path.clone(),
+        line,
+        column: 0,
+        element: element.to_string(),
+        message: message.into(),
+    }
+}
+
+/// Converts an OpenSim function; `what` names the owner for messages.
+fn function(
+    d: &OsimDocument,
+    f: &doc::Function,
+    line: u32,
+    what: &str,
+) -> Result<tm::Function, OsimError> {
+    let bad = |e: tm::ModelError| err(d, line, f.type_name(), format!("{what}: {e}"));
+    Ok(match f {
+        doc::Function::Constant { value } => tm::Function::Constant(*value),
+        doc::Function::Linear { slope, intercept } => tm::Function::Linear {
+            slope: *slope,
+            intercept: *intercept,
+        },
+        doc::Function::SimmSpline { x, y } => tm::Function::Spline(
+            tm::CubicSpline::new(tm::SplineKind::Simm, x.clone(), y.clone()).map_err(bad)?,
+        ),
+        doc::Function::NaturalCubicSpline { x, y } => tm::Function::Spline(
+            tm::CubicSpline::new(tm::SplineKind::Natural, x.clone(), y.clone()).map_err(bad)?,
+        ),
+        doc::Function::PiecewiseLinear { x, y } => tm::Function::PiecewiseLinear(
+            tm::PiecewiseLinear::new(x.clone(), y.clone()).map_err(bad)?,
+        ),
+        doc::Function::PiecewiseConstant { x, y } => {
+            if x.is_empty() || x.len() != y.len() {
+                return Err(err(
+                    d,
+                    line,
+                    f.type_name(),
+                    format!("{what}: needs matching, non-empty x and y"),
+                ));
+            }
+            tm::Function::PiecewiseConstant {
+                x: x.clone(),
+                y: y.clone(),
+            }
+        }
+        doc::Function::Polynomial { coefficients } => {
+            tm::Function::Polynomial(coefficients.clone())
+        }
+        doc::Function::Multiplier {
+            scale,
+            function: inner,
+        } => tm::Function::Multiplier {
+            scale: *scale,
+            inner: Box::new(function(d, inner, line, what)?),
+        },
+        doc::Function::GcvSpline { .. } => {
+            return Err(err(
+                d,
+                line,
+                "GCVSpline",
+                format!(
+                    "{what}: GCVSpline is not supported as a model function yet (use SimmSpline or NaturalCubicSpline)"
+                ),
+            ));
+        }
+    })
+}
+
+fn motion(m: doc::MotionType) -> tm::MotionType {
+    match m {
+        doc::MotionType::Rotational => tm::MotionType::Rotational,
+        doc::MotionType::Translational => tm::MotionType::Translational,
+        doc::MotionType::Coupled | doc::MotionType::Undefined => tm::MotionType::Coupled,
+    }
+}
+
+fn inertia(i: &[f64; 6]) -> Mat3 {
+    // [Ixx, Iyy, Izz, Ixy, Ixz, Iyz]
+    Mat3::new(i[0], i[3], i[4], i[3], i[1], i[5], i[4], i[5], i[2])
+}
+
+/// Converts a parsed document into a model.
+///
+/// # Errors
+/// [`OsimError`] with the element's line for content talus cannot represent.
+pub fn to_model(d: &OsimDocument) -> Result<(tm::Model, Vec<Warning>), OsimError> {
+    let mut warnings = d.warnings.clone();
+    let mut mb = ModelBuilder::new(d.name.clone());
+    mb.set_gravity(Vec3::from(d.gravity));
+    let ground = d.ground.name.clone();
+    let body_name = |n: &str| {
+        if n == ground {
+            "ground".to_string()
+        } else {
+            n.to_string()
+        }
+    };
+    for b in &d.bodies {
+        if b.name == "ground" && ground != "ground" {
+            return Err(err(
+                d,
+                b.line,
+                "Body",
+                "a body may not be called 'ground' when ground has another name",
+            ));
+        }
+        mb.add_body(
+            b.name.clone(),
+            b.mass,
+            Vec3::from(b.mass_center),
+            inertia(&b.inertia),
+        );
+    }
+    for j in &d.joints {
+        let coords: Vec<CoordinateSpec> = j
+            .coordinates
+            .iter()
+            .map(|c| {
+                Ok(CoordinateSpec {
+                    name: c.name.clone(),
+                    motion_type: motion(c.motion_type),
+                    default_value: c.default_value,
+                    default_speed: c.default_speed_value,
+                    range: c.range,
+                    clamped: c.clamped,
+                    locked: c.locked,
+                    prescribed: match (&c.prescribed_function, c.prescribed) {
+                        (Some(f), true) => Some(function(
+                            d,
+                            f,
+                            c.line,
+                            &format!("coordinate '{}' prescribed_function", c.name),
+                        )?),
+                        _ => None,
+                    },
+                })
+            })
+            .collect::<Result<_, OsimError>>()?;
+        let parent_from_f = Transform::from_opensim(j.parent.translation, j.parent.orientation);
+        let child_from_m = Transform::from_opensim(j.child.translation, j.child.orientation);
+        let joint_type = match j.joint_type {
+            doc::JointType::Weld => tm::JointType::Weld,
+            doc::JointType::Pin => tm::JointType::Pin,
+            doc::JointType::Slider => tm::JointType::Slider,
+            doc::JointType::Universal => tm::JointType::Universal,
+            doc::JointType::Ball => tm::JointType::Ball,
+            doc::JointType::Gimbal => tm::JointType::Gimbal,
+            doc::JointType::Planar => tm::JointType::Planar,
+            doc::JointType::Free => tm::JointType::Free,
+            doc::JointType::Custom => tm::JointType::Custom,
+        };
+        if matches!(joint_type, tm::JointType::Ball | tm::JointType::Free) {
+            warnings.push(Warning {
+                element_type: j.joint_type.element_name().into(),
+                name: j.name.clone(),
+                line: j.line,
+                message: "talus uses Euler-angle rates as this joint's speeds; OpenSim uses angular velocity, so generalized forces of its rotational coordinates differ from OpenSim's unless the rotations are zero (NOTATION.md)".into(),
+            });
+        }
+        let spec = if let (tm::JointType::Custom, Some(st)) = (joint_type, &j.spatial_transform) {
+            let index: HashMap<&str, usize> = j
+                .coordinates
+                .iter()
+                .enumerate()
+                .map(|(i, c)| (c.name.as_str(), i))
+                .collect();
+            let mut axes = Vec::with_capacity(6);
+            for (i, ta) in st.axes.iter().enumerate() {
+                let what = format!("joint '{}' {}", j.name, doc::TRANSFORM_AXIS_NAMES[i]);
+                let coordinate = match ta.coordinates.as_slice() {
+                    [] => None,
+                    [c] => Some(*index.get(c.as_str()).ok_or_else(|| {
+                        err(
+                            d,
+                            ta.line,
+                            "TransformAxis",
+                            format!(
+                                "{what}: coordinate '{c}' is not one of the joint's coordinates"
+                            ),
+                        )
+                    })?),
+                    _ => {
+                        return Err(err(
+                            d,
+                            ta.line,
+                            "TransformAxis",
+                            format!("{what}: functions of several coordinates are not supported"),
+                        ));
+                    }
+                };
+                let f = function(d, &ta.function, ta.line, &what)?;
+                if i < 3 && coordinate.is_none() && f.value(0.0) != 0.0 {
+                    warnings.push(Warning {
+                        element_type: "TransformAxis".into(),
+                        name: ta.name.clone(),
+                        line: ta.line,
+                        message: format!("{what}: constant non-zero rotation; talus reproduces Simbody's velocity map, which treats this angle as 0 (NOTATION.md)"),
+                    });
+                }
+                axes.push(AxisSpec {
+                    axis: Vec3::from(ta.axis),
+                    coordinate,
+                    function: f,
+                });
+            }
+            let axes: [AxisSpec; 6] = axes
+                .try_into()
+                .map_err(|_| err(d, j.line, "SpatialTransform", "needs six transform axes"))?;
+            JointSpec {
+                name: j.name.clone(),
+                joint_type,
+                parent: body_name(&j.parent.body),
+                child: body_name(&j.child.body),
+                parent_from_f,
+                child_from_m,
+                coordinates: coords,
+                axes,
+            }
+        } else if joint_type == tm::JointType::Custom {
+            return Err(err(
+                d,
+                j.line,
+                "CustomJoint",
+                format!("joint '{}' has no SpatialTransform", j.name),
+            ));
+        } else {
+            JointSpec::standard(
+                j.name.clone(),
+                joint_type,
+                body_name(&j.parent.body),
+                parent_from_f,
+                body_name(&j.child.body),
+                child_from_m,
+                coords,
+            )
+            .map_err(|e| err(d, j.line, j.joint_type.element_name(), e.to_string()))?
+        };
+        mb.add_joint(spec);
+    }
+    for m in &d.markers {
+        mb.add_marker(
+            m.name.clone(),
+            body_name(&m.body),
+            Vec3::from(m.location),
+            m.fixed,
+        );
+    }
+    let path = |p: &doc::GeometryPath, owner: &str| -> Result<PathSpec, OsimError> {
+        let mut points = Vec::with_capacity(p.points.len());
+        for pt in &p.points {
+            let body = body_name(&pt.body);
+            points.push(match &pt.kind {
+                PathPointKind::Fixed { location } => PathPointSpec::Fixed {
+                    name: pt.name.clone(),
+                    body,
+                    location: Vec3::from(*location),
+                },
+                PathPointKind::Conditional {
+                    location,
+                    coordinate,
+                    range,
+                } => PathPointSpec::Conditional {
+                    name: pt.name.clone(),
+                    body,
+                    location: Vec3::from(*location),
+                    coordinate: coordinate.clone(),
+                    range: *range,
+                },
+                PathPointKind::Moving { x, y, z } => {
+                    let mut components: [Option<(String, tm::Function)>; 3] = [None, None, None];
+                    let mut default = Vec3::zeros();
+                    for (i, ax) in [x, y, z].into_iter().enumerate() {
+                        let what = format!("{owner} path point '{}'", pt.name);
+                        let f = function(d, &ax.location, pt.line, &what)?;
+                        match &ax.coordinate {
+                            Some(c) => components[i] = Some((c.clone(), f)),
+                            // OpenSim evaluates an unconnected component's function at 0.
+                            None => default[i] = f.value(0.0),
+                        }
+                    }
+                    PathPointSpec::Moving {
+                        name: pt.name.clone(),
+                        body,
+                        components,
+                        default,
+                    }
+                }
+            });
+        }
+        Ok(PathSpec {
+            points,
+            wraps: p.wraps.iter().map(|w| w.wrap_object.clone()).collect(),
+        })
+    };
+    for f in &d.forces {
+        match f {
+            Force::Ligament(l) => {
+                let what = format!("ligament '{}'", l.name);
+                let curve = function(d, &l.force_length_curve, l.line, &what)?;
+                mb.add_ligament(
+                    l.name.clone(),
+                    path(&l.path, &what)?,
+                    l.resting_length,
+                    l.pcsa_force,
+                    curve,
+                );
+            }
+            Force::PathActuator(a) => {
+                mb.add_actuator(
+                    a.name.clone(),
+                    path(&a.path, &format!("path actuator '{}'", a.name))?,
+                    a.optimal_force,
+                    [a.min_control, a.max_control],
+                );
+            }
+            Force::Muscle(m) => {
+                let muscle = tm::Muscle {
+                    name: m.name.clone(),
+                    kind: m.muscle_type.clone(),
+                    path: tm::GeometryPath::default(),
+                    max_isometric_force: m.max_isometric_force,
+                    optimal_fiber_length: m.optimal_fiber_length,
+                    tendon_slack_length: m.tendon_slack_length,
+                    pennation_angle_at_optimal: m.pennation_angle_at_optimal,
+                    max_contraction_velocity: m.max_contraction_velocity,
+                };
+                mb.add_muscle(muscle, path(&m.path, &format!("muscle '{}'", m.name))?);
+            }
+            Force::PathSpring(s) => warnings.push(Warning {
+                element_type: "PathSpring".into(),
+                name: s.name.clone(),
+                line: s.line,
+                message: "PathSpring is not modelled yet; ignored".into(),
+            }),
+            Force::Unsupported(u) => warnings.push(Warning {
+                element_type: u.force_type.clone(),
+                name: u.name.clone(),
+                line: u.line,
+                message: "force type not modelled by talus; ignored".into(),
+            }),
+        }
+    }
+    for w in d
+        .ground
+        .wrap_objects
+        .iter()
+        .chain(d.bodies.iter().flat_map(|b| b.wrap_objects.iter()))
+    {
+        let (kind, dims) = wrap_shape(&w.shape);
+        mb.add_wrap_object(
+            w.name.clone(),
+            kind,
+            body_name(&w.body),
+            Transform::from_opensim(w.translation, w.xyz_body_rotation),
+            dims,
+        );
+    }
+    for c in &d.constraints {
+        match c.independent_coordinate_names.as_slice() {
+            [ind] => {
+                let f = function(
+                    d,
+                    &c.coupled_coordinates_function,
+                    c.line,
+                    &format!("constraint '{}'", c.name),
+                )?;
+                let f = if c.scale_factor != 1.0 {
+                    tm::Function::Multiplier {
+                        scale: c.scale_factor,
+                        inner: Box::new(f),
+                    }
+                } else {
+                    f
+                };
+                mb.add_coupler(
+                    c.name.clone(),
+                    ind.clone(),
+                    c.dependent_coordinate_name.clone(),
+                    f,
+                    c.is_enforced,
+                );
+            }
+            _ => {
+                return Err(err(
+                    d,
+                    c.line,
+                    "CoordinateCouplerConstraint",
+                    format!(
+                        "constraint '{}': only one independent coordinate is supported",
+                        c.name
+                    ),
+                ));
+            }
+        }
+    }
+    let model = mb.build().map_err(|e| err(d, 0, "Model", e.to_string()))?;
+    Ok((model, warnings))
+}
+
+fn wrap_shape(s: &doc::WrapShape) -> (String, Vec<f64>) {
+    let (kind, dims) = match s {
+        doc::WrapShape::Cylinder { radius, length } => ("WrapCylinder", vec![*radius, *length]),
+        doc::WrapShape::Sphere { radius } => ("WrapSphere", vec![*radius]),
+        doc::WrapShape::Ellipsoid { dimensions } => ("WrapEllipsoid", dimensions.to_vec()),
+        doc::WrapShape::Torus {
+            inner_radius,
+            outer_radius,
+        } => ("WrapTorus", vec![*inner_radius, *outer_radius]),
+    };
+    (kind.to_string(), dims)
+}

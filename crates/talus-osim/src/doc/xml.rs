@@ -1,0 +1,229 @@
+//! Small helpers over roxmltree: positions, typed element text, errors and warnings.
+
+use roxmltree::{Document, Node};
+
+use super::types::{OsimError, Warning};
+
+/// Parsing context: the document (for positions), the display path and collected warnings.
+pub(crate) struct Ctx<'a, 'input> {
+    pub doc: &'a Document<'input>,
+    pub path: &'a str,
+    pub warnings: Vec<Warning>,
+}
+
+pub(crate) type Res<T> = Result<T, OsimError>;
+
+impl<'a, 'input> Ctx<'a, 'input> {
+    /// (line, column), 1-based, of the start of `node`.
+    pub fn pos(&self, node: Node) -> (u32, u32) {
+        let p = self.doc.text_pos_at(node.range().start);
+        (p.row, p.col)
+    }
+
+    /// Line of `node`.
+    pub fn line(&self, node: Node) -> u32 {
+        self.pos(node).0
+    }
+
+    /// An error located at `node`.
+    pub fn err(&self, node: Node, message: impl Into<String>) -> OsimError {
+        let (line, column) = self.pos(node);
+        OsimError {
+            path: self.path.to_string(),
+            line,
+            column,
+            element: element_label(node),
+            message: message.into(),
+        }
+    }
+
+    /// Record a warning about `node`.
+    pub fn warn(&mut self, node: Node, message: impl Into<String>) {
+        let line = self.line(node);
+        self.warnings.push(Warning {
+            element_type: node.tag_name().name().to_string(),
+            name: name_of(node).to_string(),
+            line,
+            message: message.into(),
+        });
+    }
+
+    /// Text of a required child element `tag`.
+    pub fn req_child<'b>(&self, node: Node<'b, 'input>, tag: &str) -> Res<Node<'b, 'input>> {
+        child(node, tag).ok_or_else(|| {
+            self.err(
+                node,
+                format!("missing required element <{tag}> in {}", describe(node)),
+            )
+        })
+    }
+
+    /// Parse the text of `node` as one number.
+    pub fn f64_of(&self, node: Node) -> Res<f64> {
+        let t = text(node);
+        let v = numbers(&t).map_err(|bad| {
+            self.err(
+                node,
+                format!("expected a number, found '{}'", shorten(&bad)),
+            )
+        })?;
+        if v.len() != 1 {
+            return Err(self.err(
+                node,
+                format!("expected exactly one number, found {} values", v.len()),
+            ));
+        }
+        Ok(v[0])
+    }
+
+    /// Parse the text of `node` as a list of numbers (possibly empty).
+    pub fn f64s_of(&self, node: Node) -> Res<Vec<f64>> {
+        numbers(&text(node))
+            .map_err(|bad| self.err(node, format!("expected numbers, found '{}'", shorten(&bad))))
+    }
+
+    /// Parse the text of `node` as exactly `N` numbers.
+    pub fn arr_of<const N: usize>(&self, node: Node) -> Res<[f64; N]> {
+        let v = self.f64s_of(node)?;
+        v.as_slice().try_into().map_err(|_| {
+            self.err(
+                node,
+                format!("expected {N} numbers, found {} values", v.len()),
+            )
+        })
+    }
+
+    /// Parse the text of `node` as a boolean (`true`/`false`, case-insensitive, or 1/0).
+    pub fn bool_of(&self, node: Node) -> Res<bool> {
+        let t = text(node);
+        match t.trim().to_ascii_lowercase().as_str() {
+            "true" | "1" => Ok(true),
+            "false" | "0" => Ok(false),
+            other => Err(self.err(
+                node,
+                format!("expected true or false, found '{}'", shorten(other)),
+            )),
+        }
+    }
+
+    /// Optional number child `tag`, else `default`.
+    pub fn f64_or(&self, node: Node, tag: &str, default: f64) -> Res<f64> {
+        match child(node, tag) {
+            Some(c) => self.f64_of(c),
+            None => Ok(default),
+        }
+    }
+
+    /// Optional `N`-vector child `tag`, else `default`.
+    pub fn arr_or<const N: usize>(
+        &self,
+        node: Node,
+        tag: &str,
+        default: [f64; N],
+    ) -> Res<[f64; N]> {
+        match child(node, tag) {
+            Some(c) => self.arr_of::<N>(c),
+            None => Ok(default),
+        }
+    }
+
+    /// Optional boolean child `tag`, else `default`.
+    pub fn bool_or(&self, node: Node, tag: &str, default: bool) -> Res<bool> {
+        match child(node, tag) {
+            Some(c) => self.bool_of(c),
+            None => Ok(default),
+        }
+    }
+}
+
+/// `name` attribute or "".
+pub(crate) fn name_of<'b>(node: Node<'b, '_>) -> &'b str {
+    node.attribute("name").unwrap_or("")
+}
+
+/// Component name as OpenSim 4 uses it: the trimmed `name` attribute, or for a nameless
+/// component its lower-cased class name (`Component::finalizeFromProperties`).
+pub(crate) fn comp_name(node: Node) -> String {
+    let n = name_of(node).trim();
+    if n.is_empty() {
+        node.tag_name().name().to_ascii_lowercase()
+    } else {
+        n.to_string()
+    }
+}
+
+/// `Tag 'name'` or `Tag` for messages.
+pub(crate) fn describe(node: Node) -> String {
+    let n = name_of(node);
+    if n.is_empty() {
+        format!("<{}>", node.tag_name().name())
+    } else {
+        format!("<{} name=\"{}\">", node.tag_name().name(), n)
+    }
+}
+
+fn element_label(node: Node) -> String {
+    if node.is_element() {
+        node.tag_name().name().to_string()
+    } else {
+        String::new()
+    }
+}
+
+/// First element child with tag `tag`.
+pub(crate) fn child<'b, 'input>(node: Node<'b, 'input>, tag: &str) -> Option<Node<'b, 'input>> {
+    node.children()
+        .find(|c| c.is_element() && c.tag_name().name() == tag)
+}
+
+/// Element children.
+pub(crate) fn elements<'b, 'input>(
+    node: Node<'b, 'input>,
+) -> impl Iterator<Item = Node<'b, 'input>> {
+    node.children().filter(|c| c.is_element())
+}
+
+/// Element children of `<tag><objects>` (the OpenSim `Set` layout), or empty.
+pub(crate) fn set_objects<'b, 'input>(node: Node<'b, 'input>, tag: &str) -> Vec<Node<'b, 'input>> {
+    match child(node, tag).and_then(|s| child(s, "objects")) {
+        Some(objs) => elements(objs).collect(),
+        None => Vec::new(),
+    }
+}
+
+/// All text children concatenated, trimmed.
+pub(crate) fn text(node: Node) -> String {
+    let mut s = String::new();
+    for c in node.children() {
+        if c.is_text()
+            && let Some(t) = c.text()
+        {
+            s.push_str(t);
+        }
+    }
+    s.trim().to_string()
+}
+
+/// Whitespace-separated numbers; `Err(token)` for the first token that is not a number.
+pub(crate) fn numbers(t: &str) -> Result<Vec<f64>, String> {
+    t.split_whitespace()
+        .map(|tok| tok.parse::<f64>().map_err(|_| tok.to_string()))
+        .collect()
+}
+
+fn shorten(s: &str) -> String {
+    let mut out: String = s.chars().take(40).collect();
+    if s.chars().count() > 40 {
+        out.push('…');
+    }
+    out
+}
+
+/// Round to 6 significant digits, as a C++ `std::ostream` with default precision prints a
+/// double (OpenSim's XML updater writes converted 3.x values that way).
+pub(crate) fn round6(v: f64) -> f64 {
+    if !v.is_finite() || v == 0.0 {
+        return v;
+    }
+    format!("{v:.5e}").parse::<f64>().unwrap_or(v)
+}

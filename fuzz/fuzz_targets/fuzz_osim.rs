@@ -1,0 +1,26 @@
+//! Fuzz the `.osim` reader: arbitrary bytes must give `Ok` or an `OsimError`, never a panic,
+//! and every error must name a line inside the input (or 0 for whole-file errors).
+#![no_main]
+
+use libfuzzer_sys::fuzz_target;
+use talus_osim::doc::OsimDocument;
+
+fuzz_target!(|data: &[u8]| {
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
+    match OsimDocument::from_str(text, "fuzz.osim") {
+        Ok(doc) => {
+            // Touch the derived views so they are exercised too.
+            let _ = doc.coordinates().count();
+            let _ = doc.wrap_objects().count();
+            for f in &doc.forces {
+                let _ = f.path().map(|p| p.points.len());
+            }
+        }
+        Err(e) => {
+            let lines = 1 + text.matches('\n').count() as u32;
+            assert!(e.line <= lines, "error line {} beyond input ({lines} lines)", e.line);
+        }
+    }
+});
