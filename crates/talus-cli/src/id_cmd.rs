@@ -70,8 +70,14 @@ pub fn job_from(flags: &IdFlags) -> Result<IdJob> {
             job.settings.time_range = r;
         }
         job.settings.forces_to_exclude = s.list("forces_to_exclude");
-        let dir = s.get("results_directory").map(|d| resolve(sp, d)).unwrap_or_else(|| sp.parent().unwrap_or(Path::new(".")).to_path_buf());
-        default_out = dir.join(s.get("output_gen_force_file").unwrap_or("inverse_dynamics.sto"));
+        let dir = s
+            .get("results_directory")
+            .map(|d| resolve(sp, d))
+            .unwrap_or_else(|| sp.parent().unwrap_or(Path::new(".")).to_path_buf());
+        default_out = dir.join(
+            s.get("output_gen_force_file")
+                .unwrap_or("inverse_dynamics.sto"),
+        );
     }
     if let Some(m) = &flags.model {
         job.model = m.clone();
@@ -103,7 +109,9 @@ pub fn job_from(flags: &IdFlags) -> Result<IdJob> {
         bail!("no model: give --setup SETUP.xml (with <model_file>) or --model MODEL.osim");
     }
     if !have_coords {
-        bail!("no coordinates: give --setup SETUP.xml (with <coordinates_file>) or --coordinates Q.mot");
+        bail!(
+            "no coordinates: give --setup SETUP.xml (with <coordinates_file>) or --coordinates Q.mot"
+        );
     }
     job.output = flags.out.clone().unwrap_or(default_out);
     Ok(job)
@@ -111,20 +119,35 @@ pub fn job_from(flags: &IdFlags) -> Result<IdJob> {
 
 /// Runs a job and returns its output (nothing written).
 pub fn compute(job: &IdJob) -> Result<IdOutput> {
-    let lm = talus_osim::load_model(&job.model).with_context(|| format!("cannot load model {}", job.model.display()))?;
+    let lm = talus_osim::load_model(&job.model)
+        .with_context(|| format!("cannot load model {}", job.model.display()))?;
     let model = &lm.model;
-    let coords = talus_io::read_sto(&job.coordinates).with_context(|| format!("cannot read coordinates {}", job.coordinates.display()))?;
+    let coords = talus_io::read_sto(&job.coordinates)
+        .with_context(|| format!("cannot read coordinates {}", job.coordinates.display()))?;
     let forces = match &job.external_loads {
         None => Vec::new(),
         Some(x) => {
-            let loads = talus_io::read_external_loads(x).with_context(|| format!("cannot read external loads {}", x.display()))?;
-            let Some(df) = &loads.datafile else { bail!("{}: <datafile> is missing: talus needs the load data file", x.display()) };
+            let loads = talus_io::read_external_loads(x)
+                .with_context(|| format!("cannot read external loads {}", x.display()))?;
+            let Some(df) = &loads.datafile else {
+                bail!(
+                    "{}: <datafile> is missing: talus needs the load data file",
+                    x.display()
+                )
+            };
             let data_path = resolve(x, df);
-            let data = talus_io::read_sto(&data_path).with_context(|| format!("cannot read load data {} (named by {})", data_path.display(), x.display()))?;
+            let data = talus_io::read_sto(&data_path).with_context(|| {
+                format!(
+                    "cannot read load data {} (named by {})",
+                    data_path.display(),
+                    x.display()
+                )
+            })?;
             external_forces(model, &loads, &data).with_context(|| format!("in {}", x.display()))?
         }
     };
-    let out = run_inverse_dynamics(model, &coords, &forces, &job.settings).with_context(|| format!("inverse dynamics of {}", job.coordinates.display()))?;
+    let out = run_inverse_dynamics(model, &coords, &forces, &job.settings)
+        .with_context(|| format!("inverse dynamics of {}", job.coordinates.display()))?;
     Ok(out)
 }
 
@@ -136,7 +159,8 @@ pub fn run(flags: &IdFlags) -> Result<()> {
     for w in &out.warnings {
         eprintln!("warning: {w}");
     }
-    talus_io::write_sto(&job.output, &out.to_table()).with_context(|| format!("cannot write {}", job.output.display()))?;
+    talus_io::write_sto(&job.output, &out.to_table())
+        .with_context(|| format!("cannot write {}", job.output.display()))?;
     eprintln!(
         "inverse dynamics: {} frames x {} coordinates in {:.1} ms -> {}",
         out.time.len(),

@@ -10,7 +10,11 @@ fn list(labels: &[String]) -> String {
     if labels.len() <= MAX {
         labels.join(", ")
     } else {
-        format!("{}, ... ({} more)", labels[..MAX].join(", "), labels.len() - MAX)
+        format!(
+            "{}, ... ({} more)",
+            labels[..MAX].join(", "),
+            labels.len() - MAX
+        )
     }
 }
 
@@ -28,17 +32,27 @@ pub fn text(i: &DataFileInfo) -> String {
     if let Some(u) = &i.units {
         out.push_str(&format!("  units: {u}\n"));
     }
-    out.push_str(&format!("  labels ({}): {}\n", i.labels.len(), list(&i.labels)));
+    out.push_str(&format!(
+        "  labels ({}): {}\n",
+        i.labels.len(),
+        list(&i.labels)
+    ));
     if !i.analog_labels.is_empty() {
         out.push_str(&format!(
             "  analog channels ({}{}): {}\n",
             i.analog_labels.len(),
-            i.analog_rate.map(|r| format!(" at {r:.1} Hz")).unwrap_or_default(),
+            i.analog_rate
+                .map(|r| format!(" at {r:.1} Hz"))
+                .unwrap_or_default(),
             list(&i.analog_labels)
         ));
     }
     for (k, p) in i.force_plates.iter().enumerate() {
-        out.push_str(&format!("  force plate {}: {}\n", k + 1, serde_json::to_string(p).unwrap_or_default()));
+        out.push_str(&format!(
+            "  force plate {}: {}\n",
+            k + 1,
+            serde_json::to_string(p).unwrap_or_default()
+        ));
     }
     for w in &i.warnings {
         out.push_str(&format!("  warning: {w}\n"));
@@ -48,7 +62,8 @@ pub fn text(i: &DataFileInfo) -> String {
 
 /// Runs the command.
 pub fn run(path: &Path, as_json: bool) -> Result<()> {
-    let info = talus_io::data_file_info(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let info = talus_io::data_file_info(path)
+        .with_context(|| format!("cannot read {}", path.display()))?;
     if as_json {
         println!("{}", serde_json::to_string_pretty(&info)?);
     } else {

@@ -8,7 +8,10 @@ use talus_model::{BodyId, Model};
 use talus_osim::LoadedModel;
 
 fn children(model: &Model, b: BodyId) -> Vec<BodyId> {
-    (1..model.nbodies()).map(|i| BodyId(i as u32)).filter(|c| model.body(*c).parent == Some(b)).collect()
+    (1..model.nbodies())
+        .map(|i| BodyId(i as u32))
+        .filter(|c| model.body(*c).parent == Some(b))
+        .collect()
 }
 
 fn joint_line(model: &Model, b: BodyId) -> String {
@@ -17,13 +20,21 @@ fn joint_line(model: &Model, b: BodyId) -> String {
         None => "ground".to_string(),
         Some(j) => {
             let joint = &model.joints()[j.index()];
-            let coords: Vec<&str> = joint.coordinates.iter().map(|c| model.coordinate(*c).name.as_str()).collect();
+            let coords: Vec<&str> = joint
+                .coordinates
+                .iter()
+                .map(|c| model.coordinate(*c).name.as_str())
+                .collect();
             format!(
                 "{}  [{} '{}': {}]  mass {:.4} kg",
                 body.name,
                 format!("{:?}", joint.joint_type),
                 joint.name,
-                if coords.is_empty() { "no coordinates".to_string() } else { coords.join(", ") },
+                if coords.is_empty() {
+                    "no coordinates".to_string()
+                } else {
+                    coords.join(", ")
+                },
                 body.mass
             )
         }
@@ -31,12 +42,46 @@ fn joint_line(model: &Model, b: BodyId) -> String {
 }
 
 fn tree(model: &Model, b: BodyId, prefix: &str, last: bool, out: &mut String) {
-    let branch = if b.0 == 0 { "" } else if last { "└─ " } else { "├─ " };
+    let branch = if b.0 == 0 {
+        ""
+    } else if last {
+        "└─ "
+    } else {
+        "├─ "
+    };
     out.push_str(&format!("{prefix}{branch}{}\n", joint_line(model, b)));
     let kids = children(model, b);
-    let next = if b.0 == 0 { String::new() } else { format!("{prefix}{}", if last { "   " } else { "│  " }) };
+    let next = if b.0 == 0 {
+        String::new()
+    } else {
+        format!("{prefix}{}", if last { "   " } else { "│  " })
+    };
     for (i, k) in kids.iter().enumerate() {
         tree(model, *k, &next, i + 1 == kids.len(), out);
+    }
+}
+
+fn law_text(law: &talus_model::LigamentLaw) -> String {
+    match law {
+        talus_model::LigamentLaw::Curve { pcsa_force, curve } => {
+            format!("curve ({}) x {pcsa_force:.1} N", curve.type_name())
+        }
+        talus_model::LigamentLaw::Polynomial {
+            nominal_force,
+            nominal_strain,
+            a0,
+            a1,
+            beyond,
+        } => {
+            format!(
+                "polynomial F_nom {nominal_force:.1} N at {:.1} %, a0 {a0}, a1 {a1}, {beyond:?} beyond",
+                nominal_strain * 100.0
+            )
+        }
+        talus_model::LigamentLaw::Blankevoort {
+            linear_stiffness,
+            transition_strain,
+        } => format!("Blankevoort k {linear_stiffness:.1} N, eps_t {transition_strain}"),
     }
 }
 
@@ -66,7 +111,11 @@ pub fn text(path: &Path, lm: &LoadedModel) -> String {
     out.push_str("\nCoordinates (q order):\n");
     for (i, c) in m.coordinates().iter().enumerate() {
         let deg = c.motion_type == talus_model::MotionType::Rotational;
-        let (f, unit) = if deg { (180.0 / std::f64::consts::PI, "deg") } else { (1.0, "m") };
+        let (f, unit) = if deg {
+            (180.0 / std::f64::consts::PI, "deg")
+        } else {
+            (1.0, "m")
+        };
         out.push_str(&format!(
             "  {i:>3} {:<28} {:?}  default {:.4} {unit}  range [{:.4}, {:.4}]{}{}\n",
             c.name,
@@ -81,19 +130,41 @@ pub fn text(path: &Path, lm: &LoadedModel) -> String {
     if !m.ligaments().is_empty() || !m.actuators().is_empty() || !m.muscles().is_empty() {
         out.push_str("\nForces:\n");
         for l in m.ligaments() {
-            out.push_str(&format!("  Ligament      {:<32} L0 {:.5} m  F {:.1} N  {} points\n", l.name, l.resting_length, l.pcsa_force, l.path.points.len()));
+            out.push_str(&format!(
+                "  Ligament      {:<32} L0 {:.5} m  {}  {} points\n",
+                l.name,
+                l.resting_length,
+                law_text(&l.law),
+                l.path.points.len()
+            ));
         }
         for a in m.actuators() {
-            out.push_str(&format!("  PathActuator  {:<32} F {:.2} N  {} points\n", a.name, a.optimal_force, a.path.points.len()));
+            out.push_str(&format!(
+                "  PathActuator  {:<32} F {:.2} N  {} points\n",
+                a.name,
+                a.optimal_force,
+                a.path.points.len()
+            ));
         }
         for mu in m.muscles() {
-            out.push_str(&format!("  {:<13} {:<32} Fmax {:.1} N  {} points\n", mu.kind, mu.name, mu.max_isometric_force, mu.path.points.len()));
+            out.push_str(&format!(
+                "  {:<13} {:<32} Fmax {:.1} N  {} points\n",
+                mu.kind,
+                mu.name,
+                mu.max_isometric_force,
+                mu.path.points.len()
+            ));
         }
     }
     if !m.couplers().is_empty() {
         out.push_str("\nCoordinate couplers:\n");
         for c in m.couplers() {
-            out.push_str(&format!("  {}: {} = f({})\n", c.name, m.coordinate(c.dependent).name, m.coordinate(c.independent).name));
+            out.push_str(&format!(
+                "  {}: {} = f({})\n",
+                c.name,
+                m.coordinate(c.dependent).name,
+                m.coordinate(c.independent).name
+            ));
         }
     }
     if !lm.warnings.is_empty() {
@@ -136,7 +207,7 @@ pub fn json(path: &Path, lm: &LoadedModel) -> Value {
             "clamped": c.clamped,
         })).collect::<Vec<_>>(),
         "markers": m.markers().iter().map(|k| json!({"name": k.name, "body": m.body(k.body).name, "location": [k.location.x, k.location.y, k.location.z], "fixed": k.fixed})).collect::<Vec<_>>(),
-        "ligaments": m.ligaments().iter().map(|l| json!({"name": l.name, "resting_length": l.resting_length, "pcsa_force": l.pcsa_force, "points": l.path.points.len()})).collect::<Vec<_>>(),
+        "ligaments": m.ligaments().iter().map(|l| json!({"name": l.name, "resting_length": l.resting_length, "law": law_text(&l.law), "points": l.path.points.len()})).collect::<Vec<_>>(),
         "path_actuators": m.actuators().iter().map(|a| json!({"name": a.name, "optimal_force": a.optimal_force, "points": a.path.points.len()})).collect::<Vec<_>>(),
         "muscles": m.muscles().iter().map(|mu| json!({"name": mu.name, "type": mu.kind, "max_isometric_force": mu.max_isometric_force, "points": mu.path.points.len()})).collect::<Vec<_>>(),
         "warnings": lm.warnings.iter().map(|w| json!({"element": w.element_type, "name": w.name, "line": w.line, "message": w.message})).collect::<Vec<_>>(),
@@ -145,7 +216,8 @@ pub fn json(path: &Path, lm: &LoadedModel) -> Value {
 
 /// Runs the command.
 pub fn run(path: &Path, as_json: bool) -> Result<()> {
-    let lm = talus_osim::load_model(path).with_context(|| format!("cannot load model {}", path.display()))?;
+    let lm = talus_osim::load_model(path)
+        .with_context(|| format!("cannot load model {}", path.display()))?;
     if as_json {
         println!("{}", serde_json::to_string_pretty(&json(path, &lm))?);
     } else {

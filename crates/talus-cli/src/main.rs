@@ -23,7 +23,9 @@ enum Command {
         out: PathBuf,
     },
     /// Show a model: bodies and joints as a tree, coordinates, forces, warnings.
-    #[command(after_help = "Examples:\n  talus inspect gait2354_simbody.osim\n  talus inspect model.osim --json > model.json")]
+    #[command(
+        after_help = "Examples:\n  talus inspect gait2354_simbody.osim\n  talus inspect model.osim --json > model.json"
+    )]
     Inspect {
         /// An OpenSim model (.osim, OpenSim 3.x or 4.x).
         model: PathBuf,
@@ -32,7 +34,9 @@ enum Command {
         json: bool,
     },
     /// Show what a data file holds: labels, rate, frames, units, force platforms.
-    #[command(after_help = "Examples:\n  talus info walking.c3d\n  talus info subject01_walk1.trc --json")]
+    #[command(
+        after_help = "Examples:\n  talus info walking.c3d\n  talus info subject01_walk1.trc --json"
+    )]
     Info {
         /// A .c3d, .trc, .mot or .sto file.
         file: PathBuf,
@@ -42,7 +46,9 @@ enum Command {
     },
     /// Inverse dynamics: generalized forces from coordinates and external loads, as OpenSim's
     /// InverseDynamicsTool computes them.
-    #[command(after_help = "Examples:\n  talus id --setup subject01_Setup_InverseDynamics.xml --out walk1_id.sto\n  talus id --model m.osim --coordinates ik.mot --external-loads grf.xml --lowpass 6 --out id.sto\n\nPaths inside a setup are relative to the setup's folder. Without --out the result goes where\nthe setup says (results_directory/output_gen_force_file). Flags override the setup.")]
+    #[command(
+        after_help = "Examples:\n  talus id --setup subject01_Setup_InverseDynamics.xml --out walk1_id.sto\n  talus id --model m.osim --coordinates ik.mot --external-loads grf.xml --lowpass 6 --out id.sto\n\nPaths inside a setup are relative to the setup's folder. Without --out the result goes where\nthe setup says (results_directory/output_gen_force_file). Flags override the setup."
+    )]
     Id {
         /// An OpenSim InverseDynamicsTool setup file.
         #[arg(long)]
@@ -80,7 +86,17 @@ fn main() -> ExitCode {
         Command::Demo { out } => demo::run(&out),
         Command::Inspect { model, json } => inspect::run(&model, json),
         Command::Info { file, json } => info::run(&file, json),
-        Command::Id { setup, model, coordinates, external_loads, no_external_loads, lowpass, time_range, exclude, out } => {
+        Command::Id {
+            setup,
+            model,
+            coordinates,
+            external_loads,
+            no_external_loads,
+            lowpass,
+            time_range,
+            exclude,
+            out,
+        } => {
             let flags = id_cmd::IdFlags {
                 setup,
                 model,

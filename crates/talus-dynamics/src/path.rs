@@ -121,12 +121,18 @@ pub fn path_kinematics(
     }
 }
 
-/// OpenSim Ligament tension (N): `pcsa_force * curve(L / L0)` when `L > L0`, else 0
-/// (`Ligament::getTension`; rate-independent).
+/// Ligament tension (N) at path length `length` (m): the ligament's law at the engineering
+/// strain `L/L0 - 1`; zero at or below the resting length. For the OpenSim curve law this is
+/// `Ligament::getTension` exactly (`pcsa_force * curve(L/L0)`).
 pub fn ligament_tension(lig: &Ligament, length: f64) -> f64 {
     if length <= lig.resting_length {
-        0.0
-    } else {
-        lig.force_length_curve.value(length / lig.resting_length) * lig.pcsa_force
+        return 0.0;
+    }
+    match &lig.law {
+        // Evaluate at L/L0 itself (not 1 + eps) so the curve sees OpenSim's exact argument.
+        talus_model::LigamentLaw::Curve { pcsa_force, curve } => {
+            curve.value(length / lig.resting_length) * pcsa_force
+        }
+        law => law.tension(length / lig.resting_length - 1.0),
     }
 }

@@ -188,7 +188,15 @@ pub fn fixture() -> Model {
         )
         .unwrap(),
     );
-    mb.add_ligament("lig", path.clone(), 0.5, 100.0, curve);
+    mb.add_ligament(
+        "lig",
+        path.clone(),
+        0.5,
+        talus_model::LigamentLaw::Curve {
+            pcsa_force: 100.0,
+            curve,
+        },
+    );
     mb.add_actuator("act", path, 200.0, [0.0, 1.0]);
     mb.build().unwrap()
 }

@@ -262,20 +262,104 @@ pub struct GeometryPath {
     pub wraps: Vec<String>,
 }
 
-/// OpenSim's `Ligament`: tension = `pcsa_force * curve(L / resting_length)` for L above the
-/// resting length, zero otherwise (see NOTATION.md for the strain definition).
+/// A ligament: a passive path force whose tension depends on the path length (rate effects
+/// are not modelled). See [`LigamentLaw`] for the force-length laws.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Ligament {
     /// Name.
     pub name: String,
     /// Path.
     pub path: GeometryPath,
-    /// Resting (slack) length L0 (m).
+    /// Resting (slack) length L0 (m): no force at or below it.
     pub resting_length: f64,
-    /// Force scale (N).
-    pub pcsa_force: f64,
-    /// Normalised force as a function of normalised length L/L0.
-    pub force_length_curve: Function,
+    /// Tension as a function of strain.
+    pub law: LigamentLaw,
+}
+
+/// What the polynomial ligament law does beyond its nominal strain.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum YieldRegion {
+    /// Constant force `F_nom` (the thesis: "yield region modelled constant").
+    Plateau,
+    /// Linear continuation with the nominal slope `a1 F_nom / eps_nom` (AnyBody's
+    /// `AnyLigamentModelPol` with `LinRegionOnOff`).
+    Linear,
+}
+
+/// Ligament force-length laws. Strain is engineering strain `eps = L/L0 - 1` (NOTATION.md).
+#[derive(Debug, Clone, PartialEq)]
+pub enum LigamentLaw {
+    /// OpenSim's `Ligament`: `T = pcsa_force * curve(L/L0)` for `L > L0`, else 0.
+    Curve {
+        /// Force scale (N).
+        pcsa_force: f64,
+        /// Normalised force as a function of `L/L0`.
+        curve: Function,
+    },
+    /// Thesis eq. 3.3-3.4 in closed form (spec/tables/README.md), `x = eps/eps_nom`:
+    /// `T/F_nom = a0 x + c2 x^2 + c4 x^4` for `0 <= x <= 1` with `c4 = (a1 + a0 - 2)/2`,
+    /// `c2 = 1 - a0 - c4`; zero for `eps <= 0`; beyond `x = 1` per [`YieldRegion`].
+    Polynomial {
+        /// Force at the nominal strain, F_nom (N).
+        nominal_force: f64,
+        /// Nominal strain eps_nom (-).
+        nominal_strain: f64,
+        /// Relative stiffness at zero strain, a0 (slope a0 F_nom/eps_nom).
+        a0: f64,
+        /// Relative stiffness at the nominal strain, a1 (slope a1 F_nom/eps_nom).
+        a1: f64,
+        /// Behaviour beyond eps_nom.
+        beyond: YieldRegion,
+    },
+    /// Blankevoort et al. (1991), as OpenSim's `Blankevoort1991Ligament` without damping:
+    /// `T = k eps^2 / (2 eps_t)` for `0 < eps < eps_t`, `T = k (eps - eps_t/2)` beyond.
+    Blankevoort {
+        /// Linear stiffness k (N per unit strain).
+        linear_stiffness: f64,
+        /// Transition strain eps_t (-).
+        transition_strain: f64,
+    },
+}
+
+impl LigamentLaw {
+    /// Tension (N) at engineering strain `eps` (0 for `eps <= 0`).
+    pub fn tension(&self, eps: f64) -> f64 {
+        if eps <= 0.0 {
+            return 0.0;
+        }
+        match self {
+            LigamentLaw::Curve { pcsa_force, curve } => pcsa_force * curve.value(1.0 + eps),
+            LigamentLaw::Polynomial {
+                nominal_force,
+                nominal_strain,
+                a0,
+                a1,
+                beyond,
+            } => {
+                let x = eps / nominal_strain;
+                let c4 = (a1 + a0 - 2.0) / 2.0;
+                let c2 = 1.0 - a0 - c4;
+                if x <= 1.0 {
+                    nominal_force * (a0 * x + c2 * x * x + c4 * x.powi(4))
+                } else {
+                    match beyond {
+                        YieldRegion::Plateau => *nominal_force,
+                        YieldRegion::Linear => nominal_force * (1.0 + a1 * (x - 1.0)),
+                    }
+                }
+            }
+            LigamentLaw::Blankevoort {
+                linear_stiffness,
+                transition_strain,
+            } => {
+                if eps < *transition_strain {
+                    linear_stiffness * eps * eps / (2.0 * transition_strain)
+                } else {
+                    linear_stiffness * (eps - transition_strain / 2.0)
+                }
+            }
+        }
+    }
 }
 
 /// OpenSim's `PathActuator`: tension = `optimal_force * control`.
@@ -645,7 +729,7 @@ pub struct ModelBuilder {
     bodies: Vec<(String, f64, Vec3, Mat3)>,
     joints: Vec<JointSpec>,
     markers: Vec<(String, String, Vec3, bool)>,
-    ligaments: Vec<(String, PathSpec, f64, f64, Function)>,
+    ligaments: Vec<(String, PathSpec, f64, LigamentLaw)>,
     actuators: Vec<(String, PathSpec, f64, [f64; 2])>,
     muscles: Vec<(Muscle, PathSpec)>,
     wraps: Vec<(String, String, String, Transform, Vec<f64>)>,
@@ -694,17 +778,16 @@ impl ModelBuilder {
             .push((name.into(), body.into(), location, fixed));
         self
     }
-    /// Adds a ligament.
+    /// Adds a ligament (resting length L0 in m).
     pub fn add_ligament(
         &mut self,
         name: impl Into<String>,
         path: PathSpec,
         resting_length: f64,
-        pcsa_force: f64,
-        curve: Function,
+        law: LigamentLaw,
     ) -> &mut Self {
         self.ligaments
-            .push((name.into(), path, resting_length, pcsa_force, curve));
+            .push((name.into(), path, resting_length, law));
         self
     }
     /// Adds a path actuator.
@@ -1134,7 +1217,7 @@ impl ModelBuilder {
             }
         };
         let mut ligaments = Vec::new();
-        for (name, path, l0, f, curve) in &self.ligaments {
+        for (name, path, l0, law) in &self.ligaments {
             check_force_name(name)?;
             if !(l0.is_finite() && *l0 > 0.0) {
                 return Err(ModelError::InvalidPath {
@@ -1146,8 +1229,7 @@ impl ModelBuilder {
                 name: name.clone(),
                 path: build_path(path, &format!("ligament '{name}'"))?,
                 resting_length: *l0,
-                pcsa_force: *f,
-                force_length_curve: curve.clone(),
+                law: law.clone(),
             });
         }
         let mut actuators = Vec::new();

@@ -346,8 +346,10 @@ pub fn to_model(d: &OsimDocument) -> Result<(tm::Model, Vec<Warning>), OsimError
                     l.name.clone(),
                     path(&l.path, &what)?,
                     l.resting_length,
-                    l.pcsa_force,
-                    curve,
+                    tm::LigamentLaw::Curve {
+                        pcsa_force: l.pcsa_force,
+                        curve,
+                    },
                 );
             }
             Force::PathActuator(a) => {

@@ -17,7 +17,10 @@
 use talus_dynamics::{BodyLoad, Workspace, inverse_dynamics, ligament_tension, path_kinematics};
 use talus_io::{ExternalLoads, Table};
 use talus_model::{BodyId, Model, MotionType, Vec3};
-use talus_signal::{IdCoordinateOptions, LoadFunction, opensim_external_load_functions, opensim_id_coordinate_pipeline};
+use talus_signal::{
+    IdCoordinateOptions, LoadFunction, opensim_external_load_functions,
+    opensim_id_coordinate_pipeline,
+};
 
 /// Settings of an inverse-dynamics run (OpenSim's InverseDynamicsTool properties).
 #[derive(Debug, Clone, PartialEq)]
@@ -33,7 +36,11 @@ pub struct IdSettings {
 
 impl Default for IdSettings {
     fn default() -> Self {
-        Self { lowpass_cutoff_hz: -1.0, time_range: (f64::NEG_INFINITY, f64::INFINITY), forces_to_exclude: vec!["Muscles".into()] }
+        Self {
+            lowpass_cutoff_hz: -1.0,
+            time_range: (f64::NEG_INFINITY, f64::INFINITY),
+            forces_to_exclude: vec!["Muscles".into()],
+        }
     }
 }
 
@@ -118,7 +125,11 @@ struct Applied {
     ligaments: bool,
 }
 
-fn applied_forces(model: &Model, exclude: &[String], warnings: &mut Vec<String>) -> (Applied, Vec<bool>) {
+fn applied_forces(
+    model: &Model,
+    exclude: &[String],
+    warnings: &mut Vec<String>,
+) -> (Applied, Vec<bool>) {
     let mut lig_on = vec![true; model.ligaments().len()];
     let mut muscles_excluded = model.muscles().is_empty();
     for e in exclude {
@@ -132,8 +143,12 @@ fn applied_forces(model: &Model, exclude: &[String], warnings: &mut Vec<String>)
             _ => {
                 if let Some(k) = model.ligaments().iter().position(|l| &l.name == e) {
                     lig_on[k] = false;
-                } else if !model.muscles().iter().any(|m| &m.name == e) && !model.actuators().iter().any(|a| &a.name == e) {
-                    warnings.push(format!("forces_to_exclude: no force or group named '{e}' in the model"));
+                } else if !model.muscles().iter().any(|m| &m.name == e)
+                    && !model.actuators().iter().any(|a| &a.name == e)
+                {
+                    warnings.push(format!(
+                        "forces_to_exclude: no force or group named '{e}' in the model"
+                    ));
                 }
             }
         }
@@ -141,7 +156,12 @@ fn applied_forces(model: &Model, exclude: &[String], warnings: &mut Vec<String>)
     if !muscles_excluded {
         warnings.push("muscles are not excluded, but talus does not compute muscle forces in inverse dynamics: they contribute nothing (exclude them, as OpenSim's ID setups do)".into());
     }
-    (Applied { ligaments: lig_on.iter().any(|x| *x) }, lig_on)
+    (
+        Applied {
+            ligaments: lig_on.iter().any(|x| *x),
+        },
+        lig_on,
+    )
 }
 
 /// Resolves an ExternalLoads description against its data table and the model.
@@ -149,24 +169,53 @@ fn applied_forces(model: &Model, exclude: &[String], warnings: &mut Vec<String>)
 /// # Errors
 /// [`IdError::ExternalForce`] when a body is not in the model or an identifier does not match
 /// exactly three columns of the data.
-pub fn external_forces(model: &Model, loads: &ExternalLoads, data: &Table) -> Result<Vec<ExternalForceData>, IdError> {
+pub fn external_forces(
+    model: &Model,
+    loads: &ExternalLoads,
+    data: &Table,
+) -> Result<Vec<ExternalForceData>, IdError> {
     let mut out = Vec::new();
     for f in loads.forces.iter().filter(|f| !f.is_disabled) {
-        let err = |m: String| IdError::ExternalForce { force: f.name.clone(), message: m };
-        let body = |n: &str| model.find_body(n).ok_or_else(|| err(format!("body '{n}' is not in the model")));
-        let cols = |id: &Option<String>, what: &str| -> Result<Option<[LoadFunction; 3]>, IdError> {
-            let Some(id) = id.as_deref().map(str::trim).filter(|s| !s.is_empty()) else { return Ok(None) };
-            // OpenSim's Storage::getColumnIndicesForIdentifier: the columns whose label starts
-            // with the identifier, in file order.
-            let idx: Vec<usize> = data.labels.iter().enumerate().filter(|(_, l)| l.starts_with(id)).map(|(i, _)| i).collect();
-            if idx.len() != 3 {
-                return Err(err(format!("{what} identifier '{id}' matches {} columns of the load data, expected 3", idx.len())));
-            }
-            let columns: Vec<Vec<f64>> = idx.iter().map(|&c| (0..data.nrows()).map(|r| data.row(r)[c]).collect()).collect();
-            let fns = opensim_external_load_functions(&data.time, &columns).map_err(|e| err(format!("{what} data: {e}")))?;
-            let arr: [LoadFunction; 3] = fns.try_into().map_err(|_| err("expected three load functions".into()))?;
-            Ok(Some(arr))
+        let err = |m: String| IdError::ExternalForce {
+            force: f.name.clone(),
+            message: m,
         };
+        let body = |n: &str| {
+            model
+                .find_body(n)
+                .ok_or_else(|| err(format!("body '{n}' is not in the model")))
+        };
+        let cols =
+            |id: &Option<String>, what: &str| -> Result<Option<[LoadFunction; 3]>, IdError> {
+                let Some(id) = id.as_deref().map(str::trim).filter(|s| !s.is_empty()) else {
+                    return Ok(None);
+                };
+                // OpenSim's Storage::getColumnIndicesForIdentifier: the columns whose label starts
+                // with the identifier, in file order.
+                let idx: Vec<usize> = data
+                    .labels
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, l)| l.starts_with(id))
+                    .map(|(i, _)| i)
+                    .collect();
+                if idx.len() != 3 {
+                    return Err(err(format!(
+                        "{what} identifier '{id}' matches {} columns of the load data, expected 3",
+                        idx.len()
+                    )));
+                }
+                let columns: Vec<Vec<f64>> = idx
+                    .iter()
+                    .map(|&c| (0..data.nrows()).map(|r| data.row(r)[c]).collect())
+                    .collect();
+                let fns = opensim_external_load_functions(&data.time, &columns)
+                    .map_err(|e| err(format!("{what} data: {e}")))?;
+                let arr: [LoadFunction; 3] = fns
+                    .try_into()
+                    .map_err(|_| err("expected three load functions".into()))?;
+                Ok(Some(arr))
+            };
         out.push(ExternalForceData {
             name: f.name.clone(),
             body: body(&f.applied_to_body)?,
@@ -185,17 +234,33 @@ fn eval3(f: &[LoadFunction; 3], t: f64) -> Vec3 {
 }
 
 /// Body loads in ground at time `t` for the current positions stage of `ws`.
-pub fn body_loads_at(ws: &Workspace, forces: &[ExternalForceData], t: f64, out: &mut Vec<BodyLoad>) {
+pub fn body_loads_at(
+    ws: &Workspace,
+    forces: &[ExternalForceData],
+    t: f64,
+    out: &mut Vec<BodyLoad>,
+) {
     out.clear();
     for f in forces {
         let rot_of = |b: BodyId| ws.pose(b).r;
-        let force = f.force.as_ref().map_or(Vec3::zeros(), |fx| rot_of(f.force_in) * eval3(fx, t));
-        let torque = f.torque.as_ref().map_or(Vec3::zeros(), |tx| rot_of(f.force_in) * eval3(tx, t));
+        let force = f
+            .force
+            .as_ref()
+            .map_or(Vec3::zeros(), |fx| rot_of(f.force_in) * eval3(fx, t));
+        let torque = f
+            .torque
+            .as_ref()
+            .map_or(Vec3::zeros(), |tx| rot_of(f.force_in) * eval3(tx, t));
         let point = match &f.point {
             Some(px) => ws.pose(f.point_in).apply(&eval3(px, t)),
             None => ws.pose(f.body).p,
         };
-        out.push(BodyLoad { body: f.body, force, point, torque });
+        out.push(BodyLoad {
+            body: f.body,
+            force,
+            point,
+            torque,
+        });
     }
 }
 
@@ -206,7 +271,12 @@ pub fn body_loads_at(ws: &Workspace, forces: &[ExternalForceData], t: f64, out: 
 ///
 /// # Errors
 /// [`IdError`] when the coordinates cannot be splined or the time range is empty.
-pub fn run_inverse_dynamics(model: &Model, coordinates: &Table, forces: &[ExternalForceData], settings: &IdSettings) -> Result<IdOutput, IdError> {
+pub fn run_inverse_dynamics(
+    model: &Model,
+    coordinates: &Table,
+    forces: &[ExternalForceData],
+    settings: &IdSettings,
+) -> Result<IdOutput, IdError> {
     let mut warnings = Vec::new();
     let nq = model.nq();
     // Columns that are coordinates of the model, in table order.
@@ -220,19 +290,36 @@ pub fn run_inverse_dynamics(model: &Model, coordinates: &Table, forces: &[Extern
     }
     for (k, coord) in model.coordinates().iter().enumerate() {
         if !coord_cols.iter().any(|(_, kk)| *kk == k) {
-            warnings.push(format!("coordinate '{}' is not in the coordinates file; held at its default {}", coord.name, coord.default_value));
+            warnings.push(format!(
+                "coordinate '{}' is not in the coordinates file; held at its default {}",
+                coord.name, coord.default_value
+            ));
         }
     }
-    let columns: Vec<Vec<f64>> = coord_cols.iter().map(|(c, _)| (0..coordinates.nrows()).map(|r| coordinates.row(r)[*c]).collect()).collect();
+    let columns: Vec<Vec<f64>> = coord_cols
+        .iter()
+        .map(|(c, _)| {
+            (0..coordinates.nrows())
+                .map(|r| coordinates.row(r)[*c])
+                .collect()
+        })
+        .collect();
     let options = IdCoordinateOptions {
         lowpass_cutoff_hz: settings.lowpass_cutoff_hz,
         time_range: settings.time_range,
         in_degrees: coordinates.meta.in_degrees.unwrap_or(false),
-        rotational: coord_cols.iter().map(|(_, k)| model.coordinates()[*k].motion_type == MotionType::Rotational).collect(),
+        rotational: coord_cols
+            .iter()
+            .map(|(_, k)| model.coordinates()[*k].motion_type == MotionType::Rotational)
+            .collect(),
     };
-    let processed = opensim_id_coordinate_pipeline(&coordinates.time, &columns, &options).map_err(|e| IdError::Coordinates(e.to_string()))?;
+    let processed = opensim_id_coordinate_pipeline(&coordinates.time, &columns, &options)
+        .map_err(|e| IdError::Coordinates(e.to_string()))?;
     if processed.time.is_empty() {
-        return Err(IdError::EmptyRange(settings.time_range.0, settings.time_range.1));
+        return Err(IdError::EmptyRange(
+            settings.time_range.0,
+            settings.time_range.1,
+        ));
     }
     let (applied, lig_on) = applied_forces(model, &settings.forces_to_exclude, &mut warnings);
     let nf = processed.time.len();
@@ -282,7 +369,26 @@ pub fn run_inverse_dynamics(model: &Model, coordinates: &Table, forces: &[Extern
     let labels = model
         .coordinates()
         .iter()
-        .map(|c| format!("{}{}", c.name, if c.motion_type == MotionType::Rotational { "_moment" } else { "_force" }))
+        .map(|c| {
+            format!(
+                "{}{}",
+                c.name,
+                if c.motion_type == MotionType::Rotational {
+                    "_moment"
+                } else {
+                    "_force"
+                }
+            )
+        })
         .collect();
-    Ok(IdOutput { time: processed.time, labels, tau, q, qd, qdd, tau_ligaments: tau_lig, warnings })
+    Ok(IdOutput {
+        time: processed.time,
+        labels,
+        tau,
+        q,
+        qd,
+        qdd,
+        tau_ligaments: tau_lig,
+        warnings,
+    })
 }

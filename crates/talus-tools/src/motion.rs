@@ -51,13 +51,26 @@ pub fn coordinates_from_table(model: &Model, table: &Table) -> CoordinateTraject
     let scale: Vec<f64> = model
         .coordinates()
         .iter()
-        .map(|c| if in_degrees && c.motion_type == MotionType::Rotational { std::f64::consts::PI / 180.0 } else { 1.0 })
+        .map(|c| {
+            if in_degrees && c.motion_type == MotionType::Rotational {
+                std::f64::consts::PI / 180.0
+            } else {
+                1.0
+            }
+        })
         .collect();
     let q = (0..table.nrows())
         .map(|r| {
             let row = table.row(r);
-            (0..nq).map(|k| column_of[k].map_or(default[k], |c| row[c] * scale[k])).collect()
+            (0..nq)
+                .map(|k| column_of[k].map_or(default[k], |c| row[c] * scale[k]))
+                .collect()
         })
         .collect();
-    CoordinateTrajectory { time: table.time.clone(), q, missing, unused }
+    CoordinateTrajectory {
+        time: table.time.clone(),
+        q,
+        missing,
+        unused,
+    }
 }

@@ -11,22 +11,65 @@ use talus_testkit::{max_rel_to_peak, shared_or_skip};
 
 #[test]
 fn rnea_equals_opensim_without_loads() {
-    let Some(model_path) = shared_or_skip("rnea_equals_opensim_without_loads", "data/opensim/reference/subject01_gait2354/subject01_simbody.osim") else { return };
+    check("rnea_equals_opensim_without_loads", false);
+}
+
+#[test]
+fn rnea_equals_opensim_with_grf() {
+    check("rnea_equals_opensim_with_grf", true);
+}
+
+fn check(test: &str, with_grf: bool) {
+    let Some(model_path) = shared_or_skip(
+        test,
+        "data/opensim/reference/subject01_gait2354/subject01_simbody.osim",
+    ) else {
+        return;
+    };
     let sto = model_path.with_file_name("subject01_walk1_id_solver.sto");
     let loaded = talus_osim::load_model(&model_path).expect("model loads");
     let model = &loaded.model;
     let table = talus_io::read_sto(&sto).expect("reference reads");
     let n = model.nq();
     assert_eq!(n, 23);
-    let col = |name: &str| table.column(name).unwrap_or_else(|| panic!("column {name}"));
+    let col = |name: &str| {
+        table
+            .column(name)
+            .unwrap_or_else(|| panic!("column {name}"))
+    };
     let names: Vec<String> = model.coordinates().iter().map(|c| c.name.clone()).collect();
     // Our q order must be Simbody's (the file lists coordinates in mobility order).
-    let file_order: Vec<String> = table.labels.iter().filter_map(|l| l.strip_suffix("_q").map(str::to_string)).collect();
-    assert_eq!(names, file_order, "coordinate order differs from Simbody's mobility order");
+    let file_order: Vec<String> = table
+        .labels
+        .iter()
+        .filter_map(|l| l.strip_suffix("_q").map(str::to_string))
+        .collect();
+    assert_eq!(
+        names, file_order,
+        "coordinate order differs from Simbody's mobility order"
+    );
     let q: Vec<Vec<f64>> = names.iter().map(|c| col(&format!("{c}_q"))).collect();
     let qd: Vec<Vec<f64>> = names.iter().map(|c| col(&format!("{c}_qd"))).collect();
     let qdd: Vec<Vec<f64>> = names.iter().map(|c| col(&format!("{c}_qdd"))).collect();
-    let reference: Vec<Vec<f64>> = names.iter().map(|c| col(&format!("{c}_tau_noloads"))).collect();
+    let suffix = if with_grf { "tau_grf" } else { "tau_noloads" };
+    let reference: Vec<Vec<f64>> = names
+        .iter()
+        .map(|c| col(&format!("{c}_{suffix}")))
+        .collect();
+    let forces = if with_grf {
+        let dir = model_path
+            .parent()
+            .unwrap()
+            .join("../../subject01_gait2354");
+        let xml = dir.join("subject01_walk1_grf.xml");
+        let loads = talus_io::read_external_loads(&xml).expect("loads");
+        let data = talus_io::read_sto(dir.join(loads.datafile.as_deref().unwrap().trim()))
+            .expect("grf data");
+        talus_tools::id::external_forces(model, &loads, &data).expect("forces")
+    } else {
+        Vec::new()
+    };
+    let mut loads = Vec::new();
     let mut ws = Workspace::new(model);
     let frames = table.nrows();
     let mut ours = vec![vec![0.0; frames]; n];
@@ -34,7 +77,9 @@ fn rnea_equals_opensim_without_loads() {
         let qf: Vec<f64> = (0..n).map(|k| q[k][f]).collect();
         let qdf: Vec<f64> = (0..n).map(|k| qd[k][f]).collect();
         let qddf: Vec<f64> = (0..n).map(|k| qdd[k][f]).collect();
-        let tau = inverse_dynamics(model, &mut ws, &qf, &qdf, &qddf, &[]);
+        ws.update_positions(model, &qf);
+        talus_tools::id::body_loads_at(&ws, &forces, table.time[f], &mut loads);
+        let tau = inverse_dynamics(model, &mut ws, &qf, &qdf, &qddf, &loads);
         for k in 0..n {
             ours[k][f] = tau[k];
         }
@@ -46,7 +91,10 @@ fn rnea_equals_opensim_without_loads() {
             worst = (e, names[k].clone());
         }
     }
-    eprintln!("no loads: worst error {:.3e} of peak |tau| ({})", worst.0, worst.1);
+    eprintln!(
+        "{suffix}: worst error {:.3e} of peak |tau| ({})",
+        worst.0, worst.1
+    );
     // Issue bound: 1e-6 of each coordinate's peak |tau|.
     assert!(worst.0 < 1e-6, "worst {:.3e} at {}", worst.0, worst.1);
 }
