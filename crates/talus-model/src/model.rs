@@ -428,9 +428,9 @@ pub struct Model {
     pub(crate) muscles: Vec<Muscle>,
     pub(crate) wrap_objects: Vec<WrapObject>,
     pub(crate) couplers: Vec<CoordinateCoupler>,
-    body_names: HashMap<String, BodyId>,
-    coord_names: HashMap<String, CoordId>,
-    marker_names: HashMap<String, MarkerId>,
+    pub(crate) body_names: HashMap<String, BodyId>,
+    pub(crate) coord_names: HashMap<String, CoordId>,
+    pub(crate) marker_names: HashMap<String, MarkerId>,
 }
 
 impl Model {

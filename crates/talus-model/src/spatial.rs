@@ -3,7 +3,7 @@
 //! A [`Transform`] `a_from_b` maps coordinates of a point in frame `b` to frame `a`:
 //! `x_a = rotation * x_b + translation`. Rotations are proper orthogonal 3x3 matrices.
 
-use nalgebra::{Matrix3, Rotation3, Unit, Vector3};
+use nalgebra::{Matrix3, Vector3};
 
 /// 3-vector of f64.
 pub type Vec3 = Vector3<f64>;
@@ -66,9 +66,26 @@ impl Transform {
     }
 }
 
-/// Rotation by `angle` (rad) about the unit `axis` (right-hand rule).
+/// Rotation by `angle` (rad) about the unit `axis` (right-hand rule), by Rodrigues' formula
+/// `R = I + sin(a) [k] + (1 - cos(a)) [k]^2`; exactly the identity for a zero angle.
 pub fn axis_angle(axis: &Vec3, angle: f64) -> Mat3 {
-    Rotation3::from_axis_angle(&Unit::new_unchecked(*axis), angle).into_inner()
+    if angle == 0.0 {
+        return Mat3::identity();
+    }
+    let (s, c) = angle.sin_cos();
+    let t = 1.0 - c;
+    let (x, y, z) = (axis.x, axis.y, axis.z);
+    Mat3::new(
+        t * x * x + c,
+        t * x * y - s * z,
+        t * x * z + s * y,
+        t * x * y + s * z,
+        t * y * y + c,
+        t * y * z - s * x,
+        t * x * z - s * y,
+        t * y * z + s * x,
+        t * z * z + c,
+    )
 }
 
 /// Body-fixed X-Y-Z Euler angles (rad) to a rotation matrix: `Rx(a) Ry(b) Rz(c)`.
@@ -111,5 +128,9 @@ mod tests {
         let y = t.inverse().apply(&t.apply(&x));
         assert!((x - y).norm() < 1e-15);
         assert!((skew(&x) * Vec3::y() - x.cross(&Vec3::y())).norm() == 0.0);
+        // Rodrigues agrees with nalgebra's rotation to round-off.
+        let k = Vec3::new(0.3, -0.5, 0.8).normalize();
+        let na = nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(k), 0.77);
+        assert!((axis_angle(&k, 0.77) - na.matrix()).norm() < 1e-15);
     }
 }
