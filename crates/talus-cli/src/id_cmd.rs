@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use talus_tools::id::{IdOutput, IdSettings, external_forces, run_inverse_dynamics};
+use talus_tools::id::{IdOutput, IdSettings, external_forces};
 
 use crate::setup::{Setup, resolve};
 
@@ -146,8 +146,36 @@ pub fn compute(job: &IdJob) -> Result<IdOutput> {
             external_forces(model, &loads, &data).with_context(|| format!("in {}", x.display()))?
         }
     };
-    let out = run_inverse_dynamics(model, &coords, &forces, &job.settings)
-        .with_context(|| format!("inverse dynamics of {}", job.coordinates.display()))?;
+    // A progress bar only for long trials on a terminal; short runs finish before it would show.
+    let bar = (coords.nrows() > 5000 && std::io::IsTerminal::is_terminal(&std::io::stderr())).then(
+        || {
+            let pb = indicatif::ProgressBar::new(0);
+            pb.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "inverse dynamics {bar:40} {pos}/{len} frames",
+                )
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            );
+            pb
+        },
+    );
+    let mut report = |done: usize, total: usize| {
+        if let Some(pb) = &bar {
+            pb.set_length(total as u64);
+            pb.set_position(done as u64);
+        }
+    };
+    let out = talus_tools::id::run_inverse_dynamics_with_progress(
+        model,
+        &coords,
+        &forces,
+        &job.settings,
+        &mut report,
+    )
+    .with_context(|| format!("inverse dynamics of {}", job.coordinates.display()))?;
+    if let Some(pb) = bar {
+        pb.finish_and_clear();
+    }
     Ok(out)
 }
 

@@ -277,6 +277,21 @@ pub fn run_inverse_dynamics(
     forces: &[ExternalForceData],
     settings: &IdSettings,
 ) -> Result<IdOutput, IdError> {
+    run_inverse_dynamics_with_progress(model, coordinates, forces, settings, &mut |_, _| {})
+}
+
+/// [`run_inverse_dynamics`], calling `progress(frames_done, frames_total)` as it goes (every 64
+/// frames and at the end).
+///
+/// # Errors
+/// As [`run_inverse_dynamics`].
+pub fn run_inverse_dynamics_with_progress(
+    model: &Model,
+    coordinates: &Table,
+    forces: &[ExternalForceData],
+    settings: &IdSettings,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<IdOutput, IdError> {
     let mut warnings = Vec::new();
     let nq = model.nq();
     // Columns that are coordinates of the model, in table order.
@@ -365,6 +380,9 @@ pub fn run_inverse_dynamics(
             tau_lig.push(lt);
         }
         tau.push(row);
+        if f % 64 == 63 || f + 1 == nf {
+            progress(f + 1, nf);
+        }
     }
     let labels = model
         .coordinates()
