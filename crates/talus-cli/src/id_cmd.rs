@@ -187,8 +187,7 @@ pub fn run(flags: &IdFlags) -> Result<()> {
     for w in &out.warnings {
         eprintln!("warning: {w}");
     }
-    talus_io::write_sto(&job.output, &out.to_table())
-        .with_context(|| format!("cannot write {}", job.output.display()))?;
+    talus_io::write_sto(&job.output, &out.to_table())?;
     eprintln!(
         "inverse dynamics: {} frames x {} coordinates in {:.1} ms -> {}",
         out.time.len(),

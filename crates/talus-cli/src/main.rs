@@ -2,7 +2,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use talus_cli::{demo, id_cmd, info, inspect};
+use talus_cli::{demo, id_cmd, info, inspect, scale_cmd};
 
 /// talus: ankle-foot kinematics and kinetics from motion capture, force plates and plantar
 /// pressure, on OpenSim models. Reads and writes OpenSim's files.
@@ -78,6 +78,26 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Scale a generic model to a subject as OpenSim's ScaleTool: scale factors from marker
+    /// pairs of a static trial, subject mass, static-pose IK and marker placement.
+    #[command(
+        after_help = "Examples:\n  talus scale --setup gait2354_Setup_Scale.xml\n  talus scale --setup subject01_Setup_Scale.xml --out-dir scaled --out-model scaled/subject01.osim\n\nPaths inside the setup are relative to its folder; outputs go where the setup names them,\nunless --out-model or --out-dir is given (then nothing is written beside the inputs)."
+    )]
+    Scale {
+        /// An OpenSim ScaleTool setup file.
+        #[arg(long)]
+        setup: PathBuf,
+        /// The final (scaled and marker-placed) model.
+        #[arg(long)]
+        out_model: Option<PathBuf>,
+        /// Folder for every output (names as in the setup).
+        #[arg(long)]
+        out_dir: Option<PathBuf>,
+        /// Thesis foot option: one uniform factor for calcn, midfoot, forefoot and toes from
+        /// the foot marker pairs (KU Leuven foot marker names).
+        #[arg(long)]
+        uniform_foot: bool,
+    },
 }
 
 fn main() -> ExitCode {
@@ -110,11 +130,31 @@ fn main() -> ExitCode {
             };
             id_cmd::run(&flags)
         }
+        Command::Scale {
+            setup,
+            out_model,
+            out_dir,
+            uniform_foot,
+        } => scale_cmd::run(&scale_cmd::ScaleFlags {
+            setup,
+            out_model,
+            out_dir,
+            uniform_foot,
+        }),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            // The context chain, without repeating a cause its parent message already contains.
+            let mut msg = e.to_string();
+            for cause in e.chain().skip(1) {
+                let c = cause.to_string();
+                if !msg.contains(&c) {
+                    msg.push_str(": ");
+                    msg.push_str(&c);
+                }
+            }
+            eprintln!("error: {msg}");
             ExitCode::FAILURE
         }
     }

@@ -8,13 +8,29 @@ use std::path::Path;
 /// folder, which is flushed and synced, then renamed over `path`. On failure the temporary file
 /// is removed and `path` is left as it was.
 ///
+/// Read-only data is respected even when running as root (which the operating system lets
+/// write anywhere): a target file without write permission, or a folder without write
+/// permission, is refused. This keeps reference data folders (e.g. the shared data, laid out
+/// without write bits) from being overwritten by a setup file whose output path points there.
+///
 /// # Errors
-/// [`IoError::Io`] naming `path` when the folder is not writable, the disk is full, etc.
+/// [`IoError::Io`] naming `path` when the folder is not writable, the target is read-only, the
+/// disk is full, etc.
 pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), IoError> {
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => std::path::PathBuf::from("."),
     };
+    let read_only = |p: &Path| std::fs::metadata(p).map(|m| m.permissions().readonly()).unwrap_or(false);
+    if read_only(path) || read_only(&dir) {
+        return Err(IoError::io(
+            path,
+            std::io::Error::new(
+                std::io::ErrorKind::PermissionDenied,
+                "refusing to write: the file or its folder is read-only (give another output path, e.g. --out)",
+            ),
+        ));
+    }
     let file_name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())

@@ -178,3 +178,26 @@ fn c3d_truncated_and_garbled() {
     // The cut data section makes every corrupted copy fail (with an error, not a panic).
     assert_eq!(errors, 300);
 }
+
+#[test]
+fn writers_refuse_read_only_targets_even_as_root() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = std::env::temp_dir().join(format!("talus_ro_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("locked.sto");
+    std::fs::write(&file, "keep me").unwrap();
+    std::fs::set_permissions(&file, std::fs::Permissions::from_mode(0o444)).unwrap();
+    let t = talus_io::Table::new(vec!["a".into()]);
+    let err = talus_io::write_sto(&file, &t).unwrap_err();
+    assert!(err.to_string().contains("read-only"), "{err}");
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "keep me");
+    // A read-only folder: nothing is created in it.
+    let sub = dir.join("ro");
+    std::fs::create_dir_all(&sub).unwrap();
+    std::fs::set_permissions(&sub, std::fs::Permissions::from_mode(0o555)).unwrap();
+    assert!(talus_io::write_sto(sub.join("new.sto"), &t).is_err());
+    assert!(std::fs::read_dir(&sub).unwrap().next().is_none());
+    std::fs::set_permissions(&sub, std::fs::Permissions::from_mode(0o755)).unwrap();
+    std::fs::set_permissions(&file, std::fs::Permissions::from_mode(0o644)).unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+}
