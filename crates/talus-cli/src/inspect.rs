@@ -52,7 +52,7 @@ fn tree(model: &Model, b: BodyId, prefix: &str, last: bool, out: &mut String) {
     out.push_str(&format!("{prefix}{branch}{}\n", joint_line(model, b)));
     let kids = children(model, b);
     let next = if b.0 == 0 {
-        String::new()
+        prefix.to_string()
     } else {
         format!("{prefix}{}", if last { "   " } else { "│  " })
     };
