@@ -26,4 +26,6 @@ pub mod path;
 
 pub use dynamics::{BodyLoad, forward_dynamics, inverse_dynamics, mass_matrix};
 pub use kinematics::{Workspace, frame_jacobian, point_jacobian};
-pub use path::{PathKinematics, ligament_tension, path_kinematics, path_length};
+pub use path::{
+    PathKinematics, ligament_tension, path_kinematics, path_kinematics_into, path_length,
+};

@@ -3,7 +3,7 @@
 use talus_model::{GeometryPath, Ligament, Model, PathPoint, Vec3};
 
 use crate::kinematics::Workspace;
-use crate::point_jacobian;
+use crate::kinematics::svec;
 
 /// Length, speed and moment arms of a path at one state.
 #[derive(Debug, Clone, PartialEq)]
@@ -71,7 +71,8 @@ pub fn path_length(ws: &Workspace, path: &GeometryPath, q: &[f64]) -> f64 {
 
 /// Length, lengthening speed and moment arms of `path` (positions stage needed; `qd` gives the
 /// speed). Conditional points switch in or out as OpenSim's do (inclusive range); moving
-/// points contribute their own motion on the body.
+/// points contribute their own motion on the body. Allocates the moment-arm vector; see
+/// [`path_kinematics_into`] for the allocation-free kernel.
 pub fn path_kinematics(
     model: &Model,
     ws: &Workspace,
@@ -79,46 +80,107 @@ pub fn path_kinematics(
     q: &[f64],
     qd: &[f64],
 ) -> PathKinematics {
-    let nq = model.nq();
-    let mut dl_dq = vec![0.0; nq];
-    let mut length = 0.0;
-    // (position, Jacobian) of the previous active point
-    let mut prev: Option<(Vec3, nalgebra::Matrix3xX<f64>)> = None;
-    for p in &path.points {
-        let (loc, dloc, active) = local_point(p, q);
-        if !active {
-            continue;
-        }
-        let body = p.body();
-        let x = ws.point_position(body, &loc);
-        let mut j = point_jacobian(model, ws, body, &loc);
-        let r = ws.pose(body).r;
-        for (c, d) in dloc {
-            if c != usize::MAX {
-                let col = j.column(c) + r * d;
-                j.set_column(c, &col);
-            }
-        }
-        if let Some((px, pj)) = &prev {
-            let seg = x - px;
-            let l = seg.norm();
-            length += l;
-            if l > 0.0 {
-                let e = seg / l;
-                let dj = &j - pj;
-                for k in 0..nq {
-                    dl_dq[k] += e.dot(&dj.column(k).into_owned());
-                }
-            }
-        }
-        prev = Some((x, j));
-    }
-    let speed = dl_dq.iter().zip(qd).map(|(a, b)| a * b).sum();
+    let mut moment_arms = vec![0.0; model.nq()];
+    let (length, speed) = path_kinematics_into(model, ws, path, q, qd, &mut moment_arms);
     PathKinematics {
         length,
         speed,
-        moment_arms: dl_dq.iter().map(|v| -v).collect(),
+        moment_arms,
     }
+}
+
+/// The kernel of [`path_kinematics`]: writes the moment arms (`-dL/dq`, one per coordinate)
+/// into `moment_arms` and returns `(length, speed)`. No allocation.
+///
+/// Method: with `e_i` the unit vector of segment i, `dL/dq = sum_points f_p . dx_p/dq` where
+/// `f_p = e_(p-1) - e_p` (the unit-tension force the path applies at point p, with the sign of
+/// a lengthening). Each point's force is applied as the ground-origin wrench `[x_p x f_p; f_p]`
+/// and projected on the motion subspace of every coordinate from its body to ground; a moving
+/// point adds `f_p . R d(location)/dq_c`.
+#[track_caller]
+pub fn path_kinematics_into(
+    model: &Model,
+    ws: &Workspace,
+    path: &GeometryPath,
+    q: &[f64],
+    qd: &[f64],
+    moment_arms: &mut [f64],
+) -> (f64, f64) {
+    assert_eq!(
+        moment_arms.len(),
+        model.nq(),
+        "moment_arms needs one entry per coordinate"
+    );
+    moment_arms.fill(0.0);
+    // Pass 1 (over active points): positions and segment directions, kept in a small stack
+    // buffer for typical paths; longer paths fall back to the heap.
+    const STACK: usize = 16;
+    let mut buf_x = [Vec3::zeros(); STACK];
+    let mut buf_i = [0usize; STACK];
+    let mut heap_x: Vec<Vec3> = Vec::new();
+    let mut heap_i: Vec<usize> = Vec::new();
+    let mut n = 0usize;
+    for (idx, p) in path.points.iter().enumerate() {
+        let (loc, _, active) = local_point(p, q);
+        if !active {
+            continue;
+        }
+        let x = ws.point_position(p.body(), &loc);
+        if n < STACK && heap_x.is_empty() {
+            buf_x[n] = x;
+            buf_i[n] = idx;
+        } else {
+            if heap_x.is_empty() {
+                heap_x.extend_from_slice(&buf_x[..n]);
+                heap_i.extend_from_slice(&buf_i[..n]);
+            }
+            heap_x.push(x);
+            heap_i.push(idx);
+        }
+        n += 1;
+    }
+    let (xs, ids): (&[Vec3], &[usize]) = if heap_x.is_empty() {
+        (&buf_x[..n], &buf_i[..n])
+    } else {
+        (&heap_x, &heap_i)
+    };
+    let mut length = 0.0;
+    let unit = |a: usize| -> Vec3 {
+        let seg = xs[a + 1] - xs[a];
+        let l = seg.norm();
+        if l > 0.0 { seg / l } else { Vec3::zeros() }
+    };
+    for a in 0..n.saturating_sub(1) {
+        length += (xs[a + 1] - xs[a]).norm();
+    }
+    // Pass 2: dL/dq accumulated into moment_arms (negated at the end).
+    for a in 0..n {
+        let before = if a > 0 { unit(a - 1) } else { Vec3::zeros() };
+        let after = if a + 1 < n { unit(a) } else { Vec3::zeros() };
+        let f = before - after;
+        if f == Vec3::zeros() {
+            continue;
+        }
+        let p = &path.points[ids[a]];
+        let body = p.body();
+        let w = svec(xs[a].cross(&f), f);
+        ws.for_each_supporting(model, body, |k, s| moment_arms[k] += s.dot(&w));
+        if let PathPoint::Moving { components, .. } = p {
+            let r = ws.pose(body).r;
+            for (i, comp) in components.iter().enumerate() {
+                if let Some((c, func)) = comp {
+                    let mut d = Vec3::zeros();
+                    d[i] = func.d1(q[c.index()]);
+                    moment_arms[c.index()] += f.dot(&(r * d));
+                }
+            }
+        }
+    }
+    let speed = moment_arms.iter().zip(qd).map(|(a, b)| a * b).sum();
+    for m in moment_arms.iter_mut() {
+        *m = -*m;
+    }
+    (length, speed)
 }
 
 /// Ligament tension (N) at path length `length` (m): the ligament's law at the engineering
