@@ -1,9 +1,14 @@
-//! Micro benchmark: the InverseDynamicsTool coordinate pipeline on walk1-sized data
-//! (151 rows at 60 Hz with times rounded to 1 ms, 23 columns, 6 Hz cutoff), and its parts.
+//! Micro benchmarks on walk1-sized data: the InverseDynamicsTool coordinate pipeline (151 rows
+//! at 60 Hz with times rounded to 1 ms, 23 columns, 6 Hz cutoff), one quintic GCV fit of 313
+//! points, and the GRF path (18 cubic GCV splines of 1501 points at 600 Hz, times rounded to
+//! 0.1 ms as in subject01_walk1_grf.mot).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
-use talus_signal::{GcvSpline, IdCoordinateOptions, opensim_id_coordinate_pipeline};
+use std::time::Duration;
+use talus_signal::{
+    GcvSpline, IdCoordinateOptions, opensim_external_load_functions, opensim_id_coordinate_pipeline,
+};
 
 fn walk1_like() -> (Vec<f64>, Vec<Vec<f64>>) {
     let time: Vec<f64> = (0..151)
@@ -13,6 +18,23 @@ fn walk1_like() -> (Vec<f64>, Vec<Vec<f64>>) {
         .map(|c| {
             time.iter()
                 .map(|&t| 20.0 * (2.0 * std::f64::consts::PI * (0.8 + 0.1 * c as f64) * t).sin())
+                .collect()
+        })
+        .collect();
+    (time, cols)
+}
+
+fn grf_like() -> (Vec<f64>, Vec<Vec<f64>>) {
+    let time: Vec<f64> = (0..1501)
+        .map(|i| (i as f64 / 600.0 * 10000.0).round() / 10000.0)
+        .collect();
+    let cols = (0..18)
+        .map(|c| {
+            time.iter()
+                .map(|&t| {
+                    let w = 2.0 * std::f64::consts::PI * (0.9 + 0.13 * c as f64);
+                    700.0 * (w * t).sin().max(0.0) + 3.0 * (7.0 * w * t).cos()
+                })
                 .collect()
         })
         .collect();
@@ -49,7 +71,18 @@ fn bench(c: &mut Criterion) {
             (s.value(t), s.derivative(1, t), s.derivative(2, t))
         })
     });
+    let (gt, gc) = grf_like();
+    c.bench_function("grf_18_cubic_fits_1501", |b| {
+        b.iter(|| opensim_external_load_functions(black_box(&gt), black_box(&gc)))
+    });
 }
 
-criterion_group!(benches, bench);
+criterion_group! {
+    name = benches;
+    config = Criterion::default()
+        .sample_size(10)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(3));
+    targets = bench
+}
 criterion_main!(benches);

@@ -75,14 +75,35 @@
 //! coordinate pipeline (q, qd, qdd, output times) and the GRF functions. The GCV code uses only
 //! IEEE-754 `+ - * /`, so it is bit-reproducible anywhere; the filter also calls `tan`.
 
+//!
+//! ## Speed
+//!
+//! Every column of a table shares its time grid, so [`GcvSpline::fit_many`] / [`GcvBasis`]
+//! (used by [`Table::resample_gcv`], [`opensim_id_coordinate_pipeline`] and
+//! [`opensim_external_load_functions`]) build GCVSPL's basis and penalty matrices once, run
+//! the columns' searches for `p` in lockstep, factor the band matrix `B + p W` once per
+//! distinct `p` (GCVSPL's halving ladder is the same for every column; the next ladder steps
+//! are factored ahead in otherwise idle SIMD lanes), batch four factorizations or four
+//! triangular solves per call (AVX2 when the CPU has it, detected at run time; no FMA, so the
+//! arithmetic is unchanged) and spread the columns over rayon's threads ([`Execution`]).
+//! Each lane performs exactly the one-column operations in GCVSPL's order, so the results are
+//! bit-identical to the one-column fit whatever the batching, the instruction set or the
+//! number of threads (unit tests compare against a test-only transcription of the original
+//! code in every mode). OpenSim's error variance 0 does not short-circuit the search: `p`
+//! halves about 35-50 times until the residual, by then rounding noise, stops decreasing,
+//! and a golden-section search on that noise follows, so its path depends on the last bits of
+//! every residual and cannot be predicted without doing the solves.
+
 mod butter;
 mod error;
 mod gcv;
+#[cfg(test)]
+mod gcv_reference;
 mod opensim;
 
 pub use butter::butterworth_filtfilt;
 pub use error::{Result, SignalError};
-pub use gcv::{FitStatistics, GcvSpline, SmoothingCriterion};
+pub use gcv::{Execution, FitStatistics, GcvBasis, GcvSpline, SmoothingCriterion};
 pub use opensim::{
     DEGREES_TO_RADIANS, IdCoordinateOptions, IdCoordinates, LoadFunction, MAX_RESAMPLE_SIZE,
     SIMTK_EPS, Table, find_index, lowpass_iir_opensim, min_time_step,

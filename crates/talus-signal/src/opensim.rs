@@ -4,7 +4,7 @@
 //! sharing one time column; all arithmetic follows OpenSim's operation order.
 
 use crate::error::{Result, SignalError, check_finite, check_increasing};
-use crate::gcv::GcvSpline;
+use crate::gcv::{GcvSpline, SmoothingCriterion, validate_column_fit};
 
 /// `SimTK::Eps`, the machine epsilon OpenSim compares time steps with.
 pub const SIMTK_EPS: f64 = f64::EPSILON;
@@ -304,11 +304,12 @@ impl Table {
         if (last - first) / dt > MAX_RESAMPLE_SIZE as f64 {
             dt = (last - first) / MAX_RESAMPLE_SIZE as f64;
         }
-        let splines = self
-            .columns
-            .iter()
-            .map(|c| GcvSpline::opensim(&self.time, c, degree))
-            .collect::<Result<Vec<_>>>()?;
+        let splines = GcvSpline::fit_many(
+            &self.time,
+            &self.columns,
+            degree,
+            SmoothingCriterion::ErrorVariance(0.0),
+        )?;
         let mut grid = Vec::new();
         let mut x = first;
         while x <= last {
@@ -482,11 +483,12 @@ pub fn opensim_id_coordinate_pipeline<C: AsRef<[f64]>>(
             }
         }
     }
-    let splines = table
-        .columns
-        .iter()
-        .map(|c| GcvSpline::opensim(&table.time, c, 5))
-        .collect::<Result<Vec<_>>>()?;
+    let splines = GcvSpline::fit_many(
+        &table.time,
+        &table.columns,
+        5,
+        SmoothingCriterion::ErrorVariance(0.0),
+    )?;
     if table.time.len() < 6 {
         return Err(SignalError::TooFewSamples {
             what: "InverseDynamicsTool coordinates",
@@ -567,15 +569,7 @@ impl LoadFunction {
     /// Errors: [`SignalError::TooFewSamples`] (empty), [`SignalError::LengthMismatch`], and
     /// the errors of [`GcvSpline::opensim`].
     pub fn opensim(time: &[f64], values: &[f64]) -> Result<Self> {
-        if values.len() != time.len() {
-            return Err(SignalError::LengthMismatch {
-                what: "load column".into(),
-                expected: time.len(),
-                found: values.len(),
-            });
-        }
-        check_finite("load time", time)?;
-        check_finite("load column", values)?;
+        Self::check(time, values)?;
         match time.len() {
             0 => Err(SignalError::TooFewSamples {
                 what: "ExternalForce function",
@@ -597,6 +591,19 @@ impl LoadFunction {
             }
             _ => Ok(Self::Spline(GcvSpline::opensim(time, values, 3)?)),
         }
+    }
+
+    /// The input checks of [`LoadFunction::opensim`] before any fit.
+    fn check(time: &[f64], values: &[f64]) -> Result<()> {
+        if values.len() != time.len() {
+            return Err(SignalError::LengthMismatch {
+                what: "load column".into(),
+                expected: time.len(),
+                found: values.len(),
+            });
+        }
+        check_finite("load time", time)?;
+        check_finite("load column", values)
     }
 
     /// Value at time `t` (s), as `Function::calcValue`.
@@ -628,14 +635,33 @@ impl LoadFunction {
 
 /// [`LoadFunction::opensim`] for every column of a loads table (e.g. all 18 columns of a GRF
 /// `.mot`). Errors: as [`LoadFunction::opensim`], the first failing column.
+///
+/// With 4 or more rows the cubic splines of all columns are fitted together
+/// ([`GcvSpline::fit_many`]: shared basis and factorizations, rayon threads); the functions are
+/// bit-identical to calling [`LoadFunction::opensim`] column by column.
 pub fn opensim_external_load_functions<C: AsRef<[f64]>>(
     time: &[f64],
     columns: &[C],
 ) -> Result<Vec<LoadFunction>> {
-    columns
-        .iter()
-        .map(|c| LoadFunction::opensim(time, c.as_ref()))
-        .collect()
+    if time.len() < 4 || columns.is_empty() {
+        return columns
+            .iter()
+            .map(|c| LoadFunction::opensim(time, c.as_ref()))
+            .collect();
+    }
+    // The checks of LoadFunction::opensim and GcvSpline::fit, column by column in their order,
+    // so that the first failing column reports the same error as the one-by-one path.
+    for c in columns {
+        LoadFunction::check(time, c.as_ref())?;
+        validate_column_fit(time, c.as_ref(), 3)?;
+    }
+    let cols: Vec<&[f64]> = columns.iter().map(|c| c.as_ref()).collect();
+    Ok(
+        GcvSpline::fit_many(time, &cols, 3, SmoothingCriterion::ErrorVariance(0.0))?
+            .into_iter()
+            .map(LoadFunction::Spline)
+            .collect(),
+    )
 }
 
 #[cfg(test)]
@@ -659,6 +685,44 @@ mod tests {
         let p = pad_reflect(&s, 2).unwrap();
         // 2*1-4, 2*1-2, signal, 2*7-4, 2*7-2 (exact small integers)
         assert_eq!(p, vec![-2.0, 0.0, 1.0, 2.0, 4.0, 7.0, 10.0, 12.0]);
+    }
+
+    #[test]
+    fn batched_fits_equal_column_by_column_fits() {
+        // The many-column paths (shared basis, lockstep searches, threads) against the
+        // one-column API. Exact equality: the same IEEE operations in the same order.
+        let time: Vec<f64> = (0..120)
+            .map(|i| (i as f64 / 60.0 * 1e3).round() / 1e3)
+            .collect();
+        let cols: Vec<Vec<f64>> = (0..7)
+            .map(|c| {
+                time.iter()
+                    .map(|&t| (t * (1.0 + c as f64)).sin() * 10.0)
+                    .collect()
+            })
+            .collect();
+        let loads = opensim_external_load_functions(&time, &cols).unwrap();
+        for (c, f) in cols.iter().zip(&loads) {
+            assert_eq!(*f, LoadFunction::opensim(&time, c).unwrap());
+        }
+        let table = Table::new(&time, &cols).unwrap();
+        let (resampled, dt) = table.resample_gcv(0.016, 5).unwrap();
+        for (c, col) in cols.iter().zip(&resampled.columns) {
+            let s = GcvSpline::opensim(&time, c, 5).unwrap();
+            let expected: Vec<f64> = resampled.time.iter().map(|&t| s.value(t)).collect();
+            assert_eq!(*col, expected);
+        }
+        assert_eq!(dt, 0.016);
+        // The first bad column's error, as the one-by-one path reports it.
+        let mut bad = cols.clone();
+        bad[3][5] = f64::INFINITY;
+        let e = opensim_external_load_functions(&time, &bad).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            LoadFunction::opensim(&time, &bad[3])
+                .unwrap_err()
+                .to_string()
+        );
     }
 
     #[test]
