@@ -68,8 +68,10 @@ fn function(
         doc::Function::SimmSpline { x, y } => tm::Function::Spline(
             tm::CubicSpline::new(tm::SplineKind::Simm, x.clone(), y.clone()).map_err(bad)?,
         ),
+        // OpenSim 4 reads a `NaturalCubicSpline` element as a SimmSpline (the type is renamed at
+        // registration, RegisterTypes_osimCommon.cpp), so its curve is the SimmSpline's.
         doc::Function::NaturalCubicSpline { x, y } => tm::Function::Spline(
-            tm::CubicSpline::new(tm::SplineKind::Natural, x.clone(), y.clone()).map_err(bad)?,
+            tm::CubicSpline::new(tm::SplineKind::Simm, x.clone(), y.clone()).map_err(bad)?,
         ),
         doc::Function::PiecewiseLinear { x, y } => tm::Function::PiecewiseLinear(
             tm::PiecewiseLinear::new(x.clone(), y.clone()).map_err(bad)?,

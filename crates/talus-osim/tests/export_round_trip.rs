@@ -1,0 +1,544 @@
+//! Round trip talus -> `.osim` (export) -> talus (`load_model`): the model read back has the
+//! same numbers as the model written, for every model of the shared data and for a synthetic
+//! model that uses every joint type, function, path point and force law talus has.
+
+use std::path::{Path, PathBuf};
+
+use talus_model::{
+    AxisSpec, CoordinateSpec, CubicSpline, Function, JointSpec, JointType, LigamentLaw, Mat3,
+    Model, ModelBuilder, MotionType, Muscle, PathPoint, PathPointSpec, PathSpec, PiecewiseLinear,
+    SplineKind, Transform, Vec3, YieldRegion,
+};
+use talus_osim::{load_model, model_to_osim_string, write_osim};
+
+fn tmp_dir(test: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("talus-export-rt-{}-{test}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Rotation matrices go through body-fixed XYZ angles (asin/atan2 and back): entries agree to
+/// a few units in the last place of numbers <= 1.
+const ROT_TOL: f64 = 1e-15;
+
+fn same_rot(a: &Mat3, b: &Mat3, what: &str) {
+    let d = (a - b).abs().max();
+    assert!(d <= ROT_TOL, "{what}: rotation differs by {d:e}");
+}
+
+fn same_transform(a: &Transform, b: &Transform, what: &str) {
+    assert_eq!(a.p, b.p, "{what}: translation");
+    same_rot(&a.r, &b.r, what);
+}
+
+/// A moving point's component: talus's `None` (constant `default`) is written as a Constant
+/// function of the point's coordinate (OpenSim needs one coordinate for all three).
+fn moving_component(c: &Option<(talus_model::CoordId, Function)>, default: f64) -> Function {
+    match c {
+        Some((_, f)) => f.clone(),
+        None => Function::Constant(default),
+    }
+}
+
+fn same_path(a: &talus_model::GeometryPath, b: &talus_model::GeometryPath, what: &str) {
+    assert_eq!(a.wraps, b.wraps, "{what}: wraps");
+    assert_eq!(a.points.len(), b.points.len(), "{what}: point count");
+    for (p, q) in a.points.iter().zip(&b.points) {
+        match (p, q) {
+            (
+                PathPoint::Moving {
+                    name: n1,
+                    body: b1,
+                    components: c1,
+                    default: d1,
+                },
+                PathPoint::Moving {
+                    name: n2,
+                    body: b2,
+                    components: c2,
+                    default: d2,
+                },
+            ) => {
+                assert_eq!((n1, b1), (n2, b2), "{what}");
+                for i in 0..3 {
+                    assert_eq!(
+                        moving_component(&c1[i], d1[i]),
+                        moving_component(&c2[i], d2[i]),
+                        "{what}: moving point {n1} component {i}"
+                    );
+                    if let (Some((x, _)), Some((y, _))) = (&c1[i], &c2[i]) {
+                        assert_eq!(x, y, "{what}: moving point {n1} coordinate");
+                    }
+                }
+            }
+            _ => assert_eq!(p, q, "{what}: path point"),
+        }
+    }
+}
+
+/// Asserts that `b` (read back) has the numbers of `a` (written). Ligament laws other than
+/// `Curve` come back as `Curve` (Polynomial) or are compared by the caller (Blankevoort).
+fn assert_same_model(a: &Model, b: &Model, file: &str) {
+    assert_eq!(a.name, b.name, "{file}");
+    assert_eq!(a.gravity, b.gravity, "{file}: gravity");
+    assert_eq!(a.nbodies(), b.nbodies(), "{file}: bodies");
+    for (x, y) in a.bodies().iter().zip(b.bodies()) {
+        assert_eq!(x, y, "{file}: body");
+    }
+    assert_eq!(a.joints().len(), b.joints().len(), "{file}: joints");
+    for (x, y) in a.joints().iter().zip(b.joints()) {
+        let what = format!("{file}: joint {}", x.name);
+        assert_eq!(x.name, y.name, "{what}");
+        let want_type = match x.joint_type {
+            // written as CustomJoint (see talus_osim::export)
+            JointType::Ball | JointType::Free => JointType::Custom,
+            t => t,
+        };
+        assert_eq!(want_type, y.joint_type, "{what}: type");
+        assert_eq!((x.parent, x.child), (y.parent, y.child), "{what}: bodies");
+        same_transform(&x.parent_from_f, &y.parent_from_f, &what);
+        same_transform(&x.child_from_m, &y.child_from_m, &what);
+        for (i, (u, v)) in x.transform.axes.iter().zip(&y.transform.axes).enumerate() {
+            // Axes are normalised again on reading: a unit vector's norm is 1 only to
+            // round-off, so components move by an ulp or two.
+            let d = (u.axis - v.axis).abs().max();
+            assert!(d <= 1e-15, "{what}: axis {i} differs by {d:e}");
+            assert_eq!(u.coordinate, v.coordinate, "{what}: axis {i} coordinate");
+            assert_eq!(u.function, v.function, "{what}: axis {i} function");
+        }
+        assert_eq!(x.coordinates, y.coordinates, "{what}: coordinates");
+    }
+    assert_eq!(a.coordinates(), b.coordinates(), "{file}: coordinates");
+    assert_eq!(a.markers(), b.markers(), "{file}: markers");
+    assert_eq!(a.actuators().len(), b.actuators().len(), "{file}");
+    for (x, y) in a.actuators().iter().zip(b.actuators()) {
+        assert_eq!(
+            (&x.name, x.optimal_force, x.control_range),
+            (&y.name, y.optimal_force, y.control_range),
+            "{file}: path actuator"
+        );
+        same_path(&x.path, &y.path, &format!("{file}: {}", x.name));
+    }
+    assert_eq!(a.muscles().len(), b.muscles().len(), "{file}: muscles");
+    for (x, y) in a.muscles().iter().zip(b.muscles()) {
+        let mut xc = x.clone();
+        xc.path = y.path.clone();
+        assert_eq!(&xc, y, "{file}: muscle");
+        same_path(&x.path, &y.path, &format!("{file}: {}", x.name));
+    }
+    assert_eq!(a.wrap_objects().len(), b.wrap_objects().len(), "{file}");
+    // Read back in body order (ground's first), so compare by name.
+    let mut wa: Vec<_> = a.wrap_objects().iter().collect();
+    let mut wb: Vec<_> = b.wrap_objects().iter().collect();
+    wa.sort_by(|p, q| p.name.cmp(&q.name));
+    wb.sort_by(|p, q| p.name.cmp(&q.name));
+    for (x, y) in wa.into_iter().zip(wb) {
+        assert_eq!(
+            (&x.name, &x.kind, x.body, &x.dimensions),
+            (&y.name, &y.kind, y.body, &y.dimensions),
+            "{file}: wrap object"
+        );
+        same_transform(&x.body_from_wrap, &y.body_from_wrap, &x.name);
+    }
+    assert_eq!(a.couplers(), b.couplers(), "{file}: couplers");
+    let curve_ligs: Vec<_> = a
+        .ligaments()
+        .iter()
+        .filter(|l| !matches!(l.law, LigamentLaw::Blankevoort { .. }))
+        .collect();
+    assert_eq!(curve_ligs.len(), b.ligaments().len(), "{file}: ligaments");
+    for (x, y) in curve_ligs.iter().zip(b.ligaments()) {
+        assert_eq!(
+            (&x.name, x.resting_length),
+            (&y.name, y.resting_length),
+            "{file}"
+        );
+        same_path(&x.path, &y.path, &format!("{file}: {}", x.name));
+        match &x.law {
+            LigamentLaw::Curve { .. } => assert_eq!(x.law, y.law, "{file}: {}", x.name),
+            LigamentLaw::Polynomial { .. } => {
+                // Exported as polynomial_law_curve: its documented bound is 4e-8 F_nom.
+                let LigamentLaw::Polynomial {
+                    nominal_force,
+                    nominal_strain,
+                    ..
+                } = x.law
+                else {
+                    unreachable!()
+                };
+                for i in 1..3000 {
+                    let eps = 3.0 * nominal_strain * i as f64 / 3000.0;
+                    let d = (x.law.tension(eps) - y.law.tension(eps)).abs();
+                    assert!(d <= 5e-8 * nominal_force, "{}: eps {eps}: {d}", x.name);
+                }
+            }
+            LigamentLaw::Blankevoort { .. } => unreachable!(),
+        }
+    }
+}
+
+fn round_trip(model: &Model, file: &str, test: &str) -> Model {
+    let dir = tmp_dir(test);
+    let out = dir.join(format!(
+        "{}.osim",
+        Path::new(file)
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "m".into())
+    ));
+    write_osim(model, &out).unwrap();
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert_eq!(
+        text,
+        model_to_osim_string(model),
+        "write_osim writes the string"
+    );
+    let back = load_model(&out).unwrap_or_else(|e| panic!("{file}: exported file: {e}"));
+    // No temporary file is left behind by the atomic writer.
+    let leftovers: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+        .collect();
+    assert!(leftovers.is_empty(), "temporary files left: {leftovers:?}");
+    let _ = std::fs::remove_file(&out);
+    back.model
+}
+
+fn osim_files(dir: &Path, out: &mut Vec<PathBuf>) {
+    let Ok(rd) = std::fs::read_dir(dir) else {
+        return;
+    };
+    let mut entries: Vec<_> = rd.filter_map(|e| e.ok()).map(|e| e.path()).collect();
+    entries.sort();
+    for p in entries {
+        if p.is_dir() {
+            osim_files(&p, out);
+        } else if p.extension().is_some_and(|e| e == "osim") {
+            out.push(p);
+        }
+    }
+}
+
+#[test]
+fn every_shared_model_round_trips() {
+    let Some(shared) = talus_testkit::shared_or_skip("every_shared_model_round_trips", "data")
+    else {
+        return;
+    };
+    let mut files = Vec::new();
+    osim_files(&shared.join("opensim"), &mut files);
+    osim_files(&shared.join("kul_foot"), &mut files);
+    assert!(
+        files.len() >= 10,
+        "expected the shared models, found {files:?}"
+    );
+    let mut done = 0;
+    for f in &files {
+        let name = f.display().to_string();
+        let lm = match load_model(f) {
+            Ok(m) => m,
+            Err(e) => {
+                eprintln!("not exported (talus cannot read it): {name}: {e}");
+                continue;
+            }
+        };
+        let back = round_trip(&lm.model, &name, "shared");
+        assert_same_model(&lm.model, &back, &name);
+        done += 1;
+    }
+    eprintln!("{done} of {} shared models round-tripped", files.len());
+    assert!(done >= 10, "only {done} models could be round-tripped");
+}
+
+fn spline(kind: SplineKind, x: &[f64], y: &[f64]) -> Function {
+    Function::Spline(CubicSpline::new(kind, x.to_vec(), y.to_vec()).unwrap())
+}
+
+/// A model with every joint type, every function variant, every path point kind, every
+/// ligament law, a path actuator, a muscle, wrap objects of each kind and a coupler.
+fn synthetic() -> Model {
+    let mut mb = ModelBuilder::new("synthetic & <all>");
+    mb.set_gravity(Vec3::new(0.1, -9.81, 0.0));
+    let inertia = Mat3::new(0.3, 0.01, -0.02, 0.01, 0.2, 0.003, -0.02, 0.003, 0.1);
+    let names = ["pelvis", "a", "b", "c", "d", "e", "f", "g", "h"];
+    for (i, n) in names.iter().enumerate() {
+        mb.add_body(
+            *n,
+            1.0 + i as f64 * 0.37,
+            Vec3::new(0.01 * i as f64, -0.1, 0.003),
+            inertia,
+        );
+    }
+    let off = |k: f64| Transform::from_opensim([0.1 * k, -0.2, 0.05], [0.3 * k, -0.7, 1.9 - k]);
+    let r = |n: &str| CoordinateSpec {
+        range: [-1.2, 0.9],
+        default_value: 0.1,
+        ..CoordinateSpec::new(n, MotionType::Rotational)
+    };
+    let t = |n: &str| CoordinateSpec::new(n, MotionType::Translational);
+    let std = |name: &str, ty, parent: &str, child: &str, k: f64, c: Vec<CoordinateSpec>| {
+        JointSpec::standard(name, ty, parent, off(k), child, off(k + 0.5), c).unwrap()
+    };
+    mb.add_joint(std(
+        "free",
+        JointType::Free,
+        "ground",
+        "pelvis",
+        0.0,
+        vec![r("rx"), r("ry"), r("rz"), t("tx"), t("ty"), t("tz")],
+    ));
+    mb.add_joint(std(
+        "pin",
+        JointType::Pin,
+        "pelvis",
+        "a",
+        1.0,
+        vec![r("pin_q")],
+    ));
+    mb.add_joint(std(
+        "slider",
+        JointType::Slider,
+        "a",
+        "b",
+        2.0,
+        vec![t("sl_q")],
+    ));
+    mb.add_joint(std(
+        "universal",
+        JointType::Universal,
+        "b",
+        "c",
+        3.0,
+        vec![r("u1"), r("u2")],
+    ));
+    mb.add_joint(std(
+        "ball",
+        JointType::Ball,
+        "pelvis",
+        "d",
+        4.0,
+        vec![r("b1"), r("b2"), r("b3")],
+    ));
+    mb.add_joint(std(
+        "gimbal",
+        JointType::Gimbal,
+        "d",
+        "e",
+        5.0,
+        vec![r("g1"), r("g2"), r("g3")],
+    ));
+    mb.add_joint(std(
+        "planar",
+        JointType::Planar,
+        "e",
+        "f",
+        6.0,
+        vec![r("p1"), t("p2"), t("p3")],
+    ));
+    mb.add_joint(std("weld", JointType::Weld, "f", "g", 7.0, vec![]));
+    // A CustomJoint with every function type on its axes.
+    let mut kq = r("knee");
+    kq.clamped = true;
+    kq.locked = true;
+    kq.default_speed = 0.25;
+    let mut kq2 = CoordinateSpec::new("knee2", MotionType::Coupled);
+    kq2.prescribed = Some(Function::Polynomial(vec![0.5, -1.0, 0.25]));
+    let axes = [
+        AxisSpec::driven(Vec3::new(0.0, 0.0, 1.0), 0),
+        AxisSpec {
+            axis: Vec3::new(0.3, 0.9, 0.1).normalize(),
+            coordinate: Some(0),
+            function: spline(
+                SplineKind::Simm,
+                &[-2.0, -1.0, 0.0, 1.0, 2.0],
+                &[0.1, 0.0, 0.02, 0.05, 0.3],
+            ),
+        },
+        AxisSpec {
+            axis: Vec3::x(),
+            coordinate: Some(1),
+            function: spline(
+                SplineKind::Natural,
+                &[-1.0, 0.0, 0.5, 1.0],
+                &[0.0, 0.1, 0.0, 0.2],
+            ),
+        },
+        AxisSpec {
+            axis: Vec3::x(),
+            coordinate: Some(0),
+            function: Function::PiecewiseLinear(
+                PiecewiseLinear::new(vec![-1.0, 0.0, 1.0], vec![0.01, 0.0, 0.03]).unwrap(),
+            ),
+        },
+        AxisSpec {
+            axis: Vec3::y(),
+            coordinate: Some(1),
+            function: Function::Multiplier {
+                scale: 1.0 / 3.0,
+                inner: Box::new(Function::Linear {
+                    slope: 0.2,
+                    intercept: 0.01,
+                }),
+            },
+        },
+        AxisSpec {
+            axis: Vec3::z(),
+            coordinate: Some(0),
+            function: Function::PiecewiseConstant {
+                x: vec![-1.0, 0.0, 1.0],
+                y: vec![0.0, 1e-3, 2e-3],
+            },
+        },
+    ];
+    mb.add_joint(JointSpec {
+        name: "custom".into(),
+        joint_type: JointType::Custom,
+        parent: "g".into(),
+        child: "h".into(),
+        parent_from_f: off(8.0),
+        child_from_m: Transform::identity(),
+        coordinates: vec![kq, kq2],
+        axes,
+    });
+    mb.add_marker("m1", "h", Vec3::new(0.1, 0.2, 0.3), true);
+    mb.add_marker("m0", "ground", Vec3::new(1e-20, 0.0, -7.5), false);
+    let fixed = |n: &str, b: &str, x: f64| PathPointSpec::Fixed {
+        name: n.into(),
+        body: b.into(),
+        location: Vec3::new(x, 0.01, -0.02),
+    };
+    let path = PathSpec {
+        points: vec![
+            fixed("p1", "g", 0.01),
+            PathPointSpec::Conditional {
+                name: "p2".into(),
+                body: "g".into(),
+                location: Vec3::new(0.0, -0.05, 0.0),
+                coordinate: "knee".into(),
+                range: [-0.5, 0.2],
+            },
+            PathPointSpec::Moving {
+                name: "p3".into(),
+                body: "h".into(),
+                components: [
+                    Some((
+                        "knee".into(),
+                        spline(SplineKind::Simm, &[-1.0, 0.0, 1.0], &[0.01, 0.02, 0.0]),
+                    )),
+                    None,
+                    Some(("knee".into(), Function::Constant(0.004))),
+                ],
+                default: Vec3::new(0.0, -0.03, 0.0),
+            },
+            fixed("p4", "h", 0.05),
+        ],
+        wraps: vec!["cyl".into(), "sph".into()],
+    };
+    for (name, law) in [
+        (
+            "lig_curve",
+            LigamentLaw::Curve {
+                pcsa_force: 300.0,
+                curve: spline(
+                    SplineKind::Simm,
+                    &[-5.0, 1.0, 1.1, 1.2, 5.0],
+                    &[0.0, 0.0, 0.2, 0.6, 0.6],
+                ),
+            },
+        ),
+        (
+            "lig_poly_plateau",
+            LigamentLaw::Polynomial {
+                nominal_force: 250.0,
+                nominal_strain: 0.08,
+                a0: 0.2,
+                a1: 1.8,
+                beyond: YieldRegion::Plateau,
+            },
+        ),
+        (
+            "lig_poly_linear",
+            LigamentLaw::Polynomial {
+                nominal_force: 120.0,
+                nominal_strain: 0.05,
+                a0: 0.0,
+                a1: 2.5,
+                beyond: YieldRegion::Linear,
+            },
+        ),
+        (
+            "lig_blankevoort",
+            LigamentLaw::Blankevoort {
+                linear_stiffness: 5000.0,
+                transition_strain: 0.06,
+            },
+        ),
+    ] {
+        mb.add_ligament(name, path.clone(), 0.07, law);
+    }
+    mb.add_actuator("act", path.clone(), 123.4, [-1.0, 1.0]);
+    mb.add_muscle(
+        Muscle {
+            name: "mus".into(),
+            kind: "Millard2012EquilibriumMuscle".into(),
+            path: Default::default(),
+            max_isometric_force: 900.0,
+            optimal_fiber_length: 0.09,
+            tendon_slack_length: 0.2,
+            pennation_angle_at_optimal: 0.1,
+            max_contraction_velocity: 10.0,
+        },
+        path,
+    );
+    mb.add_wrap_object("cyl", "WrapCylinder", "g", off(1.5), vec![0.02, 0.1]);
+    mb.add_wrap_object("sph", "WrapSphere", "h", off(2.5), vec![0.03]);
+    mb.add_wrap_object(
+        "ell",
+        "WrapEllipsoid",
+        "ground",
+        off(0.2),
+        vec![0.01, 0.02, 0.03],
+    );
+    mb.add_wrap_object("tor", "WrapTorus", "pelvis", off(0.7), vec![0.01, 0.05]);
+    mb.add_coupler(
+        "couple",
+        "pin_q",
+        "sl_q",
+        Function::Multiplier {
+            scale: 0.5,
+            inner: Box::new(Function::Linear {
+                slope: 1.5,
+                intercept: 0.0,
+            }),
+        },
+        true,
+    );
+    mb.build().unwrap()
+}
+
+#[test]
+fn synthetic_model_with_every_feature_round_trips() {
+    let m = synthetic();
+    let back = round_trip(&m, "synthetic.osim", "synthetic");
+    assert_same_model(&m, &back, "synthetic");
+    let text = model_to_osim_string(&m);
+    // Joint classes: exact standard joints keep their class; Ball and Free become CustomJoints.
+    for class in [
+        "<PinJoint name=\"pin\">",
+        "<SliderJoint name=\"slider\">",
+        "<UniversalJoint name=\"universal\">",
+        "<GimbalJoint name=\"gimbal\">",
+        "<PlanarJoint name=\"planar\">",
+        "<WeldJoint name=\"weld\">",
+        "<CustomJoint name=\"ball\">",
+        "<CustomJoint name=\"free\">",
+        "<CustomJoint name=\"custom\">",
+        "<Blankevoort1991Ligament name=\"lig_blankevoort\">",
+        "<slack_length>0.07</slack_length>",
+        "<linear_stiffness>5000</linear_stiffness>",
+        "<Model name=\"synthetic &amp; &lt;all&gt;\">",
+    ] {
+        assert!(text.contains(class), "missing {class}");
+    }
+}
