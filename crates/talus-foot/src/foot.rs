@@ -1,0 +1,470 @@
+//! Assembling the foot from the definition tables.
+
+use std::f64::consts::FRAC_PI_2;
+
+use talus_model::{
+    AxisSpec, CoordinateSpec, Function, JointSpec, JointType, LigamentLaw, Mat3, Model,
+    ModelBuilder, MotionType, PathPointSpec, PathSpec, Transform, Vec3,
+};
+
+use crate::data::Definition;
+use crate::{DEFAULT_BODY_MASS, Dof, FootError, FootOptions, LawChoice, SHANK_MASS_FRACTION, Side};
+
+/// The five foot segments, proximal to distal (definition-file names).
+pub(crate) const FOOT_SEGMENTS: [&str; 5] = ["talus", "calcn", "midfoot", "forefoot", "toes"];
+
+/// Mirror of a point for `side`: `z -> -z` on the left.
+pub(crate) fn mirror_point(side: Side, p: Vec3) -> Vec3 {
+    match side {
+        Side::Right => p,
+        Side::Left => Vec3::new(p.x, p.y, -p.z),
+    }
+}
+
+/// Mirror of a rotation axis (a pseudo-vector) for `side`: `[-ax, -ay, az]` on the left, so the
+/// same angle gives the mirror-image motion.
+pub(crate) fn mirror_axis(side: Side, a: Vec3) -> Vec3 {
+    match side {
+        Side::Right => a,
+        Side::Left => Vec3::new(-a.x, -a.y, a.z),
+    }
+}
+
+/// Where a foot is mounted: the shank body and the ankle joint frame F in it.
+#[derive(Debug, Clone)]
+pub(crate) struct Mount {
+    /// The shank body's name.
+    pub tibia: String,
+    /// Ankle frame F in the shank body (`tibia_from_f`).
+    pub ankle_in_tibia: Transform,
+}
+
+/// The law for a ligament with thesis parameters `(F_nom N, eps_nom, a0, a1)` under `opts`:
+/// [`LigamentLaw::Polynomial`] with the chosen yield region, or [`LigamentLaw::Blankevoort`]
+/// with stiffness `a1 F_nom / eps_nom` (N per unit strain).
+pub fn ligament_law(
+    nominal_force: f64,
+    nominal_strain: f64,
+    a0: f64,
+    a1: f64,
+    opts: &FootOptions,
+) -> LigamentLaw {
+    match opts.law {
+        LawChoice::Polynomial => LigamentLaw::Polynomial {
+            nominal_force,
+            nominal_strain,
+            a0,
+            a1,
+            beyond: opts.yield_region,
+        },
+        LawChoice::Blankevoort { transition_strain } => LigamentLaw::Blankevoort {
+            linear_stiffness: a1 * nominal_force / nominal_strain,
+            transition_strain,
+        },
+    }
+}
+
+/// Checks options shared by the standalone model and the graft.
+pub(crate) fn check_options(opts: &FootOptions, body_mass: f64) -> Result<(), FootError> {
+    if !(body_mass.is_finite() && body_mass > 0.0) {
+        return Err(FootError::InvalidOption(format!(
+            "body mass must be > 0 kg, got {body_mass}"
+        )));
+    }
+    if !(opts.foot_mass_fraction > 0.0 && opts.foot_mass_fraction < 0.1) {
+        return Err(FootError::InvalidOption(format!(
+            "foot mass fraction must be in (0, 0.1), got {}",
+            opts.foot_mass_fraction
+        )));
+    }
+    if let LawChoice::Blankevoort { transition_strain } = opts.law
+        && !(transition_strain.is_finite() && transition_strain > 0.0)
+    {
+        return Err(FootError::InvalidOption(format!(
+            "Blankevoort transition strain must be > 0, got {transition_strain}"
+        )));
+    }
+    Ok(())
+}
+
+/// A CustomJoint with the given driven rotation axes (in order) and constant filler axes.
+pub(crate) fn rotation_joint(
+    name: String,
+    parent: String,
+    parent_from_f: Transform,
+    child: String,
+    coords: Vec<(CoordinateSpec, Vec3)>,
+) -> JointSpec {
+    let mut axes: Vec<AxisSpec> = coords
+        .iter()
+        .enumerate()
+        .map(|(k, (_, a))| AxisSpec::driven(*a, k))
+        .collect();
+    // Fill the remaining rotation slots with the basis vectors least aligned with the driven axes.
+    let mut cands = [Vec3::x(), Vec3::y(), Vec3::z()];
+    cands.sort_by(|a, b| {
+        let worst = |e: &Vec3| {
+            coords
+                .iter()
+                .map(|(_, c)| e.dot(c).abs() / c.norm())
+                .fold(0.0f64, f64::max)
+        };
+        worst(a).total_cmp(&worst(b))
+    });
+    for e in cands {
+        if axes.len() == 3 {
+            break;
+        }
+        if axes
+            .iter()
+            .all(|ax| ax.axis.cross(&e).norm() > 1e-3 * ax.axis.norm())
+        {
+            axes.push(AxisSpec::zero(e));
+        }
+    }
+    axes.extend([
+        AxisSpec::zero(Vec3::x()),
+        AxisSpec::zero(Vec3::y()),
+        AxisSpec::zero(Vec3::z()),
+    ]);
+    let axes: [AxisSpec; 6] = std::array::from_fn(|i| axes[i].clone());
+    JointSpec {
+        name,
+        joint_type: JointType::Custom,
+        parent,
+        child,
+        parent_from_f,
+        child_from_m: Transform::identity(),
+        coordinates: coords.into_iter().map(|(c, _)| c).collect(),
+        axes,
+    }
+}
+
+fn rot_coord(name: String, range_deg: [f64; 2]) -> CoordinateSpec {
+    let mut c = CoordinateSpec::new(name, MotionType::Rotational);
+    c.range = [range_deg[0].to_radians(), range_deg[1].to_radians()];
+    c.clamped = true;
+    c
+}
+
+/// The right-side name of a definition coordinate mapped to `side` (`..._r` -> `..._l`).
+pub(crate) fn side_name(name: &str, side: Side) -> String {
+    match name.strip_suffix("_r") {
+        Some(base) => format!("{base}_{}", side.suffix()),
+        None => format!("{name}_{}", side.suffix()),
+    }
+}
+
+/// Adds one foot (bodies, joints, ligaments, path actuators, markers) to `mb`.
+///
+/// `foot_mass` (kg) is split over the five segments in proportion to the KUL masses.
+/// Returns the names of the markers added.
+pub(crate) fn add_foot(
+    mb: &mut ModelBuilder,
+    def: &Definition,
+    opts: &FootOptions,
+    side: Side,
+    mount: &Mount,
+    foot_mass: f64,
+    skip_marker: &dyn Fn(&str) -> bool,
+) -> Result<Vec<String>, FootError> {
+    let s = side.suffix();
+    let body = |seg: &str| -> String {
+        if seg == "tibia" {
+            mount.tibia.clone()
+        } else {
+            format!("{seg}_{s}")
+        }
+    };
+    // ---- segments ----
+    let mut kul_total = 0.0;
+    for r in def.segments.iter() {
+        if FOOT_SEGMENTS.contains(&r.str("segment")?) {
+            kul_total += r.num("kul_mass_kg")?;
+        }
+    }
+    for seg in FOOT_SEGMENTS {
+        let r = def
+            .segments
+            .iter()
+            .find(|r| r.str("segment").is_ok_and(|n| n == seg))
+            .ok_or_else(|| FootError::Data {
+                file: "segments.csv".into(),
+                line: 0,
+                field: "segment".into(),
+                message: format!("no row for segment '{seg}'"),
+            })?;
+        let m = foot_mass * r.num("kul_mass_kg")? / kul_total;
+        let ik = Vec3::new(
+            r.num("ixx_per_kg")?,
+            r.num("iyy_per_kg")?,
+            r.num("izz_per_kg")?,
+        );
+        mb.add_body(
+            body(seg),
+            m,
+            mirror_point(side, r.vec3("com")?),
+            Mat3::from_diagonal(&(ik * m)),
+        );
+    }
+    // ---- joints ----
+    let dof = match opts.dof {
+        Dof::Eight => "8",
+        Dof::Fifteen => "15",
+    };
+    // KUL ankle centre in the KUL tibia frame: tibia points are expressed relative to it.
+    let mut kul_ankle: Option<Vec3> = None;
+    for joint in [
+        "ankle",
+        "subtalar",
+        "chopart",
+        "tarsometatarsal",
+        "metatarsophalangeal",
+    ] {
+        let rows: Vec<_> = def
+            .joints
+            .iter()
+            .filter(|r| {
+                r.str("dof").is_ok_and(|d| d == dof) && r.str("joint").is_ok_and(|j| j == joint)
+            })
+            .collect();
+        let first = rows.first().ok_or_else(|| FootError::Data {
+            file: "joints.csv".into(),
+            line: 0,
+            field: "joint".into(),
+            message: format!("no {dof}-DOF row for joint '{joint}'"),
+        })?;
+        let loc = first.vec3("loc")?;
+        let parent_from_f = if joint == "ankle" {
+            kul_ankle = Some(loc);
+            mount.ankle_in_tibia
+        } else {
+            Transform::new(Mat3::identity(), mirror_point(side, loc))
+        };
+        let mut coords = Vec::new();
+        for r in &rows {
+            let axis = mirror_axis(side, r.vec3("axis")?);
+            coords.push((
+                rot_coord(
+                    side_name(r.str("coordinate")?, side),
+                    [r.num("range_min_deg")?, r.num("range_max_deg")?],
+                ),
+                axis,
+            ));
+        }
+        mb.add_joint(rotation_joint(
+            format!("{joint}_{s}"),
+            body(first.str("parent")?),
+            parent_from_f,
+            body(first.str("child")?),
+            coords,
+        ));
+    }
+    let kul_ankle = kul_ankle.unwrap_or_default();
+    let place = |seg: &str, p: Vec3| -> Vec3 {
+        if seg == "tibia" {
+            mount
+                .ankle_in_tibia
+                .apply(&(mirror_point(side, p) - mirror_point(side, kul_ankle)))
+        } else {
+            mirror_point(side, p)
+        }
+    };
+    let path = |name: &str, pts: Vec<(String, Vec3)>| -> PathSpec {
+        PathSpec {
+            points: pts
+                .into_iter()
+                .enumerate()
+                .map(|(k, (seg, p))| PathPointSpec::Fixed {
+                    name: format!("{name}-P{}", k + 1),
+                    body: body(&seg),
+                    location: place(&seg, p),
+                })
+                .collect(),
+            wraps: vec![],
+        }
+    };
+    // ---- ligaments ----
+    for r in def.ligaments.iter() {
+        let name = format!("{}_{s}", r.str("name")?);
+        let law = ligament_law(
+            r.num("nominal_force_N")?,
+            r.num("nominal_strain")?,
+            r.num("a0")?,
+            r.num("a1")?,
+            opts,
+        );
+        let p = path(&name, r.path("path")?);
+        mb.add_ligament(name, p, r.num("resting_length_m")?, law);
+    }
+    // ---- intrinsic muscles ----
+    for r in def.muscles.iter() {
+        let name = format!("{}_{s}", r.str("name")?);
+        let p = path(&name, r.path("path")?);
+        mb.add_actuator(name, p, r.num("optimal_force_N")?, [0.0, 1.0]);
+    }
+    // ---- markers ----
+    let mut added = Vec::new();
+    for r in def.markers.iter() {
+        let variant = r.str("dof")?;
+        if variant != "all" && variant != dof {
+            continue;
+        }
+        let name = format!("{}{}", side.prefix(), r.str("name")?);
+        if skip_marker(&name) {
+            continue;
+        }
+        let seg = r.str("segment")?;
+        mb.add_marker(name.clone(), body(seg), place(seg, r.vec3("")?), false);
+        added.push(name);
+    }
+    Ok(added)
+}
+
+/// The standalone model: for each side, the shank (`tibia_r`/`tibia_l`) on a six-DOF
+/// CustomJoint to ground (`shank_tilt`, `shank_list`, `shank_rotation` about z, x, y; then
+/// `shank_tx/ty/tz`), and the foot.
+///
+/// Masses: shank [`SHANK_MASS_FRACTION`] and foot `opts.foot_mass_fraction` of the body mass
+/// (`opts.body_mass`, default [`DEFAULT_BODY_MASS`]).
+///
+/// # Errors
+/// [`FootError::InvalidOption`] for out-of-range options; [`FootError::Data`] or
+/// [`FootError::Model`] if the definition files are inconsistent.
+pub fn build_foot(opts: &FootOptions) -> Result<Model, FootError> {
+    let body_mass = opts.body_mass.unwrap_or(DEFAULT_BODY_MASS);
+    check_options(opts, body_mass)?;
+    let def = Definition::load()?;
+    let mut mb = ModelBuilder::new(format!("talus_foot_{}dof", opts.dof.count()));
+    let tib = def
+        .segments
+        .iter()
+        .find(|r| r.str("segment").is_ok_and(|n| n == "tibia"))
+        .ok_or_else(|| FootError::Data {
+            file: "segments.csv".into(),
+            line: 0,
+            field: "segment".into(),
+            message: "no row for segment 'tibia'".into(),
+        })?;
+    let kul_ankle = def
+        .joints
+        .iter()
+        .find(|r| r.str("joint").is_ok_and(|j| j == "ankle"))
+        .map(|r| r.vec3("loc"))
+        .transpose()?
+        .unwrap_or_default();
+    for &side in opts.sides.list() {
+        let s = side.suffix();
+        let tibia = format!("tibia_{s}");
+        let m = SHANK_MASS_FRACTION * body_mass;
+        let ik = Vec3::new(
+            tib.num("ixx_per_kg")?,
+            tib.num("iyy_per_kg")?,
+            tib.num("izz_per_kg")?,
+        );
+        mb.add_body(
+            tibia.clone(),
+            m,
+            mirror_point(side, tib.vec3("com")?),
+            Mat3::from_diagonal(&(ik * m)),
+        );
+        // Six-DOF joint as gait2392's ground_pelvis (rotations z, x, y; translations x, y, z),
+        // defaults putting the ankle 0.08 m above ground and the shanks 0.2 m apart.
+        let names = ["tilt", "list", "rotation", "tx", "ty", "tz"];
+        let mut coords: Vec<CoordinateSpec> = names
+            .iter()
+            .enumerate()
+            .map(|(k, n)| {
+                let mut c = CoordinateSpec::new(
+                    format!("shank_{n}_{s}"),
+                    if k < 3 {
+                        MotionType::Rotational
+                    } else {
+                        MotionType::Translational
+                    },
+                );
+                // Ranges of gait2392's pelvis coordinates.
+                c.range = [
+                    [-FRAC_PI_2, FRAC_PI_2],
+                    [-FRAC_PI_2, FRAC_PI_2],
+                    [-FRAC_PI_2, FRAC_PI_2],
+                    [-5.0, 5.0],
+                    [-1.0, 2.0],
+                    [-3.0, 3.0],
+                ][k];
+                c
+            })
+            .collect();
+        coords[4].default_value = -kul_ankle.y + 0.08;
+        coords[5].default_value = mirror_point(side, Vec3::new(0.0, 0.0, 0.1)).z;
+        let d = AxisSpec::driven;
+        mb.add_joint(JointSpec {
+            name: format!("shank_{s}"),
+            joint_type: JointType::Custom,
+            parent: "ground".into(),
+            child: tibia.clone(),
+            parent_from_f: Transform::identity(),
+            child_from_m: Transform::identity(),
+            coordinates: coords,
+            axes: [
+                d(Vec3::z(), 0),
+                d(Vec3::x(), 1),
+                d(Vec3::y(), 2),
+                AxisSpec {
+                    axis: Vec3::x(),
+                    coordinate: Some(3),
+                    function: Function::identity(),
+                },
+                d(Vec3::y(), 4),
+                d(Vec3::z(), 5),
+            ],
+        });
+        let mount = Mount {
+            tibia,
+            ankle_in_tibia: Transform::new(Mat3::identity(), mirror_point(side, kul_ankle)),
+        };
+        add_foot(
+            &mut mb,
+            &def,
+            opts,
+            side,
+            &mount,
+            opts.foot_mass_fraction * body_mass,
+            &|_| false,
+        )?;
+    }
+    Ok(mb.build()?)
+}
+
+/// Counts of what one foot adds: (segments, coordinates, path actuators, ligaments, markers)
+/// for the given variant, read from the definition files.
+///
+/// # Errors
+/// [`FootError::Data`] if a definition file is malformed.
+pub fn foot_elements(dof: Dof) -> Result<(usize, usize, usize, usize, usize), FootError> {
+    let def = Definition::load()?;
+    let d = match dof {
+        Dof::Eight => "8",
+        Dof::Fifteen => "15",
+    };
+    let mut ncoord = 0;
+    for r in def.joints.iter() {
+        if r.str("dof")? == d {
+            ncoord += 1;
+        }
+    }
+    let mut nmark = 0;
+    for r in def.markers.iter() {
+        let v = r.str("dof")?;
+        if v == "all" || v == d {
+            nmark += 1;
+        }
+    }
+    Ok((
+        FOOT_SEGMENTS.len(),
+        ncoord,
+        def.muscles.rows.len(),
+        def.ligaments.rows.len(),
+        nmark,
+    ))
+}

@@ -1,0 +1,203 @@
+//! talus-foot: the extended ankle-foot model of the thesis (chapter 3.1, appendices A and B).
+//!
+//! What it does: builds talus's own definition of the five-segment foot (talus; calcaneus;
+//! midfoot = navicular, cuboid, three cuneiforms; forefoot = five metatarsals; toes) with the
+//! tibia, in the 8-DOF (Hicks axes) or 15-DOF (three rotations per joint) variant, with 30
+//! intrinsic muscles as path actuators, 36 ligaments (thesis law, eq. 3.3-3.4, or Blankevoort's)
+//! and a multi-segment foot marker set — either standalone ([`build_foot`]: the shank on a
+//! six-DOF joint to ground) or grafted onto a gait2354/gait2392-style leg model ([`graft`]).
+//! The definition lives in `data/*.csv` in this crate, every number with a citation; the
+//! crate README lists every deviation from the KU Leuven generic model.
+//!
+//! What it does not do: file I/O (the CLI reads and writes `.osim`), kinematics or dynamics
+//! (talus-dynamics), scaling to a subject.
+//!
+//! Conventions: OpenSim axes (x anterior, y superior, z to the right); SI units; the left foot
+//! is the mirror image of the right (points `z -> -z`, axes `[-ax, -ay, az]`), so a coordinate
+//! of the same sign means the same anatomical motion on both sides (README "Signs").
+
+pub mod data;
+mod foot;
+mod graft;
+
+pub use foot::{build_foot, foot_elements, ligament_law};
+pub use graft::{GraftReport, graft, graft_with_report};
+pub use talus_model::YieldRegion;
+
+/// Default foot mass as a fraction of body mass: 1.45 % (Dempster via Winter 2009,
+/// *Biomechanics and Motor Control of Human Movement*, table 4.1, "foot").
+pub const FOOT_MASS_FRACTION: f64 = 0.0145;
+/// Shank (tibia and fibula) mass as a fraction of body mass for the standalone model: 4.65 %
+/// (Dempster via Winter 2009, table 4.1, "leg").
+pub const SHANK_MASS_FRACTION: f64 = 0.0465;
+/// Default body mass of the standalone model (kg): the generic gait2392 model's 75.16 kg.
+pub const DEFAULT_BODY_MASS: f64 = 75.16;
+/// Default transition strain of the Blankevoort alternative: OpenSim's
+/// `Blankevoort1991Ligament` default (0.06).
+pub const BLANKEVOORT_TRANSITION_STRAIN: f64 = 0.06;
+
+/// Which variant of the joint model (thesis 3.1.2).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Dof {
+    /// 8 DOF: ankle PF/DF; subtalar oblique; Chopart oblique + longitudinal; tarsometatarsal
+    /// first- and fifth-ray axes; metatarsophalangeal PF/DF and AB/AD.
+    Eight,
+    /// 15 DOF: PF/DF, IN/EV and AB/AD at each of the five joints.
+    Fifteen,
+}
+
+impl Dof {
+    /// 8 or 15.
+    pub fn count(self) -> usize {
+        match self {
+            Dof::Eight => 8,
+            Dof::Fifteen => 15,
+        }
+    }
+    /// From 8 or 15.
+    ///
+    /// # Errors
+    /// [`FootError::InvalidOption`] for any other number.
+    pub fn from_count(n: usize) -> Result<Dof, FootError> {
+        match n {
+            8 => Ok(Dof::Eight),
+            15 => Ok(Dof::Fifteen),
+            _ => Err(FootError::InvalidOption(format!(
+                "--dof must be 8 or 15, got {n}"
+            ))),
+        }
+    }
+}
+
+/// One side of the body.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Side {
+    /// Right (the side the definition files describe).
+    Right,
+    /// Left (mirrored).
+    Left,
+}
+
+impl Side {
+    /// `"r"` or `"l"`.
+    pub fn suffix(self) -> &'static str {
+        match self {
+            Side::Right => "r",
+            Side::Left => "l",
+        }
+    }
+    /// `'R'` or `'L'` (marker prefix).
+    pub fn prefix(self) -> char {
+        match self {
+            Side::Right => 'R',
+            Side::Left => 'L',
+        }
+    }
+}
+
+/// Which sides get a foot.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Sides {
+    /// Right only.
+    Right,
+    /// Left only.
+    Left,
+    /// Both.
+    Both,
+}
+
+impl Sides {
+    /// The sides, right first.
+    pub fn list(self) -> &'static [Side] {
+        match self {
+            Sides::Right => &[Side::Right],
+            Sides::Left => &[Side::Left],
+            Sides::Both => &[Side::Right, Side::Left],
+        }
+    }
+}
+
+/// Ligament force-length law.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LawChoice {
+    /// Thesis eq. 3.3-3.4 (polynomial to the nominal strain, then [`FootOptions::yield_region`]).
+    Polynomial,
+    /// Blankevoort et al. 1991: stiffness `a1 F_nom / eps_nom` (the polynomial's slope at the
+    /// nominal strain) and the given transition strain.
+    Blankevoort {
+        /// Transition strain eps_t (-), e.g. [`BLANKEVOORT_TRANSITION_STRAIN`].
+        transition_strain: f64,
+    },
+}
+
+/// Options of [`build_foot`] and [`graft`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct FootOptions {
+    /// 8 or 15 DOF.
+    pub dof: Dof,
+    /// Sides that get a foot.
+    pub sides: Sides,
+    /// Body mass (kg). `None`: [`DEFAULT_BODY_MASS`] standalone, the leg model's total mass
+    /// when grafting.
+    pub body_mass: Option<f64>,
+    /// Foot mass (five segments) as a fraction of body mass.
+    pub foot_mass_fraction: f64,
+    /// Ligament law.
+    pub law: LawChoice,
+    /// Polynomial law beyond the nominal strain: the thesis' plateau or a linear continuation.
+    pub yield_region: YieldRegion,
+}
+
+impl Default for FootOptions {
+    fn default() -> Self {
+        Self {
+            dof: Dof::Eight,
+            sides: Sides::Both,
+            body_mass: None,
+            foot_mass_fraction: FOOT_MASS_FRACTION,
+            law: LawChoice::Polynomial,
+            yield_region: YieldRegion::Plateau,
+        }
+    }
+}
+
+impl FootOptions {
+    /// Default options with the given DOF variant.
+    pub fn with_dof(dof: Dof) -> Self {
+        Self {
+            dof,
+            ..Self::default()
+        }
+    }
+}
+
+/// Errors of this crate.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum FootError {
+    /// A definition file is malformed.
+    #[error("{file}:{line}: {field}: {message}")]
+    Data {
+        /// File name in `data/`.
+        file: String,
+        /// 1-based line (0: whole file).
+        line: usize,
+        /// Column name (empty if none).
+        field: String,
+        /// What was expected.
+        message: String,
+    },
+    /// An option is out of range.
+    #[error("invalid option: {0}")]
+    InvalidOption(String),
+    /// The leg model cannot be grafted.
+    #[error("cannot graft onto model '{model}': {message}")]
+    Graft {
+        /// Leg model name.
+        model: String,
+        /// What is missing or unsupported.
+        message: String,
+    },
+    /// The assembled model is invalid.
+    #[error("model: {0}")]
+    Model(#[from] talus_model::ModelError),
+}

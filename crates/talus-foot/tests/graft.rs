@@ -1,0 +1,88 @@
+//! Grafting onto OpenSim's gait2354: structure, masses, and moved attachments keeping their
+//! default-pose positions.
+
+use talus_dynamics::{Workspace, path_length};
+use talus_foot::{Dof, FootOptions};
+
+fn leg() -> Option<talus_model::Model> {
+    let p = talus_testkit::shared_or_skip(
+        "graft",
+        "data/opensim/subject01_gait2354/gait2354_simbody.osim",
+    )?;
+    Some(talus_osim::load_model(&p).unwrap().model)
+}
+
+#[test]
+fn grafted_gait2354_structure_and_masses() {
+    let Some(leg) = leg() else { return };
+    for (dof, n) in [(Dof::Eight, 8), (Dof::Fifteen, 15)] {
+        let (g, rep) = talus_foot::graft_with_report(&leg, &FootOptions::with_dof(dof)).unwrap();
+        for s in ["r", "l"] {
+            for seg in ["talus", "calcn", "midfoot", "forefoot", "toes"] {
+                assert!(g.find_body(&format!("{seg}_{s}")).is_some());
+            }
+            let suffix = format!("_{s}");
+            assert_eq!(
+                g.actuators()
+                    .iter()
+                    .filter(|a| a.name.ends_with(&suffix))
+                    .count(),
+                30
+            );
+            assert_eq!(
+                g.ligaments()
+                    .iter()
+                    .filter(|a| a.name.ends_with(&suffix))
+                    .count(),
+                36
+            );
+            let removed = ["ankle_angle", "subtalar_angle", "mtp_angle"];
+            for c in removed {
+                assert!(g.find_coordinate(&format!("{c}_{s}")).is_none());
+            }
+            let foot: Vec<_> = g
+                .coordinates()
+                .iter()
+                .filter(|c| c.name.ends_with(&suffix) && leg.find_coordinate(&c.name).is_none())
+                .collect();
+            assert_eq!(foot.len(), n, "{dof:?}");
+        }
+        // Every other leg coordinate is kept; nq = 23 - 6 + 2n.
+        assert_eq!(g.nq(), leg.nq() - 6 + 2 * n);
+        assert_eq!(g.muscles().len(), leg.muscles().len());
+        // Mass: the leg's feet (3.1332 kg) replaced by 1.45 % of its total mass per side.
+        let want = leg.total_mass() - rep.old_foot_mass
+            + 2.0 * talus_foot::FOOT_MASS_FRACTION * leg.total_mass();
+        assert!((g.total_mass() - want).abs() < 1e-12 * want);
+        assert!((rep.old_foot_mass - 2.0 * (0.1 + 1.25 + 0.2166)).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn extrinsic_attachments_move_to_the_right_segment_and_keep_their_place() {
+    let Some(leg) = leg() else { return };
+    let g = talus_foot::graft(&leg, &FootOptions::with_dof(Dof::Eight)).unwrap();
+    let insertion = |name: &str| {
+        let m = g.muscles().iter().find(|m| m.name == name).unwrap();
+        g.body(m.path.points.last().unwrap().body()).name.clone()
+    };
+    for s in ["r", "l"] {
+        assert_eq!(insertion(&format!("soleus_{s}")), format!("calcn_{s}"));
+        assert_eq!(insertion(&format!("med_gas_{s}")), format!("calcn_{s}"));
+        assert_eq!(insertion(&format!("tib_post_{s}")), format!("midfoot_{s}"));
+        assert_eq!(insertion(&format!("tib_ant_{s}")), format!("midfoot_{s}"));
+    }
+    // Muscle lengths in the default pose are unchanged by the move.
+    let (mut wl, mut wg) = (Workspace::new(&leg), Workspace::new(&g));
+    let (ql, qg) = (leg.default_q(), g.default_q());
+    wl.update_positions(&leg, &ql);
+    wg.update_positions(&g, &qg);
+    for (a, b) in leg.muscles().iter().zip(g.muscles()) {
+        let (la, lb) = (
+            path_length(&wl, &a.path, &ql),
+            path_length(&wg, &b.path, &qg),
+        );
+        // Points re-expressed through two rigid transforms: round-off (1e-12 m).
+        assert!((la - lb).abs() <= 1e-12, "{}: {la} vs {lb}", a.name);
+    }
+}
