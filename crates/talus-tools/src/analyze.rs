@@ -1,0 +1,288 @@
+//! Path analysis over a motion: length, lengthening speed, tension and moment arms of every
+//! ligament, path actuator and muscle (OpenSim's MuscleAnalysis, for talus's force elements).
+//!
+//! Steps:
+//! 1. Coordinates as OpenSim's AnalyzeTool / InverseDynamicsTool process them
+//!    ([`talus_signal::opensim_id_coordinate_pipeline`]): optional low-pass filter
+//!    (`lowpass_cutoff_hz >= 0`), degrees to radians, quintic GCV splines; q and qd are the
+//!    spline and its derivative at the output times. Coordinates the table lacks are held at
+//!    their default (speed 0).
+//! 2. At each frame: positions stage, then for each element its path length `L`, speed
+//!    `dL/dt = sum_k (dL/dq_k) qd_k` and moment arms `r_k = -dL/dq_k`
+//!    ([`talus_dynamics::path_kinematics`]; wrap objects are not applied, see
+//!    `talus_model::WrapObject`).
+//! 3. Tension: ligaments by their law at the current length (rate-independent, as OpenSim's
+//!    `Ligament`); path actuators and muscles need controls or activations talus does not have
+//!    here, so their tension columns are 0 and a warning says so.
+//!
+//! Output columns are the elements in this order: ligaments, path actuators, muscles.
+
+use talus_dynamics::{Workspace, ligament_tension, path_kinematics};
+use talus_io::Table;
+use talus_model::{GeometryPath, Model, MotionType};
+use talus_signal::{IdCoordinateOptions, opensim_id_coordinate_pipeline};
+
+/// Settings of an analysis (AnalyzeTool properties).
+#[derive(Debug, Clone, PartialEq)]
+pub struct AnalyzeSettings {
+    /// Low-pass cut-off for the coordinates (Hz); negative: no filtering (OpenSim's -1).
+    pub lowpass_cutoff_hz: f64,
+    /// Time range (s).
+    pub time_range: (f64, f64),
+}
+
+impl Default for AnalyzeSettings {
+    fn default() -> Self {
+        Self {
+            lowpass_cutoff_hz: -1.0,
+            time_range: (f64::NEG_INFINITY, f64::INFINITY),
+        }
+    }
+}
+
+/// Why an analysis could not be done.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum AnalyzeError {
+    /// The coordinate data cannot be processed (message from the signal pipeline).
+    #[error("coordinates: {0}")]
+    Coordinates(String),
+    /// The time range selects no frames.
+    #[error("time range {0} to {1} s selects no frames of the coordinates")]
+    EmptyRange(f64, f64),
+}
+
+/// What kind of element a column is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ElementKind {
+    /// A ligament.
+    Ligament,
+    /// A path actuator.
+    PathActuator,
+    /// A muscle.
+    Muscle,
+}
+
+/// Result of [`run_analyze`]: every series is `[frame][element]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AnalyzeOutput {
+    /// Output times (s).
+    pub time: Vec<f64>,
+    /// Element names (ligaments, then path actuators, then muscles).
+    pub names: Vec<String>,
+    /// Element kinds, parallel to `names`.
+    pub kinds: Vec<ElementKind>,
+    /// Path length (m).
+    pub length: Vec<Vec<f64>>,
+    /// Lengthening speed dL/dt (m/s).
+    pub lengthening_speed: Vec<Vec<f64>>,
+    /// Tension (N): ligaments by their law, 0 for actuators and muscles.
+    pub tension: Vec<Vec<f64>>,
+    /// Coordinate names of `moment_arms`, in q order (all coordinates of the model).
+    pub coordinates: Vec<String>,
+    /// `moment_arms[c][frame][element]`: `-dL/dq_c` (m for rotations, m/m for translations).
+    pub moment_arms: Vec<Vec<Vec<f64>>>,
+    /// Coordinates used (rad or m), `[frame][q]`.
+    pub q: Vec<Vec<f64>>,
+    /// Speeds used, `[frame][q]`.
+    pub qd: Vec<Vec<f64>>,
+    /// Non-fatal notes (missing coordinates, tensions not computed).
+    pub warnings: Vec<String>,
+}
+
+fn table_of(
+    time: &[f64],
+    labels: &[String],
+    rows: &[Vec<f64>],
+    name: &str,
+    in_degrees: bool,
+) -> Table {
+    let mut t = Table::new(labels.to_vec());
+    t.meta.name = name.to_string();
+    t.meta.version = Some(1);
+    t.meta.in_degrees = Some(in_degrees);
+    for (time, row) in time.iter().zip(rows) {
+        // labels and rows are built together, so shapes agree
+        let _ = t.push_row(*time, row);
+    }
+    t
+}
+
+impl AnalyzeOutput {
+    /// The results as `(file suffix, table)` pairs, named like OpenSim's MuscleAnalysis
+    /// outputs: `PathAnalysis_length`, `PathAnalysis_lengthening_speed`,
+    /// `PathAnalysis_tension`, and `PathAnalysis_MomentArm_<coordinate>` for every coordinate
+    /// with a non-zero moment arm of some element at some frame. A trial's files are
+    /// `<trial>_<suffix>.sto`.
+    pub fn tables(&self) -> Vec<(String, Table)> {
+        let mut out = vec![
+            (
+                "PathAnalysis_length".to_string(),
+                table_of(&self.time, &self.names, &self.length, "Length", false),
+            ),
+            (
+                "PathAnalysis_lengthening_speed".to_string(),
+                table_of(
+                    &self.time,
+                    &self.names,
+                    &self.lengthening_speed,
+                    "LengtheningSpeed",
+                    false,
+                ),
+            ),
+            (
+                "PathAnalysis_tension".to_string(),
+                table_of(&self.time, &self.names, &self.tension, "Tension", false),
+            ),
+        ];
+        for (c, arms) in self.coordinates.iter().zip(&self.moment_arms) {
+            if arms.iter().flatten().any(|v| *v != 0.0) {
+                out.push((
+                    format!("PathAnalysis_MomentArm_{c}"),
+                    table_of(
+                        &self.time,
+                        &self.names,
+                        arms,
+                        &format!("MomentArm_{c}"),
+                        false,
+                    ),
+                ));
+            }
+        }
+        out
+    }
+}
+
+/// Analyses every ligament, path actuator and muscle of `model` over the motion in
+/// `coordinates` (a `.mot`/`.sto` table; degrees allowed, see `meta.in_degrees`; columns may be
+/// coordinate names or OpenSim 4 state paths `/jointset/j/c/value`).
+///
+/// # Errors
+/// [`AnalyzeError`] when the coordinates cannot be splined or the time range is empty.
+pub fn run_analyze(
+    model: &Model,
+    coordinates: &Table,
+    settings: &AnalyzeSettings,
+) -> Result<AnalyzeOutput, AnalyzeError> {
+    let nq = model.nq();
+    let mut warnings = Vec::new();
+    let traj = crate::motion::coordinates_from_table(model, coordinates);
+    for m in &traj.missing {
+        warnings.push(format!(
+            "coordinate '{m}' is not in the coordinates file; held at its default"
+        ));
+    }
+    // table column of each coordinate present
+    let mut cols: Vec<(usize, usize)> = Vec::new(); // (table column, q index)
+    for (c, label) in coordinates.labels.iter().enumerate() {
+        let name = label
+            .strip_suffix("/value")
+            .map(|s| s.rsplit('/').next().unwrap_or(s))
+            .unwrap_or(label);
+        if let Some(id) = model.find_coordinate(name)
+            && !cols.iter().any(|(_, k)| *k == id.index())
+        {
+            cols.push((c, id.index()));
+        }
+    }
+    let columns: Vec<Vec<f64>> = cols
+        .iter()
+        .map(|(c, _)| {
+            (0..coordinates.nrows())
+                .map(|r| coordinates.row(r)[*c])
+                .collect()
+        })
+        .collect();
+    let options = IdCoordinateOptions {
+        lowpass_cutoff_hz: settings.lowpass_cutoff_hz,
+        time_range: settings.time_range,
+        in_degrees: coordinates.meta.in_degrees.unwrap_or(false),
+        rotational: cols
+            .iter()
+            .map(|(_, k)| model.coordinates()[*k].motion_type == MotionType::Rotational)
+            .collect(),
+    };
+    let processed = opensim_id_coordinate_pipeline(&coordinates.time, &columns, &options)
+        .map_err(|e| AnalyzeError::Coordinates(e.to_string()))?;
+    if processed.time.is_empty() {
+        return Err(AnalyzeError::EmptyRange(
+            settings.time_range.0,
+            settings.time_range.1,
+        ));
+    }
+    let nf = processed.time.len();
+    let default = model.default_q();
+    let mut q = vec![default.clone(); nf];
+    let mut qd = vec![vec![0.0; nq]; nf];
+    for (j, (_, k)) in cols.iter().enumerate() {
+        for f in 0..nf {
+            q[f][*k] = processed.q[j][f];
+            qd[f][*k] = processed.qd[j][f];
+        }
+    }
+    let mut names = Vec::new();
+    let mut kinds = Vec::new();
+    let mut paths: Vec<&GeometryPath> = Vec::new();
+    for l in model.ligaments() {
+        names.push(l.name.clone());
+        kinds.push(ElementKind::Ligament);
+        paths.push(&l.path);
+    }
+    for a in model.actuators() {
+        names.push(a.name.clone());
+        kinds.push(ElementKind::PathActuator);
+        paths.push(&a.path);
+    }
+    for m in model.muscles() {
+        names.push(m.name.clone());
+        kinds.push(ElementKind::Muscle);
+        paths.push(&m.path);
+    }
+    if !model.actuators().is_empty() || !model.muscles().is_empty() {
+        warnings.push(
+            "path actuator and muscle tensions need controls/activations: written as 0".into(),
+        );
+    }
+    if paths.iter().any(|p| !p.wraps.is_empty()) {
+        warnings.push("some paths name wrap objects; talus does not apply wrapping (lengths are of the straight-line path)".into());
+    }
+    let ne = names.len();
+    let mut ws = Workspace::new(model);
+    let mut length = Vec::with_capacity(nf);
+    let mut speed = Vec::with_capacity(nf);
+    let mut tension = Vec::with_capacity(nf);
+    let mut arms = vec![vec![vec![0.0; ne]; nf]; nq];
+    let nlig = model.ligaments().len();
+    for f in 0..nf {
+        ws.update_positions(model, &q[f]);
+        let mut lrow = vec![0.0; ne];
+        let mut srow = vec![0.0; ne];
+        let mut trow = vec![0.0; ne];
+        for (e, p) in paths.iter().enumerate() {
+            let pk = path_kinematics(model, &ws, p, &q[f], &qd[f]);
+            lrow[e] = pk.length;
+            srow[e] = pk.speed;
+            if e < nlig {
+                trow[e] = ligament_tension(&model.ligaments()[e], pk.length);
+            }
+            for k in 0..nq {
+                arms[k][f][e] = pk.moment_arms[k];
+            }
+        }
+        length.push(lrow);
+        speed.push(srow);
+        tension.push(trow);
+    }
+    Ok(AnalyzeOutput {
+        time: processed.time,
+        names,
+        kinds,
+        length,
+        lengthening_speed: speed,
+        tension,
+        coordinates: model.coordinates().iter().map(|c| c.name.clone()).collect(),
+        moment_arms: arms,
+        q,
+        qd,
+        warnings,
+    })
+}
