@@ -17,6 +17,12 @@ fuzz_target!(|data: &[u8]| {
             for f in &doc.forces {
                 let _ = f.path().map(|p| p.points.len());
             }
+            // Conversion to a Model (and the builder's validation) must not panic either; a
+            // model that builds must survive one kinematics pass at its default pose.
+            if let Ok((model, _)) = talus_osim::to_model(&doc) {
+                let mut ws = talus_dynamics::Workspace::new(&model);
+                ws.update_positions(&model, &model.default_q());
+            }
         }
         Err(e) => {
             let lines = 1 + text.matches('\n').count() as u32;

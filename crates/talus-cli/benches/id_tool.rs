@@ -5,13 +5,19 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use talus_cli::id_cmd::{IdFlags, compute, job_from};
 
 fn bench(c: &mut Criterion) {
-    let shared = std::env::var("TALUS_SHARED").unwrap_or_else(|_| concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared").into());
-    let setup = std::path::Path::new(&shared).join("data/opensim/subject01_gait2354/subject01_Setup_InverseDynamics.xml");
+    let shared = std::env::var("TALUS_SHARED")
+        .unwrap_or_else(|_| concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared").into());
+    let setup = std::path::Path::new(&shared)
+        .join("data/opensim/subject01_gait2354/subject01_Setup_InverseDynamics.xml");
     if !setup.exists() {
         eprintln!("SKIP id_tool bench: {} not found", setup.display());
         return;
     }
-    let flags = IdFlags { setup: Some(setup), out: Some("unused.sto".into()), ..Default::default() };
+    let flags = IdFlags {
+        setup: Some(setup),
+        out: Some("unused.sto".into()),
+        ..Default::default()
+    };
     let job = job_from(&flags).expect("setup");
     let mut g = c.benchmark_group("id_tool");
     g.sample_size(20);

@@ -1,8 +1,12 @@
 //! talus-cli: the `talus` command. The only crate that knows about paths, working directories
 //! and terminals; everything it computes comes from the library crates.
 
+pub mod analyze_cmd;
 pub mod demo;
+pub mod foot_cmd;
 pub mod id_cmd;
+pub mod ik_cmd;
 pub mod info;
 pub mod inspect;
+pub mod scale_cmd;
 pub mod setup;

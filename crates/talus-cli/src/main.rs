@@ -2,7 +2,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use talus_cli::{demo, id_cmd, info, inspect, scale_cmd};
+use talus_cli::analyze_cmd;
+use talus_cli::{demo, foot_cmd, id_cmd, info, inspect, scale_cmd};
 
 /// talus: ankle-foot kinematics and kinetics from motion capture, force plates and plantar
 /// pressure, on OpenSim models. Reads and writes OpenSim's files.
@@ -15,6 +16,31 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// The extended ankle-foot model (5 foot segments, 8 or 15 DOF, 30 intrinsic muscles, 36 ligaments).
+    #[command(
+        subcommand,
+        after_help = "Examples:\n  talus foot export --dof 8 --out foot8.osim\n  talus foot graft --model gait2354_simbody.osim --dof 15 --out gait2354_foot15.osim"
+    )]
+    Foot(FootAction),
+    /// Lengths, lengthening speeds, tensions and moment arms of every ligament, path actuator
+    /// and muscle over a motion (OpenSim's MuscleAnalysis), one .sto per quantity.
+    #[command(
+        after_help = "Examples:\n  talus analyze --model foot.osim --coordinates walk1_ik.mot --lowpass 6 --out analyze\n\nWrites <trial>_PathAnalysis_length.sto, _lengthening_speed.sto, _tension.sto and\n_MomentArm_<coordinate>.sto (coordinates with a non-zero moment arm). Speeds come from the\nquintic GCV splines of the coordinates, as OpenSim's tools compute them."
+    )]
+    Analyze {
+        /// An OpenSim model (.osim).
+        #[arg(long)]
+        model: PathBuf,
+        /// Coordinates (.mot/.sto, degrees or radians).
+        #[arg(long)]
+        coordinates: PathBuf,
+        /// Low-pass cut-off for the coordinates (Hz); negative = no filtering.
+        #[arg(long, allow_negative_numbers = true)]
+        lowpass: Option<f64>,
+        /// Output folder (created if missing).
+        #[arg(long, default_value = "talus-analyze")]
+        out: PathBuf,
+    },
     /// Run the whole workflow on built-in data and print a summary.
     #[command(after_help = "Example:\n  talus demo --out talus-demo")]
     Demo {
@@ -78,6 +104,43 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Inverse kinematics: per-frame (OpenSim's IK objective) or a Kalman smoother over the
+    /// whole trial; marker weights from the setup, automatic (inter-marker distance) or a file.
+    #[command(
+        after_help = "Examples:\n  talus ik --setup subject01_Setup_IK.xml\n  talus ik --setup subject01_Setup_IK.xml --method kalman --weights auto --out walk1_kalman.mot\n  talus ik --model m.osim --markers walk.trc --out walk_ik.mot\n\nPaths inside a setup are relative to its folder; without --out the outputs go where the setup\nsays (output_motion_file, results_directory/<name>_ik_marker_errors.sto, _ik_diagnostics.tsv).\nWith --out everything is written beside that file. Flags override the setup."
+    )]
+    Ik {
+        /// An OpenSim InverseKinematicsTool setup file.
+        #[arg(long)]
+        setup: Option<PathBuf>,
+        /// Model (.osim); overrides model_file.
+        #[arg(long)]
+        model: Option<PathBuf>,
+        /// Marker trajectories (.trc); overrides marker_file.
+        #[arg(long)]
+        markers: Option<PathBuf>,
+        /// Coordinate data for from_file coordinate tasks; overrides coordinate_file.
+        #[arg(long)]
+        coordinates: Option<PathBuf>,
+        /// Time range, two numbers in seconds.
+        #[arg(long, num_args = 2, value_names = ["START", "END"], allow_negative_numbers = true)]
+        time_range: Option<Vec<f64>>,
+        /// frame (per-frame least squares, OpenSim) or kalman (smoother over the trial).
+        #[arg(long, default_value = "frame", value_parser = ["frame", "kalman"])]
+        method: String,
+        /// setup, auto (inter-marker-distance weights) or a FILE (IKTaskSet XML or `name weight` lines).
+        #[arg(long, default_value = "setup")]
+        weights: String,
+        /// Kalman: marker noise standard deviation at weight 1 (m).
+        #[arg(long)]
+        marker_noise: Option<f64>,
+        /// Kalman: white-jerk spectral density of rotations (rad^2/s^5); translations get 1/100 of it (m^2/s^5).
+        #[arg(long)]
+        jerk_noise: Option<f64>,
+        /// Output .mot; the other outputs go beside it and nothing is written elsewhere.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Scale a generic model to a subject as OpenSim's ScaleTool: scale factors from marker
     /// pairs of a static trial, subject mass, static-pose IK and marker placement.
     #[command(
@@ -100,10 +163,105 @@ enum Command {
     },
 }
 
+/// Options shared by the `talus foot` commands.
+#[derive(clap::Args)]
+struct FootArgs {
+    /// Foot degrees of freedom per side: 8 (Hicks axes) or 15 (three rotations per joint).
+    #[arg(long, default_value_t = 8)]
+    dof: usize,
+    /// Body mass (kg); default 75.16 standalone, the leg model's total mass when grafting.
+    #[arg(long)]
+    body_mass: Option<f64>,
+    /// Foot mass as a fraction of body mass (default 0.0145, Dempster via Winter).
+    #[arg(long)]
+    foot_mass_fraction: Option<f64>,
+    /// Ligament force beyond the nominal strain keeps rising linearly (default: the thesis plateau).
+    #[arg(long)]
+    linear_yield: bool,
+    /// Use Blankevoort's ligament law instead of the thesis polynomial.
+    #[arg(long)]
+    blankevoort: bool,
+}
+
+impl FootArgs {
+    fn flags(&self) -> foot_cmd::FootFlags {
+        foot_cmd::FootFlags {
+            dof: self.dof,
+            body_mass: self.body_mass,
+            foot_mass_fraction: self.foot_mass_fraction,
+            linear_yield: self.linear_yield,
+            blankevoort: self.blankevoort,
+        }
+    }
+}
+
+#[derive(Subcommand)]
+enum FootAction {
+    /// Replace calcn/toes (and talus) of a lower-limb model with the five-segment foot, both sides.
+    Graft {
+        /// The leg model (gait2354, gait2392, ...).
+        #[arg(long)]
+        model: PathBuf,
+        /// The grafted model (.osim).
+        #[arg(long)]
+        out: PathBuf,
+        #[command(flatten)]
+        foot: FootArgs,
+    },
+    /// Write the standalone model: both shanks on six-DOF joints to ground, with their feet.
+    Export {
+        /// The model (.osim).
+        #[arg(long)]
+        out: PathBuf,
+        #[command(flatten)]
+        foot: FootArgs,
+    },
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Analyze {
+            model,
+            coordinates,
+            lowpass,
+            out,
+        } => analyze_cmd::run(&model, &coordinates, &out, lowpass),
         Command::Demo { out } => demo::run(&out),
+        Command::Ik {
+            setup,
+            model,
+            markers,
+            coordinates,
+            time_range,
+            method,
+            weights,
+            marker_noise,
+            jerk_noise,
+            out,
+        } => {
+            let flags = talus_cli::ik_cmd::IkFlags {
+                setup,
+                model,
+                markers,
+                coordinates,
+                time_range: time_range.map(|v| (v[0], v[1])),
+                method: if method == "kalman" {
+                    talus_cli::ik_cmd::Method::Kalman
+                } else {
+                    talus_cli::ik_cmd::Method::Frame
+                },
+                weights: weights.parse().unwrap_or_default(),
+                marker_noise,
+                jerk_noise,
+                out,
+            };
+            talus_cli::ik_cmd::run(&flags)
+        }
+        Command::Foot(FootAction::Graft { model, out, foot }) => {
+            foot_cmd::graft(&foot.flags(), &model, &out)
+        }
+        Command::Foot(FootAction::Export { out, foot }) => foot_cmd::export(&foot.flags(), &out),
         Command::Inspect { model, json } => inspect::run(&model, json),
         Command::Info { file, json } => info::run(&file, json),
         Command::Id {

@@ -274,6 +274,28 @@ pub fn point_jacobian(model: &Model, ws: &Workspace, body: BodyId, local: &Vec3)
     j
 }
 
+/// [`point_jacobian`] into a preallocated 3 x nq matrix (no allocation): every column is
+/// overwritten (zero for the coordinates that do not move `body`). Positions stage needed.
+///
+/// # Panics
+/// If `out` does not have nq columns (contract violation).
+#[track_caller]
+pub fn point_jacobian_into(
+    model: &Model,
+    ws: &Workspace,
+    body: BodyId,
+    local: &Vec3,
+    out: &mut Matrix3xX<f64>,
+) {
+    assert_eq!(out.ncols(), ws.nq, "point_jacobian_into: out must have nq columns");
+    let x = ws.point_position(body, local);
+    out.fill(0.0);
+    ws.for_each_supporting(model, body, |k, s| {
+        let col = lin(s) + ang(s).cross(&x);
+        out.set_column(k, &col);
+    });
+}
+
 /// Frame Jacobian (6 x nq): `[omega; v_point] = J qd` in ground for a frame fixed on `body` with
 /// origin at `local`. Positions stage needed.
 pub fn frame_jacobian(

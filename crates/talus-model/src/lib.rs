@@ -10,6 +10,7 @@
 //! What it does not do: kinematics, dynamics and force laws (talus-dynamics), file formats
 //! (talus-io, talus-osim).
 
+pub mod edit;
 pub mod function;
 pub mod model;
 pub mod spatial;

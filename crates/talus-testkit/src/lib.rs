@@ -45,5 +45,8 @@ pub fn peak_abs(v: &[f64]) -> f64 {
 pub fn max_rel_to_peak(a: &[f64], b: &[f64], floor: f64) -> f64 {
     assert_eq!(a.len(), b.len(), "series of different lengths");
     let peak = peak_abs(b).max(floor);
-    a.iter().zip(b).fold(0.0f64, |m, (x, y)| m.max((x - y).abs())) / peak
+    a.iter()
+        .zip(b)
+        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
+        / peak
 }

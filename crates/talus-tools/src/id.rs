@@ -297,10 +297,10 @@ pub fn run_inverse_dynamics_with_progress(
     // Columns that are coordinates of the model, in table order.
     let mut coord_cols: Vec<(usize, usize)> = Vec::new(); // (table column, q index)
     for (c, label) in coordinates.labels.iter().enumerate() {
-        if let Some(id) = model.find_coordinate(label) {
-            if !coord_cols.iter().any(|(_, k)| *k == id.index()) {
-                coord_cols.push((c, id.index()));
-            }
+        if let Some(id) = model.find_coordinate(label)
+            && !coord_cols.iter().any(|(_, k)| *k == id.index())
+        {
+            coord_cols.push((c, id.index()));
         }
     }
     for (k, coord) in model.coordinates().iter().enumerate() {

@@ -1,0 +1,678 @@
+//! Per-frame inverse kinematics, OpenSim's objective, solved by a bounded Levenberg-Marquardt
+//! method on the analytic marker Jacobians, warm-started from the previous frame.
+//!
+//! Algorithm per frame (free coordinates `x`, residual `r(x)` with `|r|^2 = F`, see the
+//! module doc of [`crate::ik`]):
+//! 1. `J = dr/dx` from [`talus_dynamics::point_jacobian`] (couplers chained in), `g = J^T r`,
+//!    `H = J^T J`.
+//! 2. Active set: a clamped coordinate at a bound whose gradient points outward is held.
+//! 3. Step `(H + lambda diag(H)) d = -g` on the other coordinates, projected onto the bounds;
+//!    accepted if `F` does not grow (then `lambda /= 3`), otherwise `lambda *= 5` and retry.
+//! 4. Converged when, after an accepted step, the relative decrease of `F` is below
+//!    `objective_tolerance` **and** the largest step component is below `step_tolerance`, or
+//!    when the projected gradient is below `gradient_tolerance`.
+
+use nalgebra::{DMatrix, DVector};
+use talus_dynamics::{Workspace, point_jacobian_into};
+use talus_io::Trc;
+use talus_model::{Model, Vec3};
+
+use super::{CoordinateRole, FrameDiagnostics, IkError, IkOutput, IkTasks, TaskSpec, frame_range};
+
+/// Settings of per-frame IK.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IkSettings {
+    /// Marker and coordinate tasks.
+    pub tasks: TaskSpec,
+    /// Time range (s); the frames nearest to its ends are included (as OpenSim).
+    pub time_range: (f64, f64),
+    /// Largest number of Levenberg-Marquardt iterations per frame.
+    pub max_iterations: usize,
+    /// Relative decrease of the objective below which (with the step test) a frame has
+    /// converged.
+    pub objective_tolerance: f64,
+    /// Largest step component (rad or m) below which (with the objective test) a frame has
+    /// converged.
+    pub step_tolerance: f64,
+    /// Projected-gradient norm (objective units per rad) below which a frame has converged.
+    pub gradient_tolerance: f64,
+    /// Starting pose of the first frame (length nq); `None`: the model's default pose.
+    pub initial_q: Option<Vec<f64>>,
+}
+
+impl Default for IkSettings {
+    fn default() -> Self {
+        Self {
+            tasks: TaskSpec::default(),
+            time_range: (f64::NEG_INFINITY, f64::INFINITY),
+            max_iterations: 200,
+            objective_tolerance: 1e-14,
+            step_tolerance: 1e-9,
+            gradient_tolerance: 1e-14,
+            initial_q: None,
+        }
+    }
+}
+
+/// The solution of one frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrameResult {
+    /// All coordinates (rad or m), q order.
+    pub q: Vec<f64>,
+    /// Iterations done.
+    pub iterations: usize,
+    /// Convergence criteria met.
+    pub converged: bool,
+    /// Objective at `q`.
+    pub objective: f64,
+    /// Distance model marker - observed marker per marker task (m; NaN if missing).
+    pub marker_errors: Vec<f64>,
+}
+
+/// The objective of one frame (positions stage updated for `q`).
+fn eval_objective(
+    model: &Model,
+    ws: &mut Workspace,
+    tasks: &IkTasks,
+    obs: &[Vec3],
+    targets: &[f64],
+    scale: &[f64],
+    q: &[f64],
+) -> f64 {
+    ws.update_positions(model, q);
+    let mut f = 0.0;
+    for (i, m) in tasks.markers.iter().enumerate() {
+        if scale[i] > 0.0 {
+            let e = ws.point_position(m.body, &m.location) - obs[i];
+            f += scale[i] * scale[i] * e.norm_squared();
+        }
+    }
+    for (c, t) in tasks.coordinates.iter().zip(targets) {
+        let d = q[c.coord.index()] - t;
+        f += c.weight * d * d;
+    }
+    f
+}
+
+fn set_q(model: &Model, tasks: &IkTasks, q: &mut [f64], x: &[f64], t: f64) {
+    for (i, &k) in tasks.free.iter().enumerate() {
+        q[k] = x[i];
+    }
+    tasks.complete_q(model, q, t);
+}
+
+/// In-place Cholesky of the leading `n x n` block of the row-major `a` (stride `n`); false if
+/// the matrix is not positive definite.
+fn cholesky_in_place(a: &mut [f64], n: usize) -> bool {
+    for j in 0..n {
+        let mut d = a[j * n + j];
+        for k in 0..j {
+            d -= a[j * n + k] * a[j * n + k];
+        }
+        if !(d > 0.0) {
+            return false;
+        }
+        let d = d.sqrt();
+        a[j * n + j] = d;
+        for i in j + 1..n {
+            let mut v = a[i * n + j];
+            for k in 0..j {
+                v -= a[i * n + k] * a[j * n + k];
+            }
+            a[i * n + j] = v / d;
+        }
+    }
+    true
+}
+
+/// Solves `L L^T x = b` in place with the factor of [`cholesky_in_place`].
+fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64]) {
+    for i in 0..n {
+        let mut v = b[i];
+        for k in 0..i {
+            v -= l[i * n + k] * b[k];
+        }
+        b[i] = v / l[i * n + i];
+    }
+    for i in (0..n).rev() {
+        let mut v = b[i];
+        for k in i + 1..n {
+            v -= l[k * n + i] * b[k];
+        }
+        b[i] = v / l[i * n + i];
+    }
+}
+
+/// Buffers of per-frame IK for one model and task set, reused across iterations and frames
+/// (no allocation inside the solver loop).
+#[derive(Debug, Clone)]
+pub struct FrameSolver {
+    nf: usize,
+    /// Per marker task: the free columns its Jacobian can have non-zero (its body's chain,
+    /// couplers folded in).
+    cols: Vec<Vec<usize>>,
+    jfull: nalgebra::Matrix3xX<f64>,
+    /// Compact Jacobian rows of one marker: per entry of `cols`, the 3 components.
+    jm: Vec<[f64; 3]>,
+    h: Vec<f64>,
+    g: Vec<f64>,
+    a: Vec<f64>,
+    d: Vec<f64>,
+    idx: Vec<usize>,
+    x: Vec<f64>,
+    x_try: Vec<f64>,
+    q_try: Vec<f64>,
+    scale: Vec<f64>,
+}
+
+impl FrameSolver {
+    /// Buffers for `tasks` on `model`.
+    pub fn new(model: &Model, tasks: &IkTasks) -> FrameSolver {
+        let nq = model.nq();
+        let nf = tasks.free.len();
+        let cols = tasks
+            .markers
+            .iter()
+            .map(|m| {
+                let mut moves = vec![false; nq];
+                let mut b = m.body;
+                while let Some(j) = model.body(b).joint {
+                    let joint = &model.joints()[j.index()];
+                    for c in &joint.coordinates {
+                        moves[c.index()] = true;
+                    }
+                    b = joint.parent;
+                }
+                for cp in model.couplers().iter().rev() {
+                    if let CoordinateRole::Coupled(_) = tasks.roles[cp.dependent.index()] {
+                        if moves[cp.dependent.index()] {
+                            moves[cp.independent.index()] = true;
+                        }
+                    }
+                }
+                (0..nf).filter(|&c| moves[tasks.free[c]]).collect()
+            })
+            .collect();
+        FrameSolver {
+            nf,
+            cols,
+            jfull: nalgebra::Matrix3xX::zeros(nq),
+            jm: Vec::with_capacity(nf),
+            h: vec![0.0; nf * nf],
+            g: vec![0.0; nf],
+            a: vec![0.0; nf * nf],
+            d: vec![0.0; nf],
+            idx: Vec::with_capacity(nf),
+            x: vec![0.0; nf],
+            x_try: vec![0.0; nf],
+            q_try: vec![0.0; nq],
+            scale: vec![0.0; tasks.markers.len()],
+        }
+    }
+
+    /// Gradient `g = J^T r` and Gauss-Newton matrix `H = J^T J` at `q` (positions stage must
+    /// be at `q`), exploiting that a marker's Jacobian is non-zero on its chain only.
+    fn normal_equations(
+        &mut self,
+        model: &Model,
+        ws: &Workspace,
+        tasks: &IkTasks,
+        obs: &[Vec3],
+        targets: &[f64],
+        q: &[f64],
+    ) {
+        let nf = self.nf;
+        self.h.fill(0.0);
+        self.g.fill(0.0);
+        for (i, m) in tasks.markers.iter().enumerate() {
+            let s = self.scale[i];
+            if s == 0.0 {
+                continue;
+            }
+            let e = (ws.point_position(m.body, &m.location) - obs[i]) * s;
+            point_jacobian_into(model, ws, m.body, &m.location, &mut self.jfull);
+            chain_couplers(model, tasks, q, &mut self.jfull);
+            let cols = &self.cols[i];
+            self.jm.clear();
+            for &c in cols {
+                let k = tasks.free[c];
+                self.jm.push([
+                    s * self.jfull[(0, k)],
+                    s * self.jfull[(1, k)],
+                    s * self.jfull[(2, k)],
+                ]);
+            }
+            for (u, &cu) in cols.iter().enumerate() {
+                let ju = self.jm[u];
+                self.g[cu] += ju[0] * e.x + ju[1] * e.y + ju[2] * e.z;
+                let row = &mut self.h[cu * nf..(cu + 1) * nf];
+                for (v, &cv) in cols.iter().enumerate().take(u + 1) {
+                    let jv = self.jm[v];
+                    row[cv] += ju[0] * jv[0] + ju[1] * jv[1] + ju[2] * jv[2];
+                }
+            }
+        }
+        for (c, t) in tasks.coordinates.iter().zip(targets) {
+            if let CoordinateRole::Free(col) = tasks.roles[c.coord.index()] {
+                self.g[col] += c.weight * (q[c.coord.index()] - t);
+                self.h[col * nf + col] += c.weight;
+            }
+        }
+        // Mirror the lower triangle (cols are ascending, so entries sit at (cu >= cv)).
+        for i in 0..nf {
+            for j in 0..i {
+                self.h[j * nf + i] = self.h[i * nf + j];
+            }
+        }
+    }
+
+    /// Solves one frame; see [`solve_frame`].
+    #[track_caller]
+    #[allow(clippy::too_many_arguments)]
+    pub fn solve(
+        &mut self,
+        model: &Model,
+        ws: &mut Workspace,
+        tasks: &IkTasks,
+        obs: &[Vec3],
+        targets: &[f64],
+        q_init: &[f64],
+        t: f64,
+        settings: &IkSettings,
+    ) -> FrameResult {
+        assert_eq!(q_init.len(), model.nq(), "q_init must have nq entries");
+        assert_eq!(
+            obs.len(),
+            tasks.markers.len(),
+            "one observation per marker task"
+        );
+        assert_eq!(
+            targets.len(),
+            tasks.coordinates.len(),
+            "one target per coordinate task"
+        );
+        assert_eq!(self.nf, tasks.free.len(), "solver made for these tasks");
+        marker_scales_into(tasks, obs, &mut self.scale);
+        let nf = self.nf;
+        let mut q = q_init.to_vec();
+        for (i, (&k, b)) in tasks.free.iter().zip(&tasks.bounds).enumerate() {
+            let v = if q[k].is_finite() { q[k] } else { 0.0 };
+            self.x[i] = v.clamp(b[0], b[1]);
+        }
+        set_q(model, tasks, &mut q, &self.x, t);
+        let any_marker = self.scale.iter().any(|&s| s > 0.0);
+        let mut f = eval_objective(model, ws, tasks, obs, targets, &self.scale, &q);
+        if !any_marker || nf == 0 {
+            return FrameResult {
+                marker_errors: marker_errors(model, ws, tasks, obs, &q),
+                q,
+                iterations: 0,
+                converged: any_marker,
+                objective: f,
+            };
+        }
+        let mut ws_at_q = true;
+        let mut lambda = 1e-6;
+        let mut converged = false;
+        let mut iterations = 0;
+        self.q_try.copy_from_slice(&q);
+        while iterations < settings.max_iterations {
+            iterations += 1;
+            if !ws_at_q {
+                ws.update_positions(model, &q);
+            }
+            self.normal_equations(model, ws, tasks, obs, targets, &q);
+            // Active set: bound reached and the descent direction points outward.
+            self.idx.clear();
+            for i in 0..nf {
+                let [lo, hi] = tasks.bounds[i];
+                let g = self.g[i];
+                if !((self.x[i] <= lo && g > 0.0) || (self.x[i] >= hi && g < 0.0)) {
+                    self.idx.push(i);
+                }
+            }
+            let pg = self.idx.iter().map(|&i| self.g[i] * self.g[i]).sum::<f64>().sqrt();
+            if pg <= settings.gradient_tolerance || self.idx.is_empty() {
+                converged = true;
+                break;
+            }
+            let n = self.idx.len();
+            let mut accepted = false;
+            let mut step_max = 0.0f64;
+            let mut f_new = f;
+            for _ in 0..40 {
+                for (ii, &i) in self.idx.iter().enumerate() {
+                    self.d[ii] = -self.g[i];
+                    for (jj, &j) in self.idx.iter().enumerate() {
+                        self.a[ii * n + jj] = self.h[i * nf + j];
+                    }
+                    self.a[ii * n + ii] += lambda * self.h[i * nf + i].max(1e-12);
+                }
+                if !cholesky_in_place(&mut self.a, n) {
+                    lambda *= 5.0;
+                    continue;
+                }
+                cholesky_solve(&self.a, n, &mut self.d[..n]);
+                step_max = 0.0;
+                self.x_try.copy_from_slice(&self.x);
+                for (ii, &i) in self.idx.iter().enumerate() {
+                    let [lo, hi] = tasks.bounds[i];
+                    self.x_try[i] = (self.x[i] + self.d[ii]).clamp(lo, hi);
+                    step_max = step_max.max((self.x_try[i] - self.x[i]).abs());
+                }
+                set_q(model, tasks, &mut self.q_try, &self.x_try, t);
+                f_new = eval_objective(model, ws, tasks, obs, targets, &self.scale, &self.q_try);
+                ws_at_q = false;
+                if f_new <= f {
+                    accepted = true;
+                    lambda = (lambda / 3.0).max(1e-12);
+                    break;
+                }
+                lambda *= 5.0;
+                if lambda > 1e12 {
+                    break;
+                }
+            }
+            if !accepted {
+                // No decrease possible within rounding: at the minimum if the steps were tiny.
+                converged = step_max <= settings.step_tolerance.max(1e-12) || f <= 0.0;
+                break;
+            }
+            let rel = (f - f_new) / f.max(f64::MIN_POSITIVE);
+            self.x.copy_from_slice(&self.x_try);
+            q.copy_from_slice(&self.q_try);
+            ws_at_q = true;
+            f = f_new;
+            if rel <= settings.objective_tolerance && step_max <= settings.step_tolerance {
+                converged = true;
+                break;
+            }
+        }
+        FrameResult {
+            marker_errors: marker_errors(model, ws, tasks, obs, &q),
+            q,
+            iterations,
+            converged,
+            objective: f,
+        }
+    }
+}
+
+/// Adds the columns of coupled (dependent) coordinates into their independent coordinates:
+/// `d x / d q_indep += d x / d q_dep * f'(q_indep)`; couplers are visited last-first so that a
+/// chain listed parent-first is resolved.
+pub(crate) fn chain_couplers(
+    model: &Model,
+    tasks: &IkTasks,
+    q: &[f64],
+    jac: &mut nalgebra::Matrix3xX<f64>,
+) {
+    for cp in model.couplers().iter().rev() {
+        let dep = cp.dependent.index();
+        if let CoordinateRole::Coupled(_) = tasks.roles[dep] {
+            let ind = cp.independent.index();
+            let d = cp.function.d1(q[ind]);
+            for a in 0..3 {
+                let v = jac[(a, dep)];
+                jac[(a, ind)] += v * d;
+                jac[(a, dep)] = 0.0;
+            }
+        }
+    }
+}
+
+fn marker_scales_into(tasks: &IkTasks, obs: &[Vec3], out: &mut [f64]) {
+    let present = |i: usize| obs.get(i).is_some_and(|p| p.iter().all(|v| v.is_finite()));
+    let wtot: f64 = (0..tasks.markers.len())
+        .filter(|&i| present(i))
+        .map(|i| tasks.markers[i].weight)
+        .sum();
+    for (i, o) in out.iter_mut().enumerate() {
+        *o = if present(i) && wtot > 0.0 {
+            (tasks.markers[i].weight / wtot).sqrt()
+        } else {
+            0.0
+        };
+    }
+}
+
+/// OpenSim's IK objective (module doc of [`crate::ik`]) at `q` for one frame.
+///
+/// `obs`: observed positions per marker task (m, NaN = missing); `targets`: coordinate-task
+/// targets in task order; `t`: time (s) for prescribed coordinates. `q` is used as given
+/// (locked/coupled values are not re-imposed).
+///
+/// # Panics
+/// If `q.len() != model.nq()` or `obs`/`targets` do not match the tasks.
+#[track_caller]
+pub fn objective(
+    model: &Model,
+    ws: &mut Workspace,
+    tasks: &IkTasks,
+    obs: &[Vec3],
+    targets: &[f64],
+    q: &[f64],
+) -> f64 {
+    assert_eq!(
+        obs.len(),
+        tasks.markers.len(),
+        "one observation per marker task"
+    );
+    assert_eq!(
+        targets.len(),
+        tasks.coordinates.len(),
+        "one target per coordinate task"
+    );
+    let mut scale = vec![0.0; tasks.markers.len()];
+    marker_scales_into(tasks, obs, &mut scale);
+    eval_objective(model, ws, tasks, obs, targets, &scale, q)
+}
+
+/// Distance (m) between model and observed marker per marker task at `q` (NaN if missing).
+pub fn marker_errors(
+    model: &Model,
+    ws: &mut Workspace,
+    tasks: &IkTasks,
+    obs: &[Vec3],
+    q: &[f64],
+) -> Vec<f64> {
+    ws.update_positions(model, q);
+    tasks
+        .markers
+        .iter()
+        .zip(obs)
+        .map(|(m, y)| (ws.point_position(m.body, &m.location) - y).norm())
+        .collect()
+}
+
+/// Solves one frame.
+///
+/// * `obs`: observed position per marker task (m, NaN = missing), see [`IkTasks::observations`];
+/// * `targets`: coordinate-task targets (rad or m), see [`IkTasks::coordinate_targets`];
+/// * `q_init`: starting pose (length nq; free coordinates outside their clamp range are moved
+///   inside it);
+/// * `t`: time (s) for prescribed coordinates.
+///
+/// A frame with no marker present returns `q_init` (completed) with `converged = false`.
+///
+/// # Panics
+/// On length mismatches (contract violation), like the dynamics kernels.
+#[track_caller]
+pub fn solve_frame(
+    model: &Model,
+    ws: &mut Workspace,
+    tasks: &IkTasks,
+    obs: &[Vec3],
+    targets: &[f64],
+    q_init: &[f64],
+    t: f64,
+    settings: &IkSettings,
+) -> FrameResult {
+    FrameSolver::new(model, tasks).solve(model, ws, tasks, obs, targets, q_init, t, settings)
+}
+
+/// Diagnostics of one frame from its marker errors.
+pub(crate) fn diagnostics(
+    time: f64,
+    iterations: usize,
+    converged: bool,
+    objective: f64,
+    errors: &[f64],
+    gated: Vec<usize>,
+) -> FrameDiagnostics {
+    let mut total = 0.0;
+    let mut n = 0;
+    let mut max = 0.0f64;
+    let mut worst = None;
+    for (i, e) in errors.iter().enumerate() {
+        if e.is_finite() && !gated.contains(&i) {
+            total += e * e;
+            n += 1;
+            if worst.is_none() || *e > max {
+                max = *e;
+                worst = Some(i);
+            }
+        }
+    }
+    FrameDiagnostics {
+        time,
+        iterations,
+        converged,
+        objective,
+        total_squared_error: total,
+        rms: if n > 0 {
+            (total / n as f64).sqrt()
+        } else {
+            0.0
+        },
+        max,
+        worst,
+        markers_used: n,
+        gated,
+    }
+}
+
+/// Per-frame IK of a whole trial: matches `settings.tasks` to the model and the trial, then
+/// [`run_frame_ik_with`].
+///
+/// # Errors
+/// As [`IkTasks::new`] and [`frame_range`].
+pub fn run_frame_ik(model: &Model, trc: &Trc, settings: &IkSettings) -> Result<IkOutput, IkError> {
+    let tasks = IkTasks::new(model, &trc.marker_names, &settings.tasks)?;
+    run_frame_ik_with(model, trc, &tasks, settings, &mut |_, _| {})
+}
+
+/// Per-frame IK of a whole trial with prepared tasks; each frame starts from the previous
+/// solution (the first from `settings.initial_q` or the default pose). `progress(done, total)`
+/// is called after each frame. Frames that do not converge are reported in `warnings`.
+///
+/// # Errors
+/// [`IkError::EmptyRange`] if the time range selects no frame; [`IkError::Invalid`] if
+/// `initial_q` has the wrong length or a `PerFrame` target is shorter than the trial.
+pub fn run_frame_ik_with(
+    model: &Model,
+    trc: &Trc,
+    tasks: &IkTasks,
+    settings: &IkSettings,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<IkOutput, IkError> {
+    let range = frame_range(trc, settings.time_range)?;
+    check_inputs(model, trc, tasks, settings.initial_q.as_deref())?;
+    let mut ws = Workspace::new(model);
+    let mut q = settings
+        .initial_q
+        .clone()
+        .unwrap_or_else(|| model.default_q());
+    let mut out = empty_output(model, tasks);
+    out.warnings.extend(tasks.check_trial(trc, range.clone()));
+    let total = range.len();
+    let mut solver = FrameSolver::new(model, tasks);
+    for (done, fi) in range.enumerate() {
+        let obs = tasks.observations(trc, fi);
+        let targets = tasks.coordinate_targets(model, fi);
+        let t = trc.time[fi];
+        let res = solver.solve(model, &mut ws, tasks, &obs, &targets, &q, t, settings);
+        if !res.converged {
+            out.warnings.push(if obs.iter().all(|p| !p.iter().all(|v| v.is_finite())) {
+                format!(
+                    "frame {fi} (t = {t} s): no marker present; the previous frame's pose is repeated"
+                )
+            } else {
+                format!(
+                    "frame {fi} (t = {t} s): not converged after {} iterations",
+                    res.iterations
+                )
+            });
+        }
+        out.diagnostics.push(diagnostics(
+            t,
+            res.iterations,
+            res.converged,
+            res.objective,
+            &res.marker_errors,
+            Vec::new(),
+        ));
+        q.clone_from(&res.q);
+        out.time.push(t);
+        out.frames.push(fi);
+        out.q.push(res.q);
+        progress(done + 1, total);
+    }
+    Ok(out)
+}
+
+pub(crate) fn empty_output(model: &Model, tasks: &IkTasks) -> IkOutput {
+    IkOutput {
+        names: model.coordinates().iter().map(|c| c.name.clone()).collect(),
+        motion: model.coordinates().iter().map(|c| c.motion_type).collect(),
+        time: Vec::new(),
+        frames: Vec::new(),
+        q: Vec::new(),
+        diagnostics: Vec::new(),
+        marker_names: tasks.markers.iter().map(|m| m.name.clone()).collect(),
+        warnings: tasks.warnings.clone(),
+    }
+}
+
+pub(crate) fn check_inputs(
+    model: &Model,
+    trc: &Trc,
+    tasks: &IkTasks,
+    initial_q: Option<&[f64]>,
+) -> Result<(), IkError> {
+    if let Some(q0) = initial_q {
+        if q0.len() != model.nq() {
+            return Err(IkError::Invalid(format!(
+                "initial_q has {} values, the model has {} coordinates",
+                q0.len(),
+                model.nq()
+            )));
+        }
+    }
+    if tasks.roles.len() != model.nq() {
+        return Err(IkError::Invalid(
+            "the tasks were made for another model".into(),
+        ));
+    }
+    for c in &tasks.coordinates {
+        if let super::CoordinateValue::PerFrame(v) = &c.value {
+            if v.len() < trc.nframes() {
+                return Err(IkError::Invalid(format!(
+                    "coordinate task '{}': {} targets for {} frames",
+                    c.name,
+                    v.len(),
+                    trc.nframes()
+                )));
+            }
+        }
+    }
+    if let Some(m) = tasks.markers.iter().find(|m| m.trc_index >= trc.nmarkers()) {
+        return Err(IkError::Invalid(format!(
+            "marker task '{}' refers to column {} of a trial with {} markers",
+            m.name,
+            m.trc_index,
+            trc.nmarkers()
+        )));
+    }
+    Ok(())
+}

@@ -1,0 +1,681 @@
+//! Kalman-smoother inverse kinematics (De Groote et al. 2008, thesis 3.4.1): a forward
+//! iterated extended Kalman filter over the whole marker trial, then a backward pass.
+//!
+//! * State: per free coordinate `[q, qd, qdd]`, stacked as `x = [q (nf); qd (nf); qdd (nf)]`.
+//! * Process model: constant acceleration driven by white jerk of spectral density `s_c`
+//!   (`jerk_noise_rotational`, `jerk_noise_translational`): over a step `dt`,
+//!   `F = [[1, dt, dt^2/2], [0, 1, dt], [0, 0, 1]]` per coordinate and
+//!   `Q = s_c [[dt^5/20, dt^4/8, dt^3/6], [dt^4/8, dt^3/3, dt^2/2], [dt^3/6, dt^2/2, dt]]`.
+//! * Measurement: the positions of the present marker tasks, `y_i = x_i(q) + v_i`,
+//!   `v_i ~ N(0, sigma_i^2 I3)`, `sigma_i = marker_noise / sqrt(w_i)` (a task weight acts as an
+//!   inverse variance, so weights mean what they mean in per-frame IK); a missing marker
+//!   drops its three rows. The update is iterated (IEKF, Gauss-Newton on the MAP of one frame)
+//!   until the change of q is below `iteration_tolerance`.
+//!   Because the measurement depends on q only, the update is done in the nf-dimensional
+//!   form `K nu = C (I + Lambda A)^-1 J^T R^-1 nu`, `P+ = P- - C (I + Lambda A)^-1 Lambda C^T`
+//!   with `A = P-_qq`, `C = P-_{x q}`, `Lambda = J^T R^-1 J` (no m x m matrix is formed).
+//! * Innovation gating: before the update, each present marker's innovation, less the residual
+//!   it had at the previous filtered estimate (so a marker that fits the model with a constant
+//!   offset, e.g. a misplaced marker, is not punished for it), is tested against its predicted
+//!   covariance `S_i = J_i A J_i^T + sigma_i^2 I3`: a chi-square value above `gate_threshold`
+//!   (3 degrees of freedom) rejects the marker for that frame (reported in the diagnostics).
+//!   If more than half the present markers fail, none is rejected (the prediction, not the
+//!   markers, is then the suspect) and a warning says so.
+//! * Backward pass: smoothed means by the modified Bryson-Frazier recursion (the RTS means
+//!   without inverting the predicted covariance); smoothed covariances by the Rauch-Tung-
+//!   Striebel recursion `P_s,k = P+_k + G (P_s,k+1 - P-_k+1) G^T` (Cholesky of `P-_k+1`).
+//!   q, qd and qdd and their standard deviations come out of the smoother directly.
+//!
+//! Not enforced by the smoother: coordinate clamping ranges (estimates outside a clamped
+//! range are reported as warnings) and coordinate tasks (the thesis' smoother has none; they
+//! are ignored with a warning). Locked, prescribed and coupled coordinates are handled as in
+//! per-frame IK.
+
+use nalgebra::{DMatrix, DVector};
+use talus_dynamics::{Workspace, point_jacobian};
+use talus_io::{Table, Trc};
+use talus_model::{Model, MotionType};
+
+use super::frame::{chain_couplers, check_inputs, diagnostics, empty_output, marker_errors};
+use super::{CoordinateRole, IkError, IkOutput, IkSettings, IkTasks, TaskSpec, frame_range};
+
+/// Settings of the Kalman smoother.
+#[derive(Debug, Clone, PartialEq)]
+pub struct KalmanSettings {
+    /// Marker tasks (coordinate tasks are ignored with a warning).
+    pub tasks: TaskSpec,
+    /// Time range (s).
+    pub time_range: (f64, f64),
+    /// Marker measurement noise standard deviation at weight 1 (m).
+    pub marker_noise: f64,
+    /// White-jerk spectral density of rotational coordinates (rad^2 / s^5).
+    pub jerk_noise_rotational: f64,
+    /// White-jerk spectral density of translational coordinates (m^2 / s^5).
+    pub jerk_noise_translational: f64,
+    /// Largest number of IEKF iterations per frame.
+    pub max_iterations: usize,
+    /// IEKF stops when the largest change of q is below this (rad or m).
+    pub iteration_tolerance: f64,
+    /// Chi-square threshold (3 dof) of the innovation gate; infinity disables gating.
+    /// The default 21.1 is the 99.99 % quantile.
+    pub gate_threshold: f64,
+    /// Initial standard deviations of q (rad or m), qd (per s) and qdd (per s^2).
+    pub initial_std: [f64; 3],
+    /// Per-frame IK settings used for the starting pose (first frame).
+    pub frame: IkSettings,
+}
+
+impl Default for KalmanSettings {
+    fn default() -> Self {
+        Self {
+            tasks: TaskSpec::default(),
+            time_range: (f64::NEG_INFINITY, f64::INFINITY),
+            marker_noise: 0.005,
+            jerk_noise_rotational: 1e3,
+            jerk_noise_translational: 10.0,
+            max_iterations: 10,
+            iteration_tolerance: 1e-9,
+            gate_threshold: 21.1,
+            initial_std: [0.1, 10.0, 500.0],
+            frame: IkSettings::default(),
+        }
+    }
+}
+
+/// Output of the Kalman smoother.
+#[derive(Debug, Clone, PartialEq)]
+pub struct KalmanOutput {
+    /// q per frame and the diagnostics (`iterations` = IEKF iterations of the forward pass;
+    /// `gated` = markers rejected by the gate; errors evaluated at the smoothed q).
+    pub ik: IkOutput,
+    /// Coordinate speeds per frame (rad/s or m/s), q order.
+    pub qd: Vec<Vec<f64>>,
+    /// Coordinate accelerations per frame (rad/s^2 or m/s^2), q order.
+    pub qdd: Vec<Vec<f64>>,
+    /// Standard deviations of q, qd, qdd per frame (0 for coordinates not estimated).
+    pub q_std: Vec<Vec<f64>>,
+    /// See `q_std`.
+    pub qd_std: Vec<Vec<f64>>,
+    /// See `q_std`.
+    pub qdd_std: Vec<Vec<f64>>,
+}
+
+impl KalmanOutput {
+    /// q, qd, qdd and their standard deviations as one table: columns `<name>`, `<name>_u`,
+    /// `<name>_dudt`, `<name>_std`, `<name>_u_std`, `<name>_dudt_std`; rotational values in
+    /// degrees (`inDegrees=yes`).
+    pub fn states_table(&self) -> Table {
+        let names = &self.ik.names;
+        let mut labels = Vec::new();
+        for suffix in ["", "_u", "_dudt", "_std", "_u_std", "_dudt_std"] {
+            for n in names {
+                labels.push(format!("{n}{suffix}"));
+            }
+        }
+        let mut t = Table::new(labels);
+        for f in 0..self.ik.time.len() {
+            t.time.push(self.ik.time[f]);
+            for block in [
+                &self.ik.q[f],
+                &self.qd[f],
+                &self.qdd[f],
+                &self.q_std[f],
+                &self.qd_std[f],
+                &self.qdd_std[f],
+            ] {
+                for (v, m) in block.iter().zip(&self.ik.motion) {
+                    t.data.push(if *m == MotionType::Rotational {
+                        v.to_degrees()
+                    } else {
+                        *v
+                    });
+                }
+            }
+        }
+        t.meta.name = "Kalman smoother states".into();
+        t.meta.version = Some(1);
+        t.meta.in_degrees = Some(true);
+        t
+    }
+}
+
+/// Multiplies the block matrix by F from the left in place: rows of block 0 += dt rows of 1
+/// + dt^2/2 rows of 2; rows of block 1 += dt rows of 2.
+fn f_left(p: &mut DMatrix<f64>, nf: usize, dt: f64) {
+    let h = 0.5 * dt * dt;
+    let nc = p.ncols();
+    for c in 0..nc {
+        for r in 0..nf {
+            let v1 = p[(nf + r, c)];
+            let v2 = p[(2 * nf + r, c)];
+            p[(r, c)] += dt * v1 + h * v2;
+            p[(nf + r, c)] += dt * v2;
+        }
+    }
+}
+
+/// `p F^T` in place (column operations, the transpose of [`f_left`]).
+fn f_right_t(p: &mut DMatrix<f64>, nf: usize, dt: f64) {
+    let h = 0.5 * dt * dt;
+    let nr = p.nrows();
+    for r in 0..nf {
+        // Column blocks: c0 += dt c1 + h c2; c1 += dt c2.
+        for row in 0..nr {
+            let v1 = p[(row, nf + r)];
+            let v2 = p[(row, 2 * nf + r)];
+            p[(row, r)] += dt * v1 + h * v2;
+            p[(row, nf + r)] += dt * v2;
+        }
+    }
+}
+
+/// `F^T v` for a vector.
+fn ft_vec(v: &mut DVector<f64>, nf: usize, dt: f64) {
+    let h = 0.5 * dt * dt;
+    for r in 0..nf {
+        let v0 = v[r];
+        let v1 = v[nf + r];
+        v[nf + r] = v1 + dt * v0;
+        v[2 * nf + r] += h * v0 + dt * v1;
+    }
+}
+
+/// `F^T M F` in place: `F^T` on the left is the transpose of the column operation.
+fn ft_left(p: &mut DMatrix<f64>, nf: usize, dt: f64) {
+    let h = 0.5 * dt * dt;
+    let nc = p.ncols();
+    for c in 0..nc {
+        for r in 0..nf {
+            let v0 = p[(r, c)];
+            let v1 = p[(nf + r, c)];
+            p[(nf + r, c)] = v1 + dt * v0;
+            p[(2 * nf + r, c)] += h * v0 + dt * v1;
+        }
+    }
+}
+
+fn f_right(p: &mut DMatrix<f64>, nf: usize, dt: f64) {
+    let h = 0.5 * dt * dt;
+    let nr = p.nrows();
+    for r in 0..nf {
+        for row in 0..nr {
+            let v0 = p[(row, r)];
+            let v1 = p[(row, nf + r)];
+            p[(row, nf + r)] = v1 + dt * v0;
+            p[(row, 2 * nf + r)] += h * v0 + dt * v1;
+        }
+    }
+}
+
+fn add_q(p: &mut DMatrix<f64>, nf: usize, dt: f64, s: &[f64]) {
+    let (d2, d3, d4, d5) = (dt * dt, dt.powi(3), dt.powi(4), dt.powi(5));
+    for i in 0..nf {
+        let si = s[i];
+        let blk = [
+            [d5 / 20.0, d4 / 8.0, d3 / 6.0],
+            [d4 / 8.0, d3 / 3.0, d2 / 2.0],
+            [d3 / 6.0, d2 / 2.0, dt],
+        ];
+        for a in 0..3 {
+            for b in 0..3 {
+                p[(a * nf + i, b * nf + i)] += si * blk[a][b];
+            }
+        }
+    }
+}
+
+/// What the backward pass needs from each forward step.
+struct Step {
+    /// Predicted mean.
+    x_pred: DVector<f64>,
+    /// Predicted covariance.
+    p_pred: DMatrix<f64>,
+    /// `Z = J^T S^-1 J` (nf x nf) at the last linearisation.
+    z: DMatrix<f64>,
+    /// `m = J^T S^-1 nu` (nf).
+    m: DVector<f64>,
+    /// Time step from the previous frame.
+    dt: f64,
+}
+
+/// Kalman-smoother IK of a whole trial: matches `settings.tasks`, then [`run_kalman_ik_with`].
+///
+/// # Errors
+/// As [`IkTasks::new`] and [`run_kalman_ik_with`].
+pub fn run_kalman_ik(
+    model: &Model,
+    trc: &Trc,
+    settings: &KalmanSettings,
+) -> Result<KalmanOutput, IkError> {
+    let tasks = IkTasks::new(model, &trc.marker_names, &settings.tasks)?;
+    run_kalman_ik_with(model, trc, &tasks, settings, &mut |_, _| {})
+}
+
+/// Kalman-smoother IK with prepared tasks (module doc). `progress(done, total)` counts the
+/// forward frames then the backward frames (total = 2 x frames).
+///
+/// # Errors
+/// [`IkError::EmptyRange`]; [`IkError::Invalid`] for non-positive noise settings, a time step
+/// that is not positive, or inconsistent inputs.
+pub fn run_kalman_ik_with(
+    model: &Model,
+    trc: &Trc,
+    tasks: &IkTasks,
+    settings: &KalmanSettings,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<KalmanOutput, IkError> {
+    let range = frame_range(trc, settings.time_range)?;
+    check_inputs(model, trc, tasks, settings.frame.initial_q.as_deref())?;
+    if !(settings.marker_noise > 0.0
+        && settings.jerk_noise_rotational > 0.0
+        && settings.jerk_noise_translational > 0.0)
+    {
+        return Err(IkError::Invalid(
+            "marker_noise and jerk noise densities must be > 0".into(),
+        ));
+    }
+    let frames: Vec<usize> = range.clone().collect();
+    for w in frames.windows(2) {
+        if !(trc.time[w[1]] > trc.time[w[0]]) {
+            return Err(IkError::Invalid(format!(
+                "trial time is not increasing at frame {} ({} s after {} s)",
+                w[1], trc.time[w[1]], trc.time[w[0]]
+            )));
+        }
+    }
+    let nfr = frames.len();
+    let total = 2 * nfr;
+    let mut out = empty_output(model, tasks);
+    out.warnings.extend(tasks.check_trial(trc, range.clone()));
+    if !tasks.coordinates.is_empty() {
+        out.warnings.push(format!(
+            "{} coordinate task(s) ignored by the Kalman smoother",
+            tasks.coordinates.len()
+        ));
+    }
+    let nf = tasks.free.len();
+    let n = 3 * nf;
+    let nm = tasks.markers.len();
+    let mut ws = Workspace::new(model);
+    let s_jerk: Vec<f64> = tasks
+        .free
+        .iter()
+        .map(|&k| match model.coordinates()[k].motion_type {
+            MotionType::Translational => settings.jerk_noise_translational,
+            _ => settings.jerk_noise_rotational,
+        })
+        .collect();
+    let inv_var: Vec<f64> = tasks
+        .markers
+        .iter()
+        .map(|m| m.weight / (settings.marker_noise * settings.marker_noise))
+        .collect();
+
+    // Starting pose: per-frame IK of the first frame (without coordinate tasks).
+    let t0 = trc.time[frames[0]];
+    let q_start = {
+        let obs = tasks.observations(trc, frames[0]);
+        let mut tk = tasks.clone();
+        tk.coordinates.clear();
+        let q0 = settings
+            .frame
+            .initial_q
+            .clone()
+            .unwrap_or_else(|| model.default_q());
+        super::solve_frame(model, &mut ws, &tk, &obs, &[], &q0, t0, &settings.frame).q
+    };
+    let mut q = q_start.clone();
+
+    let mut x = DVector::zeros(n);
+    for (i, &k) in tasks.free.iter().enumerate() {
+        x[i] = q_start[k];
+    }
+    let mut p = DMatrix::zeros(n, n);
+    for i in 0..nf {
+        for b in 0..3 {
+            p[(b * nf + i, b * nf + i)] = settings.initial_std[b].powi(2);
+        }
+    }
+    let mut steps: Vec<Step> = Vec::with_capacity(nfr);
+    let mut last_resid: Vec<Option<[f64; 3]>> = vec![None; nm];
+    let mut iters_per_frame = Vec::with_capacity(nfr);
+    let mut gated_per_frame = Vec::with_capacity(nfr);
+    let mut jac_rows: Vec<nalgebra::Matrix3xX<f64>> = Vec::with_capacity(nm);
+    for (step_i, &fi) in frames.iter().enumerate() {
+        let t = trc.time[fi];
+        let dt = if step_i == 0 {
+            0.0
+        } else {
+            t - trc.time[frames[step_i - 1]]
+        };
+        // Predict.
+        if step_i > 0 {
+            let h = 0.5 * dt * dt;
+            for i in 0..nf {
+                let (v, a) = (x[nf + i], x[2 * nf + i]);
+                x[i] += dt * v + h * a;
+                x[nf + i] += dt * a;
+            }
+            f_left(&mut p, nf, dt);
+            f_right_t(&mut p, nf, dt);
+            add_q(&mut p, nf, dt, &s_jerk);
+        }
+        let x_pred = x.clone();
+        let p_pred = p.clone();
+        let obs = tasks.observations(trc, fi);
+        let present: Vec<bool> = obs
+            .iter()
+            .map(|o| o.iter().all(|v| v.is_finite()))
+            .collect();
+        let a_qq = p_pred.view((0, 0), (nf, nf)).into_owned();
+        if !present.iter().any(|&b| b) {
+            out.warnings.push(format!(
+                "frame {fi} (t = {t} s): no marker present; the estimate comes from the process model and the neighbouring frames"
+            ));
+        }
+
+        // Linearise at the prediction; gate.
+        for (i, &k) in tasks.free.iter().enumerate() {
+            q[k] = x_pred[i];
+        }
+        tasks.complete_q(model, &mut q, t);
+        ws.update_positions(model, &q);
+        jac_rows.clear();
+        let mut resid_pred = vec![[0.0; 3]; nm];
+        for (i, m) in tasks.markers.iter().enumerate() {
+            let mut j = point_jacobian(model, &ws, m.body, &m.location);
+            chain_couplers(model, tasks, &q, &mut j);
+            let e = obs[i] - ws.point_position(m.body, &m.location);
+            resid_pred[i] = [e.x, e.y, e.z];
+            jac_rows.push(j);
+        }
+        let mut use_m = present.clone();
+        let mut gated = Vec::new();
+        if settings.gate_threshold.is_finite() && step_i > 0 {
+            for i in 0..nm {
+                if !present[i] {
+                    continue;
+                }
+                let jf = DMatrix::from_fn(3, nf, |a, c| jac_rows[i][(a, tasks.free[c])]);
+                let mut s = &jf * &a_qq * jf.transpose();
+                for a in 0..3 {
+                    s[(a, a)] += 1.0 / inv_var[i];
+                }
+                let mut nu = DVector::from_fn(3, |a, _| resid_pred[i][a]);
+                if let Some(prev) = last_resid[i] {
+                    for a in 0..3 {
+                        nu[a] -= prev[a];
+                    }
+                }
+                let d2 = s
+                    .cholesky()
+                    .map(|c| nu.dot(&c.solve(&nu)))
+                    .unwrap_or(f64::INFINITY);
+                if d2 > settings.gate_threshold {
+                    gated.push(i);
+                }
+            }
+            let npresent = present.iter().filter(|&&b| b).count();
+            if 2 * gated.len() > npresent {
+                out.warnings.push(format!(
+                    "frame {fi} (t = {t} s): {} of {} markers failed the innovation gate; none rejected",
+                    gated.len(),
+                    npresent
+                ));
+                gated.clear();
+            }
+            for &g in &gated {
+                use_m[g] = false;
+            }
+        }
+
+        // Iterated update.
+        let mut qi: DVector<f64> = x_pred.rows(0, nf).into_owned();
+        let mut z = DMatrix::zeros(nf, nf);
+        let mut mvec = DVector::zeros(nf);
+        let mut iterations = 0;
+        for it in 0..settings.max_iterations.max(1) {
+            iterations = it + 1;
+            if it > 0 {
+                for (i, &k) in tasks.free.iter().enumerate() {
+                    q[k] = qi[i];
+                }
+                tasks.complete_q(model, &mut q, t);
+                ws.update_positions(model, &q);
+            }
+            let mut lam = DMatrix::<f64>::zeros(nf, nf);
+            let mut b = DVector::<f64>::zeros(nf);
+            let dq: DVector<f64> = x_pred.rows(0, nf) - &qi;
+            for (i, m) in tasks.markers.iter().enumerate() {
+                if !use_m[i] {
+                    continue;
+                }
+                let (j, e) = if it == 0 {
+                    let e = resid_pred[i];
+                    (
+                        jac_rows[i].clone(),
+                        nalgebra::Vector3::new(e[0], e[1], e[2]),
+                    )
+                } else {
+                    let mut j = point_jacobian(model, &ws, m.body, &m.location);
+                    chain_couplers(model, tasks, &q, &mut j);
+                    (j, obs[i] - ws.point_position(m.body, &m.location))
+                };
+                let jf = DMatrix::from_fn(3, nf, |a, c| j[(a, tasks.free[c])]);
+                // nu = y - h(q_i) - J (q- - q_i)
+                let nu = DVector::from_fn(3, |a, _| e[a]) - &jf * &dq;
+                lam += jf.tr_mul(&jf) * inv_var[i];
+                b += jf.tr_mul(&nu) * inv_var[i];
+            }
+            let ila = DMatrix::<f64>::identity(nf, nf) + &lam * &a_qq;
+            let Some(lu) = Some(ila.lu()) else { break };
+            let mv = lu.solve(&b).unwrap_or_else(|| DVector::zeros(nf));
+            let zz = lu.solve(&lam).unwrap_or_else(|| DMatrix::zeros(nf, nf));
+            // x+ = x- + C m, C = P-[:, q]
+            let c = p_pred.view((0, 0), (n, nf));
+            let x_new = &x_pred + c * &mv;
+            let q_new: DVector<f64> = x_new.rows(0, nf).into_owned();
+            let change = (&q_new - &qi).amax();
+            qi = q_new;
+            x = x_new;
+            z = zz;
+            mvec = mv;
+            if change <= settings.iteration_tolerance {
+                break;
+            }
+        }
+        // Symmetrise Z, P+ = P- - C Z C^T.
+        let zs = (&z + z.transpose()) * 0.5;
+        {
+            let c = p_pred.view((0, 0), (n, nf));
+            let cz = c * &zs;
+            p.copy_from(&p_pred);
+            p.gemm(-1.0, &cz, &c.transpose(), 1.0);
+        }
+        // Residuals at the filtered estimate (for the next gate).
+        for (i, &k) in tasks.free.iter().enumerate() {
+            q[k] = x[i];
+        }
+        tasks.complete_q(model, &mut q, t);
+        ws.update_positions(model, &q);
+        for (i, m) in tasks.markers.iter().enumerate() {
+            if use_m[i] {
+                let e = obs[i] - ws.point_position(m.body, &m.location);
+                last_resid[i] = Some([e.x, e.y, e.z]);
+            }
+        }
+        steps.push(Step {
+            x_pred,
+            p_pred,
+            z: zs,
+            m: mvec,
+            dt,
+        });
+        iters_per_frame.push(iterations);
+        gated_per_frame.push(gated);
+        progress(step_i + 1, total);
+    }
+
+    // Backward pass (modified Bryson-Frazier).
+    let mut lam_hat = DMatrix::<f64>::zeros(n, n);
+    let mut l_hat = DVector::<f64>::zeros(n);
+    let mut xs_all = vec![DVector::zeros(0); nfr];
+    let mut var_all = vec![DVector::zeros(0); nfr];
+    let mut t_mat = DMatrix::<f64>::zeros(n, nf);
+    let mut u_mat = DMatrix::<f64>::zeros(n, n);
+    let mut p_s_next = DMatrix::<f64>::zeros(n, n);
+    for k in (0..nfr).rev() {
+        let st = &steps[k];
+        let c = st.p_pred.view((0, 0), (n, nf));
+        let d = c * &st.z; // K H restricted to q columns (n x nf)
+        // Lambda~ = H^T S^-1 H + E^T Lambda^ E, E = I - [D 0 0]
+        t_mat.gemm(1.0, &lam_hat, &d, 0.0); // Lambda^ D
+        let dtt = d.tr_mul(&t_mat); // D^T Lambda^ D
+        let mut lt = lam_hat.clone();
+        for col in 0..nf {
+            for row in 0..n {
+                lt[(row, col)] -= t_mat[(row, col)];
+                lt[(col, row)] -= t_mat[(row, col)];
+            }
+        }
+        for a in 0..nf {
+            for b in 0..nf {
+                lt[(a, b)] += dtt[(a, b)] + st.z[(a, b)];
+            }
+        }
+        // lambda~ = -H^T S^-1 nu + E^T lambda^
+        let mut ltv = l_hat.clone();
+        let dl = d.tr_mul(&l_hat);
+        for a in 0..nf {
+            ltv[a] -= dl[a] + st.m[a];
+        }
+        let xs = &st.x_pred - &st.p_pred * &ltv;
+        // Covariance by the Rauch-Tung-Striebel recursion:
+        // P_s,k = P+_k + G (P_s,k+1 - P-_k+1) G^T, G = P+_k F^T (P-_k+1)^-1.
+        let mut p_post = st.p_pred.clone();
+        {
+            let cz = c * &st.z;
+            p_post.gemm(-1.0, &cz, &c.transpose(), 1.0);
+        }
+        let p_s = if k + 1 == nfr {
+            p_post
+        } else {
+            let next = &steps[k + 1];
+            let mut fp = p_post.clone(); // F P+
+            f_left(&mut fp, nf, next.dt);
+            let gt = match next.p_pred.clone().cholesky() {
+                Some(ch) => ch.solve(&fp),
+                None => DMatrix::zeros(n, n),
+            };
+            let diff = &p_s_next - &next.p_pred;
+            u_mat.gemm(1.0, &diff, &gt, 0.0);
+            let mut ps = p_post;
+            ps.gemm(1.0, &gt.transpose(), &u_mat, 1.0);
+            ps
+        };
+        let var = DVector::from_fn(n, |i, _| p_s[(i, i)].max(0.0));
+        p_s_next = p_s;
+        xs_all[k] = xs;
+        var_all[k] = var;
+        // to the previous frame
+        if k > 0 {
+            ft_left(&mut lt, nf, st.dt);
+            f_right(&mut lt, nf, st.dt);
+            lam_hat = lt;
+            ft_vec(&mut ltv, nf, st.dt);
+            l_hat = ltv;
+        }
+        progress(nfr + (nfr - k), total);
+    }
+
+    // Assemble outputs.
+    let nq = model.nq();
+    let mut res = KalmanOutput {
+        ik: out,
+        qd: Vec::with_capacity(nfr),
+        qdd: Vec::with_capacity(nfr),
+        q_std: Vec::with_capacity(nfr),
+        qd_std: Vec::with_capacity(nfr),
+        qdd_std: Vec::with_capacity(nfr),
+    };
+    let mut clamp_warned = vec![false; nf];
+    for (k, &fi) in frames.iter().enumerate() {
+        let t = trc.time[fi];
+        let xs = &xs_all[k];
+        let var = &var_all[k];
+        let mut qv = vec![0.0; nq];
+        let mut qdv = vec![0.0; nq];
+        let mut qddv = vec![0.0; nq];
+        let mut sd = [vec![0.0; nq], vec![0.0; nq], vec![0.0; nq]];
+        for (i, &kq) in tasks.free.iter().enumerate() {
+            qv[kq] = xs[i];
+            qdv[kq] = xs[nf + i];
+            qddv[kq] = xs[2 * nf + i];
+            for b in 0..3 {
+                sd[b][kq] = var[b * nf + i].sqrt();
+            }
+            let [lo, hi] = tasks.bounds[i];
+            if (xs[i] < lo || xs[i] > hi) && !clamp_warned[i] {
+                clamp_warned[i] = true;
+                res.ik.warnings.push(format!(
+                    "coordinate '{}' leaves its clamped range at t = {t} s (the smoother does not enforce ranges)",
+                    model.coordinates()[kq].name
+                ));
+            }
+        }
+        tasks.complete_q(model, &mut qv, t);
+        for (kq, r) in tasks.roles.iter().enumerate() {
+            if let CoordinateRole::Prescribed = r {
+                if let Some(f) = &model.coordinates()[kq].prescribed {
+                    let (_, d1, d2) = f.eval(t);
+                    qdv[kq] = d1;
+                    qddv[kq] = d2;
+                }
+            }
+        }
+        for cp in model.couplers() {
+            let dep = cp.dependent.index();
+            if let CoordinateRole::Coupled(_) = tasks.roles[dep] {
+                let ind = cp.independent.index();
+                let (_, d1, d2) = cp.function.eval(qv[ind]);
+                qdv[dep] = d1 * qdv[ind];
+                qddv[dep] = d2 * qdv[ind] * qdv[ind] + d1 * qddv[ind];
+                for b in 0..3 {
+                    sd[b][dep] = d1.abs() * sd[b][ind];
+                }
+            }
+        }
+        let obs = tasks.observations(trc, fi);
+        let errs = marker_errors(model, &mut ws, tasks, &obs, &qv);
+        let targets = tasks.coordinate_targets(model, fi);
+        let f_obj = super::objective(model, &mut ws, tasks, &obs, &targets, &qv);
+        let [s0, s1, s2] = sd;
+        res.ik.diagnostics.push(diagnostics(
+            t,
+            iters_per_frame[k],
+            true,
+            f_obj,
+            &errs,
+            gated_per_frame[k].clone(),
+        ));
+        if !gated_per_frame[k].is_empty() {
+            let names: Vec<&str> = gated_per_frame[k]
+                .iter()
+                .map(|&i| tasks.markers[i].name.as_str())
+                .collect();
+            res.ik.warnings.push(format!(
+                "frame {fi} (t = {t} s): marker(s) rejected by the innovation gate: {}",
+                names.join(", ")
+            ));
+        }
+        res.ik.time.push(t);
+        res.ik.frames.push(fi);
+        res.ik.q.push(qv);
+        res.qd.push(qdv);
+        res.qdd.push(qddv);
+        res.q_std.push(s0);
+        res.qd_std.push(s1);
+        res.qdd_std.push(s2);
+    }
+    Ok(res)
+}

@@ -1,0 +1,335 @@
+//! OpenSim's `MarkerPlacer`: static-pose IK on time-averaged markers, then model markers moved
+//! onto the experimental ones.
+
+use talus_dynamics::Workspace;
+use talus_io::Trc;
+use talus_model::{MarkerId, Model, Vec3};
+
+use super::{PlacerSettings, ScaleError, find_frame_range, setup_err};
+use crate::ik::{CoordinateTaskSpec, CoordinateValue, IkSettings, IkTasks, TaskSpec, solve_frame};
+
+/// The result of marker placement.
+#[derive(Debug, Clone)]
+pub struct MarkerPlacement {
+    /// The model with its markers moved (and, as OpenSim, markers absent from the trial
+    /// deleted).
+    pub model: Model,
+    /// The static pose (length nq, rad or m).
+    pub q: Vec<f64>,
+    /// Time of the pose (the start of the clamped time range, s).
+    pub time: f64,
+    /// Per IK marker task: name and distance (m) between model and averaged experimental
+    /// marker at the pose, before the markers were moved (OpenSim's reported errors).
+    pub marker_errors: Vec<(String, f64)>,
+    /// The IK objective at the pose.
+    pub objective: f64,
+    /// Whether the IK converged.
+    pub converged: bool,
+    /// Names of the markers moved.
+    pub moved: Vec<String>,
+    /// Findings (deleted markers, large movement, missing markers).
+    pub warnings: Vec<String>,
+}
+
+/// Mean position (m) of each trial marker over frames `f0..=f1`, skipping missing samples
+/// (NaN if missing in all), as OpenSim's `MarkerData::averageFrames`; also the largest
+/// per-axis range of each marker over those frames.
+pub fn average_markers(trc: &Trc, f0: usize, f1: usize) -> (Vec<Vec3>, Vec<f64>) {
+    let nm = trc.nmarkers();
+    let mut avg = vec![Vec3::zeros(); nm];
+    let mut range = vec![0.0; nm];
+    for (k, (a, r)) in avg.iter_mut().zip(range.iter_mut()).enumerate() {
+        let mut n = 0usize;
+        let mut lo = Vec3::repeat(f64::INFINITY);
+        let mut hi = Vec3::repeat(f64::NEG_INFINITY);
+        for fi in f0..=f1.min(trc.nframes().saturating_sub(1)) {
+            let p = Vec3::from(trc.positions[fi * nm + k]);
+            if p.iter().any(|v| v.is_nan()) {
+                continue;
+            }
+            *a += p;
+            lo = lo.inf(&p);
+            hi = hi.sup(&p);
+            n += 1;
+        }
+        if n > 0 {
+            *a /= n as f64;
+            *r = (hi - lo).max();
+        } else {
+            *a = Vec3::repeat(f64::NAN);
+        }
+    }
+    (avg, range)
+}
+
+/// OpenSim's `MarkerPlacer::processModel` on the scaled model.
+///
+/// 1. The time range is clamped to the trial's times; it must then have `end > start`.
+/// 2. Model markers that are not trial markers are deleted (OpenSim's `deleteUnusedMarkers`).
+/// 3. IK target: the mean of the trial rows with `start <= t <= end` (OpenSim's
+///    `TimeSeriesTable::averageRow`; a marker missing in any of them is missing), solved by
+///    [`crate::ik::solve_frame`] from the default pose with the marker and coordinate tasks.
+/// 4. Each non-fixed model marker is moved onto its experimental position averaged over
+///    [`super::find_frame_range`]'s frames, skipping missing samples (`MarkerData::averageFrames`,
+///    which can include one more frame than step 3 when no frame falls on the end time).
+///
+/// # Errors
+/// [`ScaleError::Setup`] for an empty time range or no frames; [`ScaleError::Ik`] for tasks
+/// that cannot be matched (unknown coordinate, no usable marker, a `PerFrame` target).
+pub fn place_markers(
+    model: &Model,
+    trc: &Trc,
+    settings: &PlacerSettings,
+) -> Result<MarkerPlacement, ScaleError> {
+    place_markers_at(model, trc, settings, None)
+}
+
+/// [`place_markers`] with the static pose given (`Some(q)`, length nq: no IK is solved, e.g.
+/// to place markers at another tool's pose) or solved (`None`).
+///
+/// # Errors
+/// As [`place_markers`]; [`ScaleError::Ik`] if `q` has the wrong length.
+pub fn place_markers_at(
+    model: &Model,
+    trc: &Trc,
+    settings: &PlacerSettings,
+    pose: Option<&[f64]>,
+) -> Result<MarkerPlacement, ScaleError> {
+    let el = "MarkerPlacer time_range";
+    let n = trc.nframes();
+    if n == 0 {
+        return Err(setup_err(
+            "MarkerPlacer marker_file",
+            "the marker file has no frames",
+        ));
+    }
+    let (t0, t1, target) = static_targets(trc, settings.time_range)?;
+    let mut warnings = Vec::new();
+    // ---- positions the markers are moved to: MarkerData::averageFrames ----
+    let (f0, f1) = find_frame_range(trc, t0, t1, el)?;
+    let (placed, range) = average_markers(trc, f0, f1);
+    if settings.max_marker_movement > 0.0 {
+        for (k, r) in range.iter().enumerate() {
+            if *r > settings.max_marker_movement {
+                warnings.push(format!(
+                    "marker '{}' moves {r} m in frames {f0}..={f1} (max_marker_movement {})",
+                    trc.marker_names[k], settings.max_marker_movement
+                ));
+            }
+        }
+    }
+    let sp = static_pose_problem(model, trc, settings, &target)?;
+    warnings.extend(sp.warnings.iter().cloned());
+    let StaticPoseProblem {
+        model: mut m,
+        tasks,
+        obs,
+        targets,
+        ..
+    } = sp;
+    let ik = IkSettings::default();
+    let mut ws = Workspace::new(&m);
+    let q_init = super::default_pose(&m);
+    let res = match pose {
+        None => solve_frame(&m, &mut ws, &tasks, &obs, &targets, &q_init, t0, &ik),
+        Some(q) => {
+            if q.len() != m.nq() {
+                return Err(ScaleError::Ik(format!(
+                    "the given pose has {} values, the model {} coordinates",
+                    q.len(),
+                    m.nq()
+                )));
+            }
+            crate::ik::FrameResult {
+                marker_errors: crate::ik::marker_errors(&m, &mut ws, &tasks, &obs, q),
+                objective: crate::ik::objective(&m, &mut ws, &tasks, &obs, &targets, q),
+                q: q.to_vec(),
+                iterations: 0,
+                converged: true,
+            }
+        }
+    };
+    if !res.converged {
+        warnings.push(format!(
+            "static pose IK did not converge in {} iterations",
+            res.iterations
+        ));
+    }
+    let marker_errors = tasks
+        .markers
+        .iter()
+        .map(|t| t.name.clone())
+        .zip(res.marker_errors.iter().copied())
+        .collect();
+    // ---- move the markers ----
+    ws.update_positions(&m, &res.q);
+    let mut moved = Vec::new();
+    if settings.move_markers {
+        for k in 0..m.markers().len() {
+            let mk = m.markers()[k].clone();
+            if mk.fixed {
+                continue;
+            }
+            let Some(col) = trc.marker_index(&mk.name) else {
+                continue;
+            };
+            let g = placed[col];
+            if g.iter().any(|v| v.is_nan()) {
+                warnings.push(format!(
+                    "marker '{}' is missing in frames {f0}..={f1}; not moved (as OpenSim)",
+                    mk.name
+                ));
+                continue;
+            }
+            let local = ws.pose(mk.body).inverse().apply(&g);
+            *m.marker_mut(MarkerId(k as u32)).location = local;
+            moved.push(mk.name);
+        }
+    }
+    Ok(MarkerPlacement {
+        model: m,
+        q: res.q,
+        time: t0,
+        marker_errors,
+        objective: res.objective,
+        converged: res.converged,
+        moved,
+        warnings,
+    })
+}
+
+/// The static-pose IK problem of marker placement: the model without the markers absent from
+/// the trial (OpenSim's `deleteUnusedMarkers`), the matched tasks, the observations (one per
+/// marker task, from `target`: averaged trial positions per trial marker, m) and the
+/// coordinate targets.
+#[derive(Debug, Clone)]
+pub struct StaticPoseProblem {
+    /// The model with only markers that are in the trial.
+    pub model: Model,
+    /// Marker and coordinate tasks.
+    pub tasks: IkTasks,
+    /// Observed position per marker task (m, NaN = missing).
+    pub obs: Vec<Vec3>,
+    /// Coordinate-task targets (rad or m).
+    pub targets: Vec<f64>,
+    /// Findings (deleted markers, ignored tasks).
+    pub warnings: Vec<String>,
+}
+
+/// Builds the [`StaticPoseProblem`] (see [`place_markers`]).
+///
+/// # Errors
+/// [`ScaleError::Ik`] for tasks that cannot be matched.
+pub fn static_pose_problem(
+    model: &Model,
+    trc: &Trc,
+    settings: &PlacerSettings,
+    target: &[Vec3],
+) -> Result<StaticPoseProblem, ScaleError> {
+    let mut warnings = Vec::new();
+    // ---- the model, without markers absent from the trial ----
+    let mut m = model.clone();
+    let mut deleted = Vec::new();
+    m.retain_markers(|mk| {
+        let keep = trc.marker_index(&mk.name).is_some();
+        if !keep {
+            deleted.push(mk.name.clone());
+        }
+        keep
+    });
+    if !deleted.is_empty() {
+        warnings.push(format!(
+            "deleted {} model marker(s) not in the marker file (as OpenSim): {}",
+            deleted.len(),
+            deleted.join(", ")
+        ));
+    }
+    // ---- IK ----
+    let mut coords = Vec::new();
+    for c in &settings.coordinate_tasks {
+        if let CoordinateValue::PerFrame(_) = c.value {
+            return Err(ScaleError::Ik(format!(
+                "IKCoordinateTask '{}': value_type from_file (a coordinate_file) is not supported by talus scale",
+                c.name
+            )));
+        }
+        coords.push(CoordinateTaskSpec {
+            name: c.name.clone(),
+            weight: c.weight,
+            value: c.value.clone(),
+        });
+    }
+    let spec = TaskSpec {
+        markers: if settings.marker_tasks.is_empty() {
+            None
+        } else {
+            Some(settings.marker_tasks.clone())
+        },
+        coordinates: coords,
+    };
+    let tasks =
+        IkTasks::new(&m, &trc.marker_names, &spec).map_err(|e| ScaleError::Ik(e.to_string()))?;
+    warnings.extend(tasks.warnings.iter().cloned());
+    let obs: Vec<Vec3> = tasks.markers.iter().map(|t| target[t.trc_index]).collect();
+    let targets = tasks.coordinate_targets(&m, 0);
+    Ok(StaticPoseProblem {
+        model: m,
+        tasks,
+        obs,
+        targets,
+        warnings,
+    })
+}
+
+/// The IK targets of marker placement: the time range clamped to the trial, and the mean of
+/// the trial rows with `t0 <= t <= t1` per trial marker (OpenSim's
+/// `TimeSeriesTable::averageRow`; a marker missing in any row is NaN).
+///
+/// # Errors
+/// [`ScaleError::Setup`] if the clamped range is empty (`t1 <= t0`) or holds no row.
+pub fn static_targets(
+    trc: &Trc,
+    time_range: (f64, f64),
+) -> Result<(f64, f64, Vec<Vec3>), ScaleError> {
+    let el = "MarkerPlacer time_range";
+    let n = trc.nframes();
+    if n == 0 {
+        return Err(setup_err(
+            "MarkerPlacer marker_file",
+            "the marker file has no frames",
+        ));
+    }
+    let (mut t0, mut t1) = time_range;
+    t0 = t0.max(trc.time[0]);
+    t1 = t1.min(trc.time[n - 1]);
+    if !(t1 > t0) {
+        return Err(setup_err(
+            el,
+            format!(
+                "time_range {} .. {} (clamped to the trial: {t0} .. {t1}) is empty: the end must be after the start",
+                time_range.0, time_range.1
+            ),
+        ));
+    }
+    // ---- IK targets: averageRow ----
+    let nm = trc.nmarkers();
+    let rows: Vec<usize> = (0..n)
+        .filter(|&i| trc.time[i] >= t0 && trc.time[i] <= t1)
+        .collect();
+    if rows.is_empty() {
+        return Err(setup_err(
+            el,
+            format!("time_range {t0} .. {t1} contains no frame"),
+        ));
+    }
+    let mut target = vec![Vec3::zeros(); nm];
+    for &r in &rows {
+        for (k, t) in target.iter_mut().enumerate() {
+            *t += Vec3::from(trc.positions[r * nm + k]);
+        }
+    }
+    for t in &mut target {
+        *t /= rows.len() as f64;
+    }
+    Ok((t0, t1, target))
+}

@@ -1,0 +1,323 @@
+//! Bad trials and setups give clear reports, never a panic or a silent wrong answer:
+//! frames with no marker at all (NaN rows), a marker never seen, one wild marker in one frame,
+//! unknown names in the tasks. Per-frame IK and the Kalman smoother on subject01 walk1
+//! (gait2354, every model marker with weight 1).
+
+use talus_io::Trc;
+use talus_model::{Model, MotionType};
+use talus_tools::ik::{
+    IkError, IkSettings, KalmanSettings, TaskSpec, run_frame_ik, run_kalman_ik,
+};
+
+fn load() -> Option<(Model, Trc)> {
+    let mp = talus_testkit::shared_or_skip(
+        "ik_robustness",
+        "data/opensim/reference/subject01_gait2354/subject01_simbody.osim",
+    )?;
+    let tp = talus_testkit::shared_or_skip(
+        "ik_robustness",
+        "data/opensim/subject01_gait2354/subject01_walk1.trc",
+    )?;
+    let model = talus_osim::load_model(&mp).expect("model").model;
+    let trc = talus_io::read_trc(&tp).expect("trc");
+    Some((model, trc))
+}
+
+fn col(trc: &Trc, name: &str) -> usize {
+    trc.marker_names
+        .iter()
+        .position(|n| n == name)
+        .expect("marker in trial")
+}
+
+/// Largest |dq| over the rotational coordinates between two poses (degrees).
+fn max_rot_diff(model: &Model, a: &[f64], b: &[f64]) -> f64 {
+    model
+        .coordinates()
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| c.motion_type == MotionType::Rotational)
+        .map(|(k, _)| (a[k] - b[k]).abs().to_degrees())
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn nan_rows_are_reported_per_frame_and_bridged_by_the_smoother() {
+    let Some((model, mut trc)) = load() else {
+        return;
+    };
+    let nm = trc.nmarkers();
+    let empty = 60..64;
+    for f in empty.clone() {
+        for m in 0..nm {
+            trc.positions[f * nm + m] = [f64::NAN; 3];
+        }
+    }
+    let out = run_frame_ik(&model, &trc, &IkSettings::default()).expect("frame ik");
+    assert_eq!(out.q.len(), trc.nframes(), "every frame has a row");
+    for f in empty.clone() {
+        let d = &out.diagnostics[f];
+        assert_eq!(d.markers_used, 0, "frame {f}: no marker used");
+        assert!(!d.converged, "frame {f}: not marked converged");
+        assert!(
+            out.warnings
+                .iter()
+                .any(|w| w.contains(&format!("frame {f} ")) && w.contains("no marker present")),
+            "frame {f} named in a warning: {:?}",
+            out.warnings
+        );
+        assert!(out.q[f].iter().all(|v| v.is_finite()), "finite pose");
+    }
+    // The frames after the gap are solved again (not stuck).
+    assert!(out.diagnostics[64].converged, "frame 64 converges");
+    assert!(out.diagnostics[64].markers_used > 20, "frame 64 uses the markers");
+
+    let k = run_kalman_ik(&model, &trc, &KalmanSettings::default()).expect("kalman");
+    assert_eq!(k.ik.q.len(), trc.nframes(), "every frame");
+    for f in empty.clone() {
+        assert!(
+            k.ik
+                .warnings
+                .iter()
+                .any(|w| w.contains(&format!("frame {f} ")) && w.contains("no marker")),
+            "Kalman names the empty frame {f}: {:?}",
+            k.ik.warnings
+        );
+        assert!(k.ik.q[f].iter().all(|v| v.is_finite()), "finite estimate");
+    }
+    // Bridged smoothly: within the gap the smoothed q stays between its neighbours' range
+    // plus the motion of 4 frames at 60 Hz (walking joints move < 10 degree in 67 ms).
+    let q_gap_jump = max_rot_diff(&model, &k.ik.q[59], &k.ik.q[64]);
+    for f in empty {
+        let d = max_rot_diff(&model, &k.ik.q[f], &k.ik.q[59]);
+        assert!(
+            d <= q_gap_jump + 10.0,
+            "frame {f}: {d:.2} deg from frame 59 (59 -> 64: {q_gap_jump:.2} deg)"
+        );
+    }
+    // The standard deviations grow inside the gap (no information there).
+    let k_idx = model.find_coordinate("knee_angle_r").expect("knee").index();
+    assert!(
+        k.q_std[62][k_idx] > k.q_std[50][k_idx],
+        "knee std larger in the gap"
+    );
+}
+
+#[test]
+fn marker_never_seen_is_named_and_does_not_contribute() {
+    let Some((model, mut trc)) = load() else {
+        return;
+    };
+    let heel = col(&trc, "R.Heel");
+    let nm = trc.nmarkers();
+    let clean = run_frame_ik(&model, &trc, &IkSettings::default()).expect("clean");
+    for f in 0..trc.nframes() {
+        trc.positions[f * nm + heel] = [f64::NAN; 3];
+    }
+    let out = run_frame_ik(&model, &trc, &IkSettings::default()).expect("frame ik");
+    assert!(
+        out.warnings
+            .iter()
+            .any(|w| w.contains("'R.Heel'") && w.contains("every frame")),
+        "R.Heel named: {:?}",
+        out.warnings
+    );
+    assert!(
+        out.diagnostics.iter().all(|d| d.converged),
+        "every frame still converges"
+    );
+    let hi = out.marker_names.iter().position(|n| n == "R.Heel").expect("task");
+    assert!(
+        out.diagnostics.iter().all(|d| d.worst != Some(hi)),
+        "a missing marker is never the worst"
+    );
+    // One marker of 31 less: the pose moves, but by little (the other foot markers remain);
+    // 5 degree bounds the effect on subtalar/ankle, far below a failed solve.
+    let worst = (0..trc.nframes())
+        .map(|f| max_rot_diff(&model, &out.q[f], &clean.q[f]))
+        .fold(0.0, f64::max);
+    eprintln!("without R.Heel: largest change of a rotation {worst:.3} deg");
+    assert!(worst < 5.0, "{worst}");
+
+    let k = run_kalman_ik(&model, &trc, &KalmanSettings::default()).expect("kalman");
+    assert!(
+        k.ik.warnings.iter().any(|w| w.contains("'R.Heel'")),
+        "Kalman names R.Heel"
+    );
+}
+
+#[test]
+fn wild_marker_is_the_worst_per_frame_and_gated_by_the_smoother() {
+    let Some((model, trc)) = load() else {
+        return;
+    };
+    let m = col(&trc, "R.Shank.Front");
+    let nm = trc.nmarkers();
+    let wf = 75;
+    let mut wild = trc.clone();
+    wild.positions[wf * nm + m][0] += 0.5;
+
+    let out = run_frame_ik(&model, &wild, &IkSettings::default()).expect("frame ik");
+    let task = out
+        .marker_names
+        .iter()
+        .position(|n| n == "R.Shank.Front")
+        .expect("task");
+    let d = &out.diagnostics[wf];
+    assert_eq!(d.worst, Some(task), "the wild marker is the worst");
+    // Least squares spreads a 0.5 m outlier: its error stays well above 0.25 m.
+    assert!(d.max > 0.25, "its error is reported: {} m", d.max);
+    let text = out.diagnostics_text();
+    let line = text.lines().nth(wf + 1).expect("diagnostics line");
+    assert!(line.contains("R.Shank.Front"), "named in the diagnostics: {line}");
+
+    let s = KalmanSettings::default();
+    let clean = run_kalman_ik(&model, &trc, &s).expect("clean");
+    let k = run_kalman_ik(&model, &wild, &s).expect("wild");
+    assert!(
+        k.ik.diagnostics[wf].gated.contains(&task),
+        "gated at frame {wf}: {:?}",
+        k.ik.diagnostics[wf].gated
+    );
+    assert!(
+        k.ik
+            .warnings
+            .iter()
+            .any(|w| w.contains(&format!("frame {wf} ")) && w.contains("R.Shank.Front")),
+        "the gate is reported"
+    );
+    let other_gated: usize = k
+        .ik
+        .diagnostics
+        .iter()
+        .enumerate()
+        .filter(|(f, _)| *f != wf)
+        .map(|(_, d)| d.gated.len())
+        .sum::<usize>();
+    let clean_gated: usize = clean.ik.diagnostics.iter().map(|d| d.gated.len()).sum();
+    assert_eq!(other_gated, clean_gated, "no other frame gated because of it");
+    // Neighbours not derailed: frames wf-2 ..= wf+2 within 0.2 degree of the clean run
+    // (dropping one of 31 markers at one frame moves the smoothed pose by ~0.01 degree).
+    let mut dev = 0.0f64;
+    for f in wf - 2..=wf + 2 {
+        dev = dev.max(max_rot_diff(&model, &k.ik.q[f], &clean.ik.q[f]));
+    }
+    // Without the gate the same outlier pulls the pose (shows the check can fail).
+    let ungated = run_kalman_ik(
+        &model,
+        &wild,
+        &KalmanSettings {
+            gate_threshold: f64::INFINITY,
+            ..s.clone()
+        },
+    )
+    .expect("ungated");
+    let mut dev_ungated = 0.0f64;
+    for f in wf - 2..=wf + 2 {
+        dev_ungated = dev_ungated.max(max_rot_diff(&model, &ungated.ik.q[f], &clean.ik.q[f]));
+    }
+    eprintln!(
+        "wild marker: smoothed pose change near frame {wf}: gated {dev:.4} deg, ungated {dev_ungated:.3} deg"
+    );
+    assert!(dev < 0.2, "gated: neighbours not derailed ({dev} deg)");
+    assert!(
+        dev_ungated > 1.0,
+        "ungated the outlier does derail ({dev_ungated} deg)"
+    );
+}
+
+#[test]
+fn unknown_names_in_the_tasks_are_reported() {
+    let Some((model, trc)) = load() else {
+        return;
+    };
+    let mut markers: Vec<(String, f64)> = model
+        .markers()
+        .iter()
+        .filter(|m| trc.marker_names.contains(&m.name))
+        .map(|m| (m.name.clone(), 1.0))
+        .collect();
+    markers.push(("R.Knee.Typo".into(), 1.0));
+    let spec = TaskSpec {
+        markers: Some(markers),
+        coordinates: vec![],
+    };
+    let out = run_frame_ik(
+        &model,
+        &trc,
+        &IkSettings {
+            tasks: spec.clone(),
+            ..IkSettings::default()
+        },
+    )
+    .expect("runs without the unknown marker");
+    assert!(
+        out.warnings
+            .iter()
+            .any(|w| w.contains("'R.Knee.Typo'") && w.contains("no marker of that name")),
+        "unknown marker named: {:?}",
+        out.warnings
+    );
+    assert!(
+        !out.marker_names.iter().any(|n| n == "R.Knee.Typo"),
+        "not used"
+    );
+
+    // A model marker missing from the trial.
+    let mut trc2 = trc.clone();
+    let heel = col(&trc2, "R.Heel");
+    trc2.marker_names[heel] = "R.Heel.Renamed".into();
+    let out = run_frame_ik(
+        &model,
+        &trc2,
+        &IkSettings {
+            tasks: spec,
+            ..IkSettings::default()
+        },
+    )
+    .expect("runs");
+    assert!(
+        out.warnings
+            .iter()
+            .any(|w| w.contains("'R.Heel'") && w.contains("marker file has no such marker")),
+        "{:?}",
+        out.warnings
+    );
+
+    // Only unknown markers: an error, not an empty result.
+    let none = TaskSpec {
+        markers: Some(vec![("Nope".into(), 1.0), ("Neither".into(), 2.0)]),
+        coordinates: vec![],
+    };
+    let err = run_frame_ik(
+        &model,
+        &trc,
+        &IkSettings {
+            tasks: none,
+            ..IkSettings::default()
+        },
+    )
+    .expect_err("no usable marker");
+    assert_eq!(err, IkError::NoMarkers { tasks: 2 });
+    assert!(err.to_string().contains("2 marker task(s)"), "{err}");
+
+    // Unknown coordinate: an error naming it.
+    let bad = TaskSpec {
+        markers: None,
+        coordinates: vec![talus_tools::ik::CoordinateTaskSpec {
+            name: "knee_angle_x".into(),
+            weight: 1.0,
+            value: talus_tools::ik::CoordinateValue::DefaultValue,
+        }],
+    };
+    let err = run_kalman_ik(
+        &model,
+        &trc,
+        &KalmanSettings {
+            tasks: bad,
+            ..KalmanSettings::default()
+        },
+    )
+    .expect_err("unknown coordinate");
+    assert!(err.to_string().contains("'knee_angle_x'"), "{err}");
+}
