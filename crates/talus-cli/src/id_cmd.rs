@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use talus_tools::id::{IdOutput, IdSettings, external_forces};
+use talus_tools::id::{IdOutput, IdSettings};
 
 use crate::setup::{Setup, resolve};
 
@@ -44,6 +44,8 @@ pub struct IdFlags {
     pub exclude: Option<Vec<String>>,
     /// `--out`.
     pub out: Option<PathBuf>,
+    /// `--exact-splines`: OpenSim's GCV search step by step (bit-exact, slower).
+    pub exact_splines: bool,
 }
 
 /// Merges setup and flags (flags win).
@@ -113,6 +115,9 @@ pub fn job_from(flags: &IdFlags) -> Result<IdJob> {
             "no coordinates: give --setup SETUP.xml (with <coordinates_file>) or --coordinates Q.mot"
         );
     }
+    if flags.exact_splines {
+        job.settings.spline_fit = talus_signal::SplineFit::OpenSimSearch;
+    }
     job.output = flags.out.clone().unwrap_or(default_out);
     Ok(job)
 }
@@ -143,7 +148,8 @@ pub fn compute(job: &IdJob) -> Result<IdOutput> {
                     x.display()
                 )
             })?;
-            external_forces(model, &loads, &data).with_context(|| format!("in {}", x.display()))?
+            talus_tools::id::external_forces_with(model, &loads, &data, job.settings.spline_fit)
+                .with_context(|| format!("in {}", x.display()))?
         }
     };
     // A progress bar only for long trials on a terminal; short runs finish before it would show.

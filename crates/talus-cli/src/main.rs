@@ -103,6 +103,11 @@ enum Command {
         /// Output .sto; when given, nothing is written anywhere else.
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Run OpenSim's GCV spline search step by step (bit-exact with OpenSim; slower). By
+        /// default talus computes the interpolating spline that search converges to directly
+        /// (equal to ~1e-15 of the data's peak).
+        #[arg(long)]
+        exact_splines: bool,
     },
     /// Inverse kinematics: per-frame (OpenSim's IK objective) or a Kalman smoother over the
     /// whole trial; marker weights from the setup, automatic (inter-marker distance) or a file.
@@ -160,6 +165,10 @@ enum Command {
         /// the foot marker pairs (KU Leuven foot marker names).
         #[arg(long)]
         uniform_foot: bool,
+        /// Solve the static pose to the IK minimum (default: stop where OpenSim 4.6's
+        /// optimizer stops, so the placed markers equal OpenSim's).
+        #[arg(long)]
+        converged: bool,
     },
 }
 
@@ -274,6 +283,7 @@ fn main() -> ExitCode {
             time_range,
             exclude,
             out,
+            exact_splines,
         } => {
             let flags = id_cmd::IdFlags {
                 setup,
@@ -285,6 +295,7 @@ fn main() -> ExitCode {
                 time_range: time_range.map(|v| (v[0], v[1])),
                 exclude,
                 out,
+                exact_splines,
             };
             id_cmd::run(&flags)
         }
@@ -293,11 +304,13 @@ fn main() -> ExitCode {
             out_model,
             out_dir,
             uniform_foot,
+            converged,
         } => scale_cmd::run(&scale_cmd::ScaleFlags {
             setup,
             out_model,
             out_dir,
             uniform_foot,
+            converged,
         }),
     };
     match result {

@@ -43,19 +43,34 @@ fn subject01_walk1_with_grf_matches_opensim() {
     ) else {
         return;
     };
-    let flags = IdFlags {
-        setup: Some(setup.clone()),
-        out: Some("unused.sto".into()),
-        ..Default::default()
-    };
-    let out = compute(&job_from(&flags).unwrap()).unwrap();
     let reference = setup
         .parent()
         .unwrap()
         .join("../reference/subject01_gait2354/subject01_walk1_id_grf.sto");
-    let (e, at) = compare(&out, &reference);
-    eprintln!("walk1 with GRF: worst {e:.3e} of peak ({at})");
-    assert!(e < 1e-3, "{e:.3e} at {at}");
+    let mut results = Vec::new();
+    for exact in [false, true] {
+        let flags = IdFlags {
+            setup: Some(setup.clone()),
+            out: Some("unused.sto".into()),
+            exact_splines: exact,
+            ..Default::default()
+        };
+        let out = compute(&job_from(&flags).unwrap()).unwrap();
+        let (e, at) = compare(&out, &reference);
+        eprintln!("walk1 with GRF (exact splines: {exact}): worst {e:.3e} of peak ({at})");
+        assert!(e < 1e-3, "{e:.3e} at {at}");
+        results.push(out);
+    }
+    // The interpolating splines equal OpenSim's GCV search to round-off: the two modes agree
+    // far below the references' own 8-decimal rounding.
+    let mut worst = 0.0f64;
+    for (a, b) in results[0].tau.iter().zip(&results[1].tau) {
+        for (x, y) in a.iter().zip(b) {
+            worst = worst.max((x - y).abs() / (1.0 + y.abs()));
+        }
+    }
+    eprintln!("walk1: interpolating vs exact splines, worst {worst:.2e} (relative, floor 1 N m)");
+    assert!(worst < 1e-9, "{worst:.2e}");
 }
 
 #[test]

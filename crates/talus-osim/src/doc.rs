@@ -102,6 +102,7 @@ impl OsimDocument {
             doc: &doc,
             path: display_path,
             warnings: Vec::new(),
+            line_starts: xml::line_starts(doc.input_text()),
         };
         let mut out = parse_document(&mut ctx)?;
         out.warnings = std::mem::take(&mut ctx.warnings);

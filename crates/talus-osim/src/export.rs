@@ -680,7 +680,36 @@ fn geometry_path(w: &mut Xml, model: &Model, p: &GeometryPath) {
 
 /// Writes a function element; `prop` is the property name for the named form
 /// (`<SimmSpline name="function">`), `None` for the wrapped form.
+/// Knots per interval used to write a natural cubic spline, which OpenSim 4 cannot represent
+/// (it reads `NaturalCubicSpline` as a SimmSpline): the exporter writes a SimmSpline through
+/// the natural spline sampled this densely; the curve then differs by ~1e-7 of its range
+/// (tested in export_round_trip.rs).
+const NATURAL_SPLINE_SUBDIVISION: usize = 32;
+
 fn function(w: &mut Xml, f: &Function, prop: Option<&str>) {
+    if let Function::Spline(sp) = f
+        && sp.kind() == SplineKind::Natural
+        && sp.x().len() >= 2
+    {
+        let x = sp.x();
+        let mut xs = Vec::with_capacity((x.len() - 1) * NATURAL_SPLINE_SUBDIVISION + 1);
+        for k in 0..x.len() - 1 {
+            for j in 0..NATURAL_SPLINE_SUBDIVISION {
+                xs.push(x[k] + (x[k + 1] - x[k]) * j as f64 / NATURAL_SPLINE_SUBDIVISION as f64);
+            }
+        }
+        xs.push(x[x.len() - 1]);
+        let ys: Vec<f64> = xs.iter().map(|&v| f.value(v)).collect();
+        let head = match prop {
+            Some(p) => format!("SimmSpline name=\"{p}\""),
+            None => "SimmSpline".to_string(),
+        };
+        w.open(&head);
+        w.leaf("x", &nums(&xs));
+        w.leaf("y", &nums(&ys));
+        w.close("SimmSpline");
+        return;
+    }
     let tag = f.type_name();
     let head = match prop {
         Some(p) => format!("{tag} name=\"{p}\""),

@@ -104,7 +104,7 @@ fn assert_same_model(a: &Model, b: &Model, file: &str) {
             let d = (u.axis - v.axis).abs().max();
             assert!(d <= 1e-15, "{what}: axis {i} differs by {d:e}");
             assert_eq!(u.coordinate, v.coordinate, "{what}: axis {i} coordinate");
-            assert_eq!(u.function, v.function, "{what}: axis {i} function");
+            same_function(&u.function, &v.function, &format!("{what}: axis {i} function"));
         }
         assert_eq!(x.coordinates, y.coordinates, "{what}: coordinates");
     }
@@ -541,4 +541,23 @@ fn synthetic_model_with_every_feature_round_trips() {
     ] {
         assert!(text.contains(class), "missing {class}");
     }
+}
+
+/// Functions equal exactly, except a natural cubic spline, which OpenSim cannot represent and
+/// the exporter writes as a dense SimmSpline: equal in value to 1e-6 of its range.
+fn same_function(a: &talus_model::Function, b: &talus_model::Function, what: &str) {
+    if let talus_model::Function::Spline(s) = a
+        && s.kind() == talus_model::SplineKind::Natural
+    {
+        let (x0, x1) = (s.x()[0], s.x()[s.x().len() - 1]);
+        let range = s.y().iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-12);
+        for i in 0..=1000 {
+            let x = x0 + (x1 - x0) * i as f64 / 1000.0;
+            let e = (a.value(x) - b.value(x)).abs() / range;
+            // 32 SimmSpline knots per natural-spline interval: ~1e-7 of the range.
+            assert!(e < 1e-6, "{what}: natural spline written as SimmSpline differs by {e:e} at {x}");
+        }
+        return;
+    }
+    assert_eq!(a, b, "{what}");
 }

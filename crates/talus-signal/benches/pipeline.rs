@@ -48,6 +48,7 @@ fn bench(c: &mut Criterion) {
         time_range: (0.0, 2.5),
         in_degrees: true,
         rotational: vec![true; 23],
+        spline_fit: talus_signal::SplineFit::OpenSimSearch,
     };
     c.bench_function("id_coordinate_pipeline_walk1_size", |b| {
         b.iter(|| opensim_id_coordinate_pipeline(black_box(&time), black_box(&cols), &opts))

@@ -106,6 +106,7 @@ pub use error::{Result, SignalError};
 pub use gcv::{Execution, FitStatistics, GcvBasis, GcvSpline, SmoothingCriterion};
 pub use opensim::{
     DEGREES_TO_RADIANS, IdCoordinateOptions, IdCoordinates, LoadFunction, MAX_RESAMPLE_SIZE,
-    SIMTK_EPS, Table, find_index, lowpass_iir_opensim, min_time_step,
-    opensim_external_load_functions, opensim_id_coordinate_pipeline, pad_reflect,
+    SIMTK_EPS, SplineFit, Table, find_index, lowpass_iir_opensim, min_time_step,
+    opensim_external_load_functions, opensim_external_load_functions_with,
+    opensim_id_coordinate_pipeline, pad_reflect,
 };

@@ -288,6 +288,11 @@ impl Table {
     ///
     /// Errors: as [`GcvSpline::opensim`]; [`SignalError::InvalidParameter`] for `dt <= 0`.
     pub fn resample_gcv(&self, dt: f64, degree: usize) -> Result<(Self, f64)> {
+        self.resample_gcv_with(dt, degree, SplineFit::OpenSimSearch)
+    }
+
+    /// [`Table::resample_gcv`] with the splines computed as `fit` says.
+    pub fn resample_gcv_with(&self, dt: f64, degree: usize, fit: SplineFit) -> Result<(Self, f64)> {
         if self.time.len() <= 1 {
             return Ok((self.clone(), dt));
         }
@@ -304,12 +309,7 @@ impl Table {
         if (last - first) / dt > MAX_RESAMPLE_SIZE as f64 {
             dt = (last - first) / MAX_RESAMPLE_SIZE as f64;
         }
-        let splines = GcvSpline::fit_many(
-            &self.time,
-            &self.columns,
-            degree,
-            SmoothingCriterion::ErrorVariance(0.0),
-        )?;
+        let splines = GcvSpline::fit_many(&self.time, &self.columns, degree, fit.criterion())?;
         let mut grid = Vec::new();
         let mut x = first;
         while x <= last {
@@ -339,6 +339,11 @@ impl Table {
     /// logs "storage cannot be resampled" and leaves the data unfiltered; we refuse instead),
     /// and the errors of the steps.
     pub fn lowpass_iir(&self, cutoff_hz: f64) -> Result<(Self, f64, bool)> {
+        self.lowpass_iir_with(cutoff_hz, SplineFit::OpenSimSearch)
+    }
+
+    /// [`Table::lowpass_iir`] with the resampling splines computed as `fit` says.
+    pub fn lowpass_iir_with(&self, cutoff_hz: f64, fit: SplineFit) -> Result<(Self, f64, bool)> {
         let n = self.time.len();
         if n < 4 {
             return Err(SignalError::TooFewSamples {
@@ -359,7 +364,7 @@ impl Table {
         let mut table = self.clone();
         let resampled = avg - dtmin > SIMTK_EPS;
         if resampled {
-            let (t, dt) = self.resample_gcv(dtmin, 5)?;
+            let (t, dt) = self.resample_gcv_with(dtmin, 5, fit)?;
             table = t;
             dtmin = dt;
         }
@@ -391,6 +396,8 @@ pub struct IdCoordinateOptions {
     /// (`Coordinate::Rotational`); those are multiplied by pi/180 when `in_degrees`. Columns that
     /// are not model coordinates, or are translational, are false. Length = number of columns.
     pub rotational: Vec<bool>,
+    /// How the GCV splines are computed (default: OpenSim's own search, bit-exact).
+    pub spline_fit: SplineFit,
 }
 
 impl Default for IdCoordinateOptions {
@@ -400,6 +407,33 @@ impl Default for IdCoordinateOptions {
             time_range: (f64::NEG_INFINITY, f64::INFINITY),
             in_degrees: false,
             rotational: Vec::new(),
+            spline_fit: SplineFit::OpenSimSearch,
+        }
+    }
+}
+
+/// How the splines that OpenSim fits with GCVSPL at error variance 0 are computed.
+///
+/// With error variance 0, GCVSPL's search drives the smoothing parameter `p` down to about
+/// `1e-15 / el`, so the spline it returns is the natural interpolating spline of the data up
+/// to round-off. [`SplineFit::Interpolating`] computes that spline directly (`p = 0`, one band
+/// solve instead of the search's 50-100): 30-300 times faster, and equal to OpenSim's spline to
+/// about 1e-15 of the data's peak (tests check it on the walk1 coordinates and GRF).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SplineFit {
+    /// GCVSPL's mode 3 search with error variance 0, step by step: bit-exact with OpenSim.
+    #[default]
+    OpenSimSearch,
+    /// The interpolating spline (`p = 0`) the search converges to.
+    Interpolating,
+}
+
+impl SplineFit {
+    /// The GCVSPL criterion this choice stands for.
+    pub fn criterion(self) -> SmoothingCriterion {
+        match self {
+            SplineFit::OpenSimSearch => SmoothingCriterion::ErrorVariance(0.0),
+            SplineFit::Interpolating => SmoothingCriterion::SmoothingParameter(0.0),
         }
     }
 }
@@ -469,7 +503,7 @@ pub fn opensim_id_coordinate_pipeline<C: AsRef<[f64]>>(
     }
     let (mut table, filter_dt, resampled) = if options.lowpass_cutoff_hz >= 0.0 {
         let padded = input.pad(input.len() / 2)?;
-        let (t, dt, r) = padded.lowpass_iir(options.lowpass_cutoff_hz)?;
+        let (t, dt, r) = padded.lowpass_iir_with(options.lowpass_cutoff_hz, options.spline_fit)?;
         (t, Some(dt), r)
     } else {
         (input, None, false)
@@ -483,12 +517,7 @@ pub fn opensim_id_coordinate_pipeline<C: AsRef<[f64]>>(
             }
         }
     }
-    let splines = GcvSpline::fit_many(
-        &table.time,
-        &table.columns,
-        5,
-        SmoothingCriterion::ErrorVariance(0.0),
-    )?;
+    let splines = GcvSpline::fit_many(&table.time, &table.columns, 5, options.spline_fit.criterion())?;
     if table.time.len() < 6 {
         return Err(SignalError::TooFewSamples {
             what: "InverseDynamicsTool coordinates",
@@ -643,6 +672,15 @@ pub fn opensim_external_load_functions<C: AsRef<[f64]>>(
     time: &[f64],
     columns: &[C],
 ) -> Result<Vec<LoadFunction>> {
+    opensim_external_load_functions_with(time, columns, SplineFit::OpenSimSearch)
+}
+
+/// [`opensim_external_load_functions`] with the cubic splines computed as `fit` says.
+pub fn opensim_external_load_functions_with<C: AsRef<[f64]>>(
+    time: &[f64],
+    columns: &[C],
+    fit: SplineFit,
+) -> Result<Vec<LoadFunction>> {
     if time.len() < 4 || columns.is_empty() {
         return columns
             .iter()
@@ -657,7 +695,7 @@ pub fn opensim_external_load_functions<C: AsRef<[f64]>>(
     }
     let cols: Vec<&[f64]> = columns.iter().map(|c| c.as_ref()).collect();
     Ok(
-        GcvSpline::fit_many(time, &cols, 3, SmoothingCriterion::ErrorVariance(0.0))?
+        GcvSpline::fit_many(time, &cols, 3, fit.criterion())?
             .into_iter()
             .map(LoadFunction::Spline)
             .collect(),

@@ -40,6 +40,7 @@ fn filtered_pipeline_matches_opensim() {
         time_range: (0.0, 2.5),
         in_degrees,
         rotational: rotational(&fx),
+        spline_fit: talus_signal::SplineFit::OpenSimSearch,
     };
     let out = opensim_id_coordinate_pipeline(&time, &cols, &opts).unwrap();
 
@@ -120,6 +121,7 @@ fn output_rows_match_opensim_id_output_file() {
         time_range: (0.0, 2.5),
         in_degrees,
         rotational: rotational(&fx),
+        spline_fit: talus_signal::SplineFit::OpenSimSearch,
     };
     let out = opensim_id_coordinate_pipeline(&time, &cols, &opts).unwrap();
     assert_eq!(out.time.len(), id_time.len());
@@ -140,6 +142,7 @@ fn unfiltered_pipeline_matches_opensim_and_id_solver_reference() {
         time_range: (0.0, 2.5),
         in_degrees,
         rotational: rotational(&fx),
+        spline_fit: talus_signal::SplineFit::OpenSimSearch,
     };
     let out = opensim_id_coordinate_pipeline(&time, &cols, &opts).unwrap();
     assert_eq!(out.time, time, "no filter: the rows are the file's rows");

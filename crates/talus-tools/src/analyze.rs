@@ -29,6 +29,8 @@ pub struct AnalyzeSettings {
     pub lowpass_cutoff_hz: f64,
     /// Time range (s).
     pub time_range: (f64, f64),
+    /// How the coordinate splines are computed (see [`talus_signal::SplineFit`]).
+    pub spline_fit: talus_signal::SplineFit,
 }
 
 impl Default for AnalyzeSettings {
@@ -36,6 +38,7 @@ impl Default for AnalyzeSettings {
         Self {
             lowpass_cutoff_hz: -1.0,
             time_range: (f64::NEG_INFINITY, f64::INFINITY),
+            spline_fit: talus_signal::SplineFit::Interpolating,
         }
     }
 }
@@ -200,6 +203,7 @@ pub fn run_analyze(
             .iter()
             .map(|(_, k)| model.coordinates()[*k].motion_type == MotionType::Rotational)
             .collect(),
+        spline_fit: settings.spline_fit,
     };
     let processed = opensim_id_coordinate_pipeline(&coordinates.time, &columns, &options)
         .map_err(|e| AnalyzeError::Coordinates(e.to_string()))?;

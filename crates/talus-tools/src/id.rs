@@ -17,10 +17,7 @@
 use talus_dynamics::{BodyLoad, Workspace, inverse_dynamics, ligament_tension, path_kinematics};
 use talus_io::{ExternalLoads, Table};
 use talus_model::{BodyId, Model, MotionType, Vec3};
-use talus_signal::{
-    IdCoordinateOptions, LoadFunction, opensim_external_load_functions,
-    opensim_id_coordinate_pipeline,
-};
+use talus_signal::{IdCoordinateOptions, LoadFunction, opensim_id_coordinate_pipeline};
 
 /// Settings of an inverse-dynamics run (OpenSim's InverseDynamicsTool properties).
 #[derive(Debug, Clone, PartialEq)]
@@ -32,6 +29,9 @@ pub struct IdSettings {
     /// `forces_to_exclude`: force names, or the keywords `All`, `Actuators`, `Muscles`,
     /// `Ligaments` (keywords case-insensitive, names case-sensitive, as OpenSim).
     pub forces_to_exclude: Vec<String>,
+    /// How the coordinate and load splines are computed: the interpolating spline OpenSim's
+    /// GCV search converges to (default, fast), or the search itself (bit-exact with OpenSim).
+    pub spline_fit: talus_signal::SplineFit,
 }
 
 impl Default for IdSettings {
@@ -40,6 +40,7 @@ impl Default for IdSettings {
             lowpass_cutoff_hz: -1.0,
             time_range: (f64::NEG_INFINITY, f64::INFINITY),
             forces_to_exclude: vec!["Muscles".into()],
+            spline_fit: talus_signal::SplineFit::Interpolating,
         }
     }
 }
@@ -174,6 +175,19 @@ pub fn external_forces(
     loads: &ExternalLoads,
     data: &Table,
 ) -> Result<Vec<ExternalForceData>, IdError> {
+    external_forces_with(model, loads, data, talus_signal::SplineFit::Interpolating)
+}
+
+/// [`external_forces`] with the load splines computed as `fit` says.
+///
+/// # Errors
+/// As [`external_forces`].
+pub fn external_forces_with(
+    model: &Model,
+    loads: &ExternalLoads,
+    data: &Table,
+    fit: talus_signal::SplineFit,
+) -> Result<Vec<ExternalForceData>, IdError> {
     let mut out = Vec::new();
     for f in loads.forces.iter().filter(|f| !f.is_disabled) {
         let err = |m: String| IdError::ExternalForce {
@@ -185,37 +199,38 @@ pub fn external_forces(
                 .find_body(n)
                 .ok_or_else(|| err(format!("body '{n}' is not in the model")))
         };
-        let cols =
-            |id: &Option<String>, what: &str| -> Result<Option<[LoadFunction; 3]>, IdError> {
-                let Some(id) = id.as_deref().map(str::trim).filter(|s| !s.is_empty()) else {
-                    return Ok(None);
-                };
-                // OpenSim's Storage::getColumnIndicesForIdentifier: the columns whose label starts
-                // with the identifier, in file order.
-                let idx: Vec<usize> = data
-                    .labels
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, l)| l.starts_with(id))
-                    .map(|(i, _)| i)
-                    .collect();
-                if idx.len() != 3 {
-                    return Err(err(format!(
-                        "{what} identifier '{id}' matches {} columns of the load data, expected 3",
-                        idx.len()
-                    )));
-                }
-                let columns: Vec<Vec<f64>> = idx
-                    .iter()
-                    .map(|&c| (0..data.nrows()).map(|r| data.row(r)[c]).collect())
-                    .collect();
-                let fns = opensim_external_load_functions(&data.time, &columns)
-                    .map_err(|e| err(format!("{what} data: {e}")))?;
-                let arr: [LoadFunction; 3] = fns
-                    .try_into()
-                    .map_err(|_| err("expected three load functions".into()))?;
-                Ok(Some(arr))
+        let cols = |id: &Option<String>,
+                    what: &str|
+         -> Result<Option<[LoadFunction; 3]>, IdError> {
+            let Some(id) = id.as_deref().map(str::trim).filter(|s| !s.is_empty()) else {
+                return Ok(None);
             };
+            // OpenSim's Storage::getColumnIndicesForIdentifier: the columns whose label starts
+            // with the identifier, in file order.
+            let idx: Vec<usize> = data
+                .labels
+                .iter()
+                .enumerate()
+                .filter(|(_, l)| l.starts_with(id))
+                .map(|(i, _)| i)
+                .collect();
+            if idx.len() != 3 {
+                return Err(err(format!(
+                    "{what} identifier '{id}' matches {} columns of the load data, expected 3",
+                    idx.len()
+                )));
+            }
+            let columns: Vec<Vec<f64>> = idx
+                .iter()
+                .map(|&c| (0..data.nrows()).map(|r| data.row(r)[c]).collect())
+                .collect();
+            let fns = talus_signal::opensim_external_load_functions_with(&data.time, &columns, fit)
+                .map_err(|e| err(format!("{what} data: {e}")))?;
+            let arr: [LoadFunction; 3] = fns
+                .try_into()
+                .map_err(|_| err("expected three load functions".into()))?;
+            Ok(Some(arr))
+        };
         out.push(ExternalForceData {
             name: f.name.clone(),
             body: body(&f.applied_to_body)?,
@@ -327,6 +342,7 @@ pub fn run_inverse_dynamics_with_progress(
             .iter()
             .map(|(_, k)| model.coordinates()[*k].motion_type == MotionType::Rotational)
             .collect(),
+        spline_fit: settings.spline_fit,
     };
     let processed = opensim_id_coordinate_pipeline(&coordinates.time, &columns, &options)
         .map_err(|e| IdError::Coordinates(e.to_string()))?;

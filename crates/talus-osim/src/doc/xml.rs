@@ -9,6 +9,14 @@ pub(crate) struct Ctx<'a, 'input> {
     pub doc: &'a Document<'input>,
     pub path: &'a str,
     pub warnings: Vec<Warning>,
+    /// Byte offset of the start of every line (roxmltree's own `text_pos_at` rescans the text
+    /// from the start on every call, which made reading a large model quadratic).
+    pub line_starts: Vec<usize>,
+}
+
+/// Byte offsets at which the lines of `text` start.
+pub(crate) fn line_starts(text: &str) -> Vec<usize> {
+    std::iter::once(0).chain(text.match_indices('\n').map(|(i, _)| i + 1)).collect()
 }
 
 pub(crate) type Res<T> = Result<T, OsimError>;
@@ -16,8 +24,12 @@ pub(crate) type Res<T> = Result<T, OsimError>;
 impl<'a, 'input> Ctx<'a, 'input> {
     /// (line, column), 1-based, of the start of `node`.
     pub fn pos(&self, node: Node) -> (u32, u32) {
-        let p = self.doc.text_pos_at(node.range().start);
-        (p.row, p.col)
+        let off = node.range().start;
+        let line = self.line_starts.partition_point(|&s| s <= off).max(1);
+        let start = self.line_starts[line - 1];
+        let text = self.doc.input_text();
+        let col = text.get(start..off).map_or(0, |t| t.chars().count()) + 1;
+        (line as u32, col as u32)
     }
 
     /// Line of `node`.

@@ -1,0 +1,40 @@
+//! Times the stages of `talus id` on subject01 walk1 (profiling aid).
+use std::time::Instant;
+fn main() {
+    let shared = std::env::var("TALUS_SHARED").unwrap_or_else(|_| "../shared".into());
+    let case = std::path::Path::new(&shared).join("data/opensim/subject01_gait2354");
+    for _ in 0..3 {
+        let t0 = Instant::now();
+        let lm = talus_osim::load_model(
+            case.join("../reference/subject01_gait2354/subject01_simbody.osim"),
+        )
+        .unwrap();
+        let t1 = Instant::now();
+        let coords =
+            talus_io::read_sto(case.join("../reference/subject01_gait2354/subject01_walk1_ik.mot"))
+                .unwrap();
+        let loads = talus_io::read_external_loads(case.join("subject01_walk1_grf.xml")).unwrap();
+        let data = talus_io::read_sto(case.join("subject01_walk1_grf.mot")).unwrap();
+        let t2 = Instant::now();
+        let forces = talus_tools::id::external_forces(&lm.model, &loads, &data).unwrap();
+        let t3 = Instant::now();
+        let settings = talus_tools::IdSettings {
+            lowpass_cutoff_hz: 6.0,
+            time_range: (0.0, 2.5),
+            forces_to_exclude: vec!["Muscles".into()],
+            ..Default::default()
+        };
+        let out =
+            talus_tools::run_inverse_dynamics(&lm.model, &coords, &forces, &settings).unwrap();
+        let t4 = Instant::now();
+        let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() * 1e3;
+        println!(
+            "model {:.1} ms, files {:.1} ms, GRF splines {:.1} ms, coords+RNEA {:.1} ms ({} frames)",
+            ms(t0, t1),
+            ms(t1, t2),
+            ms(t2, t3),
+            ms(t3, t4),
+            out.time.len()
+        );
+    }
+}
