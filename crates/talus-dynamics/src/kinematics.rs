@@ -60,6 +60,8 @@ pub struct Workspace {
     pub(crate) mass: DMatrix<f64>,
     /// First coordinate index per joint.
     pub(crate) first_coord: Vec<usize>,
+    /// Per body, the coordinates of every joint from it to ground (fixed by the topology).
+    pub(crate) support: Vec<Vec<u32>>,
 }
 
 impl Workspace {
@@ -72,9 +74,21 @@ impl Workspace {
         for (j, joint) in model.joints().iter().enumerate() {
             first_coord[j] = joint.coordinates.first().map_or(0, |c| c.index());
         }
+        let mut support = vec![Vec::new(); nb];
+        for (b, body) in model.bodies().iter().enumerate() {
+            let mut list = Vec::new();
+            let mut cur = body.joint;
+            while let Some(j) = cur {
+                let joint = &model.joints()[j.index()];
+                list.extend(joint.coordinates.iter().map(|c| c.0));
+                cur = model.body(joint.parent).joint;
+            }
+            support[b] = list;
+        }
         Self {
             nq,
             nb,
+            support,
             axes: vec![AxisEval::default(); nj],
             body_pose: vec![Transform::identity(); nb],
             f_pose: vec![Transform::identity(); nj],
@@ -251,13 +265,9 @@ impl Workspace {
         body: BodyId,
         mut f: impl FnMut(usize, &SVec),
     ) {
-        let mut b = body;
-        while let Some(j) = model.body(b).joint {
-            let joint = &model.joints()[j.index()];
-            for c in &joint.coordinates {
-                f(c.index(), &self.s_world[c.index()]);
-            }
-            b = joint.parent;
+        debug_assert_eq!(self.nb, model.nbodies());
+        for &k in &self.support[body.index()] {
+            f(k as usize, &self.s_world[k as usize]);
         }
     }
 }
@@ -287,7 +297,11 @@ pub fn point_jacobian_into(
     local: &Vec3,
     out: &mut Matrix3xX<f64>,
 ) {
-    assert_eq!(out.ncols(), ws.nq, "point_jacobian_into: out must have nq columns");
+    assert_eq!(
+        out.ncols(),
+        ws.nq,
+        "point_jacobian_into: out must have nq columns"
+    );
     let x = ws.point_position(body, local);
     out.fill(0.0);
     ws.for_each_supporting(model, body, |k, s| {

@@ -4,7 +4,7 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
-use talus_dynamics::{Workspace, inverse_dynamics, ligament_tension, path_kinematics};
+use talus_dynamics::{Workspace, inverse_dynamics, ligament_tension, path_kinematics_into};
 use talus_foot::{Dof, FootOptions, Sides};
 
 fn bench(c: &mut Criterion) {
@@ -19,19 +19,20 @@ fn bench(c: &mut Criterion) {
     let qd: Vec<f64> = (0..n).map(|k| 0.5 * (k as f64).cos()).collect();
     let mut ws = Workspace::new(&m);
     let mut tau = vec![0.0; n];
+    let mut arms = vec![0.0; n];
     c.bench_function("foot8_66_elements_paths_moment_arms_forces", |b| {
         b.iter(|| {
             ws.update_positions(&m, black_box(&q));
             tau.iter_mut().for_each(|t| *t = 0.0);
             for l in m.ligaments() {
-                let pk = path_kinematics(&m, &ws, &l.path, &q, &qd);
-                let t = ligament_tension(l, pk.length);
-                for (k, r) in pk.moment_arms.iter().enumerate() {
+                let (length, _speed) = path_kinematics_into(&m, &ws, &l.path, &q, &qd, &mut arms);
+                let t = ligament_tension(l, length);
+                for (k, r) in arms.iter().enumerate() {
                     tau[k] += r * t;
                 }
             }
             for a in m.actuators() {
-                black_box(path_kinematics(&m, &ws, &a.path, &q, &qd));
+                black_box(path_kinematics_into(&m, &ws, &a.path, &q, &qd, &mut arms));
             }
             black_box(tau[0])
         })
