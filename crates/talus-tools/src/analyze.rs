@@ -19,8 +19,7 @@
 
 use talus_dynamics::{Workspace, ligament_tension, path_kinematics};
 use talus_io::Table;
-use talus_model::{GeometryPath, Model, MotionType};
-use talus_signal::{IdCoordinateOptions, opensim_id_coordinate_pipeline};
+use talus_model::{GeometryPath, Model};
 
 /// Settings of an analysis (AnalyzeTool properties).
 #[derive(Debug, Clone, PartialEq)]
@@ -168,61 +167,17 @@ pub fn run_analyze(
 ) -> Result<AnalyzeOutput, AnalyzeError> {
     let nq = model.nq();
     let mut warnings = Vec::new();
-    let traj = crate::motion::coordinates_from_table(model, coordinates);
-    for m in &traj.missing {
-        warnings.push(format!(
-            "coordinate '{m}' is not in the coordinates file; held at its default"
-        ));
-    }
-    // table column of each coordinate present
-    let mut cols: Vec<(usize, usize)> = Vec::new(); // (table column, q index)
-    for (c, label) in coordinates.labels.iter().enumerate() {
-        let name = label
-            .strip_suffix("/value")
-            .map(|s| s.rsplit('/').next().unwrap_or(s))
-            .unwrap_or(label);
-        if let Some(id) = model.find_coordinate(name)
-            && !cols.iter().any(|(_, k)| *k == id.index())
-        {
-            cols.push((c, id.index()));
-        }
-    }
-    let columns: Vec<Vec<f64>> = cols
-        .iter()
-        .map(|(c, _)| {
-            (0..coordinates.nrows())
-                .map(|r| coordinates.row(r)[*c])
-                .collect()
-        })
-        .collect();
-    let options = IdCoordinateOptions {
-        lowpass_cutoff_hz: settings.lowpass_cutoff_hz,
-        time_range: settings.time_range,
-        in_degrees: coordinates.meta.in_degrees.unwrap_or(false),
-        rotational: cols
-            .iter()
-            .map(|(_, k)| model.coordinates()[*k].motion_type == MotionType::Rotational)
-            .collect(),
-        spline_fit: settings.spline_fit,
-    };
-    let processed = opensim_id_coordinate_pipeline(&coordinates.time, &columns, &options)
+    let sc = crate::motion::splined_coordinates(model, coordinates, settings.lowpass_cutoff_hz, settings.time_range, settings.spline_fit)
         .map_err(|e| AnalyzeError::Coordinates(e.to_string()))?;
-    if processed.time.is_empty() {
-        return Err(AnalyzeError::EmptyRange(
-            settings.time_range.0,
-            settings.time_range.1,
-        ));
+    for m in &sc.missing {
+        warnings.push(format!("coordinate '{m}' is not in the coordinates file; held at its default"));
     }
-    let nf = processed.time.len();
-    let default = model.default_q();
-    let mut q = vec![default.clone(); nf];
-    let mut qd = vec![vec![0.0; nq]; nf];
-    for (j, (_, k)) in cols.iter().enumerate() {
-        for f in 0..nf {
-            q[f][*k] = processed.q[j][f];
-            qd[f][*k] = processed.qd[j][f];
-        }
+    if sc.time.is_empty() {
+        return Err(AnalyzeError::EmptyRange(settings.time_range.0, settings.time_range.1));
     }
+    let nf = sc.time.len();
+    let (q, qd) = (sc.q, sc.qd);
+    let processed_time = sc.time;
     let mut names = Vec::new();
     let mut kinds = Vec::new();
     let mut paths: Vec<&GeometryPath> = Vec::new();
@@ -277,7 +232,7 @@ pub fn run_analyze(
         tension.push(trow);
     }
     Ok(AnalyzeOutput {
-        time: processed.time,
+        time: processed_time,
         names,
         kinds,
         length,

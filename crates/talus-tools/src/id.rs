@@ -17,7 +17,7 @@
 use talus_dynamics::{BodyLoad, Workspace, inverse_dynamics, ligament_tension, path_kinematics};
 use talus_io::{ExternalLoads, Table};
 use talus_model::{BodyId, Model, MotionType, Vec3};
-use talus_signal::{IdCoordinateOptions, LoadFunction, opensim_id_coordinate_pipeline};
+use talus_signal::LoadFunction;
 
 /// Settings of an inverse-dynamics run (OpenSim's InverseDynamicsTool properties).
 #[derive(Debug, Clone, PartialEq)]
@@ -309,72 +309,24 @@ pub fn run_inverse_dynamics_with_progress(
 ) -> Result<IdOutput, IdError> {
     let mut warnings = Vec::new();
     let nq = model.nq();
-    // Columns that are coordinates of the model, in table order.
-    let mut coord_cols: Vec<(usize, usize)> = Vec::new(); // (table column, q index)
-    for (c, label) in coordinates.labels.iter().enumerate() {
-        if let Some(id) = model.find_coordinate(label)
-            && !coord_cols.iter().any(|(_, k)| *k == id.index())
-        {
-            coord_cols.push((c, id.index()));
-        }
-    }
-    for (k, coord) in model.coordinates().iter().enumerate() {
-        if !coord_cols.iter().any(|(_, kk)| *kk == k) {
-            warnings.push(format!(
-                "coordinate '{}' is not in the coordinates file; held at its default {}",
-                coord.name, coord.default_value
-            ));
-        }
-    }
-    let columns: Vec<Vec<f64>> = coord_cols
-        .iter()
-        .map(|(c, _)| {
-            (0..coordinates.nrows())
-                .map(|r| coordinates.row(r)[*c])
-                .collect()
-        })
-        .collect();
-    let options = IdCoordinateOptions {
-        lowpass_cutoff_hz: settings.lowpass_cutoff_hz,
-        time_range: settings.time_range,
-        in_degrees: coordinates.meta.in_degrees.unwrap_or(false),
-        rotational: coord_cols
-            .iter()
-            .map(|(_, k)| model.coordinates()[*k].motion_type == MotionType::Rotational)
-            .collect(),
-        spline_fit: settings.spline_fit,
-    };
-    let processed = opensim_id_coordinate_pipeline(&coordinates.time, &columns, &options)
+    let sc = crate::motion::splined_coordinates(model, coordinates, settings.lowpass_cutoff_hz, settings.time_range, settings.spline_fit)
         .map_err(|e| IdError::Coordinates(e.to_string()))?;
-    if processed.time.is_empty() {
-        return Err(IdError::EmptyRange(
-            settings.time_range.0,
-            settings.time_range.1,
-        ));
+    for name in &sc.missing {
+        let c = model.find_coordinate(name).map(|id| model.coordinate(id).default_value).unwrap_or(0.0);
+        warnings.push(format!("coordinate '{name}' is not in the coordinates file; held at its default {c}"));
+    }
+    if sc.time.is_empty() {
+        return Err(IdError::EmptyRange(settings.time_range.0, settings.time_range.1));
     }
     let (applied, lig_on) = applied_forces(model, &settings.forces_to_exclude, &mut warnings);
-    let nf = processed.time.len();
-    let default = model.default_q();
-    let series = |src: &Vec<Vec<f64>>, fill: &dyn Fn(usize) -> f64| -> Vec<Vec<f64>> {
-        (0..nf)
-            .map(|f| {
-                let mut v: Vec<f64> = (0..nq).map(fill).collect();
-                for (j, (_, k)) in coord_cols.iter().enumerate() {
-                    v[*k] = src[j][f];
-                }
-                v
-            })
-            .collect()
-    };
-    let q = series(&processed.q, &|k| default[k]);
-    let qd = series(&processed.qd, &|_| 0.0);
-    let qdd = series(&processed.qdd, &|_| 0.0);
+    let nf = sc.time.len();
+    let crate::motion::SplinedCoordinates { time: out_time, q, qd, qdd, .. } = sc;
     let mut ws = Workspace::new(model);
     let mut loads = Vec::new();
     let mut tau = Vec::with_capacity(nf);
     let mut tau_lig = Vec::new();
     for f in 0..nf {
-        let t = processed.time[f];
+        let t = out_time[f];
         ws.update_positions(model, &q[f]);
         body_loads_at(&ws, forces, t, &mut loads);
         let mut row = inverse_dynamics(model, &mut ws, &q[f], &qd[f], &qdd[f], &loads).to_vec();
@@ -416,7 +368,7 @@ pub fn run_inverse_dynamics_with_progress(
         })
         .collect();
     Ok(IdOutput {
-        time: processed.time,
+        time: out_time,
         labels,
         tau,
         q,

@@ -74,3 +74,78 @@ pub fn coordinates_from_table(model: &Model, table: &Table) -> CoordinateTraject
         unused,
     }
 }
+
+/// Coordinates processed as OpenSim's InverseDynamicsTool and AnalyzeTool do (padding and
+/// low-pass filter when asked, quintic splines, values and derivatives at the output times),
+/// in the model's q order; coordinates the table lacks are held at their defaults.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SplinedCoordinates {
+    /// Output times (s).
+    pub time: Vec<f64>,
+    /// `[frame][coordinate]` values (rad or m).
+    pub q: Vec<Vec<f64>>,
+    /// Speeds.
+    pub qd: Vec<Vec<f64>>,
+    /// Accelerations.
+    pub qdd: Vec<Vec<f64>>,
+    /// Coordinates the table did not have.
+    pub missing: Vec<String>,
+}
+
+/// Runs the OpenSim coordinate pipeline ([`talus_signal::opensim_id_coordinate_pipeline`]) on
+/// the table's columns that are coordinates of `model` (labels matched as in
+/// [`coordinates_from_table`]).
+///
+/// # Errors
+/// The pipeline's error (too few rows, bad time column, ...).
+pub fn splined_coordinates(
+    model: &Model,
+    table: &Table,
+    lowpass_cutoff_hz: f64,
+    time_range: (f64, f64),
+    spline_fit: talus_signal::SplineFit,
+) -> Result<SplinedCoordinates, talus_signal::SignalError> {
+    let nq = model.nq();
+    // (table column, q index) of every column that is a coordinate, in table order.
+    let mut cols: Vec<(usize, usize)> = Vec::new();
+    for (c, label) in table.labels.iter().enumerate() {
+        if let Some(id) = model.find_coordinate(coordinate_of_label(label))
+            && !cols.iter().any(|(_, k)| *k == id.index())
+        {
+            cols.push((c, id.index()));
+        }
+    }
+    let missing = model
+        .coordinates()
+        .iter()
+        .enumerate()
+        .filter(|(k, _)| !cols.iter().any(|(_, kk)| kk == k))
+        .map(|(_, c)| c.name.clone())
+        .collect();
+    let columns: Vec<Vec<f64>> = cols.iter().map(|(c, _)| (0..table.nrows()).map(|r| table.row(r)[*c]).collect()).collect();
+    let options = talus_signal::IdCoordinateOptions {
+        lowpass_cutoff_hz,
+        time_range,
+        in_degrees: table.meta.in_degrees.unwrap_or(false),
+        rotational: cols.iter().map(|(_, k)| model.coordinates()[*k].motion_type == MotionType::Rotational).collect(),
+        spline_fit,
+    };
+    let p = talus_signal::opensim_id_coordinate_pipeline(&table.time, &columns, &options)?;
+    let nf = p.time.len();
+    let default = model.default_q();
+    let spread = |src: &Vec<Vec<f64>>, fill: &dyn Fn(usize) -> f64| -> Vec<Vec<f64>> {
+        (0..nf)
+            .map(|f| {
+                let mut v: Vec<f64> = (0..nq).map(fill).collect();
+                for (j, (_, k)) in cols.iter().enumerate() {
+                    v[*k] = src[j][f];
+                }
+                v
+            })
+            .collect()
+    };
+    let q = spread(&p.q, &|k| default[k]);
+    let qd = spread(&p.qd, &|_| 0.0);
+    let qdd = spread(&p.qdd, &|_| 0.0);
+    Ok(SplinedCoordinates { time: p.time, q, qd, qdd, missing })
+}
