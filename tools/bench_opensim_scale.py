@@ -7,8 +7,10 @@ The Tutorial 5 setup (../shared/data/opensim/subject01_gait2354/gait2354_Setup_S
 copied to a temporary folder with its inputs made absolute and its outputs redirected there,
 so nothing is written beside the shared data. Both timings are wall time of constructing the
 tool from the setup (model parse included) plus running it; talus is timed as a whole process.
+CPU time is reported too (OpenSim: this process's CPU time; talus: the child's user+system
+time): on a loaded machine wall times mostly measure waiting for a core.
 """
-import argparse, os, re, shutil, statistics, subprocess, sys, tempfile, time
+import argparse, os, re, resource, shutil, statistics, subprocess, sys, tempfile, time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 SHARED = os.environ.get("TALUS_SHARED", os.path.join(HERE, "..", "..", "shared"))
@@ -37,20 +39,29 @@ def main():
     osim.Logger.setLevelString("off")
     tmp = tempfile.mkdtemp(prefix="bench_scale_")
     setup = prepared_setup(tmp)
-    t_os, t_talus = [], []
+    t_os, t_talus, c_os, c_talus = [], [], [], []
+    cwd = os.getcwd()
+    os.chdir(tmp)  # OpenSim writes opensim.log into the working directory
     for _ in range(a.repeats):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         tool = osim.ScaleTool(setup)
         tool.run()
         t_os.append(time.perf_counter() - t0)
+        c_os.append(time.process_time() - c0)
+        r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
         subprocess.run([a.talus, "scale", "--setup", setup, "--out-dir", os.path.join(tmp, "talus")],
                        check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         t_talus.append(time.perf_counter() - t0)
-    mo, mt = statistics.median(t_os), statistics.median(t_talus)
-    print(f"OpenSim ScaleTool: median {mo*1e3:.1f} ms of {a.repeats} ({', '.join(f'{t*1e3:.1f}' for t in t_os)})")
-    print(f"talus scale:       median {mt*1e3:.1f} ms of {a.repeats} ({', '.join(f'{t*1e3:.1f}' for t in t_talus)})")
-    print(f"speed-up: {mo/mt:.1f}x")
+        r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        c_talus.append(r1.ru_utime + r1.ru_stime - r0.ru_utime - r0.ru_stime)
+    os.chdir(cwd)
+    fmt = lambda v: ", ".join(f"{t*1e3:.1f}" for t in v)
+    for label, w, c in [("OpenSim ScaleTool", t_os, c_os), ("talus scale", t_talus, c_talus)]:
+        print(f"{label:18s} wall median {statistics.median(w)*1e3:.1f} ms ({fmt(w)}); "
+              f"CPU median {statistics.median(c)*1e3:.1f} ms ({fmt(c)})")
+    print(f"speed-up: wall {statistics.median(t_os)/statistics.median(t_talus):.1f}x, "
+          f"CPU {statistics.median(c_os)/statistics.median(c_talus):.1f}x")
     shutil.rmtree(tmp)
 
 

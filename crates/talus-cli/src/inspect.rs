@@ -26,9 +26,9 @@ fn joint_line(model: &Model, b: BodyId) -> String {
                 .map(|c| model.coordinate(*c).name.as_str())
                 .collect();
             format!(
-                "{}  [{} '{}': {}]  mass {:.4} kg",
+                "{}  [{:?} '{}': {}]  mass {:.4} kg",
                 body.name,
-                format!("{:?}", joint.joint_type),
+                joint.joint_type,
                 joint.name,
                 if coords.is_empty() {
                     "no coordinates".to_string()

@@ -17,8 +17,8 @@ use talus_model::{Marker, Model, Vec3};
 use talus_tools::ik::CoordinateValue;
 use talus_tools::scale::{
     BodyScale, ManualScale, MarkerPair, Measurement, PlacerCoordinateTask, PlacerSettings,
-    ScaleFactors, ScaleOutput, ScaleSettings, ScalerSettings, ScalingStep, kul_foot_measurement,
-    run_scale,
+    PoseSolver, ScaleFactors, ScaleOutput, ScaleSettings, ScalerSettings, ScalingStep,
+    kul_foot_measurement, run_scale,
 };
 
 use crate::setup::resolve;
@@ -34,6 +34,9 @@ pub struct ScaleFlags {
     pub out_dir: Option<PathBuf>,
     /// `--uniform-foot`: the thesis' foot option on a KU Leuven multi-segment foot.
     pub uniform_foot: bool,
+    /// `--converged`: solve the static pose to the IK minimum instead of stopping where
+    /// OpenSim's optimizer stops ([`PoseSolver`]).
+    pub converged: bool,
 }
 
 /// A ScaleTool setup read into talus settings, with its file paths resolved.
@@ -186,148 +189,147 @@ pub fn read_setup(path: &Path) -> Result<ScaleJob> {
     // ---- ModelScaler ----
     let mut scaler = None;
     let (mut scaler_marker_file, mut out_scaled_model, mut out_scale_set) = (None, None, None);
-    if let Some(ms) = child(tool, "ModelScaler") {
-        if cx.boolean(ms, "apply", true)? {
-            let mut order = Vec::new();
-            for w in text(ms, "scaling_order").unwrap_or("").split_whitespace() {
-                order.push(match w {
-                    "measurements" => ScalingStep::Measurements,
-                    "manualScale" => ScalingStep::ManualScale,
+    if let Some(ms) = child(tool, "ModelScaler")
+        && cx.boolean(ms, "apply", true)?
+    {
+        let mut order = Vec::new();
+        for w in text(ms, "scaling_order").unwrap_or("").split_whitespace() {
+            order.push(match w {
+                "measurements" => ScalingStep::Measurements,
+                "manualScale" => ScalingStep::ManualScale,
+                _ => {
+                    return Err(cx.bad(
+                        child(ms, "scaling_order").unwrap_or(ms),
+                        &format!("unrecognized '{w}' (expecting 'measurements' or 'manualScale')"),
+                    ));
+                }
+            });
+        }
+        let mut measurements = Vec::new();
+        for m in objects(ms, "MeasurementSet") {
+            let mname = m.attribute("name").unwrap_or("").to_string();
+            let mut pairs = Vec::new();
+            for p in objects(m, "MarkerPairSet") {
+                let names: Vec<&str> = text(p, "markers")
+                    .unwrap_or("")
+                    .split_whitespace()
+                    .collect();
+                match names.as_slice() {
+                    [a, b] => pairs.push(MarkerPair {
+                        first: (*a).into(),
+                        second: (*b).into(),
+                    }),
                     _ => {
                         return Err(cx.bad(
-                            child(ms, "scaling_order").unwrap_or(ms),
+                            p,
                             &format!(
-                                "unrecognized '{w}' (expecting 'measurements' or 'manualScale')"
+                                "Measurement '{mname}': <markers> must name two markers, found {}",
+                                names.len()
                             ),
                         ));
                     }
-                });
+                }
             }
-            let mut measurements = Vec::new();
-            for m in objects(ms, "MeasurementSet") {
-                let mname = m.attribute("name").unwrap_or("").to_string();
-                let mut pairs = Vec::new();
-                for p in objects(m, "MarkerPairSet") {
-                    let names: Vec<&str> = text(p, "markers")
-                        .unwrap_or("")
-                        .split_whitespace()
-                        .collect();
-                    match names.as_slice() {
-                        [a, b] => pairs.push(MarkerPair {
-                            first: (*a).into(),
-                            second: (*b).into(),
-                        }),
-                        _ => {
-                            return Err(cx.bad(
-                                p,
-                                &format!(
-                                    "Measurement '{mname}': <markers> must name two markers, found {}",
-                                    names.len()
-                                ),
-                            ));
-                        }
+            let mut bodies = Vec::new();
+            for b in objects(m, "BodyScaleSet") {
+                let mut axes = [false; 3];
+                for a in text(b, "axes").unwrap_or("").split_whitespace() {
+                    match a {
+                        "x" | "X" => axes[0] = true,
+                        "y" | "Y" => axes[1] = true,
+                        "z" | "Z" => axes[2] = true,
+                        _ => return Err(cx.bad(b, &format!("axis '{a}' is not X, Y or Z"))),
                     }
                 }
-                let mut bodies = Vec::new();
-                for b in objects(m, "BodyScaleSet") {
-                    let mut axes = [false; 3];
-                    for a in text(b, "axes").unwrap_or("").split_whitespace() {
-                        match a {
-                            "x" | "X" => axes[0] = true,
-                            "y" | "Y" => axes[1] = true,
-                            "z" | "Z" => axes[2] = true,
-                            _ => return Err(cx.bad(b, &format!("axis '{a}' is not X, Y or Z"))),
-                        }
-                    }
-                    bodies.push(BodyScale {
-                        body: b.attribute("name").unwrap_or("").into(),
-                        axes,
-                    });
-                }
-                measurements.push(Measurement {
-                    name: mname,
-                    apply: cx.boolean(m, "apply", true)?,
-                    pairs,
-                    bodies,
-                    line: line_of(&doc, m),
+                bodies.push(BodyScale {
+                    body: b.attribute("name").unwrap_or("").into(),
+                    axes,
                 });
             }
-            let mut manual_scales = Vec::new();
-            for s in objects(ms, "ScaleSet") {
-                let f = cx.nums(s, "scales", 3)?.unwrap_or(vec![1.0; 3]);
-                manual_scales.push(ManualScale {
-                    segment: text(s, "segment").unwrap_or("").into(),
-                    factors: [f[0], f[1], f[2]],
-                    apply: cx.boolean(s, "apply", true)?,
-                });
-            }
-            let tr = cx.nums(ms, "time_range", 2)?.unwrap_or(vec![-1.0, -1.0]);
-            scaler_marker_file = cx.file(ms, "marker_file");
-            out_scaled_model = cx.file(ms, "output_model_file");
-            out_scale_set = cx.file(ms, "output_scale_file");
-            scaler = Some(ScalerSettings {
-                scaling_order: order,
-                measurements,
-                manual_scales,
-                time_range: (tr[0], tr[1]),
-                preserve_mass_distribution: cx.boolean(ms, "preserve_mass_distribution", false)?,
+            measurements.push(Measurement {
+                name: mname,
+                apply: cx.boolean(m, "apply", true)?,
+                pairs,
+                bodies,
+                line: line_of(&doc, m),
             });
         }
+        let mut manual_scales = Vec::new();
+        for s in objects(ms, "ScaleSet") {
+            let f = cx.nums(s, "scales", 3)?.unwrap_or(vec![1.0; 3]);
+            manual_scales.push(ManualScale {
+                segment: text(s, "segment").unwrap_or("").into(),
+                factors: [f[0], f[1], f[2]],
+                apply: cx.boolean(s, "apply", true)?,
+            });
+        }
+        let tr = cx.nums(ms, "time_range", 2)?.unwrap_or(vec![-1.0, -1.0]);
+        scaler_marker_file = cx.file(ms, "marker_file");
+        out_scaled_model = cx.file(ms, "output_model_file");
+        out_scale_set = cx.file(ms, "output_scale_file");
+        scaler = Some(ScalerSettings {
+            scaling_order: order,
+            measurements,
+            manual_scales,
+            time_range: (tr[0], tr[1]),
+            preserve_mass_distribution: cx.boolean(ms, "preserve_mass_distribution", false)?,
+        });
     }
     // ---- MarkerPlacer ----
     let mut placer = None;
     let (mut placer_marker_file, mut out_placed_model, mut out_motion) = (None, None, None);
-    if let Some(mp) = child(tool, "MarkerPlacer") {
-        if cx.boolean(mp, "apply", true)? {
-            let mut marker_tasks = Vec::new();
-            let mut coordinate_tasks = Vec::new();
-            for t in objects(mp, "IKTaskSet") {
-                if !cx.boolean(t, "apply", true)? {
-                    continue;
-                }
-                let tname = t.attribute("name").unwrap_or("").to_string();
-                let weight = cx.num(t, "weight")?.unwrap_or(0.0);
-                match t.tag_name().name() {
-                    "IKMarkerTask" => marker_tasks.push((tname, weight)),
-                    "IKCoordinateTask" => {
-                        let value = match text(t, "value_type").unwrap_or("default_value") {
-                            "default_value" => CoordinateValue::DefaultValue,
-                            "manual_value" => {
-                                CoordinateValue::Manual(cx.num(t, "value")?.unwrap_or(0.0))
-                            }
-                            "from_file" => CoordinateValue::PerFrame(Vec::new()),
-                            other => {
-                                return Err(cx.bad(t, &format!("unknown value_type '{other}'")));
-                            }
-                        };
-                        coordinate_tasks.push(PlacerCoordinateTask {
-                            name: tname,
-                            weight,
-                            value,
-                        });
-                    }
-                    other => return Err(cx.bad(t, &format!("unknown IK task type '{other}'"))),
-                }
+    if let Some(mp) = child(tool, "MarkerPlacer")
+        && cx.boolean(mp, "apply", true)?
+    {
+        let mut marker_tasks = Vec::new();
+        let mut coordinate_tasks = Vec::new();
+        for t in objects(mp, "IKTaskSet") {
+            if !cx.boolean(t, "apply", true)? {
+                continue;
             }
-            if let Some(cf) = cx.file(mp, "coordinate_file") {
-                bail!(
-                    "{}: MarkerPlacer <coordinate_file> {} is not supported by talus scale",
-                    path.display(),
-                    cf.display()
-                );
+            let tname = t.attribute("name").unwrap_or("").to_string();
+            let weight = cx.num(t, "weight")?.unwrap_or(0.0);
+            match t.tag_name().name() {
+                "IKMarkerTask" => marker_tasks.push((tname, weight)),
+                "IKCoordinateTask" => {
+                    let value = match text(t, "value_type").unwrap_or("default_value") {
+                        "default_value" => CoordinateValue::DefaultValue,
+                        "manual_value" => {
+                            CoordinateValue::Manual(cx.num(t, "value")?.unwrap_or(0.0))
+                        }
+                        "from_file" => CoordinateValue::PerFrame(Vec::new()),
+                        other => {
+                            return Err(cx.bad(t, &format!("unknown value_type '{other}'")));
+                        }
+                    };
+                    coordinate_tasks.push(PlacerCoordinateTask {
+                        name: tname,
+                        weight,
+                        value,
+                    });
+                }
+                other => return Err(cx.bad(t, &format!("unknown IK task type '{other}'"))),
             }
-            let tr = cx.nums(mp, "time_range", 2)?.unwrap_or(vec![-1.0, -1.0]);
-            placer_marker_file = cx.file(mp, "marker_file");
-            out_placed_model = cx.file(mp, "output_model_file");
-            out_motion = cx.file(mp, "output_motion_file");
-            placer = Some(PlacerSettings {
-                marker_tasks,
-                coordinate_tasks,
-                time_range: (tr[0], tr[1]),
-                max_marker_movement: cx.num(mp, "max_marker_movement")?.unwrap_or(-1.0),
-                move_markers: cx.boolean(mp, "move_model_markers", true)?,
-            });
         }
+        if let Some(cf) = cx.file(mp, "coordinate_file") {
+            bail!(
+                "{}: MarkerPlacer <coordinate_file> {} is not supported by talus scale",
+                path.display(),
+                cf.display()
+            );
+        }
+        let tr = cx.nums(mp, "time_range", 2)?.unwrap_or(vec![-1.0, -1.0]);
+        placer_marker_file = cx.file(mp, "marker_file");
+        out_placed_model = cx.file(mp, "output_model_file");
+        out_motion = cx.file(mp, "output_motion_file");
+        placer = Some(PlacerSettings {
+            marker_tasks,
+            coordinate_tasks,
+            time_range: (tr[0], tr[1]),
+            max_marker_movement: cx.num(mp, "max_marker_movement")?.unwrap_or(-1.0),
+            move_markers: cx.boolean(mp, "move_model_markers", true)?,
+            pose_solver: PoseSolver::OpenSim,
+        });
     }
     let out_marker_errors = out_motion
         .as_ref()
@@ -615,6 +617,11 @@ pub fn run(flags: &ScaleFlags) -> Result<()> {
     let t_start = Instant::now();
     let mut job = read_setup(&flags.setup)?;
     redirect(&mut job, flags);
+    if flags.converged
+        && let Some(p) = job.settings.placer.as_mut()
+    {
+        p.pose_solver = PoseSolver::Converged;
+    }
     let (out, warnings) = compute(&job, &flags.setup, flags.uniform_foot)?;
     let elapsed = t_start.elapsed();
     for w in &warnings {

@@ -191,8 +191,9 @@ fn std_scale_matches_opensim_standard() {
     // Tolerances of issue 5; OpenSim reproduces its own standard to 5e-6 in factors and 5e-7 m.
     assert!(sf < 1e-5, "scale factors {sf}");
     assert!(d.joint_offset < 1e-5, "joint offsets {}", d.joint_offset);
-    // Scaled markers before placement; placed markers: see std_scale_placement_at_opensim_pose
-    // (OpenSim's static pose is not converged, so the end-to-end placed markers differ).
+    // Scaled markers before placement; placed markers: std_scale_placed_markers_match_opensim
+    // (ignored: OpenSim uses LBFGS-B there, not reproduced) and
+    // std_scale_placement_at_opensim_pose.
     assert!(pre < 1e-5, "scaled markers {pre}");
     assert!(d.mass_rel < 1e-9, "mass {}", d.mass_rel);
     assert!(d.inertia_rel < 1e-5, "inertia {}", d.inertia_rel);
@@ -211,8 +212,16 @@ fn tutorial5_matches_opensim_4_6() {
     };
     assert!(sf < 1e-5, "scale factors {sf}");
     assert!(d.joint_offset < 1e-5, "joint offsets {}", d.joint_offset);
-    // 1e-5 m before placement; placed markers: tutorial5_placement_at_opensim_pose
+    // 1e-5 m before placement
     assert!(pre < 1e-5, "scaled markers {pre}");
+    // Placed markers: 0.1 mm (issue 5). The static pose stops where OpenSim's LBFGS stops
+    // (tutorial5_static_pose_stops_where_opensim_stops); measured 6.6e-6 m (Top.Head).
+    assert!(
+        d.marker < 1e-4,
+        "placed markers {} ({})",
+        d.marker,
+        d.worst_marker
+    );
     assert!(d.mass_rel < 1e-9, "mass {}", d.mass_rel);
     assert!(d.inertia_rel < 1e-5, "inertia {}", d.inertia_rel);
 }
@@ -236,8 +245,9 @@ fn toy_ligament_resting_lengths_match_opensim() {
     assert!(d.joint_offset < 1e-12, "joint offsets {}", d.joint_offset);
 }
 
-/// The static pose talus finds is at least as good as OpenSim's (its assembler stops at
-/// accuracy 1e-4), measured with OpenSim's IK objective on the same targets.
+/// The converged static pose (`--converged`) is at least as good as OpenSim's (its
+/// assembler stops at accuracy 1e-4), measured with OpenSim's IK objective on the same
+/// targets.
 #[test]
 fn tutorial5_static_pose_objective_not_above_opensim() {
     let test = "tutorial5_static_pose_objective_not_above_opensim";
@@ -253,7 +263,9 @@ fn tutorial5_static_pose_objective_not_above_opensim() {
     ) else {
         return;
     };
-    let job = read_setup(&setup).expect("setup");
+    let mut job = read_setup(&setup).expect("setup");
+    job.settings.placer.as_mut().expect("placer").pose_solver =
+        talus_tools::scale::PoseSolver::Converged;
     let (out, _) = compute(&job, &setup, false).expect("scale");
     let placer = job.settings.placer.clone().expect("placer");
     let trc = talus_io::read_trc(job.placer_marker_file.as_ref().unwrap()).unwrap();
@@ -360,4 +372,125 @@ fn std_scale_placement_at_opensim_pose() {
     };
     // 1e-5 m (issue 5); OpenSim 4.6 itself is within 5e-7 m of this standard
     assert!(e < 1e-5, "marker locations {e}");
+}
+
+/// OpenSim's static pose at full precision and its Assembler counters, from a fixture made
+/// by tools/opensim_static_pose.py (OpenSim 4.6): `(name, value)` pairs, cost, gradient
+/// evaluations.
+fn opensim_static_fixture(name: &str) -> (Vec<(String, f64)>, f64, usize) {
+    let p = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/").to_string() + name;
+    let text = std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{p}: {e}"));
+    let (mut q, mut cost, mut grads) = (Vec::new(), f64::NAN, 0);
+    for line in text.lines() {
+        let mut it = line.split_whitespace();
+        match (it.next(), it.next()) {
+            (Some("#cost"), Some(v)) => cost = v.parse().unwrap(),
+            (Some("#grad_evals"), Some(v)) => grads = v.parse().unwrap(),
+            (Some(k), Some(v)) if !k.starts_with('#') => {
+                q.push((k.to_string(), v.parse().unwrap()))
+            }
+            _ => {}
+        }
+    }
+    (q, cost, grads)
+}
+
+/// The default static pose solver stops where OpenSim 4.6's does (Simbody's LBFGS from the
+/// default pose, accuracy 1e-4): about the same number of gradient evaluations, the same goal
+/// and pose up to rounding amplification.
+///
+/// Measured (2026-08, OpenSim 4.6): OpenSim 125 gradient evaluations, goal
+/// 2.0165725676491364e-4; talus 126 evaluations (112 iterations), goal 2.0165725378e-4, max
+/// |dq| 9.4e-6 rad; the fully converged goal is 2.01592e-4 with |dq| up to 0.010 rad. The
+/// remaining difference is rounding, amplified by the path: scaling every observation by
+/// (1 + 2e-16) changes talus' own run to 125 evaluations and moves its pose by 3.0e-6 rad,
+/// so bit-exact agreement would need Simbody's exact floating-point operation order (its
+/// gradient by spatial forces, its BLAS dot products, mm -> m after averaging).
+#[test]
+fn tutorial5_static_pose_stops_where_opensim_stops() {
+    let test = "tutorial5_static_pose_stops_where_opensim_stops";
+    let Some(setup) = shared_or_skip(
+        test,
+        "data/opensim/subject01_gait2354/gait2354_Setup_Scale.xml",
+    ) else {
+        return;
+    };
+    let job = read_setup(&setup).expect("setup");
+    let (out, _) = compute(&job, &setup, false).expect("scale");
+    let placer = job.settings.placer.clone().expect("placer");
+    let trc = talus_io::read_trc(job.placer_marker_file.as_ref().unwrap()).unwrap();
+    let (_, _, target) = talus_tools::scale::static_targets(&trc, placer.time_range).unwrap();
+    let sp = talus_tools::scale::static_pose_problem(&out.scaled, &trc, &placer, &target).unwrap();
+    let mut ws = talus_dynamics::Workspace::new(&sp.model);
+    let q0 = talus_tools::scale::default_pose(&sp.model);
+    let (res, rep) = talus_tools::scale::opensim_static_pose(
+        &sp.model,
+        &mut ws,
+        &sp.tasks,
+        &sp.obs,
+        &sp.targets,
+        &q0,
+    )
+    .expect("LBFGS applies: no clamped, locked or coupled coordinate");
+    let (q_os, cost_os, grads_os) = opensim_static_fixture("tutorial5_static_pose_opensim.txt");
+    let mut dq = 0.0f64;
+    for (name, v) in &q_os {
+        let c = sp.model.find_coordinate(name).expect("coordinate");
+        dq = dq.max((res.q[c.index()] - v).abs());
+    }
+    let goal = res.objective / 2.0; // Simbody's goal is half the IK objective
+    eprintln!(
+        "{test}: talus {} iterations, {} evaluations, goal {goal:.17e}; OpenSim {grads_os} gradient evaluations, goal {cost_os:.17e}; max |dq| {dq:e}",
+        rep.iterations, rep.evaluations
+    );
+    // Simbody evaluates the gradient once at the start and once per line-search trial. +-2:
+    // a 2e-16 relative change of the inputs shifts the count by 1 (see above); a different
+    // algorithm (e.g. the converged solve, or LBFGS with another history or tolerance) is
+    // tens of evaluations away.
+    assert!(
+        rep.evaluations.abs_diff(grads_os) <= 2,
+        "gradient evaluations {} vs OpenSim {grads_os}",
+        rep.evaluations
+    );
+    // 1e-7 relative on the goal: the converged goal is 3.2e-4 relative lower, rounding
+    // amplification measured at 1.5e-8.
+    assert!(
+        (goal - cost_os).abs() <= 1e-7 * cost_os,
+        "goal {goal} vs {cost_os}"
+    );
+    // 5e-5 rad: half the 0.1 mm marker target over lever arms up to 1 m; the converged pose
+    // is 0.010 rad away, rounding amplification measured at 9.4e-6 rad.
+    assert!(dq < 5e-5, "pose {dq}");
+}
+
+/// std_scale end to end: placed markers within 1e-5 m of std_subject01_simbody.osim (issue 5).
+///
+/// Not reproduced. Every coordinate of std_scale/gait2354_simbody.osim is `clamped`, so
+/// OpenSim's AssemblySolver restricts each q to its range and Simbody's `Optimizer` picks
+/// LBFGS-B (L-BFGS-B 2.1: generalised Cauchy point, subspace minimisation, the MINPACK-2 line
+/// search with ftol 1e-3, gtol 0.9, xtol 0.1, stopping when the projected gradient's sup norm
+/// is <= 1e-4 (unscaled) or the relative decrease is <= 1e7 eps). No bound is active at the
+/// solution, but that algorithm stops elsewhere than LBFGS: OpenSim 4.6 takes 55 gradient
+/// evaluations to goal 2.0127371817e-4 (fixture std_scale_static_pose_opensim.txt), while
+/// talus, solving to convergence there, differs by up to 8.8 mm (Top.Head). Placement itself
+/// is exact at OpenSim's pose (std_scale_placement_at_opensim_pose, 4.9e-7 m).
+#[test]
+#[ignore = "OpenSim uses LBFGS-B for clamped coordinates; talus reproduces only its LBFGS path"]
+fn std_scale_placed_markers_match_opensim() {
+    let Some((d, _, _)) = run_case(
+        "std_scale_placed_markers_match_opensim",
+        "data/opensim/subject01_gait2354/std_scale/subject01_Setup_Scale.xml",
+        "data/opensim/subject01_gait2354/std_scale/std_subject01_simbody.osim",
+        None,
+        None,
+    ) else {
+        return;
+    };
+    // 1e-5 m (issue 5)
+    assert!(
+        d.marker < 1e-5,
+        "placed markers {} ({})",
+        d.marker,
+        d.worst_marker
+    );
 }

@@ -5,9 +5,7 @@
 
 use talus_io::Trc;
 use talus_model::{Model, MotionType};
-use talus_tools::ik::{
-    IkError, IkSettings, KalmanSettings, TaskSpec, run_frame_ik, run_kalman_ik,
-};
+use talus_tools::ik::{IkError, IkSettings, KalmanSettings, TaskSpec, run_frame_ik, run_kalman_ik};
 
 fn load() -> Option<(Model, Trc)> {
     let mp = talus_testkit::shared_or_skip(
@@ -70,14 +68,16 @@ fn nan_rows_are_reported_per_frame_and_bridged_by_the_smoother() {
     }
     // The frames after the gap are solved again (not stuck).
     assert!(out.diagnostics[64].converged, "frame 64 converges");
-    assert!(out.diagnostics[64].markers_used > 20, "frame 64 uses the markers");
+    assert!(
+        out.diagnostics[64].markers_used > 20,
+        "frame 64 uses the markers"
+    );
 
     let k = run_kalman_ik(&model, &trc, &KalmanSettings::default()).expect("kalman");
     assert_eq!(k.ik.q.len(), trc.nframes(), "every frame");
     for f in empty.clone() {
         assert!(
-            k.ik
-                .warnings
+            k.ik.warnings
                 .iter()
                 .any(|w| w.contains(&format!("frame {f} ")) && w.contains("no marker")),
             "Kalman names the empty frame {f}: {:?}",
@@ -126,7 +126,11 @@ fn marker_never_seen_is_named_and_does_not_contribute() {
         out.diagnostics.iter().all(|d| d.converged),
         "every frame still converges"
     );
-    let hi = out.marker_names.iter().position(|n| n == "R.Heel").expect("task");
+    let hi = out
+        .marker_names
+        .iter()
+        .position(|n| n == "R.Heel")
+        .expect("task");
     assert!(
         out.diagnostics.iter().all(|d| d.worst != Some(hi)),
         "a missing marker is never the worst"
@@ -169,7 +173,10 @@ fn wild_marker_is_the_worst_per_frame_and_gated_by_the_smoother() {
     assert!(d.max > 0.25, "its error is reported: {} m", d.max);
     let text = out.diagnostics_text();
     let line = text.lines().nth(wf + 1).expect("diagnostics line");
-    assert!(line.contains("R.Shank.Front"), "named in the diagnostics: {line}");
+    assert!(
+        line.contains("R.Shank.Front"),
+        "named in the diagnostics: {line}"
+    );
 
     let s = KalmanSettings::default();
     let clean = run_kalman_ik(&model, &trc, &s).expect("clean");
@@ -180,22 +187,23 @@ fn wild_marker_is_the_worst_per_frame_and_gated_by_the_smoother() {
         k.ik.diagnostics[wf].gated
     );
     assert!(
-        k.ik
-            .warnings
+        k.ik.warnings
             .iter()
             .any(|w| w.contains(&format!("frame {wf} ")) && w.contains("R.Shank.Front")),
         "the gate is reported"
     );
-    let other_gated: usize = k
-        .ik
-        .diagnostics
-        .iter()
-        .enumerate()
-        .filter(|(f, _)| *f != wf)
-        .map(|(_, d)| d.gated.len())
-        .sum::<usize>();
+    let other_gated: usize =
+        k.ik.diagnostics
+            .iter()
+            .enumerate()
+            .filter(|(f, _)| *f != wf)
+            .map(|(_, d)| d.gated.len())
+            .sum::<usize>();
     let clean_gated: usize = clean.ik.diagnostics.iter().map(|d| d.gated.len()).sum();
-    assert_eq!(other_gated, clean_gated, "no other frame gated because of it");
+    assert_eq!(
+        other_gated, clean_gated,
+        "no other frame gated because of it"
+    );
     // Neighbours not derailed: frames wf-2 ..= wf+2 within 0.2 degree of the clean run
     // (dropping one of 31 markers at one frame moves the smoothed pose by ~0.01 degree).
     let mut dev = 0.0f64;

@@ -19,7 +19,7 @@ use talus_model::{
     CoordinateSpec, JointSpec, JointType, Mat3, Model, ModelBuilder, MotionType, Transform, Vec3,
 };
 use talus_tools::ik::{
-    ImdCase, ImdWeightSettings, IkTasks, TaskSpec, apply_weights, imd_weight, imd_weights,
+    IkTasks, ImdCase, ImdWeightSettings, TaskSpec, apply_weights, imd_weight, imd_weights,
 };
 
 const W_MIN: f64 = 0.25;
@@ -80,7 +80,10 @@ fn model(n: usize) -> Model {
 fn slides_for(m: &[f64]) -> Vec<f64> {
     let n = m.len() as f64;
     let s = m.iter().sum::<f64>() / 2.0;
-    let d: Vec<f64> = m.iter().map(|mk| ((n - 1.0) * mk - s) / (n - 2.0)).collect();
+    let d: Vec<f64> = m
+        .iter()
+        .map(|mk| ((n - 1.0) * mk - s) / (n - 2.0))
+        .collect();
     assert!(
         d.iter().all(|&v| (0.0..0.05).contains(&v)),
         "constructible: 0 <= d < spacing, {d:?}"
@@ -146,7 +149,12 @@ fn run(wanted: &[f64]) -> (IkTasks, Vec<talus_tools::ik::MarkerImd>) {
     let model = model(wanted.len());
     let trc = trial(&d, &[]);
     let tasks = IkTasks::new(&model, &trc.marker_names, &TaskSpec::default()).expect("tasks");
-    let w = imd_weights(&tasks, &trc, 0..trc.nframes(), &ImdWeightSettings::default());
+    let w = imd_weights(
+        &tasks,
+        &trc,
+        0..trc.nframes(),
+        &ImdWeightSettings::default(),
+    );
     let seg: Vec<_> = w.iter().filter(|m| m.name.starts_with('M')).collect();
     assert_eq!(seg.len(), wanted.len(), "one entry per segment marker");
     let mean = wanted.iter().sum::<f64>() / wanted.len() as f64;
@@ -273,7 +281,10 @@ fn weights_within_range_and_monotone() {
                 let (w, _) = imd_weight(imd, a, m, &s);
                 assert!((W_MIN..=W_MAX).contains(&w), "w({imd}, {a}, {m}) = {w}");
                 // 1e-12: rounding of the line formulas at the branch joints.
-                assert!(w <= prev + 1e-12, "non-increasing at imd {imd} (a {a}, M {m})");
+                assert!(
+                    w <= prev + 1e-12,
+                    "non-increasing at imd {imd} (a {a}, M {m})"
+                );
                 prev = w;
             }
         }
@@ -308,7 +319,12 @@ fn marker_without_partner_keeps_weight_and_apply_writes_weights() {
         coordinates: vec![],
     };
     let mut tasks = IkTasks::new(&model, &trc.marker_names, &spec).expect("tasks");
-    let w = imd_weights(&tasks, &trc, 0..trc.nframes(), &ImdWeightSettings::default());
+    let w = imd_weights(
+        &tasks,
+        &trc,
+        0..trc.nframes(),
+        &ImdWeightSettings::default(),
+    );
     let m5 = w.iter().find(|m| m.name == "M5").expect("M5 reported");
     assert_eq!(m5.case, None, "no partner: no case");
     assert!(m5.imd.is_nan(), "no IMD");

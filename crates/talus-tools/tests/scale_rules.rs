@@ -201,3 +201,98 @@ fn bad_inputs_are_errors_naming_the_element() {
     let e = compute_scale_factors(&m, None, &settings(("A1", "A2"), (0.0, 0.0))).unwrap_err();
     assert!(msg(e).contains("no marker_file"));
 }
+
+/// The thesis' uniform foot option on the KU Leuven multi-segment foot
+/// (DetailedFootModel_MTparam.osim): static markers made by forward kinematics of a copy whose
+/// foot segments are scaled by a known factor (and the rest of the body by others) give that
+/// factor back, on every foot segment and axis, and on nothing else.
+#[test]
+fn uniform_foot_factor_recovered_on_kul_foot() {
+    let test = "uniform_foot_factor_recovered_on_kul_foot";
+    let Some(path) =
+        talus_testkit::shared_or_skip(test, "data/kul_foot/DetailedFootModel_MTparam.osim")
+    else {
+        return;
+    };
+    let generic = talus_osim::load_model(&path).expect("KUL foot model").model;
+    let (k_r, k_l) = (1.083, 0.947);
+    let mut truth = ScaleFactors::unity(&generic);
+    for (i, name) in truth.names.clone().iter().enumerate() {
+        let f = if ["calcn", "midfoot", "forefoot", "toes"]
+            .iter()
+            .any(|b| name == &format!("{b}_r"))
+        {
+            Vec3::repeat(k_r)
+        } else if ["calcn", "midfoot", "forefoot", "toes"]
+            .iter()
+            .any(|b| name == &format!("{b}_l"))
+        {
+            Vec3::repeat(k_l)
+        } else if name == "ground" {
+            Vec3::repeat(1.0)
+        } else {
+            // other segments scaled too (non-uniformly): they must not leak into the foot factor
+            Vec3::new(1.12, 0.91, 1.05)
+        };
+        truth.factors[i] = f;
+    }
+    let (subject, _) = scale_model(&generic, &truth, true, -1.0).expect("scaled copy");
+    // Synthetic static trial: the subject's markers in its default pose, three frames.
+    let q = default_pose(&subject);
+    let mut ws = Workspace::new(&subject);
+    ws.update_positions(&subject, &q);
+    let names: Vec<&str> = subject.markers().iter().map(|m| m.name.as_str()).collect();
+    let frame: Vec<[f64; 3]> = subject
+        .markers()
+        .iter()
+        .map(|m| ws.point_position(m.body, &m.location).into())
+        .collect();
+    let static_trial = trc(&names, &[frame.clone(), frame.clone(), frame]);
+    let settings = ScalerSettings {
+        scaling_order: vec![ScalingStep::Measurements],
+        measurements: vec![
+            talus_tools::scale::kul_foot_measurement('r'),
+            talus_tools::scale::kul_foot_measurement('l'),
+        ],
+        manual_scales: Vec::new(),
+        time_range: (0.0, 0.02),
+        preserve_mass_distribution: false,
+    };
+    let rep = compute_scale_factors(&generic, Some(&static_trial), &settings).expect("factors");
+    assert_eq!(rep.measurements.len(), 2, "both feet measured");
+    for (m, k) in rep.measurements.iter().zip([k_r, k_l]) {
+        assert_eq!(
+            m.pairs.len(),
+            6,
+            "four calcaneus-toes and two metatarsal pairs"
+        );
+        // 1e-12 relative: every pair distance is k times the generic one exactly in the
+        // default pose (the whole calcn..toes chain and its joint frames scale by k);
+        // rounding of the kinematics only
+        assert!(
+            (m.factor - k).abs() <= 1e-12 * k,
+            "{}: {} vs {k}",
+            m.name,
+            m.factor
+        );
+    }
+    for (name, f) in rep.factors.names.iter().zip(&rep.factors.factors) {
+        let side = name.rsplit('_').next().unwrap_or("");
+        let foot = ["calcn_", "midfoot_", "forefoot_", "toes_"]
+            .iter()
+            .any(|b| name.starts_with(b));
+        let want = match (foot, side) {
+            (true, "r") => k_r,
+            (true, "l") => k_l,
+            _ => 1.0,
+        };
+        for a in 0..3 {
+            // 1e-12 relative (as above); non-foot bodies untouched (exactly 1)
+            assert!(
+                (f[a] - want).abs() <= 1e-12 * want,
+                "{name} axis {a}: {} vs {want}",
+                f[a]
+            );
+        }
+    }
+}

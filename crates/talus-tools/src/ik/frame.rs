@@ -3,7 +3,8 @@
 //!
 //! Algorithm per frame (free coordinates `x`, residual `r(x)` with `|r|^2 = F`, see the
 //! module doc of [`crate::ik`]):
-//! 1. `J = dr/dx` from [`talus_dynamics::point_jacobian`] (couplers chained in), `g = J^T r`,
+//! 1. `J = dr/dx` from [`talus_dynamics::point_jacobian_into`] (couplers chained in; each
+//!    marker only on the free columns of its chain), `g = J^T r`,
 //!    `H = J^T J`.
 //! 2. Active set: a clamped coordinate at a bound whose gradient points outward is held.
 //! 3. Step `(H + lambda diag(H)) d = -g` on the other coordinates, projected onto the bounds;
@@ -12,7 +13,6 @@
 //!    `objective_tolerance` **and** the largest step component is below `step_tolerance`, or
 //!    when the projected gradient is below `gradient_tolerance`.
 
-use nalgebra::{DMatrix, DVector};
 use talus_dynamics::{Workspace, point_jacobian_into};
 use talus_io::Trc;
 use talus_model::{Model, Vec3};
@@ -46,8 +46,8 @@ impl Default for IkSettings {
             tasks: TaskSpec::default(),
             time_range: (f64::NEG_INFINITY, f64::INFINITY),
             max_iterations: 200,
-            objective_tolerance: 1e-14,
-            step_tolerance: 1e-9,
+            objective_tolerance: 1e-10,
+            step_tolerance: 1e-6,
             gradient_tolerance: 1e-14,
             initial_q: None,
         }
@@ -109,7 +109,7 @@ fn cholesky_in_place(a: &mut [f64], n: usize) -> bool {
         for k in 0..j {
             d -= a[j * n + k] * a[j * n + k];
         }
-        if !(d > 0.0) {
+        if d.is_nan() || d <= 0.0 {
             return false;
         }
         let d = d.sqrt();
@@ -184,10 +184,10 @@ impl FrameSolver {
                     b = joint.parent;
                 }
                 for cp in model.couplers().iter().rev() {
-                    if let CoordinateRole::Coupled(_) = tasks.roles[cp.dependent.index()] {
-                        if moves[cp.dependent.index()] {
-                            moves[cp.independent.index()] = true;
-                        }
+                    if let CoordinateRole::Coupled(_) = tasks.roles[cp.dependent.index()]
+                        && moves[cp.dependent.index()]
+                    {
+                        moves[cp.independent.index()] = true;
                     }
                 }
                 (0..nf).filter(|&c| moves[tasks.free[c]]).collect()
@@ -311,16 +311,14 @@ impl FrameSolver {
                 objective: f,
             };
         }
-        let mut ws_at_q = true;
         let mut lambda = 1e-6;
         let mut converged = false;
         let mut iterations = 0;
         self.q_try.copy_from_slice(&q);
         while iterations < settings.max_iterations {
             iterations += 1;
-            if !ws_at_q {
-                ws.update_positions(model, &q);
-            }
+            // The positions stage is at q: the last objective evaluation was at the accepted
+            // step (or at the start).
             self.normal_equations(model, ws, tasks, obs, targets, &q);
             // Active set: bound reached and the descent direction points outward.
             self.idx.clear();
@@ -331,7 +329,12 @@ impl FrameSolver {
                     self.idx.push(i);
                 }
             }
-            let pg = self.idx.iter().map(|&i| self.g[i] * self.g[i]).sum::<f64>().sqrt();
+            let pg = self
+                .idx
+                .iter()
+                .map(|&i| self.g[i] * self.g[i])
+                .sum::<f64>()
+                .sqrt();
             if pg <= settings.gradient_tolerance || self.idx.is_empty() {
                 converged = true;
                 break;
@@ -362,7 +365,6 @@ impl FrameSolver {
                 }
                 set_q(model, tasks, &mut self.q_try, &self.x_try, t);
                 f_new = eval_objective(model, ws, tasks, obs, targets, &self.scale, &self.q_try);
-                ws_at_q = false;
                 if f_new <= f {
                     accepted = true;
                     lambda = (lambda / 3.0).max(1e-12);
@@ -381,7 +383,6 @@ impl FrameSolver {
             let rel = (f - f_new) / f.max(f64::MIN_POSITIVE);
             self.x.copy_from_slice(&self.x_try);
             q.copy_from_slice(&self.q_try);
-            ws_at_q = true;
             f = f_new;
             if rel <= settings.objective_tolerance && step_max <= settings.step_tolerance {
                 converged = true;
@@ -587,11 +588,32 @@ pub fn run_frame_ik_with(
     out.warnings.extend(tasks.check_trial(trc, range.clone()));
     let total = range.len();
     let mut solver = FrameSolver::new(model, tasks);
+    let mut prev: Option<Vec<f64>> = None;
+    let mut prev2: Option<Vec<f64>> = None;
+    let mut guess = q.clone();
     for (done, fi) in range.enumerate() {
         let obs = tasks.observations(trc, fi);
         let targets = tasks.coordinate_targets(model, fi);
         let t = trc.time[fi];
-        let res = solver.solve(model, &mut ws, tasks, &obs, &targets, &q, t, settings);
+        // Warm start: linear extrapolation of the last two converged solutions (same step).
+        let any_present = obs.iter().any(|p| p.iter().all(|v| v.is_finite()));
+        let init = match (&prev, &prev2) {
+            (Some(a), Some(b)) if any_present => {
+                for (k, g) in guess.iter_mut().enumerate() {
+                    *g = 2.0 * a[k] - b[k];
+                }
+                &guess
+            }
+            _ => &q,
+        };
+        let res = solver.solve(model, &mut ws, tasks, &obs, &targets, init, t, settings);
+        if res.converged {
+            prev2 = prev.take();
+            prev = Some(res.q.clone());
+        } else {
+            prev = None;
+            prev2 = None;
+        }
         if !res.converged {
             out.warnings.push(if obs.iter().all(|p| !p.iter().all(|v| v.is_finite())) {
                 format!(
@@ -640,14 +662,14 @@ pub(crate) fn check_inputs(
     tasks: &IkTasks,
     initial_q: Option<&[f64]>,
 ) -> Result<(), IkError> {
-    if let Some(q0) = initial_q {
-        if q0.len() != model.nq() {
-            return Err(IkError::Invalid(format!(
-                "initial_q has {} values, the model has {} coordinates",
-                q0.len(),
-                model.nq()
-            )));
-        }
+    if let Some(q0) = initial_q
+        && q0.len() != model.nq()
+    {
+        return Err(IkError::Invalid(format!(
+            "initial_q has {} values, the model has {} coordinates",
+            q0.len(),
+            model.nq()
+        )));
     }
     if tasks.roles.len() != model.nq() {
         return Err(IkError::Invalid(
@@ -655,15 +677,15 @@ pub(crate) fn check_inputs(
         ));
     }
     for c in &tasks.coordinates {
-        if let super::CoordinateValue::PerFrame(v) = &c.value {
-            if v.len() < trc.nframes() {
-                return Err(IkError::Invalid(format!(
-                    "coordinate task '{}': {} targets for {} frames",
-                    c.name,
-                    v.len(),
-                    trc.nframes()
-                )));
-            }
+        if let super::CoordinateValue::PerFrame(v) = &c.value
+            && v.len() < trc.nframes()
+        {
+            return Err(IkError::Invalid(format!(
+                "coordinate task '{}': {} targets for {} frames",
+                c.name,
+                v.len(),
+                trc.nframes()
+            )));
         }
     }
     if let Some(m) = tasks.markers.iter().find(|m| m.trc_index >= trc.nmarkers()) {

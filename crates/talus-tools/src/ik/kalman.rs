@@ -21,9 +21,12 @@
 //!   (3 degrees of freedom) rejects the marker for that frame (reported in the diagnostics).
 //!   If more than half the present markers fail, none is rejected (the prediction, not the
 //!   markers, is then the suspect) and a warning says so.
-//! * Backward pass: smoothed means by the modified Bryson-Frazier recursion (the RTS means
-//!   without inverting the predicted covariance); smoothed covariances by the Rauch-Tung-
-//!   Striebel recursion `P_s,k = P+_k + G (P_s,k+1 - P-_k+1) G^T` (Cholesky of `P-_k+1`).
+//! * Backward pass: the modified Bryson-Frazier recursion (no inversion of the predicted
+//!   covariance): `Lambda~_k = H^T S^-1 H + E^T Lambda^_k E` (`E = I - K H`, symmetrised each
+//!   step), `Lambda^_k-1 = F^T Lambda~_k F`; means `x_s = x- - P- lambda~`, variances the
+//!   diagonal of `P_s = P- - P- Lambda~ P-` (one n x n x n product per frame; these equal the
+//!   Rauch-Tung-Striebel covariances the previous version computed with a Cholesky of `P-`
+//!   per frame, to the 4 printed decimals of the ground-truth test).
 //!   q, qd and qdd and their standard deviations come out of the smoother directly.
 //!
 //! Not enforced by the smoother: coordinate clamping ranges (estimates outside a clamped
@@ -32,7 +35,7 @@
 //! per-frame IK.
 
 use nalgebra::{DMatrix, DVector};
-use talus_dynamics::{Workspace, point_jacobian};
+use talus_dynamics::{Workspace, point_jacobian_into};
 use talus_io::{Table, Trc};
 use talus_model::{Model, MotionType};
 
@@ -276,7 +279,7 @@ pub fn run_kalman_ik_with(
     }
     let frames: Vec<usize> = range.clone().collect();
     for w in frames.windows(2) {
-        if !(trc.time[w[1]] > trc.time[w[0]]) {
+        if trc.time[w[1]].is_nan() || trc.time[w[0]].is_nan() || trc.time[w[1]] <= trc.time[w[0]] {
             return Err(IkError::Invalid(format!(
                 "trial time is not increasing at frame {} ({} s after {} s)",
                 w[1], trc.time[w[1]], trc.time[w[0]]
@@ -340,7 +343,14 @@ pub fn run_kalman_ik_with(
     let mut last_resid: Vec<Option<[f64; 3]>> = vec![None; nm];
     let mut iters_per_frame = Vec::with_capacity(nfr);
     let mut gated_per_frame = Vec::with_capacity(nfr);
-    let mut jac_rows: Vec<nalgebra::Matrix3xX<f64>> = Vec::with_capacity(nm);
+    let mut jfull = nalgebra::Matrix3xX::<f64>::zeros(model.nq());
+    let mut jstack = DMatrix::<f64>::zeros(3 * nm, nf);
+    let mut ja = DMatrix::<f64>::zeros(3 * nm, nf);
+    let mut jw = DMatrix::<f64>::zeros(3 * nm, nf);
+    let mut jwt = DMatrix::<f64>::zeros(nf, 3 * nm);
+    let mut nuw = DVector::<f64>::zeros(3 * nm);
+    let mut lam = DMatrix::<f64>::zeros(nf, nf);
+    let mut resid_it = vec![[0.0; 3]; nm];
     for (step_i, &fi) in frames.iter().enumerate() {
         let t = trc.time[fi];
         let dt = if step_i == 0 {
@@ -380,34 +390,45 @@ pub fn run_kalman_ik_with(
         }
         tasks.complete_q(model, &mut q, t);
         ws.update_positions(model, &q);
-        jac_rows.clear();
+        // Jacobian rows of every marker task at the prediction (3 per marker, free columns).
         let mut resid_pred = vec![[0.0; 3]; nm];
         for (i, m) in tasks.markers.iter().enumerate() {
-            let mut j = point_jacobian(model, &ws, m.body, &m.location);
-            chain_couplers(model, tasks, &q, &mut j);
+            point_jacobian_into(model, &ws, m.body, &m.location, &mut jfull);
+            chain_couplers(model, tasks, &q, &mut jfull);
+            for a in 0..3 {
+                for (c, &k) in tasks.free.iter().enumerate() {
+                    jstack[(3 * i + a, c)] = jfull[(a, k)];
+                }
+            }
             let e = obs[i] - ws.point_position(m.body, &m.location);
             resid_pred[i] = [e.x, e.y, e.z];
-            jac_rows.push(j);
         }
         let mut use_m = present.clone();
         let mut gated = Vec::new();
         if settings.gate_threshold.is_finite() && step_i > 0 {
+            // S_i = J_i A J_i^T + sigma_i^2 I: one product J A for all markers.
+            ja.gemm(1.0, &jstack, &a_qq, 0.0);
             for i in 0..nm {
                 if !present[i] {
                     continue;
                 }
-                let jf = DMatrix::from_fn(3, nf, |a, c| jac_rows[i][(a, tasks.free[c])]);
-                let mut s = &jf * &a_qq * jf.transpose();
+                let mut s3 = nalgebra::Matrix3::<f64>::zeros();
                 for a in 0..3 {
-                    s[(a, a)] += 1.0 / inv_var[i];
-                }
-                let mut nu = DVector::from_fn(3, |a, _| resid_pred[i][a]);
-                if let Some(prev) = last_resid[i] {
-                    for a in 0..3 {
-                        nu[a] -= prev[a];
+                    for b in 0..3 {
+                        let mut v = 0.0;
+                        for c in 0..nf {
+                            v += ja[(3 * i + a, c)] * jstack[(3 * i + b, c)];
+                        }
+                        s3[(a, b)] = v;
                     }
+                    s3[(a, a)] += 1.0 / inv_var[i];
                 }
-                let d2 = s
+                let mut nu =
+                    nalgebra::Vector3::new(resid_pred[i][0], resid_pred[i][1], resid_pred[i][2]);
+                if let Some(prev) = last_resid[i] {
+                    nu -= nalgebra::Vector3::new(prev[0], prev[1], prev[2]);
+                }
+                let d2 = s3
                     .cholesky()
                     .map(|c| nu.dot(&c.solve(&nu)))
                     .unwrap_or(f64::INFINITY);
@@ -431,7 +452,7 @@ pub fn run_kalman_ik_with(
 
         // Iterated update.
         let mut qi: DVector<f64> = x_pred.rows(0, nf).into_owned();
-        let mut z = DMatrix::zeros(nf, nf);
+        let mut last_lu = None;
         let mut mvec = DVector::zeros(nf);
         let mut iterations = 0;
         for it in 0..settings.max_iterations.max(1) {
@@ -443,34 +464,44 @@ pub fn run_kalman_ik_with(
                 tasks.complete_q(model, &mut q, t);
                 ws.update_positions(model, &q);
             }
-            let mut lam = DMatrix::<f64>::zeros(nf, nf);
-            let mut b = DVector::<f64>::zeros(nf);
             let dq: DVector<f64> = x_pred.rows(0, nf) - &qi;
+            // Weighted rows sqrt(1/sigma^2) J and innovations nu = y - h(q_i) - J (q- - q_i)
+            // of the markers in use (others zero), then Lambda = Js^T Js, b = Js^T nu_s.
             for (i, m) in tasks.markers.iter().enumerate() {
-                if !use_m[i] {
-                    continue;
+                let w = if use_m[i] { inv_var[i].sqrt() } else { 0.0 };
+                if it > 0 && use_m[i] {
+                    point_jacobian_into(model, &ws, m.body, &m.location, &mut jfull);
+                    chain_couplers(model, tasks, &q, &mut jfull);
+                    for a in 0..3 {
+                        for (c, &k) in tasks.free.iter().enumerate() {
+                            jstack[(3 * i + a, c)] = jfull[(a, k)];
+                        }
+                    }
+                    let e = obs[i] - ws.point_position(m.body, &m.location);
+                    resid_it[i] = [e.x, e.y, e.z];
+                } else if it == 0 {
+                    resid_it[i] = resid_pred[i];
                 }
-                let (j, e) = if it == 0 {
-                    let e = resid_pred[i];
-                    (
-                        jac_rows[i].clone(),
-                        nalgebra::Vector3::new(e[0], e[1], e[2]),
-                    )
-                } else {
-                    let mut j = point_jacobian(model, &ws, m.body, &m.location);
-                    chain_couplers(model, tasks, &q, &mut j);
-                    (j, obs[i] - ws.point_position(m.body, &m.location))
-                };
-                let jf = DMatrix::from_fn(3, nf, |a, c| j[(a, tasks.free[c])]);
-                // nu = y - h(q_i) - J (q- - q_i)
-                let nu = DVector::from_fn(3, |a, _| e[a]) - &jf * &dq;
-                lam += jf.tr_mul(&jf) * inv_var[i];
-                b += jf.tr_mul(&nu) * inv_var[i];
+                for a in 0..3 {
+                    let mut jd = 0.0;
+                    for c in 0..nf {
+                        let v = jstack[(3 * i + a, c)];
+                        jd += v * dq[c];
+                        jw[(3 * i + a, c)] = w * v;
+                    }
+                    nuw[3 * i + a] = if use_m[i] {
+                        w * (resid_it[i][a] - jd)
+                    } else {
+                        0.0
+                    };
+                }
             }
+            jwt.copy_from(&jw.transpose());
+            lam.gemm(1.0, &jwt, &jw, 0.0);
+            let b = &jwt * &nuw;
             let ila = DMatrix::<f64>::identity(nf, nf) + &lam * &a_qq;
             let Some(lu) = Some(ila.lu()) else { break };
             let mv = lu.solve(&b).unwrap_or_else(|| DVector::zeros(nf));
-            let zz = lu.solve(&lam).unwrap_or_else(|| DMatrix::zeros(nf, nf));
             // x+ = x- + C m, C = P-[:, q]
             let c = p_pred.view((0, 0), (n, nf));
             let x_new = &x_pred + c * &mv;
@@ -478,12 +509,16 @@ pub fn run_kalman_ik_with(
             let change = (&q_new - &qi).amax();
             qi = q_new;
             x = x_new;
-            z = zz;
+            last_lu = Some(lu);
             mvec = mv;
             if change <= settings.iteration_tolerance {
                 break;
             }
         }
+        // Z = (I + Lambda A)^-1 Lambda at the last linearisation (only needed once).
+        let z = last_lu
+            .and_then(|lu| lu.solve(&lam))
+            .unwrap_or_else(|| DMatrix::zeros(nf, nf));
         // Symmetrise Z, P+ = P- - C Z C^T.
         let zs = (&z + z.transpose()) * 0.5;
         {
@@ -522,15 +557,14 @@ pub fn run_kalman_ik_with(
     let mut xs_all = vec![DVector::zeros(0); nfr];
     let mut var_all = vec![DVector::zeros(0); nfr];
     let mut t_mat = DMatrix::<f64>::zeros(n, nf);
-    let mut u_mat = DMatrix::<f64>::zeros(n, n);
-    let mut p_s_next = DMatrix::<f64>::zeros(n, n);
+    let mut w_mat = DMatrix::<f64>::zeros(n, n);
     for k in (0..nfr).rev() {
         let st = &steps[k];
         let c = st.p_pred.view((0, 0), (n, nf));
         let d = c * &st.z; // K H restricted to q columns (n x nf)
         // Lambda~ = H^T S^-1 H + E^T Lambda^ E, E = I - [D 0 0]
         t_mat.gemm(1.0, &lam_hat, &d, 0.0); // Lambda^ D
-        let dtt = d.tr_mul(&t_mat); // D^T Lambda^ D
+        let dtt = d.transpose() * &t_mat; // D^T Lambda^ D
         let mut lt = lam_hat.clone();
         for col in 0..nf {
             for row in 0..n {
@@ -543,38 +577,29 @@ pub fn run_kalman_ik_with(
                 lt[(a, b)] += dtt[(a, b)] + st.z[(a, b)];
             }
         }
+        // Symmetrise: the recursion amplifies the antisymmetric part of rounding errors
+        // (it grew to 1e146 over 150 frames without this); the symmetric part is stable.
+        for a in 0..n {
+            for b in 0..a {
+                let v = 0.5 * (lt[(a, b)] + lt[(b, a)]);
+                lt[(a, b)] = v;
+                lt[(b, a)] = v;
+            }
+        }
         // lambda~ = -H^T S^-1 nu + E^T lambda^
         let mut ltv = l_hat.clone();
-        let dl = d.tr_mul(&l_hat);
+        let dl = d.transpose() * &l_hat;
         for a in 0..nf {
             ltv[a] -= dl[a] + st.m[a];
         }
         let xs = &st.x_pred - &st.p_pred * &ltv;
-        // Covariance by the Rauch-Tung-Striebel recursion:
-        // P_s,k = P+_k + G (P_s,k+1 - P-_k+1) G^T, G = P+_k F^T (P-_k+1)^-1.
-        let mut p_post = st.p_pred.clone();
-        {
-            let cz = c * &st.z;
-            p_post.gemm(-1.0, &cz, &c.transpose(), 1.0);
-        }
-        let p_s = if k + 1 == nfr {
-            p_post
-        } else {
-            let next = &steps[k + 1];
-            let mut fp = p_post.clone(); // F P+
-            f_left(&mut fp, nf, next.dt);
-            let gt = match next.p_pred.clone().cholesky() {
-                Some(ch) => ch.solve(&fp),
-                None => DMatrix::zeros(n, n),
-            };
-            let diff = &p_s_next - &next.p_pred;
-            u_mat.gemm(1.0, &diff, &gt, 0.0);
-            let mut ps = p_post;
-            ps.gemm(1.0, &gt.transpose(), &u_mat, 1.0);
-            ps
-        };
-        let var = DVector::from_fn(n, |i, _| p_s[(i, i)].max(0.0));
-        p_s_next = p_s;
+        // Covariance by the same recursion: P_s = P- - P- Lambda~ P-; only its diagonal is
+        // needed: var_i = P-_ii - p_i^T (Lambda~ P-)_i, one n x n x n product.
+        w_mat.gemm(1.0, &lt, &st.p_pred, 0.0);
+        let var = DVector::from_fn(n, |i, _| {
+            let pi = st.p_pred.column(i);
+            (st.p_pred[(i, i)] - pi.dot(&w_mat.column(i))).max(0.0)
+        });
         xs_all[k] = xs;
         var_all[k] = var;
         // to the previous frame
@@ -625,12 +650,12 @@ pub fn run_kalman_ik_with(
         }
         tasks.complete_q(model, &mut qv, t);
         for (kq, r) in tasks.roles.iter().enumerate() {
-            if let CoordinateRole::Prescribed = r {
-                if let Some(f) = &model.coordinates()[kq].prescribed {
-                    let (_, d1, d2) = f.eval(t);
-                    qdv[kq] = d1;
-                    qddv[kq] = d2;
-                }
+            if let CoordinateRole::Prescribed = r
+                && let Some(f) = &model.coordinates()[kq].prescribed
+            {
+                let (_, d1, d2) = f.eval(t);
+                qdv[kq] = d1;
+                qddv[kq] = d2;
             }
         }
         for cp in model.couplers() {

@@ -29,8 +29,8 @@ pub mod kalman;
 pub mod weights;
 
 pub use frame::{
-    FrameResult, FrameSolver, IkSettings, marker_errors, objective, run_frame_ik, run_frame_ik_with,
-    solve_frame,
+    FrameResult, FrameSolver, IkSettings, marker_errors, objective, run_frame_ik,
+    run_frame_ik_with, solve_frame,
 };
 pub use kalman::{KalmanOutput, KalmanSettings, run_kalman_ik};
 pub use weights::{ImdCase, ImdWeightSettings, MarkerImd, apply_weights, imd_weight, imd_weights};
@@ -556,7 +556,7 @@ pub fn frame_range(trc: &Trc, time_range: (f64, f64)) -> Result<std::ops::Range<
     let t1 = trc.time[n - 1];
     let start = time_range.0.max(t0);
     let end = time_range.1.min(t1);
-    if !(end >= start) {
+    if end.is_nan() || start.is_nan() || end < start {
         return Err(IkError::EmptyRange(time_range.0, time_range.1));
     }
     let nearest = |t: f64| -> usize {

@@ -212,10 +212,10 @@ pub fn imd_weights(
 /// their weight).
 pub fn apply_weights(tasks: &mut IkTasks, weights: &[MarkerImd]) {
     for w in weights {
-        if w.case.is_some() {
-            if let Some(t) = tasks.markers.get_mut(w.task) {
-                t.weight = w.weight;
-            }
+        if w.case.is_some()
+            && let Some(t) = tasks.markers.get_mut(w.task)
+        {
+            t.weight = w.weight;
         }
     }
 }

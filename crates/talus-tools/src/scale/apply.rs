@@ -112,7 +112,7 @@ fn scale_function(f: &mut Function, factor: f64) {
 /// * markers, path points (fixed and conditional: location; moving: the functions of the
 ///   coordinate-driven components only, as OpenSim), wrap-object origins (not their
 ///   dimensions, as OpenSim): `*= s_B` of their body;
-/// * inertial properties by [`scale_inertia`], masses scaled by `|s_x s_y s_z|` unless
+/// * inertial properties by `scale_inertia` (OpenSim's `Body::scaleInertialProperties`), masses scaled by `|s_x s_y s_z|` unless
 ///   `preserve_mass_distribution`; then, if `subject_mass > 0`, every mass and inertia times
 ///   `subject_mass / total`;
 /// * ligament resting lengths, muscle optimal fibre and tendon slack lengths times

@@ -10,7 +10,8 @@
 //!    order of [`ScalerSettings::scaling_order`].
 //! 2. [`scale_model`]: OpenSim's `Model::scale` (see its doc for every rule).
 //! 3. [`place_markers`]: OpenSim's `MarkerPlacer`: IK of the time-averaged static pose
-//!    ([`crate::ik::solve_frame`]), then every non-fixed model marker moved onto its
+//!    (by default stopped where OpenSim's LBFGS stops, [`opensim_static_pose`]; or fully
+//!    converged, [`PoseSolver`]), then every non-fixed model marker moved onto its
 //!    experimental marker.
 //!
 //! [`run_scale`] runs the three as the tool does. [`uniform_foot_measurement`] is the thesis'
@@ -22,12 +23,13 @@
 //! the measurement (or silently uses the first or last frame).
 
 mod apply;
+pub mod lbfgs;
 mod place;
 
 pub use apply::{default_pose, scale_model};
 pub use place::{
-    MarkerPlacement, StaticPoseProblem, average_markers, place_markers, place_markers_at,
-    static_pose_problem, static_targets,
+    MarkerPlacement, StaticPoseProblem, average_markers, opensim_static_pose, place_markers,
+    place_markers_at, static_pose_problem, static_targets,
 };
 
 use talus_dynamics::Workspace;
@@ -166,6 +168,22 @@ pub struct PlacerSettings {
     pub max_marker_movement: f64,
     /// Move the model markers (OpenSim's `move_model_markers`, default true).
     pub move_markers: bool,
+    /// How the static pose is solved.
+    pub pose_solver: PoseSolver,
+}
+
+/// How marker placement solves its static pose.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum PoseSolver {
+    /// As OpenSim 4.6: Simbody's `Assembler` (goal `F/2`, accuracy 1e-4) minimised by its
+    /// LBFGS from the default pose ([`lbfgs`]), which stops before the minimum. Used when the
+    /// problem has no constraint and no bound (no locked, prescribed, coupled or clamped
+    /// coordinate, where Simbody would switch to IPOPT or LBFGS-B); otherwise
+    /// [`PoseSolver::Converged`] is used with a warning.
+    #[default]
+    OpenSim,
+    /// The IK minimum ([`crate::ik::solve_frame`], fully converged).
+    Converged,
 }
 
 /// Everything the scale tool needs besides the model and the trial.
@@ -242,7 +260,7 @@ pub fn find_frame_range(
     element: &str,
 ) -> Result<(usize, usize), ScaleError> {
     let n = trc.nframes();
-    if !(t0 <= t1) {
+    if t0.is_nan() || t1.is_nan() || t0 > t1 {
         return Err(setup_err(
             element,
             format!("time_range {t0} .. {t1}: the start is after the end (an empty range)"),
@@ -329,7 +347,7 @@ pub fn compute_scale_factors(
                                 })
                         };
                         let v = (model_pt(&p.first)? - model_pt(&p.second)?).norm();
-                        if !(v > 0.0) {
+                        if v.is_nan() || v <= 0.0 {
                             return Err(setup_err(
                                 &el,
                                 "the two model markers coincide in the default pose (zero model distance)",

@@ -5,8 +5,15 @@ use talus_dynamics::Workspace;
 use talus_io::Trc;
 use talus_model::{MarkerId, Model, Vec3};
 
-use super::{PlacerSettings, ScaleError, find_frame_range, setup_err};
-use crate::ik::{CoordinateTaskSpec, CoordinateValue, IkSettings, IkTasks, TaskSpec, solve_frame};
+use nalgebra::Matrix3xX;
+use talus_dynamics::point_jacobian_into;
+
+use super::lbfgs::{self, LbfgsReport, LbfgsSettings, LbfgsStatus};
+use super::{PlacerSettings, PoseSolver, ScaleError, find_frame_range, setup_err};
+use crate::ik::{
+    CoordinateRole, CoordinateTaskSpec, CoordinateValue, FrameResult, IkSettings, IkTasks,
+    TaskSpec, solve_frame,
+};
 
 /// The result of marker placement.
 #[derive(Debug, Clone)]
@@ -67,8 +74,11 @@ pub fn average_markers(trc: &Trc, f0: usize, f1: usize) -> (Vec<Vec3>, Vec<f64>)
 /// 1. The time range is clamped to the trial's times; it must then have `end > start`.
 /// 2. Model markers that are not trial markers are deleted (OpenSim's `deleteUnusedMarkers`).
 /// 3. IK target: the mean of the trial rows with `start <= t <= end` (OpenSim's
-///    `TimeSeriesTable::averageRow`; a marker missing in any of them is missing), solved by
-///    [`crate::ik::solve_frame`] from the default pose with the marker and coordinate tasks.
+///    `TimeSeriesTable::averageRow`; a marker missing in any of them is missing), solved from
+///    the default pose with the marker and coordinate tasks by [`opensim_static_pose`]
+///    ([`PoseSolver::OpenSim`], stopping where OpenSim does; falls back to the converged solve
+///    with a warning when OpenSim would not use LBFGS) or [`crate::ik::solve_frame`]
+///    ([`PoseSolver::Converged`]).
 /// 4. Each non-fixed model marker is moved onto its experimental position averaged over
 ///    [`super::find_frame_range`]'s frames, skipping missing samples (`MarkerData::averageFrames`,
 ///    which can include one more frame than step 3 when no frame falls on the end time).
@@ -127,11 +137,37 @@ pub fn place_markers_at(
         targets,
         ..
     } = sp;
-    let ik = IkSettings::default();
     let mut ws = Workspace::new(&m);
     let q_init = super::default_pose(&m);
     let res = match pose {
-        None => solve_frame(&m, &mut ws, &tasks, &obs, &targets, &q_init, t0, &ik),
+        None => {
+            let converged = |ws: &mut Workspace| {
+                let ik = IkSettings::default();
+                solve_frame(&m, ws, &tasks, &obs, &targets, &q_init, t0, &ik)
+            };
+            match settings.pose_solver {
+                PoseSolver::Converged => converged(&mut ws),
+                PoseSolver::OpenSim => {
+                    match opensim_static_pose(&m, &mut ws, &tasks, &obs, &targets, &q_init) {
+                        Ok((r, rep)) => {
+                            if let LbfgsStatus::LineSearch(info) = rep.status {
+                                warnings.push(format!(
+                                    "static pose: Simbody's LBFGS line search ended with status {info} after {} iterations; its last point is kept (as OpenSim)",
+                                    rep.iterations
+                                ));
+                            }
+                            r
+                        }
+                        Err(why) => {
+                            warnings.push(format!(
+                                "static pose: {why}; OpenSim's optimizer (IPOPT or LBFGS-B) is not reproduced, the pose is solved to convergence instead"
+                            ));
+                            converged(&mut ws)
+                        }
+                    }
+                }
+            }
+        }
         Some(q) => {
             if q.len() != m.nq() {
                 return Err(ScaleError::Ik(format!(
@@ -140,7 +176,7 @@ pub fn place_markers_at(
                     m.nq()
                 )));
             }
-            crate::ik::FrameResult {
+            FrameResult {
                 marker_errors: crate::ik::marker_errors(&m, &mut ws, &tasks, &obs, q),
                 objective: crate::ik::objective(&m, &mut ws, &tasks, &obs, &targets, q),
                 q: q.to_vec(),
@@ -302,7 +338,7 @@ pub fn static_targets(
     let (mut t0, mut t1) = time_range;
     t0 = t0.max(trc.time[0]);
     t1 = t1.min(trc.time[n - 1]);
-    if !(t1 > t0) {
+    if t0.is_nan() || t1.is_nan() || t1 <= t0 {
         return Err(setup_err(
             el,
             format!(
@@ -332,4 +368,157 @@ pub fn static_targets(
         *t /= rows.len() as f64;
     }
     Ok((t0, t1, target))
+}
+
+/// The static pose as OpenSim 4.6's `MarkerPlacer` solves it: Simbody's `Assembler` with the
+/// coordinate goals `w_c (q_c - r_c)^2 / 2` (task order) and one `Markers` goal
+/// `sum_i w_i |x_i - y_i|^2 / (2 W)` (half the IK objective of [`crate::ik`]), minimised from
+/// `q_init` (the default pose) by [`lbfgs::minimize`] at accuracy 1e-4, history 50 — the
+/// `Assembler`'s settings — with the analytic gradient. As `Assembler::assemble`: no
+/// optimisation if the goal is already below `(accuracy/10)^2`, and the start is kept if the
+/// optimizer ends higher.
+///
+/// Returns the pose (`objective` in the units of [`crate::ik::objective`]; `iterations`:
+/// LBFGS iterations; `converged`: the LBFGS stopping test held) and the LBFGS report.
+///
+/// # Errors
+/// A message when Simbody would not use LBFGS: a locked, prescribed or coupled coordinate
+/// (constraints: IPOPT) or a clamped one (bounds: LBFGS-B), or no free coordinate.
+///
+/// # Panics
+/// On length mismatches (contract violation).
+#[track_caller]
+pub fn opensim_static_pose(
+    model: &Model,
+    ws: &mut Workspace,
+    tasks: &IkTasks,
+    obs: &[Vec3],
+    targets: &[f64],
+    q_init: &[f64],
+) -> Result<(FrameResult, LbfgsReport), String> {
+    assert_eq!(q_init.len(), model.nq(), "q_init must have nq entries");
+    assert_eq!(
+        obs.len(),
+        tasks.markers.len(),
+        "one observation per marker task"
+    );
+    assert_eq!(
+        targets.len(),
+        tasks.coordinates.len(),
+        "one target per coordinate task"
+    );
+    for (k, r) in tasks.roles.iter().enumerate() {
+        let what = match r {
+            CoordinateRole::Free(_) => continue,
+            CoordinateRole::Locked(_) => "locked",
+            CoordinateRole::Prescribed => "prescribed",
+            CoordinateRole::Coupled(_) => "coupled (an enforced coupler constraint)",
+        };
+        return Err(format!(
+            "coordinate '{}' is {what}",
+            model.coordinates()[k].name
+        ));
+    }
+    if let Some(i) = tasks
+        .bounds
+        .iter()
+        .position(|b| b[0].is_finite() || b[1].is_finite())
+    {
+        return Err(format!(
+            "coordinate '{}' is clamped",
+            model.coordinates()[tasks.free[i]].name
+        ));
+    }
+    if tasks.free.is_empty() {
+        return Err("no free coordinate".to_string());
+    }
+    // Simbody's Markers goal visits bodies in mobilized-body order, then their markers.
+    let mut order: Vec<usize> = (0..tasks.markers.len())
+        .filter(|&i| obs[i].iter().all(|v| v.is_finite()))
+        .collect();
+    order.sort_by_key(|&i| (tasks.markers[i].body.index(), tasks.markers[i].trc_index));
+    let wtot: f64 = order.iter().map(|&i| tasks.markers[i].weight).sum();
+    let mut q = q_init.to_vec();
+    let mut jac = Matrix3xX::zeros(model.nq());
+    let mut qgrad = vec![0.0; model.nq()];
+    let mut mg = vec![0.0; model.nq()];
+    let free = tasks.free.clone();
+    let mut goal_and_gradient = |q: &mut [f64], x: &[f64], grad: Option<&mut [f64]>| -> f64 {
+        for (i, &k) in free.iter().enumerate() {
+            q[k] = x[i];
+        }
+        ws.update_positions(model, q);
+        let mut f = 0.0;
+        for (c, t) in tasks.coordinates.iter().zip(targets) {
+            let d = q[c.coord.index()] - t;
+            f += c.weight * (d * d / 2.0);
+        }
+        let mut goal = 0.0;
+        for &i in &order {
+            let mk = &tasks.markers[i];
+            let e = ws.point_position(mk.body, &mk.location) - obs[i];
+            goal += mk.weight * e.norm_squared();
+        }
+        if wtot > 0.0 {
+            f += goal / (2.0 * wtot);
+        }
+        if let Some(grad) = grad {
+            qgrad.iter_mut().for_each(|v| *v = 0.0);
+            for (c, t) in tasks.coordinates.iter().zip(targets) {
+                qgrad[c.coord.index()] += c.weight * (q[c.coord.index()] - t);
+            }
+            if wtot > 0.0 {
+                mg.iter_mut().for_each(|v| *v = 0.0);
+                for &i in &order {
+                    let mk = &tasks.markers[i];
+                    let nf = (ws.point_position(mk.body, &mk.location) - obs[i]) * mk.weight;
+                    point_jacobian_into(model, ws, mk.body, &mk.location, &mut jac);
+                    for (k, col) in jac.column_iter().enumerate() {
+                        mg[k] += col.dot(&nf);
+                    }
+                }
+                for (g, v) in qgrad.iter_mut().zip(&mg) {
+                    *g += v / wtot;
+                }
+            }
+            for (i, &k) in free.iter().enumerate() {
+                grad[i] = qgrad[k];
+            }
+        }
+        f
+    };
+    let mut x: Vec<f64> = free.iter().map(|&k| q_init[k]).collect();
+    let x0 = x.clone();
+    let f0 = goal_and_gradient(&mut q, &x0, None);
+    let tolerance = 1e-4 / 10.0; // Assembler::getErrorToleranceInUse at accuracy 1e-4
+    let report = if f0 <= tolerance * tolerance {
+        LbfgsReport {
+            status: LbfgsStatus::Converged,
+            iterations: 0,
+            evaluations: 1,
+            f: f0,
+        }
+    } else {
+        let mut qq = q.clone();
+        let mut rep = lbfgs::minimize(&mut x, &LbfgsSettings::default(), |x, g| {
+            goal_and_gradient(&mut qq, x, Some(g))
+        });
+        rep.f = goal_and_gradient(&mut q, &x, None);
+        if rep.f > f0 {
+            x.copy_from_slice(&x0);
+            rep.f = f0;
+        }
+        rep
+    };
+    for (i, &k) in free.iter().enumerate() {
+        q[k] = x[i];
+    }
+    let result = FrameResult {
+        marker_errors: crate::ik::marker_errors(model, ws, tasks, obs, &q),
+        objective: crate::ik::objective(model, ws, tasks, obs, targets, &q),
+        iterations: report.iterations,
+        converged: report.status == LbfgsStatus::Converged,
+        q,
+    };
+    Ok((result, report))
 }
