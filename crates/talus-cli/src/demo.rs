@@ -26,7 +26,9 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use talus_dynamics::{BodyLoad, Workspace, inverse_dynamics, ligament_tension, path_kinematics};
+use talus_dynamics::{
+    BodyLoad, Workspace, inverse_dynamics, ligament_tension, path_kinematics, path_length,
+};
 use talus_foot::{Dof, FootOptions, Sides};
 use talus_io::{Table, Trc};
 use talus_model::{BodyId, CubicSpline, Function, Mat3, Model, SplineKind, Transform, Vec3};
@@ -62,6 +64,9 @@ pub struct DemoOptions {
     pub seed: u64,
     /// IK method.
     pub ik: IkMethod,
+    /// Kalman smoother: white-jerk spectral density of the rotations (rad^2/s^5; the
+    /// translations get 1/100 of it in m^2/s^5, as `talus ik --jerk-noise`).
+    pub jerk_noise: f64,
     /// Write the SVG and PNG plots.
     pub plots: bool,
     /// Staged progress messages on stderr.
@@ -76,6 +81,7 @@ impl Default for DemoOptions {
             marker_noise_m: 0.001,
             seed: 20_240_601,
             ik: IkMethod::Kalman,
+            jerk_noise: 3e3,
             plots: true,
             progress: true,
         }
@@ -120,8 +126,11 @@ pub struct DemoSummary {
     pub ik_rms_deg: f64,
     /// RMS marker residual of the IK solution (m).
     pub marker_rms_m: f64,
-    /// Largest ligament force: name, tension (N), time (% stance).
+    /// Largest ligament force at the IK poses: name, tension (N), time (% stance).
     pub largest_ligament: (String, f64, f64),
+    /// Largest ligament force at the true poses (same fields), for comparison: the stiff
+    /// ligaments make tensions sensitive to small IK errors.
+    pub largest_ligament_true: (String, f64, f64),
     /// Vertical GRF peaks (body weights): first and second hump.
     pub grf_peaks_bw: (f64, f64),
     /// Stage timings (name, s).
@@ -164,26 +173,31 @@ impl DemoSummary {
         let _ = writeln!(s);
         let _ = writeln!(
             s,
-            "  {:<28} {:>8} {:>8} {:>8} {:>11} {:>11}",
-            "joint (foot DOF)", "ROM", "ROM IK", "IK RMS", "peak M", "peak M"
+            "  {:<28} {:>9} {:>9} {:>9}   {:^26}",
+            "", "ROM true", "ROM IK", "IK RMS", "peak moment (N m/kg)"
         );
         let _ = writeln!(
             s,
-            "  {:<28} {:>8} {:>8} {:>8} {:>11} {:>11}",
-            "", "true deg", "deg", "deg", "no lig N m/kg", "ligaments"
+            "  {:<28} {:>9} {:>9} {:>9}   {:>12} {:>13}",
+            "joint (foot DOF)", "deg", "deg", "deg", "no ligaments", "ligaments"
         );
         for d in &self.dofs {
             let _ = writeln!(
                 s,
-                "  {:<28} {:>8.1} {:>8.1} {:>8.3} {:>+11.3} {:>+11.3}",
+                "  {:<28} {:>9.1} {:>9.1} {:>9.3}   {:>+12.3} {:>+13.3}",
                 d.name, d.rom_true_deg, d.rom_ik_deg, d.ik_rms_deg, d.peak_without, d.peak_with
             );
         }
-        let (ln, lf, lt) = &self.largest_ligament;
-        let _ = writeln!(s);
         let _ = writeln!(
             s,
-            "  largest ligament force: {ln} {lf:.1} N at {lt:.0} % stance"
+            "  (moments: + is the coordinate's + direction, e.g. ankle + = dorsiflexion; 'ligaments' = the moment left\n   after the 36 ligaments' share, i.e. what muscles must provide)"
+        );
+        let (ln, lf, lt) = &self.largest_ligament;
+        let _ = writeln!(s);
+        let (tn, tf, tt) = &self.largest_ligament_true;
+        let _ = writeln!(
+            s,
+            "  largest ligament force: {ln} {lf:.1} N at {lt:.0} % stance (at the true poses: {tn} {tf:.1} N at {tt:.0} %)"
         );
         let total: f64 = self.timings.iter().map(|(_, t)| t).sum();
         let parts: Vec<String> = self
@@ -198,12 +212,12 @@ impl DemoSummary {
         let _ = writeln!(s);
         let _ = writeln!(s, "  files:");
         for (what, p) in &self.files {
-            let _ = writeln!(s, "    {:<44} {}", what, p.display());
+            let _ = writeln!(s, "    {:<48} {}", what, p.display());
         }
         let _ = writeln!(s);
         let _ = writeln!(
             s,
-            "  re-run inverse dynamics on these files (qd, qdd from GCV splines of the IK .mot,\n  so the numbers differ slightly from the smoother's):\n    {}",
+            "  re-run inverse dynamics on these files with OpenSim's pipeline (ligaments applied, as\n  id_with_ligaments.sto; add `--exclude Muscles Ligaments` for the other; qd and qdd then come\n  from GCV splines of ik.mot, so the shank DOF differ slightly from the smoother's):\n    {}",
             self.rerun_command
         );
         s
@@ -282,8 +296,8 @@ pub const FOOT_CURVES: [FootCurve; 8] = [
             (0.0, 0.0),
             (30.0, -2.0),
             (60.0, -3.0),
-            (85.0, 1.0),
-            (100.0, 4.0),
+            (85.0, 0.5),
+            (100.0, 2.0),
         ],
         source: "Lundgren et al. 2008, medial cuneiform-first metatarsal",
     },
@@ -318,6 +332,9 @@ pub const FOOT_CURVES: [FootCurve; 8] = [
     },
 ];
 
+/// Stance fraction at which the heel starts to rise.
+const HEEL_RISE: f64 = 0.55;
+
 /// Quintic Hermite on `u` in [0, 1] from `(p0, v0)` to `(p1, v1)` (value, slope per unit `u`)
 /// with zero second derivative at both ends, so pieces join with continuous acceleration.
 fn hermite5(u: f64, p0: f64, v0: f64, p1: f64, v1: f64) -> f64 {
@@ -336,7 +353,7 @@ fn hermite5(u: f64, p0: f64, v0: f64, p1: f64, v1: f64) -> f64 {
 /// the shank's forward rotation plus the ankle's plantarflexion, so the shank turns smoothly.
 fn foot_pitch_deg(s: f64) -> f64 {
     const HS_END: f64 = 0.15;
-    const HR_START: f64 = 0.55;
+    const HR_START: f64 = HEEL_RISE;
     if s < HS_END {
         hermite5(s / HS_END, 16.0, -150.0 * HS_END, 0.0, 0.0)
     } else if s < HR_START {
@@ -373,10 +390,10 @@ fn region_weights(s: f64) -> [f64; 4] {
 /// Regions of the four-region split: body name and contact point, as an offset (m) from the
 /// segment origin in the ground frame of the default pose, on the ground (y = 0).
 const REGIONS: [(&str, f64, f64); 4] = [
-    ("calcn_r", -0.055, 0.004),   // heel pad under the calcaneal tuberosity
-    ("midfoot_r", 0.020, 0.020),  // lateral column, under the cuboid
+    ("calcn_r", -0.055, 0.004),    // heel pad under the calcaneal tuberosity
+    ("midfoot_r", 0.020, 0.020),   // lateral column, under the cuboid
     ("forefoot_r", 0.055, -0.005), // under the metatarsal heads
-    ("toes_r", 0.035, -0.015),    // under the hallux and lesser toes
+    ("toes_r", 0.035, -0.015),     // under the hallux and lesser toes
 ];
 
 /// A small xorshift64* generator with Box-Muller normals (reproducible noise).
@@ -384,7 +401,11 @@ struct Rng(u64);
 
 impl Rng {
     fn new(seed: u64) -> Self {
-        Rng(if seed == 0 { 0x9E37_79B9_7F4A_7C15 } else { seed })
+        Rng(if seed == 0 {
+            0x9E37_79B9_7F4A_7C15
+        } else {
+            seed
+        })
     }
     fn next_u64(&mut self) -> u64 {
         let mut x = self.0;
@@ -465,9 +486,15 @@ fn synthesise(model: &Model, opts: &DemoOptions) -> Result<Trial> {
     let mut curves = Vec::new();
     for c in &FOOT_CURVES {
         let k = find_coord(model, c.coordinate)?;
-        let (x, y): (Vec<f64>, Vec<f64>) =
-            c.knots.iter().map(|(p, d)| (p / 100.0, d.to_radians())).unzip();
-        curves.push((k, Function::Spline(CubicSpline::new(SplineKind::Natural, x, y)?)));
+        let (x, y): (Vec<f64>, Vec<f64>) = c
+            .knots
+            .iter()
+            .map(|(p, d)| (p / 100.0, d.to_radians()))
+            .unzip();
+        curves.push((
+            k,
+            Function::Spline(CubicSpline::new(SplineKind::Natural, x, y)?),
+        ));
     }
     // Default pose: the foot flat on the floor y = 0 (build_foot puts the ankle 0.08 m up).
     ws.update_positions(model, &q0);
@@ -481,14 +508,28 @@ fn synthesise(model: &Model, opts: &DemoOptions) -> Result<Trial> {
         region_bodies[i] = b;
         region_local[i] = pose.inverse().apply(&g);
     }
-    // Pivots of the calcaneus: the heel point (heel strike), the metatarsal-head point (heel
-    // rise), both in the calcaneus frame of the default pose.
-    let heel_c = calcn0.inverse().apply(&calcn0.apply(&region_local[0]));
-    let fore_g0 = {
-        let pose = *ws.pose(region_bodies[2]);
-        pose.apply(&region_local[2])
+    // Pivots of the calcaneus: the heel point during heel strike (fixed in the calcaneus), the
+    // metatarsal-head point of the forefoot during heel rise (it moves relative to the
+    // calcaneus with the midfoot joints, so it is re-expressed every frame; its floor position
+    // is the one it has when the heel starts to rise).
+    let heel_c = region_local[0];
+    let foot_q = |s: f64| {
+        let mut q = q0.clone();
+        for (k, fun) in &curves {
+            q[*k] = fun.value(s);
+        }
+        for &k in &shank {
+            q[k] = 0.0;
+        }
+        q
     };
-    let fore_c = calcn0.inverse().apply(&fore_g0);
+    let fore_in_calcn = |ws: &Workspace| {
+        ws.pose(calcn)
+            .inverse()
+            .apply(&ws.point_position(region_bodies[2], &region_local[2]))
+    };
+    ws.update_positions(model, &foot_q(HEEL_RISE));
+    let fore_floor = calcn0.apply(&fore_in_calcn(&ws));
     let bw = BODY_MASS * model.gravity.norm();
     let vscale = {
         let peak = (0..=2000)
@@ -518,21 +559,19 @@ fn synthesise(model: &Model, opts: &DemoOptions) -> Result<Trial> {
     for f in 0..frames {
         let t = f as f64 * dt;
         let s = t / opts.stance_s;
-        let mut q = q0.clone();
-        for (k, fun) in &curves {
-            q[*k] = fun.value(s);
-        }
-        for &k in &shank {
-            q[k] = 0.0;
-        }
+        let mut q = foot_q(s);
         // Tibia at the ground origin: the pose of the calcaneus is tibia_from_calcn.
         ws.update_positions(model, &q);
         let tib_from_calc = *ws.pose(calcn);
+        let fore_c = fore_in_calcn(&ws);
         // Wanted calcaneus pose: pitched about its pivot, which stays on the floor.
         let phi = foot_pitch_deg(s).to_radians();
         let r = rot_z(phi) * calcn0.r;
-        let pivot_c = if phi >= 0.0 { heel_c } else { fore_c };
-        let pivot_g = calcn0.apply(&pivot_c);
+        let (pivot_c, pivot_g) = if s < HEEL_RISE {
+            (heel_c, calcn0.apply(&heel_c))
+        } else {
+            (fore_c, fore_floor)
+        };
         let ground_from_calc = Transform::new(r, pivot_g - r * pivot_c);
         let ground_from_tib = ground_from_calc.compose(&tib_from_calc.inverse());
         let [a, b, c] = zxy_angles(&ground_from_tib.r);
@@ -604,6 +643,8 @@ fn solve_ik(model: &Model, trc: &Trc, opts: &DemoOptions) -> Result<IkStates> {
         IkMethod::Kalman => {
             let settings = KalmanSettings {
                 marker_noise: opts.marker_noise_m.max(1e-4),
+                jerk_noise_rotational: opts.jerk_noise,
+                jerk_noise_translational: opts.jerk_noise / 100.0,
                 ..KalmanSettings::default()
             };
             let out = run_kalman_ik(model, trc, &settings)?;
@@ -817,9 +858,7 @@ pub fn run_with(out: &Path, opts: &DemoOptions) -> Result<DemoSummary> {
     });
     let ik = solve_ik(&model, &trial.markers, opts)?;
     st.end("IK");
-    for w in &ik.ik.warnings {
-        notes.push(format!("IK: {w}"));
-    }
+    let ik_warnings = ik.ik.warnings.clone();
 
     st.begin("inverse dynamics with and without ligaments");
     let id = inverse_dynamics_run(&model, &trial, &ik);
@@ -856,23 +895,44 @@ pub fn run_with(out: &Path, opts: &DemoOptions) -> Result<DemoSummary> {
     }
     let ik_rms_deg = (sq_all / (nfr * foot.len()) as f64).sqrt();
     let marker_rms_m = {
-        let (s, n) = ik
-            .ik
-            .diagnostics
-            .iter()
-            .fold((0.0, 0usize), |(s, n), d| {
-                (s + d.total_squared_error, n + d.markers_used)
-            });
+        let (s, n) = ik.ik.diagnostics.iter().fold((0.0, 0usize), |(s, n), d| {
+            (s + d.total_squared_error, n + d.markers_used)
+        });
         (s / n.max(1) as f64).sqrt()
     };
-    let mut largest = (String::new(), 0.0, 0.0);
-    for (f, row) in id.tensions.iter().enumerate() {
-        for (l, &t) in row.iter().enumerate() {
-            if t > largest.1 {
-                largest = (model.ligaments()[l].name.clone(), t, pct[f]);
+    let largest_of = |rows: &[Vec<f64>], pct: &[f64]| {
+        let mut largest = (String::new(), 0.0, 0.0);
+        for (f, row) in rows.iter().enumerate() {
+            for (l, &t) in row.iter().enumerate() {
+                if t > largest.1 {
+                    largest = (model.ligaments()[l].name.clone(), t, pct[f]);
+                }
             }
         }
-    }
+        largest
+    };
+    let largest = largest_of(&id.tensions, &pct);
+    let true_tensions: Vec<Vec<f64>> = {
+        let mut ws = Workspace::new(&model);
+        trial
+            .q
+            .iter()
+            .map(|q| {
+                ws.update_positions(&model, q);
+                model
+                    .ligaments()
+                    .iter()
+                    .map(|l| ligament_tension(l, path_length(&ws, &l.path, q)))
+                    .collect()
+            })
+            .collect()
+    };
+    let true_pct: Vec<f64> = trial
+        .time
+        .iter()
+        .map(|t| 100.0 * t / opts.stance_s)
+        .collect();
+    let largest_true = largest_of(&true_tensions, &true_pct);
     let bw = BODY_MASS * model.gravity.norm();
     let half = trial.grf.len() / 2;
     let peak_y = |r: &[Vec3]| r.iter().map(|g| g.y).fold(0.0, f64::max) / bw;
@@ -930,7 +990,9 @@ pub fn run_with(out: &Path, opts: &DemoOptions) -> Result<DemoSummary> {
     for (f, t) in trial.time.iter().enumerate() {
         let mut row = Vec::with_capacity(grf.labels.len());
         for (force, point) in &trial.loads[f] {
-            row.extend([force.x, force.y, force.z, point.x, point.y, point.z, 0.0, 0.0, 0.0]);
+            row.extend([
+                force.x, force.y, force.z, point.x, point.y, point.z, 0.0, 0.0, 0.0,
+            ]);
         }
         let (g, c) = (trial.grf[f], trial.cop[f]);
         row.extend([g.x, g.y, g.z, c.x, c.y, c.z]);
@@ -946,6 +1008,21 @@ pub fn run_with(out: &Path, opts: &DemoOptions) -> Result<DemoSummary> {
     let ik_path = out.join("ik.mot");
     talus_io::write_sto(&ik_path, &ik.ik.motion_table())?;
     files.push(("IK coordinates (deg)".into(), ik_path.clone()));
+    let diag = out.join("ik_diagnostics.tsv");
+    talus_io::write_atomic(&diag, ik.ik.diagnostics_text().as_bytes())?;
+    files.push(("IK per-frame diagnostics".into(), diag));
+    if !ik_warnings.is_empty() {
+        let p = out.join("ik_warnings.txt");
+        let mut text = ik_warnings.join("\n");
+        text.push('\n');
+        talus_io::write_atomic(&p, text.as_bytes())?;
+        notes.push(format!(
+            "IK reported {} warning(s) (e.g. markers rejected by the innovation gate): {}",
+            ik_warnings.len(),
+            p.display()
+        ));
+        files.push(("IK warnings".into(), p));
+    }
     if let Some(states) = &ik.states {
         let p = out.join("ik_states.sto");
         talus_io::write_sto(&p, states)?;
@@ -993,7 +1070,10 @@ pub fn run_with(out: &Path, opts: &DemoOptions) -> Result<DemoSummary> {
         plabels.push(format!("{}_power", model.coordinates()[k].name));
     }
     for &k in &foot {
-        plabels.push(format!("{}_power_with_ligaments", model.coordinates()[k].name));
+        plabels.push(format!(
+            "{}_power_with_ligaments",
+            model.coordinates()[k].name
+        ));
     }
     let mut pw = table(plabels, "joint powers", false);
     pw.meta.comments = vec![
@@ -1018,11 +1098,6 @@ pub fn run_with(out: &Path, opts: &DemoOptions) -> Result<DemoSummary> {
             IkMethod::Kalman => "IK (Kalman)",
             IkMethod::PerFrame => "IK (per frame)",
         };
-        let true_pct: Vec<f64> = trial
-            .time
-            .iter()
-            .map(|t| 100.0 * t / opts.stance_s)
-            .collect();
         let angle_panels: Vec<Panel> = foot
             .iter()
             .map(|&k| Panel {
@@ -1118,8 +1193,13 @@ pub fn run_with(out: &Path, opts: &DemoOptions) -> Result<DemoSummary> {
         ];
         for (name, panels, cols, what) in [
             ("joint_angles", &angle_panels, 4, "joint angles, true vs IK"),
-            ("joint_moments", &moment_panels, 4, "joint moments with/without ligaments"),
-            ("grf", &grf_panels, 3, "GRF, centre of pressure, ligament forces"),
+            (
+                "joint_moments",
+                &moment_panels,
+                4,
+                "moments with/without ligaments",
+            ),
+            ("grf", &grf_panels, 3, "GRF, COP, ligament forces"),
         ] {
             let svg = out.join(format!("{name}.svg"));
             let png = out.join(format!("{name}.png"));
@@ -1159,6 +1239,7 @@ pub fn run_with(out: &Path, opts: &DemoOptions) -> Result<DemoSummary> {
         ik_rms_deg,
         marker_rms_m,
         largest_ligament: largest,
+        largest_ligament_true: largest_true,
         grf_peaks_bw,
         timings: st.timings,
         files,

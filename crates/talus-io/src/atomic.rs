@@ -21,7 +21,11 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), IoError> {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => std::path::PathBuf::from("."),
     };
-    let read_only = |p: &Path| std::fs::metadata(p).map(|m| m.permissions().readonly()).unwrap_or(false);
+    let read_only = |p: &Path| {
+        std::fs::metadata(p)
+            .map(|m| m.permissions().readonly())
+            .unwrap_or(false)
+    };
     if read_only(path) || read_only(&dir) {
         return Err(IoError::io(
             path,

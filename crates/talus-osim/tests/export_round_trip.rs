@@ -104,7 +104,11 @@ fn assert_same_model(a: &Model, b: &Model, file: &str) {
             let d = (u.axis - v.axis).abs().max();
             assert!(d <= 1e-15, "{what}: axis {i} differs by {d:e}");
             assert_eq!(u.coordinate, v.coordinate, "{what}: axis {i} coordinate");
-            same_function(&u.function, &v.function, &format!("{what}: axis {i} function"));
+            same_function(
+                &u.function,
+                &v.function,
+                &format!("{what}: axis {i} function"),
+            );
         }
         assert_eq!(x.coordinates, y.coordinates, "{what}: coordinates");
     }
@@ -555,7 +559,10 @@ fn same_function(a: &talus_model::Function, b: &talus_model::Function, what: &st
             let x = x0 + (x1 - x0) * i as f64 / 1000.0;
             let e = (a.value(x) - b.value(x)).abs() / range;
             // 32 SimmSpline knots per natural-spline interval: ~1e-7 of the range.
-            assert!(e < 1e-6, "{what}: natural spline written as SimmSpline differs by {e:e} at {x}");
+            assert!(
+                e < 1e-6,
+                "{what}: natural spline written as SimmSpline differs by {e:e} at {x}"
+            );
         }
         return;
     }

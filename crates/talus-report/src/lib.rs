@@ -54,7 +54,11 @@ static FONT: Once = Once::new();
 fn register_font() {
     FONT.call_once(|| {
         // The embedded font is a valid TTF; registration only fails on malformed data.
-        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular());
+        let _ = plotters::style::register_font(
+            "sans-serif",
+            FontStyle::Normal,
+            dejavu::sans::regular(),
+        );
         let _ = plotters::style::register_font("sans-serif", FontStyle::Bold, dejavu::sans::bold());
     });
 }
@@ -69,7 +73,12 @@ const COLORS: [RGBColor; 6] = [
 ];
 
 fn range(panel: &Panel) -> ((f64, f64), (f64, f64)) {
-    let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
     for s in &panel.series {
         for (&x, &y) in s.x.iter().zip(&s.y) {
             if x.is_finite() && y.is_finite() {
@@ -96,7 +105,11 @@ fn range(panel: &Panel) -> ((f64, f64), (f64, f64)) {
     ((x0, x1), (y0 - pad, y1 + pad))
 }
 
-fn draw<DB: DrawingBackend>(root: DrawingArea<DB, plotters::coord::Shift>, panels: &[Panel], cols: usize) -> Result<(), String>
+fn draw<DB: DrawingBackend>(
+    root: DrawingArea<DB, plotters::coord::Shift>,
+    panels: &[Panel],
+    cols: usize,
+) -> Result<(), String>
 where
     DB::ErrorType: 'static,
 {
@@ -124,13 +137,23 @@ where
             if let Some((lo, hi)) = &s.band {
                 let mut poly: Vec<(f64, f64)> = s.x.iter().zip(hi).map(|(x, y)| (*x, *y)).collect();
                 poly.extend(s.x.iter().zip(lo).rev().map(|(x, y)| (*x, *y)));
-                chart.draw_series(std::iter::once(Polygon::new(poly, color.mix(0.2).filled()))).map_err(|e| e.to_string())?;
+                chart
+                    .draw_series(std::iter::once(Polygon::new(poly, color.mix(0.2).filled())))
+                    .map_err(|e| e.to_string())?;
             }
             chart
-                .draw_series(LineSeries::new(s.x.iter().zip(&s.y).filter(|(x, y)| x.is_finite() && y.is_finite()).map(|(x, y)| (*x, *y)), color.stroke_width(2)))
+                .draw_series(LineSeries::new(
+                    s.x.iter()
+                        .zip(&s.y)
+                        .filter(|(x, y)| x.is_finite() && y.is_finite())
+                        .map(|(x, y)| (*x, *y)),
+                    color.stroke_width(2),
+                ))
                 .map_err(|e| e.to_string())?
                 .label(s.label.clone())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], color.stroke_width(2)));
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 16, y)], color.stroke_width(2))
+                });
         }
         if panel.series.len() > 1 {
             chart
@@ -150,18 +173,29 @@ where
 ///
 /// # Errors
 /// [`ReportError::Draw`] naming the file when drawing or writing fails.
-pub fn plot_grid(panels: &[Panel], cols: usize, svg: Option<&Path>, png: Option<&Path>) -> Result<(), ReportError> {
+pub fn plot_grid(
+    panels: &[Panel],
+    cols: usize,
+    svg: Option<&Path>,
+    png: Option<&Path>,
+) -> Result<(), ReportError> {
     register_font();
     let cols = cols.max(1);
     let rows = panels.len().div_ceil(cols).max(1);
     let size = ((420 * cols) as u32, (300 * rows) as u32);
     if let Some(p) = svg {
         let backend = SVGBackend::new(p, size);
-        draw(backend.into_drawing_area(), panels, cols).map_err(|message| ReportError::Draw { path: p.display().to_string(), message })?;
+        draw(backend.into_drawing_area(), panels, cols).map_err(|message| ReportError::Draw {
+            path: p.display().to_string(),
+            message,
+        })?;
     }
     if let Some(p) = png {
         let backend = BitMapBackend::new(p, size);
-        draw(backend.into_drawing_area(), panels, cols).map_err(|message| ReportError::Draw { path: p.display().to_string(), message })?;
+        draw(backend.into_drawing_area(), panels, cols).map_err(|message| ReportError::Draw {
+            path: p.display().to_string(),
+            message,
+        })?;
     }
     Ok(())
 }
@@ -176,16 +210,45 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let x: Vec<f64> = (0..50).map(|i| i as f64 * 2.0).collect();
         let y: Vec<f64> = x.iter().map(|v| (v / 15.0).sin()).collect();
-        let band = (y.iter().map(|v| v - 0.2).collect(), y.iter().map(|v| v + 0.2).collect());
+        let band = (
+            y.iter().map(|v| v - 0.2).collect(),
+            y.iter().map(|v| v + 0.2).collect(),
+        );
         let panels = vec![
-            Panel { title: "ankle ± SD".into(), x_label: "% stance".into(), y_label: "deg".into(), series: vec![Series { label: "mean".into(), x: x.clone(), y: y.clone(), band: Some(band) }, Series { label: "other".into(), x: x.clone(), y: y.iter().map(|v| v * 0.5).collect(), band: None }] },
-            Panel { title: "empty".into(), x_label: "".into(), y_label: "".into(), series: vec![] },
+            Panel {
+                title: "ankle ± SD".into(),
+                x_label: "% stance".into(),
+                y_label: "deg".into(),
+                series: vec![
+                    Series {
+                        label: "mean".into(),
+                        x: x.clone(),
+                        y: y.clone(),
+                        band: Some(band),
+                    },
+                    Series {
+                        label: "other".into(),
+                        x: x.clone(),
+                        y: y.iter().map(|v| v * 0.5).collect(),
+                        band: None,
+                    },
+                ],
+            },
+            Panel {
+                title: "empty".into(),
+                x_label: "".into(),
+                y_label: "".into(),
+                series: vec![],
+            },
         ];
         let svg = dir.join("p.svg");
         let png = dir.join("p.png");
         plot_grid(&panels, 2, Some(&svg), Some(&png)).unwrap();
         let s = std::fs::read_to_string(&svg).unwrap();
-        assert!(s.contains("ankle ± SD") && s.contains("% stance"), "titles and labels are drawn");
+        assert!(
+            s.contains("ankle ± SD") && s.contains("% stance"),
+            "titles and labels are drawn"
+        );
         let bytes = std::fs::read(&png).unwrap();
         assert_eq!(&bytes[1..4], b"PNG");
         assert!(bytes.len() > 5000, "a real image, not an empty one");

@@ -517,7 +517,12 @@ pub fn opensim_id_coordinate_pipeline<C: AsRef<[f64]>>(
             }
         }
     }
-    let splines = GcvSpline::fit_many(&table.time, &table.columns, 5, options.spline_fit.criterion())?;
+    let splines = GcvSpline::fit_many(
+        &table.time,
+        &table.columns,
+        5,
+        options.spline_fit.criterion(),
+    )?;
     if table.time.len() < 6 {
         return Err(SignalError::TooFewSamples {
             what: "InverseDynamicsTool coordinates",
@@ -694,12 +699,10 @@ pub fn opensim_external_load_functions_with<C: AsRef<[f64]>>(
         validate_column_fit(time, c.as_ref(), 3)?;
     }
     let cols: Vec<&[f64]> = columns.iter().map(|c| c.as_ref()).collect();
-    Ok(
-        GcvSpline::fit_many(time, &cols, 3, fit.criterion())?
-            .into_iter()
-            .map(LoadFunction::Spline)
-            .collect(),
-    )
+    Ok(GcvSpline::fit_many(time, &cols, 3, fit.criterion())?
+        .into_iter()
+        .map(LoadFunction::Spline)
+        .collect())
 }
 
 #[cfg(test)]

@@ -167,13 +167,24 @@ pub fn run_analyze(
 ) -> Result<AnalyzeOutput, AnalyzeError> {
     let nq = model.nq();
     let mut warnings = Vec::new();
-    let sc = crate::motion::splined_coordinates(model, coordinates, settings.lowpass_cutoff_hz, settings.time_range, settings.spline_fit)
-        .map_err(|e| AnalyzeError::Coordinates(e.to_string()))?;
+    let sc = crate::motion::splined_coordinates(
+        model,
+        coordinates,
+        settings.lowpass_cutoff_hz,
+        settings.time_range,
+        settings.spline_fit,
+    )
+    .map_err(|e| AnalyzeError::Coordinates(e.to_string()))?;
     for m in &sc.missing {
-        warnings.push(format!("coordinate '{m}' is not in the coordinates file; held at its default"));
+        warnings.push(format!(
+            "coordinate '{m}' is not in the coordinates file; held at its default"
+        ));
     }
     if sc.time.is_empty() {
-        return Err(AnalyzeError::EmptyRange(settings.time_range.0, settings.time_range.1));
+        return Err(AnalyzeError::EmptyRange(
+            settings.time_range.0,
+            settings.time_range.1,
+        ));
     }
     let nf = sc.time.len();
     let (q, qd) = (sc.q, sc.qd);

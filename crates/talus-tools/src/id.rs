@@ -309,18 +309,38 @@ pub fn run_inverse_dynamics_with_progress(
 ) -> Result<IdOutput, IdError> {
     let mut warnings = Vec::new();
     let nq = model.nq();
-    let sc = crate::motion::splined_coordinates(model, coordinates, settings.lowpass_cutoff_hz, settings.time_range, settings.spline_fit)
-        .map_err(|e| IdError::Coordinates(e.to_string()))?;
+    let sc = crate::motion::splined_coordinates(
+        model,
+        coordinates,
+        settings.lowpass_cutoff_hz,
+        settings.time_range,
+        settings.spline_fit,
+    )
+    .map_err(|e| IdError::Coordinates(e.to_string()))?;
     for name in &sc.missing {
-        let c = model.find_coordinate(name).map(|id| model.coordinate(id).default_value).unwrap_or(0.0);
-        warnings.push(format!("coordinate '{name}' is not in the coordinates file; held at its default {c}"));
+        let c = model
+            .find_coordinate(name)
+            .map(|id| model.coordinate(id).default_value)
+            .unwrap_or(0.0);
+        warnings.push(format!(
+            "coordinate '{name}' is not in the coordinates file; held at its default {c}"
+        ));
     }
     if sc.time.is_empty() {
-        return Err(IdError::EmptyRange(settings.time_range.0, settings.time_range.1));
+        return Err(IdError::EmptyRange(
+            settings.time_range.0,
+            settings.time_range.1,
+        ));
     }
     let (applied, lig_on) = applied_forces(model, &settings.forces_to_exclude, &mut warnings);
     let nf = sc.time.len();
-    let crate::motion::SplinedCoordinates { time: out_time, q, qd, qdd, .. } = sc;
+    let crate::motion::SplinedCoordinates {
+        time: out_time,
+        q,
+        qd,
+        qdd,
+        ..
+    } = sc;
     let mut ws = Workspace::new(model);
     let mut loads = Vec::new();
     let mut tau = Vec::with_capacity(nf);

@@ -122,12 +122,18 @@ pub fn splined_coordinates(
         .filter(|(k, _)| !cols.iter().any(|(_, kk)| kk == k))
         .map(|(_, c)| c.name.clone())
         .collect();
-    let columns: Vec<Vec<f64>> = cols.iter().map(|(c, _)| (0..table.nrows()).map(|r| table.row(r)[*c]).collect()).collect();
+    let columns: Vec<Vec<f64>> = cols
+        .iter()
+        .map(|(c, _)| (0..table.nrows()).map(|r| table.row(r)[*c]).collect())
+        .collect();
     let options = talus_signal::IdCoordinateOptions {
         lowpass_cutoff_hz,
         time_range,
         in_degrees: table.meta.in_degrees.unwrap_or(false),
-        rotational: cols.iter().map(|(_, k)| model.coordinates()[*k].motion_type == MotionType::Rotational).collect(),
+        rotational: cols
+            .iter()
+            .map(|(_, k)| model.coordinates()[*k].motion_type == MotionType::Rotational)
+            .collect(),
         spline_fit,
     };
     let p = talus_signal::opensim_id_coordinate_pipeline(&table.time, &columns, &options)?;
@@ -147,5 +153,11 @@ pub fn splined_coordinates(
     let q = spread(&p.q, &|k| default[k]);
     let qd = spread(&p.qd, &|_| 0.0);
     let qdd = spread(&p.qdd, &|_| 0.0);
-    Ok(SplinedCoordinates { time: p.time, q, qd, qdd, missing })
+    Ok(SplinedCoordinates {
+        time: p.time,
+        q,
+        qd,
+        qdd,
+        missing,
+    })
 }

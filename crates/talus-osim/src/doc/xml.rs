@@ -16,7 +16,9 @@ pub(crate) struct Ctx<'a, 'input> {
 
 /// Byte offsets at which the lines of `text` start.
 pub(crate) fn line_starts(text: &str) -> Vec<usize> {
-    std::iter::once(0).chain(text.match_indices('\n').map(|(i, _)| i + 1)).collect()
+    std::iter::once(0)
+        .chain(text.match_indices('\n').map(|(i, _)| i + 1))
+        .collect()
 }
 
 pub(crate) type Res<T> = Result<T, OsimError>;
