@@ -4,8 +4,15 @@
 use std::process::Command;
 
 fn talus(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_talus")).args(args).output().expect("runs");
-    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stdout).into(), String::from_utf8_lossy(&out.stderr).into())
+    let out = Command::new(env!("CARGO_BIN_EXE_talus"))
+        .args(args)
+        .output()
+        .expect("runs");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into(),
+        String::from_utf8_lossy(&out.stderr).into(),
+    )
 }
 
 fn tmp(name: &str) -> std::path::PathBuf {
@@ -35,15 +42,38 @@ fn garbled_coordinates_name_file_and_line_and_write_nothing() {
 <PhysicalOffsetFrame name="rod_offset"><socket_parent>/bodyset/rod</socket_parent><translation>0 0 0</translation><orientation>0 0 0</orientation></PhysicalOffsetFrame></frames>
 </PinJoint></objects></JointSet></Model></OpenSimDocument>"#).unwrap();
     let q = d.join("q.mot");
-    std::fs::write(&q, "q\nversion=1\ninDegrees=no\nendheader\ntime\tth\n0\t0.1\n0.01\tabc\n0.02\t0.3\n").unwrap();
+    std::fs::write(
+        &q,
+        "q\nversion=1\ninDegrees=no\nendheader\ntime\tth\n0\t0.1\n0.01\tabc\n0.02\t0.3\n",
+    )
+    .unwrap();
     let out = d.join("out.sto");
-    let (code, _, err) = talus(&["id", "--model", model.to_str().unwrap(), "--coordinates", q.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    let (code, _, err) = talus(&[
+        "id",
+        "--model",
+        model.to_str().unwrap(),
+        "--coordinates",
+        q.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     assert_eq!(code, 1, "{err}");
-    assert!(err.contains("q.mot:7"), "error should name file and line: {err}");
+    assert!(
+        err.contains("q.mot:7"),
+        "error should name file and line: {err}"
+    );
     assert!(!out.exists(), "nothing may be written on failure");
     // The same run on good data succeeds and writes the output.
     std::fs::write(&q, "q\nversion=1\ninDegrees=no\nendheader\ntime\tth\n0\t0.1\n0.01\t0.2\n0.02\t0.3\n0.03\t0.4\n0.04\t0.5\n0.05\t0.6\n").unwrap();
-    let (code, _, err) = talus(&["id", "--model", model.to_str().unwrap(), "--coordinates", q.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    let (code, _, err) = talus(&[
+        "id",
+        "--model",
+        model.to_str().unwrap(),
+        "--coordinates",
+        q.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     assert_eq!(code, 0, "{err}");
     let t = talus_io::read_sto(&out).unwrap();
     assert_eq!(t.labels, ["th_moment"]);
