@@ -153,6 +153,19 @@ pub fn path_kinematics_into(
     for a in 0..n.saturating_sub(1) {
         length += (xs[a + 1] - xs[a]).norm();
     }
+    // The unit-tension forces of a path sum to a zero wrench (they telescope, and each
+    // segment's force lies on its own line), so a coordinate that moves every point alike - one
+    // that supports the deepest common ancestor of the points' bodies - gets exactly zero:
+    // each point only walks its chain up to that ancestor.
+    if n < 2 {
+        // Fewer than two active points: no length, no moment arms.
+        return (0.0, 0.0);
+    }
+    let mut common = path.points[ids[0]].body();
+    for &i in &ids[1..] {
+        common = common_ancestor(model, common, path.points[i].body());
+    }
+    let skip = ws.support[common.index()].len();
     // Pass 2: dL/dq accumulated into moment_arms (negated at the end).
     for a in 0..n {
         let before = if a > 0 { unit(a - 1) } else { Vec3::zeros() };
@@ -164,7 +177,10 @@ pub fn path_kinematics_into(
         let p = &path.points[ids[a]];
         let body = p.body();
         let w = svec(xs[a].cross(&f), f);
-        ws.for_each_supporting(model, body, |k, s| moment_arms[k] += s.dot(&w));
+        let chain = &ws.support[body.index()];
+        for &k in &chain[..chain.len() - skip] {
+            moment_arms[k as usize] += ws.s_world[k as usize].dot(&w);
+        }
         if let PathPoint::Moving { components, .. } = p {
             let r = ws.pose(body).r;
             for (i, comp) in components.iter().enumerate() {
@@ -181,6 +197,24 @@ pub fn path_kinematics_into(
         *m = -*m;
     }
     (length, speed)
+}
+
+/// The deepest body that is an ancestor of (or equal to) both `a` and `b`.
+fn common_ancestor(
+    model: &Model,
+    a: talus_model::BodyId,
+    b: talus_model::BodyId,
+) -> talus_model::BodyId {
+    // Bodies are ordered so that a parent's index is below its children's: climb the larger.
+    let (mut a, mut b) = (a, b);
+    while a != b {
+        if a.index() > b.index() {
+            a = model.body(a).parent.unwrap_or(talus_model::BodyId(0));
+        } else {
+            b = model.body(b).parent.unwrap_or(talus_model::BodyId(0));
+        }
+    }
+    a
 }
 
 /// Ligament tension (N) at path length `length` (m): the ligament's law at the engineering
