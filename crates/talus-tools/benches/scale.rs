@@ -7,30 +7,14 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 use talus_tools::scale::{
-    BodyScale, MarkerPair, Measurement, PlacerSettings, PoseSolver, ScalerSettings, ScalingStep,
-    compute_scale_factors, place_markers, scale_model,
+    Measurement, PlacerSettings, PoseSolver, ScalerSettings, ScalingStep, compute_scale_factors,
+    place_markers, scale_model,
 };
 
+/// A measurement scaling `bodies` on all three axes from `pairs` (the same shape as the
+/// thesis' uniform foot factor).
 fn measurement(name: &str, pairs: &[(&str, &str)], bodies: &[&str]) -> Measurement {
-    Measurement {
-        name: name.into(),
-        apply: true,
-        pairs: pairs
-            .iter()
-            .map(|(a, b)| MarkerPair {
-                first: (*a).into(),
-                second: (*b).into(),
-            })
-            .collect(),
-        bodies: bodies
-            .iter()
-            .map(|b| BodyScale {
-                body: (*b).into(),
-                axes: [true; 3],
-            })
-            .collect(),
-        line: 0,
-    }
+    Measurement::uniform(name, bodies, pairs)
 }
 
 fn bench(c: &mut Criterion) {

@@ -435,24 +435,31 @@ pub fn uniform_foot_measurement(
     foot_bodies: &[&str],
     pairs: &[(&str, &str)],
 ) -> Measurement {
-    Measurement {
-        name: name.into(),
-        apply: true,
-        pairs: pairs
-            .iter()
-            .map(|(a, b)| MarkerPair {
-                first: (*a).into(),
-                second: (*b).into(),
-            })
-            .collect(),
-        bodies: foot_bodies
-            .iter()
-            .map(|b| BodyScale {
-                body: (*b).into(),
-                axes: [true; 3],
-            })
-            .collect(),
-        line: 0,
+    Measurement::uniform(name, foot_bodies, pairs)
+}
+
+impl Measurement {
+    /// A measurement that scales every axis of `bodies` by the mean distance ratio of `pairs`.
+    pub fn uniform(name: &str, bodies: &[&str], pairs: &[(&str, &str)]) -> Measurement {
+        Measurement {
+            name: name.into(),
+            apply: true,
+            pairs: pairs
+                .iter()
+                .map(|(a, b)| MarkerPair {
+                    first: (*a).into(),
+                    second: (*b).into(),
+                })
+                .collect(),
+            bodies: bodies
+                .iter()
+                .map(|b| BodyScale {
+                    body: (*b).into(),
+                    axes: [true; 3],
+                })
+                .collect(),
+            line: 0,
+        }
     }
 }
 
