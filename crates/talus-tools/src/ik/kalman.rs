@@ -24,7 +24,9 @@
 //! * Backward pass: the modified Bryson-Frazier recursion (no inversion of the predicted
 //!   covariance): `Lambda~_k = H^T S^-1 H + E^T Lambda^_k E` (`E = I - K H`, symmetrised each
 //!   step), `Lambda^_k-1 = F^T Lambda~_k F`; means `x_s = x- - P- lambda~`, variances the
-//!   diagonal of `P_s = P- - P- Lambda~ P-` (one n x n x n product per frame; these equal the
+//!   diagonal of `P_s = P- - P- Lambda~ P-` (two thirds of an n x n x n product per frame,
+//!   using the symmetry of `Lambda~`; the filtered `P+` likewise computes only its blocks on
+//!   and below the block diagonal; these equal the
 //!   Rauch-Tung-Striebel covariances the previous version computed with a Cholesky of `P-`
 //!   per frame, to the 4 printed decimals of the ground-truth test).
 //!   q, qd and qdd and their standard deviations come out of the smoother directly.
@@ -57,7 +59,11 @@ pub struct KalmanSettings {
     pub jerk_noise_translational: f64,
     /// Largest number of IEKF iterations per frame.
     pub max_iterations: usize,
-    /// IEKF stops when the largest change of q is below this (rad or m).
+    /// IEKF stops when the largest change of q is below this (rad or m). The default 1e-5
+    /// (0.0006 degree, 0.01 mm) is far below the marker noise and the posterior standard
+    /// deviations (0.1 degree and more in the ground-truth test, whose errors are the same
+    /// to their 4 printed decimals at 1e-9 and 1e-5, and move by 1 in the 4th at 1e-4); the iterations converge linearly
+    /// (about one decade each on the KUL foot model), so each decade costs an iteration.
     pub iteration_tolerance: f64,
     /// Chi-square threshold (3 dof) of the innovation gate; infinity disables gating.
     /// The default 21.1 is the 99.99 % quantile.
@@ -77,7 +83,7 @@ impl Default for KalmanSettings {
             jerk_noise_rotational: 1e3,
             jerk_noise_translational: 10.0,
             max_iterations: 10,
-            iteration_tolerance: 1e-9,
+            iteration_tolerance: 1e-5,
             gate_threshold: 21.1,
             initial_std: [0.1, 10.0, 500.0],
             frame: IkSettings::default(),
@@ -227,6 +233,69 @@ fn add_q(p: &mut DMatrix<f64>, nf: usize, dt: f64, s: &[f64]) {
     }
 }
 
+/// Copies the three nf x nf blocks below the block diagonal of a 3nf x 3nf matrix onto their
+/// transposed places above it (a symmetric matrix of which only the lower blocks are set).
+fn mirror_lower_blocks(p: &mut DMatrix<f64>, nf: usize) {
+    for (br, bc) in [(1, 0), (2, 0), (2, 1)] {
+        for i in 0..nf {
+            for j in 0..nf {
+                p[(bc * nf + j, br * nf + i)] = p[(br * nf + i, bc * nf + j)];
+            }
+        }
+    }
+}
+
+/// `p -= a b^T` for a result known to be symmetric (3nf x 3nf; `a`, `b` are 3nf x nf): the 6
+/// nf x nf blocks on and below the block diagonal are computed, the 3 above mirrored.
+fn sub_sym_product(
+    p: &mut DMatrix<f64>,
+    a: &DMatrix<f64>,
+    b: &nalgebra::DMatrixView<f64>,
+    nf: usize,
+) {
+    let n = 3 * nf;
+    for bc in 0..3 {
+        let rows = n - bc * nf;
+        p.view_mut((bc * nf, bc * nf), (rows, nf)).gemm(
+            -1.0,
+            &a.rows(bc * nf, rows),
+            &b.rows(bc * nf, nf).transpose(),
+            1.0,
+        );
+    }
+    mirror_lower_blocks(p, nf);
+}
+
+/// The diagonal of `P - P L P` (clamped at 0) for symmetric 3nf x 3nf `P` and `L`, with `w` as
+/// workspace (3nf x 3nf): `p_i^T L p_i = p_i^T (M P)_i`, where M is L with its blocks below
+/// the block diagonal dropped and those above doubled (`p^T L p = sum_b p_b^T L_bb p_b
+/// + 2 sum_{b<c} p_b^T L_bc p_c`): 6 of the 9 nf x nf x 3nf block products.
+fn smoothed_variances(
+    p: &DMatrix<f64>,
+    l: &DMatrix<f64>,
+    w: &mut DMatrix<f64>,
+    nf: usize,
+) -> DVector<f64> {
+    let n = 3 * nf;
+    for b in 0..3 {
+        let r0 = b * nf;
+        let mut wb = w.rows_mut(r0, nf);
+        wb.gemm(1.0, &l.view((r0, r0), (nf, nf)), &p.rows(r0, nf), 0.0);
+        if b < 2 {
+            let rest = n - r0 - nf;
+            wb.gemm(
+                2.0,
+                &l.view((r0, r0 + nf), (nf, rest)),
+                &p.rows(r0 + nf, rest),
+                1.0,
+            );
+        }
+    }
+    DVector::from_fn(n, |i, _| {
+        (p[(i, i)] - p.column(i).dot(&w.column(i))).max(0.0)
+    })
+}
+
 /// What the backward pass needs from each forward step.
 struct Step {
     /// Predicted mean.
@@ -349,6 +418,8 @@ pub fn run_kalman_ik_with(
     let mut jw = DMatrix::<f64>::zeros(3 * nm, nf);
     let mut jwt = DMatrix::<f64>::zeros(nf, 3 * nm);
     let mut nuw = DVector::<f64>::zeros(3 * nm);
+    let mut wrow = DVector::<f64>::zeros(3 * nm);
+    let mut jd = DVector::<f64>::zeros(3 * nm);
     let mut lam = DMatrix::<f64>::zeros(nf, nf);
     let mut resid_it = vec![[0.0; 3]; nm];
     for (step_i, &fi) in frames.iter().enumerate() {
@@ -472,8 +543,8 @@ pub fn run_kalman_ik_with(
                 if it > 0 && use_m[i] {
                     point_jacobian_into(model, &ws, m.body, &m.location, &mut jfull);
                     chain_couplers(model, tasks, &q, &mut jfull);
-                    for a in 0..3 {
-                        for (c, &k) in tasks.free.iter().enumerate() {
+                    for (c, &k) in tasks.free.iter().enumerate() {
+                        for a in 0..3 {
                             jstack[(3 * i + a, c)] = jfull[(a, k)];
                         }
                     }
@@ -483,20 +554,20 @@ pub fn run_kalman_ik_with(
                     resid_it[i] = resid_pred[i];
                 }
                 for a in 0..3 {
-                    let mut jd = 0.0;
-                    for c in 0..nf {
-                        let v = jstack[(3 * i + a, c)];
-                        jd += v * dq[c];
-                        jw[(3 * i + a, c)] = w * v;
-                    }
-                    nuw[3 * i + a] = if use_m[i] {
-                        w * (resid_it[i][a] - jd)
-                    } else {
-                        0.0
-                    };
+                    wrow[3 * i + a] = w;
+                    nuw[3 * i + a] = if use_m[i] { w * resid_it[i][a] } else { 0.0 };
                 }
             }
-            jwt.copy_from(&jw.transpose());
+            // nu_s -= W J dq; Js = W J (column by column, the storage order).
+            jd.gemv(1.0, &jstack, &dq, 0.0);
+            for ((v, w), j) in nuw.iter_mut().zip(wrow.iter()).zip(jd.iter()) {
+                *v -= w * j;
+            }
+            jw.copy_from(&jstack);
+            for mut col in jw.column_iter_mut() {
+                col.component_mul_assign(&wrow);
+            }
+            jw.transpose_to(&mut jwt);
             lam.gemm(1.0, &jwt, &jw, 0.0);
             let b = &jwt * &nuw;
             let ila = DMatrix::<f64>::identity(nf, nf) + &lam * &a_qq;
@@ -519,13 +590,14 @@ pub fn run_kalman_ik_with(
         let z = last_lu
             .and_then(|lu| lu.solve(&lam))
             .unwrap_or_else(|| DMatrix::zeros(nf, nf));
-        // Symmetrise Z, P+ = P- - C Z C^T.
+        // Symmetrise Z, P+ = P- - C Z C^T. P+ is symmetric: only the 6 nf x nf blocks on and
+        // below the block diagonal are computed, the 3 above are mirrored.
         let zs = (&z + z.transpose()) * 0.5;
         {
             let c = p_pred.view((0, 0), (n, nf));
             let cz = c * &zs;
             p.copy_from(&p_pred);
-            p.gemm(-1.0, &cz, &c.transpose(), 1.0);
+            sub_sym_product(&mut p, &cz, &c, nf);
         }
         // Residuals at the filtered estimate (for the next gate).
         for (i, &k) in tasks.free.iter().enumerate() {
@@ -594,12 +666,8 @@ pub fn run_kalman_ik_with(
         }
         let xs = &st.x_pred - &st.p_pred * &ltv;
         // Covariance by the same recursion: P_s = P- - P- Lambda~ P-; only its diagonal is
-        // needed: var_i = P-_ii - p_i^T (Lambda~ P-)_i, one n x n x n product.
-        w_mat.gemm(1.0, &lt, &st.p_pred, 0.0);
-        let var = DVector::from_fn(n, |i, _| {
-            let pi = st.p_pred.column(i);
-            (st.p_pred[(i, i)] - pi.dot(&w_mat.column(i))).max(0.0)
-        });
+        // needed (the symmetric block form in `smoothed_variances`).
+        let var = smoothed_variances(&st.p_pred, &lt, &mut w_mat, nf);
         xs_all[k] = xs;
         var_all[k] = var;
         // to the previous frame
@@ -703,4 +771,73 @@ pub fn run_kalman_ik_with(
         res.qdd_std.push(s2);
     }
     Ok(res)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A deterministic symmetric 3nf x 3nf matrix with entries in about [-1, 1] (plus `diag`
+    /// on the diagonal).
+    fn sym(nf: usize, seed: u64, diag: f64) -> DMatrix<f64> {
+        let n = 3 * nf;
+        let mut state = seed;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        let mut m = DMatrix::zeros(n, n);
+        for j in 0..n {
+            for i in j..n {
+                let v = next();
+                m[(i, j)] = v;
+                m[(j, i)] = v;
+            }
+            m[(j, j)] += diag;
+        }
+        m
+    }
+
+    #[test]
+    fn symmetric_block_update_equals_full_product() {
+        for nf in [1, 2, 5] {
+            let n = 3 * nf;
+            let p0 = sym(nf, 1, 10.0);
+            let z = sym(nf, 2, 0.0).view((0, 0), (nf, nf)).into_owned();
+            let c = p0.view((0, 0), (n, nf));
+            let cz = c * &z;
+            let full = &p0 - &cz * c.transpose();
+            let mut p = p0.clone();
+            sub_sym_product(&mut p, &cz, &c, nf);
+            // 1e-12: the same sums of products of O(10) numbers, in another grouping.
+            assert!(
+                (&p - &full).amax() < 1e-12,
+                "nf {nf}: {}",
+                (&p - &full).amax()
+            );
+        }
+    }
+
+    #[test]
+    fn block_variances_equal_full_diagonal() {
+        for nf in [1, 2, 5] {
+            let n = 3 * nf;
+            let p = sym(nf, 3, 0.5);
+            let l = sym(nf, 4, 0.0) * 0.01;
+            let full = &p - &p * &l * &p;
+            let mut w = DMatrix::zeros(n, n);
+            let v = smoothed_variances(&p, &l, &mut w, nf);
+            for i in 0..n {
+                // 1e-12: sums of O(n) products of O(1) numbers, grouped differently.
+                assert!(
+                    (v[i] - full[(i, i)].max(0.0)).abs() < 1e-12,
+                    "nf {nf}, i {i}: {} vs {}",
+                    v[i],
+                    full[(i, i)]
+                );
+            }
+        }
+    }
 }

@@ -1,0 +1,469 @@
+//! The `talus ik` binary end to end on subject01 walk1 (gait2354, shared data):
+//!
+//! * `--setup ... --out TMP/walk1_ik.mot` writes the OpenSim 4 `.mot` (151 rows,
+//!   `inDegrees=yes`), the marker-errors `.sto` and the diagnostics beside `--out`, and nothing
+//!   else (the temp folder holds exactly those three; the setup and reference folders are
+//!   unchanged).
+//! * `--method kalman --weights auto` (0.5 s of the trial) writes the q/qd/qdd states, and qd
+//!   agrees with a finite difference of q.
+//! * `--weights FILE` in the `marker weight` text format: a file equal to the setup weights
+//!   gives the setup's result; a file leaving one marker out uses one marker fewer; a bad line
+//!   is an error naming file and line.
+//! * A missing marker file and a garbled `.trc` give exit code 1 and a message naming the file
+//!   (and the line) and write nothing.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::SystemTime;
+
+const SETUP: &str = "data/opensim/subject01_gait2354/subject01_Setup_IK.xml";
+const REF_DIR: &str = "data/opensim/reference/subject01_gait2354";
+
+fn talus(args: &[&str]) -> (i32, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_talus"))
+        .args(args)
+        .output()
+        .expect("the talus binary runs");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stderr).into(),
+    )
+}
+
+/// A fresh, empty temp folder for one test, removed when dropped.
+struct TempDir(PathBuf);
+
+impl std::ops::Deref for TempDir {
+    type Target = Path;
+    fn deref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+fn tmp(name: &str) -> TempDir {
+    let d = std::env::temp_dir().join(format!("talus_ik_cli_{}_{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).expect("temp folder");
+    TempDir(d)
+}
+
+/// File names in a folder (not recursive).
+fn names(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .expect("read folder")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+/// Every file under a folder with its size and modification time.
+fn snapshot(dir: &Path) -> BTreeMap<PathBuf, (u64, Option<SystemTime>)> {
+    let mut out = BTreeMap::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).expect("read folder") {
+            let e = e.expect("entry");
+            let md = e.metadata().expect("metadata");
+            if md.is_dir() {
+                stack.push(e.path());
+            } else {
+                out.insert(e.path(), (md.len(), md.modified().ok()));
+            }
+        }
+    }
+    out
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().expect("utf-8 path")
+}
+
+/// Reads the `marker weight` pairs of the setup's IKTaskSet (the IKMarkerTask elements with
+/// apply = true), with a small XML reader of our own so the test does not use the code under
+/// test to derive its expectation.
+fn setup_marker_weights(setup: &Path) -> Vec<(String, f64)> {
+    let text = std::fs::read_to_string(setup).expect("setup");
+    let doc = roxmltree::Document::parse(&text).expect("setup XML");
+    doc.descendants()
+        .filter(|n| n.has_tag_name("IKMarkerTask"))
+        .filter(|n| {
+            n.children()
+                .find(|c| c.has_tag_name("apply"))
+                .and_then(|c| c.text())
+                .is_none_or(|t| t.trim() != "false")
+        })
+        .map(|n| {
+            let w = n
+                .children()
+                .find(|c| c.has_tag_name("weight"))
+                .and_then(|c| c.text())
+                .map_or(1.0, |t| t.trim().parse().expect("weight"));
+            (n.attribute("name").expect("name").to_string(), w)
+        })
+        .collect()
+}
+
+/// `markers_used` of every diagnostics row.
+fn markers_used(diag: &Path) -> Vec<usize> {
+    let text = std::fs::read_to_string(diag).expect("diagnostics");
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().expect("header").split('\t').collect();
+    let k = header
+        .iter()
+        .position(|h| *h == "markers_used")
+        .expect("markers_used column");
+    lines
+        .map(|l| l.split('\t').nth(k).expect("field").parse().expect("count"))
+        .collect()
+}
+
+fn worst_markers(diag: &Path) -> Vec<String> {
+    let text = std::fs::read_to_string(diag).expect("diagnostics");
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().expect("header").split('\t').collect();
+    let k = header
+        .iter()
+        .position(|h| *h == "worst_marker")
+        .expect("worst_marker column");
+    lines
+        .map(|l| l.split('\t').nth(k).expect("field").to_string())
+        .collect()
+}
+
+#[test]
+fn setup_run_writes_three_files_beside_out_and_nothing_else() {
+    let Some(setup) = talus_testkit::shared_or_skip("ik_cli", SETUP) else {
+        return;
+    };
+    let Some(refdir) = talus_testkit::shared_or_skip("ik_cli", REF_DIR) else {
+        return;
+    };
+    let setup_dir = setup.parent().expect("setup folder").to_path_buf();
+    let before = (snapshot(&setup_dir), snapshot(&refdir));
+    let d = tmp("setup");
+    let out = d.join("walk1_ik.mot");
+    let (code, err) = talus(&["ik", "--setup", s(&setup), "--out", s(&out)]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(
+        names(&d),
+        [
+            "walk1_ik.mot",
+            "walk1_ik_diagnostics.tsv",
+            "walk1_ik_marker_errors.sto"
+        ],
+        "exactly the motion, the marker errors and the diagnostics, beside --out"
+    );
+    let after = (snapshot(&setup_dir), snapshot(&refdir));
+    assert!(before == after, "setup and reference folders unchanged");
+
+    // OpenSim 4 header, as OpenSim's own subject01_walk1_ik.mot.
+    let text = std::fs::read_to_string(&out).expect("mot");
+    let header: Vec<&str> = text.lines().take_while(|l| *l != "endheader").collect();
+    assert_eq!(header.first(), Some(&"Coordinates"), "{header:?}");
+    for line in ["version=1", "nRows=151", "inDegrees=yes"] {
+        assert!(header.contains(&line), "header has {line}: {header:?}");
+    }
+    assert!(
+        header.iter().any(|l| l.starts_with("nColumns=")),
+        "{header:?}"
+    );
+    let mot = talus_io::read_sto(&out).expect("mot parses");
+    assert_eq!(mot.nrows(), 151, "every frame of 0..2.5 s");
+    assert_eq!(mot.meta.in_degrees, Some(true));
+    // The reference .mot from OpenSim 4.6 has the same coordinate columns (OpenSim lists them
+    // in CoordinateSet order, we in q order; readers match columns by name).
+    let reference = talus_io::read_sto(refdir.join("subject01_walk1_ik.mot")).expect("reference");
+    let mut ours = mot.labels.clone();
+    let mut theirs = reference.labels.clone();
+    ours.sort();
+    theirs.sort();
+    assert_eq!(ours, theirs, "same coordinate columns");
+    // Degrees, not radians: knee flexion of walking peaks well above 2 "units" (≈ 60 deg).
+    let knee = mot.column("knee_angle_r").expect("knee column");
+    assert!(
+        talus_testkit::peak_abs(&knee) > 20.0,
+        "knee in degrees: peak {}",
+        talus_testkit::peak_abs(&knee)
+    );
+
+    let errs = talus_io::read_sto(d.join("walk1_ik_marker_errors.sto")).expect("errors parse");
+    assert_eq!(errs.nrows(), 151, "one row a frame");
+    assert_eq!(
+        errs.labels,
+        [
+            "total_squared_error",
+            "marker_error_RMS",
+            "marker_error_max"
+        ]
+    );
+    let used = markers_used(&d.join("walk1_ik_diagnostics.tsv"));
+    assert_eq!(used.len(), 151, "one diagnostics row a frame");
+}
+
+#[test]
+fn kalman_auto_weights_writes_states() {
+    let Some(setup) = talus_testkit::shared_or_skip("ik_cli", SETUP) else {
+        return;
+    };
+    let d = tmp("kalman");
+    let out = d.join("walk1_kalman.mot");
+    let (code, err) = talus(&[
+        "ik",
+        "--setup",
+        s(&setup),
+        "--method",
+        "kalman",
+        "--weights",
+        "auto",
+        "--time-range",
+        "0.5",
+        "1.0",
+        "--out",
+        s(&out),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(
+        names(&d),
+        [
+            "walk1_kalman.mot",
+            "walk1_kalman_diagnostics.tsv",
+            "walk1_kalman_marker_errors.sto",
+            "walk1_kalman_states.sto"
+        ],
+        "motion, errors, diagnostics and states beside --out"
+    );
+    let mot = talus_io::read_sto(&out).expect("mot");
+    let st = talus_io::read_sto(d.join("walk1_kalman_states.sto")).expect("states");
+    assert_eq!(st.nrows(), mot.nrows(), "one state row per motion row");
+    // 0.5..1.0 s at 60 Hz: 30 intervals, 31 rows (one either way for the file's time rounding).
+    assert!(
+        (30..=32).contains(&st.nrows()),
+        "rows in 0.5..1.0 s: {}",
+        st.nrows()
+    );
+    assert!(
+        st.time[0] >= 0.5 - 1.0 / 60.0 && st.time[st.nrows() - 1] <= 1.0 + 1.0 / 60.0,
+        "times within the range (to one frame): {} .. {}",
+        st.time[0],
+        st.time[st.nrows() - 1]
+    );
+    for c in &mot.labels {
+        for suffix in ["", "_u", "_dudt"] {
+            assert!(
+                st.col_index(&format!("{c}{suffix}")).is_some(),
+                "states have {c}{suffix}"
+            );
+        }
+    }
+    // The states' q equals the .mot's (same run, same units).
+    let q_mot = mot.column("knee_angle_r").expect("knee");
+    let q_st = st.column("knee_angle_r").expect("knee state");
+    assert_eq!(q_mot.len(), q_st.len());
+    for (a, b) in q_mot.iter().zip(&q_st) {
+        // 1e-6 deg: both files print the same f64 with at least 8 decimals.
+        assert!((a - b).abs() < 1e-6, "q in .mot {a} vs states {b}");
+    }
+    // qd is the derivative of q: a central difference of the smoothed knee angle agrees with
+    // knee_angle_r_u to 5 % of its peak (a smoother's states are consistent with its
+    // constant-acceleration motion model; the central difference errs by dt^2/6 * jerk,
+    // measured 0.9 % of the peak here, so 5 % leaves room without hiding a wrong derivative,
+    // which would be off by the order of the peak itself).
+    let u = st.column("knee_angle_r_u").expect("knee speed");
+    let t = &st.time;
+    let mut worst = 0.0f64;
+    for i in 1..t.len() - 1 {
+        let fd = (q_st[i + 1] - q_st[i - 1]) / (t[i + 1] - t[i - 1]);
+        worst = worst.max((fd - u[i]).abs());
+    }
+    let peak = talus_testkit::peak_abs(&u);
+    eprintln!("knee: central difference vs qd {worst:.4} deg/s, peak qd {peak:.1} deg/s");
+    assert!(peak > 10.0, "knee speed peaks above 10 deg/s: {peak}");
+    assert!(
+        worst <= 0.05 * peak,
+        "central difference vs qd: {worst} deg/s, peak {peak}"
+    );
+}
+
+#[test]
+fn weights_file_is_used() {
+    let Some(setup) = talus_testkit::shared_or_skip("ik_cli", SETUP) else {
+        return;
+    };
+    let d = tmp("weights");
+    let weights = setup_marker_weights(&setup);
+    assert!(
+        weights.iter().any(|(n, _)| n == "Top.Head"),
+        "the setup has Top.Head"
+    );
+    // File 1: the setup's weights, with comments and blank lines.
+    let mut same = String::from("# the setup's marker weights\n\n");
+    for (n, w) in &weights {
+        same.push_str(&format!("{n}\t{w}   # from the setup\n"));
+    }
+    let same_path = d.join("same.txt");
+    std::fs::write(&same_path, same).expect("write");
+    // File 2: the same without Top.Head.
+    let mut fewer = String::new();
+    for (n, w) in weights.iter().filter(|(n, _)| n != "Top.Head") {
+        fewer.push_str(&format!("{n} {w}\n"));
+    }
+    let fewer_path = d.join("fewer.txt");
+    std::fs::write(&fewer_path, fewer).expect("write");
+
+    let run = |tag: &str, w: Option<&Path>| -> PathBuf {
+        let out = d.join(format!("{tag}.mot"));
+        let mut args = vec!["ik", "--setup", s(&setup), "--out", s(&out)];
+        // 0.5 s keeps the three runs short.
+        args.extend(["--time-range", "0", "0.5"]);
+        if let Some(w) = w {
+            args.extend(["--weights", s(w)]);
+        }
+        let (code, err) = talus(&args);
+        assert_eq!(code, 0, "{tag}: {err}");
+        out
+    };
+    let base = run("base", None);
+    let same = run("same", Some(&same_path));
+    let fewer = run("fewer", Some(&fewer_path));
+    let tb = talus_io::read_sto(&base).expect("base");
+    let ts = talus_io::read_sto(&same).expect("same");
+    assert_eq!(tb.labels, ts.labels);
+    assert_eq!(tb.nrows(), ts.nrows());
+    // Exactly equal: the same weights make the same deterministic problem.
+    assert_eq!(
+        tb.data, ts.data,
+        "the setup's weights from a file give the setup's result"
+    );
+
+    let ub = markers_used(&d.join("base_diagnostics.tsv"));
+    let uf = markers_used(&d.join("fewer_diagnostics.tsv"));
+    assert_eq!(ub.len(), uf.len());
+    for (f, (b, x)) in ub.iter().zip(&uf).enumerate() {
+        // Top.Head is visible throughout walk1, so leaving it out uses exactly one fewer.
+        assert_eq!(*x + 1, *b, "frame {f}: one marker fewer");
+    }
+    assert!(
+        worst_markers(&d.join("fewer_diagnostics.tsv"))
+            .iter()
+            .all(|w| w != "Top.Head"),
+        "Top.Head is not a task"
+    );
+    let tf = talus_io::read_sto(&fewer).expect("fewer");
+    assert_ne!(tb.data, tf.data, "a different weighting changes the result");
+}
+
+#[test]
+fn bad_weights_line_names_file_and_line() {
+    let Some(setup) = talus_testkit::shared_or_skip("ik_cli", SETUP) else {
+        return;
+    };
+    let d = tmp("bad_weights");
+    let out = d.join("o.mot");
+    for (tag, body, needle) in [
+        (
+            "nan",
+            "# weights\nR.ASIS 10\nR.Heel ten\n",
+            "'ten' is not a number",
+        ),
+        (
+            "three",
+            "R.ASIS 10\n\nR.Heel 1 2\n",
+            "expected 'marker weight'",
+        ),
+        ("neg", "R.ASIS 10\n# c\nR.Heel -1\n", ">= 0"),
+    ] {
+        let w = d.join(format!("{tag}.txt"));
+        std::fs::write(&w, body).expect("write");
+        let (code, err) = talus(&[
+            "ik",
+            "--setup",
+            s(&setup),
+            "--weights",
+            s(&w),
+            "--out",
+            s(&out),
+        ]);
+        assert_eq!(code, 1, "{tag}: {err}");
+        assert!(
+            err.contains(&format!("{}:3:", w.display())),
+            "{tag}: names file and line 3: {err}"
+        );
+        assert!(err.contains(needle), "{tag}: says what is wrong: {err}");
+        assert!(err.contains("R.Heel"), "{tag}: names the marker: {err}");
+    }
+    assert_eq!(
+        names(&d),
+        ["nan.txt", "neg.txt", "three.txt"],
+        "nothing written"
+    );
+}
+
+#[test]
+fn missing_marker_file_names_it() {
+    let Some(setup) = talus_testkit::shared_or_skip("ik_cli", SETUP) else {
+        return;
+    };
+    let d = tmp("missing_trc");
+    let trc = d.join("no_such_trial.trc");
+    let out = d.join("o.mot");
+    let (code, err) = talus(&[
+        "ik",
+        "--setup",
+        s(&setup),
+        "--markers",
+        s(&trc),
+        "--out",
+        s(&out),
+    ]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains(s(&trc)), "names the marker file: {err}");
+    assert!(names(&d).is_empty(), "nothing written");
+}
+
+#[test]
+fn garbled_trc_names_file_and_line() {
+    let Some(setup) = talus_testkit::shared_or_skip("ik_cli", SETUP) else {
+        return;
+    };
+    let d = tmp("garbled_trc");
+    let trc = d.join("garbled.trc");
+    // A three-marker trial written by hand; line 8 (second data row) has a non-number.
+    std::fs::write(
+        &trc,
+        "PathFileType\t4\t(X/Y/Z)\tgarbled.trc\n\
+         DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\tOrigDataStartFrame\tOrigNumFrames\n\
+         60.00\t60.00\t3\t3\tmm\t60.00\t1\t3\n\
+         Frame#\tTime\tR.ASIS\t\t\tL.ASIS\t\t\tV.Sacral\t\t\n\
+         \t\tX1\tY1\tZ1\tX2\tY2\tZ2\tX3\tY3\tZ3\n\
+         \n\
+         1\t0.0\t617.2\t1055.3\t170.8\t639.6\t1044.3\t-88.9\t430.9\t1051.3\t30.0\n\
+         2\t0.0167\t618.0\t1053.2\tabc\t641.2\t1042.3\t-90.9\t432.3\t1050.2\t26.8\n\
+         3\t0.0333\t618.7\t1051.0\t166.2\t642.8\t1040.3\t-92.9\t433.8\t1049.2\t23.7\n",
+    )
+    .expect("write");
+    let out = d.join("o.mot");
+    let (code, err) = talus(&[
+        "ik",
+        "--setup",
+        s(&setup),
+        "--markers",
+        s(&trc),
+        "--out",
+        s(&out),
+    ]);
+    assert_eq!(code, 1, "{err}");
+    assert!(
+        err.contains(&format!("{}:8:", trc.display())),
+        "names the file and line 8: {err}"
+    );
+    assert!(err.contains("'abc'"), "quotes the bad field: {err}");
+    assert_eq!(names(&d), ["garbled.trc"], "nothing written");
+}
