@@ -280,17 +280,7 @@ impl FrameSolver {
         t: f64,
         settings: &IkSettings,
     ) -> FrameResult {
-        assert_eq!(q_init.len(), model.nq(), "q_init must have nq entries");
-        assert_eq!(
-            obs.len(),
-            tasks.markers.len(),
-            "one observation per marker task"
-        );
-        assert_eq!(
-            targets.len(),
-            tasks.coordinates.len(),
-            "one target per coordinate task"
-        );
+        tasks.check_frame_inputs(model, obs, targets, q_init);
         assert_eq!(self.nf, tasks.free.len(), "solver made for these tasks");
         marker_scales_into(tasks, obs, &mut self.scale);
         let nf = self.nf;

@@ -171,6 +171,23 @@ pub struct IkTasks {
 }
 
 impl IkTasks {
+    /// The input contract of one frame's solve: `q_init` has one entry per coordinate, `obs`
+    /// one per marker task, `targets` one per coordinate task (panics naming the expected size).
+    #[track_caller]
+    pub fn check_frame_inputs(&self, model: &Model, obs: &[Vec3], targets: &[f64], q_init: &[f64]) {
+        assert_eq!(q_init.len(), model.nq(), "q_init must have nq entries");
+        assert_eq!(
+            obs.len(),
+            self.markers.len(),
+            "one observation per marker task"
+        );
+        assert_eq!(
+            targets.len(),
+            self.coordinates.len(),
+            "one target per coordinate task"
+        );
+    }
+
     /// Matches `spec` to `model` and to the marker names of a trial (`trc_names`, in `.trc`
     /// column order).
     ///

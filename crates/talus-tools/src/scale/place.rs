@@ -396,17 +396,7 @@ pub fn opensim_static_pose(
     targets: &[f64],
     q_init: &[f64],
 ) -> Result<(FrameResult, LbfgsReport), String> {
-    assert_eq!(q_init.len(), model.nq(), "q_init must have nq entries");
-    assert_eq!(
-        obs.len(),
-        tasks.markers.len(),
-        "one observation per marker task"
-    );
-    assert_eq!(
-        targets.len(),
-        tasks.coordinates.len(),
-        "one target per coordinate task"
-    );
+    tasks.check_frame_inputs(model, obs, targets, q_init);
     for (k, r) in tasks.roles.iter().enumerate() {
         let what = match r {
             CoordinateRole::Free(_) => continue,
