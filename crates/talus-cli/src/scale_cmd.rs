@@ -12,7 +12,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, anyhow, bail};
 use roxmltree::Node;
-use talus_io::{Table, Trc, read_trc, sto_to_string, write_atomic};
+use talus_io::{Table, Trc, read_trc, sto_to_string, write_all_atomic};
 use talus_model::{Marker, Model, Vec3};
 use talus_tools::ik::CoordinateValue;
 use talus_tools::scale::{
@@ -504,8 +504,22 @@ pub fn compute(
     setup: &Path,
     uniform_foot: bool,
 ) -> Result<(ScaleOutput, Vec<String>)> {
-    let loaded = talus_osim::load_model(&job.model_file)
-        .with_context(|| format!("GenericModelMaker model_file {}", job.model_file.display()))?;
+    let read = |p: &Option<PathBuf>| -> Result<Option<Trc>> {
+        p.as_ref()
+            .map(|p| read_trc(p).with_context(|| format!("marker_file {}", p.display())))
+            .transpose()
+    };
+    // The model and the static trial are independent reads: parse them side by side.
+    let (loaded, trc_s) = std::thread::scope(|scope| {
+        let trc = scope.spawn(|| read(&job.scaler_marker_file));
+        let model = talus_osim::load_model(&job.model_file)
+            .with_context(|| format!("GenericModelMaker model_file {}", job.model_file.display()));
+        let trc = trc
+            .join()
+            .unwrap_or_else(|_| Err(anyhow!("the .trc reader thread panicked")));
+        (model, trc)
+    });
+    let (loaded, trc_s) = (loaded?, trc_s?);
     let mut model = loaded.model;
     if let Some(ms) = &job.marker_set_file {
         let set = read_marker_set(ms)?;
@@ -527,16 +541,15 @@ pub fn compute(
             sc.scaling_order.insert(0, ScalingStep::Measurements);
         }
     }
-    let read = |p: &Option<PathBuf>| -> Result<Option<Trc>> {
-        p.as_ref()
-            .map(|p| read_trc(p).with_context(|| format!("marker_file {}", p.display())))
-            .transpose()
-    };
-    let trc_s = read(&job.scaler_marker_file)?;
-    let trc_p = if job.placer_marker_file == job.scaler_marker_file {
-        trc_s.clone()
+    let trc_p_own = if job.placer_marker_file == job.scaler_marker_file {
+        None
     } else {
         read(&job.placer_marker_file)?
+    };
+    let trc_p = if job.placer_marker_file == job.scaler_marker_file {
+        trc_s.as_ref()
+    } else {
+        trc_p_own.as_ref()
     };
     // The tool needs one trial per step; run the steps with their own trials.
     let mut s1 = settings.clone();
@@ -547,9 +560,8 @@ pub fn compute(
         out.scaled.name = job.name.clone();
     }
     if let Some(p) = &settings.placer {
-        let trc = trc_p
-            .as_ref()
-            .ok_or_else(|| anyhow!("{}: MarkerPlacer: no marker_file", setup.display()))?;
+        let trc =
+            trc_p.ok_or_else(|| anyhow!("{}: MarkerPlacer: no marker_file", setup.display()))?;
         let pl = talus_tools::scale::place_markers(&out.scaled, trc, p)
             .map_err(|e| anyhow!("{}: {e}", setup.display()))?;
         out.warnings.extend(pl.warnings.iter().cloned());
@@ -627,17 +639,30 @@ pub fn run(flags: &ScaleFlags) -> Result<()> {
     for w in &warnings {
         eprintln!("warning: {w}");
     }
-    // ---- render everything, then write ----
+    // ---- render everything (the two models side by side), then write all or nothing ----
+    let (scaled_text, placed_text) = std::thread::scope(|scope| {
+        let placed = scope.spawn(|| {
+            out.placement
+                .as_ref()
+                .filter(|_| job.out_placed_model.is_some())
+                .map(|pl| talus_osim::model_to_osim_string(&pl.model))
+        });
+        let scaled = job
+            .out_scaled_model
+            .as_ref()
+            .map(|_| talus_osim::model_to_osim_string(&out.scaled));
+        (scaled, placed.join().ok().flatten())
+    });
     let mut files: Vec<(PathBuf, String)> = Vec::new();
-    if let Some(p) = &job.out_scaled_model {
-        files.push((p.clone(), talus_osim::model_to_osim_string(&out.scaled)));
+    if let (Some(p), Some(text)) = (&job.out_scaled_model, scaled_text) {
+        files.push((p.clone(), text));
     }
     if let Some(p) = &job.out_scale_set {
         files.push((p.clone(), scale_set_xml(&out.factors.factors)));
     }
     if let Some(pl) = &out.placement {
-        if let Some(p) = &job.out_placed_model {
-            files.push((p.clone(), talus_osim::model_to_osim_string(&pl.model)));
+        if let (Some(p), Some(text)) = (&job.out_placed_model, placed_text) {
+            files.push((p.clone(), text));
         }
         if let Some(p) = &job.out_motion {
             files.push((
@@ -657,10 +682,11 @@ pub fn run(flags: &ScaleFlags) -> Result<()> {
             std::fs::create_dir_all(d).with_context(|| format!("cannot create {}", d.display()))?;
         }
     }
-    for (p, text) in &files {
-        write_atomic(p, text.as_bytes())
-            .with_context(|| format!("cannot write {}", p.display()))?;
-    }
+    let refs: Vec<(&Path, &[u8])> = files
+        .iter()
+        .map(|(p, t)| (p.as_path(), t.as_bytes()))
+        .collect();
+    write_all_atomic(&refs).context("cannot write the outputs (none was written)")?;
     // ---- summary ----
     println!(
         "scaled '{}' in {:.1} ms",

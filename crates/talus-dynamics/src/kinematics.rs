@@ -310,6 +310,44 @@ pub fn point_jacobian_into(
     });
 }
 
+/// Generalized forces of point forces, `tau = sum_i J_i^T f_i` (N or N m per coordinate),
+/// without forming any Jacobian: each force becomes the spatial force `[x_i x f_i; f_i]` at the
+/// ground origin, these are summed per body and then over each body's subtree (leaves to
+/// root), and `tau_k` is the motion subspace column of coordinate `k` dotted with the subtree
+/// force of its joint's child body. `forces`: `(body, x_i, f_i)` with `x_i` the point of
+/// application and `f_i` the force, both in ground (m, N). `tau` is overwritten (length nq).
+/// Positions stage needed; the workspace's inverse-dynamics scratch is overwritten.
+///
+/// # Panics
+/// If `tau` does not have nq entries or a body id is out of range (contract violation).
+#[track_caller]
+pub fn point_forces_to_generalized(
+    model: &Model,
+    ws: &mut Workspace,
+    forces: impl IntoIterator<Item = (BodyId, Vec3, Vec3)>,
+    tau: &mut [f64],
+) {
+    assert_eq!(tau.len(), ws.nq, "tau must have one entry per coordinate");
+    let w = &mut ws.force;
+    w.fill(SVec::zeros());
+    for (b, x, f) in forces {
+        w[b.index()] += svec(x.cross(&f), f);
+    }
+    tau.fill(0.0);
+    // Parents have lower indices than their children: one reverse sweep sums every subtree.
+    for b in (1..ws.nb).rev() {
+        let body = model.body(BodyId(b as u32));
+        let (Some(j), Some(parent)) = (body.joint, body.parent) else {
+            continue;
+        };
+        let wb = w[b];
+        for c in &model.joints()[j.index()].coordinates {
+            tau[c.index()] = ws.s_world[c.index()].dot(&wb);
+        }
+        w[parent.index()] += wb;
+    }
+}
+
 /// Frame Jacobian (6 x nq): `[omega; v_point] = J qd` in ground for a frame fixed on `body` with
 /// origin at `local`. Positions stage needed.
 pub fn frame_jacobian(

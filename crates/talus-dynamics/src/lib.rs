@@ -25,7 +25,9 @@ pub mod kinematics;
 pub mod path;
 
 pub use dynamics::{BodyLoad, forward_dynamics, inverse_dynamics, mass_matrix};
-pub use kinematics::{Workspace, frame_jacobian, point_jacobian, point_jacobian_into};
+pub use kinematics::{
+    Workspace, frame_jacobian, point_forces_to_generalized, point_jacobian, point_jacobian_into,
+};
 pub use path::{
     PathKinematics, ligament_tension, path_kinematics, path_kinematics_into, path_length,
 };

@@ -8,7 +8,7 @@
 
 use talus_dynamics::{
     BodyLoad, Workspace, forward_dynamics, inverse_dynamics, mass_matrix, path_kinematics,
-    path_length, point_jacobian,
+    path_length, point_forces_to_generalized, point_jacobian,
 };
 use talus_model::{
     AxisSpec, CoordinateSpec, CubicSpline, Function, JointSpec, JointType, Mat3, Model,
@@ -255,6 +255,47 @@ fn point_jacobian_and_velocity_match_finite_differences() {
             v_fd += col * qd[k];
         }
         assert!((v - v_fd).norm() < 1e-8);
+    }
+}
+
+#[test]
+fn point_forces_to_generalized_equals_jacobian_transpose() {
+    let m = fixture();
+    let mut ws = Workspace::new(&m);
+    let n = m.nq();
+    for seed in [0.0, 1.0, 2.5] {
+        let (q, _, _) = state(seed, n);
+        ws.update_positions(&m, &q);
+        // One force on every body (ground included: it must contribute nothing), two on one.
+        let mut forces = Vec::new();
+        for (b, _) in m.bodies().iter().enumerate() {
+            let body = talus_model::BodyId(b as _);
+            let loc = Vec3::new(0.03 * b as f64, -0.02, 0.01 + 0.005 * seed);
+            let f = Vec3::new((b as f64 + seed).sin(), 2.0, -(b as f64).cos());
+            forces.push((body, loc, f));
+            if b == 2 {
+                forces.push((body, -loc, f * -0.5));
+            }
+        }
+        let mut want = nalgebra::DVector::zeros(n);
+        for (b, loc, f) in &forces {
+            want += point_jacobian(&m, &ws, *b, loc).transpose() * f;
+        }
+        let at: Vec<_> = forces
+            .iter()
+            .map(|(b, loc, f)| (*b, ws.point_position(*b, loc), *f))
+            .collect();
+        let mut tau = vec![f64::NAN; n];
+        point_forces_to_generalized(&m, &mut ws, at, &mut tau);
+        for k in 0..n {
+            // The same sums in another order: rounding only (values ~1).
+            assert!(
+                (tau[k] - want[k]).abs() < 1e-12,
+                "coordinate {k}: {} vs J^T f {}",
+                tau[k],
+                want[k]
+            );
+        }
     }
 }
 

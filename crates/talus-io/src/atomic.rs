@@ -17,6 +17,68 @@ use std::path::Path;
 /// [`IoError::Io`] naming `path` when the folder is not writable, the target is read-only, the
 /// disk is full, etc.
 pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), IoError> {
+    let tmp = stage(path, contents)?;
+    commit(&tmp, path)
+}
+
+/// Writes several files as one step: every file is first written to its temporary file and
+/// synced (in parallel, so the disk waits overlap), and only when all of them are staged are
+/// they renamed into place. On any failure while staging, every temporary file is removed and
+/// no target is touched: a run leaves all its outputs or none (a failing rename, which only
+/// happens when the folder itself goes away, can leave the earlier ones renamed). Each file
+/// gets the checks of [`write_atomic`].
+///
+/// # Errors
+/// [`IoError::Format`] if a path appears twice; otherwise the first [`IoError::Io`] in
+/// `files` order, naming its path.
+pub fn write_all_atomic(files: &[(&Path, &[u8])]) -> Result<(), IoError> {
+    for (i, (p, _)) in files.iter().enumerate() {
+        if files[..i].iter().any(|(q, _)| q == p) {
+            return Err(IoError::format(
+                &p.display().to_string(),
+                "the same output path is given twice",
+            ));
+        }
+    }
+    let staged: Vec<Result<std::path::PathBuf, IoError>> = std::thread::scope(|scope| {
+        let handles: Vec<_> = files
+            .iter()
+            .map(|(path, contents)| scope.spawn(move || stage(path, contents)))
+            .collect();
+        handles
+            .into_iter()
+            .zip(files)
+            .map(|(h, (path, _))| {
+                h.join().unwrap_or_else(|_| {
+                    Err(IoError::io(
+                        path,
+                        std::io::Error::other("the writer thread panicked"),
+                    ))
+                })
+            })
+            .collect()
+    });
+    if let Some(pos) = staged.iter().position(Result::is_err) {
+        for tmp in staged.iter().flatten() {
+            let _ = std::fs::remove_file(tmp);
+        }
+        let mut staged = staged;
+        return staged.swap_remove(pos).map(|_| ());
+    }
+    let mut result = Ok(());
+    for (tmp, (path, _)) in staged.into_iter().flatten().zip(files) {
+        if result.is_ok() {
+            result = commit(&tmp, path);
+        } else {
+            let _ = std::fs::remove_file(&tmp);
+        }
+    }
+    result
+}
+
+/// Writes `contents` to the hidden temporary file beside `path` (checked, synced) and returns
+/// its path.
+fn stage(path: &Path, contents: &[u8]) -> Result<std::path::PathBuf, IoError> {
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => std::path::PathBuf::from("."),
@@ -43,15 +105,23 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), IoError> {
     let result = (|| -> std::io::Result<()> {
         let mut f = std::fs::File::create(&tmp)?;
         f.write_all(contents)?;
-        f.sync_all()?;
-        drop(f);
-        std::fs::rename(&tmp, path)
+        f.sync_all()
     })();
-    if let Err(e) = result {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(IoError::io(path, e));
+    match result {
+        Ok(()) => Ok(tmp),
+        Err(e) => {
+            let _ = std::fs::remove_file(&tmp);
+            Err(IoError::io(path, e))
+        }
     }
-    Ok(())
+}
+
+/// Renames a staged temporary file over `path` (removing it on failure).
+fn commit(tmp: &Path, path: &Path) -> Result<(), IoError> {
+    std::fs::rename(tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(tmp);
+        IoError::io(path, e)
+    })
 }
 
 /// Reads a whole file to a string, mapping errors to [`IoError::Io`] naming the path.

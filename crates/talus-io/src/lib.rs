@@ -19,7 +19,7 @@ pub mod sto;
 mod table;
 pub mod trc;
 
-pub use atomic::write_atomic;
+pub use atomic::{write_all_atomic, write_atomic};
 pub use c3d::{
     C3d, C3dAnalog, C3dParameter, C3dPoints, C3dValue, ForcePlate, GroundReaction, Processor,
     parse_c3d, read_c3d,
@@ -27,7 +27,9 @@ pub use c3d::{
 pub use error::{IoError, ShapeError};
 pub use external_loads::{ExternalForce, ExternalLoads, parse_external_loads, read_external_loads};
 pub use info::{DataFileInfo, DataKind, ForcePlateInfo, data_file_info};
-pub use sto::{format_number, parse_sto, parse_sto_bytes, read_sto, sto_to_string, write_sto};
+pub use sto::{
+    format_number, parse_sto, parse_sto_bytes, push_number, read_sto, sto_to_string, write_sto,
+};
 pub use table::{Table, TableMeta};
 pub use trc::{
     Trc, parse_trc, parse_trc_bytes, read_trc, trc_to_string, unit_to_metres, write_trc,

@@ -270,7 +270,7 @@ pub(crate) fn truncate(s: &str) -> String {
 
 /// Parses a decimal number; also accepts NaN/inf spellings of C, MSVC and Rust.
 pub(crate) fn parse_number(s: &str) -> Option<f64> {
-    if let Ok(v) = s.parse::<f64>() {
+    if let Some(v) = talus_text::parse_f64(s) {
         return Some(v);
     }
     let l = s.to_ascii_lowercase();
@@ -292,16 +292,19 @@ pub(crate) fn parse_number(s: &str) -> Option<f64> {
 /// representation), in plain decimal for magnitudes in [1e-4, 1e15) and in exponent form
 /// otherwise; `NaN`, `inf`, `-inf` for non-finite values.
 pub fn format_number(v: f64) -> String {
-    if v.is_nan() {
-        "NaN".to_string()
-    } else if v.is_infinite() {
-        if v > 0.0 { "inf".into() } else { "-inf".into() }
-    } else if v == 0.0 {
-        "0".to_string()
-    } else if (1e-4..1e15).contains(&v.abs()) {
-        format!("{v}")
+    let mut s = String::new();
+    push_number(&mut s, v);
+    s
+}
+
+/// Appends [`format_number`]`(v)` to `out`.
+pub fn push_number(out: &mut String, v: f64) {
+    if v == 0.0 && v.is_finite() {
+        out.push('0');
+    } else if (1e-4..1e15).contains(&v.abs()) || !v.is_finite() {
+        talus_text::push_fixed(out, v);
     } else {
-        format!("{v:e}")
+        talus_text::push_exp(out, v);
     }
 }
 
@@ -356,12 +359,13 @@ pub fn sto_to_string(table: &Table) -> String {
     s.push('\n');
     let nc = table.ncols();
     for (r, t) in table.time.iter().enumerate() {
-        s.push_str(&format_number(*t));
+        push_number(&mut s, *t);
         for c in 0..nc {
             s.push('\t');
-            s.push_str(&format_number(
+            push_number(
+                &mut s,
                 table.data.get(r * nc + c).copied().unwrap_or(f64::NAN),
-            ));
+            );
         }
         s.push('\n');
     }

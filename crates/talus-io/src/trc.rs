@@ -2,7 +2,7 @@
 
 use crate::IoError;
 use crate::atomic::{display_name, read_to_string, write_atomic};
-use crate::sto::{format_number, parse_number, split_labels, truncate};
+use crate::sto::{format_number, parse_number, push_number, split_labels, truncate};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -224,16 +224,13 @@ pub fn parse_trc(text: &str, path: &str) -> Result<Trc, IoError> {
     need(4, "the coordinate line (X1 Y1 Z1 …)")?;
     let max_fields = 2 + 3 * nm;
     let coord = ["X", "Y", "Z"];
+    let mut fields: Vec<&str> = Vec::with_capacity(max_fields + 1);
     for (j, raw) in lines.iter().enumerate().skip(5) {
         let line_no = j + 1;
         if raw.trim().is_empty() {
             continue;
         }
-        let fields: Vec<&str> = if raw.contains('\t') {
-            raw.split('\t').map(|s| s.trim()).collect()
-        } else {
-            raw.split_whitespace().collect()
-        };
+        split_row(raw, &mut fields);
         let used = fields
             .iter()
             .rposition(|s| !s.is_empty())
@@ -317,6 +314,34 @@ pub fn parse_trc(text: &str, path: &str) -> Result<Trc, IoError> {
     Ok(trc)
 }
 
+/// Splits a data row into `out` (cleared first): on tabs with each field trimmed when the row
+/// has a tab, else on runs of whitespace.
+fn split_row<'a>(raw: &'a str, out: &mut Vec<&'a str>) {
+    out.clear();
+    let b = raw.as_bytes();
+    if b.contains(&b'\t') {
+        let mut start = 0;
+        for (i, &c) in b.iter().enumerate() {
+            if c == b'\t' {
+                out.push(trim_field(&raw[start..i]));
+                start = i + 1;
+            }
+        }
+        out.push(trim_field(&raw[start..]));
+    } else {
+        out.extend(raw.split_whitespace());
+    }
+}
+
+/// `s.trim()`, skipping the Unicode-aware scan when both ends are printable ASCII.
+#[inline]
+fn trim_field(s: &str) -> &str {
+    match (s.as_bytes().first(), s.as_bytes().last()) {
+        (Some(a), Some(b)) if a.is_ascii_graphic() && b.is_ascii_graphic() => s,
+        _ => s.trim(),
+    }
+}
+
 /// Renders a [`Trc`] as `.trc` text in its `units_original` unit (metres if that is unknown),
 /// missing coordinates as empty fields, numbers in shortest round-trip form.
 pub fn trc_to_string(trc: &Trc) -> String {
@@ -366,7 +391,7 @@ pub fn trc_to_string(trc: &Trc) -> String {
             for v in p {
                 s.push('\t');
                 if !v.is_nan() {
-                    s.push_str(&format_number(v / scale));
+                    push_number(&mut s, v / scale);
                 }
             }
         }

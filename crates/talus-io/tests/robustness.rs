@@ -201,3 +201,45 @@ fn writers_refuse_read_only_targets_even_as_root() {
     std::fs::set_permissions(&file, std::fs::Permissions::from_mode(0o644)).unwrap();
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn write_all_atomic_writes_every_file_or_none() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = std::env::temp_dir().join(format!("talus_write_all_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(dir.join("ro")).unwrap();
+    let (a, b) = (dir.join("a.txt"), dir.join("b.txt"));
+    std::fs::write(&a, "old a").unwrap();
+    talus_io::write_all_atomic(&[(a.as_path(), b"new a".as_slice()), (b.as_path(), b"new b")])
+        .unwrap();
+    assert_eq!(std::fs::read_to_string(&a).unwrap(), "new a");
+    assert_eq!(std::fs::read_to_string(&b).unwrap(), "new b");
+    // One target in a read-only folder: the error names it, nothing else changes, no
+    // temporary file is left anywhere.
+    let ro = dir.join("ro");
+    std::fs::set_permissions(&ro, std::fs::Permissions::from_mode(0o555)).unwrap();
+    let c = ro.join("c.txt");
+    let err = talus_io::write_all_atomic(&[
+        (a.as_path(), b"newer a".as_slice()),
+        (c.as_path(), b"c"),
+        (b.as_path(), b"newer b"),
+    ])
+    .unwrap_err();
+    assert!(err.to_string().contains("c.txt"), "{err}");
+    assert_eq!(std::fs::read_to_string(&a).unwrap(), "new a");
+    assert_eq!(std::fs::read_to_string(&b).unwrap(), "new b");
+    let mut names: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["a.txt", "b.txt", "ro"]);
+    assert!(std::fs::read_dir(&ro).unwrap().next().is_none());
+    // The same path twice is refused before anything is written.
+    let err = talus_io::write_all_atomic(&[(a.as_path(), b"x".as_slice()), (a.as_path(), b"y")])
+        .unwrap_err();
+    assert!(err.to_string().contains("twice"), "{err}");
+    assert_eq!(std::fs::read_to_string(&a).unwrap(), "new a");
+    std::fs::set_permissions(&ro, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+}

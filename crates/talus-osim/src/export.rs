@@ -42,7 +42,6 @@
 //! Not written (talus does not keep them): display geometry, credits, muscle parameters other
 //! than the five above, controllers, probes, contact geometry.
 
-use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::Path;
 
@@ -745,28 +744,30 @@ fn function(w: &mut Xml, f: &Function, prop: Option<&str>) {
 }
 
 /// Shortest round-trip decimal text of `v` (`inf`, `-inf`, `NaN` for non-finite values).
-fn num(v: f64) -> String {
-    if v.is_nan() {
-        "NaN".into()
-    } else if v.is_infinite() {
-        if v > 0.0 { "inf".into() } else { "-inf".into() }
+/// Appends `v` in shortest round-trip form: fixed notation for magnitudes in [1e-5, 1e16)
+/// (and zero), exponent form otherwise, `NaN`/`inf`/`-inf` (OpenSim reads all of these).
+fn push_num(s: &mut String, v: f64) {
+    let a = v.abs();
+    if !v.is_finite() || a == 0.0 || (1e-5..1e16).contains(&a) {
+        talus_text::push_fixed(s, v);
     } else {
-        let a = v.abs();
-        if a == 0.0 || (1e-5..1e16).contains(&a) {
-            format!("{v}")
-        } else {
-            format!("{v:e}")
-        }
+        talus_text::push_exp(s, v);
     }
 }
 
+fn num(v: f64) -> String {
+    let mut s = String::with_capacity(24);
+    push_num(&mut s, v);
+    s
+}
+
 fn nums(v: &[f64]) -> String {
-    let mut s = String::new();
+    let mut s = String::with_capacity(24 * v.len());
     for (i, x) in v.iter().enumerate() {
         if i > 0 {
             s.push(' ');
         }
-        s.push_str(&num(*x));
+        push_num(&mut s, *x);
     }
     s
 }
@@ -810,21 +811,28 @@ impl Xml {
     }
     fn open(&mut self, head: &str) {
         self.indent();
-        let _ = writeln!(self.out, "<{head}>");
+        self.push3("<", head, ">\n");
         self.depth += 1;
     }
     fn close(&mut self, tag: &str) {
         self.depth = self.depth.saturating_sub(1);
         self.indent();
-        let _ = writeln!(self.out, "</{tag}>");
+        self.push3("</", tag, ">\n");
     }
     fn empty(&mut self, tag: &str) {
         self.indent();
-        let _ = writeln!(self.out, "<{tag} />");
+        self.push3("<", tag, " />\n");
     }
     fn leaf(&mut self, tag: &str, text: &str) {
         self.indent();
-        let _ = writeln!(self.out, "<{tag}>{text}</{tag}>");
+        self.push3("<", tag, ">");
+        self.out.push_str(text);
+        self.push3("</", tag, ">\n");
+    }
+    fn push3(&mut self, a: &str, b: &str, c: &str) {
+        self.out.push_str(a);
+        self.out.push_str(b);
+        self.out.push_str(c);
     }
 }
 

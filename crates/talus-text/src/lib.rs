@@ -1,0 +1,18 @@
+//! talus-text: numbers in talus' text formats (`.sto`, `.mot`, `.trc`, `.osim`).
+//!
+//! * [`parse_f64`]: what `str::parse::<f64>` returns, with a fast path for the short decimal
+//!   fields of motion-capture and model files;
+//! * [`push_fixed`] and [`push_exp`]: what `format!("{v}")` and `format!("{v:e}")` write
+//!   (shortest round-trip digits; exact ties broken to even), without the formatting
+//!   machinery's cost.
+//!
+//! Readers and writers of the talus-io and talus-osim crates go through these so that every
+//! number reads back bit for bit.
+
+#![warn(missing_docs)]
+
+mod format;
+mod parse;
+
+pub use format::{push_exp, push_fixed};
+pub use parse::parse_f64;
