@@ -225,9 +225,27 @@ pub fn parse_trc(text: &str, path: &str) -> Result<Trc, IoError> {
     let max_fields = 2 + 3 * nm;
     let coord = ["X", "Y", "Z"];
     let mut fields: Vec<&str> = Vec::with_capacity(max_fields + 1);
+    let mut vals: Vec<f64> = Vec::with_capacity(max_fields + 1);
+    trc.positions.reserve(lines.len().saturating_sub(5) * nm);
     for (j, raw) in lines.iter().enumerate().skip(5) {
         let line_no = j + 1;
         if raw.trim().is_empty() {
+            continue;
+        }
+        // The common case: a tab-separated row of plain decimals, parsed in one pass. Any
+        // other row (spaces, padding, NaN words, errors) takes the general path below.
+        if fast_row(raw.as_bytes(), max_fields, &mut vals) {
+            trc.frame_numbers.push(vals[0] as i64);
+            trc.time.push(vals[1]);
+            for m in 0..nm {
+                let mut p = [f64::NAN; 3];
+                for (k, pk) in p.iter_mut().enumerate() {
+                    if let Some(v) = vals.get(2 + 3 * m + k) {
+                        *pk = v * scale;
+                    }
+                }
+                trc.positions.push(p);
+            }
             continue;
         }
         split_row(raw, &mut fields);
@@ -312,6 +330,44 @@ pub fn parse_trc(text: &str, path: &str) -> Result<Trc, IoError> {
         ));
     }
     Ok(trc)
+}
+
+/// Parses a tab-separated row whose fields are all plain decimals (or empty) into `vals`
+/// (empty fields as NaN) and returns true; returns false, with `vals` unspecified, for any row
+/// the general path must see: another separator or padding, a word such as `NaN`, a number
+/// outside the fast path, more than `max_fields` non-empty fields, an empty or non-integral
+/// frame number, an empty time. For the rows it accepts, the values are those of the general
+/// path (the same parser underneath).
+fn fast_row(b: &[u8], max_fields: usize, vals: &mut Vec<f64>) -> bool {
+    vals.clear();
+    let mut pos = 0;
+    loop {
+        if pos < b.len() && b[pos] != b'\t' {
+            if vals.len() >= max_fields {
+                return false;
+            }
+            let Some((v, n)) = talus_text::parse_f64_prefix(&b[pos..]) else {
+                return false;
+            };
+            vals.push(v);
+            pos += n;
+        } else {
+            vals.push(f64::NAN);
+        }
+        if pos == b.len() {
+            break;
+        }
+        if b[pos] != b'\t' {
+            return false;
+        }
+        pos += 1;
+    }
+    // Frame# and Time must be present; the frame an integer (as the general path checks).
+    vals.len() >= 2
+        && vals[1].is_finite()
+        && vals[0].is_finite()
+        && vals[0].fract() == 0.0
+        && vals[0].abs() < 9.0e15
 }
 
 /// Splits a data row into `out` (cleared first): on tabs with each field trimmed when the row

@@ -159,3 +159,63 @@ fn trc_errors_name_file_and_line() {
     let e = parse_trc(&too_many, "x.trc").unwrap_err();
     assert_eq!(e.line(), Some(7));
 }
+
+/// The one-pass reader of plain tab-separated rows and the general reader (fields split and
+/// trimmed, then parsed) give bit-identical trials: the walking trial with some coordinates
+/// blanked (missing), and the same text with a space after every number, which sends each
+/// row down the general path.
+#[test]
+fn fast_and_general_row_paths_agree() {
+    let Some(p) = shared_file(WALK) else { return };
+    let text = std::fs::read_to_string(&p).unwrap();
+    let (mut plain, mut padded) = (String::new(), String::new());
+    for (i, line) in text.lines().enumerate() {
+        if i < 5 {
+            plain.push_str(line);
+            padded.push_str(line);
+        } else {
+            let fields: Vec<&str> = line
+                .split('\t')
+                .enumerate()
+                .map(|(k, f)| if k >= 2 && (k + i) % 37 == 0 { "" } else { f })
+                .collect();
+            plain.push_str(&fields.join("\t"));
+            let pad: Vec<String> = fields
+                .iter()
+                .map(|f| {
+                    if f.is_empty() {
+                        String::new()
+                    } else {
+                        format!("{f} ")
+                    }
+                })
+                .collect();
+            padded.push_str(&pad.join("\t"));
+        }
+        plain.push('\n');
+        padded.push('\n');
+    }
+    let fast = parse_trc(&plain, "walk.trc").unwrap();
+    let general = parse_trc(&padded, "walk_padded.trc").unwrap();
+    assert!(fast.nframes() > 100 && fast.nmarkers() > 10);
+    assert_eq!(fast.frame_numbers, general.frame_numbers);
+    let bits = |t: &Trc| -> Vec<u64> {
+        t.time
+            .iter()
+            .chain(t.positions.iter().flatten())
+            .map(|v| v.to_bits())
+            .collect()
+    };
+    // Exact: both paths call the same correctly rounded parser on the same digits.
+    assert_eq!(bits(&fast), bits(&general));
+    let missing = fast
+        .positions
+        .iter()
+        .flatten()
+        .filter(|v| v.is_nan())
+        .count();
+    assert!(
+        missing > 100,
+        "{missing} blanked coordinates read as missing"
+    );
+}

@@ -1,7 +1,8 @@
 //! talus-text: numbers in talus' text formats (`.sto`, `.mot`, `.trc`, `.osim`).
 //!
 //! * [`parse_f64`]: what `str::parse::<f64>` returns, with a fast path for the short decimal
-//!   fields of motion-capture and model files;
+//!   fields of motion-capture and model files, and [`parse_f64_prefix`] for scanners that
+//!   parse a number and then look at what follows;
 //! * [`push_fixed`] and [`push_exp`]: what `format!("{v}")` and `format!("{v:e}")` write
 //!   (shortest round-trip digits; exact ties broken to even), without the formatting
 //!   machinery's cost.
@@ -15,4 +16,4 @@ mod format;
 mod parse;
 
 pub use format::{push_exp, push_fixed};
-pub use parse::parse_f64;
+pub use parse::{parse_f64, parse_f64_prefix};

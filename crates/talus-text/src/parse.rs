@@ -24,14 +24,35 @@ pub fn parse_f64(s: &str) -> Option<f64> {
     }
 }
 
-/// Clinger's fast path; `None` when the input is outside it (not necessarily invalid).
+/// Parses the longest number at the start of `b` when Clinger's fast path covers it, and
+/// returns it with the number of bytes it spans: `Some((v, n))` means that `b[..n]` parses
+/// (with [`parse_f64`] or `str::parse`) to exactly `v`. `None` when the start of `b` is not a
+/// number or is one outside the fast path (more than 19 digits, an exponent of more than four
+/// digits or beyond ±22 after the shift); the caller then parses the whole field another way.
+/// Whatever follows the number is the caller's to check (a separator, or an error).
+#[inline]
+pub fn parse_f64_prefix(b: &[u8]) -> Option<(f64, usize)> {
+    fast_prefix(b)
+}
+
+/// Clinger's fast path over the whole of `b`; `None` when the input is outside it (not
+/// necessarily invalid).
 #[inline]
 fn fast_path(b: &[u8]) -> Option<f64> {
+    match fast_prefix(b) {
+        Some((v, n)) if n == b.len() => Some(v),
+        _ => None,
+    }
+}
+
+#[inline]
+fn fast_prefix(b: &[u8]) -> Option<(f64, usize)> {
     let (neg, body) = match b.split_first() {
         Some((b'-', rest)) => (true, rest),
         Some((b'+', rest)) => (false, rest),
         _ => (false, b),
     };
+    let sign_len = b.len() - body.len();
     // Integer digits, then an optional '.' and fraction digits. `w` may wrap for long inputs;
     // those (more than 19 digits) leave the fast path below.
     let mut w: u64 = 0;
@@ -64,29 +85,39 @@ fn fast_path(b: &[u8]) -> Option<f64> {
     }
     let frac_digits = dot.map_or(0, |f| f as i32);
     let mut exp: i32 = 0;
-    if i < body.len() {
-        // Only an exponent may follow: (e|E)[+-]digits, at most 4 digits on the fast path.
-        if body[i] != b'e' && body[i] != b'E' {
-            return None;
-        }
-        let (eneg, digits) = match body[i + 1..].split_first() {
-            Some((b'-', rest)) => (true, rest),
-            Some((b'+', rest)) => (false, rest),
-            _ => (false, &body[i + 1..]),
+    if let Some(b'e' | b'E') = body.get(i) {
+        // An exponent: (e|E)[+-]digits, at most 4 digits on the fast path.
+        let mut j = i + 1;
+        let eneg = match body.get(j) {
+            Some(b'-') => {
+                j += 1;
+                true
+            }
+            Some(b'+') => {
+                j += 1;
+                false
+            }
+            _ => false,
         };
-        if digits.is_empty() || digits.len() > 4 {
-            return None;
-        }
-        for &c in digits {
+        let start = j;
+        while let Some(&c) = body.get(j) {
             let d = c.wrapping_sub(b'0');
             if d >= 10 {
+                break;
+            }
+            if j - start == 4 {
                 return None;
             }
             exp = exp * 10 + i32::from(d);
+            j += 1;
+        }
+        if j == start {
+            return None;
         }
         if eneg {
             exp = -exp;
         }
+        i = j;
     }
     if w > (1u64 << 53) {
         return None;
@@ -98,7 +129,7 @@ fn fast_path(b: &[u8]) -> Option<f64> {
     } else {
         v / *POW10.get((-e) as usize)?
     };
-    Some(if neg { -v } else { v })
+    Some((if neg { -v } else { v }, sign_len + i))
 }
 
 #[cfg(test)]
@@ -211,6 +242,32 @@ mod tests {
                 s.push_str(&format!("{}", ((r >> 30) % 61) as i64 - 30));
             }
             same(&s);
+        }
+    }
+
+    #[test]
+    fn prefix_spans_exactly_the_number() {
+        for (text, want) in [
+            ("608.664310\t1", Some(10)),
+            ("-0.5", Some(4)),
+            ("1e5\t", Some(3)),
+            ("1e5x", Some(3)),
+            ("1.5.2", Some(3)),
+            ("12\t", Some(2)),
+            ("\t1", None),
+            ("", None),
+            ("e5", None),
+            ("1e\t", None),
+            ("1e+12345", None),
+            ("nan\t", None),
+            ("12345678901234567890\t", None),
+        ] {
+            let got = parse_f64_prefix(text.as_bytes());
+            assert_eq!(got.map(|(_, n)| n), want, "{text:?}");
+            if let Some((v, n)) = got {
+                let std: f64 = text[..n].parse().unwrap();
+                assert_eq!(v.to_bits(), std.to_bits(), "{text:?}");
+            }
         }
     }
 }
