@@ -35,6 +35,7 @@ mod forces;
 mod frames;
 mod function;
 mod joints;
+mod tree;
 mod types;
 mod xml;
 
@@ -43,11 +44,10 @@ pub use types::*;
 use std::collections::HashSet;
 use std::path::Path;
 
-use roxmltree::{Document, Node, ParsingOptions};
-
 use forces::{Links, parse_coupler, parse_force, parse_marker, parse_wrap_objects, wrap_names};
 use frames::{FrameEntry, Refs};
 use joints::{parse_joint_v3, parse_joint_v4};
+use tree::{Node, Tree};
 use xml::{Ctx, Res, child, comp_name, elements, name_of, round6, set_objects, text};
 
 impl OsimDocument {
@@ -58,10 +58,6 @@ impl OsimDocument {
     /// function or path point type, a non-number where a number is required, or a reference to
     /// a body, frame, coordinate or wrap object that does not exist.
     pub fn from_str(text: &str, display_path: &str) -> Result<OsimDocument, OsimError> {
-        let opts = ParsingOptions {
-            allow_dtd: true,
-            ..ParsingOptions::default()
-        };
         // OpenSim writes some element names with "::" (e.g.
         // `HuntCrossleyForce::ContactParametersSet`), which XML parsers reject; replace it by
         // "__" (same length, so positions stay right).
@@ -72,23 +68,17 @@ impl OsimDocument {
         } else {
             text
         };
-        let doc = Document::parse_with_options(text, opts).map_err(|e| {
-            let (line, column, message) = match e {
-                // roxmltree gives no position for these; they happen at the end of the text.
-                roxmltree::Error::UnexpectedEndOfStream | roxmltree::Error::UnclosedRootNode => {
-                    let line = 1 + text.matches('\n').count() as u32;
-                    let last = text.rsplit('\n').next().unwrap_or("");
-                    let column = 1 + last.chars().count() as u32;
-                    (
-                        line,
-                        column,
-                        format!("file ends before the document is complete (truncated?): {e}"),
-                    )
-                }
-                _ => {
-                    let p = e.pos();
-                    (p.row, p.col, format!("malformed XML: {e}"))
-                }
+        let line_starts = xml::line_starts(text);
+        let pos = |off: usize| xml::pos_at(text, &line_starts, off);
+        let doc = Tree::parse(text, &pos).map_err(|e| {
+            let (line, column) = pos(e.offset);
+            let message = if e.truncated {
+                format!(
+                    "file ends before the document is complete (truncated?): {}",
+                    e.message
+                )
+            } else {
+                e.message
             };
             OsimError {
                 path: display_path.to_string(),
@@ -102,7 +92,7 @@ impl OsimDocument {
             doc: &doc,
             path: display_path,
             warnings: Vec::new(),
-            line_starts: xml::line_starts(doc.input_text()),
+            line_starts,
         };
         let mut out = parse_document(&mut ctx)?;
         out.warnings = std::mem::take(&mut ctx.warnings);
@@ -275,12 +265,12 @@ fn parse_body(ctx: &mut Ctx, node: Node, legacy: bool) -> Res<Body> {
 fn parse_document<'a, 'input>(ctx: &mut Ctx<'a, 'input>) -> Res<OsimDocument> {
     let doc = ctx.doc;
     let root = doc.root_element();
-    if root.tag_name().name() != "OpenSimDocument" {
+    if root.tag_name() != "OpenSimDocument" {
         return Err(ctx.err(
             root,
             format!(
                 "expected <OpenSimDocument> as root element, found <{}>",
-                root.tag_name().name()
+                root.tag_name()
             ),
         ));
     }
@@ -324,7 +314,7 @@ fn parse_document<'a, 'input>(ctx: &mut Ctx<'a, 'input>) -> Res<OsimDocument> {
     let mut body_nodes = Vec::new();
     let mut ground_taken = false;
     for b in set_objects(model, "BodySet") {
-        if b.tag_name().name() != "Body" {
+        if b.tag_name() != "Body" {
             return Err(ctx.err(b, "expected <Body> in BodySet"));
         }
         if legacy && !ground_taken && name_of(b) == "ground" {
@@ -372,7 +362,7 @@ fn parse_document<'a, 'input>(ctx: &mut Ctx<'a, 'input>) -> Res<OsimDocument> {
                 FrameEntry::Base(b.name.clone()),
             );
         }
-        for c in comps.iter().filter(|c| c.tag_name().name() == "Body") {
+        for c in comps.iter().filter(|c| c.tag_name() == "Body") {
             let body = parse_body(ctx, *c, legacy)?;
             if bodies.iter().any(|o: &Body| o.name == body.name) {
                 return Err(ctx.err(*c, format!("body name '{}' used twice", body.name)));
@@ -440,7 +430,7 @@ fn parse_document<'a, 'input>(ctx: &mut Ctx<'a, 'input>) -> Res<OsimDocument> {
         joint_nodes.extend(
             comps
                 .iter()
-                .filter(|c| c.tag_name().name().ends_with("Joint"))
+                .filter(|c| c.tag_name().ends_with("Joint"))
                 .map(|c| (*c, Vec::new())),
         );
         // Offset frames first: a socket may name a frame of another joint.
@@ -454,7 +444,7 @@ fn parse_document<'a, 'input>(ctx: &mut Ctx<'a, 'input>) -> Res<OsimDocument> {
             }
         }
         for c in &comps {
-            let tag = c.tag_name().name();
+            let tag = c.tag_name();
             if tag == "PhysicalOffsetFrame" {
                 add_offset_frame(ctx, &mut refs, *c, Vec::new())?;
             } else if tag != "Body" && !tag.ends_with("Joint") {
@@ -463,7 +453,7 @@ fn parse_document<'a, 'input>(ctx: &mut Ctx<'a, 'input>) -> Res<OsimDocument> {
         }
         let compset_name = set_name(child(model, "ComponentSet"), "componentset");
         for c in set_objects(model, "ComponentSet") {
-            if c.tag_name().name() == "PhysicalOffsetFrame" {
+            if c.tag_name() == "PhysicalOffsetFrame" {
                 add_offset_frame(ctx, &mut refs, c, vec![compset_name.clone()])?;
             } else {
                 ctx.warn(c, "model component not used by talus; ignored");
@@ -527,7 +517,7 @@ fn parse_document<'a, 'input>(ctx: &mut Ctx<'a, 'input>) -> Res<OsimDocument> {
     let markerset_name = set_name(child(model, "MarkerSet"), "markerset");
     let mut markers: Vec<Marker> = Vec::new();
     for m in set_objects(model, "MarkerSet") {
-        if m.tag_name().name() != "Marker" {
+        if m.tag_name() != "Marker" {
             ctx.warn(m, "marker type not supported by talus; ignored");
             continue;
         }
@@ -541,7 +531,7 @@ fn parse_document<'a, 'input>(ctx: &mut Ctx<'a, 'input>) -> Res<OsimDocument> {
     // Constraints.
     let mut constraints = Vec::new();
     for c in set_objects(model, "ConstraintSet") {
-        if c.tag_name().name() == "CoordinateCouplerConstraint" {
+        if c.tag_name() == "CoordinateCouplerConstraint" {
             constraints.push(parse_coupler(ctx, &links, c)?);
         } else {
             ctx.warn(c, "constraint type not supported by talus; ignored");
@@ -591,12 +581,12 @@ fn add_offset_frame<'a, 'input>(
     f: Node<'a, 'input>,
     owner_path: Vec<String>,
 ) -> Res<()> {
-    if f.tag_name().name() != "PhysicalOffsetFrame" {
+    if f.tag_name() != "PhysicalOffsetFrame" {
         return Err(ctx.err(
             f,
             format!(
                 "frame type '{}' not supported (expected PhysicalOffsetFrame)",
-                f.tag_name().name()
+                f.tag_name()
             ),
         ));
     }

@@ -1,6 +1,6 @@
 //! Wrap objects, markers, constraints, forces and geometry paths.
 
-use roxmltree::Node;
+use super::tree::Node;
 
 use super::frames::{Refs, Resolved, to_body};
 use super::function::function_property;
@@ -15,7 +15,7 @@ use super::xml::{Ctx, Res, child, comp_name, elements, name_of, set_objects, tex
 pub(crate) fn parse_wrap_objects(ctx: &mut Ctx, owner: Node, body: &str) -> Res<Vec<WrapObject>> {
     let mut out = Vec::new();
     for w in set_objects(owner, "WrapObjectSet") {
-        let tag = w.tag_name().name();
+        let tag = w.tag_name();
         let shape = match tag {
             "WrapCylinder" => WrapShape::Cylinder {
                 radius: ctx.f64_or(w, "radius", 1.0)?,
@@ -222,7 +222,7 @@ fn applies_force(ctx: &Ctx, node: Node) -> Res<bool> {
 
 /// Parse one force of the `ForceSet`.
 pub(crate) fn parse_force(ctx: &mut Ctx, links: &Links, node: Node, set_name: &str) -> Res<Force> {
-    let tag = node.tag_name().name();
+    let tag = node.tag_name();
     let name = comp_name(node);
     let is_path_force =
         tag.contains("Muscle") || matches!(tag, "Ligament" | "PathActuator" | "PathSpring");
@@ -238,15 +238,15 @@ pub(crate) fn parse_force(ctx: &mut Ctx, links: &Links, node: Node, set_name: &s
         }));
     }
     if let Some(other) = elements(node).find(|c| {
-        c.tag_name().name().ends_with("Path")
-            && c.tag_name().name() != "GeometryPath"
-            && (name_of(*c) == "path" || c.tag_name().name() == "FunctionBasedPath")
+        c.tag_name().ends_with("Path")
+            && c.tag_name() != "GeometryPath"
+            && (name_of(*c) == "path" || c.tag_name() == "FunctionBasedPath")
     }) {
         ctx.warn(
             other,
             format!(
                 "{} paths are not supported; force '{name}' kept as UnsupportedForce",
-                other.tag_name().name()
+                other.tag_name()
             ),
         );
         return Ok(Force::Unsupported(UnsupportedForce {
@@ -345,7 +345,7 @@ fn parse_muscle(
     ];
     let mut other = Vec::new();
     for c in elements(node) {
-        let t = c.tag_name().name();
+        let t = c.tag_name();
         if KNOWN.contains(&t) || t == "MuscleWrapSet" {
             continue;
         }
@@ -359,7 +359,7 @@ fn parse_muscle(
         other.push((t.to_string(), text(c)));
     }
     Ok(Muscle {
-        muscle_type: node.tag_name().name().to_string(),
+        muscle_type: node.tag_name().to_string(),
         applies_force,
         path,
         max_isometric_force: ctx.f64_or(node, "max_isometric_force", 1000.0)?,
@@ -427,7 +427,7 @@ fn parse_path(ctx: &mut Ctx, links: &Links, force: Node, owner: &[String]) -> Re
     let wrap_set = child(holder, "PathWrapSet").or_else(|| child(holder, "MuscleWrapSet"));
     if let Some(objs) = wrap_set.and_then(|s| child(s, "objects")) {
         for w in elements(objs) {
-            if w.tag_name().name() != "PathWrap" {
+            if w.tag_name() != "PathWrap" {
                 return Err(ctx.err(w, "expected <PathWrap>"));
             }
             let wo = ctx.req_child(w, "wrap_object")?;
@@ -466,7 +466,7 @@ fn parse_path(ctx: &mut Ctx, links: &Links, force: Node, owner: &[String]) -> Re
 }
 
 fn parse_path_point(ctx: &mut Ctx, links: &Links, node: Node, owner: &[String]) -> Res<PathPoint> {
-    let tag = node.tag_name().name();
+    let tag = node.tag_name();
     let name = comp_name(node);
     let mut own = owner.to_vec();
     own.push(name.clone());

@@ -2,7 +2,7 @@
 
 use std::collections::{HashMap, HashSet};
 
-use roxmltree::Node;
+use super::tree::Node;
 
 use super::xml::{Ctx, Res};
 

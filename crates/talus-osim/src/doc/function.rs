@@ -1,6 +1,6 @@
 //! OpenSim `Function` elements.
 
-use roxmltree::Node;
+use super::tree::Node;
 
 use super::types::Function;
 use super::xml::{Ctx, Res, child, elements, name_of};
@@ -39,7 +39,7 @@ pub(crate) fn function_property(
         };
     }
     for c in elements(owner) {
-        if name_of(c) == prop && c.tag_name().name() != prop {
+        if name_of(c) == prop && c.tag_name() != prop {
             return parse_function(ctx, c, depth).map(Some);
         }
     }
@@ -51,7 +51,7 @@ pub(crate) fn parse_function(ctx: &Ctx, node: Node, depth: usize) -> Res<Functio
     if depth > MAX_DEPTH {
         return Err(ctx.err(node, "functions nested too deeply"));
     }
-    let tag = node.tag_name().name();
+    let tag = node.tag_name();
     let xy = |ctx: &Ctx, min: usize| -> Res<(Vec<f64>, Vec<f64>)> {
         let xn = ctx.req_child(node, "x")?;
         let yn = ctx.req_child(node, "y")?;

@@ -1,6 +1,6 @@
 //! Joints, coordinates and spatial transforms, for both document layouts.
 
-use roxmltree::Node;
+use super::tree::Node;
 
 use super::frames::Refs;
 use super::function::function_property;
@@ -91,7 +91,7 @@ pub(crate) fn parse_spatial_transform(ctx: &mut Ctx, joint: Node) -> Res<Spatial
     let mut slots: [Option<TransformAxis>; 6] = Default::default();
     if let Some(st) = child(joint, "SpatialTransform") {
         for ax in elements(st) {
-            if ax.tag_name().name() != "TransformAxis" {
+            if ax.tag_name() != "TransformAxis" {
                 ctx.warn(ax, "unexpected element in SpatialTransform ignored");
                 continue;
             }
@@ -292,13 +292,13 @@ fn check_motion_types(ctx: &mut Ctx, joint: Node, coords: &[Coordinate]) {
 }
 
 fn joint_type(ctx: &Ctx, node: Node) -> Res<JointType> {
-    JointType::from_element_name(node.tag_name().name()).ok_or_else(|| {
+    JointType::from_element_name(node.tag_name()).ok_or_else(|| {
         ctx.err(
             node,
             format!(
                 "unsupported joint type '{}' (talus reads WeldJoint, PinJoint, SliderJoint, UniversalJoint, \
                  BallJoint, GimbalJoint, PlanarJoint, FreeJoint, CustomJoint)",
-                node.tag_name().name()
+                node.tag_name()
             ),
         )
     })
@@ -337,7 +337,7 @@ fn coords_of(ctx: &mut Ctx, node: Node) -> Res<Vec<Coordinate>> {
     };
     let mut out: Vec<Coordinate> = Vec::new();
     for c in list {
-        if c.tag_name().name() != "Coordinate" {
+        if c.tag_name() != "Coordinate" {
             return Err(ctx.err(c, "expected <Coordinate>"));
         }
         let coord = parse_coordinate(ctx, c)?;

@@ -1,24 +1,66 @@
-//! Small helpers over roxmltree: positions, typed element text, errors and warnings.
+//! Small helpers over the XML tree: positions, typed element text, errors and warnings.
 
-use roxmltree::{Document, Node};
+use std::borrow::Cow;
+
+use super::tree::{Node, Tree};
 
 use super::types::{OsimError, Warning};
 
 /// Parsing context: the document (for positions), the display path and collected warnings.
 pub(crate) struct Ctx<'a, 'input> {
-    pub doc: &'a Document<'input>,
+    pub doc: &'a Tree<'input>,
     pub path: &'a str,
     pub warnings: Vec<Warning>,
-    /// Byte offset of the start of every line (roxmltree's own `text_pos_at` rescans the text
-    /// from the start on every call, which made reading a large model quadratic).
+    /// Byte offset of the start of every line (a rescan of the text from the start for every
+    /// position would make reading a large model quadratic).
     pub line_starts: Vec<usize>,
 }
 
 /// Byte offsets at which the lines of `text` start.
 pub(crate) fn line_starts(text: &str) -> Vec<usize> {
-    std::iter::once(0)
-        .chain(text.match_indices('\n').map(|(i, _)| i + 1))
-        .collect()
+    // Sixteen bytes (two words) at a time: `zero_bytes` marks (high bit) each byte of a word
+    // that is zero, exactly (no carry between bytes), so each marked byte of
+    // `word ^ "\n\n…"` is a newline.
+    const LOW7: u64 = 0x7F7F_7F7F_7F7F_7F7F;
+    const HIGH: u64 = 0x8080_8080_8080_8080;
+    const NEWLINES: u64 = 0x0A0A_0A0A_0A0A_0A0A;
+    let zero_bytes = |x: u64| !(((x & LOW7) + LOW7) | x) & HIGH;
+    let word = |b: &[u8]| u64::from_le_bytes(<[u8; 8]>::try_from(b).unwrap_or([0; 8]));
+    let bytes = text.as_bytes();
+    let mut starts = Vec::with_capacity(bytes.len() / 32 + 1);
+    starts.push(0);
+    let mut blocks = bytes.chunks_exact(16);
+    let mut base = 0;
+    for block in &mut blocks {
+        let (a, b) = block.split_at(8);
+        let (ma, mb) = (
+            zero_bytes(word(a) ^ NEWLINES),
+            zero_bytes(word(b) ^ NEWLINES),
+        );
+        if (ma | mb) != 0 {
+            for (mut marks, at) in [(ma, base), (mb, base + 8)] {
+                while marks != 0 {
+                    starts.push(at + (marks.trailing_zeros() / 8) as usize + 1);
+                    marks &= marks - 1;
+                }
+            }
+        }
+        base += 16;
+    }
+    for (i, &b) in blocks.remainder().iter().enumerate() {
+        if b == b'\n' {
+            starts.push(base + i + 1);
+        }
+    }
+    starts
+}
+
+/// (line, column), 1-based, of byte offset `off` of `text` (columns count characters).
+pub(crate) fn pos_at(text: &str, line_starts: &[usize], off: usize) -> (u32, u32) {
+    let line = line_starts.partition_point(|&s| s <= off).max(1);
+    let start = line_starts[line - 1];
+    let col = text.get(start..off).map_or(0, |t| t.chars().count()) + 1;
+    (line as u32, col as u32)
 }
 
 pub(crate) type Res<T> = Result<T, OsimError>;
@@ -26,12 +68,7 @@ pub(crate) type Res<T> = Result<T, OsimError>;
 impl<'a, 'input> Ctx<'a, 'input> {
     /// (line, column), 1-based, of the start of `node`.
     pub fn pos(&self, node: Node) -> (u32, u32) {
-        let off = node.range().start;
-        let line = self.line_starts.partition_point(|&s| s <= off).max(1);
-        let start = self.line_starts[line - 1];
-        let text = self.doc.input_text();
-        let col = text.get(start..off).map_or(0, |t| t.chars().count()) + 1;
-        (line as u32, col as u32)
+        pos_at(self.doc.input_text(), &self.line_starts, node.range().start)
     }
 
     /// Line of `node`.
@@ -55,7 +92,7 @@ impl<'a, 'input> Ctx<'a, 'input> {
     pub fn warn(&mut self, node: Node, message: impl Into<String>) {
         let line = self.line(node);
         self.warnings.push(Warning {
-            element_type: node.tag_name().name().to_string(),
+            element_type: node.tag_name().to_string(),
             name: name_of(node).to_string(),
             line,
             message: message.into(),
@@ -74,7 +111,7 @@ impl<'a, 'input> Ctx<'a, 'input> {
 
     /// Parse the text of `node` as one number.
     pub fn f64_of(&self, node: Node) -> Res<f64> {
-        let t = text(node);
+        let t = text_ref(node);
         let v = numbers(&t).map_err(|bad| {
             self.err(
                 node,
@@ -92,7 +129,7 @@ impl<'a, 'input> Ctx<'a, 'input> {
 
     /// Parse the text of `node` as a list of numbers (possibly empty).
     pub fn f64s_of(&self, node: Node) -> Res<Vec<f64>> {
-        numbers(&text(node))
+        numbers(&text_ref(node))
             .map_err(|bad| self.err(node, format!("expected numbers, found '{}'", shorten(&bad))))
     }
 
@@ -109,7 +146,7 @@ impl<'a, 'input> Ctx<'a, 'input> {
 
     /// Parse the text of `node` as a boolean (`true`/`false`, case-insensitive, or 1/0).
     pub fn bool_of(&self, node: Node) -> Res<bool> {
-        let t = text(node);
+        let t = text_ref(node);
         match t.trim().to_ascii_lowercase().as_str() {
             "true" | "1" => Ok(true),
             "false" | "0" => Ok(false),
@@ -160,7 +197,7 @@ pub(crate) fn name_of<'b>(node: Node<'b, '_>) -> &'b str {
 pub(crate) fn comp_name(node: Node) -> String {
     let n = name_of(node).trim();
     if n.is_empty() {
-        node.tag_name().name().to_ascii_lowercase()
+        node.tag_name().to_ascii_lowercase()
     } else {
         n.to_string()
     }
@@ -170,15 +207,15 @@ pub(crate) fn comp_name(node: Node) -> String {
 pub(crate) fn describe(node: Node) -> String {
     let n = name_of(node);
     if n.is_empty() {
-        format!("<{}>", node.tag_name().name())
+        format!("<{}>", node.tag_name())
     } else {
-        format!("<{} name=\"{}\">", node.tag_name().name(), n)
+        format!("<{} name=\"{}\">", node.tag_name(), n)
     }
 }
 
 fn element_label(node: Node) -> String {
     if node.is_element() {
-        node.tag_name().name().to_string()
+        node.tag_name().to_string()
     } else {
         String::new()
     }
@@ -187,7 +224,7 @@ fn element_label(node: Node) -> String {
 /// First element child with tag `tag`.
 pub(crate) fn child<'b, 'input>(node: Node<'b, 'input>, tag: &str) -> Option<Node<'b, 'input>> {
     node.children()
-        .find(|c| c.is_element() && c.tag_name().name() == tag)
+        .find(|c| c.is_element() && c.tag_name() == tag)
 }
 
 /// Element children.
@@ -207,15 +244,24 @@ pub(crate) fn set_objects<'b, 'input>(node: Node<'b, 'input>, tag: &str) -> Vec<
 
 /// All text children concatenated, trimmed.
 pub(crate) fn text(node: Node) -> String {
-    let mut s = String::new();
-    for c in node.children() {
-        if c.is_text()
-            && let Some(t) = c.text()
-        {
-            s.push_str(t);
-        }
-    }
-    s.trim().to_string()
+    text_ref(node).into_owned()
+}
+
+/// All text children concatenated, trimmed; borrowed when there is one text child.
+pub(crate) fn text_ref<'b>(node: Node<'b, '_>) -> Cow<'b, str> {
+    let mut texts = node
+        .children()
+        .filter_map(|c| c.is_text().then(|| c.text()).flatten());
+    let Some(first) = texts.next() else {
+        return Cow::Borrowed("");
+    };
+    let Some(second) = texts.next() else {
+        return Cow::Borrowed(first.trim());
+    };
+    let mut s = String::from(first);
+    s.push_str(second);
+    texts.for_each(|t| s.push_str(t));
+    Cow::Owned(s.trim().to_string())
 }
 
 /// Whitespace-separated numbers; `Err(token)` for the first token that is not a number.
@@ -240,4 +286,30 @@ pub(crate) fn round6(v: f64) -> f64 {
         return v;
     }
     format!("{v:.5e}").parse::<f64>().unwrap_or(v)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn line_starts_match_a_plain_scan() {
+        // Newlines at every offset within a word, next to bytes that differ from '\n' in one
+        // bit only (0x0B, 0x8A as part of 'Ŋ' = C5 8A, 0x0E) or borrow in a subtraction (0x00).
+        let mut texts = vec![String::new(), "\n".to_string(), "abc".to_string()];
+        for k in 0..20 {
+            texts.push(format!(
+                "{}\n{}",
+                "x".repeat(k),
+                "\u{b}Ŋ\u{e}\u{0}\n\n".repeat(k % 5)
+            ));
+        }
+        texts.push("é\nŊ\n\t\t<a>\r\n</a>\n".repeat(37));
+        for t in texts {
+            let plain: Vec<usize> = std::iter::once(0)
+                .chain(t.match_indices('\n').map(|(i, _)| i + 1))
+                .collect();
+            assert_eq!(line_starts(&t), plain, "{t:?}");
+        }
+    }
 }
