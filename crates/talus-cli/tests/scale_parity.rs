@@ -192,8 +192,7 @@ fn std_scale_matches_opensim_standard() {
     assert!(sf < 1e-5, "scale factors {sf}");
     assert!(d.joint_offset < 1e-5, "joint offsets {}", d.joint_offset);
     // Scaled markers before placement; placed markers: std_scale_placed_markers_match_opensim
-    // (ignored: OpenSim uses LBFGS-B there, not reproduced) and
-    // std_scale_placement_at_opensim_pose.
+    // and std_scale_placement_at_opensim_pose.
     assert!(pre < 1e-5, "scaled markers {pre}");
     assert!(d.mass_rel < 1e-9, "mass {}", d.mass_rel);
     assert!(d.inertia_rel < 1e-5, "inertia {}", d.inertia_rel);
@@ -465,17 +464,15 @@ fn tutorial5_static_pose_stops_where_opensim_stops() {
 
 /// std_scale end to end: placed markers within 1e-5 m of std_subject01_simbody.osim (issue 5).
 ///
-/// Not reproduced. Every coordinate of std_scale/gait2354_simbody.osim is `clamped`, so
-/// OpenSim's AssemblySolver restricts each q to its range and Simbody's `Optimizer` picks
-/// LBFGS-B (L-BFGS-B 2.1: generalised Cauchy point, subspace minimisation, the MINPACK-2 line
-/// search with ftol 1e-3, gtol 0.9, xtol 0.1, stopping when the projected gradient's sup norm
-/// is <= 1e-4 (unscaled) or the relative decrease is <= 1e7 eps). No bound is active at the
-/// solution, but that algorithm stops elsewhere than LBFGS: OpenSim 4.6 takes 55 gradient
-/// evaluations to goal 2.0127371817e-4 (fixture std_scale_static_pose_opensim.txt), while
-/// talus, solving to convergence there, differs by up to 8.8 mm (Top.Head). Placement itself
-/// is exact at OpenSim's pose (std_scale_placement_at_opensim_pose, 4.9e-7 m).
+/// Every coordinate of std_scale/gait2354_simbody.osim is `clamped`, so OpenSim's
+/// AssemblySolver restricts each q to its range and Simbody's `Optimizer` picks LBFGS-B;
+/// talus reproduces it (`talus_tools::scale::lbfgsb`, checked against Simbody's own
+/// lbfgsb.cpp in talus-tools/tests/lbfgsb_reference.rs), so the static pose stops where
+/// OpenSim's does (std_scale_static_pose_stops_where_opensim_stops) and the markers are placed
+/// from it. Placement itself is exact at OpenSim's pose (std_scale_placement_at_opensim_pose).
+/// Measured: 39 markers, max 5.0e-7 m (L.Midfoot.Lat), the same as at OpenSim's pose (the
+/// standard's own precision); the converged pose was 8.8 mm (Top.Head) away.
 #[test]
-#[ignore = "OpenSim uses LBFGS-B for clamped coordinates; talus reproduces only its LBFGS path"]
 fn std_scale_placed_markers_match_opensim() {
     let Some((d, _, _)) = run_case(
         "std_scale_placed_markers_match_opensim",
@@ -486,6 +483,10 @@ fn std_scale_placed_markers_match_opensim() {
     ) else {
         return;
     };
+    eprintln!(
+        "std_scale_placed_markers_match_opensim: {} markers, max {:e} m ({})",
+        d.markers_compared, d.marker, d.worst_marker
+    );
     // 1e-5 m (issue 5)
     assert!(
         d.marker < 1e-5,
@@ -493,4 +494,80 @@ fn std_scale_placed_markers_match_opensim() {
         d.marker,
         d.worst_marker
     );
+}
+
+/// The std_scale static pose stops where OpenSim 4.6's does: Simbody's LBFGS-B (every
+/// coordinate is clamped) from the default pose at accuracy 1e-4, with the same number of
+/// gradient evaluations, the same goal and the same pose up to rounding amplification
+/// (fixture std_scale_static_pose_opensim.txt, made by tools/opensim_static_pose.py).
+///
+/// Measured (OpenSim 4.6): OpenSim 55 gradient evaluations, goal 2.0127371817e-4; talus 55
+/// evaluations (51 iterations, stopped by the scaled projected-gradient test), goal
+/// 2.0127371806e-4 (5.6e-10 relative), max |dq| 1.2e-8 rad. The fully converged pose has goal
+/// 2.01225e-4 (2.4e-4 relative lower) and is 0.011 rad away. Scaling every observation by
+/// (1 +- 2e-16 .. 1e-14) keeps talus at 55 evaluations and moves its goal by up to 9.7e-10
+/// relative and its pose by up to 9e-9 rad: the remaining difference is rounding (Simbody's
+/// kinematics and OpenBLAS's dot products against ours).
+#[test]
+fn std_scale_static_pose_stops_where_opensim_stops() {
+    let test = "std_scale_static_pose_stops_where_opensim_stops";
+    let Some(setup) = shared_or_skip(
+        test,
+        "data/opensim/subject01_gait2354/std_scale/subject01_Setup_Scale.xml",
+    ) else {
+        return;
+    };
+    let job = read_setup(&setup).expect("setup");
+    let (out, _) = compute(&job, &setup, false).expect("scale");
+    let placer = job.settings.placer.clone().expect("placer");
+    let trc = talus_io::read_trc(job.placer_marker_file.as_ref().unwrap()).unwrap();
+    let (_, _, target) = talus_tools::scale::static_targets(&trc, placer.time_range).unwrap();
+    let sp = talus_tools::scale::static_pose_problem(&out.scaled, &trc, &placer, &target).unwrap();
+    let mut ws = talus_dynamics::Workspace::new(&sp.model);
+    let q0 = talus_tools::scale::default_pose(&sp.model);
+    let (res, rep) = talus_tools::scale::opensim_static_pose(
+        &sp.model,
+        &mut ws,
+        &sp.tasks,
+        &sp.obs,
+        &sp.targets,
+        &q0,
+    )
+    .expect("LBFGS-B applies: clamped coordinates, none locked or coupled");
+    assert!(
+        matches!(
+            rep.optimizer,
+            talus_tools::scale::AssemblerOptimizer::Lbfgsb(_)
+        ),
+        "{:?}",
+        rep.optimizer
+    );
+    let (q_os, cost_os, grads_os) = opensim_static_fixture("std_scale_static_pose_opensim.txt");
+    let mut dq = 0.0f64;
+    for (name, v) in &q_os {
+        let c = sp.model.find_coordinate(name).expect("coordinate");
+        dq = dq.max((res.q[c.index()] - v).abs());
+    }
+    let goal = res.objective / 2.0; // Simbody's goal is half the IK objective
+    eprintln!(
+        "{test}: talus {:?}, {} iterations, {} evaluations, goal {goal:.17e}; OpenSim {grads_os} gradient evaluations, goal {cost_os:.17e}; max |dq| {dq:e}",
+        rep.optimizer, rep.iterations, rep.evaluations
+    );
+    // Simbody evaluates the gradient once per FG request of L-BFGS-B (nfgv). +-1: a rounding
+    // difference could move one line search by a trial (none seen under the perturbations
+    // above); LBFGS or other settings stop elsewhere.
+    assert!(
+        rep.evaluations.abs_diff(grads_os) <= 1,
+        "gradient evaluations {} vs OpenSim {grads_os}",
+        rep.evaluations
+    );
+    // 1e-8 relative on the goal: ten times the rounding amplification measured above; the
+    // converged goal is 2.4e-4 relative lower.
+    assert!(
+        (goal - cost_os).abs() <= 1e-8 * cost_os,
+        "goal {goal} vs {cost_os}"
+    );
+    // 1e-5 rad: a tenth of the 1e-5 m marker target over lever arms up to 1 m (rounding
+    // moves the pose by ~1e-8 rad, the converged pose is 0.011 rad away).
+    assert!(dq < 1e-5, "pose {dq}");
 }

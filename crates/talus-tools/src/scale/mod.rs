@@ -10,8 +10,8 @@
 //!    order of [`ScalerSettings::scaling_order`].
 //! 2. [`scale_model`]: OpenSim's `Model::scale` (see its doc for every rule).
 //! 3. [`place_markers`]: OpenSim's `MarkerPlacer`: IK of the time-averaged static pose
-//!    (by default stopped where OpenSim's LBFGS stops, [`opensim_static_pose`]; or fully
-//!    converged, [`PoseSolver`]), then every non-fixed model marker moved onto its
+//!    (by default stopped where OpenSim's LBFGS or LBFGS-B stops, [`opensim_static_pose`]; or
+//!    fully converged, [`PoseSolver`]), then every non-fixed model marker moved onto its
 //!    experimental marker.
 //!
 //! [`run_scale`] runs the three as the tool does. [`uniform_foot_measurement`] is the thesis'
@@ -24,12 +24,13 @@
 
 mod apply;
 pub mod lbfgs;
+pub mod lbfgsb;
 mod place;
 
 pub use apply::{default_pose, scale_model};
 pub use place::{
-    MarkerPlacement, StaticPoseProblem, average_markers, opensim_static_pose, place_markers,
-    place_markers_at, static_pose_problem, static_targets,
+    AssemblerOptimizer, MarkerPlacement, StaticPoseProblem, StaticPoseReport, average_markers,
+    opensim_static_pose, place_markers, place_markers_at, static_pose_problem, static_targets,
 };
 
 use talus_dynamics::Workspace;
@@ -175,11 +176,11 @@ pub struct PlacerSettings {
 /// How marker placement solves its static pose.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum PoseSolver {
-    /// As OpenSim 4.6: Simbody's `Assembler` (goal `F/2`, accuracy 1e-4) minimised by its
-    /// LBFGS from the default pose ([`lbfgs`]), which stops before the minimum. Used when the
-    /// problem has no constraint and no bound (no locked, prescribed, coupled or clamped
-    /// coordinate, where Simbody would switch to IPOPT or LBFGS-B); otherwise
-    /// [`PoseSolver::Converged`] is used with a warning.
+    /// As OpenSim 4.6: Simbody's `Assembler` (goal `F/2`, accuracy 1e-4) minimised from the
+    /// default pose by its LBFGS ([`lbfgs`]) or, when a free coordinate is clamped, its
+    /// LBFGS-B ([`lbfgsb`]), which stop before the minimum. Used when the problem has no
+    /// constraint (no locked, prescribed or coupled coordinate, where Simbody would switch to
+    /// IPOPT); otherwise [`PoseSolver::Converged`] is used with a warning.
     #[default]
     OpenSim,
     /// The IK minimum ([`crate::ik::solve_frame`], fully converged).

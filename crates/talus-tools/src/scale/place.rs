@@ -8,7 +8,8 @@ use talus_model::{MarkerId, Model, Vec3};
 use nalgebra::Matrix3xX;
 use talus_dynamics::point_jacobian_into;
 
-use super::lbfgs::{self, LbfgsReport, LbfgsSettings, LbfgsStatus};
+use super::lbfgs::{self, LbfgsSettings, LbfgsStatus};
+use super::lbfgsb::{self, LbfgsbSettings, LbfgsbStatus};
 use super::{PlacerSettings, PoseSolver, ScaleError, find_frame_range, setup_err};
 use crate::ik::{
     CoordinateRole, CoordinateTaskSpec, CoordinateValue, FrameResult, IkSettings, IkTasks,
@@ -77,7 +78,7 @@ pub fn average_markers(trc: &Trc, f0: usize, f1: usize) -> (Vec<Vec3>, Vec<f64>)
 ///    `TimeSeriesTable::averageRow`; a marker missing in any of them is missing), solved from
 ///    the default pose with the marker and coordinate tasks by [`opensim_static_pose`]
 ///    ([`PoseSolver::OpenSim`], stopping where OpenSim does; falls back to the converged solve
-///    with a warning when OpenSim would not use LBFGS) or [`crate::ik::solve_frame`]
+///    with a warning when OpenSim would use IPOPT) or [`crate::ik::solve_frame`]
 ///    ([`PoseSolver::Converged`]).
 /// 4. Each non-fixed model marker is moved onto its experimental position averaged over
 ///    [`super::find_frame_range`]'s frames, skipping missing samples (`MarkerData::averageFrames`,
@@ -150,9 +151,9 @@ pub fn place_markers_at(
                 PoseSolver::OpenSim => {
                     match opensim_static_pose(&m, &mut ws, &tasks, &obs, &targets, &q_init) {
                         Ok((r, rep)) => {
-                            if let LbfgsStatus::LineSearch(info) = rep.status {
+                            if let Some(why) = rep.abnormal_end() {
                                 warnings.push(format!(
-                                    "static pose: Simbody's LBFGS line search ended with status {info} after {} iterations; its last point is kept (as OpenSim)",
+                                    "static pose: {why} after {} iterations; its last point is kept (as OpenSim)",
                                     rep.iterations
                                 ));
                             }
@@ -160,7 +161,7 @@ pub fn place_markers_at(
                         }
                         Err(why) => {
                             warnings.push(format!(
-                                "static pose: {why}; OpenSim's optimizer (IPOPT or LBFGS-B) is not reproduced, the pose is solved to convergence instead"
+                                "static pose: {why}; OpenSim's optimizer (IPOPT) is not reproduced, the pose is solved to convergence instead"
                             ));
                             converged(&mut ws)
                         }
@@ -370,20 +371,86 @@ pub fn static_targets(
     Ok((t0, t1, target))
 }
 
+/// Which of Simbody's optimizers minimised the static pose, and how it ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AssemblerOptimizer {
+    /// None: the goal at the start was already below `(accuracy / 10)^2`.
+    NotRun,
+    /// `LBFGSOptimizer` (no bounds), with its end.
+    Lbfgs(LbfgsStatus),
+    /// `LBFGSBOptimizer` (some free coordinate clamped), with its end.
+    Lbfgsb(LbfgsbStatus),
+}
+
+/// How [`opensim_static_pose`]'s minimisation went.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StaticPoseReport {
+    /// The optimizer and its end.
+    pub optimizer: AssemblerOptimizer,
+    /// Optimizer iterations.
+    pub iterations: usize,
+    /// Objective-and-gradient evaluations of the optimizer (OpenSim's `grad` count of the
+    /// `Assembler`'s debug log); 0 when it did not run.
+    pub evaluations: usize,
+    /// Simbody's goal (half the IK objective) at the returned pose.
+    pub f: f64,
+}
+
+impl StaticPoseReport {
+    /// Whether the optimizer's own stopping test held (or it did not need to run).
+    pub fn converged(&self) -> bool {
+        match self.optimizer {
+            AssemblerOptimizer::NotRun => true,
+            AssemblerOptimizer::Lbfgs(s) => s == LbfgsStatus::Converged,
+            AssemblerOptimizer::Lbfgsb(s) => s.converged(),
+        }
+    }
+
+    /// A description of the optimizer's failure (Simbody throws there and the `Assembler`
+    /// keeps the optimizer's last point), `None` if it converged.
+    pub fn abnormal_end(&self) -> Option<String> {
+        match self.optimizer {
+            AssemblerOptimizer::NotRun | AssemblerOptimizer::Lbfgs(LbfgsStatus::Converged) => None,
+            AssemblerOptimizer::Lbfgs(LbfgsStatus::LineSearch(info)) => Some(format!(
+                "Simbody's LBFGS line search ended with status {info}"
+            )),
+            AssemblerOptimizer::Lbfgsb(s) => match s {
+                LbfgsbStatus::ConvergedProjectedGradient
+                | LbfgsbStatus::ConvergedRelativeReduction => None,
+                LbfgsbStatus::AbnormalLineSearch(info) => Some(format!(
+                    "Simbody's LBFGS-B line search failed (info {info})"
+                )),
+                LbfgsbStatus::NonFinite => {
+                    Some("the goal or its gradient became non-finite in LBFGS-B".to_string())
+                }
+                LbfgsbStatus::MaxIterations => {
+                    Some("LBFGS-B reached its iteration limit".to_string())
+                }
+                LbfgsbStatus::InvalidInput => {
+                    Some("LBFGS-B rejected the coordinate bounds".to_string())
+                }
+            },
+        }
+    }
+}
+
 /// The static pose as OpenSim 4.6's `MarkerPlacer` solves it: Simbody's `Assembler` with the
 /// coordinate goals `w_c (q_c - r_c)^2 / 2` (task order) and one `Markers` goal
 /// `sum_i w_i |x_i - y_i|^2 / (2 W)` (half the IK objective of [`crate::ik`]), minimised from
-/// `q_init` (the default pose) by [`lbfgs::minimize`] at accuracy 1e-4, history 50 — the
-/// `Assembler`'s settings — with the analytic gradient. As `Assembler::assemble`: no
-/// optimisation if the goal is already below `(accuracy/10)^2`, and the start is kept if the
-/// optimizer ends higher.
+/// `q_init` (the default pose) over the free coordinates with the analytic gradient and the
+/// `Assembler`'s settings (accuracy 1e-4, history 50) by the optimizer Simbody's `Optimizer`
+/// picks: [`lbfgs::minimize`] when no free coordinate is clamped, else
+/// [`lbfgsb::minimize`] with the clamped ranges as bounds (`pgtol` = accuracy, `factr` 1e7).
+/// As `Assembler::assemble`: no optimisation if the goal is already below
+/// `(accuracy/10)^2`; when the optimizer fails (Simbody throws) its last point is kept; the
+/// start is kept if the optimizer ends higher.
 ///
 /// Returns the pose (`objective` in the units of [`crate::ik::objective`]; `iterations`:
-/// LBFGS iterations; `converged`: the LBFGS stopping test held) and the LBFGS report.
+/// optimizer iterations; `converged`: the optimizer's stopping test held) and the report.
 ///
 /// # Errors
-/// A message when Simbody would not use LBFGS: a locked, prescribed or coupled coordinate
-/// (constraints: IPOPT) or a clamped one (bounds: LBFGS-B), or no free coordinate.
+/// A message when Simbody would not use LBFGS or LBFGS-B: a locked, prescribed or coupled
+/// coordinate (constraints: IPOPT), or no free coordinate.
 ///
 /// # Panics
 /// On length mismatches (contract violation).
@@ -395,7 +462,7 @@ pub fn opensim_static_pose(
     obs: &[Vec3],
     targets: &[f64],
     q_init: &[f64],
-) -> Result<(FrameResult, LbfgsReport), String> {
+) -> Result<(FrameResult, StaticPoseReport), String> {
     tasks.check_frame_inputs(model, obs, targets, q_init);
     for (k, r) in tasks.roles.iter().enumerate() {
         let what = match r {
@@ -407,16 +474,6 @@ pub fn opensim_static_pose(
         return Err(format!(
             "coordinate '{}' is {what}",
             model.coordinates()[k].name
-        ));
-    }
-    if let Some(i) = tasks
-        .bounds
-        .iter()
-        .position(|b| b[0].is_finite() || b[1].is_finite())
-    {
-        return Err(format!(
-            "coordinate '{}' is clamped",
-            model.coordinates()[tasks.free[i]].name
         ));
     }
     if tasks.free.is_empty() {
@@ -481,18 +538,48 @@ pub fn opensim_static_pose(
     let x0 = x.clone();
     let f0 = goal_and_gradient(&mut q, &x0, None);
     let tolerance = 1e-4 / 10.0; // Assembler::getErrorToleranceInUse at accuracy 1e-4
+    let bounded = tasks
+        .bounds
+        .iter()
+        .any(|b| b[0].is_finite() || b[1].is_finite());
     let report = if f0 <= tolerance * tolerance {
-        LbfgsReport {
-            status: LbfgsStatus::Converged,
+        StaticPoseReport {
+            optimizer: AssemblerOptimizer::NotRun,
             iterations: 0,
-            evaluations: 1,
+            evaluations: 0,
             f: f0,
         }
     } else {
         let mut qq = q.clone();
-        let mut rep = lbfgs::minimize(&mut x, &LbfgsSettings::default(), |x, g| {
-            goal_and_gradient(&mut qq, x, Some(g))
-        });
+        let mut rep = if bounded {
+            let lower: Vec<f64> = tasks.bounds.iter().map(|b| b[0]).collect();
+            let upper: Vec<f64> = tasks.bounds.iter().map(|b| b[1]).collect();
+            let settings = LbfgsbSettings {
+                history: 50,
+                pgtol: 1e-4,
+                factr: 1e7,
+                max_iterations: None,
+            };
+            let r = lbfgsb::minimize(&mut x, &lower, &upper, &settings, |x, g| {
+                goal_and_gradient(&mut qq, x, Some(g))
+            });
+            StaticPoseReport {
+                optimizer: AssemblerOptimizer::Lbfgsb(r.status),
+                iterations: r.iterations,
+                evaluations: r.evaluations,
+                f: r.f,
+            }
+        } else {
+            let r = lbfgs::minimize(&mut x, &LbfgsSettings::default(), |x, g| {
+                goal_and_gradient(&mut qq, x, Some(g))
+            });
+            StaticPoseReport {
+                optimizer: AssemblerOptimizer::Lbfgs(r.status),
+                iterations: r.iterations,
+                evaluations: r.evaluations,
+                f: r.f,
+            }
+        };
         rep.f = goal_and_gradient(&mut q, &x, None);
         if rep.f > f0 {
             x.copy_from_slice(&x0);
@@ -507,7 +594,7 @@ pub fn opensim_static_pose(
         marker_errors: crate::ik::marker_errors(model, ws, tasks, obs, &q),
         objective: crate::ik::objective(model, ws, tasks, obs, targets, &q),
         iterations: report.iterations,
-        converged: report.status == LbfgsStatus::Converged,
+        converged: report.converged(),
         q,
     };
     Ok((result, report))

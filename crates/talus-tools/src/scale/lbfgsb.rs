@@ -1,0 +1,1850 @@
+//! Simbody's `LBFGSBOptimizer` (SimTKmath, `lbfgsb.cpp`: the ITK f2c translation of Zhu,
+//! Byrd, Lu and Nocedal's L-BFGS-B 2.1), re-implemented so that a bound-constrained
+//! minimisation stops where Simbody's does. OpenSim's `Assembler` uses it for IK and marker
+//! placement when some free coordinate is clamped (has a range) and there are no constraints.
+//!
+//! What is reproduced, step by step and in the same floating-point order (sequential dot
+//! products and `y + a x` updates as the reference BLAS, Cholesky factors as LAPACK's
+//! unblocked `dpotf2`; OpenSim's Simbody links OpenBLAS, whose vectorised kernels round
+//! differently, which on the reference problems of tests/lbfgsb_reference.rs changes values
+//! at rounding level and never a count):
+//! * bounds: `nbd` from the infinite limits as `LBFGSBOptimizer::optimize` derives it
+//!   (0 none, 1 lower, 2 both, 3 upper); the start is projected onto the box (`active`);
+//! * stopping tests: Simbody's *scaled* projected gradient (its own `projgr`):
+//!   `max_i |P(g)_i| max(1, |x_i|) / max(0.1, |f|) <= pgtol`, tested at the start and after
+//!   every line search, and the relative reduction
+//!   `(f_old - f) <= factr * eps * max(|f_old|, |f|, 1)` with `eps = 2^-52` (what `dpmeps`
+//!   computes in IEEE double precision);
+//! * the generalised Cauchy point (`cauchy`) with the breakpoint heap (`hpsolb`), the
+//!   `f'' >= eps f''_0` safeguard of 2.1, the middle-matrix products (`bmv`, `formt`);
+//! * free-variable bookkeeping (`freev`), the reduced matrix `K` (`formk`, updated for
+//!   entering and leaving variables), the reduced gradient (`cmprlb`) and the direct
+//!   primal subspace minimisation truncated at the first bound (`subsm`);
+//! * the MINPACK-2 line search (`dcsrch`/`dcstep`) with `ftol = 1e-3`, `gtol = 0.9`,
+//!   `xtol = 0.1`, `stpmin = 0`, `stpmax` the largest feasible step (1 on the first iteration
+//!   of a bounded problem, 1e10 otherwise); first trial step `min(1/|d|, stpmax)` on the first
+//!   iteration unless every variable has both bounds, else 1; a warning of the search ends it
+//!   as a success, as in 2.1;
+//! * the update of the limited memory (`matupd`), skipped when `s.y <= eps (-g_old.s)`;
+//! * failures: a line search that starts uphill or needs more than 20 evaluations restores
+//!   the iterate it started from; with a non-empty memory the memory is discarded and the
+//!   iteration restarted, otherwise the minimisation ends (Simbody throws, the `Assembler`
+//!   catches it and keeps that point). A Cholesky factorisation that fails also discards the
+//!   memory (the failure of the first block of `formk` is not detected, as in Simbody);
+//! * there is no iteration limit (Simbody ignores `setMaxIterations` for LBFGSB); an
+//!   optional one is offered here.
+//!
+//! Deviation, on bad input only: a non-finite objective or gradient ends the minimisation at
+//! once with [`LbfgsbStatus::NonFinite`], `x` the last iterate (Simbody would go on with NaN
+//! arithmetic); inconsistent input (`l > u`, NaN bounds, a non-finite or empty `x`, zero
+//! history, negative `factr`) returns [`LbfgsbStatus::InvalidInput`] without evaluating.
+
+/// How [`minimize`] ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LbfgsbStatus {
+    /// `CONVERGENCE: NORM OF PROJECTED GRADIENT <= PGTOL` (Simbody's scaled norm).
+    ConvergedProjectedGradient,
+    /// `CONVERGENCE: REL_REDUCTION_OF_F <= FACTR*EPSMCH`.
+    ConvergedRelativeReduction,
+    /// `ABNORMAL_TERMINATION_IN_LNSRCH` with L-BFGS-B's `info`: -4 the search direction is
+    /// not a descent direction, -9 no acceptable point in 20 evaluations. `x` is the iterate
+    /// the failed search started from. Simbody throws here; the `Assembler` keeps `x`.
+    AbnormalLineSearch(i32),
+    /// The objective or its gradient was not finite at an evaluated point; `x` is the last
+    /// iterate (not Simbody's behaviour, which is undefined there).
+    NonFinite,
+    /// The optional iteration limit of [`LbfgsbSettings::max_iterations`] was reached.
+    MaxIterations,
+    /// The input is inconsistent (see the module doc); nothing was evaluated.
+    InvalidInput,
+}
+
+impl LbfgsbStatus {
+    /// Whether Simbody would have returned normally (a convergence test held).
+    pub fn converged(self) -> bool {
+        matches!(
+            self,
+            Self::ConvergedProjectedGradient | Self::ConvergedRelativeReduction
+        )
+    }
+}
+
+/// Result of [`minimize`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LbfgsbReport {
+    /// Why it stopped.
+    pub status: LbfgsbStatus,
+    /// Iterations as L-BFGS-B counts them (line searches that ended, plus one for an
+    /// abnormal end).
+    pub iterations: usize,
+    /// Objective-and-gradient evaluations, the first included (L-BFGS-B's `nfgv`).
+    pub evaluations: usize,
+    /// Objective at the returned `x` (NaN if nothing was evaluated).
+    pub f: f64,
+    /// Simbody's scaled projected-gradient norm at the last iterate (NaN if nothing was
+    /// evaluated).
+    pub projected_gradient: f64,
+    /// Limited-memory updates skipped because `s.y` was too small.
+    pub skipped_updates: usize,
+}
+
+/// Settings of [`minimize`] (Simbody's values by default, as OpenSim's `Assembler` sets them).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LbfgsbSettings {
+    /// Number of correction pairs kept `m` (`setLimitedMemoryHistory`; the `Assembler` uses
+    /// 50).
+    pub history: usize,
+    /// Tolerance of the scaled projected-gradient test (`setConvergenceTolerance`; the
+    /// `Assembler`'s accuracy, 1e-4 in OpenSim).
+    pub pgtol: f64,
+    /// Relative-reduction factor (Simbody's default 1e7, the advanced option `factr`).
+    pub factr: f64,
+    /// Optional limit on iterations (`None`: none, as Simbody).
+    pub max_iterations: Option<usize>,
+}
+
+impl Default for LbfgsbSettings {
+    fn default() -> Self {
+        Self {
+            history: 50,
+            pgtol: 1e-4,
+            factr: 1e7,
+            max_iterations: None,
+        }
+    }
+}
+
+/// Machine epsilon as `dpmeps` finds it for IEEE double precision with rounding to nearest.
+const EPSMCH: f64 = f64::EPSILON;
+const FTOL: f64 = 1e-3;
+const GTOL: f64 = 0.9;
+const XTOL: f64 = 0.1;
+const STPMIN: f64 = 0.0;
+/// Largest number of evaluations in one line search.
+const MAX_BACKTRACKS: usize = 20;
+
+/// `std::max(a, b)`: `a` unless `a < b`.
+fn cmax(a: f64, b: f64) -> f64 {
+    if a < b { b } else { a }
+}
+
+/// `std::min(a, b)`: `a` unless `b < a`.
+fn cmin(a: f64, b: f64) -> f64 {
+    if b < a { b } else { a }
+}
+
+/// Sequential dot product (reference BLAS `ddot`).
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut s = 0.0;
+    for (x, y) in a.iter().zip(b) {
+        s += x * y;
+    }
+    s
+}
+
+/// `y += a x` (reference BLAS `daxpy`, which returns at once when `a == 0`).
+fn axpy(a: f64, x: &[f64], y: &mut [f64]) {
+    if a == 0.0 {
+        return;
+    }
+    for (yi, xi) in y.iter_mut().zip(x) {
+        *yi += a * xi;
+    }
+}
+
+/// A column-major square block with leading dimension `ld` (Fortran storage).
+struct Mat {
+    ld: usize,
+    a: Vec<f64>,
+}
+
+impl Mat {
+    fn new(ld: usize) -> Self {
+        Self {
+            ld,
+            a: vec![0.0; ld * ld],
+        }
+    }
+    fn at(&self, i: usize, j: usize) -> f64 {
+        self.a[i + j * self.ld]
+    }
+    fn set(&mut self, i: usize, j: usize, v: f64) {
+        self.a[i + j * self.ld] = v;
+    }
+    /// Rows `r0..r0 + len` of column `j`.
+    fn col(&self, r0: usize, j: usize, len: usize) -> &[f64] {
+        let s = r0 + j * self.ld;
+        &self.a[s..s + len]
+    }
+}
+
+/// Upper Cholesky factor `U' U = A` of the `n x n` block at `(o, o)` of `a`, in place, as
+/// LAPACK's unblocked `dpotf2('U')` with reference BLAS: row `j` of `U` from the rows above.
+/// Returns `Err(j)` (0-based) if the leading minor of order `j + 1` is not positive definite,
+/// leaving `a(j, j)` at its unreduced value and later rows untouched, as `dpotf2`.
+fn cholesky_upper(a: &mut Mat, o: usize, n: usize) -> Result<(), usize> {
+    for j in 0..n {
+        let cj = a.col(o, o + j, j);
+        let ajj = a.at(o + j, o + j) - dot(cj, cj);
+        if ajj <= 0.0 || ajj.is_nan() {
+            a.set(o + j, o + j, ajj);
+            return Err(j);
+        }
+        let ajj = ajj.sqrt();
+        a.set(o + j, o + j, ajj);
+        if j + 1 < n {
+            if j > 0 {
+                for k in j + 1..n {
+                    let t = dot(a.col(o, o + k, j), a.col(o, o + j, j));
+                    let v = a.at(o + j, o + k) + -t;
+                    a.set(o + j, o + k, v);
+                }
+            }
+            let r = 1.0 / ajj;
+            for k in j + 1..n {
+                let v = r * a.at(o + j, o + k);
+                a.set(o + j, o + k, v);
+            }
+        }
+    }
+    Ok(())
+}
+
+/// LINPACK `dtrsl` for the upper triangle `T` of the leading `n x n` block of the
+/// column-major `t` (leading dimension `ld`): `transposed` solves `T' x = b` (job 11), else
+/// `T x = b` (job 01), `b` overwritten. `Err` if a diagonal element is zero (nothing solved).
+fn trsl_upper(t: &[f64], ld: usize, n: usize, b: &mut [f64], transposed: bool) -> Result<(), ()> {
+    let at = |i: usize, j: usize| t[i + j * ld];
+    let col = |j: usize, len: usize| &t[j * ld..j * ld + len];
+    if (0..n).any(|i| at(i, i) == 0.0) {
+        return Err(());
+    }
+    if n == 0 {
+        return Ok(());
+    }
+    if transposed {
+        b[0] /= at(0, 0);
+        for j in 1..n {
+            let s = dot(col(j, j), &b[..j]);
+            b[j] -= s;
+            b[j] /= at(j, j);
+        }
+    } else {
+        b[n - 1] /= at(n - 1, n - 1);
+        for j in (0..n - 1).rev() {
+            let temp = -b[j + 1];
+            axpy(temp, col(j + 1, j + 1), &mut b[..=j]);
+            b[j] /= at(j, j);
+        }
+    }
+    Ok(())
+}
+
+/// Removes the least element of the heap `t[..n]` (built first when `build`), moving it to
+/// `t[n - 1]` with its index in `order` (`hpsolb`).
+fn heap_pop(t: &mut [f64], order: &mut [usize], n: usize, build: bool) {
+    // 1-based heap positions, as the original.
+    if build {
+        for k in 2..=n {
+            let ddum = t[k - 1];
+            let indxin = order[k - 1];
+            let mut i = k;
+            while i > 1 {
+                let j = i / 2;
+                if ddum < t[j - 1] {
+                    t[i - 1] = t[j - 1];
+                    order[i - 1] = order[j - 1];
+                    i = j;
+                } else {
+                    break;
+                }
+            }
+            t[i - 1] = ddum;
+            order[i - 1] = indxin;
+        }
+    }
+    if n > 1 {
+        let mut i = 1;
+        let out = t[0];
+        let indxou = order[0];
+        let ddum = t[n - 1];
+        let indxin = order[n - 1];
+        loop {
+            let mut j = i + i;
+            if j < n {
+                if t[j] < t[j - 1] {
+                    j += 1;
+                }
+                if t[j - 1] < ddum {
+                    t[i - 1] = t[j - 1];
+                    order[i - 1] = order[j - 1];
+                    i = j;
+                    continue;
+                }
+            }
+            break;
+        }
+        t[i - 1] = ddum;
+        order[i - 1] = indxin;
+        t[n - 1] = out;
+        order[n - 1] = indxou;
+    }
+}
+
+/// What one call of the line search asks for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Search {
+    /// Evaluate at the new `stp`.
+    Evaluate,
+    /// `CONVERGENCE` or a `WARNING`: the search ends with the current point.
+    Done,
+}
+
+/// State of `dcsrch` (its `isave`/`dsave`), kept between line searches as Simbody keeps
+/// them: a search whose start is rejected (`ERROR: STP .GT. STPMAX`) goes on from the state
+/// of the previous one.
+#[derive(Debug, Clone, Copy, Default)]
+struct LineSearch {
+    brackt: bool,
+    stage: u8,
+    ginit: f64,
+    gtest: f64,
+    gx: f64,
+    gy: f64,
+    finit: f64,
+    fx: f64,
+    fy: f64,
+    stx: f64,
+    sty: f64,
+    stmin: f64,
+    stmax: f64,
+    width: f64,
+    width1: f64,
+}
+
+impl LineSearch {
+    /// `dcsrch` with task `START`. An invalid start (`stp > stpmax`, `g >= 0`) leaves the
+    /// state as it was and asks for an evaluation, as Simbody's caller does with any task
+    /// that is neither a convergence nor a warning.
+    fn start(&mut self, f: f64, g: f64, stp: f64, stpmax: f64) -> Search {
+        if stp < STPMIN || stp > stpmax || g >= 0.0 || stpmax < STPMIN {
+            return Search::Evaluate;
+        }
+        self.brackt = false;
+        self.stage = 1;
+        self.finit = f;
+        self.ginit = g;
+        self.gtest = FTOL * g;
+        self.width = stpmax - STPMIN;
+        self.width1 = 2.0 * self.width;
+        self.stx = 0.0;
+        self.fx = f;
+        self.gx = g;
+        self.sty = 0.0;
+        self.fy = f;
+        self.gy = g;
+        self.stmin = 0.0;
+        self.stmax = stp + stp * 4.0;
+        Search::Evaluate
+    }
+
+    /// `dcsrch` after an evaluation: `f`, `g` (directional derivative) at `stp`.
+    fn next(&mut self, f: f64, g: f64, stp: &mut f64, stpmax: f64) -> Search {
+        let ftest = self.finit + *stp * self.gtest;
+        if self.stage == 1 && f <= ftest && g >= 0.0 {
+            self.stage = 2;
+        }
+        let mut done = false;
+        if self.brackt && (*stp <= self.stmin || *stp >= self.stmax) {
+            done = true; // WARNING: ROUNDING ERRORS PREVENT PROGRESS
+        }
+        if self.brackt && self.stmax - self.stmin <= XTOL * self.stmax {
+            done = true; // WARNING: XTOL TEST SATISFIED
+        }
+        if *stp == stpmax && f <= ftest && g <= self.gtest {
+            done = true; // WARNING: STP = STPMAX
+        }
+        if *stp == STPMIN && (f > ftest || g >= self.gtest) {
+            done = true; // WARNING: STP = STPMIN
+        }
+        if f <= ftest && g.abs() <= GTOL * (-self.ginit) {
+            done = true; // CONVERGENCE
+        }
+        if done {
+            return Search::Done;
+        }
+        if self.stage == 1 && f <= self.fx && f > ftest {
+            // The modified function psi(stp) = f(stp) - f(0) - stp * gtest.
+            let gtest = self.gtest;
+            let mut fm = f - *stp * gtest;
+            let mut fxm = self.fx - self.stx * gtest;
+            let mut fym = self.fy - self.sty * gtest;
+            let mut gm = g - gtest;
+            let mut gxm = self.gx - gtest;
+            let mut gym = self.gy - gtest;
+            step(
+                &mut self.stx,
+                &mut fxm,
+                &mut gxm,
+                &mut self.sty,
+                &mut fym,
+                &mut gym,
+                stp,
+                &mut fm,
+                &mut gm,
+                &mut self.brackt,
+                self.stmin,
+                self.stmax,
+            );
+            self.fx = fxm + self.stx * gtest;
+            self.fy = fym + self.sty * gtest;
+            self.gx = gxm + gtest;
+            self.gy = gym + gtest;
+        } else {
+            let (mut fp, mut dp) = (f, g);
+            step(
+                &mut self.stx,
+                &mut self.fx,
+                &mut self.gx,
+                &mut self.sty,
+                &mut self.fy,
+                &mut self.gy,
+                stp,
+                &mut fp,
+                &mut dp,
+                &mut self.brackt,
+                self.stmin,
+                self.stmax,
+            );
+        }
+        if self.brackt {
+            if (self.sty - self.stx).abs() >= self.width1 * 0.66 {
+                *stp = self.stx + (self.sty - self.stx) / 2.0;
+            }
+            self.width1 = self.width;
+            self.width = (self.sty - self.stx).abs();
+        }
+        if self.brackt {
+            self.stmin = cmin(self.stx, self.sty);
+            self.stmax = cmax(self.stx, self.sty);
+        } else {
+            self.stmin = *stp + (*stp - self.stx) * 1.1;
+            self.stmax = *stp + (*stp - self.stx) * 4.0;
+        }
+        *stp = cmax(*stp, STPMIN);
+        *stp = cmin(*stp, stpmax);
+        if self.brackt
+            && (*stp <= self.stmin
+                || *stp >= self.stmax
+                || self.stmax - self.stmin <= XTOL * self.stmax)
+        {
+            *stp = self.stx;
+        }
+        Search::Evaluate
+    }
+}
+
+/// MINPACK-2 `dcstep`: the safeguarded step and the update of the interval of uncertainty.
+#[allow(clippy::too_many_arguments)]
+fn step(
+    stx: &mut f64,
+    fx: &mut f64,
+    dx: &mut f64,
+    sty: &mut f64,
+    fy: &mut f64,
+    dy: &mut f64,
+    stp: &mut f64,
+    fp: &mut f64,
+    dp: &mut f64,
+    brackt: &mut bool,
+    stpmin: f64,
+    stpmax: f64,
+) {
+    let sgnd = *dp * (*dx / dx.abs());
+    let stpf;
+    if *fp > *fx {
+        // Case 1: a higher function value; the minimum is bracketed.
+        let theta = (*fx - *fp) * 3.0 / (*stp - *stx) + *dx + *dp;
+        let s = cmax(cmax(theta.abs(), dx.abs()), dp.abs());
+        let t = theta / s;
+        let mut gamma = s * (t * t - *dx / s * (*dp / s)).sqrt();
+        if *stp < *stx {
+            gamma = -gamma;
+        }
+        let p = gamma - *dx + theta;
+        let q = gamma - *dx + gamma + *dp;
+        let r = p / q;
+        let stpc = *stx + r * (*stp - *stx);
+        let stpq = *stx + *dx / ((*fx - *fp) / (*stp - *stx) + *dx) / 2.0 * (*stp - *stx);
+        stpf = if (stpc - *stx).abs() < (stpq - *stx).abs() {
+            stpc
+        } else {
+            stpc + (stpq - stpc) / 2.0
+        };
+        *brackt = true;
+    } else if sgnd < 0.0 {
+        // Case 2: derivatives of opposite sign; bracketed.
+        let theta = (*fx - *fp) * 3.0 / (*stp - *stx) + *dx + *dp;
+        let s = cmax(cmax(theta.abs(), dx.abs()), dp.abs());
+        let t = theta / s;
+        let mut gamma = s * (t * t - *dx / s * (*dp / s)).sqrt();
+        if *stp > *stx {
+            gamma = -gamma;
+        }
+        let p = gamma - *dp + theta;
+        let q = gamma - *dp + gamma + *dx;
+        let r = p / q;
+        let stpc = *stp + r * (*stx - *stp);
+        let stpq = *stp + *dp / (*dp - *dx) * (*stx - *stp);
+        stpf = if (stpc - *stp).abs() > (stpq - *stp).abs() {
+            stpc
+        } else {
+            stpq
+        };
+        *brackt = true;
+    } else if dp.abs() < dx.abs() {
+        // Case 3: same sign, the derivative decreases in magnitude.
+        let theta = (*fx - *fp) * 3.0 / (*stp - *stx) + *dx + *dp;
+        let s = cmax(cmax(theta.abs(), dx.abs()), dp.abs());
+        let t = theta / s;
+        let mut gamma = s * cmax(0.0, t * t - *dx / s * (*dp / s)).sqrt();
+        if *stp > *stx {
+            gamma = -gamma;
+        }
+        let p = gamma - *dp + theta;
+        let q = gamma + (*dx - *dp) + gamma;
+        let r = p / q;
+        let stpc = if r < 0.0 && gamma != 0.0 {
+            *stp + r * (*stx - *stp)
+        } else if *stp > *stx {
+            stpmax
+        } else {
+            stpmin
+        };
+        let stpq = *stp + *dp / (*dp - *dx) * (*stx - *stp);
+        if *brackt {
+            let f = if (stpc - *stp).abs() < (stpq - *stp).abs() {
+                stpc
+            } else {
+                stpq
+            };
+            let lim = *stp + (*sty - *stp) * 0.66;
+            stpf = if *stp > *stx {
+                cmin(lim, f)
+            } else {
+                cmax(lim, f)
+            };
+        } else {
+            let f = if (stpc - *stp).abs() > (stpq - *stp).abs() {
+                stpc
+            } else {
+                stpq
+            };
+            stpf = cmax(stpmin, cmin(stpmax, f));
+        }
+    } else {
+        // Case 4: same sign, the derivative does not decrease.
+        stpf = if *brackt {
+            let theta = (*fp - *fy) * 3.0 / (*sty - *stp) + *dy + *dp;
+            let s = cmax(cmax(theta.abs(), dy.abs()), dp.abs());
+            let t = theta / s;
+            let mut gamma = s * (t * t - *dy / s * (*dp / s)).sqrt();
+            if *stp > *sty {
+                gamma = -gamma;
+            }
+            let p = gamma - *dp + theta;
+            let q = gamma - *dp + gamma + *dy;
+            let r = p / q;
+            *stp + r * (*sty - *stp)
+        } else if *stp > *stx {
+            stpmax
+        } else {
+            stpmin
+        };
+    }
+    if *fp > *fx {
+        *sty = *stp;
+        *fy = *fp;
+        *dy = *dp;
+    } else {
+        if sgnd < 0.0 {
+            *sty = *stx;
+            *fy = *fx;
+            *dy = *dx;
+        }
+        *stx = *stp;
+        *fx = *fp;
+        *dx = *dp;
+    }
+    *stp = stpf;
+}
+
+/// Bound kind of one variable (`nbd`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Nbd {
+    Free,
+    Lower,
+    Both,
+    Upper,
+}
+
+impl Nbd {
+    fn of(l: f64, u: f64) -> Self {
+        match (l == f64::NEG_INFINITY, u == f64::INFINITY) {
+            (true, true) => Self::Free,
+            (true, false) => Self::Upper,
+            (false, true) => Self::Lower,
+            (false, false) => Self::Both,
+        }
+    }
+    /// `nbd <= 2 && nbd != 0`: a finite lower bound.
+    fn has_lower(self) -> bool {
+        matches!(self, Self::Lower | Self::Both)
+    }
+    /// `nbd >= 2`: a finite upper bound.
+    fn has_upper(self) -> bool {
+        matches!(self, Self::Both | Self::Upper)
+    }
+}
+
+/// Variable status `iwhere`: -1 unbounded, 0 free, 1 at its lower bound, 2 at its upper
+/// bound, 3 fixed (`l == u`), -3 free with zero gradient at the Cauchy step.
+type Where = i8;
+
+/// The limited-memory matrices and the scratch of one minimisation (`mainlb`'s arrays).
+struct Memory {
+    n: usize,
+    m: usize,
+    /// Correction pairs `s` and `y`, column `j` at `[j * n..]`, circular from `head`.
+    ws: Vec<f64>,
+    wy: Vec<f64>,
+    /// `S'Y` and `S'S` (m x m).
+    sy: Mat,
+    ss: Mat,
+    /// Cholesky factor of `theta S'S + L D^-1 L'` (m x m).
+    wt: Mat,
+    /// `K` and its factor (2m x 2m), and `formk`'s unfactored copy.
+    wn: Mat,
+    wn1: Mat,
+    col: usize,
+    head: usize,
+    itail: usize,
+    iupdat: usize,
+    theta: f64,
+    updatd: bool,
+}
+
+impl Memory {
+    fn wy(&self, i: usize, j: usize) -> f64 {
+        self.wy[i + j * self.n]
+    }
+    fn ws(&self, i: usize, j: usize) -> f64 {
+        self.ws[i + j * self.n]
+    }
+    /// Discards the corrections (after a failed factorisation or line search).
+    fn refresh(&mut self) {
+        self.col = 0;
+        self.head = 0;
+        self.theta = 1.0;
+        self.iupdat = 0;
+        self.updatd = false;
+    }
+    fn next(&self, p: usize) -> usize {
+        (p + 1) % self.m
+    }
+
+    /// `bmv`: `p = M v` for the 2col middle matrix, from `S'Y` and the factor of `T`.
+    fn bmv(&self, v: &[f64], p: &mut [f64]) -> Result<(), ()> {
+        let col = self.col;
+        if col == 0 {
+            return Ok(());
+        }
+        let sy = &self.sy;
+        p[col] = v[col];
+        for i in 1..col {
+            let mut sum = 0.0;
+            for k in 0..i {
+                sum += sy.at(i, k) * v[k] / sy.at(k, k);
+            }
+            p[col + i] = v[col + i] + sum;
+        }
+        trsl_upper(&self.wt.a, self.wt.ld, col, &mut p[col..2 * col], true)?;
+        for i in 0..col {
+            p[i] = v[i] / sy.at(i, i).sqrt();
+        }
+        trsl_upper(&self.wt.a, self.wt.ld, col, &mut p[col..2 * col], false)?;
+        for i in 0..col {
+            p[i] = -p[i] / sy.at(i, i).sqrt();
+        }
+        for i in 0..col {
+            let mut sum = 0.0;
+            for k in i + 1..col {
+                sum += sy.at(k, i) * p[col + k] / sy.at(i, i);
+            }
+            p[i] += sum;
+        }
+        Ok(())
+    }
+
+    /// `formt`: the upper triangle of `theta S'S + L D^-1 L'`, factored into `wt`.
+    fn formt(&mut self) -> Result<(), usize> {
+        let (col, theta) = (self.col, self.theta);
+        for j in 0..col {
+            self.wt.set(0, j, theta * self.ss.at(0, j));
+        }
+        for i in 1..col {
+            for j in i..col {
+                let k1 = i.min(j);
+                let mut ddum = 0.0;
+                for k in 0..k1 {
+                    ddum += self.sy.at(i, k) * self.sy.at(j, k) / self.sy.at(k, k);
+                }
+                self.wt.set(i, j, ddum + theta * self.ss.at(i, j));
+            }
+        }
+        cholesky_upper(&mut self.wt, 0, col)
+    }
+
+    /// `matupd`: stores the new pair `(d, r)` and updates `S'Y`, `S'S`.
+    fn matupd(&mut self, d: &[f64], r: &[f64], rr: f64, dr: f64, stp: f64, dtd: f64) {
+        let (n, m) = (self.n, self.m);
+        if self.iupdat <= m {
+            self.col = self.iupdat;
+            self.itail = (self.head + self.iupdat - 1) % m;
+        } else {
+            self.itail = (self.itail + 1) % m;
+            self.head = (self.head + 1) % m;
+        }
+        let t = self.itail;
+        self.ws[t * n..(t + 1) * n].copy_from_slice(d);
+        self.wy[t * n..(t + 1) * n].copy_from_slice(r);
+        self.theta = rr / dr;
+        let col = self.col;
+        if self.iupdat > m {
+            // Move the old information up one place.
+            for j in 0..col - 1 {
+                for i in 0..=j {
+                    let v = self.ss.at(i + 1, j + 1);
+                    self.ss.set(i, j, v);
+                }
+                for i in j..col - 1 {
+                    let v = self.sy.at(i + 1, j + 1);
+                    self.sy.set(i, j, v);
+                }
+            }
+        }
+        let mut pointr = self.head;
+        for j in 0..col - 1 {
+            let v = dot(d, &self.wy[pointr * n..(pointr + 1) * n]);
+            self.sy.set(col - 1, j, v);
+            let v = dot(&self.ws[pointr * n..(pointr + 1) * n], d);
+            self.ss.set(j, col - 1, v);
+            pointr = self.next(pointr);
+        }
+        let sscc = if stp == 1.0 { dtd } else { stp * stp * dtd };
+        self.ss.set(col - 1, col - 1, sscc);
+        self.sy.set(col - 1, col - 1, dr);
+    }
+
+    /// `formk`: the factor of `K` for the free set `ind[..nsub]`, updating `wn1` for the
+    /// variables that entered (`indx2[..nenter]`) or left (`indx2[ileave..]`) it.
+    /// Returns the status of the second factorisation (the first one's is lost, as in
+    /// Simbody's translation).
+    fn formk(
+        &mut self,
+        nsub: usize,
+        ind: &[usize],
+        nenter: usize,
+        ileave: usize,
+        indx2: &[usize],
+    ) -> Result<(), usize> {
+        let (n, m, col, head, theta) = (self.n, self.m, self.col, self.head, self.theta);
+        let upcl;
+        if self.updatd {
+            if self.iupdat > m {
+                // Shift the old part of wn1.
+                for jy in 0..m - 1 {
+                    let js = m + jy;
+                    for i in 0..m - 1 - jy {
+                        let v = self.wn1.at(jy + 1 + i, jy + 1);
+                        self.wn1.set(jy + i, jy, v);
+                        let v = self.wn1.at(js + 1 + i, js + 1);
+                        self.wn1.set(js + i, js, v);
+                    }
+                    for i in 0..m - 1 {
+                        let v = self.wn1.at(m + 1 + i, jy + 1);
+                        self.wn1.set(m + i, jy, v);
+                    }
+                }
+            }
+            // New rows of blocks (1,1), (2,1), (2,2).
+            let iy = col - 1;
+            let is = m + col - 1;
+            let ipntr = (head + col - 1) % m;
+            let mut jpntr = head;
+            for jy in 0..col {
+                let js = m + jy;
+                let (mut temp1, mut temp2, mut temp3) = (0.0, 0.0, 0.0);
+                for &k1 in &ind[..nsub] {
+                    temp1 += self.wy(k1, ipntr) * self.wy(k1, jpntr);
+                }
+                for &k1 in &ind[nsub..n] {
+                    temp2 += self.ws(k1, ipntr) * self.ws(k1, jpntr);
+                    temp3 += self.ws(k1, ipntr) * self.wy(k1, jpntr);
+                }
+                self.wn1.set(iy, jy, temp1);
+                self.wn1.set(is, js, temp2);
+                self.wn1.set(is, jy, temp3);
+                jpntr = self.next(jpntr);
+            }
+            // New column of block (2,1).
+            let jy = col - 1;
+            let jpntr = (head + col - 1) % m;
+            let mut ipntr = head;
+            for i in 0..col {
+                let is = m + i;
+                let mut temp3 = 0.0;
+                for &k1 in &ind[..nsub] {
+                    temp3 += self.ws(k1, ipntr) * self.wy(k1, jpntr);
+                }
+                ipntr = self.next(ipntr);
+                self.wn1.set(is, jy, temp3);
+            }
+            upcl = col - 1;
+        } else {
+            upcl = col;
+        }
+        // Old parts of blocks (1,1) and (2,2), for the changed free set.
+        let mut ipntr = head;
+        for iy in 0..upcl {
+            let is = m + iy;
+            let mut jpntr = head;
+            for jy in 0..=iy {
+                let js = m + jy;
+                let (mut temp1, mut temp2, mut temp3, mut temp4) = (0.0, 0.0, 0.0, 0.0);
+                for &k1 in &indx2[..nenter] {
+                    temp1 += self.wy(k1, ipntr) * self.wy(k1, jpntr);
+                    temp2 += self.ws(k1, ipntr) * self.ws(k1, jpntr);
+                }
+                for &k1 in &indx2[ileave..n] {
+                    temp3 += self.wy(k1, ipntr) * self.wy(k1, jpntr);
+                    temp4 += self.ws(k1, ipntr) * self.ws(k1, jpntr);
+                }
+                let v = self.wn1.at(iy, jy) + temp1 - temp3;
+                self.wn1.set(iy, jy, v);
+                let v = self.wn1.at(is, js) - temp2 + temp4;
+                self.wn1.set(is, js, v);
+                jpntr = self.next(jpntr);
+            }
+            ipntr = self.next(ipntr);
+        }
+        // Old part of block (2,1).
+        let mut ipntr = head;
+        for is in m..m + upcl {
+            let mut jpntr = head;
+            for jy in 0..upcl {
+                let (mut temp1, mut temp3) = (0.0, 0.0);
+                for &k1 in &indx2[..nenter] {
+                    temp1 += self.ws(k1, ipntr) * self.wy(k1, jpntr);
+                }
+                for &k1 in &indx2[ileave..n] {
+                    temp3 += self.ws(k1, ipntr) * self.wy(k1, jpntr);
+                }
+                let v = if is <= jy + m {
+                    self.wn1.at(is, jy) + temp1 - temp3
+                } else {
+                    self.wn1.at(is, jy) - temp1 + temp3
+                };
+                self.wn1.set(is, jy, v);
+                jpntr = self.next(jpntr);
+            }
+            ipntr = self.next(ipntr);
+        }
+        // The upper triangle of K.
+        for iy in 0..col {
+            let is = col + iy;
+            let is1 = m + iy;
+            for jy in 0..=iy {
+                let js = col + jy;
+                let js1 = m + jy;
+                self.wn.set(jy, iy, self.wn1.at(iy, jy) / theta);
+                self.wn.set(js, is, self.wn1.at(is1, js1) * theta);
+            }
+            for jy in 0..iy {
+                self.wn.set(jy, is, -self.wn1.at(is1, jy));
+            }
+            for jy in iy..col {
+                self.wn.set(jy, is, self.wn1.at(is1, jy));
+            }
+            let v = self.wn.at(iy, iy) + self.sy.at(iy, iy);
+            self.wn.set(iy, iy, v);
+        }
+        // LL' of block (1,1); Simbody does not look at its status.
+        let _ = cholesky_upper(&mut self.wn, 0, col);
+        // L^-1 (-L_a' + R_z') in block (1,2).
+        let ld = self.wn.ld;
+        for js in col..2 * col {
+            // The columns before `js` hold the factor of block (1,1).
+            let (factor, rest) = self.wn.a.split_at_mut(js * ld);
+            let _ = trsl_upper(factor, ld, col, &mut rest[..col], true);
+        }
+        // S'AA'S theta + (L^-1(-L_a'+R_z'))' L^-1(-L_a'+R_z') in block (2,2).
+        for is in col..2 * col {
+            for js in is..2 * col {
+                let v = self.wn.at(is, js) + dot(self.wn.col(0, is, col), self.wn.col(0, js, col));
+                self.wn.set(is, js, v);
+            }
+        }
+        cholesky_upper(&mut self.wn, col, col)
+    }
+}
+
+/// Minimises `eval` over the box `lower <= x <= upper` from `x` (updated in place) as
+/// Simbody's LBFGSB does.
+///
+/// `eval(x, g)` returns the objective at `x` and writes its gradient into `g` (length
+/// `x.len()`). `lower[i] = -inf` / `upper[i] = +inf` mean no bound. The start is projected
+/// onto the box before the first evaluation. Every evaluated point is inside the box.
+///
+/// On return `x` is the last iterate (on an abnormal end, the one the failed line search
+/// started from, which is what Simbody leaves in its parameter vector).
+///
+/// # Panics
+/// If `lower` or `upper` has another length than `x` (contract violation).
+pub fn minimize(
+    x: &mut [f64],
+    lower: &[f64],
+    upper: &[f64],
+    settings: &LbfgsbSettings,
+    mut eval: impl FnMut(&[f64], &mut [f64]) -> f64,
+) -> LbfgsbReport {
+    let n = x.len();
+    assert!(
+        lower.len() == n && upper.len() == n,
+        "lbfgsb: bounds of length {} and {} for {n} variables",
+        lower.len(),
+        upper.len()
+    );
+    let m = settings.history;
+    let mut report = LbfgsbReport {
+        status: LbfgsbStatus::InvalidInput,
+        iterations: 0,
+        evaluations: 0,
+        f: f64::NAN,
+        projected_gradient: f64::NAN,
+        skipped_updates: 0,
+    };
+    let nbd: Vec<Nbd> = lower
+        .iter()
+        .zip(upper)
+        .map(|(&l, &u)| Nbd::of(l, u))
+        .collect();
+    let bad_bounds = (0..n).any(|i| {
+        lower[i].is_nan()
+            || upper[i].is_nan()
+            || lower[i] == f64::INFINITY
+            || upper[i] == f64::NEG_INFINITY
+            || (nbd[i] == Nbd::Both && lower[i] > upper[i])
+    });
+    if n == 0
+        || m == 0
+        || settings.factr.is_nan()
+        || settings.factr < 0.0
+        || bad_bounds
+        || x.iter().any(|v| !v.is_finite())
+    {
+        return report;
+    }
+    let (l, u) = (lower, upper);
+    let tol = settings.factr * EPSMCH;
+    let pgtol = settings.pgtol;
+
+    // ---- active: project the start, initialise iwhere ----
+    let mut iwhere: Vec<Where> = vec![0; n];
+    let mut cnstnd = false;
+    let mut boxed = true;
+    for i in 0..n {
+        match nbd[i] {
+            Nbd::Free => {}
+            b => {
+                if b.has_lower() && x[i] <= l[i] {
+                    x[i] = l[i];
+                } else if b.has_upper() && x[i] >= u[i] {
+                    x[i] = u[i];
+                }
+            }
+        }
+    }
+    for i in 0..n {
+        if nbd[i] != Nbd::Both {
+            boxed = false;
+        }
+        if nbd[i] == Nbd::Free {
+            iwhere[i] = -1;
+        } else {
+            cnstnd = true;
+            iwhere[i] = if nbd[i] == Nbd::Both && u[i] - l[i] <= 0.0 {
+                3
+            } else {
+                0
+            };
+        }
+    }
+
+    let mut mem = Memory {
+        n,
+        m,
+        ws: vec![0.0; n * m],
+        wy: vec![0.0; n * m],
+        sy: Mat::new(m),
+        ss: Mat::new(m),
+        wt: Mat::new(m),
+        wn: Mat::new(2 * m),
+        wn1: Mat::new(2 * m),
+        col: 0,
+        head: 0,
+        itail: 0,
+        iupdat: 0,
+        theta: 1.0,
+        updatd: false,
+    };
+    let mut g = vec![0.0; n];
+    let mut z = vec![0.0; n];
+    let mut r = vec![0.0; n];
+    let mut d = vec![0.0; n];
+    let mut t = vec![0.0; n];
+    // cauchy's p, c, wbp, v (2m each); cmprlb and subsm use the first two parts.
+    let mut wa_p = vec![0.0; 2 * m];
+    let mut wa_c = vec![0.0; 2 * m];
+    let mut wbp = vec![0.0; 2 * m];
+    let mut v = vec![0.0; 2 * m];
+    let mut index = vec![0usize; n];
+    let mut indx2 = vec![0usize; n];
+    let mut nfree = n;
+    let mut nenter = 0usize;
+    let mut ileave = n;
+    let mut ls = LineSearch::default();
+
+    let finite = |f: f64, g: &[f64]| f.is_finite() && g.iter().all(|v| v.is_finite());
+
+    // ---- the first evaluation ----
+    let mut f = eval(x, &mut g);
+    report.evaluations = 1;
+    report.f = f;
+    if !finite(f, &g) {
+        report.status = LbfgsbStatus::NonFinite;
+        return report;
+    }
+    let mut sbgnrm = projected_gradient_norm(x, f, &g, l, u, &nbd);
+    report.projected_gradient = sbgnrm;
+    if sbgnrm <= pgtol {
+        report.status = LbfgsbStatus::ConvergedProjectedGradient;
+        return report;
+    }
+    let mut iter = 0usize;
+    let mut nfgv = 1usize;
+    let mut nskip = 0usize;
+    let finish = |mut rep: LbfgsbReport, status, iter, nfgv, nskip, f, sbgnrm| {
+        rep.status = status;
+        rep.iterations = iter;
+        rep.evaluations = nfgv;
+        rep.skipped_updates = nskip;
+        rep.f = f;
+        rep.projected_gradient = sbgnrm;
+        rep
+    };
+    loop {
+        // ---- L222: a new iteration ----
+        if let Some(max) = settings.max_iterations
+            && iter >= max
+        {
+            return finish(
+                report,
+                LbfgsbStatus::MaxIterations,
+                iter,
+                nfgv,
+                nskip,
+                f,
+                sbgnrm,
+            );
+        }
+        let wrk;
+        if !cnstnd && mem.col > 0 {
+            z.copy_from_slice(x);
+            wrk = mem.updatd;
+        } else {
+            // Generalised Cauchy point.
+            if cauchy(
+                x,
+                l,
+                u,
+                &nbd,
+                &g,
+                &mut indx2,
+                &mut iwhere,
+                &mut t,
+                &mut d,
+                &mut z,
+                &mem,
+                &mut wa_p,
+                &mut wa_c,
+                &mut wbp,
+                &mut v,
+                sbgnrm,
+            )
+            .is_err()
+            {
+                mem.refresh();
+                continue;
+            }
+            // freev: the free set at the Cauchy point and its changes.
+            nenter = 0;
+            ileave = n;
+            if iter > 0 && cnstnd {
+                for &k in &index[..nfree] {
+                    if iwhere[k] > 0 {
+                        ileave -= 1;
+                        indx2[ileave] = k;
+                    }
+                }
+                for &k in &index[nfree..n] {
+                    if iwhere[k] <= 0 {
+                        indx2[nenter] = k;
+                        nenter += 1;
+                    }
+                }
+            }
+            wrk = ileave < n || nenter > 0 || mem.updatd;
+            nfree = 0;
+            let mut iact = n;
+            for i in 0..n {
+                if iwhere[i] <= 0 {
+                    index[nfree] = i;
+                    nfree += 1;
+                } else {
+                    iact -= 1;
+                    index[iact] = i;
+                }
+            }
+        }
+        // ---- L333: subspace minimisation ----
+        if nfree != 0 && mem.col != 0 {
+            if wrk && mem.formk(nfree, &index, nenter, ileave, &indx2).is_err() {
+                mem.refresh();
+                continue;
+            }
+            // cmprlb: the reduced gradient at the Cauchy point.
+            let col = mem.col;
+            if !cnstnd && col > 0 {
+                for i in 0..n {
+                    r[i] = -g[i];
+                }
+            } else {
+                for i in 0..nfree {
+                    let k = index[i];
+                    r[i] = -mem.theta * (z[k] - x[k]) - g[k];
+                }
+                if mem.bmv(&wa_c[..2 * col], &mut wa_p[..2 * col]).is_err() {
+                    mem.refresh();
+                    continue;
+                }
+                let mut pointr = mem.head;
+                for j in 0..col {
+                    let a1 = wa_p[j];
+                    let a2 = mem.theta * wa_p[col + j];
+                    for i in 0..nfree {
+                        let k = index[i];
+                        r[i] = r[i] + mem.wy(k, pointr) * a1 + mem.ws(k, pointr) * a2;
+                    }
+                    pointr = mem.next(pointr);
+                }
+            }
+            if subsm(
+                nfree,
+                &index,
+                l,
+                u,
+                &nbd,
+                &mut z,
+                &mut r[..nfree],
+                &mem,
+                &mut wa_p,
+            )
+            .is_err()
+            {
+                mem.refresh();
+                continue;
+            }
+        }
+        // ---- L555: the line search along d = z - x ----
+        for i in 0..n {
+            d[i] = z[i] - x[i];
+        }
+        let dtd = dot(&d, &d);
+        let dnorm = dtd.sqrt();
+        let mut stpmx = 1e10;
+        if cnstnd {
+            if iter == 0 {
+                stpmx = 1.0;
+            } else {
+                for i in 0..n {
+                    let a1 = d[i];
+                    if nbd[i] == Nbd::Free {
+                        continue;
+                    }
+                    if a1 < 0.0 && nbd[i].has_lower() {
+                        let a2 = l[i] - x[i];
+                        if a2 >= 0.0 {
+                            stpmx = 0.0;
+                        } else if a1 * stpmx < a2 {
+                            stpmx = a2 / a1;
+                        }
+                    } else if a1 > 0.0 && nbd[i].has_upper() {
+                        let a2 = u[i] - x[i];
+                        if a2 <= 0.0 {
+                            stpmx = 0.0;
+                        } else if a1 * stpmx > a2 {
+                            stpmx = a2 / a1;
+                        }
+                    }
+                }
+            }
+        }
+        let mut stp = if iter == 0 && !boxed {
+            cmin(1.0 / dnorm, stpmx)
+        } else {
+            1.0
+        };
+        t.copy_from_slice(x);
+        r.copy_from_slice(&g);
+        let fold = f;
+        let mut ifun = 0usize;
+        let mut gdold = 0.0;
+        let mut gd;
+        // Ok(()) when the search ended; Err(info) when it failed (-4 uphill, 0 too long).
+        let outcome: Result<(), i32> = loop {
+            gd = dot(&g, &d);
+            let task = if ifun == 0 {
+                gdold = gd;
+                if gd >= 0.0 {
+                    break Err(-4);
+                }
+                ls.start(f, gd, stp, stpmx)
+            } else {
+                ls.next(f, gd, &mut stp, stpmx)
+            };
+            if task == Search::Done {
+                break Ok(());
+            }
+            ifun += 1;
+            nfgv += 1;
+            let iback = ifun - 1;
+            if stp == 1.0 {
+                x.copy_from_slice(&z);
+            } else {
+                for i in 0..n {
+                    x[i] = stp * d[i] + t[i];
+                }
+            }
+            if iback >= MAX_BACKTRACKS {
+                break Err(0);
+            }
+            f = eval(x, &mut g);
+            if !finite(f, &g) {
+                x.copy_from_slice(&t);
+                return finish(
+                    report,
+                    LbfgsbStatus::NonFinite,
+                    iter,
+                    nfgv,
+                    nskip,
+                    fold,
+                    sbgnrm,
+                );
+            }
+        };
+        if let Err(info) = outcome {
+            // Restore the iterate the search started from.
+            x.copy_from_slice(&t);
+            g.copy_from_slice(&r);
+            f = fold;
+            if info == 0 {
+                nfgv -= 1; // the last trial point was not evaluated
+            }
+            if mem.col == 0 {
+                let info = if info == 0 { -9 } else { info };
+                return finish(
+                    report,
+                    LbfgsbStatus::AbnormalLineSearch(info),
+                    iter + 1,
+                    nfgv,
+                    nskip,
+                    f,
+                    sbgnrm,
+                );
+            }
+            mem.refresh();
+            continue;
+        }
+        iter += 1;
+        sbgnrm = projected_gradient_norm(x, f, &g, l, u, &nbd);
+        // ---- L777: stopping tests ----
+        if sbgnrm <= pgtol {
+            return finish(
+                report,
+                LbfgsbStatus::ConvergedProjectedGradient,
+                iter,
+                nfgv,
+                nskip,
+                f,
+                sbgnrm,
+            );
+        }
+        let ddum = cmax(cmax(fold.abs(), f.abs()), 1.0);
+        if fold - f <= tol * ddum {
+            return finish(
+                report,
+                LbfgsbStatus::ConvergedRelativeReduction,
+                iter,
+                nfgv,
+                nskip,
+                f,
+                sbgnrm,
+            );
+        }
+        // ---- the limited-memory update ----
+        for i in 0..n {
+            r[i] = g[i] - r[i];
+        }
+        let rr = dot(&r, &r);
+        let (dr, ddum);
+        if stp == 1.0 {
+            dr = gd - gdold;
+            ddum = -gdold;
+        } else {
+            dr = (gd - gdold) * stp;
+            for di in d.iter_mut() {
+                *di *= stp;
+            }
+            ddum = -gdold * stp;
+        }
+        if dr <= EPSMCH * ddum {
+            nskip += 1;
+            mem.updatd = false;
+            continue;
+        }
+        mem.updatd = true;
+        mem.iupdat += 1;
+        mem.matupd(&d, &r, rr, dr, stp, dtd);
+        if mem.formt().is_err() {
+            mem.refresh();
+        }
+    }
+}
+
+/// Simbody's `projgr`: the infinity norm of the projected gradient `P(x - g) - x`, each
+/// component scaled by `max(1, |x_i|) / max(0.1, |f|)`.
+fn projected_gradient_norm(x: &[f64], f: f64, g: &[f64], l: &[f64], u: &[f64], nbd: &[Nbd]) -> f64 {
+    let fscale = 1.0 / cmax(0.1, f.abs());
+    let mut norm = 0.0;
+    for i in 0..x.len() {
+        let mut gi = g[i];
+        if nbd[i] != Nbd::Free {
+            if gi < 0.0 {
+                if nbd[i].has_upper() {
+                    gi = cmax(x[i] - u[i], gi);
+                }
+            } else if nbd[i].has_lower() {
+                gi = cmin(x[i] - l[i], gi);
+            }
+        }
+        let xscale = cmax(1.0, x[i].abs());
+        norm = cmax(norm, gi.abs() * fscale * xscale);
+    }
+    norm
+}
+
+/// `cauchy`: the generalised Cauchy point `xcp` along the projected steepest descent path
+/// from `x`, with `p = W'd` and `c = W'(xcp - x)` left in `p`, `c` for `cmprlb`. Updates
+/// `iwhere`; `d` (scratch) ends as the unfinished part of `-g`. `Err` if the middle matrix
+/// is singular.
+#[allow(clippy::too_many_arguments)]
+fn cauchy(
+    x: &[f64],
+    l: &[f64],
+    u: &[f64],
+    nbd: &[Nbd],
+    g: &[f64],
+    iorder: &mut [usize],
+    iwhere: &mut [Where],
+    t: &mut [f64],
+    d: &mut [f64],
+    xcp: &mut [f64],
+    mem: &Memory,
+    p: &mut [f64],
+    c: &mut [f64],
+    wbp: &mut [f64],
+    v: &mut [f64],
+    sbgnrm: f64,
+) -> Result<(), ()> {
+    let n = x.len();
+    if sbgnrm <= 0.0 {
+        xcp.copy_from_slice(x);
+        return Ok(());
+    }
+    let (col, theta) = (mem.col, mem.theta);
+    let col2 = 2 * col;
+    let mut bnded = true;
+    let mut nfree = n;
+    let mut nbreak = 0usize;
+    let mut ibkmin = 0usize;
+    let mut bkmin = 0.0;
+    let mut f1 = 0.0;
+    let (mut tl, mut tu) = (0.0, 0.0);
+    p[..col2].iter_mut().for_each(|v| *v = 0.0);
+    for i in 0..n {
+        let neggi = -g[i];
+        if iwhere[i] != 3 && iwhere[i] != -1 {
+            // nbd <= 2 (lower or both, or none: not reached for none) and nbd >= 2.
+            if nbd[i].has_lower() {
+                tl = x[i] - l[i];
+            }
+            if nbd[i].has_upper() {
+                tu = u[i] - x[i];
+            }
+            let xlower = nbd[i].has_lower() && tl <= 0.0;
+            let xupper = nbd[i].has_upper() && tu <= 0.0;
+            iwhere[i] = 0;
+            if xlower {
+                if neggi <= 0.0 {
+                    iwhere[i] = 1;
+                }
+            } else if xupper {
+                if neggi >= 0.0 {
+                    iwhere[i] = 2;
+                }
+            } else if neggi.abs() <= 0.0 {
+                iwhere[i] = -3;
+            }
+        }
+        let mut pointr = mem.head;
+        if iwhere[i] != 0 && iwhere[i] != -1 {
+            d[i] = 0.0;
+        } else {
+            d[i] = neggi;
+            f1 -= neggi * neggi;
+            for j in 0..col {
+                p[j] += mem.wy(i, pointr) * neggi;
+                p[col + j] += mem.ws(i, pointr) * neggi;
+                pointr = mem.next(pointr);
+            }
+            if nbd[i].has_lower() && neggi < 0.0 {
+                t[nbreak] = tl / (-neggi);
+                iorder[nbreak] = i;
+                nbreak += 1;
+                if nbreak == 1 || t[nbreak - 1] < bkmin {
+                    bkmin = t[nbreak - 1];
+                    ibkmin = nbreak - 1;
+                }
+            } else if nbd[i].has_upper() && neggi > 0.0 {
+                t[nbreak] = tu / neggi;
+                iorder[nbreak] = i;
+                nbreak += 1;
+                if nbreak == 1 || t[nbreak - 1] < bkmin {
+                    bkmin = t[nbreak - 1];
+                    ibkmin = nbreak - 1;
+                }
+            } else {
+                nfree -= 1;
+                iorder[nfree] = i;
+                if neggi.abs() > 0.0 {
+                    bnded = false;
+                }
+            }
+        }
+    }
+    if theta != 1.0 {
+        for pj in &mut p[col..col2] {
+            *pj *= theta;
+        }
+    }
+    xcp.copy_from_slice(x);
+    if nbreak == 0 && nfree == n {
+        return Ok(());
+    }
+    c[..col2].iter_mut().for_each(|v| *v = 0.0);
+    let mut f2 = -theta * f1;
+    let f2_org = f2;
+    if col > 0 {
+        mem.bmv(&p[..col2], &mut v[..col2])?;
+        f2 -= dot(&v[..col2], &p[..col2]);
+    }
+    let mut dtm = -f1 / f2;
+    let mut tsum = 0.0;
+    let mut reached_all = false;
+    if nbreak > 0 {
+        let mut nleft = nbreak;
+        let mut iter = 1usize;
+        let mut tj = 0.0;
+        loop {
+            let tj0 = tj;
+            let ibp;
+            if iter == 1 {
+                // The least breakpoint, found while collecting them.
+                tj = bkmin;
+                ibp = iorder[ibkmin];
+            } else {
+                if iter == 2 && ibkmin != nbreak - 1 {
+                    // Replace the used least breakpoint by the last one, then heapify.
+                    t[ibkmin] = t[nbreak - 1];
+                    iorder[ibkmin] = iorder[nbreak - 1];
+                }
+                heap_pop(t, iorder, nleft, iter == 2);
+                tj = t[nleft - 1];
+                ibp = iorder[nleft - 1];
+            }
+            let dt = tj - tj0;
+            if dtm < dt {
+                break;
+            }
+            // Fix variable ibp at its bound.
+            tsum += dt;
+            nleft -= 1;
+            iter += 1;
+            let dibp = d[ibp];
+            d[ibp] = 0.0;
+            let zibp;
+            if dibp > 0.0 {
+                zibp = u[ibp] - x[ibp];
+                xcp[ibp] = u[ibp];
+                iwhere[ibp] = 2;
+            } else {
+                zibp = l[ibp] - x[ibp];
+                xcp[ibp] = l[ibp];
+                iwhere[ibp] = 1;
+            }
+            if nleft == 0 && nbreak == n {
+                // All n variables are fixed: xcp is the last breakpoint.
+                dtm = dt;
+                reached_all = true;
+                break;
+            }
+            let dibp2 = dibp * dibp;
+            f1 = f1 + dt * f2 + dibp2 - theta * dibp * zibp;
+            f2 -= theta * dibp2;
+            if col > 0 {
+                axpy(dt, &p[..col2], &mut c[..col2]);
+                let mut pointr = mem.head;
+                for j in 0..col {
+                    wbp[j] = mem.wy(ibp, pointr);
+                    wbp[col + j] = theta * mem.ws(ibp, pointr);
+                    pointr = mem.next(pointr);
+                }
+                mem.bmv(&wbp[..col2], &mut v[..col2])?;
+                let wmc = dot(&c[..col2], &v[..col2]);
+                let wmp = dot(&p[..col2], &v[..col2]);
+                let wmw = dot(&wbp[..col2], &v[..col2]);
+                axpy(-dibp, &wbp[..col2], &mut p[..col2]);
+                f1 += dibp * wmc;
+                f2 = f2 + dibp * 2.0 * wmp - dibp2 * wmw;
+            }
+            f2 = cmax(EPSMCH * f2_org, f2);
+            if nleft > 0 {
+                dtm = -f1 / f2;
+                continue;
+            } else if bnded {
+                dtm = 0.0;
+            } else {
+                dtm = -f1 / f2;
+            }
+            break;
+        }
+    }
+    if !reached_all {
+        if dtm <= 0.0 {
+            dtm = 0.0;
+        }
+        tsum += dtm;
+        axpy(tsum, d, xcp);
+    }
+    if col > 0 {
+        axpy(dtm, &p[..col2], &mut c[..col2]);
+    }
+    Ok(())
+}
+
+/// `subsm`: the subspace Newton step for the free variables `ind[..nsub]` from the Cauchy
+/// point `x` (updated), `d` the reduced gradient on entry and the step on exit, truncated
+/// at the first bound it meets. `wv` is scratch (2m). `Err` if `K` is singular.
+#[allow(clippy::too_many_arguments)]
+fn subsm(
+    nsub: usize,
+    ind: &[usize],
+    l: &[f64],
+    u: &[f64],
+    nbd: &[Nbd],
+    x: &mut [f64],
+    d: &mut [f64],
+    mem: &Memory,
+    wv: &mut [f64],
+) -> Result<(), ()> {
+    if nsub == 0 {
+        return Ok(());
+    }
+    let (col, theta) = (mem.col, mem.theta);
+    let col2 = 2 * col;
+    let mut pointr = mem.head;
+    for i in 0..col {
+        let (mut temp1, mut temp2) = (0.0, 0.0);
+        for j in 0..nsub {
+            let k = ind[j];
+            temp1 += mem.wy(k, pointr) * d[j];
+            temp2 += mem.ws(k, pointr) * d[j];
+        }
+        wv[i] = temp1;
+        wv[col + i] = theta * temp2;
+        pointr = mem.next(pointr);
+    }
+    trsl_upper(&mem.wn.a, mem.wn.ld, col2, &mut wv[..col2], true)?;
+    for w in &mut wv[..col] {
+        *w = -*w;
+    }
+    trsl_upper(&mem.wn.a, mem.wn.ld, col2, &mut wv[..col2], false)?;
+    let mut pointr = mem.head;
+    for jy in 0..col {
+        let js = col + jy;
+        for i in 0..nsub {
+            let k = ind[i];
+            d[i] = d[i] + mem.wy(k, pointr) * wv[jy] / theta + mem.ws(k, pointr) * wv[js];
+        }
+        pointr = mem.next(pointr);
+    }
+    for di in d[..nsub].iter_mut() {
+        *di /= theta;
+    }
+    // Backtrack into the box.
+    let mut alpha = 1.0;
+    let mut temp1 = alpha;
+    let mut ibd = 0usize;
+    for i in 0..nsub {
+        let k = ind[i];
+        let dk = d[i];
+        if nbd[k] != Nbd::Free {
+            if dk < 0.0 && nbd[k].has_lower() {
+                let temp2 = l[k] - x[k];
+                if temp2 >= 0.0 {
+                    temp1 = 0.0;
+                } else if dk * alpha < temp2 {
+                    temp1 = temp2 / dk;
+                }
+            } else if dk > 0.0 && nbd[k].has_upper() {
+                let temp2 = u[k] - x[k];
+                if temp2 <= 0.0 {
+                    temp1 = 0.0;
+                } else if dk * alpha > temp2 {
+                    temp1 = temp2 / dk;
+                }
+            }
+            if temp1 < alpha {
+                alpha = temp1;
+                ibd = i;
+            }
+        }
+    }
+    if alpha < 1.0 {
+        let dk = d[ibd];
+        let k = ind[ibd];
+        if dk > 0.0 {
+            x[k] = u[k];
+            d[ibd] = 0.0;
+        } else if dk < 0.0 {
+            x[k] = l[k];
+            d[ibd] = 0.0;
+        }
+    }
+    for i in 0..nsub {
+        let k = ind[i];
+        x[k] += alpha * d[i];
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Separable quadratic `sum w_i (x_i - c_i)^2 / 2` whose minimum over a box is `c`
+    /// clamped to it.
+    fn separable(x: &[f64], g: &mut [f64]) -> f64 {
+        let mut f = 0.0;
+        for i in 0..x.len() {
+            let w = 1.0 + i as f64;
+            let c = 2.0 * (i as f64 * 0.7).sin();
+            g[i] = w * (x[i] - c);
+            f += 0.5 * w * (x[i] - c) * (x[i] - c);
+        }
+        f
+    }
+
+    fn tight() -> LbfgsbSettings {
+        LbfgsbSettings {
+            history: 5,
+            pgtol: 1e-12,
+            factr: 10.0,
+            max_iterations: None,
+        }
+    }
+
+    /// The known solution of a quadratic with active bounds: `c` clamped to the box, every
+    /// evaluated point inside the box.
+    #[test]
+    fn quadratic_with_active_bounds_reaches_the_clamped_minimum() {
+        let n = 8;
+        let lower: Vec<f64> = (0..n)
+            .map(|i| if i % 3 == 2 { f64::NEG_INFINITY } else { -0.5 })
+            .collect();
+        let upper: Vec<f64> = (0..n)
+            .map(|i| if i % 4 == 3 { f64::INFINITY } else { 1.0 })
+            .collect();
+        let mut x = vec![0.3; n];
+        let mut outside = 0;
+        let rep = minimize(&mut x, &lower, &upper, &tight(), |x, g| {
+            outside += (0..n)
+                .filter(|&i| x[i] < lower[i] || x[i] > upper[i])
+                .count();
+            separable(x, g)
+        });
+        assert!(rep.status.converged(), "{rep:?}");
+        assert_eq!(outside, 0, "evaluated points outside the box");
+        let mut active = 0;
+        for i in 0..n {
+            let c = 2.0 * (i as f64 * 0.7).sin();
+            let want = c.clamp(lower[i], upper[i]);
+            if want != c {
+                active += 1;
+                // an active bound is hit exactly (the Cauchy point sets it)
+                assert_eq!(x[i], want, "x[{i}]");
+            } else {
+                // 1e-9: pgtol 1e-12 on the scaled projected gradient, curvature >= 1
+                assert!((x[i] - want).abs() < 1e-9, "x[{i}] {} vs {want}", x[i]);
+            }
+        }
+        assert!(active >= 3, "the test has active bounds ({active})");
+    }
+
+    /// A start outside the box is projected onto it before the first evaluation.
+    #[test]
+    fn start_is_projected() {
+        let mut first = None;
+        let mut x = vec![5.0, -5.0, 0.2];
+        let lower = [-1.0, -1.0, f64::NEG_INFINITY];
+        let upper = [1.0, f64::INFINITY, 1.0];
+        minimize(&mut x, &lower, &upper, &tight(), |x, g| {
+            first.get_or_insert_with(|| x.to_vec());
+            separable(x, g)
+        });
+        assert_eq!(first, Some(vec![1.0, -1.0, 0.2]));
+    }
+
+    /// NaN from the objective ends the minimisation without a panic, at the last iterate.
+    #[test]
+    fn nan_objective_is_reported() {
+        let mut x = vec![0.0, 0.0];
+        let mut calls = 0;
+        let rep = minimize(&mut x, &[-1.0, -1.0], &[1.0, 1.0], &tight(), |x, g| {
+            calls += 1;
+            let f = separable(x, g);
+            if calls >= 2 { f64::NAN } else { f }
+        });
+        assert_eq!(rep.status, LbfgsbStatus::NonFinite);
+        assert_eq!(rep.evaluations, 2);
+        assert!(x.iter().all(|v| v.is_finite() && v.abs() <= 1.0), "{x:?}");
+        // NaN at the very start
+        let mut x = vec![0.5];
+        let rep = minimize(&mut x, &[0.0], &[1.0], &tight(), |_, g| {
+            g[0] = f64::NAN;
+            1.0
+        });
+        assert_eq!(rep.status, LbfgsbStatus::NonFinite);
+        assert_eq!(rep.evaluations, 1);
+    }
+
+    /// Inconsistent input is rejected before any evaluation.
+    #[test]
+    fn invalid_input_is_rejected() {
+        let mut calls = 0;
+        let mut eval = |x: &[f64], g: &mut [f64]| {
+            calls += 1;
+            separable(x, g)
+        };
+        let s = tight();
+        let mut x = vec![0.0];
+        assert_eq!(
+            minimize(&mut x, &[1.0], &[0.0], &s, &mut eval).status,
+            LbfgsbStatus::InvalidInput
+        );
+        assert_eq!(
+            minimize(&mut x, &[f64::NAN], &[1.0], &s, &mut eval).status,
+            LbfgsbStatus::InvalidInput
+        );
+        let zero = LbfgsbSettings { history: 0, ..s };
+        assert_eq!(
+            minimize(&mut x, &[0.0], &[1.0], &zero, &mut eval).status,
+            LbfgsbStatus::InvalidInput
+        );
+        assert_eq!(
+            minimize(&mut [], &[], &[], &s, &mut eval).status,
+            LbfgsbStatus::InvalidInput
+        );
+        assert_eq!(calls, 0);
+    }
+
+    /// Fixed variables (`l == u`) stay at their value; the rest converges.
+    #[test]
+    fn fixed_variable_stays() {
+        let mut x = vec![0.0, 0.4, 0.0];
+        let rep = minimize(
+            &mut x,
+            &[-3.0, 0.4, -3.0],
+            &[3.0, 0.4, 3.0],
+            &tight(),
+            separable,
+        );
+        assert!(rep.status.converged(), "{rep:?}");
+        assert_eq!(x[1], 0.4);
+        // 1e-9: as in the active-bounds test
+        assert!(
+            x[0].abs() < 1e-9 && (x[2] - 2.0 * 1.4f64.sin()).abs() < 1e-9,
+            "{x:?}"
+        );
+    }
+
+    /// The optional iteration limit stops the run.
+    #[test]
+    fn iteration_limit() {
+        let mut x = vec![0.0; 6];
+        let s = LbfgsbSettings {
+            max_iterations: Some(2),
+            ..tight()
+        };
+        let lo = vec![f64::NEG_INFINITY; 6];
+        let hi = vec![f64::INFINITY; 6];
+        let rep = minimize(&mut x, &lo, &hi, &s, separable);
+        assert_eq!(rep.status, LbfgsbStatus::MaxIterations);
+        assert_eq!(rep.iterations, 2);
+    }
+
+    /// The heap yields the breakpoints in increasing order.
+    #[test]
+    fn heap_orders_breakpoints() {
+        let mut t = vec![0.5, 3.0, -1.0, 2.0, 0.25, 7.0, 1.5];
+        let n = t.len();
+        let mut order: Vec<usize> = (0..n).collect();
+        let mut got = Vec::new();
+        for (k, nleft) in (1..=n).rev().enumerate() {
+            heap_pop(&mut t, &mut order, nleft, k == 0);
+            got.push(t[nleft - 1]);
+        }
+        assert_eq!(got, vec![-1.0, 0.25, 0.5, 1.5, 2.0, 3.0, 7.0]);
+    }
+}
