@@ -5,8 +5,7 @@ use talus_dynamics::Workspace;
 use talus_io::Trc;
 use talus_model::{MarkerId, Model, Vec3};
 
-use nalgebra::Matrix3xX;
-use talus_dynamics::point_jacobian_into;
+use talus_dynamics::point_forces_to_generalized;
 
 use super::lbfgs::{self, LbfgsSettings, LbfgsStatus};
 use super::lbfgsb::{self, LbfgsbSettings, LbfgsbStatus};
@@ -486,7 +485,7 @@ pub fn opensim_static_pose(
     order.sort_by_key(|&i| (tasks.markers[i].body.index(), tasks.markers[i].trc_index));
     let wtot: f64 = order.iter().map(|&i| tasks.markers[i].weight).sum();
     let mut q = q_init.to_vec();
-    let mut jac = Matrix3xX::zeros(model.nq());
+    let mut point_forces = Vec::with_capacity(order.len());
     let mut qgrad = vec![0.0; model.nq()];
     let mut mg = vec![0.0; model.nq()];
     let free = tasks.free.clone();
@@ -515,15 +514,14 @@ pub fn opensim_static_pose(
                 qgrad[c.coord.index()] += c.weight * (q[c.coord.index()] - t);
             }
             if wtot > 0.0 {
-                mg.iter_mut().for_each(|v| *v = 0.0);
-                for &i in &order {
+                // sum_i w_i J_i^T (x_i - y_i), in one sweep over the tree.
+                point_forces.clear();
+                point_forces.extend(order.iter().map(|&i| {
                     let mk = &tasks.markers[i];
-                    let nf = (ws.point_position(mk.body, &mk.location) - obs[i]) * mk.weight;
-                    point_jacobian_into(model, ws, mk.body, &mk.location, &mut jac);
-                    for (k, col) in jac.column_iter().enumerate() {
-                        mg[k] += col.dot(&nf);
-                    }
-                }
+                    let x = ws.point_position(mk.body, &mk.location);
+                    (mk.body, x, (x - obs[i]) * mk.weight)
+                }));
+                point_forces_to_generalized(model, ws, point_forces.iter().copied(), &mut mg);
                 for (g, v) in qgrad.iter_mut().zip(&mg) {
                     *g += v / wtot;
                 }
