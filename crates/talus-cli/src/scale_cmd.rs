@@ -509,21 +509,33 @@ pub fn compute(
             .map(|p| read_trc(p).with_context(|| format!("marker_file {}", p.display())))
             .transpose()
     };
-    // The model and the static trial are independent reads: parse them side by side.
-    let (loaded, trc_s) = std::thread::scope(|scope| {
-        let trc = scope.spawn(|| read(&job.scaler_marker_file));
+    // The model, the marker set and the static trial are independent reads: the model on
+    // this thread, the other two on a second one.
+    let (loaded, others) = std::thread::scope(|scope| {
+        let others = scope.spawn(|| {
+            let set = job
+                .marker_set_file
+                .as_deref()
+                .map(read_marker_set)
+                .transpose();
+            (set, read(&job.scaler_marker_file))
+        });
         let model = talus_osim::load_model(&job.model_file)
             .with_context(|| format!("GenericModelMaker model_file {}", job.model_file.display()));
-        let trc = trc
-            .join()
-            .unwrap_or_else(|_| Err(anyhow!("the .trc reader thread panicked")));
-        (model, trc)
+        let others = others.join().unwrap_or_else(|_| {
+            (
+                Err(anyhow!("the reader thread panicked")),
+                Err(anyhow!("the reader thread panicked")),
+            )
+        });
+        (model, others)
     });
-    let (loaded, trc_s) = (loaded?, trc_s?);
+    let loaded = loaded?;
+    let (marker_set, trc_s) = others;
+    let (marker_set, trc_s) = (marker_set?, trc_s?);
     let mut model = loaded.model;
-    if let Some(ms) = &job.marker_set_file {
-        let set = read_marker_set(ms)?;
-        model = update_marker_set(&model, &set, ms)?;
+    if let (Some(ms), Some(set)) = (&job.marker_set_file, &marker_set) {
+        model = update_marker_set(&model, set, ms)?;
     }
     let mut settings = job.settings.clone();
     if uniform_foot {
@@ -626,6 +638,34 @@ fn redirect(job: &mut ScaleJob, flags: &ScaleFlags) {
 /// # Errors
 /// Any input or computation error; nothing is written then.
 pub fn run(flags: &ScaleFlags) -> Result<()> {
+    let done = execute(flags)?;
+    let (out, files, elapsed) = (&done.output, &done.written, done.elapsed);
+    for w in &done.warnings {
+        eprintln!("warning: {w}");
+    }
+    print_summary(out, files, elapsed);
+    Ok(())
+}
+
+/// What [`execute`] did.
+#[derive(Debug)]
+pub struct ScaleRun {
+    /// The scaled (and placed) model and the figures.
+    pub output: ScaleOutput,
+    /// Warnings, in the order they arose.
+    pub warnings: Vec<String>,
+    /// The files written.
+    pub written: Vec<PathBuf>,
+    /// Time to read the setup and compute (before rendering and writing).
+    pub elapsed: std::time::Duration,
+}
+
+/// The whole `talus scale` job without the terminal: reads the setup, scales, places the
+/// markers and writes every output (all or none). [`run`] prints around it.
+///
+/// # Errors
+/// A message naming the setup element or file that failed; nothing written then.
+pub fn execute(flags: &ScaleFlags) -> Result<ScaleRun> {
     let t_start = Instant::now();
     let mut job = read_setup(&flags.setup)?;
     redirect(&mut job, flags);
@@ -636,9 +676,6 @@ pub fn run(flags: &ScaleFlags) -> Result<()> {
     }
     let (out, warnings) = compute(&job, &flags.setup, flags.uniform_foot)?;
     let elapsed = t_start.elapsed();
-    for w in &warnings {
-        eprintln!("warning: {w}");
-    }
     // ---- render everything (the two models side by side), then write all or nothing ----
     let (scaled_text, placed_text) = std::thread::scope(|scope| {
         let placed = scope.spawn(|| {
@@ -687,7 +724,15 @@ pub fn run(flags: &ScaleFlags) -> Result<()> {
         .map(|(p, t)| (p.as_path(), t.as_bytes()))
         .collect();
     write_all_atomic(&refs).context("cannot write the outputs (none was written)")?;
-    // ---- summary ----
+    Ok(ScaleRun {
+        output: out,
+        warnings,
+        written: files.into_iter().map(|(p, _)| p).collect(),
+        elapsed,
+    })
+}
+
+fn print_summary(out: &ScaleOutput, files: &[PathBuf], elapsed: std::time::Duration) {
     println!(
         "scaled '{}' in {:.1} ms",
         out.model().name,
@@ -713,8 +758,7 @@ pub fn run(flags: &ScaleFlags) -> Result<()> {
             pl.moved.len()
         );
     }
-    for (p, _) in &files {
+    for p in files {
         println!("  wrote {}", p.display());
     }
-    Ok(())
 }

@@ -5,8 +5,16 @@ use std::io::Write;
 use std::path::Path;
 
 /// Writes `contents` to `path` atomically: the bytes go to a hidden temporary file in the same
-/// folder, which is flushed and synced, then renamed over `path`. On failure the temporary file
-/// is removed and `path` is left as it was.
+/// folder, which is then renamed over `path`. On failure the temporary file is removed and
+/// `path` is left as it was. A reader (OpenSim, pandas) sees the old file or the whole new one,
+/// never a part, whatever happens to talus meanwhile (an error, a crash, Ctrl-C).
+///
+/// The file is not fsynced: talus' outputs are derived data that a rerun recreates in
+/// milliseconds, and a sync per file cost more than all the rest of a `talus scale` run
+/// (~2 ms of ~7). Durability across a power cut is left to the file system, as OpenSim's own
+/// writers (which write in place) do; ext4, the usual Linux default, flushes a file's data
+/// before committing a rename over an existing file (`auto_da_alloc`), so a replaced output is
+/// then the old or the new one.
 ///
 /// Read-only data is respected even when running as root (which the operating system lets
 /// write anywhere): a target file without write permission, or a folder without write
@@ -21,12 +29,11 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), IoError> {
     commit(&tmp, path)
 }
 
-/// Writes several files as one step: every file is first written to its temporary file and
-/// synced (in parallel, so the disk waits overlap), and only when all of them are staged are
-/// they renamed into place. On any failure while staging, every temporary file is removed and
-/// no target is touched: a run leaves all its outputs or none (a failing rename, which only
-/// happens when the folder itself goes away, can leave the earlier ones renamed). Each file
-/// gets the checks of [`write_atomic`].
+/// Writes several files as one step: every file is first written to its temporary file (in
+/// parallel), and only when all of them are staged are they renamed into place. On any failure
+/// while staging, every temporary file is removed and no target is touched: a run leaves all
+/// its outputs or none (a failing rename, which only happens when the folder itself goes away,
+/// can leave the earlier ones renamed). Each file gets the checks of [`write_atomic`].
 ///
 /// # Errors
 /// [`IoError::Format`] if a path appears twice; otherwise the first [`IoError::Io`] in
@@ -76,8 +83,8 @@ pub fn write_all_atomic(files: &[(&Path, &[u8])]) -> Result<(), IoError> {
     result
 }
 
-/// Writes `contents` to the hidden temporary file beside `path` (checked, synced) and returns
-/// its path.
+/// Writes `contents` to the hidden temporary file beside `path` (checked) and returns its
+/// path.
 fn stage(path: &Path, contents: &[u8]) -> Result<std::path::PathBuf, IoError> {
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
@@ -105,7 +112,7 @@ fn stage(path: &Path, contents: &[u8]) -> Result<std::path::PathBuf, IoError> {
     let result = (|| -> std::io::Result<()> {
         let mut f = std::fs::File::create(&tmp)?;
         f.write_all(contents)?;
-        f.sync_all()
+        f.flush()
     })();
     match result {
         Ok(()) => Ok(tmp),
