@@ -34,8 +34,10 @@ for _ in range(a.runs):
         t0 = time.perf_counter()
         tool = osim.InverseDynamicsTool(setup)
         tool.setResultsDir(out)
-        tool.run()
+        ok = tool.run()
         tool_times.append(time.perf_counter() - t0)
+        if not ok or not os.listdir(out):
+            raise SystemExit(f"OpenSim's InverseDynamicsTool failed (run() = {ok}, wrote {os.listdir(out)})")
     finally:
         os.chdir(cwd)
         shutil.rmtree(out)

@@ -17,8 +17,10 @@ for run in range(3):
     tool.setResultsDir(tmp)
     tool.setOutputMotionFileName(os.path.join(tmp, "walk1_ik.mot"))
     t0 = time.perf_counter()
-    tool.run()
+    ok = tool.run()
     times.append(time.perf_counter() - t0)
+    if not ok or not os.path.exists(os.path.join(tmp, "walk1_ik.mot")):
+        sys.exit(f"OpenSim's InverseKinematicsTool failed (run() = {ok})")
 frames = 151
 for t in times:
     print(f"OpenSim IK run: {t:.3f} s, {1e3 * t / frames:.2f} ms/frame")

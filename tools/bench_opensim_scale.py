@@ -30,6 +30,11 @@ def prepared_setup(tmp):
     return p
 
 
+# What the setup asks OpenSim to write (outputs redirected into the temporary folder).
+OUTPUTS = ["subject01_scaledOnly.osim", "subject01_scaleSet_applied.xml",
+           "subject01_static_output.mot", "subject01_simbody.osim"]
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--talus", default=os.path.join(HERE, "..", "target", "release", "talus"))
@@ -43,11 +48,20 @@ def main():
     cwd = os.getcwd()
     os.chdir(tmp)  # OpenSim writes opensim.log into the working directory
     for _ in range(a.repeats):
+        for f in OUTPUTS:
+            if os.path.exists(os.path.join(tmp, f)):
+                os.remove(os.path.join(tmp, f))
         t0, c0 = time.perf_counter(), time.process_time()
-        tool = osim.ScaleTool(setup)
-        tool.run()
+        # The setup is given relative to the working directory: with an absolute setup path,
+        # OpenSim 4.6 prefixes the setup's folder to the (absolute) marker file paths, fails
+        # at Step 2 and returns False after loading the model only.
+        tool = osim.ScaleTool("setup.xml")
+        ok = tool.run()
         t_os.append(time.perf_counter() - t0)
         c_os.append(time.process_time() - c0)
+        missing = [f for f in OUTPUTS if not os.path.exists(os.path.join(tmp, f))]
+        if not ok or missing:
+            sys.exit(f"OpenSim's ScaleTool failed (run() = {ok}; missing outputs {missing})")
         r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
         subprocess.run([a.talus, "scale", "--setup", setup, "--out-dir", os.path.join(tmp, "talus")],
