@@ -2,13 +2,15 @@
 """Times OpenSim 4.6's ScaleTool and `talus scale` on the same setup in the same run.
 
 Usage: /work/.venv-osim/bin/python tools/bench_opensim_scale.py [--talus PATH] [--repeats N]
+           [--setup tutorial5|std_scale]
 
-The Tutorial 5 setup (../shared/data/opensim/subject01_gait2354/gait2354_Setup_Scale.xml) is
-copied to a temporary folder with its inputs made absolute and its outputs redirected there,
+The Tutorial 5 setup (../shared/data/opensim/subject01_gait2354/gait2354_Setup_Scale.xml), or
+the std_scale one (its std_scale/subject01_Setup_Scale.xml), is copied to a temporary folder with its inputs made absolute and its outputs redirected there,
 so nothing is written beside the shared data. Both timings are wall time of constructing the
 tool from the setup (model parse included) plus running it; talus is timed as a whole process.
 CPU time is reported too (OpenSim: this process's CPU time; talus: the child's user+system
-time): on a loaded machine wall times mostly measure waiting for a core.
+time): on a loaded machine wall times mostly measure waiting for a core. OpenSim is checked
+to have succeeded (run() = True, every output written) on every repeat.
 """
 import argparse, os, re, resource, shutil, statistics, subprocess, sys, tempfile, time
 
@@ -17,11 +19,18 @@ SHARED = os.environ.get("TALUS_SHARED", os.path.join(HERE, "..", "..", "shared")
 CASE = os.path.join(SHARED, "data", "opensim", "subject01_gait2354")
 
 
-def prepared_setup(tmp):
-    text = open(os.path.join(CASE, "gait2354_Setup_Scale.xml")).read()
+SETUPS = {"tutorial5": "gait2354_Setup_Scale.xml",
+          "std_scale": os.path.join("std_scale", "subject01_Setup_Scale.xml")}
+
+
+def prepared_setup(tmp, which="tutorial5"):
+    src = os.path.join(CASE, SETUPS[which])
+    folder = os.path.dirname(src)
+    text = open(src).read()
     for tag in ["model_file", "marker_set_file", "marker_file"]:
         text = re.sub(rf"<{tag}>\s*([^<\s]+)\s*</{tag}>",
-                      lambda m: f"<{tag}>{os.path.join(CASE, m.group(1))}</{tag}>", text)
+                      lambda m: f"<{tag}>{os.path.normpath(os.path.join(folder, m.group(1)))}</{tag}>",
+                      text)
     for tag in ["output_model_file", "output_scale_file", "output_motion_file"]:
         text = re.sub(rf"<{tag}>\s*([^<\s]+)\s*</{tag}>",
                       lambda m: f"<{tag}>{os.path.join(tmp, os.path.basename(m.group(1)))}</{tag}>", text)
@@ -39,11 +48,12 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--talus", default=os.path.join(HERE, "..", "target", "release", "talus"))
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--setup", choices=sorted(SETUPS), default="tutorial5")
     a = ap.parse_args()
     import opensim as osim
     osim.Logger.setLevelString("off")
     tmp = tempfile.mkdtemp(prefix="bench_scale_")
-    setup = prepared_setup(tmp)
+    setup = prepared_setup(tmp, a.setup)
     t_os, t_talus, c_os, c_talus = [], [], [], []
     cwd = os.getcwd()
     os.chdir(tmp)  # OpenSim writes opensim.log into the working directory

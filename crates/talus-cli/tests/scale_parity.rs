@@ -408,35 +408,13 @@ fn opensim_static_fixture(name: &str) -> (Vec<(String, f64)>, f64, usize) {
 #[test]
 fn tutorial5_static_pose_stops_where_opensim_stops() {
     let test = "tutorial5_static_pose_stops_where_opensim_stops";
-    let Some(setup) = shared_or_skip(
+    let Some((res, rep, cost_os, grads_os, dq)) = static_pose_against_opensim(
         test,
         "data/opensim/subject01_gait2354/gait2354_Setup_Scale.xml",
+        "tutorial5_static_pose_opensim.txt",
     ) else {
         return;
     };
-    let job = read_setup(&setup).expect("setup");
-    let (out, _) = compute(&job, &setup, false).expect("scale");
-    let placer = job.settings.placer.clone().expect("placer");
-    let trc = talus_io::read_trc(job.placer_marker_file.as_ref().unwrap()).unwrap();
-    let (_, _, target) = talus_tools::scale::static_targets(&trc, placer.time_range).unwrap();
-    let sp = talus_tools::scale::static_pose_problem(&out.scaled, &trc, &placer, &target).unwrap();
-    let mut ws = talus_dynamics::Workspace::new(&sp.model);
-    let q0 = talus_tools::scale::default_pose(&sp.model);
-    let (res, rep) = talus_tools::scale::opensim_static_pose(
-        &sp.model,
-        &mut ws,
-        &sp.tasks,
-        &sp.obs,
-        &sp.targets,
-        &q0,
-    )
-    .expect("LBFGS applies: no clamped, locked or coupled coordinate");
-    let (q_os, cost_os, grads_os) = opensim_static_fixture("tutorial5_static_pose_opensim.txt");
-    let mut dq = 0.0f64;
-    for (name, v) in &q_os {
-        let c = sp.model.find_coordinate(name).expect("coordinate");
-        dq = dq.max((res.q[c.index()] - v).abs());
-    }
     let goal = res.objective / 2.0; // Simbody's goal is half the IK objective
     eprintln!(
         "{test}: talus {} iterations, {} evaluations, goal {goal:.17e}; OpenSim {grads_os} gradient evaluations, goal {cost_os:.17e}; max |dq| {dq:e}",
@@ -511,43 +489,21 @@ fn std_scale_placed_markers_match_opensim() {
 #[test]
 fn std_scale_static_pose_stops_where_opensim_stops() {
     let test = "std_scale_static_pose_stops_where_opensim_stops";
-    let Some(setup) = shared_or_skip(
+    let Some((res, rep, cost_os, grads_os, dq)) = static_pose_against_opensim(
         test,
         "data/opensim/subject01_gait2354/std_scale/subject01_Setup_Scale.xml",
+        "std_scale_static_pose_opensim.txt",
     ) else {
         return;
     };
-    let job = read_setup(&setup).expect("setup");
-    let (out, _) = compute(&job, &setup, false).expect("scale");
-    let placer = job.settings.placer.clone().expect("placer");
-    let trc = talus_io::read_trc(job.placer_marker_file.as_ref().unwrap()).unwrap();
-    let (_, _, target) = talus_tools::scale::static_targets(&trc, placer.time_range).unwrap();
-    let sp = talus_tools::scale::static_pose_problem(&out.scaled, &trc, &placer, &target).unwrap();
-    let mut ws = talus_dynamics::Workspace::new(&sp.model);
-    let q0 = talus_tools::scale::default_pose(&sp.model);
-    let (res, rep) = talus_tools::scale::opensim_static_pose(
-        &sp.model,
-        &mut ws,
-        &sp.tasks,
-        &sp.obs,
-        &sp.targets,
-        &q0,
-    )
-    .expect("LBFGS-B applies: clamped coordinates, none locked or coupled");
     assert!(
         matches!(
             rep.optimizer,
             talus_tools::scale::AssemblerOptimizer::Lbfgsb(_)
         ),
-        "{:?}",
+        "clamped coordinates: LBFGS-B expected, {:?}",
         rep.optimizer
     );
-    let (q_os, cost_os, grads_os) = opensim_static_fixture("std_scale_static_pose_opensim.txt");
-    let mut dq = 0.0f64;
-    for (name, v) in &q_os {
-        let c = sp.model.find_coordinate(name).expect("coordinate");
-        dq = dq.max((res.q[c.index()] - v).abs());
-    }
     let goal = res.objective / 2.0; // Simbody's goal is half the IK objective
     eprintln!(
         "{test}: talus {:?}, {} iterations, {} evaluations, goal {goal:.17e}; OpenSim {grads_os} gradient evaluations, goal {cost_os:.17e}; max |dq| {dq:e}",
@@ -570,4 +526,47 @@ fn std_scale_static_pose_stops_where_opensim_stops() {
     // 1e-5 rad: a tenth of the 1e-5 m marker target over lever arms up to 1 m (rounding
     // moves the pose by ~1e-8 rad, the converged pose is 0.011 rad away).
     assert!(dq < 1e-5, "pose {dq}");
+}
+
+/// The static pose of `setup_rel` (under the shared data) as OpenSim's MarkerPlacer solves it
+/// (`opensim_static_pose` on the scaled model and the averaged static trial), OpenSim's goal
+/// and gradient-evaluation count from the committed fixture `fixture`, and the largest
+/// coordinate difference between the two poses. `None` (skip) without the shared data.
+#[allow(clippy::type_complexity)]
+fn static_pose_against_opensim(
+    test: &str,
+    setup_rel: &str,
+    fixture: &str,
+) -> Option<(
+    talus_tools::ik::FrameResult,
+    talus_tools::scale::StaticPoseReport,
+    f64,
+    usize,
+    f64,
+)> {
+    let setup = shared_or_skip(test, setup_rel)?;
+    let job = read_setup(&setup).expect("setup");
+    let (out, _) = compute(&job, &setup, false).expect("scale");
+    let placer = job.settings.placer.clone().expect("placer");
+    let trc = talus_io::read_trc(job.placer_marker_file.as_ref().unwrap()).unwrap();
+    let (_, _, target) = talus_tools::scale::static_targets(&trc, placer.time_range).unwrap();
+    let sp = talus_tools::scale::static_pose_problem(&out.scaled, &trc, &placer, &target).unwrap();
+    let mut ws = talus_dynamics::Workspace::new(&sp.model);
+    let q0 = talus_tools::scale::default_pose(&sp.model);
+    let (res, rep) = talus_tools::scale::opensim_static_pose(
+        &sp.model,
+        &mut ws,
+        &sp.tasks,
+        &sp.obs,
+        &sp.targets,
+        &q0,
+    )
+    .expect("OpenSim's optimizer applies: no locked or coupled coordinate");
+    let (q_os, cost_os, grads_os) = opensim_static_fixture(fixture);
+    let mut dq = 0.0f64;
+    for (name, v) in &q_os {
+        let c = sp.model.find_coordinate(name).expect("coordinate");
+        dq = dq.max((res.q[c.index()] - v).abs());
+    }
+    Some((res, rep, cost_os, grads_os, dq))
 }
