@@ -87,3 +87,130 @@ fn id_without_inputs_says_what_is_missing() {
     assert_eq!(code, 1);
     assert!(err.contains("--setup") && err.contains("--model"), "{err}");
 }
+
+/// Tutorial 5's scale setup copied into `dir` with its inputs made absolute (outputs stay
+/// relative, so they would land in `dir/../reference/...`), after `edit`; `None` without the
+/// shared data.
+fn tutorial5_setup_copy(
+    dir: &std::path::Path,
+    edit: impl Fn(String) -> String,
+) -> Option<std::path::PathBuf> {
+    let case =
+        talus_testkit::shared_or_skip("tutorial5_setup_copy", "data/opensim/subject01_gait2354")?;
+    let mut text = std::fs::read_to_string(case.join("gait2354_Setup_Scale.xml")).unwrap();
+    for f in [
+        "gait2354_simbody.osim",
+        "gait2354_Scale_MarkerSet.xml",
+        "subject01_static.trc",
+    ] {
+        text = text.replace(&format!(" {f} "), &format!(" {} ", case.join(f).display()));
+    }
+    let p = dir.join("setup.xml");
+    std::fs::write(&p, edit(text)).unwrap();
+    Some(p)
+}
+
+/// Bad scale setups: a marker pair naming an absent marker, an empty time range, a failure in
+/// the last step (marker placement) after scaling succeeded, and an output that cannot be
+/// written. Each is exit 1 with a message naming the setup and the element, and not one of the
+/// five outputs is written (they are staged and renamed only when all are ready).
+#[test]
+fn scale_failures_name_the_element_and_write_nothing() {
+    type Edit = Box<dyn Fn(String) -> String>;
+    let cases: [(&str, Edit, &str); 3] = [
+        (
+            "absent marker",
+            Box::new(|t: String| {
+                t.replacen(
+                    "<markers> V.Sacral Top.Head </markers>",
+                    "<markers> V.Sacral No.Such.Marker </markers>",
+                    1,
+                )
+            }),
+            "No.Such.Marker",
+        ),
+        (
+            "empty time range",
+            Box::new(|t: String| {
+                t.replacen(
+                    "<time_range>       1.00000000       2.00000000 </time_range>",
+                    "<time_range> 2 1 </time_range>",
+                    1,
+                )
+            }),
+            "time_range 2 .. 1",
+        ),
+        (
+            "placement fails after scaling",
+            Box::new(|t: String| {
+                t.replacen(
+                    "<time_range>       1.00000000       1.01000000 </time_range>",
+                    "<time_range> 50 60 </time_range>",
+                    1,
+                )
+            }),
+            "MarkerPlacer time_range",
+        ),
+    ];
+    for (i, (what, edit, expect)) in cases.iter().enumerate() {
+        let d = tmp(&format!("scale_bad_{i}"));
+        let Some(setup) = tutorial5_setup_copy(&d, edit) else {
+            return;
+        };
+        let out = d.join("out");
+        let (code, _, err) = talus(&[
+            "scale",
+            "--setup",
+            setup.to_str().unwrap(),
+            "--out-dir",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 1, "{what}: {err}");
+        assert!(
+            err.contains("setup.xml") && err.contains(expect),
+            "{what}: {err}"
+        );
+        let written: Vec<_> = std::fs::read_dir(&out)
+            .map(|r| r.map(|e| e.unwrap().file_name()).collect())
+            .unwrap_or_default();
+        assert!(written.is_empty(), "{what}: wrote {written:?}");
+        let _ = std::fs::remove_dir_all(&d);
+    }
+    // The outputs are fine but one of them cannot be written (a read-only file of the same
+    // name is in the way): the error names it, it keeps its content, and none of the others
+    // appears.
+    use std::os::unix::fs::PermissionsExt;
+    let d = tmp("scale_ro");
+    let Some(setup) = tutorial5_setup_copy(&d, |t| t) else {
+        return;
+    };
+    let out = d.join("out");
+    std::fs::create_dir_all(&out).unwrap();
+    let locked = out.join("subject01_scaleSet_applied.xml");
+    std::fs::write(&locked, "keep me").unwrap();
+    std::fs::set_permissions(&locked, std::fs::Permissions::from_mode(0o444)).unwrap();
+    let (code, _, err) = talus(&[
+        "scale",
+        "--setup",
+        setup.to_str().unwrap(),
+        "--out-dir",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1, "{err}");
+    assert!(
+        err.contains("subject01_scaleSet_applied.xml") && err.contains("read-only"),
+        "{err}"
+    );
+    let left: Vec<_> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    assert_eq!(
+        left,
+        ["subject01_scaleSet_applied.xml"],
+        "nothing else written"
+    );
+    assert_eq!(std::fs::read_to_string(&locked).unwrap(), "keep me");
+    std::fs::set_permissions(&locked, std::fs::Permissions::from_mode(0o644)).unwrap();
+    let _ = std::fs::remove_dir_all(&d);
+}
