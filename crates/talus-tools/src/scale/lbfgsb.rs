@@ -152,6 +152,93 @@ fn axpy(a: f64, x: &[f64], y: &mut [f64]) {
     }
 }
 
+/// `out[q] = sum_i term(u[i], m[i * stride + q])` over the rows `i` of `u`, each sum started
+/// from 0.0 and taken in increasing `i` (the order of a sequential `ddot` over `i`). The
+/// outputs `q` are independent, so they are formed in register blocks of 16 lanes; the
+/// remainder is one narrower block placed flush with the end, overlapping lanes already
+/// done (a lane computed twice gets the same value). Every lane sees exactly the operations
+/// of its own sequential sum.
+#[inline(always)]
+fn multi_sum<U: Copy, F: Fn(U, f64) -> f64>(
+    u: &[U],
+    m: &[f64],
+    stride: usize,
+    out: &mut [f64],
+    term: F,
+) {
+    let w = out.len();
+    let mut q0 = 0;
+    while q0 + 16 <= w {
+        sum_block::<16, U, F>(u, &m[q0..], stride, &mut out[q0..q0 + 16], &term);
+        q0 += 16;
+    }
+    let r = w - q0;
+    if r == 0 {
+        return;
+    }
+    // The narrowest block covering the remainder, or, when the output is narrower than
+    // that, two copies of the widest block that fits.
+    let width = r.next_power_of_two();
+    if width <= w {
+        block_at(width, u, m, stride, out, w - width, &term);
+    } else {
+        let half = width / 2;
+        block_at(half, u, m, stride, out, 0, &term);
+        if half < w {
+            block_at(half, u, m, stride, out, w - half, &term);
+        }
+    }
+}
+
+/// The block of [`multi_sum`] of `width` (a power of two up to 16) lanes from lane `at`.
+#[inline(always)]
+fn block_at<U: Copy, F: Fn(U, f64) -> f64>(
+    width: usize,
+    u: &[U],
+    m: &[f64],
+    stride: usize,
+    out: &mut [f64],
+    at: usize,
+    term: &F,
+) {
+    let (m, out) = (&m[at..], &mut out[at..]);
+    match width {
+        16 => sum_block::<16, U, F>(u, m, stride, out, term),
+        8 => sum_block::<8, U, F>(u, m, stride, out, term),
+        4 => sum_block::<4, U, F>(u, m, stride, out, term),
+        2 => sum_block::<2, U, F>(u, m, stride, out, term),
+        _ => sum_block::<1, U, F>(u, m, stride, out, term),
+    }
+}
+
+/// One block of [`multi_sum`]: the `W` outputs whose row `i` starts at `m[i * stride]`.
+#[inline(always)]
+fn sum_block<const W: usize, U: Copy, F: Fn(U, f64) -> f64>(
+    u: &[U],
+    m: &[f64],
+    stride: usize,
+    out: &mut [f64],
+    term: &F,
+) {
+    let mut acc = [0.0f64; W];
+    if let Some((&last, first)) = u.split_last() {
+        let rows = first.len();
+        if rows > 0 {
+            for (row, &ui) in m[..rows * stride].chunks_exact(stride).zip(first) {
+                let row = &row[..W];
+                for q in 0..W {
+                    acc[q] += term(ui, row[q]);
+                }
+            }
+        }
+        let row = &m[rows * stride..][..W];
+        for q in 0..W {
+            acc[q] += term(last, row[q]);
+        }
+    }
+    out[..W].copy_from_slice(&acc);
+}
+
 /// A column-major square block with leading dimension `ld` (Fortran storage).
 struct Mat {
     ld: usize,
@@ -178,32 +265,67 @@ impl Mat {
     }
 }
 
-/// Upper Cholesky factor `U' U = A` of the `n x n` block at `(o, o)` of `a`, in place, as
-/// LAPACK's unblocked `dpotf2('U')` with reference BLAS: row `j` of `U` from the rows above.
-/// Returns `Err(j)` (0-based) if the leading minor of order `j + 1` is not positive definite,
-/// leaving `a(j, j)` at its unreduced value and later rows untouched, as `dpotf2`.
-fn cholesky_upper(a: &mut Mat, o: usize, n: usize) -> Result<(), usize> {
+/// Upper Cholesky factor `U' U = A` of the `n x n` block at `(o, o)` of `a`, as LAPACK's
+/// unblocked `dpotf2('U')` with reference BLAS: row `j` of `U` from the rows above. The
+/// block's diagonal is read from `a`; its strict upper triangle is given transposed in `lt`
+/// (`lt[k + i n] = A(i, k)` for `k > i`, so that row `i` of the upper triangle is
+/// contiguous), and `a` never needs it. On return the block of `a` holds what `dpotf2`
+/// leaves in it: the factor, or, on `Err(j)` (0-based: the leading minor of order `j + 1` is
+/// not positive definite), the finished rows above `j`, `a(j, j)` reduced
+/// (`A(j, j) - sum U(i, j)^2`, not square-rooted) and the input elsewhere in rows `j..n`.
+/// The lower triangle of the block is not touched. `lt` (at least `n * n`) and `s` (at least
+/// `n`) are scratch.
+///
+/// The dot products of `dpotf2` (`U(0..j, k) . U(0..j, j)` for every `k > j`, each summed in
+/// increasing `i`) are formed together by [`multi_sum`] on `lt`: every sum sees the same
+/// terms in the same order as the sequential `ddot`.
+fn cholesky_upper(
+    a: &mut Mat,
+    o: usize,
+    n: usize,
+    lt: &mut [f64],
+    s: &mut [f64],
+) -> Result<(), usize> {
+    let ld = a.ld;
     for j in 0..n {
+        // Column j of `a` above the diagonal already holds the final U(0..j, j).
         let cj = a.col(o, o + j, j);
         let ajj = a.at(o + j, o + j) - dot(cj, cj);
         if ajj <= 0.0 || ajj.is_nan() {
             a.set(o + j, o + j, ajj);
+            // Rows j.. keep their input, as in dpotf2.
+            for r in j..n {
+                let base = (o + r) + (o + r + 1) * ld;
+                for (q, &v) in lt[r * n + r + 1..(r + 1) * n].iter().enumerate() {
+                    a.a[base + q * ld] = v;
+                }
+            }
             return Err(j);
+        }
+        if j > 0 && j + 1 < n {
+            // s[k] = U(0..j, k) . U(0..j, j) = sum_i L(k, i) U(i, j).
+            multi_sum(cj, &lt[j + 1..], n, &mut s[j + 1..n], |uij, x| x * uij);
         }
         let ajj = ajj.sqrt();
         a.set(o + j, o + j, ajj);
         if j + 1 < n {
+            let lj = &mut lt[j * n + j + 1..(j + 1) * n];
             if j > 0 {
-                for k in j + 1..n {
-                    let t = dot(a.col(o, o + k, j), a.col(o, o + j, j));
-                    let v = a.at(o + j, o + k) + -t;
-                    a.set(o + j, o + k, v);
+                for (v, &t) in lj.iter_mut().zip(&s[j + 1..n]) {
+                    *v += -t;
                 }
             }
             let r = 1.0 / ajj;
-            for k in j + 1..n {
-                let v = r * a.at(o + j, o + k);
-                a.set(o + j, o + k, v);
+            for v in lj.iter_mut() {
+                #[allow(clippy::assign_op_pattern)] // operand order of the reference
+                {
+                    *v = r * *v;
+                }
+            }
+            // Row j of U is final: store it.
+            let base = (o + j) + (o + j + 1) * ld;
+            for (q, &v) in lj.iter().enumerate() {
+                a.a[base + q * ld] = v;
             }
         }
     }
@@ -216,7 +338,7 @@ fn cholesky_upper(a: &mut Mat, o: usize, n: usize) -> Result<(), usize> {
 fn trsl_upper(t: &[f64], ld: usize, n: usize, b: &mut [f64], transposed: bool) -> Result<(), ()> {
     let at = |i: usize, j: usize| t[i + j * ld];
     let col = |j: usize, len: usize| &t[j * ld..j * ld + len];
-    if (0..n).any(|i| at(i, i) == 0.0) {
+    if t.iter().step_by(ld + 1).take(n).any(|&d| d == 0.0) {
         return Err(());
     }
     if n == 0 {
@@ -611,6 +733,19 @@ impl Nbd {
 /// bound, 3 fixed (`l == u`), -3 free with zero gradient at the Cauchy step.
 type Where = i8;
 
+/// The ring order of `col` stored corrections from `head` as at most two runs of storage
+/// columns: `(first storage column, first position in ring order, length)`.
+fn ring_runs(head: usize, m: usize, col: usize) -> [(usize, usize, usize); 2] {
+    let first = col.min(m - head);
+    [(head, 0, first), (0, first, col - first)]
+}
+
+/// `(head + j) % m` for `head < m`, `j < m`.
+fn ring(head: usize, m: usize, j: usize) -> usize {
+    let p = head + j;
+    if p >= m { p - m } else { p }
+}
+
 /// The limited-memory matrices and the scratch of one minimisation (`mainlb`'s arrays).
 struct Memory {
     n: usize,
@@ -618,7 +753,12 @@ struct Memory {
     /// Correction pairs `s` and `y`, column `j` at `[j * n..]`, circular from `head`.
     ws: Vec<f64>,
     wy: Vec<f64>,
-    /// `S'Y` and `S'S` (m x m).
+    /// The same, row-major (`wst[i * m + j] = ws[i + j * n]`), for the loops over
+    /// corrections of one variable.
+    wst: Vec<f64>,
+    wyt: Vec<f64>,
+    /// `S'Y` and `S'S` (m x m): the lower triangle of `S'Y` and the upper one of `S'S` as
+    /// L-BFGS-B stores them, each mirrored into its other triangle.
     sy: Mat,
     ss: Mat,
     /// Cholesky factor of `theta S'S + L D^-1 L'` (m x m).
@@ -626,6 +766,18 @@ struct Memory {
     /// `K` and its factor (2m x 2m), and `formk`'s unfactored copy.
     wn: Mat,
     wn1: Mat,
+    /// Scratch of the factorisations (m x m) and of `formk`'s block (1,2) (m x m, row-major).
+    lt: Vec<f64>,
+    bt: Vec<f64>,
+    /// Scratch accumulators (m and 3m) and gathered operand pairs (m).
+    acc: Vec<f64>,
+    acc3: Vec<f64>,
+    gath: Vec<(f64, f64)>,
+    /// `formt`'s sums `sum_k<i S'Y(i, k) S'Y(j, k) / S'Y(k, k)` (row-major m x m, `i <= j`),
+    /// valid for the columns `j < dd_valid`: they depend only on entries of `S'Y` that stay
+    /// as they are until the memory is shifted or discarded.
+    dd: Vec<f64>,
+    dd_valid: usize,
     col: usize,
     head: usize,
     itail: usize,
@@ -635,11 +787,29 @@ struct Memory {
 }
 
 impl Memory {
-    fn wy(&self, i: usize, j: usize) -> f64 {
-        self.wy[i + j * self.n]
+    /// Column `p` of `Y` (storage order).
+    fn wy_col(&self, p: usize) -> &[f64] {
+        &self.wy[p * self.n..(p + 1) * self.n]
     }
-    fn ws(&self, i: usize, j: usize) -> f64 {
-        self.ws[i + j * self.n]
+    /// Column `p` of `S` (storage order).
+    fn ws_col(&self, p: usize) -> &[f64] {
+        &self.ws[p * self.n..(p + 1) * self.n]
+    }
+    /// Row `i` of `Y` (storage order of the corrections).
+    fn wy_row(&self, i: usize) -> &[f64] {
+        &self.wyt[i * self.m..(i + 1) * self.m]
+    }
+    /// Row `i` of `S` (storage order of the corrections).
+    fn ws_row(&self, i: usize) -> &[f64] {
+        &self.wst[i * self.m..(i + 1) * self.m]
+    }
+    /// See [`ring_runs`].
+    fn runs(&self) -> [(usize, usize, usize); 2] {
+        ring_runs(self.head, self.m, self.col)
+    }
+    /// Storage column of the `j`-th oldest correction (`(head + j) % m` for `j < m`).
+    fn ptr(&self, j: usize) -> usize {
+        ring(self.head, self.m, j)
     }
     /// Discards the corrections (after a failed factorisation or line search).
     fn refresh(&mut self) {
@@ -648,9 +818,7 @@ impl Memory {
         self.theta = 1.0;
         self.iupdat = 0;
         self.updatd = false;
-    }
-    fn next(&self, p: usize) -> usize {
-        (p + 1) % self.m
+        self.dd_valid = 0;
     }
 
     /// `bmv`: `p = M v` for the 2col middle matrix, from `S'Y` and the factor of `T`.
@@ -660,13 +828,26 @@ impl Memory {
             return Ok(());
         }
         let sy = &self.sy;
+        let ld = sy.ld;
         p[col] = v[col];
-        for i in 1..col {
-            let mut sum = 0.0;
-            for k in 0..i {
-                sum += sy.at(i, k) * v[k] / sy.at(k, k);
+        // sum_k<i S'Y(i, k) v_k / S'Y(k, k) for i in 1..col, formed in p[col + i] one term k
+        // at a time (each sum in increasing k, as the reference's inner loop).
+        {
+            let acc = &mut p[col + 1..2 * col];
+            acc.fill(0.0);
+            for k in 0..col - 1 {
+                let (vk, dk) = (v[k], sy.at(k, k));
+                let ck = &sy.a[k * ld + k + 1..k * ld + col];
+                for (sum, &x) in acc[k..].iter_mut().zip(ck) {
+                    *sum += x * vk / dk;
+                }
             }
-            p[col + i] = v[col + i] + sum;
+            for (pi, &vi) in acc.iter_mut().zip(&v[col + 1..2 * col]) {
+                #[allow(clippy::assign_op_pattern)] // operand order of the reference
+                {
+                    *pi = vi + *pi;
+                }
+            }
         }
         trsl_upper(&self.wt.a, self.wt.ld, col, &mut p[col..2 * col], true)?;
         for i in 0..col {
@@ -676,33 +857,68 @@ impl Memory {
         for i in 0..col {
             p[i] = -p[i] / sy.at(i, i).sqrt();
         }
+        let (lo, hi) = p[..2 * col].split_at_mut(col);
         for i in 0..col {
+            let di = sy.at(i, i);
+            let ci = &sy.a[i * ld + i + 1..i * ld + col];
             let mut sum = 0.0;
-            for k in i + 1..col {
-                sum += sy.at(k, i) * p[col + k] / sy.at(i, i);
+            for (&x, &pk) in ci.iter().zip(&hi[i + 1..]) {
+                sum += x * pk / di;
             }
-            p[i] += sum;
+            lo[i] += sum;
         }
         Ok(())
     }
 
-    /// `formt`: the upper triangle of `theta S'S + L D^-1 L'`, factored into `wt`.
+    /// `formt`: the upper triangle of `theta S'S + L D^-1 L'`, factored into `wt` (its
+    /// strict upper part assembled transposed in `lt`, see [`cholesky_upper`]).
     fn formt(&mut self) -> Result<(), usize> {
-        let (col, theta) = (self.col, self.theta);
-        for j in 0..col {
-            self.wt.set(0, j, theta * self.ss.at(0, j));
-        }
-        for i in 1..col {
-            for j in i..col {
-                let k1 = i.min(j);
-                let mut ddum = 0.0;
-                for k in 0..k1 {
-                    ddum += self.sy.at(i, k) * self.sy.at(j, k) / self.sy.at(k, k);
-                }
-                self.wt.set(i, j, ddum + theta * self.ss.at(i, j));
+        let (m, col, theta) = (self.m, self.col, self.theta);
+        let (sy, ss, wt, lt) = (&self.sy, &self.ss, &mut self.wt, &mut self.lt);
+        let ld = sy.ld;
+        // Row i of the upper triangle is column i of lt.
+        if col > 0 {
+            wt.set(0, 0, theta * ss.at(0, 0));
+            // ss(0, j) = ss(j, 0).
+            for (v, &x) in lt[1..col].iter_mut().zip(&ss.a[1..col]) {
+                *v = theta * x;
             }
         }
-        cholesky_upper(&mut self.wt, 0, col)
+        // (S'Y(i, k), S'Y(k, k)) for k < i.
+        let ad = &mut self.gath[..col];
+        for (k, v) in ad.iter_mut().enumerate() {
+            v.1 = sy.at(k, k);
+        }
+        let known = self.dd_valid.min(col);
+        for i in 1..col {
+            // ddum(j) = sum_k<i S'Y(i, k) S'Y(j, k) / S'Y(k, k) for the columns j >= i not
+            // known yet, formed one term k at a time for all j (each sum in increasing k).
+            let dd = &mut self.dd[i * m..i * m + col];
+            let j0 = i.max(known);
+            if j0 < col {
+                // sy(i, k) = sy(k, i).
+                for (v, &x) in ad[..i].iter_mut().zip(&sy.a[i * ld..i * ld + i]) {
+                    v.0 = x;
+                }
+                multi_sum(&ad[..i], &sy.a[j0..], ld, &mut dd[j0..], |(a, dk), b| {
+                    a * b / dk
+                });
+            }
+            // ss(i, j) = ss(j, i) for j >= i.
+            let row_i = &ss.a[i + i * ld..col + i * ld];
+            let mut out = dd[i..]
+                .iter()
+                .zip(row_i)
+                .map(|(&ddum, &x)| ddum + theta * x);
+            if let Some(v) = out.next() {
+                wt.set(i, i, v);
+            }
+            for (dst, v) in lt[i * col + i + 1..(i + 1) * col].iter_mut().zip(out) {
+                *dst = v;
+            }
+        }
+        self.dd_valid = col;
+        cholesky_upper(&mut self.wt, 0, col, &mut self.lt, &mut self.acc)
     }
 
     /// `matupd`: stores the new pair `(d, r)` and updates `S'Y`, `S'S`.
@@ -718,28 +934,35 @@ impl Memory {
         let t = self.itail;
         self.ws[t * n..(t + 1) * n].copy_from_slice(d);
         self.wy[t * n..(t + 1) * n].copy_from_slice(r);
+        for (i, (&di, &ri)) in d.iter().zip(r).enumerate() {
+            self.wst[i * m + t] = di;
+            self.wyt[i * m + t] = ri;
+        }
         self.theta = rr / dr;
         let col = self.col;
         if self.iupdat > m {
-            // Move the old information up one place.
+            self.dd_valid = 0;
+            // Move the old information up one place: a(i, j) = a(i + 1, j + 1) in both
+            // triangles of ss and sy (column j from column j + 1, which is moved afterwards).
+            let ld = self.ss.ld;
             for j in 0..col - 1 {
-                for i in 0..=j {
-                    let v = self.ss.at(i + 1, j + 1);
-                    self.ss.set(i, j, v);
-                }
-                for i in j..col - 1 {
-                    let v = self.sy.at(i + 1, j + 1);
-                    self.sy.set(i, j, v);
+                for a in [&mut self.ss.a, &mut self.sy.a] {
+                    let src = 1 + (j + 1) * ld;
+                    a.copy_within(src..src + j + 1, j * ld);
+                    let src = (j + 1) + (j + 1) * ld;
+                    a.copy_within(src..src + col - 1 - j, j + j * ld);
                 }
             }
         }
-        let mut pointr = self.head;
         for j in 0..col - 1 {
-            let v = dot(d, &self.wy[pointr * n..(pointr + 1) * n]);
+            let pointr = self.ptr(j);
+            // Stored in both triangles (formt reads the mirrors down their columns).
+            let v = dot(d, self.wy_col(pointr));
             self.sy.set(col - 1, j, v);
-            let v = dot(&self.ws[pointr * n..(pointr + 1) * n], d);
+            self.sy.set(j, col - 1, v);
+            let v = dot(self.ws_col(pointr), d);
             self.ss.set(j, col - 1, v);
-            pointr = self.next(pointr);
+            self.ss.set(col - 1, j, v);
         }
         let sscc = if stp == 1.0 { dtd } else { stp * stp * dtd };
         self.ss.set(col - 1, col - 1, sscc);
@@ -759,143 +982,247 @@ impl Memory {
         indx2: &[usize],
     ) -> Result<(), usize> {
         let (n, m, col, head, theta) = (self.n, self.m, self.col, self.head, self.theta);
-        let upcl;
-        if self.updatd {
+        if col == 0 {
+            // Not called with an empty memory; K is empty (the reference's factorisations
+            // of order 0 succeed).
+            return Ok(());
+        }
+        let ptr = |j: usize| ring(head, m, j);
+        let (wy, ws) = (&self.wy, &self.ws);
+        let ycol = |p: usize| &wy[p * n..(p + 1) * n];
+        let scol = |p: usize| &ws[p * n..(p + 1) * n];
+        let wn1 = &mut self.wn1;
+        let ld1 = wn1.ld;
+        let upcl = if self.updatd {
             if self.iupdat > m {
-                // Shift the old part of wn1.
+                // Shift the old part of wn1: column jy (js) from column jy + 1 (js + 1),
+                // which is moved afterwards.
                 for jy in 0..m - 1 {
                     let js = m + jy;
-                    for i in 0..m - 1 - jy {
-                        let v = self.wn1.at(jy + 1 + i, jy + 1);
-                        self.wn1.set(jy + i, jy, v);
-                        let v = self.wn1.at(js + 1 + i, js + 1);
-                        self.wn1.set(js + i, js, v);
-                    }
-                    for i in 0..m - 1 {
-                        let v = self.wn1.at(m + 1 + i, jy + 1);
-                        self.wn1.set(m + i, jy, v);
-                    }
+                    let src = (jy + 1) + (jy + 1) * ld1;
+                    wn1.a.copy_within(src..src + m - 1 - jy, jy + jy * ld1);
+                    let src = (js + 1) + (js + 1) * ld1;
+                    wn1.a.copy_within(src..src + m - 1 - jy, js + js * ld1);
+                    let src = (m + 1) + (jy + 1) * ld1;
+                    wn1.a.copy_within(src..src + m - 1, m + jy * ld1);
                 }
             }
             // New rows of blocks (1,1), (2,1), (2,2).
             let iy = col - 1;
             let is = m + col - 1;
-            let ipntr = (head + col - 1) % m;
-            let mut jpntr = head;
+            // The sums over the variables k1 (in their order) for all jy at once, from the
+            // rows of Y and S.
+            let ipntr = ptr(col - 1);
+            let runs = ring_runs(head, m, col);
+            let (wyt, wst) = (&self.wyt, &self.wst);
+            let row = |k: usize| k * m..(k + 1) * m;
+            let (temp1, rest) = self.acc3.split_at_mut(m);
+            let (temp2, temp3) = rest.split_at_mut(m);
+            let (temp1, temp2, temp3) = (&mut temp1[..col], &mut temp2[..col], &mut temp3[..col]);
+            temp1.fill(0.0);
+            temp2.fill(0.0);
+            temp3.fill(0.0);
+            for &k1 in &ind[..nsub] {
+                let yr = &wyt[row(k1)];
+                let u = yr[ipntr];
+                for (p0, j0, len) in runs {
+                    for (t, &x) in temp1[j0..j0 + len].iter_mut().zip(&yr[p0..p0 + len]) {
+                        *t += u * x;
+                    }
+                }
+            }
+            for &k1 in &ind[nsub..n] {
+                let (yr, sr) = (&wyt[row(k1)], &wst[row(k1)]);
+                let u = sr[ipntr];
+                for (p0, j0, len) in runs {
+                    for (t, &x) in temp2[j0..j0 + len].iter_mut().zip(&sr[p0..p0 + len]) {
+                        *t += u * x;
+                    }
+                    for (t, &x) in temp3[j0..j0 + len].iter_mut().zip(&yr[p0..p0 + len]) {
+                        *t += u * x;
+                    }
+                }
+            }
             for jy in 0..col {
-                let js = m + jy;
-                let (mut temp1, mut temp2, mut temp3) = (0.0, 0.0, 0.0);
-                for &k1 in &ind[..nsub] {
-                    temp1 += self.wy(k1, ipntr) * self.wy(k1, jpntr);
-                }
-                for &k1 in &ind[nsub..n] {
-                    temp2 += self.ws(k1, ipntr) * self.ws(k1, jpntr);
-                    temp3 += self.ws(k1, ipntr) * self.wy(k1, jpntr);
-                }
-                self.wn1.set(iy, jy, temp1);
-                self.wn1.set(is, js, temp2);
-                self.wn1.set(is, jy, temp3);
-                jpntr = self.next(jpntr);
+                wn1.set(iy, jy, temp1[jy]);
+                wn1.set(is, m + jy, temp2[jy]);
+                wn1.set(is, jy, temp3[jy]);
             }
             // New column of block (2,1).
             let jy = col - 1;
-            let jpntr = (head + col - 1) % m;
-            let mut ipntr = head;
-            for i in 0..col {
-                let is = m + i;
-                let mut temp3 = 0.0;
-                for &k1 in &ind[..nsub] {
-                    temp3 += self.ws(k1, ipntr) * self.wy(k1, jpntr);
+            let jpntr = ptr(col - 1);
+            let dst = &mut wn1.a[m + jy * ld1..m + col + jy * ld1];
+            dst.fill(0.0);
+            for &k1 in &ind[..nsub] {
+                let (yr, sr) = (&wyt[row(k1)], &wst[row(k1)]);
+                let u = yr[jpntr];
+                for (p0, j0, len) in runs {
+                    for (t, &x) in dst[j0..j0 + len].iter_mut().zip(&sr[p0..p0 + len]) {
+                        *t += x * u;
+                    }
                 }
-                ipntr = self.next(ipntr);
-                self.wn1.set(is, jy, temp3);
             }
-            upcl = col - 1;
+            col - 1
         } else {
-            upcl = col;
-        }
-        // Old parts of blocks (1,1) and (2,2), for the changed free set.
-        let mut ipntr = head;
-        for iy in 0..upcl {
-            let is = m + iy;
-            let mut jpntr = head;
-            for jy in 0..=iy {
-                let js = m + jy;
-                let (mut temp1, mut temp2, mut temp3, mut temp4) = (0.0, 0.0, 0.0, 0.0);
-                for &k1 in &indx2[..nenter] {
-                    temp1 += self.wy(k1, ipntr) * self.wy(k1, jpntr);
-                    temp2 += self.ws(k1, ipntr) * self.ws(k1, jpntr);
-                }
-                for &k1 in &indx2[ileave..n] {
-                    temp3 += self.wy(k1, ipntr) * self.wy(k1, jpntr);
-                    temp4 += self.ws(k1, ipntr) * self.ws(k1, jpntr);
-                }
-                let v = self.wn1.at(iy, jy) + temp1 - temp3;
-                self.wn1.set(iy, jy, v);
-                let v = self.wn1.at(is, js) - temp2 + temp4;
-                self.wn1.set(is, js, v);
-                jpntr = self.next(jpntr);
-            }
-            ipntr = self.next(ipntr);
-        }
-        // Old part of block (2,1).
-        let mut ipntr = head;
-        for is in m..m + upcl {
-            let mut jpntr = head;
+            col
+        };
+        // Old parts of blocks (1,1), (2,2) and (2,1), for the changed free set; each element
+        // is updated on its own, so the loops run down the columns.
+        let (enter, leave) = (&indx2[..nenter], &indx2[ileave..n]);
+        if enter.is_empty() && leave.is_empty() {
+            // All the sums are empty (0.0): the same updates with zero terms.
             for jy in 0..upcl {
-                let (mut temp1, mut temp3) = (0.0, 0.0);
-                for &k1 in &indx2[..nenter] {
-                    temp1 += self.ws(k1, ipntr) * self.wy(k1, jpntr);
+                let js = m + jy;
+                for v in &mut wn1.a[jy + jy * ld1..upcl + jy * ld1] {
+                    *v = *v + 0.0 - 0.0;
                 }
-                for &k1 in &indx2[ileave..n] {
-                    temp3 += self.ws(k1, ipntr) * self.wy(k1, jpntr);
+                for v in &mut wn1.a[js + js * ld1..m + upcl + js * ld1] {
+                    *v = *v - 0.0 + 0.0;
                 }
-                let v = if is <= jy + m {
-                    self.wn1.at(is, jy) + temp1 - temp3
-                } else {
-                    self.wn1.at(is, jy) - temp1 + temp3
-                };
-                self.wn1.set(is, jy, v);
-                jpntr = self.next(jpntr);
+                let c21 = &mut wn1.a[m + jy * ld1..m + upcl + jy * ld1];
+                let (upper, lower) = c21.split_at_mut(jy + 1);
+                for v in upper {
+                    *v = *v + 0.0 - 0.0;
+                }
+                for v in lower {
+                    *v = *v - 0.0 + 0.0;
+                }
             }
-            ipntr = self.next(ipntr);
+        } else {
+            for jy in 0..upcl {
+                let js = m + jy;
+                let jpntr = ptr(jy);
+                let (yj, sj) = (ycol(jpntr), scol(jpntr));
+                for iy in jy..upcl {
+                    let is = m + iy;
+                    let ipntr = ptr(iy);
+                    let (yi, si) = (ycol(ipntr), scol(ipntr));
+                    let (mut temp1, mut temp2, mut temp3, mut temp4) = (0.0, 0.0, 0.0, 0.0);
+                    for &k1 in enter {
+                        temp1 += yi[k1] * yj[k1];
+                        temp2 += si[k1] * sj[k1];
+                    }
+                    for &k1 in leave {
+                        temp3 += yi[k1] * yj[k1];
+                        temp4 += si[k1] * sj[k1];
+                    }
+                    let v = wn1.at(iy, jy) + temp1 - temp3;
+                    wn1.set(iy, jy, v);
+                    let v = wn1.at(is, js) - temp2 + temp4;
+                    wn1.set(is, js, v);
+                }
+                for i in 0..upcl {
+                    let is = m + i;
+                    let si = scol(ptr(i));
+                    let (mut temp1, mut temp3) = (0.0, 0.0);
+                    for &k1 in enter {
+                        temp1 += si[k1] * yj[k1];
+                    }
+                    for &k1 in leave {
+                        temp3 += si[k1] * yj[k1];
+                    }
+                    let v = if is <= jy + m {
+                        wn1.at(is, jy) + temp1 - temp3
+                    } else {
+                        wn1.at(is, jy) - temp1 + temp3
+                    };
+                    wn1.set(is, jy, v);
+                }
+            }
         }
-        // The upper triangle of K.
-        for iy in 0..col {
-            let is = col + iy;
-            let is1 = m + iy;
-            for jy in 0..=iy {
-                let js = col + jy;
-                let js1 = m + jy;
-                self.wn.set(jy, iy, self.wn1.at(iy, jy) / theta);
-                self.wn.set(js, is, self.wn1.at(is1, js1) * theta);
+        // The upper triangle of K: [[wn1_11 / theta + D, block (1,2)], [., wn1_22 theta]],
+        // the lower triangle of wn1 read down its columns. Strict upper parts of the diagonal
+        // blocks go transposed to lt for the factorisations; block (1,2) goes row-major to bt
+        // (bt[jy col + iy] = K(jy, col + iy) = -wn1(m + iy, jy) for jy < iy, else +).
+        let wn1 = &self.wn1;
+        let ld = self.wn.ld;
+        let lt = &mut self.lt[..col * col];
+        for jy in 0..col {
+            let c = &wn1.a[jy * ld1..jy * ld1 + ld1];
+            let v = c[jy] / theta;
+            self.wn.set(jy, jy, v);
+            for (dst, &x) in lt[jy * col + jy + 1..(jy + 1) * col]
+                .iter_mut()
+                .zip(&c[jy + 1..col])
+            {
+                *dst = x / theta;
             }
-            for jy in 0..iy {
-                self.wn.set(jy, is, -self.wn1.at(is1, jy));
+            let v = self.wn.at(jy, jy) + self.sy.at(jy, jy);
+            self.wn.set(jy, jy, v);
+        }
+        let bt = &mut self.bt[..col * col];
+        for (jy, row) in bt.chunks_exact_mut(col).enumerate() {
+            let c = &wn1.a[m + jy * ld1..m + col + jy * ld1];
+            let (pos, neg) = row.split_at_mut(jy + 1);
+            pos.copy_from_slice(&c[..=jy]);
+            for (dst, &x) in neg.iter_mut().zip(&c[jy + 1..]) {
+                *dst = -x;
             }
-            for jy in iy..col {
-                self.wn.set(jy, is, self.wn1.at(is1, jy));
-            }
-            let v = self.wn.at(iy, iy) + self.sy.at(iy, iy);
-            self.wn.set(iy, iy, v);
         }
         // LL' of block (1,1); Simbody does not look at its status.
-        let _ = cholesky_upper(&mut self.wn, 0, col);
-        // L^-1 (-L_a' + R_z') in block (1,2).
-        let ld = self.wn.ld;
-        for js in col..2 * col {
-            // The columns before `js` hold the factor of block (1,1).
-            let (factor, rest) = self.wn.a.split_at_mut(js * ld);
-            let _ = trsl_upper(factor, ld, col, &mut rest[..col], true);
-        }
-        // S'AA'S theta + (L^-1(-L_a'+R_z'))' L^-1(-L_a'+R_z') in block (2,2).
-        for is in col..2 * col {
-            for js in is..2 * col {
-                let v = self.wn.at(is, js) + dot(self.wn.col(0, is, col), self.wn.col(0, js, col));
-                self.wn.set(is, js, v);
+        let _ = cholesky_upper(&mut self.wn, 0, col, lt, &mut self.acc);
+        let wn = &mut self.wn;
+        // L^-1 (-L_a' + R_z') in block (1,2): the col systems U' x = b of `dtrsl` (job 11),
+        // solved together on bt, one unknown j at a time for every right-hand side (each sum
+        // in increasing i).
+        if col > 0 && (0..col).all(|i| wn.at(i, i) != 0.0) {
+            let d0 = wn.at(0, 0);
+            for b in &mut bt[..col] {
+                *b /= d0;
+            }
+            for j in 1..col {
+                let acc = &mut self.acc[..col];
+                multi_sum(wn.col(0, j, j), bt, col, acc, |u, b| u * b);
+                let djj = wn.at(j, j);
+                for (b, &s) in bt[j * col..(j + 1) * col].iter_mut().zip(acc.iter()) {
+                    *b -= s;
+                    *b /= djj;
+                }
             }
         }
-        cholesky_upper(&mut self.wn, col, col)
+        // Back to block (1,2) of wn: wn(i, col + r) = bt[i col + r], two rows i at a time.
+        let mut pairs = bt.chunks_exact(2 * col);
+        for (pi, pair) in pairs.by_ref().enumerate() {
+            let (r0, r1) = pair.split_at(col);
+            let i = 2 * pi;
+            for (r, (&a, &b)) in r0.iter().zip(r1).enumerate() {
+                let d = &mut wn.a[(col + r) * ld + i..][..2];
+                d[0] = a;
+                d[1] = b;
+            }
+        }
+        let last = pairs.remainder();
+        if !last.is_empty() {
+            let i = col - 1;
+            for (r, &a) in last.iter().enumerate() {
+                wn.a[(col + r) * ld + i] = a;
+            }
+        }
+        // Block (2,2): wn1_22 theta, then + the dot products of columns is <= js of block
+        // (1,2), for all js at once (each in increasing i).
+        for jy in 0..col {
+            let c = &wn1.a[m + (m + jy) * ld1..m + col + (m + jy) * ld1];
+            wn.set(col + jy, col + jy, c[jy] * theta);
+            for (dst, &x) in lt[jy * col + jy + 1..(jy + 1) * col]
+                .iter_mut()
+                .zip(&c[jy + 1..])
+            {
+                *dst = x * theta;
+            }
+        }
+        for is in 0..col {
+            let acc = &mut self.acc[is..col];
+            multi_sum(wn.col(0, col + is, col), &bt[is..], col, acc, |u, y| u * y);
+            let v = wn.at(col + is, col + is) + acc[0];
+            wn.set(col + is, col + is, v);
+            for (dst, &t) in lt[is * col + is + 1..(is + 1) * col]
+                .iter_mut()
+                .zip(&acc[1..])
+            {
+                *dst += t;
+            }
+        }
+        cholesky_upper(wn, col, col, lt, &mut self.acc)
     }
 }
 
@@ -996,11 +1323,20 @@ pub fn minimize(
         m,
         ws: vec![0.0; n * m],
         wy: vec![0.0; n * m],
+        wst: vec![0.0; n * m],
+        wyt: vec![0.0; n * m],
         sy: Mat::new(m),
         ss: Mat::new(m),
         wt: Mat::new(m),
         wn: Mat::new(2 * m),
         wn1: Mat::new(2 * m),
+        lt: vec![0.0; m * m],
+        bt: vec![0.0; m * m],
+        acc: vec![0.0; m],
+        acc3: vec![0.0; 3 * m],
+        gath: vec![(0.0, 0.0); m],
+        dd: vec![0.0; m * m],
+        dd_valid: 0,
         col: 0,
         head: 0,
         itail: 0,
@@ -1148,15 +1484,23 @@ pub fn minimize(
                     mem.refresh();
                     continue;
                 }
-                let mut pointr = mem.head;
-                for j in 0..col {
-                    let a1 = wa_p[j];
-                    let a2 = mem.theta * wa_p[col + j];
-                    for i in 0..nfree {
-                        let k = index[i];
-                        r[i] = r[i] + mem.wy(k, pointr) * a1 + mem.ws(k, pointr) * a2;
+                // r_i + sum_j (Y(k, j) a1_j + S(k, j) a2_j), j in ring order.
+                let (a1s, a2s) = (&wa_p[..col], &mut wbp[..col]);
+                for (a2, &x) in a2s.iter_mut().zip(&wa_p[col..2 * col]) {
+                    *a2 = mem.theta * x;
+                }
+                let runs = mem.runs();
+                for (ri, &k) in r[..nfree].iter_mut().zip(&index[..nfree]) {
+                    let (yr, sr) = (mem.wy_row(k), mem.ws_row(k));
+                    let mut v = *ri;
+                    for (p0, j0, len) in runs {
+                        let ys = yr[p0..p0 + len].iter().zip(&sr[p0..p0 + len]);
+                        let aa = a1s[j0..j0 + len].iter().zip(&a2s[j0..j0 + len]);
+                        for ((&y, &s), (&a1, &a2)) in ys.zip(aa) {
+                            v = v + y * a1 + s * a2;
+                        }
                     }
-                    pointr = mem.next(pointr);
+                    *ri = v;
                 }
             }
             if subsm(
@@ -1427,16 +1771,20 @@ fn cauchy(
                 iwhere[i] = -3;
             }
         }
-        let mut pointr = mem.head;
         if iwhere[i] != 0 && iwhere[i] != -1 {
             d[i] = 0.0;
         } else {
             d[i] = neggi;
             f1 -= neggi * neggi;
-            for j in 0..col {
-                p[j] += mem.wy(i, pointr) * neggi;
-                p[col + j] += mem.ws(i, pointr) * neggi;
-                pointr = mem.next(pointr);
+            let (py, ps) = p[..col2].split_at_mut(col);
+            let (yr, sr) = (mem.wy_row(i), mem.ws_row(i));
+            for (p0, j0, len) in mem.runs() {
+                for (pj, &y) in py[j0..j0 + len].iter_mut().zip(&yr[p0..p0 + len]) {
+                    *pj += y * neggi;
+                }
+                for (pj, &s) in ps[j0..j0 + len].iter_mut().zip(&sr[p0..p0 + len]) {
+                    *pj += s * neggi;
+                }
             }
             if nbd[i].has_lower() && neggi < 0.0 {
                 t[nbreak] = tl / (-neggi);
@@ -1534,11 +1882,15 @@ fn cauchy(
             f2 -= theta * dibp2;
             if col > 0 {
                 axpy(dt, &p[..col2], &mut c[..col2]);
-                let mut pointr = mem.head;
-                for j in 0..col {
-                    wbp[j] = mem.wy(ibp, pointr);
-                    wbp[col + j] = theta * mem.ws(ibp, pointr);
-                    pointr = mem.next(pointr);
+                let (yr, sr) = (mem.wy_row(ibp), mem.ws_row(ibp));
+                for (p0, j0, len) in mem.runs() {
+                    wbp[j0..j0 + len].copy_from_slice(&yr[p0..p0 + len]);
+                    for (w, &s) in wbp[col + j0..col + j0 + len]
+                        .iter_mut()
+                        .zip(&sr[p0..p0 + len])
+                    {
+                        *w = theta * s;
+                    }
                 }
                 mem.bmv(&wbp[..col2], &mut v[..col2])?;
                 let wmc = dot(&c[..col2], &v[..col2]);
@@ -1593,31 +1945,48 @@ fn subsm(
     }
     let (col, theta) = (mem.col, mem.theta);
     let col2 = 2 * col;
-    let mut pointr = mem.head;
-    for i in 0..col {
-        let (mut temp1, mut temp2) = (0.0, 0.0);
-        for j in 0..nsub {
-            let k = ind[j];
-            temp1 += mem.wy(k, pointr) * d[j];
-            temp2 += mem.ws(k, pointr) * d[j];
+    let ind = &ind[..nsub];
+    // temp1_i = sum_j Y(k_j, i) d_j and temp2_i likewise, for all i at once (each sum in
+    // increasing j), from the rows of Y and S.
+    let runs = mem.runs();
+    {
+        let (temp1, temp2) = wv[..col2].split_at_mut(col);
+        temp1.fill(0.0);
+        temp2.fill(0.0);
+        for (&k, &dj) in ind.iter().zip(d.iter()) {
+            let (yr, sr) = (mem.wy_row(k), mem.ws_row(k));
+            for (p0, j0, len) in runs {
+                for (t, &y) in temp1[j0..j0 + len].iter_mut().zip(&yr[p0..p0 + len]) {
+                    *t += y * dj;
+                }
+                for (t, &s) in temp2[j0..j0 + len].iter_mut().zip(&sr[p0..p0 + len]) {
+                    *t += s * dj;
+                }
+            }
         }
-        wv[i] = temp1;
-        wv[col + i] = theta * temp2;
-        pointr = mem.next(pointr);
+        for t in temp2.iter_mut() {
+            #[allow(clippy::assign_op_pattern)] // operand order of the reference
+            {
+                *t = theta * *t;
+            }
+        }
     }
     trsl_upper(&mem.wn.a, mem.wn.ld, col2, &mut wv[..col2], true)?;
     for w in &mut wv[..col] {
         *w = -*w;
     }
     trsl_upper(&mem.wn.a, mem.wn.ld, col2, &mut wv[..col2], false)?;
-    let mut pointr = mem.head;
-    for jy in 0..col {
-        let js = col + jy;
-        for i in 0..nsub {
-            let k = ind[i];
-            d[i] = d[i] + mem.wy(k, pointr) * wv[jy] / theta + mem.ws(k, pointr) * wv[js];
+    for (di, &k) in d.iter_mut().zip(ind) {
+        let (yr, sr) = (mem.wy_row(k), mem.ws_row(k));
+        let mut v = *di;
+        for (p0, j0, len) in runs {
+            let ys = yr[p0..p0 + len].iter().zip(&sr[p0..p0 + len]);
+            let ws = wv[j0..j0 + len].iter().zip(&wv[col + j0..col + j0 + len]);
+            for ((&y, &s), (&wj, &wsj)) in ys.zip(ws) {
+                v = v + y * wj / theta + s * wsj;
+            }
         }
-        pointr = mem.next(pointr);
+        *di = v;
     }
     for di in d[..nsub].iter_mut() {
         *di /= theta;
