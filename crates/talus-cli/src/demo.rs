@@ -922,7 +922,7 @@ pub fn run_with(out: &Path, opts: &DemoOptions) -> Result<DemoSummary> {
                 model
                     .ligaments()
                     .iter()
-                    .map(|l| ligament_tension(l, path_length(&ws, &l.path, q)))
+                    .map(|l| ligament_tension(l, path_length(&model, &ws, &l.path, q)))
                     .collect()
             })
             .collect()

@@ -3,7 +3,8 @@
 //! What it does: positions, velocities and accelerations of every body, marker and point;
 //! analytic point and frame Jacobians; inverse dynamics by the recursive Newton-Euler
 //! algorithm in coordinate space; the mass matrix by the composite-rigid-body algorithm;
-//! forward dynamics; geometry-path lengths, lengthening speeds and moment arms; ligament and
+//! forward dynamics; geometry-path lengths, lengthening speeds and moment arms (with OpenSim's
+//! wrapping over cylinders, spheres and ellipsoids); ligament and
 //! path-actuator force laws and their generalized forces.
 //!
 //! What it does not do: read files, filter signals, or enforce constraints (OpenSim's inverse
@@ -23,11 +24,13 @@ pub mod dynamics;
 mod joint;
 pub mod kinematics;
 pub mod path;
+mod wrap;
 
 pub use dynamics::{BodyLoad, forward_dynamics, inverse_dynamics, mass_matrix};
 pub use kinematics::{
     Workspace, frame_jacobian, point_forces_to_generalized, point_jacobian, point_jacobian_into,
 };
 pub use path::{
-    PathKinematics, ligament_tension, path_kinematics, path_kinematics_into, path_length,
+    PathKinematics, ligament_tension, path_geometry, path_kinematics, path_kinematics_into,
+    path_length,
 };

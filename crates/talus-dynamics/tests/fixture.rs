@@ -446,17 +446,17 @@ fn moment_arms_are_minus_dl_dq() {
         q[6] = -0.3; // keep the conditional point's switching coordinate away from its bounds
         ws.update_positions(&m, &q);
         let pk = path_kinematics(&m, &ws, &lig.path, &q, &qd);
-        assert!((pk.length - path_length(&ws, &lig.path, &q)).abs() < 1e-15);
+        assert!((pk.length - path_length(&m, &ws, &lig.path, &q)).abs() < 1e-15);
         let h = 1e-6;
         let mut speed_fd = 0.0;
         for k in 0..n {
             let mut qp = q.clone();
             qp[k] += h;
             ws.update_positions(&m, &qp);
-            let lp = path_length(&ws, &lig.path, &qp);
+            let lp = path_length(&m, &ws, &lig.path, &qp);
             qp[k] -= 2.0 * h;
             ws.update_positions(&m, &qp);
-            let lm = path_length(&ws, &lig.path, &qp);
+            let lm = path_length(&m, &ws, &lig.path, &qp);
             let d = (lp - lm) / (2.0 * h);
             // Central differences: ~1e-10 m/rad.
             assert!(

@@ -369,10 +369,17 @@ pub fn graft_with_report(
                 }
             });
         }
-        Ok(PathSpec {
-            points,
-            wraps: path.wraps.clone(),
-        })
+        // Points map one to one, so the wraps' point ranges stay valid.
+        let wraps = path
+            .wraps
+            .iter()
+            .map(|w| talus_model::PathWrapSpec {
+                wrap_object: leg.wrap_object(w.wrap_object).name.clone(),
+                method: w.method,
+                range: w.range,
+            })
+            .collect();
+        Ok(PathSpec { points, wraps })
     };
     // ---- wrap objects ----
     let mut dropped_wraps: HashSet<String> = HashSet::new();
@@ -385,17 +392,18 @@ pub fn graft_with_report(
                 bname(leg, w.body)
             ));
         } else {
-            mb.add_wrap_object(
-                w.name.clone(),
-                w.kind.clone(),
-                bname(leg, w.body),
-                w.body_from_wrap,
-                w.dimensions.clone(),
-            );
+            mb.add_wrap_object(talus_model::WrapObjectSpec {
+                name: w.name.clone(),
+                body: bname(leg, w.body),
+                body_from_wrap: w.body_from_wrap,
+                shape: w.shape.clone(),
+                quadrant: w.quadrant,
+                active: w.active,
+            });
         }
     }
     let strip_wraps = |mut p: PathSpec| {
-        p.wraps.retain(|w| !dropped_wraps.contains(w));
+        p.wraps.retain(|w| !dropped_wraps.contains(&w.wrap_object));
         p
     };
     // ---- forces ----

@@ -357,8 +357,8 @@ fn geometry_matches_kul_generic_model() {
                         || x.name == format!("{base}Mus_r{s}")
                 });
                 let kl = kl.unwrap_or_else(|| panic!("{}", l.name));
-                let a = path_length(&wm, &l.path, &q);
-                let b = path_length(&wk, &kl.path, &qk);
+                let a = path_length(&m, &wm, &l.path, &q);
+                let b = path_length(&kul, &wk, &kl.path, &qk);
                 // Same points, same joints: round-off only (1e-12 m).
                 assert!(
                     (a - b).abs() <= 1e-12,
@@ -375,8 +375,8 @@ fn geometry_matches_kul_generic_model() {
             {
                 let ka = kul.actuators().iter().find(|x| x.name == a.name).unwrap();
                 let (la, lb) = (
-                    path_length(&wm, &a.path, &q),
-                    path_length(&wk, &ka.path, &qk),
+                    path_length(&m, &wm, &a.path, &q),
+                    path_length(&kul, &wk, &ka.path, &qk),
                 );
                 // 1e-12 m, as above.
                 assert!(
@@ -440,7 +440,8 @@ fn moment_arms_are_minus_dl_dq() {
                 let mut wmn = Workspace::new(&m);
                 wmn.update_positions(&m, &qm);
                 for (p, pk) in paths.iter().zip(&pks) {
-                    let fd = -(path_length(&wp, p, &qp) - path_length(&wmn, p, &qm)) / (2.0 * h);
+                    let fd =
+                        -(path_length(&m, &wp, p, &qp) - path_length(&m, &wmn, p, &qm)) / (2.0 * h);
                     // Central differences, h = 1e-6: truncation ~h^2 L''' and round-off ~1e-16/h.
                     assert!(
                         (fd - pk.moment_arms[c]).abs() <= 1e-8,

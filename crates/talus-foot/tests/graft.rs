@@ -79,8 +79,8 @@ fn extrinsic_attachments_move_to_the_right_segment_and_keep_their_place() {
     wg.update_positions(&g, &qg);
     for (a, b) in leg.muscles().iter().zip(g.muscles()) {
         let (la, lb) = (
-            path_length(&wl, &a.path, &ql),
-            path_length(&wg, &b.path, &qg),
+            path_length(&leg, &wl, &a.path, &ql),
+            path_length(&g, &wg, &b.path, &qg),
         );
         // Points re-expressed through two rigid transforms: round-off (1e-12 m).
         assert!((la - lb).abs() <= 1e-12, "{}: {la} vs {lb}", a.name);

@@ -79,7 +79,7 @@ fn check(model: &Model, fx: &Value, label: &str) -> (f64, f64) {
             );
             worst_len = worst_len.max((pk.length - lo).abs());
             // The exported law (spline) evaluated by talus: OpenSim's own arithmetic, 1e-6 relative.
-            let tb = ligament_tension(lb, path_length(&wb, &lb.path, &q));
+            let tb = ligament_tension(lb, path_length(&back, &wb, &lb.path, &q));
             assert!(
                 (tb - to).abs() <= 1e-6 * to.abs().max(1e-3),
                 "{label} pose {k} {}: {tb} vs {to}",
@@ -99,7 +99,7 @@ fn check(model: &Model, fx: &Value, label: &str) -> (f64, f64) {
         }
         for a in model.actuators() {
             let lo = pose["actuators"][&a.name].as_f64().unwrap();
-            let l = path_length(&ws, &a.path, &q);
+            let l = path_length(model, &ws, &a.path, &q);
             // 1e-9 m, as the ligaments.
             assert!(
                 (l - lo).abs() <= 1e-9,
@@ -109,11 +109,15 @@ fn check(model: &Model, fx: &Value, label: &str) -> (f64, f64) {
             worst_len = worst_len.max((l - lo).abs());
         }
         for m in model.muscles() {
-            if !m.path.wraps.is_empty() {
-                continue; // OpenSim wraps this path; talus does not (yet)
+            if m.path
+                .wraps
+                .iter()
+                .any(|w| !model.wrap_object(w.wrap_object).shape.is_supported())
+            {
+                continue; // a wrap type talus does not apply (e.g. WrapTorus)
             }
             let lo = pose["muscles"][&m.name].as_f64().unwrap();
-            let l = path_length(&ws, &m.path, &q);
+            let l = path_length(model, &ws, &m.path, &q);
             // 1e-9 m.
             assert!(
                 (l - lo).abs() <= 1e-9,

@@ -125,8 +125,8 @@ pub struct WrapObjectMut<'a> {
     pub body: BodyId,
     /// Pose in the body frame.
     pub body_from_wrap: &'a mut Transform,
-    /// Radius or semi-axes (m), as the type defines.
-    pub dimensions: &'a mut Vec<f64>,
+    /// Shape and dimensions (the kind should not be changed: paths were validated for it).
+    pub shape: &'a mut crate::WrapShape,
 }
 
 impl Model {
@@ -277,7 +277,7 @@ impl Model {
         WrapObjectMut {
             body: w.body,
             body_from_wrap: &mut w.body_from_wrap,
-            dimensions: &mut w.dimensions,
+            shape: &mut w.shape,
         }
     }
 }

@@ -64,6 +64,14 @@ pub enum ModelError {
         /// What is wrong.
         message: String,
     },
+    /// A wrap object is invalid.
+    #[error("wrap object '{wrap}': {message}")]
+    InvalidWrap {
+        /// The wrap object.
+        wrap: String,
+        /// What is wrong.
+        message: String,
+    },
     /// A function's data is invalid.
     #[error("invalid function: {0}")]
     InvalidFunction(String),

@@ -48,6 +48,10 @@ id_type!(
     /// A muscle (Hill-type parameters with a path).
     MuscleId
 );
+id_type!(
+    /// A wrap object (index into [`Model::wrap_objects`]).
+    WrapId
+);
 
 /// A rigid body. Mass properties are in the body frame.
 #[derive(Debug, Clone, PartialEq)]
@@ -238,28 +242,182 @@ impl PathPoint {
     }
 }
 
-/// A wrap object as parsed; not yet used by path computations (a warning says so at import).
+/// The surface of a wrap object, in the wrap object's own frame (OpenSim's conventions).
+#[derive(Debug, Clone, PartialEq)]
+pub enum WrapShape {
+    /// OpenSim's `WrapCylinder`: a cylinder of `radius` (m) about the frame's z axis. Paths
+    /// wrap it as an infinite cylinder; `length` (m, centred on z = 0) only rejects wraps whose
+    /// two tangent points both lie beyond it.
+    Cylinder {
+        /// Radius (m), >= 0.
+        radius: f64,
+        /// Length along z (m), >= 0.
+        length: f64,
+    },
+    /// OpenSim's `WrapSphere`, centred on the frame origin.
+    Sphere {
+        /// Radius (m), >= 0.
+        radius: f64,
+    },
+    /// OpenSim's `WrapEllipsoid`, centred on the frame origin with semi-axes along x, y, z.
+    Ellipsoid {
+        /// Semi-axes (m), each > 0.
+        radii: Vec3,
+    },
+    /// A type talus keeps (for export) but does not wrap over (e.g. `WrapTorus`): paths
+    /// ignore it.
+    Unsupported {
+        /// OpenSim type name, e.g. `WrapTorus`.
+        kind: String,
+        /// Its dimensions as the type defines them (WrapTorus: inner and outer radius, m).
+        dimensions: Vec<f64>,
+    },
+}
+
+impl WrapShape {
+    /// The OpenSim class name (`WrapCylinder`, `WrapSphere`, `WrapEllipsoid` or the kept name).
+    pub fn kind(&self) -> &str {
+        match self {
+            WrapShape::Cylinder { .. } => "WrapCylinder",
+            WrapShape::Sphere { .. } => "WrapSphere",
+            WrapShape::Ellipsoid { .. } => "WrapEllipsoid",
+            WrapShape::Unsupported { kind, .. } => kind,
+        }
+    }
+    /// Whether talus applies this shape to paths.
+    pub fn is_supported(&self) -> bool {
+        !matches!(self, WrapShape::Unsupported { .. })
+    }
+}
+
+/// OpenSim's `quadrant` of a wrap object: wrapping may be constrained to the half space where
+/// one coordinate of the wrap frame has a given sign.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum WrapQuadrant {
+    /// Unconstrained (`all`, also OpenSim's default `Unassigned`).
+    #[default]
+    All,
+    /// Constrained to the side where coordinate `axis` (0 = x, 1 = y, 2 = z) has sign `sign`.
+    Half {
+        /// 0, 1 or 2.
+        axis: u8,
+        /// +1 or -1.
+        sign: i8,
+    },
+}
+
+impl WrapQuadrant {
+    /// Parses OpenSim's spelling: `all`/`ALL`/`All`/`Unassigned`, `x`/`+x`/`X`/`+X`,
+    /// `-x`/`-X` and likewise for y and z. `None` for anything else.
+    pub fn from_opensim(s: &str) -> Option<Self> {
+        match s {
+            "all" | "ALL" | "All" | "Unassigned" => return Some(WrapQuadrant::All),
+            _ => {}
+        }
+        let (sign, rest) = match s.strip_prefix('-') {
+            Some(r) => (-1, r),
+            None => (1, s.strip_prefix('+').unwrap_or(s)),
+        };
+        let axis = match rest {
+            "x" | "X" => 0,
+            "y" | "Y" => 1,
+            "z" | "Z" => 2,
+            _ => return None,
+        };
+        Some(WrapQuadrant::Half { axis, sign })
+    }
+    /// OpenSim's canonical spelling (`all`, `+x`, `-y`, ...).
+    pub fn opensim_name(&self) -> &'static str {
+        match self {
+            WrapQuadrant::All => "all",
+            WrapQuadrant::Half { axis, sign } => match (axis, *sign > 0) {
+                (0, true) => "+x",
+                (0, false) => "-x",
+                (1, true) => "+y",
+                (1, false) => "-y",
+                (_, true) => "+z",
+                (_, false) => "-z",
+            },
+        }
+    }
+}
+
+/// A wrap object: a surface fixed to a body that paths naming it wrap over.
 #[derive(Debug, Clone, PartialEq)]
 pub struct WrapObject {
     /// Name.
     pub name: String,
-    /// OpenSim type (WrapCylinder, WrapEllipsoid, ...).
-    pub kind: String,
     /// Body.
     pub body: BodyId,
-    /// Pose in the body frame.
+    /// Pose of the wrap frame in the body frame.
     pub body_from_wrap: Transform,
-    /// Radius or semi-axes (m), as the type defines.
-    pub dimensions: Vec<f64>,
+    /// Shape and dimensions.
+    pub shape: WrapShape,
+    /// Side constraint.
+    pub quadrant: WrapQuadrant,
+    /// OpenSim's `active`: an inactive object is skipped by every path.
+    pub active: bool,
 }
 
-/// An ordered list of path points (wrapping not applied).
+impl WrapObject {
+    /// The OpenSim class name of the shape.
+    pub fn kind(&self) -> &str {
+        self.shape.kind()
+    }
+}
+
+/// OpenSim's `PathWrap` method (used by ellipsoids only; OpenSim's default `hybrid`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum WrapMethod {
+    /// Blend of the axial and fan methods.
+    #[default]
+    Hybrid,
+    /// Wrapping plane through the midpoint of the chord.
+    Midpoint,
+    /// Wrapping plane from the most parallel axis.
+    Axial,
+}
+
+impl WrapMethod {
+    /// Parses OpenSim's spelling (`hybrid`/`Hybrid`/`HYBRID`, likewise `midpoint`, `axial`;
+    /// `Unassigned` is hybrid). `None` for anything else.
+    pub fn from_opensim(s: &str) -> Option<Self> {
+        match s {
+            "hybrid" | "Hybrid" | "HYBRID" | "Unassigned" => Some(WrapMethod::Hybrid),
+            "midpoint" | "Midpoint" | "MIDPOINT" => Some(WrapMethod::Midpoint),
+            "axial" | "Axial" | "AXIAL" => Some(WrapMethod::Axial),
+            _ => None,
+        }
+    }
+    /// OpenSim's spelling (`hybrid`, `midpoint`, `axial`).
+    pub fn opensim_name(&self) -> &'static str {
+        match self {
+            WrapMethod::Hybrid => "hybrid",
+            WrapMethod::Midpoint => "midpoint",
+            WrapMethod::Axial => "axial",
+        }
+    }
+}
+
+/// One wrap of a path over a wrap object (OpenSim's `PathWrap`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PathWrap {
+    /// The wrap object.
+    pub wrap_object: WrapId,
+    /// Method (ellipsoids).
+    pub method: WrapMethod,
+    /// 1-based first and last path point considered; a value below 1 means the first (resp.
+    /// last) point. Validated against the number of points by the builder.
+    pub range: [i32; 2],
+}
+
+/// An ordered list of path points and the wraps applied to it.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct GeometryPath {
     /// Points from origin to insertion.
     pub points: Vec<PathPoint>,
-    /// Names of the wrap objects the file lists for this path (not applied yet).
-    pub wraps: Vec<String>,
+    /// Wraps in the order OpenSim applies them.
+    pub wraps: Vec<PathWrap>,
 }
 
 /// A ligament: a passive path force whose tension depends on the path length (rate effects
@@ -462,9 +620,18 @@ impl Model {
     pub fn muscles(&self) -> &[Muscle] {
         &self.muscles
     }
-    /// Wrap objects (parsed, not applied).
+    /// Wrap objects (every path that names one wraps over it; unsupported shapes are kept
+    /// but ignored).
     pub fn wrap_objects(&self) -> &[WrapObject] {
         &self.wrap_objects
+    }
+    /// One wrap object.
+    ///
+    /// # Panics
+    /// If `id` is not of this model.
+    #[track_caller]
+    pub fn wrap_object(&self, id: WrapId) -> &WrapObject {
+        &self.wrap_objects[id.index()]
     }
     /// Coordinate couplers.
     pub fn couplers(&self) -> &[CoordinateCoupler] {
@@ -712,13 +879,71 @@ pub enum PathPointSpec {
     },
 }
 
+/// A path wrap as given to the builder.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PathWrapSpec {
+    /// Name of the wrap object.
+    pub wrap_object: String,
+    /// Method (ellipsoids).
+    pub method: WrapMethod,
+    /// 1-based first and last path point considered; below 1 means the first (last) point.
+    pub range: [i32; 2],
+}
+
+impl PathWrapSpec {
+    /// A wrap over `wrap_object` with OpenSim's defaults (method hybrid, range all points).
+    pub fn new(wrap_object: impl Into<String>) -> Self {
+        Self {
+            wrap_object: wrap_object.into(),
+            method: WrapMethod::Hybrid,
+            range: [-1, -1],
+        }
+    }
+}
+
 /// A path as given to the builder.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct PathSpec {
     /// Points.
     pub points: Vec<PathPointSpec>,
-    /// Wrap object names.
-    pub wraps: Vec<String>,
+    /// Wraps, in application order.
+    pub wraps: Vec<PathWrapSpec>,
+}
+
+/// A wrap object as given to the builder.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WrapObjectSpec {
+    /// Name (unique among wrap objects).
+    pub name: String,
+    /// Body name.
+    pub body: String,
+    /// Pose of the wrap frame in the body frame.
+    pub body_from_wrap: Transform,
+    /// Shape.
+    pub shape: WrapShape,
+    /// Side constraint.
+    pub quadrant: WrapQuadrant,
+    /// Applied to paths.
+    pub active: bool,
+}
+
+impl WrapObjectSpec {
+    /// An active, unconstrained wrap object.
+    pub fn new(
+        name: impl Into<String>,
+        body: impl Into<String>,
+        body_from_wrap: Transform,
+        shape: WrapShape,
+    ) -> Self {
+        Self {
+            name: name.into(),
+            body: body.into(),
+            body_from_wrap,
+            shape,
+            quadrant: WrapQuadrant::All,
+            active: true,
+        }
+    }
 }
 
 /// Builds a [`Model`]; all names are resolved and the model validated in [`ModelBuilder::build`].
@@ -732,7 +957,7 @@ pub struct ModelBuilder {
     ligaments: Vec<(String, PathSpec, f64, LigamentLaw)>,
     actuators: Vec<(String, PathSpec, f64, [f64; 2])>,
     muscles: Vec<(Muscle, PathSpec)>,
-    wraps: Vec<(String, String, String, Transform, Vec<f64>)>,
+    wraps: Vec<WrapObjectSpec>,
     couplers: Vec<(String, String, String, Function, bool)>,
 }
 
@@ -807,22 +1032,10 @@ impl ModelBuilder {
         self.muscles.push((muscle, path));
         self
     }
-    /// Adds a wrap object (kept for export and scaling; not applied to paths yet).
-    pub fn add_wrap_object(
-        &mut self,
-        name: impl Into<String>,
-        kind: impl Into<String>,
-        body: impl Into<String>,
-        body_from_wrap: Transform,
-        dimensions: Vec<f64>,
-    ) -> &mut Self {
-        self.wraps.push((
-            name.into(),
-            kind.into(),
-            body.into(),
-            body_from_wrap,
-            dimensions,
-        ));
+    /// Adds a wrap object (validated in [`ModelBuilder::build`]: finite pose, radius and
+    /// length >= 0, ellipsoid radii > 0).
+    pub fn add_wrap_object(&mut self, wrap: WrapObjectSpec) -> &mut Self {
+        self.wraps.push(wrap);
         self
     }
     /// Adds a coordinate coupler `dependent = f(independent)`.
@@ -1147,6 +1360,59 @@ impl ModelBuilder {
                 fixed: *fixed,
             });
         }
+        let mut wrap_objects = Vec::new();
+        let mut wrap_names: HashMap<String, WrapId> = HashMap::new();
+        for w in &self.wraps {
+            let bad = |message: String| ModelError::InvalidWrap {
+                wrap: w.name.clone(),
+                message,
+            };
+            let x = &w.body_from_wrap;
+            if !(x.p.iter().all(|v| v.is_finite()) && x.r.iter().all(|v| v.is_finite())) {
+                return Err(bad("pose is not finite".into()));
+            }
+            let ok = |v: f64| v.is_finite() && v >= 0.0;
+            match &w.shape {
+                WrapShape::Cylinder { radius, length } => {
+                    if !ok(*radius) || !ok(*length) {
+                        return Err(bad(format!(
+                            "cylinder radius {radius} and length {length} must be finite and >= 0"
+                        )));
+                    }
+                }
+                WrapShape::Sphere { radius } => {
+                    if !ok(*radius) {
+                        return Err(bad(format!(
+                            "sphere radius {radius} must be finite and >= 0"
+                        )));
+                    }
+                }
+                WrapShape::Ellipsoid { radii } => {
+                    if !radii.iter().all(|v| v.is_finite() && *v > 0.0) {
+                        return Err(bad(format!(
+                            "ellipsoid radii {:?} must be finite and > 0",
+                            radii.as_slice()
+                        )));
+                    }
+                }
+                WrapShape::Unsupported { .. } => {}
+            }
+            let id = WrapId(wrap_objects.len() as u32);
+            if wrap_names.insert(w.name.clone(), id).is_some() {
+                return Err(ModelError::Duplicate {
+                    kind: "wrap object",
+                    name: w.name.clone(),
+                });
+            }
+            wrap_objects.push(WrapObject {
+                name: w.name.clone(),
+                body: find_body(&w.body, &format!("wrap object '{}'", w.name))?,
+                body_from_wrap: *x,
+                shape: w.shape.clone(),
+                quadrant: w.quadrant,
+                active: w.active,
+            });
+        }
         let build_path = |spec: &PathSpec, ctx: &str| -> Result<GeometryPath, ModelError> {
             let mut points = Vec::new();
             for p in &spec.points {
@@ -1200,10 +1466,35 @@ impl ModelBuilder {
                     message: format!("a path needs at least 2 points, has {}", points.len()),
                 });
             }
-            Ok(GeometryPath {
-                points,
-                wraps: spec.wraps.clone(),
-            })
+            let mut wraps = Vec::new();
+            for w in &spec.wraps {
+                let id = *wrap_names
+                    .get(&w.wrap_object)
+                    .ok_or_else(|| ModelError::Unknown {
+                        kind: "wrap object",
+                        name: w.wrap_object.clone(),
+                        context: ctx.into(),
+                    })?;
+                let n = points.len() as i32;
+                let in_range = |v: i32| v < 1 || v <= n;
+                let (a, b) = (w.range[0], w.range[1]);
+                if !in_range(a) || !in_range(b) || (a >= 1 && b >= 1 && a > b) {
+                    return Err(ModelError::InvalidPath {
+                        force: ctx.into(),
+                        message: format!(
+                            "wrap over '{}': range [{a}, {b}] must be point numbers 1..={n} \
+                             (first <= last) or values below 1 for the ends",
+                            w.wrap_object
+                        ),
+                    });
+                }
+                wraps.push(PathWrap {
+                    wrap_object: id,
+                    method: w.method,
+                    range: w.range,
+                });
+            }
+            Ok(GeometryPath { points, wraps })
         };
         let mut force_names: HashMap<String, ()> = HashMap::new();
         let mut check_force_name = |n: &str| -> Result<(), ModelError> {
@@ -1248,16 +1539,6 @@ impl ModelBuilder {
             let mut m = m.clone();
             m.path = build_path(path, &format!("muscle '{}'", m.name))?;
             muscles.push(m);
-        }
-        let mut wrap_objects = Vec::new();
-        for (name, kind, body, x, dims) in &self.wraps {
-            wrap_objects.push(WrapObject {
-                name: name.clone(),
-                kind: kind.clone(),
-                body: find_body(body, &format!("wrap object '{name}'"))?,
-                body_from_wrap: *x,
-                dimensions: dims.clone(),
-            });
         }
         let mut couplers = Vec::new();
         for (name, ind, dep, f, en) in &self.couplers {

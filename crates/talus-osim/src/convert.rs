@@ -1,7 +1,8 @@
 //! From an [`OsimDocument`] to a [`talus_model::Model`].
 //!
 //! Every element is either converted, or reported: a [`Warning`] for something talus reads
-//! but does not use (wrap objects, muscles' force laws, unsupported forces), an [`OsimError`]
+//! but does not use (wrap types other than cylinder, sphere and ellipsoid, and the paths that
+//! name them; muscles' force laws, unsupported forces), an [`OsimError`]
 //! (with file, line and element) for something it cannot represent faithfully (a function of
 //! several coordinates, a GCVSpline on a joint, a reversed joint).
 
@@ -292,7 +293,18 @@ pub fn to_model(d: &OsimDocument) -> Result<(tm::Model, Vec<Warning>), OsimError
             m.fixed,
         );
     }
-    let path = |p: &doc::GeometryPath, owner: &str| -> Result<PathSpec, OsimError> {
+    // Wrap objects of the document by name (types talus does not read at all are absent).
+    let doc_wraps: HashMap<&str, &doc::WrapObject> = d
+        .ground
+        .wrap_objects
+        .iter()
+        .chain(d.bodies.iter().flat_map(|b| b.wrap_objects.iter()))
+        .map(|w| (w.name.as_str(), w))
+        .collect();
+    let path = |p: &doc::GeometryPath,
+                owner: &str,
+                warnings: &mut Vec<Warning>|
+     -> Result<PathSpec, OsimError> {
         let mut points = Vec::with_capacity(p.points.len());
         for pt in &p.points {
             let body = body_name(&pt.body);
@@ -334,10 +346,71 @@ pub fn to_model(d: &OsimDocument) -> Result<(tm::Model, Vec<Warning>), OsimError
                 }
             });
         }
-        Ok(PathSpec {
-            points,
-            wraps: p.wraps.iter().map(|w| w.wrap_object.clone()).collect(),
-        })
+        let mut wraps = Vec::with_capacity(p.wraps.len());
+        for w in &p.wraps {
+            let method = tm::WrapMethod::from_opensim(w.method.trim()).ok_or_else(|| {
+                err(
+                    d,
+                    w.line,
+                    "PathWrap",
+                    format!(
+                        "{owner}: wrap over '{}': method '{}' is not hybrid, midpoint or axial",
+                        w.wrap_object, w.method
+                    ),
+                )
+            })?;
+            let n = p.points.len() as i32;
+            let [a, b] = w.range;
+            if a > n || b > n || (a >= 1 && b >= 1 && a > b) {
+                return Err(err(
+                    d,
+                    w.line,
+                    "PathWrap",
+                    format!(
+                        "{owner}: wrap over '{}': range {a} {b} must be path point numbers \
+                         1..={n} with first <= last (or -1 for the first/last point)",
+                        w.wrap_object
+                    ),
+                ));
+            }
+            match doc_wraps.get(w.wrap_object.as_str()) {
+                Some(o) => {
+                    if let doc::WrapShape::Torus { .. } = o.shape {
+                        warnings.push(Warning {
+                            element_type: "PathWrap".into(),
+                            name: w.wrap_object.clone(),
+                            line: w.line,
+                            message: format!(
+                                "{owner}: wraps over WrapTorus '{}', which talus does not \
+                                 apply: its length and moment arms are computed without it",
+                                w.wrap_object
+                            ),
+                        });
+                    }
+                }
+                None => {
+                    // A type talus does not read (e.g. WrapDoubleCylinderObst): dropped.
+                    warnings.push(Warning {
+                        element_type: "PathWrap".into(),
+                        name: w.wrap_object.clone(),
+                        line: w.line,
+                        message: format!(
+                            "{owner}: wraps over '{}', whose type talus does not support: \
+                             the wrap is dropped, its length and moment arms are computed \
+                             without it",
+                            w.wrap_object
+                        ),
+                    });
+                    continue;
+                }
+            }
+            wraps.push(tm::PathWrapSpec {
+                wrap_object: w.wrap_object.clone(),
+                method,
+                range: w.range,
+            });
+        }
+        Ok(PathSpec { points, wraps })
     };
     for f in &d.forces {
         match f {
@@ -346,7 +419,7 @@ pub fn to_model(d: &OsimDocument) -> Result<(tm::Model, Vec<Warning>), OsimError
                 let curve = function(d, &l.force_length_curve, l.line, &what)?;
                 mb.add_ligament(
                     l.name.clone(),
-                    path(&l.path, &what)?,
+                    path(&l.path, &what, &mut warnings)?,
                     l.resting_length,
                     tm::LigamentLaw::Curve {
                         pcsa_force: l.pcsa_force,
@@ -357,7 +430,11 @@ pub fn to_model(d: &OsimDocument) -> Result<(tm::Model, Vec<Warning>), OsimError
             Force::PathActuator(a) => {
                 mb.add_actuator(
                     a.name.clone(),
-                    path(&a.path, &format!("path actuator '{}'", a.name))?,
+                    path(
+                        &a.path,
+                        &format!("path actuator '{}'", a.name),
+                        &mut warnings,
+                    )?,
                     a.optimal_force,
                     [a.min_control, a.max_control],
                 );
@@ -373,7 +450,8 @@ pub fn to_model(d: &OsimDocument) -> Result<(tm::Model, Vec<Warning>), OsimError
                     pennation_angle_at_optimal: m.pennation_angle_at_optimal,
                     max_contraction_velocity: m.max_contraction_velocity,
                 };
-                mb.add_muscle(muscle, path(&m.path, &format!("muscle '{}'", m.name))?);
+                let p = path(&m.path, &format!("muscle '{}'", m.name), &mut warnings)?;
+                mb.add_muscle(muscle, p);
             }
             Force::PathSpring(s) => warnings.push(Warning {
                 element_type: "PathSpring".into(),
@@ -395,14 +473,33 @@ pub fn to_model(d: &OsimDocument) -> Result<(tm::Model, Vec<Warning>), OsimError
         .iter()
         .chain(d.bodies.iter().flat_map(|b| b.wrap_objects.iter()))
     {
-        let (kind, dims) = wrap_shape(&w.shape);
-        mb.add_wrap_object(
-            w.name.clone(),
-            kind,
-            body_name(&w.body),
-            Transform::from_opensim(w.translation, w.xyz_body_rotation),
-            dims,
-        );
+        let bad = |m: String| err(d, w.line, w.shape.element_name(), m);
+        let shape = wrap_shape(&w.shape).map_err(|m| bad(format!("'{}': {m}", w.name)))?;
+        let quadrant = tm::WrapQuadrant::from_opensim(w.quadrant.trim()).ok_or_else(|| {
+            bad(format!(
+                "'{}': quadrant '{}' is not one of all, +x, -x, +y, -y, +z, -z",
+                w.name, w.quadrant
+            ))
+        })?;
+        if !w
+            .translation
+            .iter()
+            .chain(w.xyz_body_rotation.iter())
+            .all(|v| v.is_finite())
+        {
+            return Err(bad(format!(
+                "'{}': translation and rotation must be finite",
+                w.name
+            )));
+        }
+        mb.add_wrap_object(tm::WrapObjectSpec {
+            name: w.name.clone(),
+            body: body_name(&w.body),
+            body_from_wrap: Transform::from_opensim(w.translation, w.xyz_body_rotation),
+            shape,
+            quadrant,
+            active: w.active,
+        });
     }
     for c in &d.constraints {
         match c.independent_coordinate_names.as_slice() {
@@ -446,15 +543,42 @@ pub fn to_model(d: &OsimDocument) -> Result<(tm::Model, Vec<Warning>), OsimError
     Ok((model, warnings))
 }
 
-fn wrap_shape(s: &doc::WrapShape) -> (String, Vec<f64>) {
-    let (kind, dims) = match s {
-        doc::WrapShape::Cylinder { radius, length } => ("WrapCylinder", vec![*radius, *length]),
-        doc::WrapShape::Sphere { radius } => ("WrapSphere", vec![*radius]),
-        doc::WrapShape::Ellipsoid { dimensions } => ("WrapEllipsoid", dimensions.to_vec()),
+/// The model's shape of a document wrap object, with OpenSim's checks (cylinder and sphere:
+/// radius and length >= 0; ellipsoid: every radius > 0).
+fn wrap_shape(s: &doc::WrapShape) -> Result<tm::WrapShape, String> {
+    let ok = |v: f64| v.is_finite() && v >= 0.0;
+    Ok(match s {
+        doc::WrapShape::Cylinder { radius, length } => {
+            if !ok(*radius) || !ok(*length) {
+                return Err(format!(
+                    "radius {radius} and length {length} must be finite and >= 0"
+                ));
+            }
+            tm::WrapShape::Cylinder {
+                radius: *radius,
+                length: *length,
+            }
+        }
+        doc::WrapShape::Sphere { radius } => {
+            if !ok(*radius) {
+                return Err(format!("radius {radius} must be finite and >= 0"));
+            }
+            tm::WrapShape::Sphere { radius: *radius }
+        }
+        doc::WrapShape::Ellipsoid { dimensions } => {
+            if !dimensions.iter().all(|v| v.is_finite() && *v > 0.0) {
+                return Err(format!("dimensions {dimensions:?} must be finite and > 0"));
+            }
+            tm::WrapShape::Ellipsoid {
+                radii: Vec3::from(*dimensions),
+            }
+        }
         doc::WrapShape::Torus {
             inner_radius,
             outer_radius,
-        } => ("WrapTorus", vec![*inner_radius, *outer_radius]),
-    };
-    (kind.to_string(), dims)
+        } => tm::WrapShape::Unsupported {
+            kind: "WrapTorus".into(),
+            dimensions: vec![*inner_radius, *outer_radius],
+        },
+    })
 }

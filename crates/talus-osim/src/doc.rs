@@ -26,9 +26,9 @@
 //! OpenSim's defaults, and a `TransformAxis` without a function is `Constant(0)` (OpenSim's
 //! property default, also for an axis with an empty coordinate list).
 //!
-//! Anything talus does not model (wrap objects, unsupported forces and constraints, controllers,
-//! probes, contact geometry, other components) produces a [`Warning`]; display geometry is
-//! ignored silently. Malformed required data is an [`OsimError`] naming file, line, column and
+//! Anything talus does not model (wrap types other than cylinder, sphere and ellipsoid,
+//! unsupported forces and constraints, controllers, probes, contact geometry, other
+//! components) produces a [`Warning`]; display geometry is ignored silently. Malformed required data is an [`OsimError`] naming file, line, column and
 //! element. Parsing never panics.
 
 mod forces;

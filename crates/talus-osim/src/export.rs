@@ -32,10 +32,10 @@
 //! * **Paths.** `PathPoint`, `ConditionalPathPoint`, `MovingPathPoint` (OpenSim requires the
 //!   three location functions of a moving point to depend on one coordinate, so a component
 //!   talus holds constant is written as `Constant` on that coordinate), and a `PathWrap`
-//!   (method `hybrid`, range all) for each wrap object the path names.
+//!   (wrap object, method, range as read) for each wrap of the path.
 //! * **Wrap objects** (`WrapCylinder`, `WrapEllipsoid`, `WrapSphere`, `WrapTorus`) on their
-//!   bodies, quadrant `Unassigned`. OpenSim applies them; talus does not (yet), so path lengths
-//!   of wrapped paths differ between the two.
+//!   bodies with pose, `active`, `quadrant` (OpenSim's canonical spelling: `all`, `+x`, `-y`,
+//!   ...) and dimensions.
 //! * **Constraints.** `CoordinateCouplerConstraint` with scale factor 1 (talus folds the scale
 //!   into the function).
 //!
@@ -48,7 +48,7 @@ use std::path::Path;
 use talus_model::spatial::to_body_fixed_xyz;
 use talus_model::{
     BodyId, CubicSpline, Function, GeometryPath, Joint, JointType, LigamentLaw, Model, PathPoint,
-    SplineKind, Transform, Vec3, YieldRegion,
+    SplineKind, Transform, Vec3, WrapShape, YieldRegion,
 };
 
 /// The `.osim` text (OpenSim 4.6 format) of `model`. See the module documentation for what is
@@ -396,29 +396,29 @@ fn wrap_object_set(w: &mut Xml, model: &Model, body: BodyId) {
     } else {
         w.open("objects");
         for o in objs {
-            let kind = o.kind.as_str();
+            let kind = o.kind();
             w.open(&format!("{} name=\"{}\"", esc(kind), esc(&o.name)));
             w.leaf(
                 "xyz_body_rotation",
                 &nums(&to_body_fixed_xyz(&o.body_from_wrap.r)),
             );
             w.leaf("translation", &vec3(&o.body_from_wrap.p));
-            w.leaf("active", "true");
-            w.leaf("quadrant", "Unassigned");
-            let d = &o.dimensions;
-            let g = |i: usize| d.get(i).copied().unwrap_or(0.0);
-            match kind {
-                "WrapCylinder" => {
-                    w.leaf("radius", &num(g(0)));
-                    w.leaf("length", &num(g(1)));
+            w.leaf("active", if o.active { "true" } else { "false" });
+            w.leaf("quadrant", o.quadrant.opensim_name());
+            match &o.shape {
+                WrapShape::Cylinder { radius, length } => {
+                    w.leaf("radius", &num(*radius));
+                    w.leaf("length", &num(*length));
                 }
-                "WrapSphere" => w.leaf("radius", &num(g(0))),
-                "WrapEllipsoid" => w.leaf("dimensions", &nums(&[g(0), g(1), g(2)])),
-                "WrapTorus" => {
-                    w.leaf("inner_radius", &num(g(0)));
-                    w.leaf("outer_radius", &num(g(1)));
+                WrapShape::Sphere { radius } => w.leaf("radius", &num(*radius)),
+                WrapShape::Ellipsoid { radii } => w.leaf("dimensions", &vec3(radii)),
+                WrapShape::Unsupported { kind, dimensions } => {
+                    let g = |i: usize| dimensions.get(i).copied().unwrap_or(0.0);
+                    if kind == "WrapTorus" {
+                        w.leaf("inner_radius", &num(g(0)));
+                        w.leaf("outer_radius", &num(g(1)));
+                    }
                 }
-                _ => {}
             }
             w.close(esc(kind).as_str());
         }
@@ -663,11 +663,11 @@ fn geometry_path(w: &mut Xml, model: &Model, p: &GeometryPath) {
         w.empty("objects");
     } else {
         w.open("objects");
-        for (k, name) in p.wraps.iter().enumerate() {
+        for (k, pw) in p.wraps.iter().enumerate() {
             w.open(&format!("PathWrap name=\"pathwrap{}\"", k + 1));
-            w.leaf("wrap_object", &esc(name));
-            w.leaf("method", "hybrid");
-            w.leaf("range", "-1 -1");
+            w.leaf("wrap_object", &esc(&model.wrap_object(pw.wrap_object).name));
+            w.leaf("method", pw.method.opensim_name());
+            w.leaf("range", &format!("{} {}", pw.range[0], pw.range[1]));
             w.close("PathWrap");
         }
         w.close("objects");

@@ -642,7 +642,7 @@ fn v3_and_v46_documents_have_the_same_joint_structure() {
 }
 
 #[test]
-fn arm26_wrap_objects_warn_with_their_lines() {
+fn arm26_wrap_objects_are_read_with_their_lines() {
     let Some(root) = shared() else { return };
     let path = root.join("data/opensim/arm26/arm26.osim");
     let Some(d) = load("opensim/arm26/arm26.osim") else {
@@ -666,16 +666,13 @@ fn arm26_wrap_objects_warn_with_their_lines() {
         let off = text.find(&needle).expect("wrap object in text");
         let line = 1 + text[..off].matches('\n').count() as u32;
         assert_eq!(w.line, line);
-        let warning = d
-            .warnings
-            .iter()
-            .find(|x| x.element_type == tag && x.name == w.name)
-            .expect("a warning per wrap object");
-        assert_eq!(warning.line, line);
+        // Cylinders and ellipsoids are applied to paths: no warning about them.
         assert!(
-            warning
-                .to_string()
-                .contains("parsed but not used by path length computation yet")
+            !d.warnings
+                .iter()
+                .any(|x| x.element_type == tag && x.name == w.name),
+            "{tag} '{}' should not warn",
+            w.name
         );
     }
     // Every PathWrap names an existing wrap object.

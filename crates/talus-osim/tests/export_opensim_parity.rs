@@ -96,7 +96,7 @@ fn check(model: &Model, fx: &Value, label: &str) {
         }
         for a in model.actuators() {
             let lo = pose["actuators"][&a.name].as_f64().unwrap();
-            let l = path_length(&ws, &a.path, &q);
+            let l = path_length(model, &ws, &a.path, &q);
             assert!(
                 (l - lo).abs() <= 1e-9,
                 "{label} pose {k} {}: length {l} vs OpenSim {lo}",
@@ -106,11 +106,15 @@ fn check(model: &Model, fx: &Value, label: &str) {
             counted[1] += 1;
         }
         for m in model.muscles() {
-            if !m.path.wraps.is_empty() {
-                continue; // OpenSim wraps this path, talus does not (yet)
+            if m.path
+                .wraps
+                .iter()
+                .any(|w| !model.wrap_object(w.wrap_object).shape.is_supported())
+            {
+                continue; // a wrap type talus does not apply (e.g. WrapTorus)
             }
             let lo = pose["muscles"][&m.name].as_f64().unwrap();
-            let l = path_length(&ws, &m.path, &q);
+            let l = path_length(model, &ws, &m.path, &q);
             assert!(
                 (l - lo).abs() <= 1e-9,
                 "{label} pose {k} muscle {}: length {l} vs OpenSim {lo}",

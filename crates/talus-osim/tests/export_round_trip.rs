@@ -6,8 +6,9 @@ use std::path::{Path, PathBuf};
 
 use talus_model::{
     AxisSpec, CoordinateSpec, CubicSpline, Function, JointSpec, JointType, LigamentLaw, Mat3,
-    Model, ModelBuilder, MotionType, Muscle, PathPoint, PathPointSpec, PathSpec, PiecewiseLinear,
-    SplineKind, Transform, Vec3, YieldRegion,
+    Model, ModelBuilder, MotionType, Muscle, PathPoint, PathPointSpec, PathSpec, PathWrapSpec,
+    PiecewiseLinear, SplineKind, Transform, Vec3, WrapMethod, WrapObjectSpec, WrapQuadrant,
+    WrapShape, YieldRegion,
 };
 use talus_osim::{load_model, model_to_osim_string, write_osim};
 
@@ -40,8 +41,20 @@ fn moving_component(c: &Option<(talus_model::CoordId, Function)>, default: f64) 
     }
 }
 
-fn same_path(a: &talus_model::GeometryPath, b: &talus_model::GeometryPath, what: &str) {
-    assert_eq!(a.wraps, b.wraps, "{what}: wraps");
+/// A path's wraps by wrap-object name (ids can differ: objects are read back in body order).
+fn wraps_by_name(m: &Model, p: &talus_model::GeometryPath) -> Vec<(String, WrapMethod, [i32; 2])> {
+    p.wraps
+        .iter()
+        .map(|w| (m.wrap_object(w.wrap_object).name.clone(), w.method, w.range))
+        .collect()
+}
+
+fn same_path(
+    (ma, a): (&Model, &talus_model::GeometryPath),
+    (mb, b): (&Model, &talus_model::GeometryPath),
+    what: &str,
+) {
+    assert_eq!(wraps_by_name(ma, a), wraps_by_name(mb, b), "{what}: wraps");
     assert_eq!(a.points.len(), b.points.len(), "{what}: point count");
     for (p, q) in a.points.iter().zip(&b.points) {
         match (p, q) {
@@ -121,14 +134,14 @@ fn assert_same_model(a: &Model, b: &Model, file: &str) {
             (&y.name, y.optimal_force, y.control_range),
             "{file}: path actuator"
         );
-        same_path(&x.path, &y.path, &format!("{file}: {}", x.name));
+        same_path((a, &x.path), (b, &y.path), &format!("{file}: {}", x.name));
     }
     assert_eq!(a.muscles().len(), b.muscles().len(), "{file}: muscles");
     for (x, y) in a.muscles().iter().zip(b.muscles()) {
         let mut xc = x.clone();
         xc.path = y.path.clone();
         assert_eq!(&xc, y, "{file}: muscle");
-        same_path(&x.path, &y.path, &format!("{file}: {}", x.name));
+        same_path((a, &x.path), (b, &y.path), &format!("{file}: {}", x.name));
     }
     assert_eq!(a.wrap_objects().len(), b.wrap_objects().len(), "{file}");
     // Read back in body order (ground's first), so compare by name.
@@ -138,8 +151,8 @@ fn assert_same_model(a: &Model, b: &Model, file: &str) {
     wb.sort_by(|p, q| p.name.cmp(&q.name));
     for (x, y) in wa.into_iter().zip(wb) {
         assert_eq!(
-            (&x.name, &x.kind, x.body, &x.dimensions),
-            (&y.name, &y.kind, y.body, &y.dimensions),
+            (&x.name, &x.shape, x.body, x.quadrant, x.active),
+            (&y.name, &y.shape, y.body, y.quadrant, y.active),
             "{file}: wrap object"
         );
         same_transform(&x.body_from_wrap, &y.body_from_wrap, &x.name);
@@ -157,7 +170,7 @@ fn assert_same_model(a: &Model, b: &Model, file: &str) {
             (&y.name, y.resting_length),
             "{file}"
         );
-        same_path(&x.path, &y.path, &format!("{file}: {}", x.name));
+        same_path((a, &x.path), (b, &y.path), &format!("{file}: {}", x.name));
         match &x.law {
             LigamentLaw::Curve { .. } => assert_eq!(x.law, y.law, "{file}: {}", x.name),
             LigamentLaw::Polynomial { .. } => {
@@ -437,7 +450,19 @@ fn synthetic() -> Model {
             },
             fixed("p4", "h", 0.05),
         ],
-        wraps: vec!["cyl".into(), "sph".into()],
+        wraps: vec![
+            PathWrapSpec::new("cyl"),
+            PathWrapSpec {
+                wrap_object: "sph".into(),
+                method: WrapMethod::Midpoint,
+                range: [2, 4],
+            },
+            PathWrapSpec {
+                wrap_object: "ell".into(),
+                method: WrapMethod::Axial,
+                range: [-1, 3],
+            },
+        ],
     };
     for (name, law) in [
         (
@@ -495,16 +520,42 @@ fn synthetic() -> Model {
         },
         path,
     );
-    mb.add_wrap_object("cyl", "WrapCylinder", "g", off(1.5), vec![0.02, 0.1]);
-    mb.add_wrap_object("sph", "WrapSphere", "h", off(2.5), vec![0.03]);
-    mb.add_wrap_object(
-        "ell",
-        "WrapEllipsoid",
-        "ground",
-        off(0.2),
-        vec![0.01, 0.02, 0.03],
-    );
-    mb.add_wrap_object("tor", "WrapTorus", "pelvis", off(0.7), vec![0.01, 0.05]);
+    mb.add_wrap_object(WrapObjectSpec {
+        quadrant: WrapQuadrant::Half { axis: 1, sign: -1 },
+        ..WrapObjectSpec::new(
+            "cyl",
+            "g",
+            off(1.5),
+            WrapShape::Cylinder {
+                radius: 0.02,
+                length: 0.1,
+            },
+        )
+    });
+    mb.add_wrap_object(WrapObjectSpec {
+        active: false,
+        ..WrapObjectSpec::new("sph", "h", off(2.5), WrapShape::Sphere { radius: 0.03 })
+    });
+    mb.add_wrap_object(WrapObjectSpec {
+        quadrant: WrapQuadrant::Half { axis: 0, sign: 1 },
+        ..WrapObjectSpec::new(
+            "ell",
+            "ground",
+            off(0.2),
+            WrapShape::Ellipsoid {
+                radii: Vec3::new(0.01, 0.02, 0.03),
+            },
+        )
+    });
+    mb.add_wrap_object(WrapObjectSpec::new(
+        "tor",
+        "pelvis",
+        off(0.7),
+        WrapShape::Unsupported {
+            kind: "WrapTorus".into(),
+            dimensions: vec![0.01, 0.05],
+        },
+    ));
     mb.add_coupler(
         "couple",
         "pin_q",

@@ -9,8 +9,8 @@
 //!    their default (speed 0).
 //! 2. At each frame: positions stage, then for each element its path length `L`, speed
 //!    `dL/dt = sum_k (dL/dq_k) qd_k` and moment arms `r_k = -dL/dq_k`
-//!    ([`talus_dynamics::path_kinematics`]; wrap objects are not applied, see
-//!    `talus_model::WrapObject`).
+//!    ([`talus_dynamics::path_kinematics`], wrapped over cylinders, spheres and ellipsoids as
+//!    OpenSim does; other wrap types are ignored with a warning).
 //! 3. Tension: ligaments by their law at the current length (rate-independent, as OpenSim's
 //!    `Ligament`); path actuators and muscles need controls or activations talus does not have
 //!    here, so their tension columns are 0 and a warning says so.
@@ -212,8 +212,20 @@ pub fn run_analyze(
             "path actuator and muscle tensions need controls/activations: written as 0".into(),
         );
     }
-    if paths.iter().any(|p| !p.wraps.is_empty()) {
-        warnings.push("some paths name wrap objects; talus does not apply wrapping (lengths are of the straight-line path)".into());
+    for (name, p) in names.iter().zip(&paths) {
+        let unsupported: Vec<String> = p
+            .wraps
+            .iter()
+            .map(|w| model.wrap_object(w.wrap_object))
+            .filter(|o| !o.shape.is_supported())
+            .map(|o| format!("{} ({})", o.name, o.kind()))
+            .collect();
+        if !unsupported.is_empty() {
+            warnings.push(format!(
+                "'{name}' wraps over {}, of a type talus does not apply: its length and moment arms are computed without it",
+                unsupported.join(", ")
+            ));
+        }
     }
     let ne = names.len();
     let mut ws = Workspace::new(model);

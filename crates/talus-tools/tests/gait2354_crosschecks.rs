@@ -102,7 +102,7 @@ fn marker_jacobians_and_muscle_moment_arms_match_finite_differences() {
         let lp: Vec<_> = m
             .muscles()
             .iter()
-            .map(|mu| path_length(&ws, &mu.path, &qp))
+            .map(|mu| path_length(&m, &ws, &mu.path, &qp))
             .collect();
         qp[k] -= 2.0 * h;
         ws.update_positions(&m, &qp);
@@ -114,7 +114,7 @@ fn marker_jacobians_and_muscle_moment_arms_match_finite_differences() {
         let lm: Vec<_> = m
             .muscles()
             .iter()
-            .map(|mu| path_length(&ws, &mu.path, &qp))
+            .map(|mu| path_length(&m, &ws, &mu.path, &qp))
             .collect();
         for i in 0..m.markers().len() {
             let fd = (xp[i] - xm[i]) / (2.0 * h);

@@ -86,7 +86,7 @@ fn strains(m: &Model) -> Vec<f64> {
     ws.update_positions(m, &q);
     m.ligaments()
         .iter()
-        .map(|l| path_length(&ws, &l.path, &q) / l.resting_length - 1.0)
+        .map(|l| path_length(m, &ws, &l.path, &q) / l.resting_length - 1.0)
         .collect()
 }
 

@@ -32,7 +32,11 @@ pub(crate) fn parse_wrap_objects(ctx: &mut Ctx, owner: Node, body: &str) -> Res<
                 outer_radius: ctx.f64_or(w, "outer_radius", 0.05)?,
             },
             _ => {
-                ctx.warn(w, "wrap object type not supported by talus; ignored");
+                ctx.warn(
+                    w,
+                    "wrap object type not supported by talus; ignored (paths that name it are \
+                     computed without it)",
+                );
                 continue;
             }
         };
@@ -49,7 +53,12 @@ pub(crate) fn parse_wrap_objects(ctx: &mut Ctx, owner: Node, body: &str) -> Res<
             active: ctx.bool_or(w, "active", true)?,
             line: ctx.line(w),
         };
-        ctx.warn(w, "parsed but not used by path length computation yet");
+        if matches!(wo.shape, WrapShape::Torus { .. }) {
+            ctx.warn(
+                w,
+                "WrapTorus is not applied by talus: paths that name it are computed without it",
+            );
+        }
         out.push(wo);
     }
     Ok(out)

@@ -100,8 +100,21 @@ pub enum WrapShape {
     },
 }
 
-/// A wrap object (`WrapCylinder`, `WrapEllipsoid`, `WrapSphere`, `WrapTorus`). Parsed but not used
-/// by talus's path-length computation yet (each one also produces a [`Warning`]).
+impl WrapShape {
+    /// The XML element (OpenSim class) name, e.g. `WrapCylinder`.
+    pub fn element_name(&self) -> &'static str {
+        match self {
+            WrapShape::Cylinder { .. } => "WrapCylinder",
+            WrapShape::Ellipsoid { .. } => "WrapEllipsoid",
+            WrapShape::Sphere { .. } => "WrapSphere",
+            WrapShape::Torus { .. } => "WrapTorus",
+        }
+    }
+}
+
+/// A wrap object (`WrapCylinder`, `WrapEllipsoid`, `WrapSphere`, `WrapTorus`). talus wraps paths
+/// over cylinders, spheres and ellipsoids; a `WrapTorus` is kept but not applied (it produces a
+/// [`Warning`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct WrapObject {
     /// Name (referenced by [`PathWrap::wrap_object`]).
@@ -577,7 +590,7 @@ pub struct PathSpring {
 pub struct GeometryPath {
     /// Path points in order.
     pub points: Vec<PathPoint>,
-    /// Wraps in order (parsed; not used by path length computation yet).
+    /// Wraps in order.
     pub wraps: Vec<PathWrap>,
     /// 1-based line of the `GeometryPath` element.
     pub line: u32,

@@ -4,7 +4,7 @@
 use talus_dynamics::{Workspace, path_length};
 use talus_model::{
     ActuatorId, BodyId, Function, GeometryPath, JointId, JointType, LigamentId, MarkerId, Mat3,
-    Model, MuscleId, Vec3,
+    Model, MuscleId, Vec3, WrapShape,
 };
 
 use super::{ScaleError, ScaleFactors};
@@ -21,11 +21,12 @@ pub fn default_pose(model: &Model) -> Vec<f64> {
 }
 
 fn path_lengths<'a>(
+    model: &Model,
     ws: &Workspace,
     q: &[f64],
     paths: impl Iterator<Item = &'a GeometryPath>,
 ) -> Vec<f64> {
-    paths.map(|p| path_length(ws, p, q)).collect()
+    paths.map(|p| path_length(model, ws, p, q)).collect()
 }
 
 /// Simbody's `isNumericallyEqual` with its default tolerance (`SignificantReal`, relative to
@@ -110,8 +111,10 @@ fn scale_function(f: &mut Function, factor: f64) {
 /// * CustomJoint translation functions (axes 4-6) that are not the identity `q -> q`: wrapped
 ///   in (or multiplied into) a `MultiplierFunction` with factor `|axis| . s_parent`;
 /// * markers, path points (fixed and conditional: location; moving: the functions of the
-///   coordinate-driven components only, as OpenSim), wrap-object origins (not their
-///   dimensions, as OpenSim): `*= s_B` of their body;
+///   coordinate-driven components only, as OpenSim), wrap-object origins: `*= s_B` of their
+///   body; wrap-object dimensions as OpenSim's `extendScale` of each shape (with `f_i =
+///   |R e_i * s_B|` the factor along wrap axis i: cylinder radius `*(f_x + f_y)/2`, length
+///   `*f_z`; sphere radius `*mean(s_B)`; ellipsoid radii `*f_i`; torus radii `*(f_x + f_y)/2`);
 /// * inertial properties by `scale_inertia` (OpenSim's `Body::scaleInertialProperties`), masses scaled by `|s_x s_y s_z|` unless
 ///   `preserve_mass_distribution`; then, if `subject_mass > 0`, every mass and inertia times
 ///   `subject_mass / total`;
@@ -120,8 +123,8 @@ fn scale_function(f: &mut Function, factor: f64) {
 ///   OpenSim's `Ligament`, `Muscle`, `Blankevoort1991Ligament::extendPostScale`). Path
 ///   actuators: only their path points.
 ///
-/// Returns the scaled model and warnings (paths with wrap objects: talus does not wrap, so
-/// its path-length ratios can differ from OpenSim's).
+/// Returns the scaled model and warnings (paths over wrap objects of a type talus does not
+/// apply, whose path-length ratios can differ from OpenSim's).
 ///
 /// # Errors
 /// [`ScaleError::Model`] if the factors do not match the model, are not finite, or give an
@@ -156,18 +159,24 @@ pub fn scale_model(
     let q0 = default_pose(model);
     let mut ws = Workspace::new(model);
     ws.update_positions(model, &q0);
-    let lig0 = path_lengths(&ws, &q0, model.ligaments().iter().map(|l| &l.path));
-    let mus0 = path_lengths(&ws, &q0, model.muscles().iter().map(|m| &m.path));
+    let lig0 = path_lengths(model, &ws, &q0, model.ligaments().iter().map(|l| &l.path));
+    let mus0 = path_lengths(model, &ws, &q0, model.muscles().iter().map(|m| &m.path));
     for (what, name, path) in model
         .ligaments()
         .iter()
         .map(|l| ("ligament", &l.name, &l.path))
         .chain(model.muscles().iter().map(|m| ("muscle", &m.name, &m.path)))
     {
-        if !path.wraps.is_empty() {
+        let unsupported: Vec<&str> = path
+            .wraps
+            .iter()
+            .map(|w| model.wrap_object(w.wrap_object))
+            .filter(|o| !o.shape.is_supported())
+            .map(|o| o.name.as_str())
+            .collect();
+        if !unsupported.is_empty() {
             warnings.push(format!(
-                "{what} '{name}': its path wraps over {:?}; talus does not wrap, so its length ratio may differ from OpenSim's",
-                path.wraps
+                "{what} '{name}': its path wraps over {unsupported:?}, of a type talus does not apply, so its length ratio may differ from OpenSim's"
             ));
         }
     }
@@ -229,7 +238,36 @@ pub fn scale_model(
     for k in 0..model.wrap_objects().len() {
         let w = m.wrap_object_mut(k);
         let sb = s(w.body);
+        if sb == Vec3::repeat(1.0) {
+            continue;
+        }
+        // OpenSim's WrapObject::extendScale and the shapes' own: the origin by the body's
+        // factors; dimensions by the factors seen along the wrap frame's axes, |R e_i * s|
+        // (R: the frame's orientation in the body, as the unscaled properties give it).
         w.body_from_wrap.p = w.body_from_wrap.p.component_mul(&sb);
+        let r = w.body_from_wrap.r;
+        let along = |i: usize| r.column(i).component_mul(&sb).norm();
+        match w.shape {
+            WrapShape::Cylinder { radius, length } => {
+                *radius *= (along(0) + along(1)) * 0.5;
+                *length *= along(2);
+            }
+            WrapShape::Sphere { radius } => *radius *= sb.sum() / 3.0,
+            WrapShape::Ellipsoid { radii } => {
+                for i in 0..3 {
+                    radii[i] *= along(i);
+                }
+            }
+            WrapShape::Unsupported { kind, dimensions } => {
+                if kind == "WrapTorus" {
+                    // WrapTorus::extendScale: both radii by the x-y average.
+                    let f = (along(0) + along(1)) * 0.5;
+                    for d in dimensions.iter_mut() {
+                        *d *= f;
+                    }
+                }
+            }
+        }
     }
     // ---- inertial properties ----
     for b in 1..nb {
@@ -260,8 +298,8 @@ pub fn scale_model(
     let q1 = default_pose(&m);
     let mut ws1 = Workspace::new(&m);
     ws1.update_positions(&m, &q1);
-    let lig1 = path_lengths(&ws1, &q1, m.ligaments().iter().map(|l| &l.path));
-    let mus1 = path_lengths(&ws1, &q1, m.muscles().iter().map(|x| &x.path));
+    let lig1 = path_lengths(&m, &ws1, &q1, m.ligaments().iter().map(|l| &l.path));
+    let mus1 = path_lengths(&m, &ws1, &q1, m.muscles().iter().map(|x| &x.path));
     for k in 0..lig0.len() {
         if lig0[k] > 0.0 {
             let r = lig1[k] / lig0[k];
