@@ -21,7 +21,18 @@ fuzz_target!(|data: &[u8]| {
             // model that builds must survive one kinematics pass at its default pose.
             if let Ok((model, _)) = talus_osim::to_model(&doc) {
                 let mut ws = talus_dynamics::Workspace::new(&model);
-                ws.update_positions(&model, &model.default_q());
+                let q = model.default_q();
+                ws.update_positions(&model, &q);
+                // Every muscle and ligament path, wrapping included, at that pose.
+                let qd = vec![0.1; q.len()];
+                for path in model
+                    .muscles()
+                    .iter()
+                    .map(|m| &m.path)
+                    .chain(model.ligaments().iter().map(|l| &l.path))
+                {
+                    let _ = talus_dynamics::path_kinematics(&model, &ws, path, &q, &qd);
+                }
             }
         }
         Err(e) => {

@@ -427,6 +427,29 @@ pub fn to_model(d: &OsimDocument) -> Result<(tm::Model, Vec<Warning>), OsimError
                     },
                 );
             }
+            Force::Blankevoort(l) => {
+                let what = format!("ligament '{}'", l.name);
+                if l.damping_coefficient != 0.0 {
+                    warnings.push(Warning {
+                        element_type: "Blankevoort1991Ligament".into(),
+                        name: l.name.clone(),
+                        line: l.line,
+                        message: format!(
+                            "damping_coefficient {} is not modelled (talus ligaments have no rate term); the spring part is used",
+                            l.damping_coefficient
+                        ),
+                    });
+                }
+                mb.add_ligament(
+                    l.name.clone(),
+                    path(&l.path, &what, &mut warnings)?,
+                    l.slack_length,
+                    tm::LigamentLaw::Blankevoort {
+                        linear_stiffness: l.linear_stiffness,
+                        transition_strain: l.transition_strain,
+                    },
+                );
+            }
             Force::PathActuator(a) => {
                 mb.add_actuator(
                     a.name.clone(),

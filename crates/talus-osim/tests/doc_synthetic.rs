@@ -664,3 +664,59 @@ fn read_reports_missing_file() {
     assert_eq!((e.line, e.column), (0, 0));
     assert_eq!(e.path, "/nonexistent/dir/model.osim");
 }
+
+/// `Blankevoort1991Ligament` is read with its parameters (defaults where absent), becomes a
+/// ligament with the Blankevoort law and resting length `slack_length`, warns about a non-zero
+/// damping coefficient (no rate term in talus), and a zero slack length is an error at its line.
+#[test]
+fn v4_blankevoort_ligament_is_read() {
+    let lig = |body: &str| {
+        format!(
+            r#"<ForceSet name="forceset"><objects>
+<Blankevoort1991Ligament name="acl"><GeometryPath name="path"><PathPointSet><objects>
+<PathPoint name="p1"><socket_parent_frame>/bodyset/a</socket_parent_frame><location>0 0 0</location></PathPoint>
+<PathPoint name="p2"><socket_parent_frame>/bodyset/b</socket_parent_frame><location>0 -0.3 0</location></PathPoint>
+</objects></PathPointSet></GeometryPath>{body}</Blankevoort1991Ligament>
+</objects></ForceSet>"#
+        )
+    };
+    let text = v4(
+        "",
+        CHILD_B,
+        &lig("<linear_stiffness>5000</linear_stiffness><slack_length>0.25</slack_length>"),
+    );
+    let d = parse(&text);
+    let Some(Force::Blankevoort(l)) = d.force("acl") else {
+        panic!("acl: {:?}", d.force("acl"))
+    };
+    assert_eq!(
+        (
+            l.linear_stiffness,
+            l.transition_strain,
+            l.slack_length,
+            l.damping_coefficient
+        ),
+        (5000.0, 0.06, 0.25, 0.003),
+        "given values, OpenSim's defaults for the rest"
+    );
+    let (model, warnings) = talus_osim::to_model(&d).expect("model");
+    let m = &model.ligaments()[0];
+    assert_eq!(m.resting_length, 0.25);
+    assert_eq!(
+        m.law,
+        talus_model::LigamentLaw::Blankevoort {
+            linear_stiffness: 5000.0,
+            transition_strain: 0.06
+        }
+    );
+    assert!(
+        warnings
+            .iter()
+            .any(|w| w.name == "acl" && w.message.contains("damping_coefficient")),
+        "{warnings:?}"
+    );
+    let bad = v4("", CHILD_B, &lig("<slack_length>0</slack_length>"));
+    let e = OsimDocument::from_str(&bad, "t.osim").unwrap_err();
+    assert_eq!(e.line, line_of(&bad, "<Blankevoort1991Ligament"), "{e}");
+    assert!(e.to_string().contains("slack_length"), "{e}");
+}

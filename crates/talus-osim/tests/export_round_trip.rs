@@ -90,7 +90,7 @@ fn same_path(
 }
 
 /// Asserts that `b` (read back) has the numbers of `a` (written). Ligament laws other than
-/// `Curve` come back as `Curve` (Polynomial) or are compared by the caller (Blankevoort).
+/// `Curve` come back as `Curve` (Polynomial: compared by tension), Blankevoort as Blankevoort.
 fn assert_same_model(a: &Model, b: &Model, file: &str) {
     assert_eq!(a.name, b.name, "{file}");
     assert_eq!(a.gravity, b.gravity, "{file}: gravity");
@@ -158,13 +158,12 @@ fn assert_same_model(a: &Model, b: &Model, file: &str) {
         same_transform(&x.body_from_wrap, &y.body_from_wrap, &x.name);
     }
     assert_eq!(a.couplers(), b.couplers(), "{file}: couplers");
-    let curve_ligs: Vec<_> = a
-        .ligaments()
-        .iter()
-        .filter(|l| !matches!(l.law, LigamentLaw::Blankevoort { .. }))
-        .collect();
-    assert_eq!(curve_ligs.len(), b.ligaments().len(), "{file}: ligaments");
-    for (x, y) in curve_ligs.iter().zip(b.ligaments()) {
+    assert_eq!(
+        a.ligaments().len(),
+        b.ligaments().len(),
+        "{file}: ligaments"
+    );
+    for (x, y) in a.ligaments().iter().zip(b.ligaments()) {
         assert_eq!(
             (&x.name, x.resting_length),
             (&y.name, y.resting_length),
@@ -189,7 +188,8 @@ fn assert_same_model(a: &Model, b: &Model, file: &str) {
                     assert!(d <= 5e-8 * nominal_force, "{}: eps {eps}: {d}", x.name);
                 }
             }
-            LigamentLaw::Blankevoort { .. } => unreachable!(),
+            // Written as Blankevoort1991Ligament and read back as the same law, exactly.
+            LigamentLaw::Blankevoort { .. } => assert_eq!(x.law, y.law, "{file}: {}", x.name),
         }
     }
 }

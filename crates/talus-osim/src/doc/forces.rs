@@ -5,9 +5,9 @@ use super::tree::Node;
 use super::frames::{Refs, Resolved, to_body};
 use super::function::function_property;
 use super::types::{
-    CoordinateCouplerConstraint, Force, Function, GeometryPath, Ligament, Marker, MovingAxis,
-    Muscle, PathActuator, PathPoint, PathPointKind, PathSpring, PathWrap, UnsupportedForce,
-    WrapObject, WrapShape,
+    BlankevoortLigament, CoordinateCouplerConstraint, Force, Function, GeometryPath, Ligament,
+    Marker, MovingAxis, Muscle, PathActuator, PathPoint, PathPointKind, PathSpring, PathWrap,
+    UnsupportedForce, WrapObject, WrapShape,
 };
 use super::xml::{Ctx, Res, child, comp_name, elements, name_of, set_objects, text};
 
@@ -233,8 +233,11 @@ fn applies_force(ctx: &Ctx, node: Node) -> Res<bool> {
 pub(crate) fn parse_force(ctx: &mut Ctx, links: &Links, node: Node, set_name: &str) -> Res<Force> {
     let tag = node.tag_name();
     let name = comp_name(node);
-    let is_path_force =
-        tag.contains("Muscle") || matches!(tag, "Ligament" | "PathActuator" | "PathSpring");
+    let is_path_force = tag.contains("Muscle")
+        || matches!(
+            tag,
+            "Ligament" | "Blankevoort1991Ligament" | "PathActuator" | "PathSpring"
+        );
     if !is_path_force {
         ctx.warn(
             node,
@@ -286,6 +289,37 @@ pub(crate) fn parse_force(ctx: &mut Ctx, links: &Links, node: Node, set_name: &s
                 resting_length: ctx.f64_or(node, "resting_length", 0.0)?,
                 pcsa_force: ctx.f64_or(node, "pcsa_force", 0.0)?,
                 force_length_curve: curve,
+                line,
+            })
+        }
+        "Blankevoort1991Ligament" => {
+            let k = ctx.f64_or(node, "linear_stiffness", 1.0)?;
+            let eps_t = ctx.f64_or(node, "transition_strain", 0.06)?;
+            let slack = ctx.f64_or(node, "slack_length", 0.0)?;
+            if !(k >= 0.0 && k.is_finite() && eps_t > 0.0 && eps_t.is_finite()) {
+                return Err(ctx.err(
+                    node,
+                    format!(
+                        "Blankevoort1991Ligament '{name}': linear_stiffness must be >= 0 and transition_strain > 0 (got {k} and {eps_t})"
+                    ),
+                ));
+            }
+            if !(slack > 0.0 && slack.is_finite()) {
+                return Err(ctx.err(
+                    node,
+                    format!(
+                        "Blankevoort1991Ligament '{name}': slack_length must be a positive length in m (got {slack})"
+                    ),
+                ));
+            }
+            Force::Blankevoort(BlankevoortLigament {
+                name,
+                applies_force: applies,
+                path,
+                linear_stiffness: k,
+                transition_strain: eps_t,
+                damping_coefficient: ctx.f64_or(node, "damping_coefficient", 0.003)?,
+                slack_length: slack,
                 line,
             })
         }

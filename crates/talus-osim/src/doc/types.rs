@@ -442,6 +442,8 @@ pub enum Force {
     Muscle(Muscle),
     /// `Ligament`.
     Ligament(Ligament),
+    /// `Blankevoort1991Ligament`.
+    Blankevoort(BlankevoortLigament),
     /// `PathActuator`.
     PathActuator(PathActuator),
     /// `PathSpring`.
@@ -456,6 +458,7 @@ impl Force {
         match self {
             Force::Muscle(m) => &m.name,
             Force::Ligament(l) => &l.name,
+            Force::Blankevoort(l) => &l.name,
             Force::PathActuator(a) => &a.name,
             Force::PathSpring(s) => &s.name,
             Force::Unsupported(u) => &u.name,
@@ -467,6 +470,7 @@ impl Force {
         match self {
             Force::Muscle(m) => &m.muscle_type,
             Force::Ligament(_) => "Ligament",
+            Force::Blankevoort(_) => "Blankevoort1991Ligament",
             Force::PathActuator(_) => "PathActuator",
             Force::PathSpring(_) => "PathSpring",
             Force::Unsupported(u) => &u.force_type,
@@ -478,6 +482,7 @@ impl Force {
         match self {
             Force::Muscle(m) => Some(&m.path),
             Force::Ligament(l) => Some(&l.path),
+            Force::Blankevoort(l) => Some(&l.path),
             Force::PathActuator(a) => Some(&a.path),
             Force::PathSpring(s) => Some(&s.path),
             Force::Unsupported(_) => None,
@@ -543,6 +548,29 @@ pub struct Ligament {
     pub pcsa_force: f64,
     /// Normalised force–length curve (OpenSim's default SimmSpline when absent, with a warning).
     pub force_length_curve: Function,
+    /// 1-based line.
+    pub line: u32,
+}
+
+/// `Blankevoort1991Ligament` (OpenSim 4): strain `eps = L / slack_length - 1`; spring force
+/// `k eps^2 / (2 eps_t)` below the transition strain, `k (eps - eps_t / 2)` above, plus
+/// `damping_coefficient` times the strain rate (not modelled by talus: a warning says so).
+#[derive(Debug, Clone, PartialEq)]
+pub struct BlankevoortLigament {
+    /// Name.
+    pub name: String,
+    /// `appliesForce`.
+    pub applies_force: bool,
+    /// The path.
+    pub path: GeometryPath,
+    /// `linear_stiffness` k, N per unit strain (OpenSim default 1).
+    pub linear_stiffness: f64,
+    /// `transition_strain` eps_t (OpenSim default 0.06).
+    pub transition_strain: f64,
+    /// `damping_coefficient`, N s per unit strain (OpenSim default 0.003).
+    pub damping_coefficient: f64,
+    /// `slack_length`, m (OpenSim default 0).
+    pub slack_length: f64,
     /// 1-based line.
     pub line: u32,
 }
