@@ -485,16 +485,7 @@ pub fn path_kinematics_into(
         for &k in &chain[..chain.len() - skip] {
             moment_arms[k as usize] += ws.s_world[k as usize].dot(&w);
         }
-        if let PathPoint::Moving { components, .. } = p {
-            let r = ws.pose(body).r;
-            for (i, comp) in components.iter().enumerate() {
-                if let Some((c, func)) = comp {
-                    let mut d = Vec3::zeros();
-                    d[i] = func.d1(q[c.index()]);
-                    moment_arms[c.index()] += f.dot(&(r * d));
-                }
-            }
-        }
+        moving_point_terms(ws, p, body, q, &f, moment_arms);
     }
     let speed = moment_arms.iter().zip(qd).map(|(a, b)| a * b).sum();
     for m in moment_arms.iter_mut() {
@@ -575,16 +566,7 @@ fn wrapped_kinematics(
             if e.point == usize::MAX {
                 continue;
             }
-            if let PathPoint::Moving { components, .. } = &path.points[e.point] {
-                let r = ws.pose(e.body).r;
-                for (i, comp) in components.iter().enumerate() {
-                    if let Some((cid, func)) = comp {
-                        let mut d = Vec3::zeros();
-                        d[i] = func.d1(q[cid.index()]);
-                        out[cid.index()] += f.dot(&(r * d));
-                    }
-                }
-            }
+            moving_point_terms(ws, &path.points[e.point], e.body, q, &f, out);
         }
     }
     let speed = speed_raw.iter().zip(qd).map(|(a, b)| a * b).sum();
@@ -592,6 +574,28 @@ fn wrapped_kinematics(
         *m = -*m;
     }
     (c.length, speed)
+}
+
+/// For a moving path point (location a function of a coordinate), adds `f . dx/dq_c` for its
+/// coordinates `c` to `out` (`f` in ground, on `body`); nothing for other points.
+fn moving_point_terms(
+    ws: &Workspace,
+    p: &PathPoint,
+    body: talus_model::BodyId,
+    q: &[f64],
+    f: &Vec3,
+    out: &mut [f64],
+) {
+    if let PathPoint::Moving { components, .. } = p {
+        let r = ws.pose(body).r;
+        for (i, comp) in components.iter().enumerate() {
+            if let Some((c, func)) = comp {
+                let mut d = Vec3::zeros();
+                d[i] = func.d1(q[c.index()]);
+                out[c.index()] += f.dot(&(r * d));
+            }
+        }
+    }
 }
 
 /// The deepest body that is an ancestor of (or equal to) both `a` and `b`.

@@ -16,18 +16,6 @@ fn fixtures() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures")
 }
 
-fn shared() -> Option<PathBuf> {
-    let p = std::env::var("TALUS_SHARED")
-        .map(PathBuf::from)
-        .unwrap_or_else(|_| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared")));
-    if p.is_dir() {
-        Some(p)
-    } else {
-        eprintln!("skipping: shared data folder {} not found", p.display());
-        None
-    }
-}
-
 /// One path at one pose, as OpenSim gave it.
 #[derive(Debug, Clone)]
 struct Row {
@@ -110,12 +98,7 @@ fn load(block: &Block) -> Option<Model> {
     let path = if let Some(f) = block.model.strip_prefix("fixture:") {
         fixtures().join(f)
     } else if let Some(f) = block.model.strip_prefix("shared:") {
-        let p = shared()?.join(f);
-        if !p.is_file() {
-            eprintln!("skipping {}: {} not found", block.label, p.display());
-            return None;
-        }
-        p
+        talus_testkit::shared_or_skip(&block.label, f)?
     } else {
         panic!("model reference {}", block.model)
     };
