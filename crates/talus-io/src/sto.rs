@@ -161,9 +161,17 @@ pub fn parse_sto(text: &str, path: &str) -> Result<Table, IoError> {
         data: Vec::new(),
         meta: TableMeta::default(),
     };
+    let mut row: Vec<f64> = Vec::with_capacity(nfields);
     for (j, raw) in lines.iter().enumerate().skip(idx + 1) {
         let line_no = j + 1;
         if raw.trim().is_empty() {
+            continue;
+        }
+        // The common case: a row of exactly `nfields` plain decimals separated by ASCII
+        // whitespace, parsed in one pass; any other row takes the general path below.
+        if fast_row(raw.as_bytes(), nfields, &mut row) {
+            table.time.push(row[0]);
+            table.data.extend_from_slice(&row[1..]);
             continue;
         }
         let mut n = 0usize;
@@ -242,6 +250,36 @@ fn check_counts(meta: &mut TableMeta, table: &Table, path: &str) {
             }
         }
     }
+}
+
+/// Parses a row of exactly `nfields` plain decimals separated by spaces, tabs or carriage
+/// returns into `out` and returns true; false (with `out` unspecified) for any row the general
+/// path must see: other whitespace or text, a word such as `NaN`, a number outside the fast
+/// path, too few or too many fields. The values are those of the general path (the same
+/// correctly rounded parser).
+fn fast_row(b: &[u8], nfields: usize, out: &mut Vec<f64>) -> bool {
+    out.clear();
+    let mut pos = 0;
+    loop {
+        while pos < b.len() && matches!(b[pos], b' ' | b'\t' | b'\r') {
+            pos += 1;
+        }
+        if pos == b.len() {
+            break;
+        }
+        if out.len() == nfields {
+            return false;
+        }
+        let Some((v, n)) = talus_text::parse_f64_prefix(&b[pos..]) else {
+            return false;
+        };
+        pos += n;
+        if pos < b.len() && !matches!(b[pos], b' ' | b'\t' | b'\r') {
+            return false;
+        }
+        out.push(v);
+    }
+    out.len() == nfields
 }
 
 /// Splits a label line: on tabs if it contains one (labels may then contain spaces), otherwise

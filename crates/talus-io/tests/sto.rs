@@ -207,3 +207,45 @@ fn table_helpers() {
     assert!(t.push_row(0.3, &[1.0]).is_err());
     assert!(Table::from_columns(vec!["a".into()], vec![0.0], &[vec![1.0, 2.0]]).is_err());
 }
+
+/// The one-pass reader of plain rows and the general reader (split on any whitespace, then
+/// parsed) give bit-identical tables: the walking trial's GRF file as written, and the same
+/// text with an em space (Unicode whitespace) opening every data row, which sends each row
+/// down the general path.
+#[test]
+fn fast_and_general_row_paths_agree() {
+    let Some(p) = shared_file(GRF) else {
+        return;
+    };
+    let text = std::fs::read_to_string(&p).unwrap();
+    let mut general = String::new();
+    let mut data = false;
+    let mut after_header = false;
+    for line in text.lines() {
+        if data && !line.trim().is_empty() {
+            general.push('\u{2003}');
+        }
+        general.push_str(line);
+        general.push('\n');
+        if after_header {
+            data = true;
+            after_header = false;
+        }
+        if line.trim().eq_ignore_ascii_case("endheader") {
+            after_header = true;
+        }
+    }
+    let a = parse_sto(&text, "grf.mot").unwrap();
+    let b = parse_sto(&general, "grf_em.mot").unwrap();
+    assert!(
+        a.nrows() > 1000 && a.ncols() > 10,
+        "{} x {}",
+        a.nrows(),
+        a.ncols()
+    );
+    assert_eq!(a.labels, b.labels);
+    let bits =
+        |t: &Table| -> Vec<u64> { t.time.iter().chain(&t.data).map(|v| v.to_bits()).collect() };
+    // Exact: both paths call the same correctly rounded parser on the same digits.
+    assert_eq!(bits(&a), bits(&b));
+}
