@@ -88,18 +88,3 @@ impl IoError {
         }
     }
 }
-
-/// Error of an in-memory [`crate::Table`] operation whose shapes do not fit.
-#[derive(Debug, Error, PartialEq, Eq)]
-pub enum ShapeError {
-    /// A row or column has the wrong length.
-    #[error("{what}: expected length {expected}, got {found}")]
-    Length {
-        /// What was being checked.
-        what: String,
-        /// Required length.
-        expected: usize,
-        /// Length given.
-        found: usize,
-    },
-}

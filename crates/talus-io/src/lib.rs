@@ -12,11 +12,11 @@
 
 mod atomic;
 pub mod c3d;
+pub mod csv;
 mod error;
 pub mod external_loads;
 pub mod info;
 pub mod sto;
-mod table;
 pub mod trc;
 
 pub use atomic::{write_all_atomic, write_atomic};
@@ -24,13 +24,14 @@ pub use c3d::{
     C3d, C3dAnalog, C3dParameter, C3dPoints, C3dValue, ForcePlate, GroundReaction, Processor,
     parse_c3d, read_c3d,
 };
-pub use error::{IoError, ShapeError};
+pub use csv::{csv_to_string, write_csv};
+pub use error::IoError;
 pub use external_loads::{ExternalForce, ExternalLoads, parse_external_loads, read_external_loads};
 pub use info::{DataFileInfo, DataKind, ForcePlateInfo, data_file_info};
 pub use sto::{
     format_number, parse_sto, parse_sto_bytes, push_number, read_sto, sto_to_string, write_sto,
 };
-pub use table::{Table, TableMeta};
+pub use talus_trial::{ShapeError, Table, TableMeta};
 pub use trc::{
     Trc, parse_trc, parse_trc_bytes, read_trc, trc_to_string, unit_to_metres, write_trc,
 };

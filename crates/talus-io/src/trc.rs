@@ -68,6 +68,20 @@ impl Trc {
         }
     }
 
+    /// The trajectories as trial data ([`talus_trial::Markers`], metres, missing = NaN).
+    ///
+    /// # Errors
+    /// [`IoError::Format`] naming this file when a marker label is repeated or the times are
+    /// not finite and strictly increasing (what [`talus_trial::Markers::new`] requires).
+    pub fn to_markers(&self, path: &str) -> Result<talus_trial::Markers, IoError> {
+        talus_trial::Markers::new(
+            self.marker_names.clone(),
+            self.time.clone(),
+            self.positions.clone(),
+        )
+        .map_err(|e| IoError::format(path, e.to_string()))
+    }
+
     /// Trajectory (m, NaN = missing) of marker `idx` over all frames; empty if out of range.
     pub fn trajectory(&self, idx: usize) -> Vec<[f64; 3]> {
         let nm = self.nmarkers();

@@ -1,4 +1,6 @@
-//! In-memory time-series table (the content of an OpenSim `.sto`/`.mot` file).
+//! The one labelled table of talus: a time column and named data columns, what an OpenSim
+//! `.sto`/`.mot` file holds and what every tool's tabular output is. talus-io reads and writes
+//! it as `.sto`/`.mot` and CSV.
 
 use crate::ShapeError;
 use serde::{Deserialize, Serialize};
