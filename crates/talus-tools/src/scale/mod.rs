@@ -23,8 +23,6 @@
 //! the measurement (or silently uses the first or last frame).
 
 mod apply;
-pub mod lbfgs;
-pub mod lbfgsb;
 mod place;
 
 pub use apply::{default_pose, scale_model};
@@ -177,10 +175,11 @@ pub struct PlacerSettings {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum PoseSolver {
     /// As OpenSim 4.6: Simbody's `Assembler` (goal `F/2`, accuracy 1e-4) minimised from the
-    /// default pose by its LBFGS ([`lbfgs`]) or, when a free coordinate is clamped, its
-    /// LBFGS-B ([`lbfgsb`]), which stop before the minimum. Used when the problem has no
-    /// constraint (no locked, prescribed or coupled coordinate, where Simbody would switch to
-    /// IPOPT); otherwise [`PoseSolver::Converged`] is used with a warning.
+    /// default pose by its LBFGS ([`talus_optim::lbfgs`]) or, when a free coordinate is
+    /// clamped, its LBFGS-B ([`talus_optim::lbfgsb`]), which stop before the minimum. Used
+    /// when the problem has no constraint (no locked, prescribed or coupled coordinate, where
+    /// Simbody would switch to IPOPT); otherwise [`PoseSolver::Converged`] is used with a
+    /// warning.
     #[default]
     OpenSim,
     /// The IK minimum ([`crate::ik::solve_frame`], fully converged).

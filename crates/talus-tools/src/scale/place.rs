@@ -7,13 +7,13 @@ use talus_model::{MarkerId, Model, Vec3};
 
 use talus_dynamics::point_forces_to_generalized;
 
-use super::lbfgs::{self, LbfgsSettings, LbfgsStatus};
-use super::lbfgsb::{self, LbfgsbSettings, LbfgsbStatus};
 use super::{PlacerSettings, PoseSolver, ScaleError, find_frame_range, setup_err};
 use crate::ik::{
     CoordinateRole, CoordinateTaskSpec, CoordinateValue, FrameResult, IkSettings, IkTasks,
     TaskSpec, solve_frame,
 };
+use talus_optim::lbfgs::{self, LbfgsSettings, LbfgsStatus};
+use talus_optim::lbfgsb::{self, LbfgsbSettings, LbfgsbStatus};
 
 /// The result of marker placement.
 #[derive(Debug, Clone)]

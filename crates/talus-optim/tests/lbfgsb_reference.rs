@@ -1,4 +1,4 @@
-//! `talus_tools::scale::lbfgsb` against Simbody's own L-BFGS-B (`lbfgsb.cpp`) built
+//! `talus_optim::lbfgsb` against Simbody's own L-BFGS-B (`lbfgsb.cpp`) built
 //! standalone: the same problems, the same settings, the recorded runs in
 //! tests/fixtures/lbfgsb_reference.txt (see its header for how they were made).
 //!
@@ -7,7 +7,7 @@
 //! expected to agree to the last bit; the tolerances below leave room only for a different
 //! `sin`, `cos`, `exp` or `ln` in the C library (four problems use them).
 
-use talus_tools::scale::lbfgsb::{self, LbfgsbSettings, LbfgsbStatus};
+use talus_optim::lbfgsb::{self, LbfgsbSettings, LbfgsbStatus};
 
 const INF: f64 = f64::INFINITY;
 
