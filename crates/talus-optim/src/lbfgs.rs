@@ -8,10 +8,10 @@
 //!   first step length `1 / |g|_2` along `-g`;
 //! * direction: the two-loop recursion over the last `m` pairs `(s, y)`, initial inverse
 //!   Hessian `(y.s / y.y) I` from the newest pair;
-//! * line search: `ftol = 1e-4`, `gtol = 0.9`, `xtol` (Simbody: `SignificantReal`),
-//!   `stpmin = 1e-20`, `stpmax = 1e20`, at most 20 evaluations, trial step 1 after the first
-//!   iteration; the same safeguarded cubic/quadratic step choice, including the single-precision
-//!   constant `0.66f` of Simbody's `mcstep_`;
+//! * line search: the crate's Moré-Thuente search in its MINPACK-1 coding (`mcsrch`/`mcstep`
+//!   as Simbody has them, including the single-precision constant `0.66f` of its `mcstep_`),
+//!   `ftol = 1e-4`, `gtol = 0.9`, `xtol` (Simbody: `SignificantReal`), `stpmin = 1e-20`,
+//!   `stpmax = 1e20`, at most 20 evaluations, trial step 1 after the first iteration;
 //! * stop (after each line search): `max_i |g_i| max(1, |x_i|) / max(0.1, |f|) <= eps`, Simbody's
 //!   scaled infinity norm (`eps` is the `Assembler`'s accuracy, 1e-4 in OpenSim);
 //! * a line search that ends with any other status than success leaves `x` at its last trial
@@ -19,14 +19,20 @@
 //!   point when there are no constraint errors). There is no iteration limit (Simbody ignores
 //!   `setMaxIterations` for LBFGS).
 
+use std::ops::ControlFlow;
+
+use crate::line_search::{Coding, LineSearch, Params};
+use crate::num;
+
 /// How [`minimize`] ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum LbfgsStatus {
     /// The scaled gradient test held.
     Converged,
-    /// The line search stopped with Moré-Thuente status `info` (2: interval below `xtol`,
+    /// The line search stopped with MINPACK-1's status `info` (2: interval below `xtol`,
     /// 3: 20 evaluations, 4: step at `stpmin`, 5: step at `stpmax`, 6: rounding errors,
-    /// 8: not a descent direction); `x` is the last trial point.
+    /// 7: a first step that is not positive, 8: not a descent direction); `x` is the last
+    /// trial point (the start of the search for 7 and 8).
     LineSearch(i32),
 }
 
@@ -70,20 +76,10 @@ const GTOL: f64 = 0.9;
 const STPMIN: f64 = 1e-20;
 const STPMAX: f64 = 1e20;
 const MAXFEV: usize = 20;
-const XTRAPF: f64 = 4.0;
-/// Simbody's `mcstep_` writes `.66f`: a float literal, promoted to double.
-const P66F: f64 = 0.66f32 as f64;
 
+/// Sequential dot product, as `Iterator::sum` forms it.
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
-
-fn scaled_gradient_norm(f: f64, x: &[f64], g: &[f64]) -> f64 {
-    let fscale = 1.0 / f.abs().max(0.1);
-    x.iter()
-        .zip(g)
-        .map(|(xi, gi)| gi.abs() * fscale * xi.abs().max(1.0))
-        .fold(0.0, f64::max)
 }
 
 /// Minimises `eval` from `x` (updated in place) as Simbody's LBFGS does.
@@ -104,7 +100,7 @@ pub fn minimize(
     let mut g = vec![0.0; n];
     let mut f = eval(x, &mut g);
     let mut evaluations = 1;
-    if scaled_gradient_norm(f, x, &g) <= settings.eps {
+    if num::scaled_gradient_norm(f, x, g.iter().copied()) <= settings.eps {
         return LbfgsReport {
             status: LbfgsStatus::Converged,
             iterations: 0,
@@ -195,7 +191,7 @@ pub fn minimize(
         if point == m {
             point = 0;
         }
-        if scaled_gradient_norm(f, x, &g) <= settings.eps {
+        if num::scaled_gradient_norm(f, x, g.iter().copied()) <= settings.eps {
             return LbfgsReport {
                 status: LbfgsStatus::Converged,
                 iterations: iter,
@@ -206,8 +202,10 @@ pub fn minimize(
     }
 }
 
-/// Moré-Thuente line search along `dir` (Simbody's `mcsrch_`), evaluating as it goes.
-/// Returns `(info, evaluations)`; `x`, `f`, `g` hold the last trial point.
+/// The line search along `dir` from `x` (Simbody's `mcsrch_`: the Moré-Thuente search in
+/// its MINPACK-1 coding), evaluating as it goes. Returns `(info, evaluations)` with
+/// MINPACK-1's `info` (1 success, see [`LbfgsStatus::LineSearch`]); `x`, `f`, `g` hold the
+/// last trial point, `stp` its step. `wa` (length of `x`) is scratch.
 #[allow(clippy::too_many_arguments)]
 fn line_search(
     x: &mut [f64],
@@ -219,277 +217,28 @@ fn line_search(
     wa: &mut [f64],
     eval: &mut impl FnMut(&[f64], &mut [f64]) -> f64,
 ) -> (i32, usize) {
-    let mut infoc = 1;
-    if *stp <= 0.0 {
-        return (7, 0);
+    let mut ls = LineSearch::new(Params {
+        coding: Coding::Minpack1 { maxfev: MAXFEV },
+        ftol: FTOL,
+        gtol: GTOL,
+        xtol,
+        stpmin: STPMIN,
+    });
+    if let Err(e) = ls.start(*f, dot(g, dir), stp, STPMAX) {
+        return (e as i32, 0);
     }
-    let dginit = dot(g, dir);
-    if dginit >= 0.0 {
-        return (8, 0);
-    }
-    let mut brackt = false;
-    let mut stage1 = true;
-    let mut nfev = 0usize;
-    let finit = *f;
-    let dgtest = FTOL * dginit;
-    let mut width = STPMAX - STPMIN;
-    let mut width1 = 2.0 * width;
     wa.copy_from_slice(x);
-    let (mut stx, mut fx, mut dgx) = (0.0f64, finit, dginit);
-    let (mut sty, mut fy, mut dgy) = (0.0f64, finit, dginit);
+    let mut nfev = 0usize;
     loop {
-        let (stmin, stmax) = if brackt {
-            (stx.min(sty), stx.max(sty))
-        } else {
-            (stx, *stp + XTRAPF * (*stp - stx))
-        };
-        *stp = stp.clamp(STPMIN, STPMAX);
-        if (brackt && (*stp <= stmin || *stp >= stmax))
-            || nfev + 1 >= MAXFEV
-            || infoc == 0
-            || (brackt && stmax - stmin <= xtol * stmax)
-        {
-            *stp = stx;
-        }
         for j in 0..x.len() {
             x[j] = wa[j] + *stp * dir[j];
         }
         *f = eval(x, g);
-        let mut info = 0;
         nfev += 1;
-        let dg = dot(g, dir);
-        let ftest1 = finit + *stp * dgtest;
-        if (brackt && (*stp <= stmin || *stp >= stmax)) || infoc == 0 {
-            info = 6;
-        }
-        if *stp == STPMAX && *f <= ftest1 && dg <= dgtest {
-            info = 5;
-        }
-        if *stp == STPMIN && (*f > ftest1 || dg >= dgtest) {
-            info = 4;
-        }
-        if nfev >= MAXFEV {
-            info = 3;
-        }
-        if brackt && stmax - stmin <= xtol * stmax {
-            info = 2;
-        }
-        if *f <= ftest1 && dg.abs() <= GTOL * (-dginit) {
-            info = 1;
-        }
-        if info != 0 {
-            return (info, nfev);
-        }
-        if stage1 && *f <= ftest1 && dg >= FTOL.min(GTOL) * dginit {
-            stage1 = false;
-        }
-        if stage1 && *f <= fx && *f > ftest1 {
-            // Modified function psi(stp) = f(stp) - f(0) - stp * dgtest.
-            let mut fm = *f - *stp * dgtest;
-            let mut fxm = fx - stx * dgtest;
-            let mut fym = fy - sty * dgtest;
-            let mut dgm = dg - dgtest;
-            let mut dgxm = dgx - dgtest;
-            let mut dgym = dgy - dgtest;
-            infoc = step(
-                &mut stx,
-                &mut fxm,
-                &mut dgxm,
-                &mut sty,
-                &mut fym,
-                &mut dgym,
-                stp,
-                &mut fm,
-                &mut dgm,
-                &mut brackt,
-                stmin,
-                stmax,
-            );
-            fx = fxm + stx * dgtest;
-            fy = fym + sty * dgtest;
-            dgx = dgxm + dgtest;
-            dgy = dgym + dgtest;
-        } else {
-            let mut fp = *f;
-            let mut dp = dg;
-            infoc = step(
-                &mut stx,
-                &mut fx,
-                &mut dgx,
-                &mut sty,
-                &mut fy,
-                &mut dgy,
-                stp,
-                &mut fp,
-                &mut dp,
-                &mut brackt,
-                stmin,
-                stmax,
-            );
-        }
-        if brackt {
-            if (sty - stx).abs() >= 0.66 * width1 {
-                *stp = stx + (sty - stx) / 2.0;
-            }
-            width1 = width;
-            width = (sty - stx).abs();
+        if let ControlFlow::Break(outcome) = ls.next(*f, dot(g, dir), stp, STPMAX) {
+            return (outcome as i32, nfev);
         }
     }
-}
-
-/// Simbody's `mcstep_`: the safeguarded step of the Moré-Thuente search. Returns `info`
-/// (0 on bad input, 1..4 the case taken).
-#[allow(clippy::too_many_arguments)]
-fn step(
-    stx: &mut f64,
-    fx: &mut f64,
-    dx: &mut f64,
-    sty: &mut f64,
-    fy: &mut f64,
-    dy: &mut f64,
-    stp: &mut f64,
-    fp: &mut f64,
-    dp: &mut f64,
-    brackt: &mut bool,
-    stpmin: f64,
-    stpmax: f64,
-) -> i32 {
-    if (*brackt && (*stp <= stx.min(*sty) || *stp >= stx.max(*sty)))
-        || *dx * (*stp - *stx) >= 0.0
-        || stpmax < stpmin
-    {
-        // Simbody returns info 9 here, which mcsrch reads as "not 0": the search goes on.
-        return 9;
-    }
-    let sgnd = *dp * (*dx / dx.abs());
-    let info;
-    let bound;
-    let stpf;
-    if *fp > *fx {
-        // Case 1: higher function value; the minimum is bracketed.
-        info = 1;
-        bound = true;
-        let theta = (*fx - *fp) * 3.0 / (*stp - *stx) + *dx + *dp;
-        let s = theta.abs().max(dx.abs()).max(dp.abs());
-        let t = theta / s;
-        let mut gamma = s * (t * t - *dx / s * (*dp / s)).sqrt();
-        if *stp < *stx {
-            gamma = -gamma;
-        }
-        let p = gamma - *dx + theta;
-        let q = gamma - *dx + gamma + *dp;
-        let r = p / q;
-        let stpc = *stx + r * (*stp - *stx);
-        let stpq = *stx + *dx / ((*fx - *fp) / (*stp - *stx) + *dx) / 2.0 * (*stp - *stx);
-        stpf = if (stpc - *stx).abs() < (stpq - *stx).abs() {
-            stpc
-        } else {
-            stpc + (stpq - stpc) / 2.0
-        };
-        *brackt = true;
-    } else if sgnd < 0.0 {
-        // Case 2: derivatives of opposite sign; bracketed.
-        info = 2;
-        bound = false;
-        let theta = (*fx - *fp) * 3.0 / (*stp - *stx) + *dx + *dp;
-        let s = theta.abs().max(dx.abs()).max(dp.abs());
-        let t = theta / s;
-        let mut gamma = s * (t * t - *dx / s * (*dp / s)).sqrt();
-        if *stp > *stx {
-            gamma = -gamma;
-        }
-        let p = gamma - *dp + theta;
-        let q = gamma - *dp + gamma + *dx;
-        let r = p / q;
-        let stpc = *stp + r * (*stx - *stp);
-        let stpq = *stp + *dp / (*dp - *dx) * (*stx - *stp);
-        stpf = if (stpc - *stp).abs() > (stpq - *stp).abs() {
-            stpc
-        } else {
-            stpq
-        };
-        *brackt = true;
-    } else if dp.abs() < dx.abs() {
-        // Case 3: same sign, the derivative decreases in magnitude.
-        info = 3;
-        bound = true;
-        let theta = (*fx - *fp) * 3.0 / (*stp - *stx) + *dx + *dp;
-        let s = theta.abs().max(dx.abs()).max(dp.abs());
-        let t = theta / s;
-        let mut gamma = s * (t * t - *dx / s * (*dp / s)).max(0.0).sqrt();
-        if *stp > *stx {
-            gamma = -gamma;
-        }
-        let p = gamma - *dp + theta;
-        let q = gamma + (*dx - *dp) + gamma;
-        let r = p / q;
-        let stpc = if r < 0.0 && gamma != 0.0 {
-            *stp + r * (*stx - *stp)
-        } else if *stp > *stx {
-            stpmax
-        } else {
-            stpmin
-        };
-        let stpq = *stp + *dp / (*dp - *dx) * (*stx - *stp);
-        stpf = if *brackt {
-            if (*stp - stpc).abs() < (*stp - stpq).abs() {
-                stpc
-            } else {
-                stpq
-            }
-        } else if (*stp - stpc).abs() > (*stp - stpq).abs() {
-            stpc
-        } else {
-            stpq
-        };
-    } else {
-        // Case 4: same sign, the derivative does not decrease.
-        info = 4;
-        bound = false;
-        stpf = if *brackt {
-            let theta = (*fp - *fy) * 3.0 / (*sty - *stp) + *dy + *dp;
-            let s = theta.abs().max(dy.abs()).max(dp.abs());
-            let t = theta / s;
-            let mut gamma = s * (t * t - *dy / s * (*dp / s)).sqrt();
-            if *stp > *sty {
-                gamma = -gamma;
-            }
-            let p = gamma - *dp + theta;
-            let q = gamma - *dp + gamma + *dy;
-            let r = p / q;
-            *stp + r * (*sty - *stp)
-        } else if *stp > *stx {
-            stpmax
-        } else {
-            stpmin
-        };
-    }
-    // Update the interval of uncertainty.
-    if *fp > *fx {
-        *sty = *stp;
-        *fy = *fp;
-        *dy = *dp;
-    } else {
-        if sgnd < 0.0 {
-            *sty = *stx;
-            *fy = *fx;
-            *dy = *dx;
-        }
-        *stx = *stp;
-        *fx = *fp;
-        *dx = *dp;
-    }
-    let mut stpf = stpf.min(stpmax).max(stpmin);
-    if *brackt && bound {
-        let lim = *stx + (*sty - *stx) * P66F;
-        stpf = if *sty > *stx {
-            lim.min(stpf)
-        } else {
-            lim.max(stpf)
-        };
-    }
-    *stp = stpf;
-    info
 }
 
 #[cfg(test)]

@@ -114,6 +114,9 @@ impl Default for LbfgsbSettings {
     }
 }
 
+use crate::line_search::{Coding, LineSearch, Params};
+use crate::num::{self, std_max, std_min};
+
 /// Machine epsilon as `dpmeps` finds it for IEEE double precision with rounding to nearest.
 const EPSMCH: f64 = f64::EPSILON;
 const FTOL: f64 = 1e-3;
@@ -122,16 +125,6 @@ const XTOL: f64 = 0.1;
 const STPMIN: f64 = 0.0;
 /// Largest number of evaluations in one line search.
 const MAX_BACKTRACKS: usize = 20;
-
-/// `std::max(a, b)`: `a` unless `a < b`.
-fn cmax(a: f64, b: f64) -> f64 {
-    if a < b { b } else { a }
-}
-
-/// `std::min(a, b)`: `a` unless `b < a`.
-fn cmin(a: f64, b: f64) -> f64 {
-    if b < a { b } else { a }
-}
 
 /// Sequential dot product (reference BLAS `ddot`).
 fn dot(a: &[f64], b: &[f64]) -> f64 {
@@ -411,294 +404,6 @@ fn heap_pop(t: &mut [f64], order: &mut [usize], n: usize, build: bool) {
         t[n - 1] = out;
         order[n - 1] = indxou;
     }
-}
-
-/// What one call of the line search asks for.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Search {
-    /// Evaluate at the new `stp`.
-    Evaluate,
-    /// `CONVERGENCE` or a `WARNING`: the search ends with the current point.
-    Done,
-}
-
-/// State of `dcsrch` (its `isave`/`dsave`), kept between line searches as Simbody keeps
-/// them: a search whose start is rejected (`ERROR: STP .GT. STPMAX`) goes on from the state
-/// of the previous one.
-#[derive(Debug, Clone, Copy, Default)]
-struct LineSearch {
-    brackt: bool,
-    stage: u8,
-    ginit: f64,
-    gtest: f64,
-    gx: f64,
-    gy: f64,
-    finit: f64,
-    fx: f64,
-    fy: f64,
-    stx: f64,
-    sty: f64,
-    stmin: f64,
-    stmax: f64,
-    width: f64,
-    width1: f64,
-}
-
-impl LineSearch {
-    /// `dcsrch` with task `START`. An invalid start (`stp > stpmax`, `g >= 0`) leaves the
-    /// state as it was and asks for an evaluation, as Simbody's caller does with any task
-    /// that is neither a convergence nor a warning.
-    fn start(&mut self, f: f64, g: f64, stp: f64, stpmax: f64) -> Search {
-        if stp < STPMIN || stp > stpmax || g >= 0.0 || stpmax < STPMIN {
-            return Search::Evaluate;
-        }
-        self.brackt = false;
-        self.stage = 1;
-        self.finit = f;
-        self.ginit = g;
-        self.gtest = FTOL * g;
-        self.width = stpmax - STPMIN;
-        self.width1 = 2.0 * self.width;
-        self.stx = 0.0;
-        self.fx = f;
-        self.gx = g;
-        self.sty = 0.0;
-        self.fy = f;
-        self.gy = g;
-        self.stmin = 0.0;
-        self.stmax = stp + stp * 4.0;
-        Search::Evaluate
-    }
-
-    /// `dcsrch` after an evaluation: `f`, `g` (directional derivative) at `stp`.
-    fn next(&mut self, f: f64, g: f64, stp: &mut f64, stpmax: f64) -> Search {
-        let ftest = self.finit + *stp * self.gtest;
-        if self.stage == 1 && f <= ftest && g >= 0.0 {
-            self.stage = 2;
-        }
-        let mut done = false;
-        if self.brackt && (*stp <= self.stmin || *stp >= self.stmax) {
-            done = true; // WARNING: ROUNDING ERRORS PREVENT PROGRESS
-        }
-        if self.brackt && self.stmax - self.stmin <= XTOL * self.stmax {
-            done = true; // WARNING: XTOL TEST SATISFIED
-        }
-        if *stp == stpmax && f <= ftest && g <= self.gtest {
-            done = true; // WARNING: STP = STPMAX
-        }
-        if *stp == STPMIN && (f > ftest || g >= self.gtest) {
-            done = true; // WARNING: STP = STPMIN
-        }
-        if f <= ftest && g.abs() <= GTOL * (-self.ginit) {
-            done = true; // CONVERGENCE
-        }
-        if done {
-            return Search::Done;
-        }
-        if self.stage == 1 && f <= self.fx && f > ftest {
-            // The modified function psi(stp) = f(stp) - f(0) - stp * gtest.
-            let gtest = self.gtest;
-            let mut fm = f - *stp * gtest;
-            let mut fxm = self.fx - self.stx * gtest;
-            let mut fym = self.fy - self.sty * gtest;
-            let mut gm = g - gtest;
-            let mut gxm = self.gx - gtest;
-            let mut gym = self.gy - gtest;
-            step(
-                &mut self.stx,
-                &mut fxm,
-                &mut gxm,
-                &mut self.sty,
-                &mut fym,
-                &mut gym,
-                stp,
-                &mut fm,
-                &mut gm,
-                &mut self.brackt,
-                self.stmin,
-                self.stmax,
-            );
-            self.fx = fxm + self.stx * gtest;
-            self.fy = fym + self.sty * gtest;
-            self.gx = gxm + gtest;
-            self.gy = gym + gtest;
-        } else {
-            let (mut fp, mut dp) = (f, g);
-            step(
-                &mut self.stx,
-                &mut self.fx,
-                &mut self.gx,
-                &mut self.sty,
-                &mut self.fy,
-                &mut self.gy,
-                stp,
-                &mut fp,
-                &mut dp,
-                &mut self.brackt,
-                self.stmin,
-                self.stmax,
-            );
-        }
-        if self.brackt {
-            if (self.sty - self.stx).abs() >= self.width1 * 0.66 {
-                *stp = self.stx + (self.sty - self.stx) / 2.0;
-            }
-            self.width1 = self.width;
-            self.width = (self.sty - self.stx).abs();
-        }
-        if self.brackt {
-            self.stmin = cmin(self.stx, self.sty);
-            self.stmax = cmax(self.stx, self.sty);
-        } else {
-            self.stmin = *stp + (*stp - self.stx) * 1.1;
-            self.stmax = *stp + (*stp - self.stx) * 4.0;
-        }
-        *stp = cmax(*stp, STPMIN);
-        *stp = cmin(*stp, stpmax);
-        if self.brackt
-            && (*stp <= self.stmin
-                || *stp >= self.stmax
-                || self.stmax - self.stmin <= XTOL * self.stmax)
-        {
-            *stp = self.stx;
-        }
-        Search::Evaluate
-    }
-}
-
-/// MINPACK-2 `dcstep`: the safeguarded step and the update of the interval of uncertainty.
-#[allow(clippy::too_many_arguments)]
-fn step(
-    stx: &mut f64,
-    fx: &mut f64,
-    dx: &mut f64,
-    sty: &mut f64,
-    fy: &mut f64,
-    dy: &mut f64,
-    stp: &mut f64,
-    fp: &mut f64,
-    dp: &mut f64,
-    brackt: &mut bool,
-    stpmin: f64,
-    stpmax: f64,
-) {
-    let sgnd = *dp * (*dx / dx.abs());
-    let stpf;
-    if *fp > *fx {
-        // Case 1: a higher function value; the minimum is bracketed.
-        let theta = (*fx - *fp) * 3.0 / (*stp - *stx) + *dx + *dp;
-        let s = cmax(cmax(theta.abs(), dx.abs()), dp.abs());
-        let t = theta / s;
-        let mut gamma = s * (t * t - *dx / s * (*dp / s)).sqrt();
-        if *stp < *stx {
-            gamma = -gamma;
-        }
-        let p = gamma - *dx + theta;
-        let q = gamma - *dx + gamma + *dp;
-        let r = p / q;
-        let stpc = *stx + r * (*stp - *stx);
-        let stpq = *stx + *dx / ((*fx - *fp) / (*stp - *stx) + *dx) / 2.0 * (*stp - *stx);
-        stpf = if (stpc - *stx).abs() < (stpq - *stx).abs() {
-            stpc
-        } else {
-            stpc + (stpq - stpc) / 2.0
-        };
-        *brackt = true;
-    } else if sgnd < 0.0 {
-        // Case 2: derivatives of opposite sign; bracketed.
-        let theta = (*fx - *fp) * 3.0 / (*stp - *stx) + *dx + *dp;
-        let s = cmax(cmax(theta.abs(), dx.abs()), dp.abs());
-        let t = theta / s;
-        let mut gamma = s * (t * t - *dx / s * (*dp / s)).sqrt();
-        if *stp > *stx {
-            gamma = -gamma;
-        }
-        let p = gamma - *dp + theta;
-        let q = gamma - *dp + gamma + *dx;
-        let r = p / q;
-        let stpc = *stp + r * (*stx - *stp);
-        let stpq = *stp + *dp / (*dp - *dx) * (*stx - *stp);
-        stpf = if (stpc - *stp).abs() > (stpq - *stp).abs() {
-            stpc
-        } else {
-            stpq
-        };
-        *brackt = true;
-    } else if dp.abs() < dx.abs() {
-        // Case 3: same sign, the derivative decreases in magnitude.
-        let theta = (*fx - *fp) * 3.0 / (*stp - *stx) + *dx + *dp;
-        let s = cmax(cmax(theta.abs(), dx.abs()), dp.abs());
-        let t = theta / s;
-        let mut gamma = s * cmax(0.0, t * t - *dx / s * (*dp / s)).sqrt();
-        if *stp > *stx {
-            gamma = -gamma;
-        }
-        let p = gamma - *dp + theta;
-        let q = gamma + (*dx - *dp) + gamma;
-        let r = p / q;
-        let stpc = if r < 0.0 && gamma != 0.0 {
-            *stp + r * (*stx - *stp)
-        } else if *stp > *stx {
-            stpmax
-        } else {
-            stpmin
-        };
-        let stpq = *stp + *dp / (*dp - *dx) * (*stx - *stp);
-        if *brackt {
-            let f = if (stpc - *stp).abs() < (stpq - *stp).abs() {
-                stpc
-            } else {
-                stpq
-            };
-            let lim = *stp + (*sty - *stp) * 0.66;
-            stpf = if *stp > *stx {
-                cmin(lim, f)
-            } else {
-                cmax(lim, f)
-            };
-        } else {
-            let f = if (stpc - *stp).abs() > (stpq - *stp).abs() {
-                stpc
-            } else {
-                stpq
-            };
-            stpf = cmax(stpmin, cmin(stpmax, f));
-        }
-    } else {
-        // Case 4: same sign, the derivative does not decrease.
-        stpf = if *brackt {
-            let theta = (*fp - *fy) * 3.0 / (*sty - *stp) + *dy + *dp;
-            let s = cmax(cmax(theta.abs(), dy.abs()), dp.abs());
-            let t = theta / s;
-            let mut gamma = s * (t * t - *dy / s * (*dp / s)).sqrt();
-            if *stp > *sty {
-                gamma = -gamma;
-            }
-            let p = gamma - *dp + theta;
-            let q = gamma - *dp + gamma + *dy;
-            let r = p / q;
-            *stp + r * (*sty - *stp)
-        } else if *stp > *stx {
-            stpmax
-        } else {
-            stpmin
-        };
-    }
-    if *fp > *fx {
-        *sty = *stp;
-        *fy = *fp;
-        *dy = *dp;
-    } else {
-        if sgnd < 0.0 {
-            *sty = *stx;
-            *fy = *fx;
-            *dy = *dx;
-        }
-        *stx = *stp;
-        *fx = *fp;
-        *dx = *dp;
-    }
-    *stp = stpf;
 }
 
 /// Bound kind of one variable (`nbd`).
@@ -1359,7 +1064,13 @@ pub fn minimize(
     let mut nfree = n;
     let mut nenter = 0usize;
     let mut ileave = n;
-    let mut ls = LineSearch::default();
+    let mut ls = LineSearch::new(Params {
+        coding: Coding::Minpack2,
+        ftol: FTOL,
+        gtol: GTOL,
+        xtol: XTOL,
+        stpmin: STPMIN,
+    });
 
     let finite = |f: f64, g: &[f64]| f.is_finite() && g.iter().all(|v| v.is_finite());
 
@@ -1555,7 +1266,7 @@ pub fn minimize(
             }
         }
         let mut stp = if iter == 0 && !boxed {
-            cmin(1.0 / dnorm, stpmx)
+            std_min(1.0 / dnorm, stpmx)
         } else {
             1.0
         };
@@ -1568,16 +1279,16 @@ pub fn minimize(
         // Ok(()) when the search ended; Err(info) when it failed (-4 uphill, 0 too long).
         let outcome: Result<(), i32> = loop {
             gd = dot(&g, &d);
-            let task = if ifun == 0 {
+            if ifun == 0 {
                 gdold = gd;
                 if gd >= 0.0 {
                     break Err(-4);
                 }
-                ls.start(f, gd, stp, stpmx)
-            } else {
-                ls.next(f, gd, &mut stp, stpmx)
-            };
-            if task == Search::Done {
+                // A rejected start (`ERROR: STP .GT. STPMAX`) changes nothing: the step is
+                // evaluated and the search goes on from the previous one's state, as
+                // Simbody's caller does with a task that is neither convergence nor warning.
+                let _ = ls.start(f, gd, &mut stp, stpmx);
+            } else if ls.next(f, gd, &mut stp, stpmx).is_break() {
                 break Ok(());
             }
             ifun += 1;
@@ -1644,7 +1355,7 @@ pub fn minimize(
                 sbgnrm,
             );
         }
-        let ddum = cmax(cmax(fold.abs(), f.abs()), 1.0);
+        let ddum = std_max(std_max(fold.abs(), f.abs()), 1.0);
         if fold - f <= tol * ddum {
             return finish(
                 report,
@@ -1686,26 +1397,25 @@ pub fn minimize(
     }
 }
 
-/// Simbody's `projgr`: the infinity norm of the projected gradient `P(x - g) - x`, each
-/// component scaled by `max(1, |x_i|) / max(0.1, |f|)`.
+/// Simbody's `projgr`: the scaled infinity norm of the projected gradient `P(x - g) - x`.
 fn projected_gradient_norm(x: &[f64], f: f64, g: &[f64], l: &[f64], u: &[f64], nbd: &[Nbd]) -> f64 {
-    let fscale = 1.0 / cmax(0.1, f.abs());
-    let mut norm = 0.0;
-    for i in 0..x.len() {
-        let mut gi = g[i];
-        if nbd[i] != Nbd::Free {
-            if gi < 0.0 {
-                if nbd[i].has_upper() {
-                    gi = cmax(x[i] - u[i], gi);
-                }
-            } else if nbd[i].has_lower() {
-                gi = cmin(x[i] - l[i], gi);
+    let projected = (0..x.len()).map(|i| {
+        let gi = g[i];
+        if nbd[i] == Nbd::Free {
+            gi
+        } else if gi < 0.0 {
+            if nbd[i].has_upper() {
+                std_max(x[i] - u[i], gi)
+            } else {
+                gi
             }
+        } else if nbd[i].has_lower() {
+            std_min(x[i] - l[i], gi)
+        } else {
+            gi
         }
-        let xscale = cmax(1.0, x[i].abs());
-        norm = cmax(norm, gi.abs() * fscale * xscale);
-    }
-    norm
+    });
+    num::scaled_gradient_norm(f, x, projected)
 }
 
 /// `cauchy`: the generalised Cauchy point `xcp` along the projected steepest descent path
@@ -1900,7 +1610,7 @@ fn cauchy(
                 f1 += dibp * wmc;
                 f2 = f2 + dibp * 2.0 * wmp - dibp2 * wmw;
             }
-            f2 = cmax(EPSMCH * f2_org, f2);
+            f2 = std_max(EPSMCH * f2_org, f2);
             if nleft > 0 {
                 dtm = -f1 / f2;
                 continue;

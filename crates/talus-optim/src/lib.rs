@@ -19,3 +19,5 @@
 
 pub mod lbfgs;
 pub mod lbfgsb;
+mod line_search;
+mod num;
