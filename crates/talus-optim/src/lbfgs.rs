@@ -206,7 +206,6 @@ pub fn minimize(
 /// its MINPACK-1 coding), evaluating as it goes. Returns `(info, evaluations)` with
 /// MINPACK-1's `info` (1 success, see [`LbfgsStatus::LineSearch`]); `x`, `f`, `g` hold the
 /// last trial point, `stp` its step. `wa` (length of `x`) is scratch.
-#[allow(clippy::too_many_arguments)]
 fn line_search(
     x: &mut [f64],
     f: &mut f64,

@@ -10,7 +10,8 @@
 //! their `f` and `f'`), working on the modified function `psi(stp) = f(stp) - f(0) -
 //! ftol stp f'(0)` until a step with `psi <= 0` and `f' >= 0` (MINPACK-2; MINPACK-1:
 //! `f' >= min(ftol, gtol) f'(0)`) is found, and choosing each trial step by a safeguarded
-//! cubic or quadratic interpolation ([`step`], four cases). It is driven by reverse
+//! cubic or quadratic interpolation ([`step`], four cases: [`higher_value`],
+//! [`opposite_slopes`], [`decreasing_slope`], [`steady_slope`]). It is driven by reverse
 //! communication ([`LineSearch::start`], then [`LineSearch::next`] after every evaluation),
 //! as `dcsrch` is.
 //!
@@ -361,11 +362,10 @@ fn step(
     range: (f64, f64),
 ) -> f64 {
     let (stpmin, stpmax) = range;
-    let (stx, fx, dx) = (x.st, x.f, x.g);
-    let (sty, fy, dy) = (y.st, y.f, y.g);
+    let (stx, dx) = (x.st, x.g);
     let (stp, fp, dp) = (t.st, t.f, t.g);
     if let Coding::Minpack1 { .. } = c
-        && ((*brackt && (stp <= stx.min(sty) || stp >= stx.max(sty)))
+        && ((*brackt && (stp <= stx.min(y.st) || stp >= stx.max(y.st)))
             || dx * (stp - stx) >= 0.0
             || stpmax < stpmin)
     {
@@ -375,124 +375,21 @@ fn step(
     }
     let sgnd = dp * (dx / dx.abs());
     // The candidate step and whether MINPACK-1 safeguards it within the bracket.
-    let (stpf, bound);
-    if fp > fx {
-        // Case 1: a higher function value; the minimum is bracketed.
-        let theta = (fx - fp) * 3.0 / (stp - stx) + dx + dp;
-        let s = c.max(c.max(theta.abs(), dx.abs()), dp.abs());
-        let t = theta / s;
-        let mut gamma = s * (t * t - dx / s * (dp / s)).sqrt();
-        if stp < stx {
-            gamma = -gamma;
-        }
-        let p = gamma - dx + theta;
-        let q = gamma - dx + gamma + dp;
-        let r = p / q;
-        let stpc = stx + r * (stp - stx);
-        let stpq = stx + dx / ((fx - fp) / (stp - stx) + dx) / 2.0 * (stp - stx);
-        stpf = if (stpc - stx).abs() < (stpq - stx).abs() {
-            stpc
-        } else {
-            stpc + (stpq - stpc) / 2.0
-        };
-        bound = true;
+    let (stpf, bound) = if fp > x.f {
+        let stpf = higher_value(c, x, &t);
         *brackt = true;
+        (stpf, true)
     } else if sgnd < 0.0 {
-        // Case 2: derivatives of opposite sign; bracketed.
-        let theta = (fx - fp) * 3.0 / (stp - stx) + dx + dp;
-        let s = c.max(c.max(theta.abs(), dx.abs()), dp.abs());
-        let t = theta / s;
-        let mut gamma = s * (t * t - dx / s * (dp / s)).sqrt();
-        if stp > stx {
-            gamma = -gamma;
-        }
-        let p = gamma - dp + theta;
-        let q = gamma - dp + gamma + dx;
-        let r = p / q;
-        let stpc = stp + r * (stx - stp);
-        let stpq = stp + dp / (dp - dx) * (stx - stp);
-        stpf = if (stpc - stp).abs() > (stpq - stp).abs() {
-            stpc
-        } else {
-            stpq
-        };
-        bound = false;
+        let stpf = opposite_slopes(c, x, &t);
         *brackt = true;
+        (stpf, false)
     } else if dp.abs() < dx.abs() {
-        // Case 3: same sign, the derivative decreases in magnitude.
-        let theta = (fx - fp) * 3.0 / (stp - stx) + dx + dp;
-        let s = c.max(c.max(theta.abs(), dx.abs()), dp.abs());
-        let t = theta / s;
-        let mut gamma = s * c.nonnegative(t * t - dx / s * (dp / s)).sqrt();
-        if stp > stx {
-            gamma = -gamma;
-        }
-        let p = gamma - dp + theta;
-        let q = gamma + (dx - dp) + gamma;
-        let r = p / q;
-        let stpc = if r < 0.0 && gamma != 0.0 {
-            stp + r * (stx - stp)
-        } else if stp > stx {
-            stpmax
-        } else {
-            stpmin
-        };
-        let stpq = stp + dp / (dp - dx) * (stx - stp);
-        let closer = (stpc - stp).abs() < (stpq - stp).abs();
-        let farther = (stpc - stp).abs() > (stpq - stp).abs();
-        stpf = match (c, *brackt) {
-            (Coding::Minpack1 { .. }, true) => {
-                if closer {
-                    stpc
-                } else {
-                    stpq
-                }
-            }
-            (Coding::Minpack1 { .. }, false) => {
-                if farther {
-                    stpc
-                } else {
-                    stpq
-                }
-            }
-            (Coding::Minpack2, true) => {
-                let f = if closer { stpc } else { stpq };
-                let lim = stp + (sty - stp) * 0.66;
-                if stp > stx {
-                    std_min(lim, f)
-                } else {
-                    std_max(lim, f)
-                }
-            }
-            (Coding::Minpack2, false) => {
-                let f = if farther { stpc } else { stpq };
-                std_max(stpmin, std_min(stpmax, f))
-            }
-        };
-        bound = true;
+        (decreasing_slope(c, x, y, &t, *brackt, range), true)
     } else {
-        // Case 4: same sign, the derivative does not decrease.
-        stpf = if *brackt {
-            let theta = (fp - fy) * 3.0 / (sty - stp) + dy + dp;
-            let s = c.max(c.max(theta.abs(), dy.abs()), dp.abs());
-            let t = theta / s;
-            let mut gamma = s * (t * t - dy / s * (dp / s)).sqrt();
-            if stp > sty {
-                gamma = -gamma;
-            }
-            let p = gamma - dp + theta;
-            let q = gamma - dp + gamma + dy;
-            let r = p / q;
-            stp + r * (sty - stp)
-        } else if stp > stx {
-            stpmax
-        } else {
-            stpmin
-        };
-        bound = false;
-    }
+        (steady_slope(c, x, y, &t, *brackt, range), false)
+    };
     // The new interval of uncertainty.
-    if fp > fx {
+    if fp > x.f {
         *y = t;
     } else {
         if sgnd < 0.0 {
@@ -503,6 +400,148 @@ fn step(
     match c {
         Coding::Minpack1 { .. } => minpack1_safeguard(stpf, bound && *brackt, x, y, range),
         Coding::Minpack2 => stpf,
+    }
+}
+
+/// Case 1 of [`step`]: a higher function value at `t` than at `x`; the minimum is
+/// bracketed. The cubic step if it is closer to `stx` than the quadratic one, else their
+/// mean.
+fn higher_value(c: Coding, x: &Point, t: &Point) -> f64 {
+    let (stx, fx, dx) = (x.st, x.f, x.g);
+    let (stp, fp, dp) = (t.st, t.f, t.g);
+    let theta = (fx - fp) * 3.0 / (stp - stx) + dx + dp;
+    let s = c.max(c.max(theta.abs(), dx.abs()), dp.abs());
+    let t = theta / s;
+    let mut gamma = s * (t * t - dx / s * (dp / s)).sqrt();
+    if stp < stx {
+        gamma = -gamma;
+    }
+    let p = gamma - dx + theta;
+    let q = gamma - dx + gamma + dp;
+    let r = p / q;
+    let stpc = stx + r * (stp - stx);
+    let stpq = stx + dx / ((fx - fp) / (stp - stx) + dx) / 2.0 * (stp - stx);
+    if (stpc - stx).abs() < (stpq - stx).abs() {
+        stpc
+    } else {
+        stpc + (stpq - stpc) / 2.0
+    }
+}
+
+/// Case 2 of [`step`]: a lower function value and derivatives of opposite sign; the minimum
+/// is bracketed. The cubic step if it is farther from `stp` than the secant step, else the
+/// secant step.
+fn opposite_slopes(c: Coding, x: &Point, t: &Point) -> f64 {
+    let (stx, fx, dx) = (x.st, x.f, x.g);
+    let (stp, fp, dp) = (t.st, t.f, t.g);
+    let theta = (fx - fp) * 3.0 / (stp - stx) + dx + dp;
+    let s = c.max(c.max(theta.abs(), dx.abs()), dp.abs());
+    let t = theta / s;
+    let mut gamma = s * (t * t - dx / s * (dp / s)).sqrt();
+    if stp > stx {
+        gamma = -gamma;
+    }
+    let p = gamma - dp + theta;
+    let q = gamma - dp + gamma + dx;
+    let r = p / q;
+    let stpc = stp + r * (stx - stp);
+    let stpq = stp + dp / (dp - dx) * (stx - stp);
+    if (stpc - stp).abs() > (stpq - stp).abs() {
+        stpc
+    } else {
+        stpq
+    }
+}
+
+/// Case 3 of [`step`]: a lower function value, derivatives of the same sign, the derivative
+/// decreasing in magnitude. The cubic step (or the end of `range` it tends to) or the secant
+/// step: the closer to `stp` when the minimum is `brackt`, else the farther, then the
+/// coding's own safeguard (MINPACK-2's here; MINPACK-1's after the interval update).
+fn decreasing_slope(
+    c: Coding,
+    x: &Point,
+    y: &Point,
+    t: &Point,
+    brackt: bool,
+    range: (f64, f64),
+) -> f64 {
+    let (stpmin, stpmax) = range;
+    let (stx, fx, dx) = (x.st, x.f, x.g);
+    let sty = y.st;
+    let (stp, fp, dp) = (t.st, t.f, t.g);
+    let theta = (fx - fp) * 3.0 / (stp - stx) + dx + dp;
+    let s = c.max(c.max(theta.abs(), dx.abs()), dp.abs());
+    let t = theta / s;
+    let mut gamma = s * c.nonnegative(t * t - dx / s * (dp / s)).sqrt();
+    if stp > stx {
+        gamma = -gamma;
+    }
+    let p = gamma - dp + theta;
+    let q = gamma + (dx - dp) + gamma;
+    let r = p / q;
+    let stpc = if r < 0.0 && gamma != 0.0 {
+        stp + r * (stx - stp)
+    } else if stp > stx {
+        stpmax
+    } else {
+        stpmin
+    };
+    let stpq = stp + dp / (dp - dx) * (stx - stp);
+    let closer = if (stpc - stp).abs() < (stpq - stp).abs() {
+        stpc
+    } else {
+        stpq
+    };
+    let farther = if (stpc - stp).abs() > (stpq - stp).abs() {
+        stpc
+    } else {
+        stpq
+    };
+    match (c, brackt) {
+        (Coding::Minpack1 { .. }, true) => closer,
+        (Coding::Minpack1 { .. }, false) => farther,
+        (Coding::Minpack2, true) => {
+            let lim = stp + (sty - stp) * 0.66;
+            if stp > stx {
+                std_min(lim, closer)
+            } else {
+                std_max(lim, closer)
+            }
+        }
+        (Coding::Minpack2, false) => std_max(stpmin, std_min(stpmax, farther)),
+    }
+}
+
+/// Case 4 of [`step`]: a lower function value, derivatives of the same sign, the derivative
+/// not decreasing in magnitude. The cubic step from `t` and `y` when the minimum is
+/// `brackt`, else the end of `range` in the direction of the step.
+fn steady_slope(
+    c: Coding,
+    x: &Point,
+    y: &Point,
+    t: &Point,
+    brackt: bool,
+    range: (f64, f64),
+) -> f64 {
+    let (stpmin, stpmax) = range;
+    let (sty, fy, dy) = (y.st, y.f, y.g);
+    let (stp, fp, dp) = (t.st, t.f, t.g);
+    if brackt {
+        let theta = (fp - fy) * 3.0 / (sty - stp) + dy + dp;
+        let s = c.max(c.max(theta.abs(), dy.abs()), dp.abs());
+        let t = theta / s;
+        let mut gamma = s * (t * t - dy / s * (dp / s)).sqrt();
+        if stp > sty {
+            gamma = -gamma;
+        }
+        let p = gamma - dp + theta;
+        let q = gamma - dp + gamma + dy;
+        let r = p / q;
+        stp + r * (sty - stp)
+    } else if stp > x.st {
+        stpmax
+    } else {
+        stpmin
     }
 }
 
