@@ -563,3 +563,110 @@ fn minpack1_safeguard(stpf: f64, in_bracket: bool, x: &Point, y: &Point, range: 
         lim.max(stpf)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const CODINGS: [Coding; 2] = [Coding::Minpack1 { maxfev: 20 }, Coding::Minpack2];
+
+    /// A function of the step: its value and derivative.
+    type Phi<'a> = &'a dyn Fn(f64) -> (f64, f64);
+
+    fn params(coding: Coding, ftol: f64, gtol: f64) -> Params {
+        Params {
+            coding,
+            ftol,
+            gtol,
+            xtol: 1e-10,
+            stpmin: 0.0,
+        }
+    }
+
+    /// Runs a search on `phi` (value and derivative) from `stp`; returns the outcome, the
+    /// final step and the evaluations.
+    fn search(
+        p: Params,
+        phi: impl Fn(f64) -> (f64, f64),
+        mut stp: f64,
+        stpmax: f64,
+    ) -> (Outcome, f64, usize) {
+        let mut ls = LineSearch::new(p);
+        let (f0, g0) = phi(0.0);
+        ls.start(f0, g0, &mut stp, stpmax).expect("a descent start");
+        for evaluations in 1..=50 {
+            let (f, g) = phi(stp);
+            if let ControlFlow::Break(outcome) = ls.next(f, g, &mut stp, stpmax) {
+                return (outcome, stp, evaluations);
+            }
+        }
+        panic!("no end in 50 evaluations");
+    }
+
+    /// On a quadratic the second trial step is its minimiser (the secant step of case 2),
+    /// where the search converges.
+    #[test]
+    fn quadratic_minimiser_in_two_evaluations() {
+        let phi = |a: f64| ((a - 2.0) * (a - 2.0), 2.0 * (a - 2.0));
+        for coding in CODINGS {
+            // gtol 0.1: the first trial (3, slope 2 against 4 at 0) is not accepted
+            let (outcome, stp, evaluations) = search(params(coding, 1e-3, 0.1), phi, 3.0, 1e10);
+            assert_eq!(outcome, Outcome::Converged, "{coding:?}");
+            assert_eq!(evaluations, 2, "{coding:?}");
+            // 4e-16: the secant step 3 + 2 / 6 (0 - 3) rounds at most once per operation
+            assert!((stp - 2.0).abs() <= 4e-16, "{coding:?}: {stp}");
+        }
+    }
+
+    /// The first three test functions of Moré and Thuente (1994, section 5), with
+    /// `(ftol, gtol)` = (1e-3, 0.1), (0.1, 0.1), (0.1, 0.1), from the first steps 1e-3, 0.1,
+    /// 10 and 1000 in both codings: every search converges, and both strong Wolfe conditions
+    /// hold exactly (no tolerance) at the step it returns.
+    #[test]
+    fn more_thuente_functions_end_at_wolfe_points() {
+        let pi = std::f64::consts::PI;
+        let phi1 = |a: f64| {
+            let d = a * a + 2.0;
+            (-a / d, (a * a - 2.0) / (d * d))
+        };
+        let phi2 = |a: f64| {
+            let b = a + 0.004;
+            (
+                b.powi(5) - 2.0 * b.powi(4),
+                5.0 * b.powi(4) - 8.0 * b.powi(3),
+            )
+        };
+        let phi3 = |a: f64| {
+            let (beta, l) = (0.01, 39.0);
+            let (p0, d0) = if a <= 1.0 - beta {
+                (1.0 - a, -1.0)
+            } else if a >= 1.0 + beta {
+                (a - 1.0, 1.0)
+            } else {
+                (
+                    (a - 1.0) * (a - 1.0) / (2.0 * beta) + beta / 2.0,
+                    (a - 1.0) / beta,
+                )
+            };
+            let k = 2.0 * (1.0 - beta) / (l * pi);
+            (
+                p0 + k * (l * pi * a / 2.0).sin(),
+                d0 + (1.0 - beta) * (l * pi * a / 2.0).cos(),
+            )
+        };
+        let functions: [(Phi, f64, f64); 3] =
+            [(&phi1, 1e-3, 0.1), (&phi2, 0.1, 0.1), (&phi3, 0.1, 0.1)];
+        for (k, &(phi, ftol, gtol)) in functions.iter().enumerate() {
+            for coding in CODINGS {
+                for stp0 in [1e-3, 1e-1, 1e1, 1e3] {
+                    let (outcome, stp, _) = search(params(coding, ftol, gtol), phi, stp0, 1e10);
+                    let what = format!("function {}, {coding:?}, stp0 {stp0}", k + 1);
+                    assert_eq!(outcome, Outcome::Converged, "{what}: stp {stp}");
+                    let ((f0, g0), (f, g)) = (phi(0.0), phi(stp));
+                    assert!(f <= f0 + ftol * stp * g0, "{what}: sufficient decrease");
+                    assert!(g.abs() <= gtol * g0.abs(), "{what}: curvature");
+                }
+            }
+        }
+    }
+}
