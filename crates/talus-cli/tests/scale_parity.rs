@@ -444,8 +444,8 @@ fn tutorial5_static_pose_stops_where_opensim_stops() {
 ///
 /// Every coordinate of std_scale/gait2354_simbody.osim is `clamped`, so OpenSim's
 /// AssemblySolver restricts each q to its range and Simbody's `Optimizer` picks LBFGS-B;
-/// talus reproduces it (`talus_tools::scale::lbfgsb`, checked against Simbody's own
-/// lbfgsb.cpp in talus-tools/tests/lbfgsb_reference.rs), so the static pose stops where
+/// talus reproduces it (`talus_optim::lbfgsb`, checked against Simbody's own
+/// lbfgsb.cpp in talus-optim/tests/lbfgsb_reference.rs), so the static pose stops where
 /// OpenSim's does (std_scale_static_pose_stops_where_opensim_stops) and the markers are placed
 /// from it. Placement itself is exact at OpenSim's pose (std_scale_placement_at_opensim_pose).
 /// Measured: 39 markers, max 5.0e-7 m (L.Midfoot.Lat), the same as at OpenSim's pose (the
