@@ -1,10 +1,10 @@
 //! Both optimizers on the extended Rosenbrock function
 //! `f(x) = sum_i 100 (x_{i+1} - x_i^2)^2 + (1 - x_i)^2`, n = 100, from the standard start
 //! (-1.2, 1, -1.2, 1, ...), with the `Assembler`'s history (50) and a tolerance of 1e-8 so
-//! that the run goes to the minimum: unbounded with [`lbfgs`] and [`lbfgsb`], and with
-//! bounds `[-1.5, 0.8]` on every even-indexed variable with [`lbfgsb`] (the bound is active at
-//! the minimum). One evaluation of the objective is timed too, to separate the optimizers' own
-//! work from the objective's.
+//! that the run goes to the minimum: unbounded with [`lbfgs`] and [`lbfgsb`] (minimum 0 at
+//! x = 1), and with bounds `[-1.5, 0.8]` on every even-indexed variable with [`lbfgsb`] (it
+//! ends at a bounded minimum, f = 95.09, with `x_0` at its upper bound). One evaluation of
+//! the objective is timed too, to separate the optimizers' own work from the objective's.
 //!
 //! `cargo bench -p talus-optim --bench optimizers`
 
@@ -81,9 +81,12 @@ fn bench(c: &mut Criterion) {
     c.bench_function("optim/rosenbrock n=100 one evaluation", |b| {
         b.iter(|| rosenbrock(black_box(&x0), &mut g))
     });
-    // What is timed: each run must end at its convergence test.
+    // What is timed: each run must end at its convergence test; unbounded, at the minimum
+    // f = 0 (1e-8: measured 6e-21 for lbfgs and 5e-10 for lbfgsb; a run stopped in the
+    // valley is orders of magnitude above).
     let r = run_lbfgs();
     assert_eq!(r.status, lbfgs::LbfgsStatus::Converged, "{r:?}");
+    assert!(r.f < 1e-8, "{r:?}");
     eprintln!(
         "lbfgs unbounded: {} evaluations, f {:e}",
         r.evaluations, r.f
@@ -96,6 +99,7 @@ fn bench(c: &mut Criterion) {
         let name = if bounded { "bounded" } else { "unbounded" };
         let r = run_lbfgsb(&lower, &upper);
         assert!(r.status.converged(), "{name}: {r:?}");
+        assert!(bounded || r.f < 1e-8, "{name}: {r:?}");
         eprintln!("lbfgsb {name}: {} evaluations, f {:e}", r.evaluations, r.f);
         c.bench_function(&format!("optim/lbfgsb rosenbrock n=100 {name}"), |b| {
             b.iter(|| run_lbfgsb(&lower, &upper))
