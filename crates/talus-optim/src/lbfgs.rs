@@ -77,7 +77,9 @@ const STPMIN: f64 = 1e-20;
 const STPMAX: f64 = 1e20;
 const MAXFEV: usize = 20;
 
-/// Sequential dot product, as `Iterator::sum` forms it.
+/// Sequential dot product, as `Iterator::sum` forms it (from -0.0). L-BFGS-B's reference
+/// `ddot` starts from +0.0 instead; the two differ when every product is -0.0 (e.g. `y.s`
+/// with `y = 0`), which changes signs downstream (`1 / y.s`), so each keeps its own.
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
