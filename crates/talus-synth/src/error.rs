@@ -1,0 +1,54 @@
+//! Why a synthetic trial cannot be made.
+
+use talus_model::ModelError;
+use talus_trial::TrialError;
+use thiserror::Error;
+
+/// An error of [`crate::synthesise`] or [`crate::markers_from_trajectory`].
+#[derive(Debug, Error)]
+pub enum SynthError {
+    /// A setting is out of its range (the message names it and its value).
+    #[error("stance settings: {0}")]
+    Settings(String),
+    /// The model lacks a body the stance needs (it needs the right foot of `talus-foot`).
+    #[error("the model has no body '{0}' (the synthetic stance needs talus-foot's right foot)")]
+    MissingBody(String),
+    /// The model lacks a coordinate the stance needs.
+    #[error(
+        "the model has no coordinate '{0}' (the synthetic stance needs talus-foot's 8-DOF right foot)"
+    )]
+    MissingCoordinate(String),
+    /// A trajectory's coordinates are not the model's, in the model's order.
+    #[error(
+        "the trajectory's coordinates are not the model's: {found} labels, the model has {expected} (first difference at index {index})"
+    )]
+    Coordinates {
+        /// The model's number of coordinates.
+        expected: usize,
+        /// The trajectory's.
+        found: usize,
+        /// First index whose label differs (or the shorter length).
+        index: usize,
+    },
+    /// A foot curve's knots do not make a spline.
+    #[error("foot curve of '{coordinate}': {source}")]
+    Curve {
+        /// The curve's coordinate.
+        coordinate: String,
+        /// What the spline constructor said.
+        source: ModelError,
+    },
+    /// The shank's six coordinates cannot place the calcaneus as prescribed at a frame (the
+    /// model is not the foot the curves were made for).
+    #[error("shank pose at frame {frame} (0-based): {what}")]
+    Shank {
+        /// 0-based frame.
+        frame: usize,
+        /// What failed, with the figure.
+        what: String,
+    },
+    /// A trial type rejected the data (cannot happen for valid settings; kept as an error
+    /// rather than a panic).
+    #[error(transparent)]
+    Trial(#[from] TrialError),
+}
