@@ -3,8 +3,9 @@
 
 use std::path::{Path, PathBuf};
 
-use talus_cli::demo::{BODY_MASS, DemoOptions, IkMethod, run_with};
+use talus_cli::demo::{DemoOptions, IkMethod, run_with};
 use talus_io::{Table, read_external_loads, read_sto, read_trc};
+use talus_synth::StanceSettings;
 
 /// A fresh folder under the system temp dir (removed at the end of each test).
 fn temp_dir(tag: &str) -> PathBuf {
@@ -116,12 +117,12 @@ fn demo_writes_consistent_outputs() {
     );
     // The ankle plantarflexor moment peaks near push-off, of physiological size: 1-2 N m/kg.
     let ankle = column(&without, "ankle_pfdf_r_moment");
-    let pf = ankle.iter().cloned().fold(f64::INFINITY, f64::min) / BODY_MASS;
+    let pf = ankle.iter().cloned().fold(f64::INFINITY, f64::min) / summary.body_mass_kg;
     assert!((-2.0..-1.0).contains(&pf), "ankle peak {pf} N m/kg");
 
     // GRF: vertical peak 1.1 body weights, regions sum to the total, COP rolls heel to toe.
     let grf = read(&dir, "grf.mot");
-    let bw = BODY_MASS * loaded.model.gravity.norm();
+    let bw = summary.body_mass_kg * loaded.model.gravity.norm();
     let fy = column(&grf, "total_ground_force_vy");
     let peak = fy.iter().cloned().fold(0.0, f64::max) / bw;
     // Sampled at 100 Hz, the broad hump's sampled maximum is within 0.5 % of its true peak.
@@ -212,7 +213,10 @@ fn demo_is_reproducible_and_per_frame_ik_works() {
     run_with(
         &c,
         &DemoOptions {
-            seed: 99,
+            stance: StanceSettings {
+                seed: 99,
+                ..opts.stance.clone()
+            },
             ..opts.clone()
         },
     )
@@ -238,21 +242,16 @@ fn demo_is_reproducible_and_per_frame_ik_works() {
 #[test]
 fn bad_options_are_errors() {
     let dir = temp_dir("bad");
-    for opts in [
-        DemoOptions {
-            rate_hz: 0.0,
-            ..quiet()
+    let stance = |rate_hz: f64, stance_s: f64| DemoOptions {
+        stance: StanceSettings {
+            rate_hz,
+            stance_s,
+            ..StanceSettings::default()
         },
-        DemoOptions {
-            stance_s: f64::NAN,
-            ..quiet()
-        },
-        DemoOptions {
-            rate_hz: 10.0,
-            stance_s: 0.5,
-            ..quiet()
-        },
-    ] {
+        ..quiet()
+    };
+    // No frames, no duration, and 6 frames (the demo needs 12).
+    for opts in [stance(0.0, 0.6), stance(100.0, f64::NAN), stance(10.0, 0.5)] {
         assert!(run_with(&dir, &opts).is_err(), "{opts:?}");
     }
     let _ = std::fs::remove_dir_all(&dir);
