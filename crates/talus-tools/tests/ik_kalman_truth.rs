@@ -1,8 +1,9 @@
 //! Ground truth for the Kalman smoother: a synthetic walking trial on the scaled gait2354
 //! model with known coordinates (each coordinate the mean of OpenSim's walk1 IK plus a 1 Hz
 //! fundamental and a 2 Hz harmonic with the amplitude of its walk1 excursion), markers by
-//! forward kinematics plus 1 mm Gaussian noise, 10 % of the frames missing one to three
-//! markers, and R.Heel missing for 40 consecutive frames.
+//! forward kinematics plus 1 mm Gaussian noise (talus-synth's marker generator and seeded
+//! noise), 10 % of the frames missing one to three markers, and R.Heel missing for 40
+//! consecutive frames.
 //!
 //! Checks: the smoother's RMS angle error is below per-frame IK's; inside the gap its error is
 //! at most twice the error outside; its qd and qdd are closer to the truth than central
@@ -10,27 +11,11 @@
 
 use std::f64::consts::PI;
 
-use talus_dynamics::Workspace;
 use talus_io::Trc;
 use talus_model::{Model, MotionType};
+use talus_synth::{Rng, markers_from_trajectory, model_trajectory};
 use talus_tools::coordinates_from_table;
 use talus_tools::ik::{IkSettings, KalmanSettings, TaskSpec, run_frame_ik, run_kalman_ik};
-
-/// xorshift64* with Box-Muller: a deterministic Gaussian source for the test.
-struct Rng(u64);
-impl Rng {
-    fn next_f64(&mut self) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        ((self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64) / (1u64 << 53) as f64
-    }
-    fn gauss(&mut self) -> f64 {
-        let u1 = self.next_f64().max(1e-300);
-        let u2 = self.next_f64();
-        (-2.0 * u1.ln()).sqrt() * (2.0 * PI * u2).cos()
-    }
-}
 
 struct Truth {
     q: Vec<Vec<f64>>,
@@ -116,22 +101,12 @@ fn kalman_smoother_beats_per_frame_ik_on_synthetic_walk() {
     let tr = truth(&model, &reference.q, &time);
 
     // Markers by forward kinematics + 1 mm noise.
-    let names: Vec<String> = model.markers().iter().map(|m| m.name.clone()).collect();
+    let mut rng = Rng::new(0x9E37_79B9_7F4A_7C15);
+    let along = model_trajectory(&model, time.clone(), tr.q.concat()).expect("truth");
+    let markers = markers_from_trajectory(&model, &along, 1e-3, &mut rng).expect("markers");
+    let names = markers.labels().to_vec();
     let nm = names.len();
-    let mut ws = Workspace::new(&model);
-    let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
-    let mut positions = Vec::with_capacity(nfr * nm);
-    for q in &tr.q {
-        ws.update_positions(&model, q);
-        for m in model.markers() {
-            let p = ws.point_position(m.body, &m.location);
-            positions.push([
-                p.x + 1e-3 * rng.gauss(),
-                p.y + 1e-3 * rng.gauss(),
-                p.z + 1e-3 * rng.gauss(),
-            ]);
-        }
-    }
+    let mut positions = markers.positions().to_vec();
     let heel = names.iter().position(|n| n == "R.Heel").expect("R.Heel");
     let gap: Vec<usize> = (60..100).collect();
     for &f in &gap {
@@ -139,13 +114,13 @@ fn kalman_smoother_beats_per_frame_ik_on_synthetic_walk() {
     }
     let mut dropped_frames = 0;
     for f in 0..nfr {
-        if gap.contains(&f) || rng.next_f64() >= 0.1 {
+        if gap.contains(&f) || rng.uniform() >= 0.1 {
             continue;
         }
         dropped_frames += 1;
-        let k = 1 + (rng.next_f64() * 3.0) as usize;
+        let k = 1 + (rng.uniform() * 3.0) as usize;
         for _ in 0..k.min(3) {
-            let m = (rng.next_f64() * nm as f64) as usize % nm;
+            let m = (rng.uniform() * nm as f64) as usize % nm;
             positions[f * nm + m] = [f64::NAN; 3];
         }
     }
