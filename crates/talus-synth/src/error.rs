@@ -1,6 +1,5 @@
 //! Why a synthetic trial cannot be made.
 
-use talus_model::ModelError;
 use talus_trial::TrialError;
 use thiserror::Error;
 
@@ -30,14 +29,6 @@ pub enum SynthError {
         /// First index whose label differs (or the shorter length).
         index: usize,
     },
-    /// A foot curve's knots do not make a spline.
-    #[error("foot curve of '{coordinate}': {source}")]
-    Curve {
-        /// The curve's coordinate.
-        coordinate: String,
-        /// What the spline constructor said.
-        source: ModelError,
-    },
     /// The shank's six coordinates cannot place the calcaneus as prescribed at a frame (the
     /// model is not the foot the curves were made for).
     #[error("shank pose at frame {frame} (0-based): {what}")]
@@ -47,8 +38,8 @@ pub enum SynthError {
         /// What failed, with the figure.
         what: String,
     },
-    /// A trial type rejected the data (cannot happen for valid settings; kept as an error
-    /// rather than a panic).
+    /// A trial type rejected the data: times not finite and increasing, or lengths that do not
+    /// agree (from [`crate::model_trajectory`]'s inputs).
     #[error(transparent)]
     Trial(#[from] TrialError),
 }

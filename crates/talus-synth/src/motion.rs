@@ -87,12 +87,8 @@ impl<'m> Stance<'m> {
                 .iter()
                 .map(|(p, d)| (p / 100.0, d.to_radians()))
                 .unzip();
-            let spline = CubicSpline::new(SplineKind::Natural, x, y).map_err(|source| {
-                SynthError::Curve {
-                    coordinate: c.coordinate.to_string(),
-                    source,
-                }
-            })?;
+            let spline = CubicSpline::new(SplineKind::Natural, x, y)
+                .expect("FOOT_CURVES: at least two knots, increasing in stance");
             curves.push((k, Function::Spline(spline)));
         }
         let q0 = model.default_q();
