@@ -35,9 +35,9 @@ mod forces;
 mod frames;
 mod function;
 mod joints;
-mod tree;
+pub(crate) mod tree;
 mod types;
-mod xml;
+pub(crate) mod xml;
 
 pub use types::*;
 
@@ -47,7 +47,7 @@ use std::path::Path;
 use forces::{Links, parse_coupler, parse_force, parse_marker, parse_wrap_objects, wrap_names};
 use frames::{FrameEntry, Refs};
 use joints::{parse_joint_v3, parse_joint_v4};
-use tree::{Node, Tree};
+use tree::Node;
 use xml::{Ctx, Res, child, comp_name, elements, name_of, round6, set_objects, text};
 
 impl OsimDocument {
@@ -68,26 +68,7 @@ impl OsimDocument {
         } else {
             text
         };
-        let line_starts = xml::line_starts(text);
-        let pos = |off: usize| xml::pos_at(text, &line_starts, off);
-        let doc = Tree::parse(text, &pos).map_err(|e| {
-            let (line, column) = pos(e.offset);
-            let message = if e.truncated {
-                format!(
-                    "file ends before the document is complete (truncated?): {}",
-                    e.message
-                )
-            } else {
-                e.message
-            };
-            OsimError {
-                path: display_path.to_string(),
-                line,
-                column,
-                element: String::new(),
-                message,
-            }
-        })?;
+        let (doc, line_starts) = xml::parse_tree(text, display_path)?;
         let mut ctx = Ctx {
             doc: &doc,
             path: display_path,

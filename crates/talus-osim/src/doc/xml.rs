@@ -65,6 +65,35 @@ pub(crate) fn pos_at(text: &str, line_starts: &[usize], off: usize) -> (u32, u32
 
 pub(crate) type Res<T> = Result<T, OsimError>;
 
+/// Parses `text` into a tree and the start of each of its lines; a malformed document is an
+/// [`OsimError`] naming `display_path`, line and column.
+pub(crate) fn parse_tree<'input>(
+    text: &'input str,
+    display_path: &str,
+) -> Res<(Tree<'input>, Vec<usize>)> {
+    let line_starts = line_starts(text);
+    let pos = |off: usize| pos_at(text, &line_starts, off);
+    let doc = Tree::parse(text, &pos).map_err(|e| {
+        let (line, column) = pos(e.offset);
+        let message = if e.truncated {
+            format!(
+                "file ends before the document is complete (truncated?): {}",
+                e.message
+            )
+        } else {
+            e.message
+        };
+        OsimError {
+            path: display_path.to_string(),
+            line,
+            column,
+            element: String::new(),
+            message,
+        }
+    })?;
+    Ok((doc, line_starts))
+}
+
 impl<'a, 'input> Ctx<'a, 'input> {
     /// (line, column), 1-based, of the start of `node`.
     pub fn pos(&self, node: Node) -> (u32, u32) {
