@@ -1,49 +1,284 @@
 //! `talus analyze`: lengths, lengthening speeds, tensions and moment arms of every ligament,
-//! path actuator and muscle over a motion (OpenSim's MuscleAnalysis for talus's elements).
+//! path actuator and muscle over a motion (OpenSim's MuscleAnalysis for talus's elements),
+//! from an OpenSim AnalyzeTool setup or flags.
 
-use std::path::Path;
+use std::path::PathBuf;
 use std::time::Instant;
 
-use anyhow::{Context, Result};
-use talus_tools::analyze::{AnalyzeSettings, run_analyze};
+use anyhow::{Context, Result, anyhow, bail};
+use talus_osim::setup::{Analysis, AnalysisKind, AnalyzeSetup, Located};
+use talus_tools::analyze::{AnalyzeOutput, AnalyzeSettings, run_analyze};
 
-/// Runs the analysis of `coordinates` on `model` and writes one `.sto` per quantity into
-/// `out_dir` (created if missing): `<trial>_PathAnalysis_length.sto`, `_lengthening_speed`,
-/// `_tension`, `_MomentArm_<coordinate>` (`<trial>` = the coordinates file's stem).
-/// `lowpass`: cut-off in Hz for the coordinates (negative or `None`: no filtering).
-pub fn run(model: &Path, coordinates: &Path, out_dir: &Path, lowpass: Option<f64>) -> Result<()> {
-    let start = Instant::now();
-    let lm = talus_osim::load_model(model)
-        .with_context(|| format!("cannot load model {}", model.display()))?;
-    let table = talus_io::read_sto(coordinates)
-        .with_context(|| format!("cannot read coordinates {}", coordinates.display()))?;
-    let settings = AnalyzeSettings {
-        lowpass_cutoff_hz: lowpass.unwrap_or(-1.0),
-        ..AnalyzeSettings::default()
+use crate::setup::SetupFile;
+use crate::warnings::{load_model, print_warnings};
+
+/// Flags of `talus analyze`.
+#[derive(Debug, Clone, Default)]
+pub struct AnalyzeFlags {
+    /// `--setup`: an OpenSim AnalyzeTool setup with a MuscleAnalysis.
+    pub setup: Option<PathBuf>,
+    /// `--model`.
+    pub model: Option<PathBuf>,
+    /// `--coordinates`.
+    pub coordinates: Option<PathBuf>,
+    /// `--lowpass` (Hz; negative: no filtering).
+    pub lowpass: Option<f64>,
+    /// `--out`: the output folder.
+    pub out: Option<PathBuf>,
+}
+
+/// Everything a run needs, after merging the setup and the flags.
+#[derive(Debug, Clone)]
+pub struct AnalyzeJob {
+    /// Model file.
+    pub model: PathBuf,
+    /// Coordinates (.mot/.sto).
+    pub coordinates: PathBuf,
+    /// Output folder (created if missing).
+    pub out_dir: PathBuf,
+    /// Prefix of the output files: the setup's tool name, else the coordinates file's stem.
+    pub prefix: String,
+    /// Settings.
+    pub settings: AnalyzeSettings,
+    /// What of the setup is not done, for the terminal.
+    pub notes: Vec<String>,
+}
+
+/// The output folder without a setup or `--out`.
+const DEFAULT_OUT: &str = "talus-analyze";
+
+/// Reads the setup the flags name (if any) and resolves the job ([`resolve`]).
+///
+/// # Errors
+/// An unreadable or malformed setup, or what [`resolve`] reports.
+pub fn job_from(flags: &AnalyzeFlags) -> Result<AnalyzeJob> {
+    let setup = flags
+        .setup
+        .as_deref()
+        .map(|p| SetupFile::read(p, |p| AnalyzeSetup::read(p)))
+        .transpose()?;
+    resolve(flags, setup.as_ref())
+}
+
+/// Resolves every input, output and setting once: flags over the setup over the defaults
+/// (no filtering, the whole motion, output folder `talus-analyze`), setup paths relative to
+/// the setup's folder.
+///
+/// Read: `model_file`, `coordinates_file`, `initial_time`, `final_time`,
+/// `lowpass_cutoff_frequency_for_coordinates`, `results_directory`, and the first
+/// MuscleAnalysis that is on (its `start_time`/`end_time` narrow the time range). Ignored,
+/// with a note: the other analyses, a `muscle_list` or `moment_arm_coordinate_list` other than
+/// `all` (every element and coordinate is reported). Ignored: `external_loads_file`,
+/// `force_set_files`, `states_file`, `speeds_file`, `output_precision`.
+///
+/// # Errors
+/// No model or no coordinates; a setup without a MuscleAnalysis that is on (the analyses it
+/// has are named with their lines).
+pub fn resolve(
+    flags: &AnalyzeFlags,
+    setup: Option<&SetupFile<AnalyzeSetup>>,
+) -> Result<AnalyzeJob> {
+    let from_setup = |get: fn(&AnalyzeSetup) -> &Option<Located<String>>| {
+        setup.and_then(|s| s.path_of(get(&s.doc)))
     };
-    let out = run_analyze(&lm.model, &table, &settings)
-        .with_context(|| format!("analysis of {}", coordinates.display()))?;
-    for w in &out.warnings {
-        eprintln!("warning: {w}");
+    let model = flags
+        .model
+        .clone()
+        .or_else(|| from_setup(|d| &d.model_file))
+        .ok_or_else(|| {
+            anyhow!("no model: give --setup SETUP.xml (with <model_file>) or --model MODEL.osim")
+        })?;
+    let coordinates = flags
+        .coordinates
+        .clone()
+        .or_else(|| from_setup(|d| &d.coordinates_file))
+        .ok_or_else(|| {
+            anyhow!(
+                "no coordinates: give --setup SETUP.xml (with <coordinates_file>) or --coordinates Q.mot"
+            )
+        })?;
+    let defaults = AnalyzeSettings::default();
+    let mut settings = AnalyzeSettings {
+        lowpass_cutoff_hz: flags
+            .lowpass
+            .or_else(|| {
+                setup.and_then(|s| {
+                    s.doc
+                        .lowpass_cutoff_frequency_for_coordinates
+                        .as_ref()
+                        .map(|v| v.value)
+                })
+            })
+            .unwrap_or(defaults.lowpass_cutoff_hz),
+        ..defaults
+    };
+    let mut notes = Vec::new();
+    if let Some(s) = setup {
+        let ma = muscle_analysis(s)?;
+        settings.time_range = setup_time_range(&s.doc, ma);
+        notes = setup_notes(s, ma);
     }
-    std::fs::create_dir_all(out_dir)
-        .with_context(|| format!("cannot create {}", out_dir.display()))?;
-    let trial = coordinates
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "trial".into());
-    let tables = out.tables();
-    for (suffix, t) in &tables {
-        let p = out_dir.join(format!("{trial}_{suffix}.sto"));
+    let out_dir = flags.out.clone().unwrap_or_else(|| match setup {
+        Some(s) => s.results_dir(&s.doc.results_directory),
+        None => PathBuf::from(DEFAULT_OUT),
+    });
+    let prefix = match setup {
+        Some(s) if !s.doc.name.is_empty() => s.doc.name.clone(),
+        _ => coordinates
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "trial".into()),
+    };
+    Ok(AnalyzeJob {
+        model,
+        coordinates,
+        out_dir,
+        prefix,
+        settings,
+        notes,
+    })
+}
+
+/// The setup's first MuscleAnalysis that is on.
+fn muscle_analysis(s: &SetupFile<AnalyzeSetup>) -> Result<&Analysis> {
+    if let Some(a) = s
+        .doc
+        .analyses
+        .iter()
+        .find(|a| a.on && matches!(a.kind, AnalysisKind::MuscleAnalysis(_)))
+    {
+        return Ok(a);
+    }
+    let found: Vec<String> = s
+        .doc
+        .analyses
+        .iter()
+        .map(|a| {
+            format!(
+                "{} '{}' (line {}{})",
+                a.kind.element_name(),
+                a.name,
+                a.line,
+                if a.on { "" } else { ", off" }
+            )
+        })
+        .collect();
+    bail!(
+        "{}: no MuscleAnalysis that is on in the AnalysisSet (talus analyze runs MuscleAnalysis only); found: {}",
+        s.path.display(),
+        if found.is_empty() {
+            "nothing".to_string()
+        } else {
+            found.join(", ")
+        }
+    )
+}
+
+/// The tool's `initial_time`..`final_time` (the whole motion where absent), narrowed to the
+/// analysis' own `start_time`..`end_time`.
+fn setup_time_range(doc: &AnalyzeSetup, ma: &Analysis) -> (f64, f64) {
+    let start = doc
+        .initial_time
+        .as_ref()
+        .map_or(f64::NEG_INFINITY, |t| t.value);
+    let end = doc.final_time.as_ref().map_or(f64::INFINITY, |t| t.value);
+    (start.max(ma.start_time), end.min(ma.end_time))
+}
+
+/// Notes on what of the setup talus analyze does not do.
+fn setup_notes(s: &SetupFile<AnalyzeSetup>, ma: &Analysis) -> Vec<String> {
+    let mut notes: Vec<String> = s
+        .doc
+        .analyses
+        .iter()
+        .filter(|a| a.on && !std::ptr::eq(*a, ma))
+        .map(|a| {
+            format!(
+                "{}:{}: {} '{}' is not run (talus analyze runs MuscleAnalysis only)",
+                s.path.display(),
+                a.line,
+                a.kind.element_name(),
+                a.name
+            )
+        })
+        .collect();
+    if let AnalysisKind::MuscleAnalysis(props) = &ma.kind {
+        for (what, list) in [
+            ("muscle_list", &props.muscle_list),
+            (
+                "moment_arm_coordinate_list",
+                &props.moment_arm_coordinate_list,
+            ),
+        ] {
+            if list.iter().any(|n| !n.eq_ignore_ascii_case("all")) {
+                notes.push(format!(
+                    "{}:{}: MuscleAnalysis '{}': {what} is ignored (every ligament, path actuator, muscle and coordinate is reported)",
+                    s.path.display(),
+                    ma.line,
+                    ma.name
+                ));
+            }
+        }
+    }
+    notes
+}
+
+/// The tool: the analysis over the motion.
+fn run_tool(
+    model: &talus_model::Model,
+    table: &talus_io::Table,
+    job: &AnalyzeJob,
+) -> Result<AnalyzeOutput> {
+    run_analyze(model, table, &job.settings)
+        .with_context(|| format!("analysis of {}", job.coordinates.display()))
+}
+
+/// Runs a job and writes one `.sto` per quantity into the job's folder (created if missing):
+/// `<prefix>_PathAnalysis_length.sto`, `_lengthening_speed`, `_tension`,
+/// `_MomentArm_<coordinate>`.
+///
+/// # Errors
+/// Unreadable inputs, the tool's error, or an output that cannot be written.
+pub fn execute(job: &AnalyzeJob) -> Result<(AnalyzeOutput, Vec<PathBuf>)> {
+    let lm = load_model(&job.model)
+        .with_context(|| format!("cannot load model {}", job.model.display()))?;
+    let table = talus_io::read_sto(&job.coordinates)
+        .with_context(|| format!("cannot read coordinates {}", job.coordinates.display()))?;
+    let out = run_tool(&lm.model, &table, job)?;
+    print_warnings(&out.warnings);
+    let written = write(job, &out)?;
+    Ok((out, written))
+}
+
+/// Writes the tables of `out` into the job's folder.
+fn write(job: &AnalyzeJob, out: &AnalyzeOutput) -> Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(&job.out_dir)
+        .with_context(|| format!("cannot create {}", job.out_dir.display()))?;
+    let mut written = Vec::new();
+    for (suffix, t) in &out.tables() {
+        let p = job.out_dir.join(format!("{}_{suffix}.sto", job.prefix));
         talus_io::write_sto(&p, t).with_context(|| format!("cannot write {}", p.display()))?;
+        written.push(p);
     }
+    Ok(written)
+}
+
+/// The command.
+///
+/// # Errors
+/// As [`job_from`] and [`execute`].
+pub fn run(flags: &AnalyzeFlags) -> Result<()> {
+    let start = Instant::now();
+    let job = job_from(flags)?;
+    print_warnings(&job.notes);
+    let (out, written) = execute(&job)?;
     eprintln!(
         "analyze: {} frames x {} elements, {} files in {:.1} ms -> {}",
         out.time.len(),
         out.names.len(),
-        tables.len(),
+        written.len(),
         start.elapsed().as_secs_f64() * 1e3,
-        out_dir.display()
+        job.out_dir.display()
     );
     Ok(())
 }

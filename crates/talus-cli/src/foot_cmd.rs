@@ -6,6 +6,8 @@ use std::path::Path;
 use anyhow::{Context, Result};
 use talus_foot::{Dof, FootOptions, LawChoice, YieldRegion};
 
+use crate::warnings::load_model;
+
 /// Options shared by `talus foot graft` and `talus foot export`.
 #[derive(Debug, Clone)]
 pub struct FootFlags {
@@ -76,11 +78,7 @@ pub fn export(flags: &FootFlags, out: &Path) -> Result<()> {
 /// # Errors
 /// The leg cannot be read or grafted, or the output cannot be written.
 pub fn graft(flags: &FootFlags, model: &Path, out: &Path) -> Result<()> {
-    let leg =
-        talus_osim::load_model(model).with_context(|| format!("reading {}", model.display()))?;
-    for w in &leg.warnings {
-        eprintln!("warning: {w:?}");
-    }
+    let leg = load_model(model).with_context(|| format!("reading {}", model.display()))?;
     let (g, report) = talus_foot::graft_with_report(&leg.model, &flags.options()?)
         .with_context(|| format!("grafting the foot onto {}", model.display()))?;
     talus_osim::write_osim(&g, out).with_context(|| format!("writing {}", out.display()))?;

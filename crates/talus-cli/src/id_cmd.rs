@@ -1,12 +1,14 @@
 //! `talus id`: inverse dynamics from an OpenSim setup file or flags.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result, anyhow, bail};
+use talus_osim::setup::{IdSetup, Located};
 use talus_tools::id::{IdOutput, IdSettings};
 
-use crate::setup::{Setup, resolve};
+use crate::setup::{SetupFile, resolve as resolve_path};
+use crate::warnings::{load_model, print_warnings};
 
 /// Everything `talus id` needs, after merging the setup file and the flags.
 #[derive(Debug, Clone, Default)]
@@ -48,89 +50,126 @@ pub struct IdFlags {
     pub exact_splines: bool,
 }
 
-/// Merges setup and flags (flags win).
+/// Reads the setup the flags name (if any) and resolves the job ([`resolve`]).
+///
+/// # Errors
+/// An unreadable or malformed setup, or what [`resolve`] reports.
 pub fn job_from(flags: &IdFlags) -> Result<IdJob> {
-    let mut job = IdJob::default();
-    let mut have_model = false;
-    let mut have_coords = false;
-    let mut default_out = PathBuf::from("inverse_dynamics.sto");
-    if let Some(sp) = &flags.setup {
-        let s = Setup::read(sp, "InverseDynamicsTool")?;
-        if let Some(m) = s.path_of("model_file") {
-            job.model = m;
-            have_model = true;
-        }
-        if let Some(c) = s.path_of("coordinates_file") {
-            job.coordinates = c;
-            have_coords = true;
-        }
-        job.external_loads = s.path_of("external_loads_file");
-        if let Some(v) = s.number("lowpass_cutoff_frequency_for_coordinates")? {
-            job.settings.lowpass_cutoff_hz = v;
-        }
-        if let Some(r) = s.pair("time_range")? {
-            job.settings.time_range = r;
-        }
-        job.settings.forces_to_exclude = s.list("forces_to_exclude");
-        let dir = s
-            .get("results_directory")
-            .map(|d| resolve(sp, d))
-            .unwrap_or_else(|| sp.parent().unwrap_or(Path::new(".")).to_path_buf());
-        default_out = dir.join(
-            s.get("output_gen_force_file")
-                .unwrap_or("inverse_dynamics.sto"),
-        );
-    }
-    if let Some(m) = &flags.model {
-        job.model = m.clone();
-        have_model = true;
-    }
-    if let Some(c) = &flags.coordinates {
-        job.coordinates = c.clone();
-        have_coords = true;
-    }
-    if let Some(e) = &flags.external_loads {
-        job.external_loads = Some(e.clone());
-    }
-    if flags.no_external_loads {
-        job.external_loads = None;
-    }
-    if let Some(v) = flags.lowpass {
-        job.settings.lowpass_cutoff_hz = v;
-    }
-    if let Some(r) = flags.time_range {
-        job.settings.time_range = r;
-    }
-    if let Some(x) = &flags.exclude {
-        job.settings.forces_to_exclude = x.clone();
-    }
-    if flags.setup.is_none() && flags.exclude.is_none() {
-        job.settings.forces_to_exclude = vec!["Muscles".into()];
-    }
-    if !have_model {
-        bail!("no model: give --setup SETUP.xml (with <model_file>) or --model MODEL.osim");
-    }
-    if !have_coords {
-        bail!(
-            "no coordinates: give --setup SETUP.xml (with <coordinates_file>) or --coordinates Q.mot"
-        );
-    }
-    if flags.exact_splines {
-        job.settings.spline_fit = talus_signal::SplineFit::OpenSimSearch;
-    }
-    job.output = flags.out.clone().unwrap_or(default_out);
-    Ok(job)
+    let setup = flags
+        .setup
+        .as_deref()
+        .map(|p| SetupFile::read(p, |p| IdSetup::read(p)))
+        .transpose()?;
+    resolve(flags, setup.as_ref())
 }
 
-/// Runs a job and returns its output (nothing written).
-pub fn compute(job: &IdJob) -> Result<IdOutput> {
-    let lm = talus_osim::load_model(&job.model)
+/// Resolves every input, output and setting once: flags over the setup over the defaults
+/// (talus-tools' [`IdSettings`], output `inverse_dynamics.sto`), setup paths relative to the
+/// setup's folder. With a setup and no `--out`, the output is
+/// `results_directory/output_gen_force_file` (the setup's folder when it names no
+/// directory). Without a setup and without `--exclude`, muscles are excluded.
+///
+/// Read: `model_file`, `coordinates_file`, `external_loads_file`,
+/// `lowpass_cutoff_frequency_for_coordinates`, `time_range`, `forces_to_exclude`,
+/// `results_directory`, `output_gen_force_file`. Ignored: `joints_to_report_body_forces`,
+/// `output_body_forces_file` and everything else.
+///
+/// # Errors
+/// No model or no coordinates from either the flags or the setup.
+pub fn resolve(flags: &IdFlags, setup: Option<&SetupFile<IdSetup>>) -> Result<IdJob> {
+    let from_setup =
+        |get: fn(&IdSetup) -> &Option<Located<String>>| setup.and_then(|s| s.path_of(get(&s.doc)));
+    let model = flags
+        .model
+        .clone()
+        .or_else(|| from_setup(|d| &d.model_file))
+        .ok_or_else(|| {
+            anyhow!("no model: give --setup SETUP.xml (with <model_file>) or --model MODEL.osim")
+        })?;
+    let coordinates = flags
+        .coordinates
+        .clone()
+        .or_else(|| from_setup(|d| &d.coordinates_file))
+        .ok_or_else(|| {
+            anyhow!(
+                "no coordinates: give --setup SETUP.xml (with <coordinates_file>) or --coordinates Q.mot"
+            )
+        })?;
+    let external_loads = if flags.no_external_loads {
+        None
+    } else {
+        flags
+            .external_loads
+            .clone()
+            .or_else(|| from_setup(|d| &d.external_loads_file))
+    };
+    let doc = setup.map(|s| &s.doc);
+    let defaults = IdSettings::default();
+    let settings = IdSettings {
+        lowpass_cutoff_hz: flags
+            .lowpass
+            .or_else(|| {
+                value(doc.and_then(|d| d.lowpass_cutoff_frequency_for_coordinates.as_ref()))
+            })
+            .unwrap_or(defaults.lowpass_cutoff_hz),
+        time_range: flags
+            .time_range
+            .or_else(|| value(doc.and_then(|d| d.time_range.as_ref())))
+            .unwrap_or(defaults.time_range),
+        forces_to_exclude: match (&flags.exclude, doc) {
+            (Some(x), _) => x.clone(),
+            (None, Some(d)) => value(d.forces_to_exclude.as_ref()).unwrap_or_default(),
+            (None, None) => defaults.forces_to_exclude,
+        },
+        spline_fit: if flags.exact_splines {
+            talus_signal::SplineFit::OpenSimSearch
+        } else {
+            defaults.spline_fit
+        },
+    };
+    let output = flags.out.clone().unwrap_or_else(|| match setup {
+        Some(s) => s.results_dir(&s.doc.results_directory).join(
+            s.doc
+                .output_gen_force_file
+                .as_ref()
+                .map_or(DEFAULT_OUTPUT, |f| f.value.as_str()),
+        ),
+        None => PathBuf::from(DEFAULT_OUTPUT),
+    });
+    Ok(IdJob {
+        model,
+        coordinates,
+        external_loads,
+        settings,
+        output,
+    })
+}
+
+/// OpenSim's default `output_gen_force_file`.
+const DEFAULT_OUTPUT: &str = "inverse_dynamics.sto";
+
+/// The value of a setup property.
+fn value<T: Clone>(v: Option<&Located<T>>) -> Option<T> {
+    v.map(|l| l.value.clone())
+}
+
+/// The inputs of a job, read from its files.
+struct IdInputs {
+    model: talus_model::Model,
+    coordinates: talus_io::Table,
+    /// The ExternalLoads document, its path and its data table.
+    loads: Option<(talus_io::ExternalLoads, PathBuf, talus_io::Table)>,
+}
+
+/// Reads the model (printing its load warnings), the coordinates and the external loads with
+/// their data file.
+fn read_inputs(job: &IdJob) -> Result<IdInputs> {
+    let lm = load_model(&job.model)
         .with_context(|| format!("cannot load model {}", job.model.display()))?;
-    let model = &lm.model;
-    let coords = talus_io::read_sto(&job.coordinates)
+    let coordinates = talus_io::read_sto(&job.coordinates)
         .with_context(|| format!("cannot read coordinates {}", job.coordinates.display()))?;
-    let forces = match &job.external_loads {
-        None => Vec::new(),
+    let loads = match &job.external_loads {
+        None => None,
         Some(x) => {
             let loads = talus_io::read_external_loads(x)
                 .with_context(|| format!("cannot read external loads {}", x.display()))?;
@@ -140,7 +179,7 @@ pub fn compute(job: &IdJob) -> Result<IdOutput> {
                     x.display()
                 )
             };
-            let data_path = resolve(x, df);
+            let data_path = resolve_path(x, df);
             let data = talus_io::read_sto(&data_path).with_context(|| {
                 format!(
                     "cannot read load data {} (named by {})",
@@ -148,41 +187,68 @@ pub fn compute(job: &IdJob) -> Result<IdOutput> {
                     x.display()
                 )
             })?;
-            talus_tools::id::external_forces_with(model, &loads, &data, job.settings.spline_fit)
-                .with_context(|| format!("in {}", x.display()))?
+            Some((loads, x.clone(), data))
         }
     };
+    Ok(IdInputs {
+        model: lm.model,
+        coordinates,
+        loads,
+    })
+}
+
+/// Runs a job and returns its output (nothing written).
+///
+/// # Errors
+/// Unreadable inputs, or the tool's error naming the input.
+pub fn compute(job: &IdJob) -> Result<IdOutput> {
+    let inputs = read_inputs(job)?;
     // A progress bar only for long trials on a terminal; short runs finish before it would show.
-    let bar = (coords.nrows() > 5000 && std::io::IsTerminal::is_terminal(&std::io::stderr())).then(
-        || {
-            let pb = indicatif::ProgressBar::new(0);
-            pb.set_style(
-                indicatif::ProgressStyle::with_template(
-                    "inverse dynamics {bar:40} {pos}/{len} frames",
-                )
+    let bar = (inputs.coordinates.nrows() > 5000
+        && std::io::IsTerminal::is_terminal(&std::io::stderr()))
+    .then(|| {
+        let pb = indicatif::ProgressBar::new(0);
+        pb.set_style(
+            indicatif::ProgressStyle::with_template("inverse dynamics {bar:40} {pos}/{len} frames")
                 .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-            );
-            pb
-        },
-    );
+        );
+        pb
+    });
     let mut report = |done: usize, total: usize| {
         if let Some(pb) = &bar {
             pb.set_length(total as u64);
             pb.set_position(done as u64);
         }
     };
-    let out = talus_tools::id::run_inverse_dynamics_with_progress(
-        model,
-        &coords,
-        &forces,
-        &job.settings,
-        &mut report,
-    )
-    .with_context(|| format!("inverse dynamics of {}", job.coordinates.display()))?;
+    let out = run_tool(job, &inputs, &mut report)?;
     if let Some(pb) = bar {
         pb.finish_and_clear();
     }
     Ok(out)
+}
+
+/// The tool: external forces from the loads, then inverse dynamics over the trial.
+fn run_tool(
+    job: &IdJob,
+    inputs: &IdInputs,
+    report: &mut dyn FnMut(usize, usize),
+) -> Result<IdOutput> {
+    let model = &inputs.model;
+    let forces = match &inputs.loads {
+        None => Vec::new(),
+        Some((loads, x, data)) => {
+            talus_tools::id::external_forces_with(model, loads, data, job.settings.spline_fit)
+                .with_context(|| format!("in {}", x.display()))?
+        }
+    };
+    talus_tools::id::run_inverse_dynamics_with_progress(
+        model,
+        &inputs.coordinates,
+        &forces,
+        &job.settings,
+        report,
+    )
+    .with_context(|| format!("inverse dynamics of {}", job.coordinates.display()))
 }
 
 /// The command.
@@ -190,9 +256,7 @@ pub fn run(flags: &IdFlags) -> Result<()> {
     let job = job_from(flags)?;
     let start = Instant::now();
     let out = compute(&job)?;
-    for w in &out.warnings {
-        eprintln!("warning: {w}");
-    }
+    print_warnings(&out.warnings);
     talus_io::write_sto(&job.output, &out.to_table())?;
     eprintln!(
         "inverse dynamics: {} frames x {} coordinates in {:.1} ms -> {}",

@@ -12,7 +12,10 @@ use talus_tools::ik::{
     imd_weights, kalman::run_kalman_ik_with, run_frame_ik_with,
 };
 
-use crate::setup::resolve;
+use talus_osim::setup::{CoordinateTaskValue, IkSetup, IkTaskSet, Located};
+
+use crate::setup::SetupFile;
+use crate::warnings::{load_model, print_warnings};
 
 /// IK method.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -105,114 +108,60 @@ pub struct IkJob {
     pub out_states: PathBuf,
 }
 
-fn child_text<'a>(n: roxmltree::Node<'a, 'a>, tag: &str) -> Option<&'a str> {
-    n.children()
-        .find(|c| c.has_tag_name(tag))
-        .and_then(|c| c.text())
-        .map(str::trim)
-}
-
-fn line_of(doc: &roxmltree::Document, n: roxmltree::Node) -> u32 {
-    doc.text_pos_at(n.range().start).row
-}
-
-/// Reads the tasks of an IKTaskSet element (marker and coordinate tasks with `apply` true).
-/// Returns the spec and the names of `from_file` coordinate tasks.
-fn read_task_set(
-    doc: &roxmltree::Document,
-    set: roxmltree::Node,
-    path: &Path,
-) -> Result<(TaskSpec, Vec<String>)> {
-    let mut markers = Vec::new();
-    let mut coordinates = Vec::new();
+/// The tasks of an IKTaskSet with `apply` true, as talus-tools takes them, and the names of
+/// the `from_file` coordinate tasks (their targets are read when the trial is known).
+pub fn task_spec(set: &IkTaskSet) -> (TaskSpec, Vec<String>) {
+    let markers = set
+        .markers
+        .iter()
+        .filter(|m| m.apply)
+        .map(|m| (m.name.clone(), m.weight))
+        .collect();
     let mut from_file = Vec::new();
-    for t in set.descendants().filter(|n| n.is_element()) {
-        let kind = t.tag_name().name();
-        if kind != "IKMarkerTask" && kind != "IKCoordinateTask" {
-            continue;
-        }
-        let line = line_of(doc, t);
-        let name = t
-            .attribute("name")
-            .ok_or_else(|| anyhow!("{}:{line}: <{kind}> has no name", path.display()))?
-            .to_string();
-        let apply = child_text(t, "apply").unwrap_or("true");
-        if apply.eq_ignore_ascii_case("false") {
-            continue;
-        }
-        let weight = match child_text(t, "weight") {
-            None | Some("") => 1.0,
-            Some(w) => w.parse::<f64>().map_err(|_| {
-                anyhow!(
-                    "{}:{line}: <{kind} name=\"{name}\"> <weight>: '{w}' is not a number",
-                    path.display()
-                )
-            })?,
-        };
-        if kind == "IKMarkerTask" {
-            markers.push((name, weight));
-        } else {
-            let vt = child_text(t, "value_type").unwrap_or("default_value");
-            let value = match vt {
-                "default_value" | "" => CoordinateValue::DefaultValue,
-                "manual_value" => {
-                    let v = child_text(t, "value").unwrap_or("0");
-                    CoordinateValue::Manual(v.parse::<f64>().map_err(|_| {
-                        anyhow!(
-                            "{}:{line}: <IKCoordinateTask name=\"{name}\"> <value>: '{v}' is not a number",
-                            path.display()
-                        )
-                    })?)
-                }
-                "from_file" => {
-                    from_file.push(name.clone());
+    let coordinates = set
+        .coordinates
+        .iter()
+        .filter(|c| c.apply)
+        .map(|c| CoordinateTaskSpec {
+            name: c.name.clone(),
+            weight: c.weight,
+            value: match c.value {
+                CoordinateTaskValue::DefaultValue => CoordinateValue::DefaultValue,
+                CoordinateTaskValue::ManualValue(v) => CoordinateValue::Manual(v),
+                CoordinateTaskValue::FromFile => {
+                    from_file.push(c.name.clone());
                     CoordinateValue::PerFrame(Vec::new())
                 }
-                other => bail!(
-                    "{}:{line}: <IKCoordinateTask name=\"{name}\"> <value_type>: '{other}', expected default_value, manual_value or from_file",
-                    path.display()
-                ),
-            };
-            coordinates.push(CoordinateTaskSpec {
-                name,
-                weight,
-                value,
-            });
-        }
-    }
-    Ok((
+            },
+        })
+        .collect();
+    (
         TaskSpec {
             markers: Some(markers),
             coordinates,
         },
         from_file,
-    ))
+    )
 }
 
-/// Reads the tasks of an IK setup, or of a file holding an IKTaskSet.
-pub fn read_tasks(path: &Path) -> Result<(TaskSpec, Vec<String>)> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-    let doc = roxmltree::Document::parse(&text)
-        .map_err(|e| anyhow!("{}: not valid XML: {e}", path.display()))?;
-    let Some(set) = doc.descendants().find(|n| n.has_tag_name("IKTaskSet")) else {
-        bail!("{}: no <IKTaskSet> element", path.display());
-    };
-    if let Some(f) = set.attribute("file") {
-        let inner = resolve(path, f);
-        return read_tasks(&inner)
-            .with_context(|| format!("IKTaskSet file named by {}", path.display()));
-    }
-    read_task_set(&doc, set, path)
-}
-
-/// Marker weights from a file: an IKTaskSet XML, or text lines `name weight` (`#` comments).
+/// Marker weights from a file: an IKTaskSet XML (or an InverseKinematicsTool setup holding
+/// one), or text lines `name weight` (`#` comments).
+///
+/// # Errors
+/// An unreadable file, a malformed XML task set, or a line that is not `marker weight` with a
+/// finite weight >= 0 (file and line named).
 pub fn read_weight_file(path: &Path) -> Result<Vec<(String, f64)>> {
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("cannot read weights {}", path.display()))?;
     if text.trim_start().starts_with('<') {
-        let (spec, _) = read_tasks(path)?;
-        return Ok(spec.markers.unwrap_or_default());
+        let set = match IkTaskSet::from_str(&text, path) {
+            Ok(set) => set,
+            Err(not_a_set) => IkSetup::from_str(&text, path)
+                .ok()
+                .and_then(|s| s.tasks)
+                .ok_or(not_a_set)?,
+        };
+        return Ok(task_spec(&set).0.markers.unwrap_or_default());
     }
     let mut out = Vec::new();
     for (i, line) in text.lines().enumerate() {
@@ -255,85 +204,110 @@ fn sibling(path: &Path, suffix: &str) -> PathBuf {
     path.with_file_name(format!("{stem}{suffix}"))
 }
 
-/// Merges setup and flags (flags win).
+/// Reads the setup the flags name (if any) and resolves the job ([`resolve`]).
+///
+/// # Errors
+/// An unreadable or malformed setup, or what [`resolve`] reports.
 pub fn job_from(flags: &IkFlags) -> Result<IkJob> {
-    let mut model = None;
-    let mut markers = None;
-    let mut coordinates = None;
-    let mut tasks = TaskSpec::default();
-    let mut from_file = Vec::new();
-    let mut time_range = (f64::NEG_INFINITY, f64::INFINITY);
-    let mut outs: Option<(PathBuf, PathBuf, PathBuf, PathBuf)> = None;
-    if let Some(sp) = &flags.setup {
-        let s = crate::setup::Setup::read(sp, "InverseKinematicsTool")?;
-        model = s.path_of("model_file");
-        markers = s.path_of("marker_file");
-        coordinates = s
-            .get("coordinate_file")
-            .filter(|v| *v != "Unassigned")
-            .map(|v| resolve(sp, v));
-        if let Some(r) = s.pair("time_range")? {
-            time_range = r;
+    let setup = flags
+        .setup
+        .as_deref()
+        .map(|p| SetupFile::read(p, |p| IkSetup::read(p)))
+        .transpose()?;
+    resolve(flags, setup.as_ref())
+}
+
+/// The four outputs of a run: motion, marker errors, diagnostics, Kalman states.
+type Outputs = (PathBuf, PathBuf, PathBuf, PathBuf);
+
+/// The outputs beside `motion`: `<stem>_marker_errors.sto`, `_diagnostics.tsv`, `_states.sto`.
+fn beside(motion: PathBuf) -> Outputs {
+    let errors = sibling(&motion, "_marker_errors.sto");
+    let diagnostics = sibling(&motion, "_diagnostics.tsv");
+    let states = sibling(&motion, "_states.sto");
+    (motion, errors, diagnostics, states)
+}
+
+/// The outputs a setup names: `output_motion_file` (or `<results_directory>/<name>_ik.mot`)
+/// and `<results_directory>/<name>_ik_marker_errors.sto`, `_ik_diagnostics.tsv`,
+/// `_ik_states.sto` (`<name>` is the tool's name, `ik` without one).
+fn setup_outputs(s: &SetupFile<IkSetup>) -> Outputs {
+    let dir = s.results_dir(&s.doc.results_directory);
+    let name = if s.doc.name.is_empty() {
+        "ik"
+    } else {
+        &s.doc.name
+    };
+    let motion = s
+        .path_of(&s.doc.output_motion_file)
+        .unwrap_or_else(|| dir.join(format!("{name}_ik.mot")));
+    (
+        motion,
+        dir.join(format!("{name}_ik_marker_errors.sto")),
+        dir.join(format!("{name}_ik_diagnostics.tsv")),
+        dir.join(format!("{name}_ik_states.sto")),
+    )
+}
+
+/// Resolves every input, output and setting once: flags over the setup over the defaults
+/// (every model marker found in the trial at weight 1, the whole trial), setup paths relative
+/// to the setup's folder. Outputs: with `--out`, beside it; else where the setup names them
+/// ([`setup_outputs`]); else beside the marker file (`<trial>_ik.mot`, ...).
+///
+/// Read: `model_file`, `marker_file`, `coordinate_file`, `time_range`, `results_directory`,
+/// `output_motion_file`, the `IKTaskSet` (inline or by file). Ignored: `accuracy`,
+/// `constraint_weight` (talus converges each frame itself), `report_errors` (marker errors are
+/// always written), `report_marker_locations`.
+///
+/// # Errors
+/// No model or no marker file, a setup without an `IKTaskSet`, or `from_file` coordinate
+/// tasks without a coordinate file.
+pub fn resolve(flags: &IkFlags, setup: Option<&SetupFile<IkSetup>>) -> Result<IkJob> {
+    let from_setup =
+        |get: fn(&IkSetup) -> &Option<Located<String>>| setup.and_then(|s| s.path_of(get(&s.doc)));
+    let model = flags
+        .model
+        .clone()
+        .or_else(|| from_setup(|d| &d.model_file))
+        .ok_or_else(|| {
+            anyhow!("no model: give --setup SETUP.xml (with <model_file>) or --model MODEL.osim")
+        })?;
+    let markers = flags
+        .markers
+        .clone()
+        .or_else(|| from_setup(|d| &d.marker_file))
+        .ok_or_else(|| {
+            anyhow!(
+                "no markers: give --setup SETUP.xml (with <marker_file>) or --markers TRIAL.trc"
+            )
+        })?;
+    let coordinates = flags
+        .coordinates
+        .clone()
+        .or_else(|| from_setup(|d| &d.coordinate_file));
+    let (tasks, from_file) = match setup {
+        None => (TaskSpec::default(), Vec::new()),
+        Some(s) => {
+            let Some(set) = &s.doc.tasks else {
+                bail!("{}: no <IKTaskSet> element", s.path.display());
+            };
+            task_spec(set)
         }
-        let (t, ff) = read_tasks(sp)?;
-        tasks = t;
-        from_file = ff;
-        let dir = s
-            .get("results_directory")
-            .map(|d| resolve(sp, d))
-            .unwrap_or_else(|| sp.parent().unwrap_or(Path::new(".")).to_path_buf());
-        let name = if s.name.is_empty() { "ik" } else { &s.name };
-        let mot = s
-            .path_of("output_motion_file")
-            .filter(|p| !p.as_os_str().is_empty() && !p.ends_with("Unassigned"))
-            .unwrap_or_else(|| dir.join(format!("{name}_ik.mot")));
-        outs = Some((
-            mot,
-            dir.join(format!("{name}_ik_marker_errors.sto")),
-            dir.join(format!("{name}_ik_diagnostics.tsv")),
-            dir.join(format!("{name}_ik_states.sto")),
-        ));
-    }
-    if let Some(m) = &flags.model {
-        model = Some(m.clone());
-    }
-    if let Some(m) = &flags.markers {
-        markers = Some(m.clone());
-    }
-    if let Some(c) = &flags.coordinates {
-        coordinates = Some(c.clone());
-    }
-    if let Some(r) = flags.time_range {
-        time_range = r;
-    }
-    let model = model.ok_or_else(|| {
-        anyhow!("no model: give --setup SETUP.xml (with <model_file>) or --model MODEL.osim")
-    })?;
-    let markers = markers.ok_or_else(|| {
-        anyhow!("no markers: give --setup SETUP.xml (with <marker_file>) or --markers TRIAL.trc")
-    })?;
+    };
     if !from_file.is_empty() && coordinates.is_none() {
         bail!(
             "coordinate task(s) {} use value_type from_file, but no coordinate_file is given (setup or --coordinates)",
             from_file.join(", ")
         );
     }
-    let (out_motion, out_errors, out_diagnostics, out_states) = match &flags.out {
-        Some(o) => (
-            o.clone(),
-            sibling(o, "_marker_errors.sto"),
-            sibling(o, "_diagnostics.tsv"),
-            sibling(o, "_states.sto"),
-        ),
-        None => outs.unwrap_or_else(|| {
-            let o = sibling(&markers, "_ik.mot");
-            (
-                o.clone(),
-                sibling(&o, "_marker_errors.sto"),
-                sibling(&o, "_diagnostics.tsv"),
-                sibling(&o, "_states.sto"),
-            )
-        }),
+    let time_range = flags
+        .time_range
+        .or_else(|| setup.and_then(|s| s.doc.time_range.as_ref().map(|t| t.value)))
+        .unwrap_or((f64::NEG_INFINITY, f64::INFINITY));
+    let (out_motion, out_errors, out_diagnostics, out_states) = match (&flags.out, setup) {
+        (Some(o), _) => beside(o.clone()),
+        (None, Some(s)) => setup_outputs(s),
+        (None, None) => beside(sibling(&markers, "_ik.mot")),
     };
     Ok(IkJob {
         model,
@@ -364,28 +338,91 @@ pub struct IkResult {
     pub weights: Vec<(String, f64)>,
 }
 
-/// Runs a job (nothing written). `show_progress` draws a progress bar on a terminal.
-pub fn compute(job: &IkJob, show_progress: bool) -> Result<IkResult> {
-    let lm = talus_osim::load_model(&job.model)
+/// The inputs of a job, read from its files.
+struct IkInputs {
+    model: talus_model::Model,
+    trc: talus_io::Trc,
+    /// The job's tasks, with the marker weights of a `--weights FILE`.
+    spec: TaskSpec,
+    /// The coordinate table for `from_file` tasks (when there are any).
+    coordinates: Option<talus_io::Table>,
+}
+
+/// Reads the model (printing its load warnings), the trial, the weights file and the
+/// coordinates of `from_file` tasks.
+fn read_inputs(job: &IkJob) -> Result<IkInputs> {
+    let lm = load_model(&job.model)
         .with_context(|| format!("cannot load model {}", job.model.display()))?;
-    let model = &lm.model;
     let trc = talus_io::read_trc(&job.markers)
         .with_context(|| format!("cannot read markers {}", job.markers.display()))?;
     let mut spec = job.tasks.clone();
     if let Weights::File(f) = &job.weights {
-        let w = read_weight_file(f)?;
-        spec.markers = Some(w);
+        spec.markers = Some(read_weight_file(f)?);
     }
-    if !job.from_file.is_empty() {
-        let cpath = job
-            .coordinates
-            .as_ref()
-            .ok_or_else(|| anyhow!("no coordinate file"))?;
-        let table = talus_io::read_sto(cpath)
-            .with_context(|| format!("cannot read coordinates {}", cpath.display()))?;
+    let coordinates = match (&job.coordinates, job.from_file.is_empty()) {
+        (Some(cpath), false) => Some(
+            talus_io::read_sto(cpath)
+                .with_context(|| format!("cannot read coordinates {}", cpath.display()))?,
+        ),
+        (None, false) => bail!(
+            "coordinate task(s) {} use value_type from_file, but the job names no coordinate file",
+            job.from_file.join(", ")
+        ),
+        (_, true) => None,
+    };
+    Ok(IkInputs {
+        model: lm.model,
+        trc,
+        spec,
+        coordinates,
+    })
+}
+
+/// Runs a job (nothing written). `show_progress` draws a progress bar on a terminal.
+///
+/// # Errors
+/// Unreadable inputs, or the tool's error naming the input.
+pub fn compute(job: &IkJob, show_progress: bool) -> Result<IkResult> {
+    let inputs = read_inputs(job)?;
+    let bar = (show_progress && std::io::IsTerminal::is_terminal(&std::io::stderr())).then(|| {
+        let pb = indicatif::ProgressBar::new(0);
+        pb.set_style(
+            indicatif::ProgressStyle::with_template("inverse kinematics {bar:40} {pos}/{len}")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        pb
+    });
+    let mut report = |done: usize, total: usize| {
+        if let Some(pb) = &bar {
+            pb.set_length(total as u64);
+            pb.set_position(done as u64);
+        }
+    };
+    let res = run_tool(job, inputs, &mut report)?;
+    if let Some(pb) = bar {
+        pb.finish_and_clear();
+    }
+    Ok(res)
+}
+
+/// The tool: per-frame targets of `from_file` tasks, the tasks matched to model and trial,
+/// automatic weights, then per-frame IK or the Kalman smoother.
+fn run_tool(
+    job: &IkJob,
+    inputs: IkInputs,
+    report: &mut dyn FnMut(usize, usize),
+) -> Result<IkResult> {
+    let IkInputs {
+        model,
+        trc,
+        mut spec,
+        coordinates,
+    } = inputs;
+    let model = &model;
+    if let (Some(table), Some(cpath)) = (&coordinates, &job.coordinates) {
         for t in &mut spec.coordinates {
             if job.from_file.contains(&t.name) {
-                let v = coordinate_targets_from_table(model, &table, &t.name, &trc.time)
+                let v = coordinate_targets_from_table(model, table, &t.name, &trc.time)
                     .with_context(|| format!("in {}", cpath.display()))?;
                 t.value = CoordinateValue::PerFrame(v);
             }
@@ -417,27 +454,13 @@ pub fn compute(job: &IkJob, show_progress: bool) -> Result<IkResult> {
         .iter()
         .map(|m| (m.name.clone(), m.weight))
         .collect();
-    let bar = (show_progress && std::io::IsTerminal::is_terminal(&std::io::stderr())).then(|| {
-        let pb = indicatif::ProgressBar::new(0);
-        pb.set_style(
-            indicatif::ProgressStyle::with_template("inverse kinematics {bar:40} {pos}/{len}")
-                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-        );
-        pb
-    });
-    let mut report = |done: usize, total: usize| {
-        if let Some(pb) = &bar {
-            pb.set_length(total as u64);
-            pb.set_position(done as u64);
-        }
-    };
-    let res = match job.method {
+    Ok(match job.method {
         Method::Frame => {
             let settings = IkSettings {
                 time_range: job.time_range,
                 ..IkSettings::default()
             };
-            let mut ik = run_frame_ik_with(model, &trc, &tasks, &settings, &mut report)?;
+            let mut ik = run_frame_ik_with(model, &trc, &tasks, &settings, report)?;
             ik.warnings.extend(extra_warnings);
             IkResult {
                 ik,
@@ -457,7 +480,7 @@ pub fn compute(job: &IkJob, show_progress: bool) -> Result<IkResult> {
                 settings.jerk_noise_rotational = v;
                 settings.jerk_noise_translational = v * 1e-2;
             }
-            let mut k = run_kalman_ik_with(model, &trc, &tasks, &settings, &mut report)?;
+            let mut k = run_kalman_ik_with(model, &trc, &tasks, &settings, report)?;
             k.ik.warnings.extend(extra_warnings);
             IkResult {
                 ik: k.ik.clone(),
@@ -465,11 +488,7 @@ pub fn compute(job: &IkJob, show_progress: bool) -> Result<IkResult> {
                 weights,
             }
         }
-    };
-    if let Some(pb) = bar {
-        pb.finish_and_clear();
-    }
-    Ok(res)
+    })
 }
 
 /// Writes the outputs of a run (atomically).
@@ -499,9 +518,7 @@ pub fn run(flags: &IkFlags) -> Result<()> {
     let start = Instant::now();
     let res = compute(&job, true)?;
     let secs = start.elapsed().as_secs_f64();
-    for w in &res.ik.warnings {
-        eprintln!("warning: {w}");
-    }
+    print_warnings(&res.ik.warnings);
     write(&job, &res)?;
     let n = res.ik.time.len();
     let worst = res

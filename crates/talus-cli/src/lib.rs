@@ -10,3 +10,4 @@ pub mod info;
 pub mod inspect;
 pub mod scale_cmd;
 pub mod setup;
+pub mod warnings;

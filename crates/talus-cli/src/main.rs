@@ -25,21 +25,25 @@ enum Command {
     /// Lengths, lengthening speeds, tensions and moment arms of every ligament, path actuator
     /// and muscle over a motion (OpenSim's MuscleAnalysis), one .sto per quantity.
     #[command(
-        after_help = "Examples:\n  talus analyze --model foot.osim --coordinates walk1_ik.mot --lowpass 6 --out analyze\n\nWrites <trial>_PathAnalysis_length.sto, _lengthening_speed.sto, _tension.sto and\n_MomentArm_<coordinate>.sto (coordinates with a non-zero moment arm). Speeds come from the\nquintic GCV splines of the coordinates, as OpenSim's tools compute them."
+        after_help = "Examples:\n  talus analyze --model foot.osim --coordinates walk1_ik.mot --lowpass 6 --out analyze\n  talus analyze --setup subject01_Setup_MuscleAnalysis.xml\n\nWrites <trial>_PathAnalysis_length.sto, _lengthening_speed.sto, _tension.sto and\n_MomentArm_<coordinate>.sto (coordinates with a non-zero moment arm); <trial> is the setup's\ntool name, else the coordinates file's name. Speeds come from the quintic GCV splines of the\ncoordinates, as OpenSim's tools compute them.\n\nFrom an AnalyzeTool setup (paths relative to its folder; flags override it) talus reads\nmodel_file, coordinates_file, initial_time, final_time, lowpass_cutoff_frequency_for_coordinates,\nresults_directory (the output folder without --out) and the first MuscleAnalysis that is on\n(start_time, end_time). Other analyses, muscle_list and moment_arm_coordinate_list are ignored\nwith a warning; external_loads_file, force_set_files, states_file, speeds_file and\noutput_precision are ignored."
     )]
     Analyze {
-        /// An OpenSim model (.osim).
+        /// An OpenSim AnalyzeTool setup file with a MuscleAnalysis.
         #[arg(long)]
-        model: PathBuf,
-        /// Coordinates (.mot/.sto, degrees or radians).
+        setup: Option<PathBuf>,
+        /// An OpenSim model (.osim); overrides model_file.
         #[arg(long)]
-        coordinates: PathBuf,
+        model: Option<PathBuf>,
+        /// Coordinates (.mot/.sto, degrees or radians); overrides coordinates_file.
+        #[arg(long)]
+        coordinates: Option<PathBuf>,
         /// Low-pass cut-off for the coordinates (Hz); negative = no filtering.
         #[arg(long, allow_negative_numbers = true)]
         lowpass: Option<f64>,
-        /// Output folder (created if missing).
-        #[arg(long, default_value = "talus-analyze")]
-        out: PathBuf,
+        /// Output folder (created if missing); default: the setup's results_directory, else
+        /// talus-analyze.
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
     /// Run the whole workflow on built-in data and print a summary.
     #[command(after_help = "Example:\n  talus demo --out talus-demo")]
@@ -73,7 +77,7 @@ enum Command {
     /// Inverse dynamics: generalized forces from coordinates and external loads, as OpenSim's
     /// InverseDynamicsTool computes them.
     #[command(
-        after_help = "Examples:\n  talus id --setup subject01_Setup_InverseDynamics.xml --out walk1_id.sto\n  talus id --model m.osim --coordinates ik.mot --external-loads grf.xml --lowpass 6 --out id.sto\n\nPaths inside a setup are relative to the setup's folder. Without --out the result goes where\nthe setup says (results_directory/output_gen_force_file). Flags override the setup."
+        after_help = "Examples:\n  talus id --setup subject01_Setup_InverseDynamics.xml --out walk1_id.sto\n  talus id --model m.osim --coordinates ik.mot --external-loads grf.xml --lowpass 6 --out id.sto\n\nPaths inside a setup are relative to the setup's folder. Without --out the result goes where\nthe setup says (results_directory/output_gen_force_file). Flags override the setup.\n\nFrom an InverseDynamicsTool setup talus reads model_file, coordinates_file,\nexternal_loads_file, lowpass_cutoff_frequency_for_coordinates, time_range, forces_to_exclude,\nresults_directory and output_gen_force_file; joints_to_report_body_forces and\noutput_body_forces_file are ignored."
     )]
     Id {
         /// An OpenSim InverseDynamicsTool setup file.
@@ -112,7 +116,7 @@ enum Command {
     /// Inverse kinematics: per-frame (OpenSim's IK objective) or a Kalman smoother over the
     /// whole trial; marker weights from the setup, automatic (inter-marker distance) or a file.
     #[command(
-        after_help = "Examples:\n  talus ik --setup subject01_Setup_IK.xml\n  talus ik --setup subject01_Setup_IK.xml --method kalman --weights auto --out walk1_kalman.mot\n  talus ik --model m.osim --markers walk.trc --out walk_ik.mot\n\nPaths inside a setup are relative to its folder; without --out the outputs go where the setup\nsays (output_motion_file, results_directory/<name>_ik_marker_errors.sto, _ik_diagnostics.tsv).\nWith --out everything is written beside that file. Flags override the setup."
+        after_help = "Examples:\n  talus ik --setup subject01_Setup_IK.xml\n  talus ik --setup subject01_Setup_IK.xml --method kalman --weights auto --out walk1_kalman.mot\n  talus ik --model m.osim --markers walk.trc --out walk_ik.mot\n\nPaths inside a setup are relative to its folder; without --out the outputs go where the setup\nsays (output_motion_file, results_directory/<name>_ik_marker_errors.sto, _ik_diagnostics.tsv).\nWith --out everything is written beside that file. Flags override the setup.\n\nFrom an InverseKinematicsTool setup talus reads model_file, marker_file, coordinate_file,\ntime_range, results_directory, output_motion_file and the IKTaskSet (inline or by file);\naccuracy and constraint_weight are ignored (each frame is solved to convergence), marker errors\nare always written (report_errors) and report_marker_locations is ignored."
     )]
     Ik {
         /// An OpenSim InverseKinematicsTool setup file.
@@ -149,7 +153,7 @@ enum Command {
     /// Scale a generic model to a subject as OpenSim's ScaleTool: scale factors from marker
     /// pairs of a static trial, subject mass, static-pose IK and marker placement.
     #[command(
-        after_help = "Examples:\n  talus scale --setup gait2354_Setup_Scale.xml\n  talus scale --setup subject01_Setup_Scale.xml --out-dir scaled --out-model scaled/subject01.osim\n\nPaths inside the setup are relative to its folder; outputs go where the setup names them,\nunless --out-model or --out-dir is given (then nothing is written beside the inputs)."
+        after_help = "Examples:\n  talus scale --setup gait2354_Setup_Scale.xml\n  talus scale --setup subject01_Setup_Scale.xml --out-dir scaled --out-model scaled/subject01.osim\n\nPaths inside the setup are relative to its folder; outputs go where the setup names them,\nunless --out-model or --out-dir is given (then nothing is written beside the inputs).\n\nRead: mass; GenericModelMaker model_file, marker_set_file; ModelScaler apply, scaling_order,\nMeasurementSet, ScaleSet, marker_file, time_range, preserve_mass_distribution,\noutput_model_file, output_scale_file; MarkerPlacer apply, IKTaskSet, marker_file, time_range,\nmax_marker_movement, output_model_file, output_motion_file (the static pose's marker errors\nare written beside it). Ignored: height, age, notes, output_marker_file. A MarkerPlacer\ncoordinate_file is an error."
     )]
     Scale {
         /// An OpenSim ScaleTool setup file.
@@ -239,11 +243,18 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Analyze {
+            setup,
             model,
             coordinates,
             lowpass,
             out,
-        } => analyze_cmd::run(&model, &coordinates, &out, lowpass),
+        } => analyze_cmd::run(&analyze_cmd::AnalyzeFlags {
+            setup,
+            model,
+            coordinates,
+            lowpass,
+            out,
+        }),
         Command::Demo { out } => demo::run(&out),
         Command::Ik {
             setup,

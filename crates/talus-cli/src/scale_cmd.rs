@@ -11,7 +11,6 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result, anyhow, bail};
-use roxmltree::Node;
 use talus_io::{Table, Trc, read_trc, sto_to_string, write_all_atomic};
 use talus_model::{Marker, Model, Vec3};
 use talus_tools::ik::CoordinateValue;
@@ -21,7 +20,13 @@ use talus_tools::scale::{
     kul_foot_measurement, run_scale,
 };
 
-use crate::setup::resolve;
+use talus_osim::setup::{
+    CoordinateTaskValue, Located, MarkerPlacerSetup, MarkerSetFile, ModelScalerSetup, ScaleSetup,
+    ScaleStep,
+};
+
+use crate::setup::{SetupFile, resolve as resolve_path};
+use crate::warnings::{load_model, print_warnings};
 
 /// Flags of `talus scale`.
 #[derive(Debug, Clone, Default)]
@@ -66,291 +71,171 @@ pub struct ScaleJob {
     pub out_marker_errors: Option<PathBuf>,
 }
 
-fn line_of(doc: &roxmltree::Document, n: Node) -> u32 {
-    doc.text_pos_at(n.range().start).row
-}
-
-fn child<'a, 'i>(n: Node<'a, 'i>, tag: &str) -> Option<Node<'a, 'i>> {
-    n.children().find(|c| c.has_tag_name(tag))
-}
-
-fn text<'a>(n: Node<'a, '_>, tag: &str) -> Option<&'a str> {
-    child(n, tag)
-        .and_then(|c| c.text())
-        .map(str::trim)
-        .filter(|t| !t.is_empty())
-}
-
-/// `objects` children of a set element named `set` under `n`.
-fn objects<'a, 'i>(n: Node<'a, 'i>, set: &str) -> Vec<Node<'a, 'i>> {
-    child(n, set)
-        .and_then(|s| child(s, "objects"))
-        .map(|o| o.children().filter(|c| c.is_element()).collect())
-        .unwrap_or_default()
-}
-
-struct Ctx<'a> {
-    path: &'a Path,
-    doc: &'a roxmltree::Document<'a>,
-}
-
-impl Ctx<'_> {
-    fn bad(&self, n: Node, what: &str) -> anyhow::Error {
-        anyhow!(
-            "{}:{}: <{}>: {what}",
-            self.path.display(),
-            line_of(self.doc, n),
-            n.tag_name().name()
-        )
-    }
-    fn num(&self, n: Node, tag: &str) -> Result<Option<f64>> {
-        match child(n, tag) {
-            None => Ok(None),
-            Some(c) => {
-                let t = c.text().unwrap_or("").trim();
-                if t.is_empty() {
-                    return Ok(None);
-                }
-                t.parse::<f64>()
-                    .map(Some)
-                    .map_err(|_| self.bad(c, &format!("'{t}' is not a number")))
-            }
-        }
-    }
-    fn nums(&self, n: Node, tag: &str, count: usize) -> Result<Option<Vec<f64>>> {
-        match child(n, tag) {
-            None => Ok(None),
-            Some(c) => {
-                let t = c.text().unwrap_or("").trim();
-                if t.is_empty() {
-                    return Ok(None);
-                }
-                let v: Vec<f64> = t
-                    .split_whitespace()
-                    .map(str::parse)
-                    .collect::<Result<_, _>>()
-                    .map_err(|_| self.bad(c, &format!("'{t}' is not a list of numbers")))?;
-                if v.len() != count {
-                    return Err(
-                        self.bad(c, &format!("expected {count} numbers, found {}", v.len()))
-                    );
-                }
-                Ok(Some(v))
-            }
-        }
-    }
-    fn boolean(&self, n: Node, tag: &str, default: bool) -> Result<bool> {
-        match text(n, tag) {
-            None => Ok(default),
-            Some(t) => match t.to_ascii_lowercase().as_str() {
-                "true" => Ok(true),
-                "false" => Ok(false),
-                _ => Err(self.bad(
-                    child(n, tag).unwrap_or(n),
-                    &format!("'{t}' is not true or false"),
-                )),
-            },
-        }
-    }
-    /// A file property: `None` for empty or `Unassigned`.
-    fn file(&self, n: Node, tag: &str) -> Option<PathBuf> {
-        text(n, tag)
-            .filter(|t| *t != "Unassigned")
-            .map(|t| resolve(self.path, t))
-    }
-}
-
-/// Reads a ScaleTool setup.
+/// Reads the setup the flags name and resolves the job ([`resolve`]).
 ///
 /// # Errors
-/// Unreadable file, invalid XML, a missing `<ScaleTool>` or `model_file`, malformed numbers or
-/// booleans (each message names the file, line and element).
+/// An unreadable or malformed setup, or what [`resolve`] reports.
+pub fn job_from(flags: &ScaleFlags) -> Result<ScaleJob> {
+    let setup = SetupFile::read(&flags.setup, |p| ScaleSetup::read(p))?;
+    resolve(flags, &setup)
+}
+
+/// The job a setup describes by itself (outputs where it names them, OpenSim's pose solver):
+/// [`job_from`] without output flags.
+///
+/// # Errors
+/// As [`job_from`].
 pub fn read_setup(path: &Path) -> Result<ScaleJob> {
-    let text_s = std::fs::read_to_string(path)
-        .with_context(|| format!("cannot read setup {}", path.display()))?;
-    let doc = roxmltree::Document::parse(&text_s)
-        .map_err(|e| anyhow!("{}: not valid XML: {e}", path.display()))?;
-    let cx = Ctx { path, doc: &doc };
-    let root = doc.root_element();
-    let tool = if root.has_tag_name("ScaleTool") {
-        root
-    } else {
-        child(root, "ScaleTool")
-            .ok_or_else(|| anyhow!("{}: no <ScaleTool> element", path.display()))?
-    };
-    let name = tool.attribute("name").unwrap_or("").to_string();
-    let mass = cx.num(tool, "mass")?.unwrap_or(-1.0);
-    let gmm =
-        child(tool, "GenericModelMaker").ok_or_else(|| cx.bad(tool, "no <GenericModelMaker>"))?;
-    let model_file = cx
-        .file(gmm, "model_file")
-        .ok_or_else(|| cx.bad(gmm, "no <model_file>"))?;
-    let marker_set_file = cx.file(gmm, "marker_set_file");
-    // ---- ModelScaler ----
-    let mut scaler = None;
-    let (mut scaler_marker_file, mut out_scaled_model, mut out_scale_set) = (None, None, None);
-    if let Some(ms) = child(tool, "ModelScaler")
-        && cx.boolean(ms, "apply", true)?
-    {
-        let mut order = Vec::new();
-        for w in text(ms, "scaling_order").unwrap_or("").split_whitespace() {
-            order.push(match w {
-                "measurements" => ScalingStep::Measurements,
-                "manualScale" => ScalingStep::ManualScale,
-                _ => {
-                    return Err(cx.bad(
-                        child(ms, "scaling_order").unwrap_or(ms),
-                        &format!("unrecognized '{w}' (expecting 'measurements' or 'manualScale')"),
-                    ));
-                }
-            });
-        }
-        let mut measurements = Vec::new();
-        for m in objects(ms, "MeasurementSet") {
-            let mname = m.attribute("name").unwrap_or("").to_string();
-            let mut pairs = Vec::new();
-            for p in objects(m, "MarkerPairSet") {
-                let names: Vec<&str> = text(p, "markers")
-                    .unwrap_or("")
-                    .split_whitespace()
-                    .collect();
-                match names.as_slice() {
-                    [a, b] => pairs.push(MarkerPair {
-                        first: (*a).into(),
-                        second: (*b).into(),
-                    }),
-                    _ => {
-                        return Err(cx.bad(
-                            p,
-                            &format!(
-                                "Measurement '{mname}': <markers> must name two markers, found {}",
-                                names.len()
-                            ),
-                        ));
-                    }
-                }
-            }
-            let mut bodies = Vec::new();
-            for b in objects(m, "BodyScaleSet") {
-                let mut axes = [false; 3];
-                for a in text(b, "axes").unwrap_or("").split_whitespace() {
-                    match a {
-                        "x" | "X" => axes[0] = true,
-                        "y" | "Y" => axes[1] = true,
-                        "z" | "Z" => axes[2] = true,
-                        _ => return Err(cx.bad(b, &format!("axis '{a}' is not X, Y or Z"))),
-                    }
-                }
-                bodies.push(BodyScale {
-                    body: b.attribute("name").unwrap_or("").into(),
-                    axes,
-                });
-            }
-            measurements.push(Measurement {
-                name: mname,
-                apply: cx.boolean(m, "apply", true)?,
-                pairs,
-                bodies,
-                line: line_of(&doc, m),
-            });
-        }
-        let mut manual_scales = Vec::new();
-        for s in objects(ms, "ScaleSet") {
-            let f = cx.nums(s, "scales", 3)?.unwrap_or(vec![1.0; 3]);
-            manual_scales.push(ManualScale {
-                segment: text(s, "segment").unwrap_or("").into(),
-                factors: [f[0], f[1], f[2]],
-                apply: cx.boolean(s, "apply", true)?,
-            });
-        }
-        let tr = cx.nums(ms, "time_range", 2)?.unwrap_or(vec![-1.0, -1.0]);
-        scaler_marker_file = cx.file(ms, "marker_file");
-        out_scaled_model = cx.file(ms, "output_model_file");
-        out_scale_set = cx.file(ms, "output_scale_file");
-        scaler = Some(ScalerSettings {
-            scaling_order: order,
-            measurements,
-            manual_scales,
-            time_range: (tr[0], tr[1]),
-            preserve_mass_distribution: cx.boolean(ms, "preserve_mass_distribution", false)?,
-        });
-    }
-    // ---- MarkerPlacer ----
-    let mut placer = None;
-    let (mut placer_marker_file, mut out_placed_model, mut out_motion) = (None, None, None);
-    if let Some(mp) = child(tool, "MarkerPlacer")
-        && cx.boolean(mp, "apply", true)?
-    {
-        let mut marker_tasks = Vec::new();
-        let mut coordinate_tasks = Vec::new();
-        for t in objects(mp, "IKTaskSet") {
-            if !cx.boolean(t, "apply", true)? {
-                continue;
-            }
-            let tname = t.attribute("name").unwrap_or("").to_string();
-            let weight = cx.num(t, "weight")?.unwrap_or(0.0);
-            match t.tag_name().name() {
-                "IKMarkerTask" => marker_tasks.push((tname, weight)),
-                "IKCoordinateTask" => {
-                    let value = match text(t, "value_type").unwrap_or("default_value") {
-                        "default_value" => CoordinateValue::DefaultValue,
-                        "manual_value" => {
-                            CoordinateValue::Manual(cx.num(t, "value")?.unwrap_or(0.0))
-                        }
-                        "from_file" => CoordinateValue::PerFrame(Vec::new()),
-                        other => {
-                            return Err(cx.bad(t, &format!("unknown value_type '{other}'")));
-                        }
-                    };
-                    coordinate_tasks.push(PlacerCoordinateTask {
-                        name: tname,
-                        weight,
-                        value,
-                    });
-                }
-                other => return Err(cx.bad(t, &format!("unknown IK task type '{other}'"))),
-            }
-        }
-        if let Some(cf) = cx.file(mp, "coordinate_file") {
-            bail!(
-                "{}: MarkerPlacer <coordinate_file> {} is not supported by talus scale",
-                path.display(),
-                cf.display()
-            );
-        }
-        let tr = cx.nums(mp, "time_range", 2)?.unwrap_or(vec![-1.0, -1.0]);
-        placer_marker_file = cx.file(mp, "marker_file");
-        out_placed_model = cx.file(mp, "output_model_file");
-        out_motion = cx.file(mp, "output_motion_file");
-        placer = Some(PlacerSettings {
-            marker_tasks,
-            coordinate_tasks,
-            time_range: (tr[0], tr[1]),
-            max_marker_movement: cx.num(mp, "max_marker_movement")?.unwrap_or(-1.0),
-            move_markers: cx.boolean(mp, "move_model_markers", true)?,
-            pose_solver: PoseSolver::OpenSim,
-        });
-    }
-    let out_marker_errors = out_motion
-        .as_ref()
-        .map(|m| sibling(m, "_marker_errors.sto"));
-    Ok(ScaleJob {
-        name,
-        model_file,
-        marker_set_file,
-        scaler_marker_file,
-        placer_marker_file,
-        settings: ScaleSettings {
-            subject_mass: mass,
-            scaler,
-            placer,
-        },
-        out_scaled_model,
-        out_scale_set,
-        out_placed_model,
-        out_motion,
-        out_marker_errors,
+    job_from(&ScaleFlags {
+        setup: path.to_path_buf(),
+        ..ScaleFlags::default()
     })
+}
+
+/// Resolves every input, output and setting once: the setup's paths relative to its folder,
+/// OpenSim's defaults for what it leaves out, then the flags (`--out-model`, `--out-dir`,
+/// `--converged`). The `ModelScaler` and `MarkerPlacer` count only when applied.
+///
+/// Read: `mass`, `GenericModelMaker` (`model_file`, `marker_set_file`), `ModelScaler`
+/// (`apply`, `scaling_order`, `MeasurementSet`, `ScaleSet`, `marker_file`, `time_range`,
+/// `preserve_mass_distribution`, `output_model_file`, `output_scale_file`), `MarkerPlacer`
+/// (`apply`, `IKTaskSet`, `marker_file`, `time_range`, `max_marker_movement`,
+/// `output_model_file`, `output_motion_file`). Ignored: `height`, `age`, `notes`,
+/// `output_marker_file`. A `MarkerPlacer` `coordinate_file` is an error.
+///
+/// # Errors
+/// An applied MarkerPlacer with a `coordinate_file` (file and line named).
+pub fn resolve(flags: &ScaleFlags, setup: &SetupFile<ScaleSetup>) -> Result<ScaleJob> {
+    let doc = &setup.doc;
+    let gmm = &doc.generic_model_maker;
+    let applied = |apply: &Option<Located<bool>>| apply.as_ref().is_none_or(|a| a.value);
+    let scaler = doc.model_scaler.as_ref().filter(|ms| applied(&ms.apply));
+    let placer = doc.marker_placer.as_ref().filter(|mp| applied(&mp.apply));
+    if let Some(cf) = placer.and_then(|mp| mp.coordinate_file.as_ref()) {
+        bail!(
+            "{}:{}: MarkerPlacer <coordinate_file> {} is not supported by talus scale",
+            setup.path.display(),
+            cf.line,
+            resolve_path(&setup.path, &cf.value).display()
+        );
+    }
+    let out_motion = placer.and_then(|mp| setup.path_of(&mp.output_motion_file));
+    let mut job = ScaleJob {
+        name: doc.name.clone(),
+        model_file: resolve_path(&setup.path, &gmm.model_file.value),
+        marker_set_file: setup.path_of(&gmm.marker_set_file),
+        scaler_marker_file: scaler.and_then(|ms| setup.path_of(&ms.marker_file)),
+        placer_marker_file: placer.and_then(|mp| setup.path_of(&mp.marker_file)),
+        settings: ScaleSettings {
+            subject_mass: doc.mass.as_ref().map_or(-1.0, |m| m.value),
+            scaler: scaler.map(scaler_settings),
+            placer: placer.map(placer_settings),
+        },
+        out_scaled_model: scaler.and_then(|ms| setup.path_of(&ms.output_model_file)),
+        out_scale_set: scaler.and_then(|ms| setup.path_of(&ms.output_scale_file)),
+        out_placed_model: placer.and_then(|mp| setup.path_of(&mp.output_model_file)),
+        out_marker_errors: out_motion
+            .as_ref()
+            .map(|m| sibling(m, "_marker_errors.sto")),
+        out_motion,
+    };
+    redirect(&mut job, flags);
+    if flags.converged
+        && let Some(p) = job.settings.placer.as_mut()
+    {
+        p.pose_solver = PoseSolver::Converged;
+    }
+    Ok(job)
+}
+
+/// `time_range` with OpenSim's ScaleTool default `-1 -1` (the whole trial).
+fn time_range(v: &Option<Located<(f64, f64)>>) -> (f64, f64) {
+    v.as_ref().map_or((-1.0, -1.0), |t| t.value)
+}
+
+/// The ModelScaler as talus-tools takes it.
+fn scaler_settings(ms: &ModelScalerSetup) -> ScalerSettings {
+    ScalerSettings {
+        scaling_order: ms
+            .scaling_order
+            .value
+            .iter()
+            .map(|s| match s {
+                ScaleStep::Measurements => ScalingStep::Measurements,
+                ScaleStep::ManualScale => ScalingStep::ManualScale,
+            })
+            .collect(),
+        measurements: ms
+            .measurements
+            .iter()
+            .map(|m| Measurement {
+                name: m.name.clone(),
+                apply: m.apply,
+                pairs: m
+                    .marker_pairs
+                    .iter()
+                    .map(|p| MarkerPair {
+                        first: p.markers[0].clone(),
+                        second: p.markers[1].clone(),
+                    })
+                    .collect(),
+                bodies: m
+                    .body_scales
+                    .iter()
+                    .map(|b| BodyScale {
+                        body: b.body.clone(),
+                        axes: b.axes,
+                    })
+                    .collect(),
+                line: m.line,
+            })
+            .collect(),
+        manual_scales: ms
+            .scales
+            .iter()
+            .map(|s| ManualScale {
+                segment: s.segment.clone(),
+                factors: s.scales,
+                apply: s.apply,
+            })
+            .collect(),
+        time_range: time_range(&ms.time_range),
+        preserve_mass_distribution: ms
+            .preserve_mass_distribution
+            .as_ref()
+            .is_some_and(|p| p.value),
+    }
+}
+
+/// The MarkerPlacer as talus-tools takes it (tasks with `apply` true).
+fn placer_settings(mp: &MarkerPlacerSetup) -> PlacerSettings {
+    let tasks = mp.tasks.clone().unwrap_or_default();
+    PlacerSettings {
+        marker_tasks: tasks
+            .markers
+            .iter()
+            .filter(|t| t.apply)
+            .map(|t| (t.name.clone(), t.weight))
+            .collect(),
+        coordinate_tasks: tasks
+            .coordinates
+            .iter()
+            .filter(|t| t.apply)
+            .map(|t| PlacerCoordinateTask {
+                name: t.name.clone(),
+                weight: t.weight,
+                value: match t.value {
+                    CoordinateTaskValue::DefaultValue => CoordinateValue::DefaultValue,
+                    CoordinateTaskValue::ManualValue(v) => CoordinateValue::Manual(v),
+                    CoordinateTaskValue::FromFile => CoordinateValue::PerFrame(Vec::new()),
+                },
+            })
+            .collect(),
+        time_range: time_range(&mp.time_range),
+        max_marker_movement: mp.max_marker_movement.as_ref().map_or(-1.0, |m| m.value),
+        move_markers: mp.move_model_markers.as_ref().is_none_or(|m| m.value),
+        pose_solver: PoseSolver::OpenSim,
+    }
 }
 
 /// `dir/stem + suffix` for a file `dir/stem.ext`.
@@ -368,38 +253,16 @@ fn sibling(p: &Path, suffix: &str) -> PathBuf {
 /// # Errors
 /// Unreadable file, invalid XML, a marker without a body or with a malformed location.
 pub fn read_marker_set(path: &Path) -> Result<Vec<(String, String, Vec3, bool)>> {
-    let text_s = std::fs::read_to_string(path)
+    let set = MarkerSetFile::read(path)
         .with_context(|| format!("cannot read marker set {}", path.display()))?;
-    let doc = roxmltree::Document::parse(&text_s)
-        .map_err(|e| anyhow!("{}: not valid XML: {e}", path.display()))?;
-    let cx = Ctx { path, doc: &doc };
-    let root = doc.root_element();
-    let set = if root.has_tag_name("MarkerSet") {
-        Some(root)
-    } else {
-        child(root, "MarkerSet")
-    }
-    .ok_or_else(|| anyhow!("{}: no <MarkerSet> element", path.display()))?;
-    let mut out = Vec::new();
-    for m in child(set, "objects")
+    Ok(set
+        .markers
         .into_iter()
-        .flat_map(|o| o.children().filter(|c| c.has_tag_name("Marker")))
-    {
-        let name = m.attribute("name").unwrap_or("").to_string();
-        let body = match (text(m, "body"), text(m, "socket_parent_frame")) {
-            (Some(b), _) => b.to_string(),
-            (None, Some(f)) => f.rsplit('/').next().unwrap_or(f).to_string(),
-            (None, None) => return Err(cx.bad(m, &format!("marker '{name}' names no body"))),
-        };
-        let loc = cx.nums(m, "location", 3)?.unwrap_or(vec![0.0; 3]);
-        out.push((
-            name,
-            body,
-            Vec3::new(loc[0], loc[1], loc[2]),
-            cx.boolean(m, "fixed", false)?,
-        ));
-    }
-    Ok(out)
+        .map(|m| {
+            let [x, y, z] = m.location;
+            (m.name, m.body, Vec3::new(x, y, z), m.fixed)
+        })
+        .collect())
 }
 
 /// OpenSim's `Model::updateMarkerSet`: markers of the set replace model markers of the same
@@ -495,15 +358,30 @@ pub fn marker_error_table(errors: &[(String, f64)], time: f64) -> Table {
     t
 }
 
-/// Loads the inputs of a job and runs the scale tool (no file is written).
-///
-/// # Errors
-/// Unreadable inputs or any [`talus_tools::scale::ScaleError`], prefixed with the setup path.
-pub fn compute(
-    job: &ScaleJob,
-    setup: &Path,
-    uniform_foot: bool,
-) -> Result<(ScaleOutput, Vec<String>)> {
+/// The inputs of a job, read from its files.
+struct ScaleInputs {
+    /// The generic model with the marker set put on it.
+    model: Model,
+    /// The ModelScaler's static trial.
+    scaler_trial: Option<Trc>,
+    /// The MarkerPlacer's static trial when it is another file than the ModelScaler's.
+    placer_trial: Option<Trc>,
+}
+
+impl ScaleInputs {
+    /// The MarkerPlacer's trial.
+    fn placer_trial(&self, job: &ScaleJob) -> Option<&Trc> {
+        if job.placer_marker_file == job.scaler_marker_file {
+            self.scaler_trial.as_ref()
+        } else {
+            self.placer_trial.as_ref()
+        }
+    }
+}
+
+/// Reads the generic model (printing its load warnings) with the marker set put on it, and the
+/// static trials.
+fn read_inputs(job: &ScaleJob) -> Result<ScaleInputs> {
     let read = |p: &Option<PathBuf>| -> Result<Option<Trc>> {
         p.as_ref()
             .map(|p| read_trc(p).with_context(|| format!("marker_file {}", p.display())))
@@ -520,7 +398,7 @@ pub fn compute(
                 .transpose();
             (set, read(&job.scaler_marker_file))
         });
-        let model = talus_osim::load_model(&job.model_file)
+        let model = load_model(&job.model_file)
             .with_context(|| format!("GenericModelMaker model_file {}", job.model_file.display()));
         let others = others.join().unwrap_or_else(|_| {
             (
@@ -531,12 +409,35 @@ pub fn compute(
         (model, others)
     });
     let loaded = loaded?;
-    let (marker_set, trc_s) = others;
-    let (marker_set, trc_s) = (marker_set?, trc_s?);
+    let (marker_set, scaler_trial) = others;
+    let (marker_set, scaler_trial) = (marker_set?, scaler_trial?);
     let mut model = loaded.model;
     if let (Some(ms), Some(set)) = (&job.marker_set_file, &marker_set) {
         model = update_marker_set(&model, set, ms)?;
     }
+    let placer_trial = if job.placer_marker_file == job.scaler_marker_file {
+        None
+    } else {
+        read(&job.placer_marker_file)?
+    };
+    Ok(ScaleInputs {
+        model,
+        scaler_trial,
+        placer_trial,
+    })
+}
+
+/// Loads the inputs of a job and runs the scale tool (no file is written). Returns the output
+/// and the tool's warnings (the model's load warnings are printed as it loads).
+///
+/// # Errors
+/// Unreadable inputs or any [`talus_tools::scale::ScaleError`], prefixed with the setup path.
+pub fn compute(
+    job: &ScaleJob,
+    setup: &Path,
+    uniform_foot: bool,
+) -> Result<(ScaleOutput, Vec<String>)> {
+    let inputs = read_inputs(job)?;
     let mut settings = job.settings.clone();
     if uniform_foot {
         let sc = settings
@@ -545,7 +446,10 @@ pub fn compute(
             .ok_or_else(|| anyhow!("--uniform-foot needs an applied ModelScaler in the setup"))?;
         for side in ['r', 'l'] {
             let m = kul_foot_measurement(side);
-            if m.bodies.iter().all(|b| model.find_body(&b.body).is_some()) {
+            if m.bodies
+                .iter()
+                .all(|b| inputs.model.find_body(&b.body).is_some())
+            {
                 sc.measurements.push(m);
             }
         }
@@ -553,35 +457,37 @@ pub fn compute(
             sc.scaling_order.insert(0, ScalingStep::Measurements);
         }
     }
-    let trc_p_own = if job.placer_marker_file == job.scaler_marker_file {
-        None
-    } else {
-        read(&job.placer_marker_file)?
-    };
-    let trc_p = if job.placer_marker_file == job.scaler_marker_file {
-        trc_s.as_ref()
-    } else {
-        trc_p_own.as_ref()
-    };
-    // The tool needs one trial per step; run the steps with their own trials.
+    let out = run_tool(&settings, &inputs, job, setup)?;
+    let warnings = out.warnings.clone();
+    Ok((out, warnings))
+}
+
+/// The tool: scaling with the ModelScaler's trial, the scaled model named after the setup's
+/// tool, then marker placement with the MarkerPlacer's trial (the tool takes one trial per
+/// step).
+fn run_tool(
+    settings: &ScaleSettings,
+    inputs: &ScaleInputs,
+    job: &ScaleJob,
+    setup: &Path,
+) -> Result<ScaleOutput> {
     let mut s1 = settings.clone();
     s1.placer = None;
-    let mut out =
-        run_scale(&model, trc_s.as_ref(), &s1).map_err(|e| anyhow!("{}: {e}", setup.display()))?;
+    let mut out = run_scale(&inputs.model, inputs.scaler_trial.as_ref(), &s1)
+        .map_err(|e| anyhow!("{}: {e}", setup.display()))?;
     if !job.name.is_empty() {
         out.scaled.name = job.name.clone();
     }
     if let Some(p) = &settings.placer {
-        let trc =
-            trc_p.ok_or_else(|| anyhow!("{}: MarkerPlacer: no marker_file", setup.display()))?;
+        let trc = inputs
+            .placer_trial(job)
+            .ok_or_else(|| anyhow!("{}: MarkerPlacer: no marker_file", setup.display()))?;
         let pl = talus_tools::scale::place_markers(&out.scaled, trc, p)
             .map_err(|e| anyhow!("{}: {e}", setup.display()))?;
         out.warnings.extend(pl.warnings.iter().cloned());
         out.placement = Some(pl);
     }
-    let mut warnings: Vec<String> = loaded.warnings.iter().map(|w| w.to_string()).collect();
-    warnings.extend(out.warnings.iter().cloned());
-    Ok((out, warnings))
+    Ok(out)
 }
 
 /// Where each output goes after `--out-model` / `--out-dir`.
@@ -640,9 +546,7 @@ fn redirect(job: &mut ScaleJob, flags: &ScaleFlags) {
 pub fn run(flags: &ScaleFlags) -> Result<()> {
     let done = execute(flags)?;
     let (out, files, elapsed) = (&done.output, &done.written, done.elapsed);
-    for w in &done.warnings {
-        eprintln!("warning: {w}");
-    }
+    print_warnings(&done.warnings);
     print_summary(out, files, elapsed);
     Ok(())
 }
@@ -667,13 +571,7 @@ pub struct ScaleRun {
 /// A message naming the setup element or file that failed; nothing written then.
 pub fn execute(flags: &ScaleFlags) -> Result<ScaleRun> {
     let t_start = Instant::now();
-    let mut job = read_setup(&flags.setup)?;
-    redirect(&mut job, flags);
-    if flags.converged
-        && let Some(p) = job.settings.placer.as_mut()
-    {
-        p.pose_solver = PoseSolver::Converged;
-    }
+    let job = job_from(flags)?;
     let (out, warnings) = compute(&job, &flags.setup, flags.uniform_foot)?;
     let elapsed = t_start.elapsed();
     // ---- render everything (the two models side by side), then write all or nothing ----
