@@ -6,10 +6,10 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context, Result, anyhow, bail};
-use talus_osim::setup::{Analysis, AnalysisKind, AnalyzeSetup, Located};
+use talus_osim::setup::{Analysis, AnalysisKind, AnalyzeSetup};
 use talus_tools::analyze::{AnalyzeOutput, AnalyzeSettings, run_analyze};
 
-use crate::setup::SetupFile;
+use crate::setup::{SetupFile, path_in};
 use crate::warnings::{load_model, print_warnings};
 
 /// Flags of `talus analyze`.
@@ -23,6 +23,8 @@ pub struct AnalyzeFlags {
     pub coordinates: Option<PathBuf>,
     /// `--lowpass` (Hz; negative: no filtering).
     pub lowpass: Option<f64>,
+    /// `--time-range` (s).
+    pub time_range: Option<(f64, f64)>,
     /// `--out`: the output folder.
     pub out: Option<PathBuf>,
 }
@@ -78,20 +80,17 @@ pub fn resolve(
     flags: &AnalyzeFlags,
     setup: Option<&SetupFile<AnalyzeSetup>>,
 ) -> Result<AnalyzeJob> {
-    let from_setup = |get: fn(&AnalyzeSetup) -> &Option<Located<String>>| {
-        setup.and_then(|s| s.path_of(get(&s.doc)))
-    };
     let model = flags
         .model
         .clone()
-        .or_else(|| from_setup(|d| &d.model_file))
+        .or_else(|| path_in(setup, |d| &d.model_file))
         .ok_or_else(|| {
             anyhow!("no model: give --setup SETUP.xml (with <model_file>) or --model MODEL.osim")
         })?;
     let coordinates = flags
         .coordinates
         .clone()
-        .or_else(|| from_setup(|d| &d.coordinates_file))
+        .or_else(|| path_in(setup, |d| &d.coordinates_file))
         .ok_or_else(|| {
             anyhow!(
                 "no coordinates: give --setup SETUP.xml (with <coordinates_file>) or --coordinates Q.mot"
@@ -117,6 +116,9 @@ pub fn resolve(
         let ma = muscle_analysis(s)?;
         settings.time_range = setup_time_range(&s.doc, ma);
         notes = setup_notes(s, ma);
+    }
+    if let Some(r) = flags.time_range {
+        settings.time_range = r;
     }
     let out_dir = flags.out.clone().unwrap_or_else(|| match setup {
         Some(s) => s.results_dir(&s.doc.results_directory),

@@ -7,7 +7,7 @@ use anyhow::{Context, Result, anyhow, bail};
 use talus_osim::setup::{IdSetup, Located};
 use talus_tools::id::{IdOutput, IdSettings};
 
-use crate::setup::{SetupFile, resolve as resolve_path};
+use crate::setup::{SetupFile, path_in, resolve as resolve_path};
 use crate::warnings::{load_model, print_warnings};
 
 /// Everything `talus id` needs, after merging the setup file and the flags.
@@ -77,19 +77,17 @@ pub fn job_from(flags: &IdFlags) -> Result<IdJob> {
 /// # Errors
 /// No model or no coordinates from either the flags or the setup.
 pub fn resolve(flags: &IdFlags, setup: Option<&SetupFile<IdSetup>>) -> Result<IdJob> {
-    let from_setup =
-        |get: fn(&IdSetup) -> &Option<Located<String>>| setup.and_then(|s| s.path_of(get(&s.doc)));
     let model = flags
         .model
         .clone()
-        .or_else(|| from_setup(|d| &d.model_file))
+        .or_else(|| path_in(setup, |d| &d.model_file))
         .ok_or_else(|| {
             anyhow!("no model: give --setup SETUP.xml (with <model_file>) or --model MODEL.osim")
         })?;
     let coordinates = flags
         .coordinates
         .clone()
-        .or_else(|| from_setup(|d| &d.coordinates_file))
+        .or_else(|| path_in(setup, |d| &d.coordinates_file))
         .ok_or_else(|| {
             anyhow!(
                 "no coordinates: give --setup SETUP.xml (with <coordinates_file>) or --coordinates Q.mot"
@@ -101,7 +99,7 @@ pub fn resolve(flags: &IdFlags, setup: Option<&SetupFile<IdSetup>>) -> Result<Id
         flags
             .external_loads
             .clone()
-            .or_else(|| from_setup(|d| &d.external_loads_file))
+            .or_else(|| path_in(setup, |d| &d.external_loads_file))
     };
     let doc = setup.map(|s| &s.doc);
     let defaults = IdSettings::default();

@@ -12,9 +12,9 @@ use talus_tools::ik::{
     imd_weights, kalman::run_kalman_ik_with, run_frame_ik_with,
 };
 
-use talus_osim::setup::{CoordinateTaskValue, IkSetup, IkTaskSet, Located};
+use talus_osim::setup::{CoordinateTaskValue, IkSetup, IkTaskSet};
 
-use crate::setup::SetupFile;
+use crate::setup::{SetupFile, path_in};
 use crate::warnings::{load_model, print_warnings};
 
 /// IK method.
@@ -117,7 +117,6 @@ pub fn task_spec(set: &IkTaskSet) -> (TaskSpec, Vec<String>) {
         .filter(|m| m.apply)
         .map(|m| (m.name.clone(), m.weight))
         .collect();
-    let mut from_file = Vec::new();
     let coordinates = set
         .coordinates
         .iter()
@@ -125,15 +124,14 @@ pub fn task_spec(set: &IkTaskSet) -> (TaskSpec, Vec<String>) {
         .map(|c| CoordinateTaskSpec {
             name: c.name.clone(),
             weight: c.weight,
-            value: match c.value {
-                CoordinateTaskValue::DefaultValue => CoordinateValue::DefaultValue,
-                CoordinateTaskValue::ManualValue(v) => CoordinateValue::Manual(v),
-                CoordinateTaskValue::FromFile => {
-                    from_file.push(c.name.clone());
-                    CoordinateValue::PerFrame(Vec::new())
-                }
-            },
+            value: coordinate_value(c.value),
         })
+        .collect();
+    let from_file = set
+        .coordinates
+        .iter()
+        .filter(|c| c.apply && c.value == CoordinateTaskValue::FromFile)
+        .map(|c| c.name.clone())
         .collect();
     (
         TaskSpec {
@@ -142,6 +140,16 @@ pub fn task_spec(set: &IkTaskSet) -> (TaskSpec, Vec<String>) {
         },
         from_file,
     )
+}
+
+/// The target of a coordinate task as talus-tools takes it; `from_file` targets are empty
+/// until the trial's times are known.
+pub fn coordinate_value(v: CoordinateTaskValue) -> CoordinateValue {
+    match v {
+        CoordinateTaskValue::DefaultValue => CoordinateValue::DefaultValue,
+        CoordinateTaskValue::ManualValue(x) => CoordinateValue::Manual(x),
+        CoordinateTaskValue::FromFile => CoordinateValue::PerFrame(Vec::new()),
+    }
 }
 
 /// Marker weights from a file: an IKTaskSet XML (or an InverseKinematicsTool setup holding
@@ -252,7 +260,9 @@ fn setup_outputs(s: &SetupFile<IkSetup>) -> Outputs {
 /// Resolves every input, output and setting once: flags over the setup over the defaults
 /// (every model marker found in the trial at weight 1, the whole trial), setup paths relative
 /// to the setup's folder. Outputs: with `--out`, beside it; else where the setup names them
-/// ([`setup_outputs`]); else beside the marker file (`<trial>_ik.mot`, ...).
+/// (`output_motion_file` or `<results_directory>/<name>_ik.mot`, then
+/// `<results_directory>/<name>_ik_marker_errors.sto`, `_ik_diagnostics.tsv`, `_ik_states.sto`);
+/// else beside the marker file (`<trial>_ik.mot`, ...).
 ///
 /// Read: `model_file`, `marker_file`, `coordinate_file`, `time_range`, `results_directory`,
 /// `output_motion_file`, the `IKTaskSet` (inline or by file). Ignored: `accuracy`,
@@ -263,19 +273,17 @@ fn setup_outputs(s: &SetupFile<IkSetup>) -> Outputs {
 /// No model or no marker file, a setup without an `IKTaskSet`, or `from_file` coordinate
 /// tasks without a coordinate file.
 pub fn resolve(flags: &IkFlags, setup: Option<&SetupFile<IkSetup>>) -> Result<IkJob> {
-    let from_setup =
-        |get: fn(&IkSetup) -> &Option<Located<String>>| setup.and_then(|s| s.path_of(get(&s.doc)));
     let model = flags
         .model
         .clone()
-        .or_else(|| from_setup(|d| &d.model_file))
+        .or_else(|| path_in(setup, |d| &d.model_file))
         .ok_or_else(|| {
             anyhow!("no model: give --setup SETUP.xml (with <model_file>) or --model MODEL.osim")
         })?;
     let markers = flags
         .markers
         .clone()
-        .or_else(|| from_setup(|d| &d.marker_file))
+        .or_else(|| path_in(setup, |d| &d.marker_file))
         .ok_or_else(|| {
             anyhow!(
                 "no markers: give --setup SETUP.xml (with <marker_file>) or --markers TRIAL.trc"
@@ -284,7 +292,7 @@ pub fn resolve(flags: &IkFlags, setup: Option<&SetupFile<IkSetup>>) -> Result<Ik
     let coordinates = flags
         .coordinates
         .clone()
-        .or_else(|| from_setup(|d| &d.coordinate_file));
+        .or_else(|| path_in(setup, |d| &d.coordinate_file));
     let (tasks, from_file) = match setup {
         None => (TaskSpec::default(), Vec::new()),
         Some(s) => {

@@ -25,7 +25,7 @@ enum Command {
     /// Lengths, lengthening speeds, tensions and moment arms of every ligament, path actuator
     /// and muscle over a motion (OpenSim's MuscleAnalysis), one .sto per quantity.
     #[command(
-        after_help = "Examples:\n  talus analyze --model foot.osim --coordinates walk1_ik.mot --lowpass 6 --out analyze\n  talus analyze --setup subject01_Setup_MuscleAnalysis.xml\n\nWrites <trial>_PathAnalysis_length.sto, _lengthening_speed.sto, _tension.sto and\n_MomentArm_<coordinate>.sto (coordinates with a non-zero moment arm); <trial> is the setup's\ntool name, else the coordinates file's name. Speeds come from the quintic GCV splines of the\ncoordinates, as OpenSim's tools compute them.\n\nFrom an AnalyzeTool setup (paths relative to its folder; flags override it) talus reads\nmodel_file, coordinates_file, initial_time, final_time, lowpass_cutoff_frequency_for_coordinates,\nresults_directory (the output folder without --out) and the first MuscleAnalysis that is on\n(start_time, end_time). Other analyses, muscle_list and moment_arm_coordinate_list are ignored\nwith a warning; external_loads_file, force_set_files, states_file, speeds_file and\noutput_precision are ignored."
+        after_help = "Examples:\n  talus analyze --model foot.osim --coordinates walk1_ik.mot --lowpass 6 --out analyze\n  talus analyze --setup subject01_Setup_MuscleAnalysis.xml\n\nWrites <trial>_PathAnalysis_length.sto, _lengthening_speed.sto, _tension.sto and\n_MomentArm_<coordinate>.sto (coordinates with a non-zero moment arm); <trial> is the setup's\ntool name, else the coordinates file's name. Speeds come from the quintic GCV splines of the\ncoordinates, as OpenSim's tools compute them.\n\nFrom an AnalyzeTool setup (paths relative to its folder; flags override it) talus reads\nmodel_file, coordinates_file, initial_time, final_time, lowpass_cutoff_frequency_for_coordinates,\nresults_directory (the output folder without --out) and the first MuscleAnalysis that is on\n(start_time, end_time). Other analyses, and a muscle_list or moment_arm_coordinate_list other\nthan all, are ignored with a warning; external_loads_file, force_set_files, states_file, speeds_file and\noutput_precision are ignored."
     )]
     Analyze {
         /// An OpenSim AnalyzeTool setup file with a MuscleAnalysis.
@@ -40,6 +40,9 @@ enum Command {
         /// Low-pass cut-off for the coordinates (Hz); negative = no filtering.
         #[arg(long, allow_negative_numbers = true)]
         lowpass: Option<f64>,
+        /// Time range, two numbers in seconds; overrides initial_time/final_time.
+        #[arg(long, num_args = 2, value_names = ["START", "END"], allow_negative_numbers = true)]
+        time_range: Option<Vec<f64>>,
         /// Output folder (created if missing); default: the setup's results_directory, else
         /// talus-analyze.
         #[arg(long)]
@@ -153,7 +156,7 @@ enum Command {
     /// Scale a generic model to a subject as OpenSim's ScaleTool: scale factors from marker
     /// pairs of a static trial, subject mass, static-pose IK and marker placement.
     #[command(
-        after_help = "Examples:\n  talus scale --setup gait2354_Setup_Scale.xml\n  talus scale --setup subject01_Setup_Scale.xml --out-dir scaled --out-model scaled/subject01.osim\n\nPaths inside the setup are relative to its folder; outputs go where the setup names them,\nunless --out-model or --out-dir is given (then nothing is written beside the inputs).\n\nRead: mass; GenericModelMaker model_file, marker_set_file; ModelScaler apply, scaling_order,\nMeasurementSet, ScaleSet, marker_file, time_range, preserve_mass_distribution,\noutput_model_file, output_scale_file; MarkerPlacer apply, IKTaskSet, marker_file, time_range,\nmax_marker_movement, output_model_file, output_motion_file (the static pose's marker errors\nare written beside it). Ignored: height, age, notes, output_marker_file. A MarkerPlacer\ncoordinate_file is an error."
+        after_help = "Examples:\n  talus scale --setup gait2354_Setup_Scale.xml\n  talus scale --setup subject01_Setup_Scale.xml --out-dir scaled --out-model scaled/subject01.osim\n\nPaths inside the setup are relative to its folder; outputs go where the setup names them,\nunless --out-model or --out-dir is given (then nothing is written beside the inputs).\n\nRead: mass; GenericModelMaker model_file, marker_set_file; ModelScaler apply, scaling_order,\nMeasurementSet, ScaleSet, marker_file, time_range, preserve_mass_distribution,\noutput_model_file, output_scale_file; MarkerPlacer apply, IKTaskSet, marker_file, time_range,\nmax_marker_movement, move_model_markers, output_model_file, output_motion_file (the static\npose's marker errors are written beside it). Ignored: height, age, notes, output_marker_file. A MarkerPlacer\ncoordinate_file is an error."
     )]
     Scale {
         /// An OpenSim ScaleTool setup file.
@@ -247,12 +250,14 @@ fn main() -> ExitCode {
             model,
             coordinates,
             lowpass,
+            time_range,
             out,
         } => analyze_cmd::run(&analyze_cmd::AnalyzeFlags {
             setup,
             model,
             coordinates,
             lowpass,
+            time_range: time_range.map(|v| (v[0], v[1])),
             out,
         }),
         Command::Demo { out } => demo::run(&out),

@@ -13,7 +13,6 @@ use std::time::Instant;
 use anyhow::{Context, Result, anyhow, bail};
 use talus_io::{Table, Trc, read_trc, sto_to_string, write_all_atomic};
 use talus_model::{Marker, Model, Vec3};
-use talus_tools::ik::CoordinateValue;
 use talus_tools::scale::{
     BodyScale, ManualScale, MarkerPair, Measurement, PlacerCoordinateTask, PlacerSettings,
     PoseSolver, ScaleFactors, ScaleOutput, ScaleSettings, ScalerSettings, ScalingStep,
@@ -21,10 +20,10 @@ use talus_tools::scale::{
 };
 
 use talus_osim::setup::{
-    CoordinateTaskValue, Located, MarkerPlacerSetup, MarkerSetFile, ModelScalerSetup, ScaleSetup,
-    ScaleStep,
+    Located, MarkerPlacerSetup, MarkerSetFile, ModelScalerSetup, ScaleSetup, ScaleStep,
 };
 
+use crate::ik_cmd::coordinate_value;
 use crate::setup::{SetupFile, resolve as resolve_path};
 use crate::warnings::{load_model, print_warnings};
 
@@ -100,7 +99,7 @@ pub fn read_setup(path: &Path) -> Result<ScaleJob> {
 /// (`apply`, `scaling_order`, `MeasurementSet`, `ScaleSet`, `marker_file`, `time_range`,
 /// `preserve_mass_distribution`, `output_model_file`, `output_scale_file`), `MarkerPlacer`
 /// (`apply`, `IKTaskSet`, `marker_file`, `time_range`, `max_marker_movement`,
-/// `output_model_file`, `output_motion_file`). Ignored: `height`, `age`, `notes`,
+/// `move_model_markers`, `output_model_file`, `output_motion_file`). Ignored: `height`, `age`, `notes`,
 /// `output_marker_file`. A `MarkerPlacer` `coordinate_file` is an error.
 ///
 /// # Errors
@@ -224,11 +223,7 @@ fn placer_settings(mp: &MarkerPlacerSetup) -> PlacerSettings {
             .map(|t| PlacerCoordinateTask {
                 name: t.name.clone(),
                 weight: t.weight,
-                value: match t.value {
-                    CoordinateTaskValue::DefaultValue => CoordinateValue::DefaultValue,
-                    CoordinateTaskValue::ManualValue(v) => CoordinateValue::Manual(v),
-                    CoordinateTaskValue::FromFile => CoordinateValue::PerFrame(Vec::new()),
-                },
+                value: coordinate_value(t.value),
             })
             .collect(),
         time_range: time_range(&mp.time_range),

@@ -47,6 +47,14 @@ impl<T> SetupFile<T> {
     }
 }
 
+/// The path property `get` picks from an optional setup, resolved against its folder.
+pub fn path_in<T>(
+    setup: Option<&SetupFile<T>>,
+    get: impl Fn(&T) -> &Option<Located<String>>,
+) -> Option<PathBuf> {
+    setup.and_then(|s| s.path_of(get(&s.doc)))
+}
+
 /// `rel` resolved against the folder of `file` (absolute paths are kept).
 pub fn resolve(file: &Path, rel: &str) -> PathBuf {
     let p = Path::new(rel.trim());

@@ -24,7 +24,7 @@ pub fn load_model(path: &Path) -> Result<LoadedModel, OsimError> {
 
 /// The lines showing a model's load warnings, in file order: one line per distinct
 /// (element type, message), naming the file, the first line and the first
-/// [`NAMES_SHOWN`] element names, with the count when the warning is repeated, e.g.
+/// three element names, with the count when the warning is repeated, e.g.
 /// `warning: m.osim:120: Thelen2003Muscle 'a', 'b', 'c' and 9 more: ... (x12)`.
 pub fn model_warning_lines(path: &Path, warnings: &[Warning]) -> Vec<String> {
     let mut groups: Vec<(&Warning, Vec<&str>, usize)> = Vec::new();
