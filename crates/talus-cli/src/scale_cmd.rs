@@ -551,7 +551,8 @@ pub fn run(flags: &ScaleFlags) -> Result<()> {
 pub struct ScaleRun {
     /// The scaled (and placed) model and the figures.
     pub output: ScaleOutput,
-    /// Warnings, in the order they arose.
+    /// The tool's warnings, in the order they arose (the model's load warnings are printed
+    /// on stderr as it loads).
     pub warnings: Vec<String>,
     /// The files written.
     pub written: Vec<PathBuf>,
