@@ -16,7 +16,21 @@ fn main() {
         let loads = talus_io::read_external_loads(case.join("subject01_walk1_grf.xml")).unwrap();
         let data = talus_io::read_sto(case.join("subject01_walk1_grf.mot")).unwrap();
         let t2 = Instant::now();
-        let forces = talus_tools::id::external_forces(&lm.model, &loads, &data).unwrap();
+        let forces = talus_tools::id::loads_from_external_loads(
+            &loads,
+            &data,
+            "subject01_walk1_grf.xml",
+            "subject01_walk1_grf.mot",
+        )
+        .unwrap();
+        std::hint::black_box(
+            talus_tools::id::LoadFunctions::new(
+                &lm.model,
+                &forces,
+                talus_signal::SplineFit::Interpolating,
+            )
+            .unwrap(),
+        );
         let t3 = Instant::now();
         let settings = talus_tools::IdSettings {
             lowpass_cutoff_hz: 6.0,
@@ -24,17 +38,20 @@ fn main() {
             forces_to_exclude: vec!["Muscles".into()],
             ..Default::default()
         };
-        let out =
-            talus_tools::run_inverse_dynamics(&lm.model, &coords, &forces, &settings).unwrap();
+        let input = talus_tools::IdInput {
+            coordinates: &coords,
+            loads: &forces,
+        };
+        let out = talus_tools::id::run(&lm.model, &input, &settings).unwrap();
         let t4 = Instant::now();
         let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() * 1e3;
         println!(
-            "model {:.1} ms, files {:.1} ms, GRF splines {:.1} ms, coords+RNEA {:.1} ms ({} frames)",
+            "model {:.1} ms, files {:.1} ms, GRF splines {:.1} ms, the ID tool (GRF splines again, coords, RNEA) {:.1} ms ({} frames)",
             ms(t0, t1),
             ms(t1, t2),
             ms(t2, t3),
             ms(t3, t4),
-            out.time.len()
+            out.time().len()
         );
     }
 }

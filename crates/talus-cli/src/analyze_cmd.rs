@@ -5,7 +5,7 @@ use std::path::Path;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use talus_tools::analyze::{AnalyzeSettings, run_analyze};
+use talus_tools::analyze::{AnalyzeInput, AnalyzeSettings};
 
 /// Runs the analysis of `coordinates` on `model` and writes one `.sto` per quantity into
 /// `out_dir` (created if missing): `<trial>_PathAnalysis_length.sto`, `_lengthening_speed`,
@@ -21,9 +21,12 @@ pub fn run(model: &Path, coordinates: &Path, out_dir: &Path, lowpass: Option<f64
         lowpass_cutoff_hz: lowpass.unwrap_or(-1.0),
         ..AnalyzeSettings::default()
     };
-    let out = run_analyze(&lm.model, &table, &settings)
+    let input = AnalyzeInput {
+        coordinates: &table,
+    };
+    let out = talus_tools::analyze::run(&lm.model, &input, &settings)
         .with_context(|| format!("analysis of {}", coordinates.display()))?;
-    for w in &out.warnings {
+    for w in out.warning_lines() {
         eprintln!("warning: {w}");
     }
     std::fs::create_dir_all(out_dir)
@@ -39,7 +42,7 @@ pub fn run(model: &Path, coordinates: &Path, out_dir: &Path, lowpass: Option<f64
     }
     eprintln!(
         "analyze: {} frames x {} elements, {} files in {:.1} ms -> {}",
-        out.time.len(),
+        out.time().len(),
         out.names.len(),
         tables.len(),
         start.elapsed().as_secs_f64() * 1e3,

@@ -9,7 +9,7 @@
 //!    forward kinematics plus seeded Gaussian noise, and a ground reaction force whose centre
 //!    of pressure rolls from heel to toe, split smoothly between the calcaneus, midfoot,
 //!    forefoot and toes (the thesis' four-region split);
-//! 3. runs inverse kinematics with the Kalman smoother (`talus_tools::ik::run_kalman_ik`)
+//! 3. runs inverse kinematics with the Kalman smoother (`talus_tools::ik::run`)
 //!    — or per-frame IK with GCV-spline derivatives, [`IkMethod::PerFrame`] — and compares the
 //!    angles with the known truth;
 //! 4. runs inverse dynamics on the IK states (q, qd, qdd of the smoother), with and without the
@@ -26,16 +26,15 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use talus_dynamics::{
-    BodyLoad, Workspace, inverse_dynamics, ligament_tension, path_kinematics, path_length,
-};
+use talus_dynamics::{BodyLoad, Workspace, inverse_dynamics, ligament_tension, path_length};
 use talus_foot::{Dof, FootOptions, Sides};
 use talus_io::{Table, Trc};
 use talus_model::{BodyId, CubicSpline, Function, Mat3, Model, SplineKind, Transform, Vec3};
 use talus_report::{Panel, Series};
-use talus_tools::ik::{
-    IkOutput, IkSettings, IkTasks, KalmanSettings, TaskSpec, run_frame_ik_with, run_kalman_ik,
-};
+use talus_tools::ik::{IkInput, IkOutput, IkSettings, KalmanSettings};
+use talus_tools::ligament_forces::LigamentKernel;
+use talus_tools::power::{PowerInput, PowerSettings};
+use talus_trial::Series as TrialSeries;
 
 /// Body mass of the demo subject (kg).
 pub const BODY_MASS: f64 = 75.0;
@@ -638,48 +637,72 @@ struct IkStates {
     states: Option<Table>,
 }
 
+/// The rows of one series of a trajectory (`[frame][coordinate]`).
+fn series_rows(t: &talus_trial::Trajectory, s: TrialSeries) -> Vec<Vec<f64>> {
+    t.series(s)
+        .map(|v| v.chunks(t.ncoords().max(1)).map(<[f64]>::to_vec).collect())
+        .unwrap_or_default()
+}
+
 fn solve_ik(model: &Model, trc: &Trc, opts: &DemoOptions) -> Result<IkStates> {
+    let markers = trc.to_markers("markers.trc")?;
+    let input = IkInput {
+        markers: &markers,
+        coordinates: None,
+    };
     match opts.ik {
         IkMethod::Kalman => {
-            let settings = KalmanSettings {
-                marker_noise: opts.marker_noise_m.max(1e-4),
-                jerk_noise_rotational: opts.jerk_noise,
-                jerk_noise_translational: opts.jerk_noise / 100.0,
-                ..KalmanSettings::default()
+            let settings = IkSettings {
+                method: talus_tools::ik::IkMethod::Kalman,
+                kalman: KalmanSettings {
+                    marker_noise: opts.marker_noise_m.max(1e-4),
+                    jerk_noise_rotational: opts.jerk_noise,
+                    jerk_noise_translational: opts.jerk_noise / 100.0,
+                    ..KalmanSettings::default()
+                },
+                ..IkSettings::default()
             };
-            let out = run_kalman_ik(model, trc, &settings)?;
+            let out = talus_tools::ik::run(model, &input, &settings)?;
             let states = out.states_table();
             Ok(IkStates {
-                ik: out.ik,
-                qd: out.qd,
-                qdd: out.qdd,
-                states: Some(states),
+                qd: series_rows(&out.trajectory, TrialSeries::Qd),
+                qdd: series_rows(&out.trajectory, TrialSeries::Qdd),
+                ik: out,
+                states,
             })
         }
         IkMethod::PerFrame => {
-            let tasks = IkTasks::new(model, &trc.marker_names, &TaskSpec::default())?;
-            let ik = run_frame_ik_with(model, trc, &tasks, &IkSettings::default(), &mut |_, _| {})?;
+            let mut ik = talus_tools::ik::run(model, &input, &IkSettings::default())?;
             let nq = model.nq();
-            let nf = ik.time.len();
+            let nf = ik.nframes();
+            let time = ik.time().to_vec();
+            let mut q = series_rows(&ik.trajectory, TrialSeries::Q);
             let mut qd = vec![vec![0.0; nq]; nf];
             let mut qdd = vec![vec![0.0; nq]; nf];
-            let mut ik = ik;
             for k in 0..nq {
-                let y: Vec<f64> = ik.q.iter().map(|q| q[k]).collect();
+                let y: Vec<f64> = q.iter().map(|q| q[k]).collect();
                 let sp = talus_signal::GcvSpline::fit(
-                    &ik.time,
+                    &time,
                     &y,
                     5,
                     talus_signal::SmoothingCriterion::GeneralizedCrossValidation,
                 )
                 .with_context(|| format!("GCV spline of coordinate {k}"))?;
                 for f in 0..nf {
-                    let t = ik.time[f];
-                    ik.q[f][k] = sp.value(t);
+                    let t = time[f];
+                    q[f][k] = sp.value(t);
                     qd[f][k] = sp.derivative(1, t);
                     qdd[f][k] = sp.derivative(2, t);
                 }
             }
+            let tr = &ik.trajectory;
+            ik.trajectory = talus_trial::Trajectory::new(
+                tr.labels().to_vec(),
+                tr.units().to_vec(),
+                time,
+                q.concat(),
+            )?
+            .with(TrialSeries::Qd, qd.concat())?;
             Ok(IkStates {
                 ik,
                 qd,
@@ -707,6 +730,7 @@ fn inverse_dynamics_run(model: &Model, trial: &Trial, st: &IkStates) -> IdResult
         tensions: Vec::new(),
     };
     let mut loads = Vec::with_capacity(4);
+    let mut kernel = LigamentKernel::new(model, &vec![true; model.ligaments().len()]);
     for (f, &fi) in st.ik.frames.iter().enumerate() {
         loads.clear();
         for (i, (force, point)) in trial.loads[fi].iter().enumerate() {
@@ -717,19 +741,12 @@ fn inverse_dynamics_run(model: &Model, trial: &Trial, st: &IkStates) -> IdResult
                 torque: Vec3::zeros(),
             });
         }
-        let q = &st.ik.q[f];
+        let q = st.ik.q(f);
         let qd = &st.qd[f];
         let tau = inverse_dynamics(model, &mut ws, q, qd, &st.qdd[f], &loads).to_vec();
         let mut lig = vec![0.0; nq];
-        let mut tens = Vec::with_capacity(model.ligaments().len());
-        for l in model.ligaments() {
-            let pk = path_kinematics(model, &ws, &l.path, q, qd);
-            let t = ligament_tension(l, pk.length);
-            for k in 0..nq {
-                lig[k] += t * pk.moment_arms[k];
-            }
-            tens.push(t);
-        }
+        let mut tens = vec![0.0; model.ligaments().len()];
+        kernel.eval(model, &ws, q, qd, &mut tens, &mut lig, None);
         out.tau_with
             .push(tau.iter().zip(&lig).map(|(a, b)| a - b).collect());
         out.tau_without.push(tau);
@@ -858,7 +875,7 @@ pub fn run_with(out: &Path, opts: &DemoOptions) -> Result<DemoSummary> {
     });
     let ik = solve_ik(&model, &trial.markers, opts)?;
     st.end("IK");
-    let ik_warnings = ik.ik.warnings.clone();
+    let ik_warnings = ik.ik.warning_lines();
 
     st.begin("inverse dynamics with and without ligaments");
     let id = inverse_dynamics_run(&model, &trial, &ik);
@@ -869,10 +886,10 @@ pub fn run_with(out: &Path, opts: &DemoOptions) -> Result<DemoSummary> {
         .iter()
         .map(|c| find_coord(&model, c.coordinate))
         .collect::<Result<_>>()?;
-    let nfr = ik.ik.time.len();
+    let nfr = ik.ik.nframes();
     let pct: Vec<f64> = ik
         .ik
-        .time
+        .time()
         .iter()
         .map(|t| 100.0 * t / opts.stance_s)
         .collect();
@@ -881,13 +898,13 @@ pub fn run_with(out: &Path, opts: &DemoOptions) -> Result<DemoSummary> {
     let mut sq_all = 0.0;
     for &k in &foot {
         let err2: f64 = (0..nfr)
-            .map(|f| (ik.ik.q[f][k] - truth_at(f)[k]).to_degrees().powi(2))
+            .map(|f| (ik.ik.q(f)[k] - truth_at(f)[k]).to_degrees().powi(2))
             .sum();
         sq_all += err2;
         dofs.push(DofSummary {
             name: model.coordinates()[k].name.clone(),
             rom_true_deg: range_of((0..nfr).map(|f| truth_at(f)[k].to_degrees())),
-            rom_ik_deg: range_of((0..nfr).map(|f| ik.ik.q[f][k].to_degrees())),
+            rom_ik_deg: range_of((0..nfr).map(|f| ik.ik.q(f)[k].to_degrees())),
             ik_rms_deg: (err2 / nfr as f64).sqrt(),
             peak_without: signed_peak((0..nfr).map(|f| id.tau_without[f][k] / BODY_MASS)),
             peak_with: signed_peak((0..nfr).map(|f| id.tau_with[f][k] / BODY_MASS)),
@@ -895,7 +912,7 @@ pub fn run_with(out: &Path, opts: &DemoOptions) -> Result<DemoSummary> {
     }
     let ik_rms_deg = (sq_all / (nfr * foot.len()) as f64).sqrt();
     let marker_rms_m = {
-        let (s, n) = ik.ik.diagnostics.iter().fold((0.0, 0usize), |(s, n), d| {
+        let (s, n) = ik.ik.per_frame.iter().fold((0.0, 0usize), |(s, n), d| {
             (s + d.total_squared_error, n + d.markers_used)
         });
         (s / n.max(1) as f64).sqrt()
@@ -1028,64 +1045,72 @@ pub fn run_with(out: &Path, opts: &DemoOptions) -> Result<DemoSummary> {
         talus_io::write_sto(&p, states)?;
         files.push(("Kalman states q, qd, qdd and SDs".into(), p));
     }
-    let write_tau = |name: &str, title: &str, rows: &[Vec<f64>]| -> Result<PathBuf> {
-        let mut t = table(moment_labels(&model), title, false);
-        for (time, r) in ik.ik.time.iter().zip(rows) {
+    let tau_table = |rows: &[Vec<f64>]| -> Result<Table> {
+        let mut t = table(
+            moment_labels(&model),
+            "Inverse Dynamics Generalized Forces",
+            false,
+        );
+        for (time, r) in ik.ik.time().iter().zip(rows) {
             t.push_row(*time, r)?;
         }
-        let p = out.join(name);
-        talus_io::write_sto(&p, &t)?;
-        Ok(p)
+        Ok(t)
     };
-    files.push((
-        "ID without ligaments (N m)".into(),
-        write_tau(
+    let (tau_without, tau_with) = (tau_table(&id.tau_without)?, tau_table(&id.tau_with)?);
+    for (name, what, t) in [
+        (
             "id_without_ligaments.sto",
-            "Inverse Dynamics Generalized Forces",
-            &id.tau_without,
-        )?,
-    ));
-    files.push((
-        "ID with ligaments (N m)".into(),
-        write_tau(
+            "ID without ligaments (N m)",
+            &tau_without,
+        ),
+        (
             "id_with_ligaments.sto",
-            "Inverse Dynamics Generalized Forces",
-            &id.tau_with,
-        )?,
-    ));
+            "ID with ligaments (N m)",
+            &tau_with,
+        ),
+    ] {
+        let p = out.join(name);
+        talus_io::write_sto(&p, t)?;
+        files.push((what.into(), p));
+    }
     let mut lig = table(
         model.ligaments().iter().map(|l| l.name.clone()).collect(),
         "ligament tensions",
         false,
     );
-    for (time, r) in ik.ik.time.iter().zip(&id.tensions) {
+    for (time, r) in ik.ik.time().iter().zip(&id.tensions) {
         lig.push_row(*time, r)?;
     }
     let lig_path = out.join("ligament_forces.sto");
     talus_io::write_sto(&lig_path, &lig)?;
     files.push(("ligament tensions (N)".into(), lig_path));
     // Joint powers P = tau qd (W): net (no ligaments) and with the ligaments' share removed.
-    let mut plabels = Vec::new();
-    for &k in &foot {
-        plabels.push(format!("{}_power", model.coordinates()[k].name));
-    }
-    for &k in &foot {
-        plabels.push(format!(
-            "{}_power_with_ligaments",
-            model.coordinates()[k].name
-        ));
-    }
+    let power_of = |moments: &Table| {
+        talus_tools::power::run(
+            &model,
+            &PowerInput {
+                moments,
+                trajectory: &ik.ik.trajectory,
+            },
+            &PowerSettings {
+                coordinates: Some(
+                    foot.iter()
+                        .map(|&k| model.coordinates()[k].name.clone())
+                        .collect(),
+                ),
+            },
+        )
+    };
+    let (p_net, p_lig) = (power_of(&tau_without)?.power, power_of(&tau_with)?.power);
+    let mut plabels = p_net.labels.clone();
+    plabels.extend(p_lig.labels.iter().map(|l| format!("{l}_with_ligaments")));
     let mut pw = table(plabels, "joint powers", false);
     pw.meta.comments = vec![
         "P = tau * qd (W) per foot DOF; <dof>_power uses the net moment (ID without ligaments), <dof>_power_with_ligaments the moment left after the ligaments.".into(),
     ];
     for f in 0..nfr {
-        let mut row: Vec<f64> = foot
-            .iter()
-            .map(|&k| id.tau_without[f][k] * ik.qd[f][k])
-            .collect();
-        row.extend(foot.iter().map(|&k| id.tau_with[f][k] * ik.qd[f][k]));
-        pw.push_row(ik.ik.time[f], &row)?;
+        let row = [p_net.row(f), p_lig.row(f)].concat();
+        pw.push_row(ik.ik.time()[f], &row)?;
     }
     let pw_path = out.join("joint_powers.sto");
     talus_io::write_sto(&pw_path, &pw)?;
@@ -1114,7 +1139,7 @@ pub fn run_with(out: &Path, opts: &DemoOptions) -> Result<DemoSummary> {
                     Series {
                         label: ik_label.into(),
                         x: pct.clone(),
-                        y: ik.ik.q.iter().map(|q| q[k].to_degrees()).collect(),
+                        y: (0..nfr).map(|f| ik.ik.q(f)[k].to_degrees()).collect(),
                         band: None,
                     },
                 ],

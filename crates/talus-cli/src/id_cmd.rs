@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use talus_tools::id::{IdOutput, IdSettings};
+use talus_tools::id::{IdInput, IdOutput, IdSettings};
 
 use crate::setup::{Setup, resolve};
 
@@ -129,8 +129,8 @@ pub fn compute(job: &IdJob) -> Result<IdOutput> {
     let model = &lm.model;
     let coords = talus_io::read_sto(&job.coordinates)
         .with_context(|| format!("cannot read coordinates {}", job.coordinates.display()))?;
-    let forces = match &job.external_loads {
-        None => Vec::new(),
+    let loads = match &job.external_loads {
+        None => talus_trial::Loads::none(),
         Some(x) => {
             let loads = talus_io::read_external_loads(x)
                 .with_context(|| format!("cannot read external loads {}", x.display()))?;
@@ -148,8 +148,13 @@ pub fn compute(job: &IdJob) -> Result<IdOutput> {
                     x.display()
                 )
             })?;
-            talus_tools::id::external_forces_with(model, &loads, &data, job.settings.spline_fit)
-                .with_context(|| format!("in {}", x.display()))?
+            talus_tools::id::loads_from_external_loads(
+                &loads,
+                &data,
+                &x.display().to_string(),
+                &data_path.display().to_string(),
+            )
+            .with_context(|| format!("in {}", x.display()))?
         }
     };
     // A progress bar only for long trials on a terminal; short runs finish before it would show.
@@ -171,14 +176,12 @@ pub fn compute(job: &IdJob) -> Result<IdOutput> {
             pb.set_position(done as u64);
         }
     };
-    let out = talus_tools::id::run_inverse_dynamics_with_progress(
-        model,
-        &coords,
-        &forces,
-        &job.settings,
-        &mut report,
-    )
-    .with_context(|| format!("inverse dynamics of {}", job.coordinates.display()))?;
+    let input = IdInput {
+        coordinates: &coords,
+        loads: &loads,
+    };
+    let out = talus_tools::id::run_with_progress(model, &input, &job.settings, &mut report)
+        .with_context(|| format!("inverse dynamics of {}", job.coordinates.display()))?;
     if let Some(pb) = bar {
         pb.finish_and_clear();
     }
@@ -190,14 +193,14 @@ pub fn run(flags: &IdFlags) -> Result<()> {
     let job = job_from(flags)?;
     let start = Instant::now();
     let out = compute(&job)?;
-    for w in &out.warnings {
+    for w in out.warning_lines() {
         eprintln!("warning: {w}");
     }
     talus_io::write_sto(&job.output, &out.to_table())?;
     eprintln!(
         "inverse dynamics: {} frames x {} coordinates in {:.1} ms -> {}",
-        out.time.len(),
-        out.labels.len(),
+        out.time().len(),
+        out.generalized_forces.ncols(),
         start.elapsed().as_secs_f64() * 1e3,
         job.output.display()
     );

@@ -7,9 +7,8 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, anyhow, bail};
 use talus_tools::ik::{
-    CoordinateTaskSpec, CoordinateValue, IkOutput, IkSettings, IkTasks, ImdWeightSettings,
-    KalmanSettings, TaskSpec, apply_weights, coordinate_targets_from_table, frame_range,
-    imd_weights, kalman::run_kalman_ik_with, run_frame_ik_with,
+    CoordinateTaskSpec, CoordinateValue, IkInput, IkMethod, IkOutput, IkSettings,
+    ImdWeightSettings, KalmanSettings, MarkerWeights, TaskSpec,
 };
 
 use crate::setup::resolve;
@@ -166,7 +165,7 @@ fn read_task_set(
                 }
                 "from_file" => {
                     from_file.push(name.clone());
-                    CoordinateValue::PerFrame(Vec::new())
+                    CoordinateValue::FromFile
                 }
                 other => bail!(
                     "{}:{line}: <IKCoordinateTask name=\"{name}\"> <value_type>: '{other}', expected default_value, manual_value or from_file",
@@ -356,10 +355,8 @@ pub fn job_from(flags: &IkFlags) -> Result<IkJob> {
 /// What a run computed.
 #[derive(Debug, Clone)]
 pub struct IkResult {
-    /// Coordinates and diagnostics.
+    /// Coordinates (with qd, qdd and SDs for method kalman) and diagnostics.
     pub ik: IkOutput,
-    /// Kalman output (method kalman).
-    pub kalman: Option<talus_tools::ik::KalmanOutput>,
     /// Marker weights used `(name, weight)`.
     pub weights: Vec<(String, f64)>,
 }
@@ -371,52 +368,48 @@ pub fn compute(job: &IkJob, show_progress: bool) -> Result<IkResult> {
     let model = &lm.model;
     let trc = talus_io::read_trc(&job.markers)
         .with_context(|| format!("cannot read markers {}", job.markers.display()))?;
+    let markers = trc
+        .to_markers(&job.markers.display().to_string())
+        .with_context(|| format!("cannot read markers {}", job.markers.display()))?;
     let mut spec = job.tasks.clone();
     if let Weights::File(f) = &job.weights {
         let w = read_weight_file(f)?;
         spec.markers = Some(w);
     }
-    if !job.from_file.is_empty() {
+    let table = if job.from_file.is_empty() {
+        None
+    } else {
         let cpath = job
             .coordinates
             .as_ref()
             .ok_or_else(|| anyhow!("no coordinate file"))?;
-        let table = talus_io::read_sto(cpath)
-            .with_context(|| format!("cannot read coordinates {}", cpath.display()))?;
-        for t in &mut spec.coordinates {
-            if job.from_file.contains(&t.name) {
-                let v = coordinate_targets_from_table(model, &table, &t.name, &trc.time)
-                    .with_context(|| format!("in {}", cpath.display()))?;
-                t.value = CoordinateValue::PerFrame(v);
-            }
-        }
-    }
-    let mut tasks = IkTasks::new(model, &trc.marker_names, &spec).with_context(|| {
-        format!(
-            "tasks for {} on {}",
-            job.markers.display(),
-            job.model.display()
+        Some(
+            talus_io::read_sto(cpath)
+                .with_context(|| format!("cannot read coordinates {}", cpath.display()))?,
         )
-    })?;
-    let range = frame_range(&trc, job.time_range)?;
-    let mut extra_warnings = Vec::new();
-    if job.weights == Weights::Auto {
-        let w = imd_weights(&tasks, &trc, range.clone(), &ImdWeightSettings::default());
-        for m in &w {
-            if m.case.is_none() {
-                extra_warnings.push(format!(
-                    "auto weights: marker '{}' has no partner seen with it on its body; weight kept",
-                    m.name
-                ));
-            }
-        }
-        apply_weights(&mut tasks, &w);
+    };
+    let mut settings = IkSettings {
+        method: match job.method {
+            Method::Frame => IkMethod::Frame,
+            Method::Kalman => IkMethod::Kalman,
+        },
+        tasks: spec,
+        weights: if job.weights == Weights::Auto {
+            MarkerWeights::Imd(ImdWeightSettings::default())
+        } else {
+            MarkerWeights::Tasks
+        },
+        time_range: job.time_range,
+        kalman: KalmanSettings::default(),
+        ..IkSettings::default()
+    };
+    if let Some(v) = job.marker_noise {
+        settings.kalman.marker_noise = v;
     }
-    let weights = tasks
-        .markers
-        .iter()
-        .map(|m| (m.name.clone(), m.weight))
-        .collect();
+    if let Some(v) = job.jerk_noise {
+        settings.kalman.jerk_noise_rotational = v;
+        settings.kalman.jerk_noise_translational = v * 1e-2;
+    }
     let bar = (show_progress && std::io::IsTerminal::is_terminal(&std::io::stderr())).then(|| {
         let pb = indicatif::ProgressBar::new(0);
         pb.set_style(
@@ -431,45 +424,28 @@ pub fn compute(job: &IkJob, show_progress: bool) -> Result<IkResult> {
             pb.set_position(done as u64);
         }
     };
-    let res = match job.method {
-        Method::Frame => {
-            let settings = IkSettings {
-                time_range: job.time_range,
-                ..IkSettings::default()
-            };
-            let mut ik = run_frame_ik_with(model, &trc, &tasks, &settings, &mut report)?;
-            ik.warnings.extend(extra_warnings);
-            IkResult {
-                ik,
-                kalman: None,
-                weights,
-            }
-        }
-        Method::Kalman => {
-            let mut settings = KalmanSettings {
-                time_range: job.time_range,
-                ..KalmanSettings::default()
-            };
-            if let Some(v) = job.marker_noise {
-                settings.marker_noise = v;
-            }
-            if let Some(v) = job.jerk_noise {
-                settings.jerk_noise_rotational = v;
-                settings.jerk_noise_translational = v * 1e-2;
-            }
-            let mut k = run_kalman_ik_with(model, &trc, &tasks, &settings, &mut report)?;
-            k.ik.warnings.extend(extra_warnings);
-            IkResult {
-                ik: k.ik.clone(),
-                kalman: Some(k),
-                weights,
-            }
-        }
+    let input = IkInput {
+        markers: &markers,
+        coordinates: table.as_ref(),
     };
+    let ik = talus_tools::ik::run_with_progress(model, &input, &settings, &mut report)
+        .with_context(|| {
+            format!(
+                "tasks for {} on {}",
+                job.markers.display(),
+                job.model.display()
+            )
+        })?;
     if let Some(pb) = bar {
         pb.finish_and_clear();
     }
-    Ok(res)
+    let weights = ik
+        .marker_names
+        .iter()
+        .cloned()
+        .zip(ik.marker_weights.iter().copied())
+        .collect();
+    Ok(IkResult { ik, weights })
 }
 
 /// Writes the outputs of a run (atomically).
@@ -486,8 +462,8 @@ pub fn write(job: &IkJob, res: &IkResult) -> Result<()> {
         .with_context(|| format!("cannot write {}", job.out_errors.display()))?;
     talus_io::write_atomic(&job.out_diagnostics, res.ik.diagnostics_text().as_bytes())
         .with_context(|| format!("cannot write {}", job.out_diagnostics.display()))?;
-    if let Some(k) = &res.kalman {
-        talus_io::write_sto(&job.out_states, &k.states_table())
+    if let Some(states) = res.ik.states_table() {
+        talus_io::write_sto(&job.out_states, &states)
             .with_context(|| format!("cannot write {}", job.out_states.display()))?;
     }
     Ok(())
@@ -499,18 +475,18 @@ pub fn run(flags: &IkFlags) -> Result<()> {
     let start = Instant::now();
     let res = compute(&job, true)?;
     let secs = start.elapsed().as_secs_f64();
-    for w in &res.ik.warnings {
+    for w in res.ik.warning_lines() {
         eprintln!("warning: {w}");
     }
     write(&job, &res)?;
-    let n = res.ik.time.len();
+    let n = res.ik.nframes();
     let worst = res
         .ik
-        .diagnostics
+        .per_frame
         .iter()
         .filter(|d| d.worst.is_some())
         .max_by(|a, b| a.max.total_cmp(&b.max));
-    let rms_mean = res.ik.diagnostics.iter().map(|d| d.rms).sum::<f64>() / n.max(1) as f64;
+    let rms_mean = res.ik.per_frame.iter().map(|d| d.rms).sum::<f64>() / n.max(1) as f64;
     eprintln!(
         "inverse kinematics ({}): {n} frames in {:.1} ms; marker error RMS {:.1} mm (mean over frames){}",
         match job.method {
@@ -534,7 +510,7 @@ pub fn run(flags: &IkFlags) -> Result<()> {
         job.out_motion.display(),
         job.out_errors.display(),
         job.out_diagnostics.display(),
-        if res.kalman.is_some() {
+        if job.method == Method::Kalman {
             format!("\n-> {}", job.out_states.display())
         } else {
             String::new()

@@ -1,7 +1,7 @@
 //! `talus scale`: OpenSim's ScaleTool from its setup file.
 //!
 //! Reads the setup as OpenSim does (`GenericModelMaker`, `ModelScaler`, `MarkerPlacer`; every
-//! path relative to the setup's folder), runs [`talus_tools::scale::run_scale`] and writes
+//! path relative to the setup's folder), runs [`talus_tools::scale::run`] and writes
 //! the outputs the setup names: the scaled model (`ModelScaler/output_model_file`), the applied
 //! scale set (`output_scale_file`), the placed model (`MarkerPlacer/output_model_file`), the
 //! static pose (`output_motion_file`) and, beside it, the marker errors of the static pose.
@@ -12,14 +12,15 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, anyhow, bail};
 use roxmltree::Node;
-use talus_io::{Table, Trc, read_trc, sto_to_string, write_all_atomic};
+use talus_io::{Table, read_trc, sto_to_string, write_all_atomic};
 use talus_model::{Marker, Model, Vec3};
 use talus_tools::ik::CoordinateValue;
 use talus_tools::scale::{
     BodyScale, ManualScale, MarkerPair, Measurement, PlacerCoordinateTask, PlacerSettings,
-    PoseSolver, ScaleFactors, ScaleOutput, ScaleSettings, ScalerSettings, ScalingStep,
-    kul_foot_measurement, run_scale,
+    PoseSolver, ScaleFactors, ScaleInput, ScaleOutput, ScaleSettings, ScalerSettings, ScalingStep,
+    kul_foot_measurement,
 };
+use talus_trial::Markers;
 
 use crate::setup::resolve;
 
@@ -297,7 +298,7 @@ pub fn read_setup(path: &Path) -> Result<ScaleJob> {
                         "manual_value" => {
                             CoordinateValue::Manual(cx.num(t, "value")?.unwrap_or(0.0))
                         }
-                        "from_file" => CoordinateValue::PerFrame(Vec::new()),
+                        "from_file" => CoordinateValue::FromFile,
                         other => {
                             return Err(cx.bad(t, &format!("unknown value_type '{other}'")));
                         }
@@ -342,6 +343,7 @@ pub fn read_setup(path: &Path) -> Result<ScaleJob> {
         placer_marker_file,
         settings: ScaleSettings {
             subject_mass: mass,
+            model_name: None,
             scaler,
             placer,
         },
@@ -504,9 +506,13 @@ pub fn compute(
     setup: &Path,
     uniform_foot: bool,
 ) -> Result<(ScaleOutput, Vec<String>)> {
-    let read = |p: &Option<PathBuf>| -> Result<Option<Trc>> {
+    let read = |p: &Option<PathBuf>| -> Result<Option<Markers>> {
         p.as_ref()
-            .map(|p| read_trc(p).with_context(|| format!("marker_file {}", p.display())))
+            .map(|p| {
+                read_trc(p)
+                    .and_then(|t| t.to_markers(&p.display().to_string()))
+                    .with_context(|| format!("marker_file {}", p.display()))
+            })
             .transpose()
     };
     // The model, the marker set and the static trial are independent reads: the model on
@@ -563,24 +569,17 @@ pub fn compute(
     } else {
         trc_p_own.as_ref()
     };
-    // The tool needs one trial per step; run the steps with their own trials.
-    let mut s1 = settings.clone();
-    s1.placer = None;
-    let mut out =
-        run_scale(&model, trc_s.as_ref(), &s1).map_err(|e| anyhow!("{}: {e}", setup.display()))?;
     if !job.name.is_empty() {
-        out.scaled.name = job.name.clone();
+        settings.model_name = Some(job.name.clone());
     }
-    if let Some(p) = &settings.placer {
-        let trc =
-            trc_p.ok_or_else(|| anyhow!("{}: MarkerPlacer: no marker_file", setup.display()))?;
-        let pl = talus_tools::scale::place_markers(&out.scaled, trc, p)
-            .map_err(|e| anyhow!("{}: {e}", setup.display()))?;
-        out.warnings.extend(pl.warnings.iter().cloned());
-        out.placement = Some(pl);
-    }
+    let input = ScaleInput {
+        static_trial: trc_s.as_ref(),
+        placer_trial: trc_p,
+    };
+    let out = talus_tools::scale::run(&model, &input, &settings)
+        .map_err(|e| anyhow!("{}: {e}", setup.display()))?;
     let mut warnings: Vec<String> = loaded.warnings.iter().map(|w| w.to_string()).collect();
-    warnings.extend(out.warnings.iter().cloned());
+    warnings.extend(out.warning_lines());
     Ok((out, warnings))
 }
 

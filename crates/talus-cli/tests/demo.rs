@@ -153,12 +153,14 @@ fn demo_writes_consistent_outputs() {
     let loads = read_external_loads(dir.join("grf.xml")).expect("grf.xml parses");
     assert_eq!(loads.forces.len(), 4);
     assert_eq!(loads.datafile.as_deref(), Some("grf.mot"));
-    let forces =
-        talus_tools::id::external_forces(&loaded.model, &loads, &grf).expect("loads resolve");
-    let rerun = talus_tools::id::run_inverse_dynamics(
+    let forces = talus_tools::id::loads_from_external_loads(&loads, &grf, "grf.xml", "grf.mot")
+        .expect("loads resolve");
+    let rerun = talus_tools::id::run(
         &loaded.model,
-        &ik,
-        &forces,
+        &talus_tools::id::IdInput {
+            coordinates: &ik,
+            loads: &forces,
+        },
         &talus_tools::id::IdSettings::default(),
     )
     .expect("ID runs");

@@ -10,23 +10,24 @@ use talus_testkit::shared_or_skip;
 
 fn compare(ours: &talus_tools::IdOutput, reference: &Path) -> (f64, String) {
     let r = talus_io::read_sto(reference).expect("reference");
+    let tau = &ours.generalized_forces;
     assert_eq!(
         r.nrows(),
-        ours.time.len(),
+        tau.nrows(),
         "row count differs from {}",
         reference.display()
     );
-    for (f, t) in ours.time.iter().enumerate() {
+    for (f, t) in tau.time.iter().enumerate() {
         // Times print with 8 decimals.
         assert!((t - r.time[f]).abs() < 1e-7, "time {t} vs {}", r.time[f]);
     }
     let mut worst = (0.0, String::new());
-    for (k, label) in ours.labels.iter().enumerate() {
+    for (k, label) in tau.labels.iter().enumerate() {
         let c = r
             .col_index(label)
             .unwrap_or_else(|| panic!("column {label}"));
         let theirs: Vec<f64> = (0..r.nrows()).map(|f| r.row(f)[c]).collect();
-        let mine: Vec<f64> = ours.tau.iter().map(|row| row[k]).collect();
+        let mine: Vec<f64> = (0..tau.nrows()).map(|f| tau.row(f)[k]).collect();
         let e = talus_testkit::max_rel_to_peak(&mine, &theirs, 1e-6);
         if e > worst.0 {
             worst = (e, label.clone());
@@ -64,10 +65,12 @@ fn subject01_walk1_with_grf_matches_opensim() {
     // The interpolating splines equal OpenSim's GCV search to round-off: the two modes agree
     // far below the references' own 8-decimal rounding.
     let mut worst = 0.0f64;
-    for (a, b) in results[0].tau.iter().zip(&results[1].tau) {
-        for (x, y) in a.iter().zip(b) {
-            worst = worst.max((x - y).abs() / (1.0 + y.abs()));
-        }
+    let (a, b) = (
+        &results[0].generalized_forces.data,
+        &results[1].generalized_forces.data,
+    );
+    for (x, y) in a.iter().zip(b) {
+        worst = worst.max((x - y).abs() / (1.0 + y.abs()));
     }
     eprintln!("walk1: interpolating vs exact splines, worst {worst:.2e} (relative, floor 1 N m)");
     assert!(worst < 1e-9, "{worst:.2e}");

@@ -41,7 +41,7 @@ fn tight_setup_matches_opensim_tight_reference() {
     let job = job_from(&flags).expect("job");
     let res = compute(&job, false).expect("ik");
     assert!(
-        res.ik.diagnostics.iter().all(|d| d.converged),
+        res.ik.per_frame.iter().all(|d| d.converged),
         "every frame converges"
     );
     let lm = talus_osim::load_model(&job.model).expect("model");
@@ -49,12 +49,13 @@ fn tight_setup_matches_opensim_tight_reference() {
     let reference = talus_io::read_sto(&ref_mot).expect("reference");
     let rq = coordinates_from_table(model, &reference);
     assert!(rq.missing.is_empty(), "reference has every coordinate");
-    assert_eq!(rq.q.len(), res.ik.q.len(), "same frames");
+    assert_eq!(rq.q.len(), res.ik.nframes(), "same frames");
     let mut worst_rot = (0.0f64, String::new());
     let mut worst_tr = (0.0f64, String::new());
-    for (f, (a, b)) in res.ik.q.iter().zip(&rq.q).enumerate() {
+    for (f, b) in rq.q.iter().enumerate() {
+        let a = res.ik.q(f);
         assert!(
-            (res.ik.time[f] - rq.time[f]).abs() < 1e-9,
+            (res.ik.time()[f] - rq.time[f]).abs() < 1e-9,
             "frame {f}: same time (to the file's rounding)"
         );
         for (k, c) in model.coordinates().iter().enumerate() {
@@ -133,8 +134,11 @@ fn default_setup_objective_never_worse_than_opensim() {
     let res = compute(&job, false).expect("ik");
     let lm = talus_osim::load_model(&job.model).expect("model");
     let model = &lm.model;
-    let trc = talus_io::read_trc(&job.markers).expect("trc");
-    let tasks = IkTasks::new(model, &trc.marker_names, &job.tasks).expect("tasks");
+    let trc = talus_io::read_trc(&job.markers)
+        .expect("trc")
+        .to_markers("walk1.trc")
+        .expect("markers");
+    let tasks = IkTasks::new(model, trc.labels(), &job.tasks).expect("tasks");
     let reference = talus_io::read_sto(&ref_mot).expect("reference");
     let rq = coordinates_from_table(model, &reference);
     let mut ws = Workspace::new(model);
@@ -144,7 +148,7 @@ fn default_setup_objective_never_worse_than_opensim() {
         let fi = res.ik.frames[f];
         let obs = tasks.observations(&trc, fi);
         let tg = tasks.coordinate_targets(model, fi);
-        let ours = objective(model, &mut ws, &tasks, &obs, &tg, &res.ik.q[f]);
+        let ours = objective(model, &mut ws, &tasks, &obs, &tg, res.ik.q(f));
         let theirs = objective(model, &mut ws, &tasks, &obs, &tg, qo);
         best_gain = best_gain.max((theirs - ours) / theirs);
         // Relative 1e-9: the .mot's 8-decimal rounding of OpenSim's q changes its objective by

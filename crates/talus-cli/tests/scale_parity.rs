@@ -267,7 +267,10 @@ fn tutorial5_static_pose_objective_not_above_opensim() {
         talus_tools::scale::PoseSolver::Converged;
     let (out, _) = compute(&job, &setup, false).expect("scale");
     let placer = job.settings.placer.clone().expect("placer");
-    let trc = talus_io::read_trc(job.placer_marker_file.as_ref().unwrap()).unwrap();
+    let trc = talus_io::read_trc(job.placer_marker_file.as_ref().unwrap())
+        .unwrap()
+        .to_markers("static.trc")
+        .unwrap();
     let (_, _, target) = talus_tools::scale::static_targets(&trc, placer.time_range).unwrap();
     let sp = talus_tools::scale::static_pose_problem(&out.scaled, &trc, &placer, &target).unwrap();
     let table = talus_io::read_sto(&mot).unwrap();
@@ -328,7 +331,10 @@ fn placement_at_opensim_pose(
     let job = read_setup(&setup).expect("setup");
     let (out, _) = compute(&job, &setup, false).expect("scale");
     let placer = job.settings.placer.clone().expect("placer");
-    let trc = talus_io::read_trc(job.placer_marker_file.as_ref().unwrap()).unwrap();
+    let trc = talus_io::read_trc(job.placer_marker_file.as_ref().unwrap())
+        .unwrap()
+        .to_markers("static.trc")
+        .unwrap();
     let q = opensim_pose(&out.scaled, &mot);
     let pl = talus_tools::scale::place_markers_at(&out.scaled, &trc, &placer, Some(&q)).unwrap();
     let reference = talus_osim::load_model(&std_model).unwrap().model;
@@ -548,7 +554,10 @@ fn static_pose_against_opensim(
     let job = read_setup(&setup).expect("setup");
     let (out, _) = compute(&job, &setup, false).expect("scale");
     let placer = job.settings.placer.clone().expect("placer");
-    let trc = talus_io::read_trc(job.placer_marker_file.as_ref().unwrap()).unwrap();
+    let trc = talus_io::read_trc(job.placer_marker_file.as_ref().unwrap())
+        .unwrap()
+        .to_markers("static.trc")
+        .unwrap();
     let (_, _, target) = talus_tools::scale::static_targets(&trc, placer.time_range).unwrap();
     let sp = talus_tools::scale::static_pose_problem(&out.scaled, &trc, &placer, &target).unwrap();
     let mut ws = talus_dynamics::Workspace::new(&sp.model);

@@ -419,7 +419,8 @@ impl Default for IdCoordinateOptions {
 /// to round-off. [`SplineFit::Interpolating`] computes that spline directly (`p = 0`, one band
 /// solve instead of the search's 50-100): 30-300 times faster, and equal to OpenSim's spline to
 /// about 1e-15 of the data's peak (tests check it on the walk1 coordinates and GRF).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum SplineFit {
     /// GCVSPL's mode 3 search with error variance 0, step by step: bit-exact with OpenSim.
     #[default]

@@ -6,12 +6,11 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use talus_dynamics::Workspace;
-use talus_io::Trc;
 use talus_model::Model;
 use talus_tools::ik::{
-    CoordinateTaskSpec, CoordinateValue, IkSettings, IkTasks, KalmanSettings, TaskSpec,
-    kalman::run_kalman_ik_with, run_frame_ik_with,
+    CoordinateTaskSpec, CoordinateValue, IkInput, IkMethod, IkSettings, TaskSpec,
 };
+use talus_trial::Markers;
 
 /// Marker and coordinate tasks (apply = true) of an IK setup; default/manual values only
 /// (the walk1 setup has no from_file task).
@@ -57,7 +56,7 @@ fn setup_tasks(path: &std::path::Path) -> TaskSpec {
     }
 }
 
-fn kul_trial(model: &Model) -> Trc {
+fn kul_trial(model: &Model) -> Markers {
     let nq = model.nq();
     let nfr = 1000;
     let rate = 100.0;
@@ -83,16 +82,12 @@ fn kul_trial(model: &Model) -> Trc {
             positions.push([p.x, p.y, p.z]);
         }
     }
-    Trc {
-        marker_names: model.markers().iter().map(|m| m.name.clone()).collect(),
-        data_rate: rate,
-        camera_rate: rate,
-        units_original: "m".into(),
-        frame_numbers: (1..=nfr as i64).collect(),
+    Markers::new(
+        model.markers().iter().map(|m| m.name.clone()).collect(),
         time,
         positions,
-        ..Trc::default()
-    }
+    )
+    .expect("markers")
 }
 
 fn benches(c: &mut Criterion) {
@@ -107,22 +102,36 @@ fn benches(c: &mut Criterion) {
     .model;
     let trc = talus_io::read_trc(root.join("data/opensim/subject01_gait2354/subject01_walk1.trc"))
         .expect("trc");
+    let markers = trc.to_markers("subject01_walk1.trc").expect("markers");
     let spec = setup_tasks(&root.join("data/opensim/subject01_gait2354/subject01_Setup_IK.xml"));
-    let tasks = IkTasks::new(&model, &trc.marker_names, &spec).expect("tasks");
-    let s = IkSettings::default();
+    let s = IkSettings {
+        tasks: spec,
+        ..IkSettings::default()
+    };
+    let input = IkInput {
+        markers: &markers,
+        coordinates: None,
+    };
     let mut g = c.benchmark_group("ik");
+    // Task matching (well under 1 % of a run) is inside the timed region.
     g.bench_function("frame_ik_walk1_151_frames", |b| {
-        b.iter(|| run_frame_ik_with(&model, &trc, &tasks, &s, &mut |_, _| {}).expect("ik"))
+        b.iter(|| talus_tools::ik::run(&model, &input, &s).expect("ik"))
     });
     g.sample_size(10);
     let foot = talus_osim::load_model(root.join("data/kul_foot/DetailedFootModel_MTparam.osim"))
         .expect("kul foot")
         .model;
-    let ktrc = kul_trial(&foot);
-    let ktasks = IkTasks::new(&foot, &ktrc.marker_names, &TaskSpec::default()).expect("tasks");
-    let ks = KalmanSettings::default();
+    let ktrial = kul_trial(&foot);
+    let kinput = IkInput {
+        markers: &ktrial,
+        coordinates: None,
+    };
+    let ks = IkSettings {
+        method: IkMethod::Kalman,
+        ..IkSettings::default()
+    };
     g.bench_function("kalman_kul_foot_1000_frames", |b| {
-        b.iter(|| run_kalman_ik_with(&foot, &ktrc, &ktasks, &ks, &mut |_, _| {}).expect("kalman"))
+        b.iter(|| talus_tools::ik::run(&foot, &kinput, &ks).expect("kalman"))
     });
     g.finish();
 }

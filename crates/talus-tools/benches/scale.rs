@@ -34,7 +34,10 @@ fn bench(c: &mut Criterion) {
         b.iter(|| talus_io::read_trc(black_box(&trc_path)).expect("trc"))
     });
     let model = talus_osim::load_model(&model_path).expect("model").model;
-    let trc = talus_io::read_trc(&trc_path).expect("trc");
+    let trc = talus_io::read_trc(&trc_path)
+        .expect("trc")
+        .to_markers("subject01_static.trc")
+        .expect("markers");
     // Tutorial 5's measurements (gait2354_Setup_Scale.xml), on the model's own markers.
     let scaler = ScalerSettings {
         scaling_order: vec![ScalingStep::Measurements],

@@ -15,18 +15,34 @@
 //!    `Ligament`); path actuators and muscles need controls or activations talus does not have
 //!    here, so their tension columns are 0 and a warning says so.
 //!
-//! Output columns are the elements in this order: ligaments, path actuators, muscles.
+//! [`run`] takes the coordinates as read from a `.mot` ([`AnalyzeInput`]); the [`AnalyzeOutput`]
+//! holds the q and qd used and one labelled table per quantity. Output columns are the
+//! elements in this order: ligaments, path actuators, muscles.
 
+use serde::{Deserialize, Serialize};
 use talus_dynamics::{Workspace, ligament_tension, path_kinematics};
-use talus_io::Table;
 use talus_model::{GeometryPath, Model};
+use talus_trial::{Diagnostics, Series, Table, Trajectory, WarningCode};
+
+use crate::ToolError;
+use crate::ligament_forces::result_table;
+
+/// What an analysis works on.
+#[derive(Debug, Clone, Copy)]
+pub struct AnalyzeInput<'a> {
+    /// The motion as read from a `.mot`/`.sto` (degrees allowed, see `meta.in_degrees`;
+    /// columns may be coordinate names or OpenSim 4 state paths `/jointset/j/c/value`).
+    pub coordinates: &'a Table,
+}
 
 /// Settings of an analysis (AnalyzeTool properties).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct AnalyzeSettings {
     /// Low-pass cut-off for the coordinates (Hz); negative: no filtering (OpenSim's -1).
     pub lowpass_cutoff_hz: f64,
     /// Time range (s).
+    #[serde(with = "crate::serde_f64::pair")]
     pub time_range: (f64, f64),
     /// How the coordinate splines are computed (see [`talus_signal::SplineFit`]).
     pub spline_fit: talus_signal::SplineFit,
@@ -42,17 +58,6 @@ impl Default for AnalyzeSettings {
     }
 }
 
-/// Why an analysis could not be done.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum AnalyzeError {
-    /// The coordinate data cannot be processed (message from the signal pipeline).
-    #[error("coordinates: {0}")]
-    Coordinates(String),
-    /// The time range selects no frames.
-    #[error("time range {0} to {1} s selects no frames of the coordinates")]
-    EmptyRange(f64, f64),
-}
-
 /// What kind of element a column is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ElementKind {
@@ -64,52 +69,36 @@ pub enum ElementKind {
     Muscle,
 }
 
-/// Result of [`run_analyze`]: every series is `[frame][element]`.
+/// Result of [`run`]: every table has one column per element (`names`) and one row per
+/// output frame.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AnalyzeOutput {
-    /// Output times (s).
-    pub time: Vec<f64>,
+    /// The coordinates and speeds used (rad or m, per s), labelled with the model's
+    /// coordinates, at the output times.
+    pub trajectory: Trajectory,
     /// Element names (ligaments, then path actuators, then muscles).
     pub names: Vec<String>,
     /// Element kinds, parallel to `names`.
     pub kinds: Vec<ElementKind>,
-    /// Path length (m).
-    pub length: Vec<Vec<f64>>,
-    /// Lengthening speed dL/dt (m/s).
-    pub lengthening_speed: Vec<Vec<f64>>,
-    /// Tension (N): ligaments by their law, 0 for actuators and muscles.
-    pub tension: Vec<Vec<f64>>,
-    /// Coordinate names of `moment_arms`, in q order (all coordinates of the model).
-    pub coordinates: Vec<String>,
-    /// `moment_arms[c][frame][element]`: `-dL/dq_c` (m for rotations, m/m for translations).
-    pub moment_arms: Vec<Vec<Vec<f64>>>,
-    /// Coordinates used (rad or m), `[frame][q]`.
-    pub q: Vec<Vec<f64>>,
-    /// Speeds used, `[frame][q]`.
-    pub qd: Vec<Vec<f64>>,
-    /// Non-fatal notes (missing coordinates, tensions not computed).
-    pub warnings: Vec<String>,
-}
-
-fn table_of(
-    time: &[f64],
-    labels: &[String],
-    rows: &[Vec<f64>],
-    name: &str,
-    in_degrees: bool,
-) -> Table {
-    let mut t = Table::new(labels.to_vec());
-    t.meta.name = name.to_string();
-    t.meta.version = Some(1);
-    t.meta.in_degrees = Some(in_degrees);
-    for (time, row) in time.iter().zip(rows) {
-        // labels and rows are built together, so shapes agree
-        let _ = t.push_row(*time, row);
-    }
-    t
+    /// Path length (m); table name `Length`.
+    pub length: Table,
+    /// Lengthening speed dL/dt (m/s); table name `LengtheningSpeed`.
+    pub lengthening_speed: Table,
+    /// Tension (N): ligaments by their law, 0 for actuators and muscles; name `Tension`.
+    pub tension: Table,
+    /// Per coordinate of the model (q order): its name and the moment arms `-dL/dq` of every
+    /// element (m for rotations, m/m for translations); table name `MomentArm_<coordinate>`.
+    pub moment_arms: Vec<(String, Table)>,
+    /// Warnings: missing coordinates, tensions not computed, unsupported wrap objects.
+    pub diagnostics: Diagnostics,
 }
 
 impl AnalyzeOutput {
+    /// Output times (s).
+    pub fn time(&self) -> &[f64] {
+        self.trajectory.time()
+    }
+
     /// The results as `(file suffix, table)` pairs, named like OpenSim's MuscleAnalysis
     /// outputs: `PathAnalysis_length`, `PathAnalysis_lengthening_speed`,
     /// `PathAnalysis_tension`, and `PathAnalysis_MomentArm_<coordinate>` for every coordinate
@@ -117,78 +106,57 @@ impl AnalyzeOutput {
     /// `<trial>_<suffix>.sto`.
     pub fn tables(&self) -> Vec<(String, Table)> {
         let mut out = vec![
-            (
-                "PathAnalysis_length".to_string(),
-                table_of(&self.time, &self.names, &self.length, "Length", false),
-            ),
+            ("PathAnalysis_length".to_string(), self.length.clone()),
             (
                 "PathAnalysis_lengthening_speed".to_string(),
-                table_of(
-                    &self.time,
-                    &self.names,
-                    &self.lengthening_speed,
-                    "LengtheningSpeed",
-                    false,
-                ),
+                self.lengthening_speed.clone(),
             ),
-            (
-                "PathAnalysis_tension".to_string(),
-                table_of(&self.time, &self.names, &self.tension, "Tension", false),
-            ),
+            ("PathAnalysis_tension".to_string(), self.tension.clone()),
         ];
-        for (c, arms) in self.coordinates.iter().zip(&self.moment_arms) {
-            if arms.iter().flatten().any(|v| *v != 0.0) {
-                out.push((
-                    format!("PathAnalysis_MomentArm_{c}"),
-                    table_of(
-                        &self.time,
-                        &self.names,
-                        arms,
-                        &format!("MomentArm_{c}"),
-                        false,
-                    ),
-                ));
+        for (c, arms) in &self.moment_arms {
+            if arms.data.iter().any(|v| *v != 0.0) {
+                out.push((format!("PathAnalysis_MomentArm_{c}"), arms.clone()));
             }
         }
         out
     }
+
+    /// The warnings as text lines, in the order raised.
+    pub fn warning_lines(&self) -> Vec<String> {
+        self.diagnostics.lines(|f| format!("frame {f}: "))
+    }
 }
 
-/// Analyses every ligament, path actuator and muscle of `model` over the motion in
-/// `coordinates` (a `.mot`/`.sto` table; degrees allowed, see `meta.in_degrees`; columns may be
-/// coordinate names or OpenSim 4 state paths `/jointset/j/c/value`).
-///
-/// # Errors
-/// [`AnalyzeError`] when the coordinates cannot be splined or the time range is empty.
-pub fn run_analyze(
+/// Warns in `out` when the path of element `name` wraps over objects of a type talus does
+/// not apply (its length and moment arms are then computed without them).
+pub(crate) fn warn_unsupported_wraps(
     model: &Model,
-    coordinates: &Table,
-    settings: &AnalyzeSettings,
-) -> Result<AnalyzeOutput, AnalyzeError> {
-    let nq = model.nq();
-    let mut warnings = Vec::new();
-    let sc = crate::motion::splined_coordinates(
-        model,
-        coordinates,
-        settings.lowpass_cutoff_hz,
-        settings.time_range,
-        settings.spline_fit,
-    )
-    .map_err(|e| AnalyzeError::Coordinates(e.to_string()))?;
-    for m in &sc.missing {
-        warnings.push(format!(
-            "coordinate '{m}' is not in the coordinates file; held at its default"
-        ));
+    name: &str,
+    path: &GeometryPath,
+    out: &mut Diagnostics,
+) {
+    let unsupported: Vec<String> = path
+        .wraps
+        .iter()
+        .map(|w| model.wrap_object(w.wrap_object))
+        .filter(|o| !o.shape.is_supported())
+        .map(|o| format!("{} ({})", o.name, o.kind()))
+        .collect();
+    if !unsupported.is_empty() {
+        out.warn(
+            WarningCode::Unsupported,
+            Some(name),
+            None,
+            format!(
+                "'{name}' wraps over {}, of a type talus does not apply: its length and moment arms are computed without it",
+                unsupported.join(", ")
+            ),
+        );
     }
-    if sc.time.is_empty() {
-        return Err(AnalyzeError::EmptyRange(
-            settings.time_range.0,
-            settings.time_range.1,
-        ));
-    }
-    let nf = sc.time.len();
-    let (q, qd) = (sc.q, sc.qd);
-    let processed_time = sc.time;
+}
+
+/// The elements analysed: names, kinds and paths (ligaments, path actuators, muscles).
+fn elements(model: &Model) -> (Vec<String>, Vec<ElementKind>, Vec<&GeometryPath>) {
     let mut names = Vec::new();
     let mut kinds = Vec::new();
     let mut paths: Vec<&GeometryPath> = Vec::new();
@@ -207,64 +175,98 @@ pub fn run_analyze(
         kinds.push(ElementKind::Muscle);
         paths.push(&m.path);
     }
+    (names, kinds, paths)
+}
+
+/// Analyses every ligament, path actuator and muscle of `model` over the motion in
+/// `input.coordinates` (module doc).
+///
+/// # Errors
+/// [`ToolError::CoordinateProcessing`] when the coordinates cannot be splined,
+/// [`ToolError::EmptyCoordinateRange`] when the time range is empty.
+pub fn run(
+    model: &Model,
+    input: &AnalyzeInput,
+    settings: &AnalyzeSettings,
+) -> Result<AnalyzeOutput, ToolError> {
+    let nq = model.nq();
+    let mut warnings = Diagnostics::default();
+    let sc = crate::motion::splined_coordinates(
+        model,
+        input.coordinates,
+        settings.lowpass_cutoff_hz,
+        settings.time_range,
+        settings.spline_fit,
+    )?;
+    for m in &sc.missing {
+        warnings.warn(
+            WarningCode::CoordinateMissing,
+            Some(m),
+            None,
+            format!("coordinate '{m}' is not in the coordinates file; held at its default"),
+        );
+    }
+    let traj = sc.trajectory;
+    if traj.nframes() == 0 {
+        return Err(ToolError::EmptyCoordinateRange {
+            start: settings.time_range.0,
+            end: settings.time_range.1,
+        });
+    }
+    let nf = traj.nframes();
+    let (names, kinds, paths) = elements(model);
     if !model.actuators().is_empty() || !model.muscles().is_empty() {
-        warnings.push(
-            "path actuator and muscle tensions need controls/activations: written as 0".into(),
+        warnings.warn(
+            WarningCode::Unsupported,
+            None,
+            None,
+            "path actuator and muscle tensions need controls/activations: written as 0",
         );
     }
     for (name, p) in names.iter().zip(&paths) {
-        let unsupported: Vec<String> = p
-            .wraps
-            .iter()
-            .map(|w| model.wrap_object(w.wrap_object))
-            .filter(|o| !o.shape.is_supported())
-            .map(|o| format!("{} ({})", o.name, o.kind()))
-            .collect();
-        if !unsupported.is_empty() {
-            warnings.push(format!(
-                "'{name}' wraps over {}, of a type talus does not apply: its length and moment arms are computed without it",
-                unsupported.join(", ")
-            ));
-        }
+        warn_unsupported_wraps(model, name, p, &mut warnings);
     }
     let ne = names.len();
     let mut ws = Workspace::new(model);
-    let mut length = Vec::with_capacity(nf);
-    let mut speed = Vec::with_capacity(nf);
-    let mut tension = Vec::with_capacity(nf);
-    let mut arms = vec![vec![vec![0.0; ne]; nf]; nq];
+    let mut length = vec![0.0; nf * ne];
+    let mut speed = vec![0.0; nf * ne];
+    let mut tension = vec![0.0; nf * ne];
+    let mut arms = vec![vec![0.0; nf * ne]; nq];
     let nlig = model.ligaments().len();
+    let qd_all = traj.series(Series::Qd).unwrap_or(&[]);
     for f in 0..nf {
-        ws.update_positions(model, &q[f]);
-        let mut lrow = vec![0.0; ne];
-        let mut srow = vec![0.0; ne];
-        let mut trow = vec![0.0; ne];
+        let (q, qd) = (traj.q(f), &qd_all[f * nq..(f + 1) * nq]);
+        ws.update_positions(model, q);
         for (e, p) in paths.iter().enumerate() {
-            let pk = path_kinematics(model, &ws, p, &q[f], &qd[f]);
-            lrow[e] = pk.length;
-            srow[e] = pk.speed;
+            let pk = path_kinematics(model, &ws, p, q, qd);
+            length[f * ne + e] = pk.length;
+            speed[f * ne + e] = pk.speed;
             if e < nlig {
-                trow[e] = ligament_tension(&model.ligaments()[e], pk.length);
+                tension[f * ne + e] = ligament_tension(&model.ligaments()[e], pk.length);
             }
             for k in 0..nq {
-                arms[k][f][e] = pk.moment_arms[k];
+                arms[k][f * ne + e] = pk.moment_arms[k];
             }
         }
-        length.push(lrow);
-        speed.push(srow);
-        tension.push(trow);
     }
+    let time = traj.time();
+    let moment_arms = model
+        .coordinates()
+        .iter()
+        .zip(arms)
+        .map(|(c, a)| {
+            let t = result_table(&format!("MomentArm_{}", c.name), names.clone(), time, a);
+            (c.name.clone(), t)
+        })
+        .collect();
     Ok(AnalyzeOutput {
-        time: processed_time,
+        length: result_table("Length", names.clone(), time, length),
+        lengthening_speed: result_table("LengtheningSpeed", names.clone(), time, speed),
+        tension: result_table("Tension", names.clone(), time, tension),
+        moment_arms,
         names,
         kinds,
-        length,
-        lengthening_speed: speed,
-        tension,
-        coordinates: model.coordinates().iter().map(|c| c.name.clone()).collect(),
-        moment_arms: arms,
-        q,
-        qd,
-        warnings,
+        trajectory: traj,
+        diagnostics: warnings,
     })
 }

@@ -1,30 +1,53 @@
 //! Inverse dynamics of a whole trial, as OpenSim 4.6's InverseDynamicsTool computes it.
 //!
 //! Steps (each reproduces OpenSim; talus-signal documents the signal processing in detail):
+//! [`run`] takes the coordinates as read from a `.mot` ([`IdInput::coordinates`]) and the
+//! external loads from any source ([`Loads`]; [`loads_from_external_loads`] makes them from an
+//! ExternalLoads file and its data table).
+//!
 //! 1. Match the coordinate table's columns to the model's coordinates; coordinates the table
 //!    lacks are held at their default value (OpenSim's `Constant(default)`).
 //! 2. Coordinates: pad, resample and low-pass (`lowpass_cutoff_hz >= 0` only), degrees to
 //!    radians, quintic GCV splines; q, qd and qdd are the spline and its derivatives at the
 //!    output times (the processed rows inside the time range).
-//! 3. External loads: every force, point and torque column a cubic GCV spline of the load file,
-//!    evaluated at each output time; forces and points expressed in a body are re-expressed in
+//! 3. External loads: every force, point and torque component a cubic GCV spline over the
+//!    loads' times ([`LoadFunctions`]), evaluated at each output time; forces and points expressed in a body are re-expressed in
 //!    ground at the current pose.
-//! 4. Applied forces: gravity, external loads and ligaments (unless excluded); muscles and
+//! 4. Applied forces: gravity, external loads and ligaments (unless excluded; their share by
+//!    [`crate::ligament_forces::LigamentKernel`]); muscles and
 //!    path actuators produce no force here (OpenSim's ID setups exclude muscles; an actuator's
 //!    default control is 0).
 //! 5. `tau = M qdd + C - G - J^T F_ext - tau_ligaments` by RNEA, one workspace per thread.
 
-use talus_dynamics::{BodyLoad, Workspace, inverse_dynamics, ligament_tension, path_kinematics};
-use talus_io::{ExternalLoads, Table};
-use talus_model::{BodyId, Model, MotionType, Vec3};
+use serde::{Deserialize, Serialize};
+use talus_dynamics::{BodyLoad, Workspace, inverse_dynamics};
+use talus_io::ExternalLoads;
+use talus_model::{BodyId, Model, Vec3};
 use talus_signal::LoadFunction;
+use talus_trial::{Diagnostics, LoadSource, Loads, Series, Table, Trajectory, WarningCode};
+
+use crate::ligament_forces::{LigamentKernel, generalized_force_labels, result_table};
+use crate::{LoadComponent, ToolError};
+
+/// What inverse dynamics works on.
+#[derive(Debug, Clone, Copy)]
+pub struct IdInput<'a> {
+    /// The coordinates table as read from a `.mot`/`.sto` (degrees allowed, see
+    /// `meta.in_degrees`; columns are coordinate names or OpenSim 4 state paths): OpenSim's
+    /// pipeline filters and splines it.
+    pub coordinates: &'a Table,
+    /// External loads ([`Loads::none`] for gravity only).
+    pub loads: &'a Loads,
+}
 
 /// Settings of an inverse-dynamics run (OpenSim's InverseDynamicsTool properties).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct IdSettings {
     /// `lowpass_cutoff_frequency_for_coordinates` (Hz); negative: no filtering.
     pub lowpass_cutoff_hz: f64,
     /// `time_range` (s).
+    #[serde(with = "crate::serde_f64::pair")]
     pub time_range: (f64, f64),
     /// `forces_to_exclude`: force names, or the keywords `All`, `Actuators`, `Muscles`,
     /// `Ligaments` (keywords case-insensitive, names case-sensitive, as OpenSim).
@@ -45,92 +68,41 @@ impl Default for IdSettings {
     }
 }
 
-/// One external force ready to evaluate.
-#[derive(Debug, Clone)]
-pub struct ExternalForceData {
-    /// Name (from the ExternalLoads file).
-    pub name: String,
-    /// Body the force acts on.
-    pub body: BodyId,
-    /// Body the force vector is expressed in (ground = BodyId(0)).
-    pub force_in: BodyId,
-    /// Body the point is expressed in.
-    pub point_in: BodyId,
-    /// Force x, y, z as functions of time (None: no force).
-    pub force: Option<[LoadFunction; 3]>,
-    /// Point x, y, z (None: the body origin).
-    pub point: Option<[LoadFunction; 3]>,
-    /// Torque x, y, z (None: no torque).
-    pub torque: Option<[LoadFunction; 3]>,
-}
-
-/// Why an inverse-dynamics run could not be done.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum IdError {
-    /// The coordinate data cannot be processed.
-    #[error("coordinates: {0}")]
-    Coordinates(String),
-    /// An external force refers to something missing.
-    #[error("external force '{force}': {message}")]
-    ExternalForce {
-        /// The ExternalForce's name.
-        force: String,
-        /// What is wrong.
-        message: String,
-    },
-    /// The time range selects no frames.
-    #[error("time range {0} to {1} s selects no frames of the coordinates")]
-    EmptyRange(f64, f64),
-}
-
 /// Result of an inverse-dynamics run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct IdOutput {
-    /// Output times (s).
-    pub time: Vec<f64>,
-    /// Column labels, OpenSim style: `<coordinate>_moment` or `<coordinate>_force`, q order.
-    pub labels: Vec<String>,
-    /// Generalized forces, `[frame][coordinate]` (N m or N).
-    pub tau: Vec<Vec<f64>>,
-    /// Coordinates used, `[frame][coordinate]` (rad or m).
-    pub q: Vec<Vec<f64>>,
-    /// Speeds used.
-    pub qd: Vec<Vec<f64>>,
-    /// Accelerations used.
-    pub qdd: Vec<Vec<f64>>,
-    /// Generalized forces of the ligaments, `[frame][coordinate]` (included in `tau`'s balance;
-    /// empty when no ligament applies force).
-    pub tau_ligaments: Vec<Vec<f64>>,
-    /// Non-fatal notes: missing coordinates, forces named for exclusion that do not exist.
-    pub warnings: Vec<String>,
+    /// The coordinates, speeds and accelerations used (rad or m, per s, per s^2), labelled
+    /// with the model's coordinates, at the output times.
+    pub trajectory: Trajectory,
+    /// Generalized forces (N m or N), columns `<coordinate>_moment` / `<coordinate>_force` in
+    /// q order; name `Inverse Dynamics Generalized Forces` (the `.sto` OpenSim writes).
+    pub generalized_forces: Table,
+    /// Generalized forces of the ligaments (included in `generalized_forces`' balance), same
+    /// columns; `None` when no ligament applies force.
+    pub ligament_forces: Option<Table>,
+    /// Warnings: missing coordinates, forces named for exclusion that do not exist.
+    pub diagnostics: Diagnostics,
 }
 
 impl IdOutput {
     /// The generalized forces as a table (for writing a `.sto` OpenSim reads).
     pub fn to_table(&self) -> Table {
-        let mut t = Table::new(self.labels.clone());
-        t.meta.name = "Inverse Dynamics Generalized Forces".into();
-        t.meta.version = Some(1);
-        t.meta.in_degrees = Some(false);
-        for (time, row) in self.time.iter().zip(&self.tau) {
-            // Labels and rows are built together, so the shapes always agree.
-            let _ = t.push_row(*time, row);
-        }
-        t
+        self.generalized_forces.clone()
+    }
+
+    /// Output times (s).
+    pub fn time(&self) -> &[f64] {
+        self.trajectory.time()
+    }
+
+    /// The warnings as text lines, in the order raised.
+    pub fn warning_lines(&self) -> Vec<String> {
+        self.diagnostics.lines(|f| format!("frame {f}: "))
     }
 }
 
-/// Which forces apply after `forces_to_exclude`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-struct Applied {
-    ligaments: bool,
-}
-
-fn applied_forces(
-    model: &Model,
-    exclude: &[String],
-    warnings: &mut Vec<String>,
-) -> (Applied, Vec<bool>) {
+/// Which ligaments apply force after `forces_to_exclude` (warnings into `warnings`).
+fn applied_ligaments(model: &Model, exclude: &[String], warnings: &mut Diagnostics) -> Vec<bool> {
     let mut lig_on = vec![true; model.ligaments().len()];
     let mut muscles_excluded = model.muscles().is_empty();
     for e in exclude {
@@ -147,254 +119,301 @@ fn applied_forces(
                 } else if !model.muscles().iter().any(|m| &m.name == e)
                     && !model.actuators().iter().any(|a| &a.name == e)
                 {
-                    warnings.push(format!(
-                        "forces_to_exclude: no force or group named '{e}' in the model"
-                    ));
+                    warnings.warn(
+                        WarningCode::NotFound,
+                        Some(e),
+                        None,
+                        format!("forces_to_exclude: no force or group named '{e}' in the model"),
+                    );
                 }
             }
         }
     }
     if !muscles_excluded {
-        warnings.push("muscles are not excluded, but talus does not compute muscle forces in inverse dynamics: they contribute nothing (exclude them, as OpenSim's ID setups do)".into());
+        warnings.warn(
+            WarningCode::Unsupported,
+            None,
+            None,
+            "muscles are not excluded, but talus does not compute muscle forces in inverse dynamics: they contribute nothing (exclude them, as OpenSim's ID setups do)",
+        );
     }
-    (
-        Applied {
-            ligaments: lig_on.iter().any(|x| *x),
-        },
-        lig_on,
-    )
+    lig_on
 }
 
-/// Resolves an ExternalLoads description against its data table and the model.
-///
-/// # Errors
-/// [`IdError::ExternalForce`] when a body is not in the model or an identifier does not match
-/// exactly three columns of the data.
-pub fn external_forces(
-    model: &Model,
-    loads: &ExternalLoads,
+/// OpenSim's `Storage::getColumnIndicesForIdentifier`: the columns whose label starts with
+/// `identifier`, in file order, which must be three; their values per row.
+fn identifier_columns(
     data: &Table,
-) -> Result<Vec<ExternalForceData>, IdError> {
-    external_forces_with(model, loads, data, talus_signal::SplineFit::Interpolating)
+    load: &str,
+    component: LoadComponent,
+    identifier: &Option<String>,
+) -> Result<Option<Vec<[f64; 3]>>, ToolError> {
+    let Some(id) = identifier
+        .as_deref()
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+    else {
+        return Ok(None);
+    };
+    let idx: Vec<usize> = data
+        .labels
+        .iter()
+        .enumerate()
+        .filter(|(_, l)| l.starts_with(id))
+        .map(|(i, _)| i)
+        .collect();
+    let [a, b, c] = idx[..] else {
+        return Err(ToolError::LoadColumns {
+            load: load.to_string(),
+            component,
+            identifier: id.to_string(),
+            found: idx.len(),
+        });
+    };
+    Ok(Some(
+        (0..data.nrows())
+            .map(|r| {
+                let row = data.row(r);
+                [row[a], row[b], row[c]]
+            })
+            .collect(),
+    ))
 }
 
-/// [`external_forces`] with the load splines computed as `fit` says.
+/// The loads of an OpenSim ExternalLoads description: each enabled `<ExternalForce>` becomes a
+/// [`talus_trial::BodyLoad`] whose force, point and torque are the three `data` columns its
+/// identifiers name (OpenSim's prefix match), with the frames it names; `file` and `datafile`
+/// (as given, for [`LoadSource::ExternalLoads`]) say where they came from. Bodies are checked
+/// against a model by [`run`] ([`LoadFunctions::new`]).
 ///
 /// # Errors
-/// As [`external_forces`].
-pub fn external_forces_with(
-    model: &Model,
+/// [`ToolError::LoadColumns`] when an identifier does not match exactly three columns;
+/// [`ToolError::Trial`] when the data's times are not strictly increasing or two forces share a
+/// name.
+pub fn loads_from_external_loads(
     loads: &ExternalLoads,
     data: &Table,
-    fit: talus_signal::SplineFit,
-) -> Result<Vec<ExternalForceData>, IdError> {
+    file: &str,
+    datafile: &str,
+) -> Result<Loads, ToolError> {
     let mut out = Vec::new();
     for f in loads.forces.iter().filter(|f| !f.is_disabled) {
-        let err = |m: String| IdError::ExternalForce {
-            force: f.name.clone(),
-            message: m,
-        };
-        let body = |n: &str| {
-            model
-                .find_body(n)
-                .ok_or_else(|| err(format!("body '{n}' is not in the model")))
-        };
-        let cols = |id: &Option<String>,
-                    what: &str|
-         -> Result<Option<[LoadFunction; 3]>, IdError> {
-            let Some(id) = id.as_deref().map(str::trim).filter(|s| !s.is_empty()) else {
-                return Ok(None);
-            };
-            // OpenSim's Storage::getColumnIndicesForIdentifier: the columns whose label starts
-            // with the identifier, in file order.
-            let idx: Vec<usize> = data
-                .labels
-                .iter()
-                .enumerate()
-                .filter(|(_, l)| l.starts_with(id))
-                .map(|(i, _)| i)
-                .collect();
-            if idx.len() != 3 {
-                return Err(err(format!(
-                    "{what} identifier '{id}' matches {} columns of the load data, expected 3",
-                    idx.len()
-                )));
-            }
-            let columns: Vec<Vec<f64>> = idx
-                .iter()
-                .map(|&c| (0..data.nrows()).map(|r| data.row(r)[c]).collect())
-                .collect();
-            let fns = talus_signal::opensim_external_load_functions_with(&data.time, &columns, fit)
-                .map_err(|e| err(format!("{what} data: {e}")))?;
-            let arr: [LoadFunction; 3] = fns
-                .try_into()
-                .map_err(|_| err("expected three load functions".into()))?;
-            Ok(Some(arr))
-        };
-        out.push(ExternalForceData {
+        out.push(talus_trial::BodyLoad {
             name: f.name.clone(),
-            body: body(&f.applied_to_body)?,
-            force_in: body(&f.force_expressed_in_body)?,
-            point_in: body(&f.point_expressed_in_body)?,
-            force: cols(&f.force_identifier, "force")?,
-            point: cols(&f.point_identifier, "point")?,
-            torque: cols(&f.torque_identifier, "torque")?,
+            body: f.applied_to_body.clone(),
+            force_expressed_in: f.force_expressed_in_body.clone(),
+            point_expressed_in: f.point_expressed_in_body.clone(),
+            force: identifier_columns(data, &f.name, LoadComponent::Force, &f.force_identifier)?,
+            point: identifier_columns(data, &f.name, LoadComponent::Point, &f.point_identifier)?,
+            torque: identifier_columns(data, &f.name, LoadComponent::Torque, &f.torque_identifier)?,
+            source: LoadSource::ExternalLoads {
+                file: file.to_string(),
+                datafile: datafile.to_string(),
+            },
         });
     }
-    Ok(out)
+    Ok(Loads::new(data.time.clone(), out)?)
+}
+
+/// One load resolved against a model, each component a function of time.
+#[derive(Debug, Clone)]
+struct LoadFunctionsOf {
+    body: BodyId,
+    force_in: BodyId,
+    point_in: BodyId,
+    force: Option<[LoadFunction; 3]>,
+    point: Option<[LoadFunction; 3]>,
+    torque: Option<[LoadFunction; 3]>,
+}
+
+/// External loads ready to evaluate at any time: OpenSim's `ExternalForce` functions (a cubic
+/// GCV spline of each component over the loads' times; constant or piecewise linear for one to
+/// three samples) and the bodies resolved.
+#[derive(Debug, Clone)]
+pub struct LoadFunctions {
+    loads: Vec<LoadFunctionsOf>,
+}
+
+impl LoadFunctions {
+    /// Resolves `loads` against `model`, with the splines computed as `fit` says.
+    ///
+    /// # Errors
+    /// [`ToolError::UnknownLoadBody`] when a load's body or frame is not in the model (checked
+    /// in that order: applied body, force frame, point frame); [`ToolError::LoadData`] when a
+    /// component cannot be fitted (non-finite values, ...).
+    pub fn new(
+        model: &Model,
+        loads: &Loads,
+        fit: talus_signal::SplineFit,
+    ) -> Result<LoadFunctions, ToolError> {
+        let time = loads.time();
+        let mut out = Vec::with_capacity(loads.loads().len());
+        for l in loads.loads() {
+            let body = |n: &str| {
+                model
+                    .find_body(n)
+                    .ok_or_else(|| ToolError::UnknownLoadBody {
+                        load: l.name.clone(),
+                        body: n.to_string(),
+                    })
+            };
+            let fns = |v: &Option<Vec<[f64; 3]>>, component| -> Result<_, ToolError> {
+                let Some(v) = v else { return Ok(None) };
+                let columns: Vec<Vec<f64>> =
+                    (0..3).map(|a| v.iter().map(|p| p[a]).collect()).collect();
+                let err = |source| ToolError::LoadData {
+                    load: l.name.clone(),
+                    component,
+                    source,
+                };
+                let three: [LoadFunction; 3] =
+                    talus_signal::opensim_external_load_functions_with(time, &columns, fit)
+                        .map_err(err)?
+                        .try_into()
+                        .expect("one load function per column");
+                Ok(Some(three))
+            };
+            out.push(LoadFunctionsOf {
+                body: body(&l.body)?,
+                force_in: body(&l.force_expressed_in)?,
+                point_in: body(&l.point_expressed_in)?,
+                force: fns(&l.force, LoadComponent::Force)?,
+                point: fns(&l.point, LoadComponent::Point)?,
+                torque: fns(&l.torque, LoadComponent::Torque)?,
+            });
+        }
+        Ok(LoadFunctions { loads: out })
+    }
+
+    /// Body loads in ground at time `t` (s) for the current positions stage of `ws`: forces,
+    /// torques and points expressed in a body are re-expressed in ground at that pose; a load
+    /// without a point acts at its body's origin.
+    pub fn body_loads_at(&self, ws: &Workspace, t: f64, out: &mut Vec<BodyLoad>) {
+        out.clear();
+        for f in &self.loads {
+            let rot_of = |b: BodyId| ws.pose(b).r;
+            let force = f
+                .force
+                .as_ref()
+                .map_or(Vec3::zeros(), |fx| rot_of(f.force_in) * eval3(fx, t));
+            let torque = f
+                .torque
+                .as_ref()
+                .map_or(Vec3::zeros(), |tx| rot_of(f.force_in) * eval3(tx, t));
+            let point = match &f.point {
+                Some(px) => ws.pose(f.point_in).apply(&eval3(px, t)),
+                None => ws.pose(f.body).p,
+            };
+            out.push(BodyLoad {
+                body: f.body,
+                force,
+                point,
+                torque,
+            });
+        }
+    }
 }
 
 fn eval3(f: &[LoadFunction; 3], t: f64) -> Vec3 {
     Vec3::new(f[0].value(t), f[1].value(t), f[2].value(t))
 }
 
-/// Body loads in ground at time `t` for the current positions stage of `ws`.
-pub fn body_loads_at(
-    ws: &Workspace,
-    forces: &[ExternalForceData],
-    t: f64,
-    out: &mut Vec<BodyLoad>,
-) {
-    out.clear();
-    for f in forces {
-        let rot_of = |b: BodyId| ws.pose(b).r;
-        let force = f
-            .force
-            .as_ref()
-            .map_or(Vec3::zeros(), |fx| rot_of(f.force_in) * eval3(fx, t));
-        let torque = f
-            .torque
-            .as_ref()
-            .map_or(Vec3::zeros(), |tx| rot_of(f.force_in) * eval3(tx, t));
-        let point = match &f.point {
-            Some(px) => ws.pose(f.point_in).apply(&eval3(px, t)),
-            None => ws.pose(f.body).p,
-        };
-        out.push(BodyLoad {
-            body: f.body,
-            force,
-            point,
-            torque,
-        });
-    }
-}
-
-/// Runs inverse dynamics over a trial.
-///
-/// `coordinates`: the coordinates table as read (degrees allowed, see `meta.in_degrees`);
-/// `forces`: resolved external forces (see [`external_forces`]).
+/// Runs inverse dynamics over a trial (module doc).
 ///
 /// # Errors
-/// [`IdError`] when the coordinates cannot be splined or the time range is empty.
-pub fn run_inverse_dynamics(
-    model: &Model,
-    coordinates: &Table,
-    forces: &[ExternalForceData],
-    settings: &IdSettings,
-) -> Result<IdOutput, IdError> {
-    run_inverse_dynamics_with_progress(model, coordinates, forces, settings, &mut |_, _| {})
+/// [`ToolError::CoordinateProcessing`] when the coordinates cannot be splined,
+/// [`ToolError::EmptyCoordinateRange`] when the time range is empty, and the errors of
+/// [`LoadFunctions::new`].
+pub fn run(model: &Model, input: &IdInput, settings: &IdSettings) -> Result<IdOutput, ToolError> {
+    run_with_progress(model, input, settings, &mut |_, _| {})
 }
 
-/// [`run_inverse_dynamics`], calling `progress(frames_done, frames_total)` as it goes (every 64
-/// frames and at the end).
+/// [`run`], calling `progress(frames_done, frames_total)` as it goes (every 64 frames and at
+/// the end).
 ///
 /// # Errors
-/// As [`run_inverse_dynamics`].
-pub fn run_inverse_dynamics_with_progress(
+/// As [`run`].
+pub fn run_with_progress(
     model: &Model,
-    coordinates: &Table,
-    forces: &[ExternalForceData],
+    input: &IdInput,
     settings: &IdSettings,
     progress: &mut dyn FnMut(usize, usize),
-) -> Result<IdOutput, IdError> {
-    let mut warnings = Vec::new();
+) -> Result<IdOutput, ToolError> {
+    let forces = LoadFunctions::new(model, input.loads, settings.spline_fit)?;
+    let mut warnings = Diagnostics::default();
     let nq = model.nq();
     let sc = crate::motion::splined_coordinates(
         model,
-        coordinates,
+        input.coordinates,
         settings.lowpass_cutoff_hz,
         settings.time_range,
         settings.spline_fit,
-    )
-    .map_err(|e| IdError::Coordinates(e.to_string()))?;
+    )?;
     for name in &sc.missing {
         let c = model
             .find_coordinate(name)
             .map(|id| model.coordinate(id).default_value)
             .unwrap_or(0.0);
-        warnings.push(format!(
-            "coordinate '{name}' is not in the coordinates file; held at its default {c}"
-        ));
+        warnings.warn(
+            WarningCode::CoordinateMissing,
+            Some(name),
+            None,
+            format!("coordinate '{name}' is not in the coordinates file; held at its default {c}"),
+        );
     }
-    if sc.time.is_empty() {
-        return Err(IdError::EmptyRange(
-            settings.time_range.0,
-            settings.time_range.1,
-        ));
+    let traj = sc.trajectory;
+    if traj.nframes() == 0 {
+        return Err(ToolError::EmptyCoordinateRange {
+            start: settings.time_range.0,
+            end: settings.time_range.1,
+        });
     }
-    let (applied, lig_on) = applied_forces(model, &settings.forces_to_exclude, &mut warnings);
-    let nf = sc.time.len();
-    let crate::motion::SplinedCoordinates {
-        time: out_time,
-        q,
-        qd,
-        qdd,
-        ..
-    } = sc;
+    let lig_on = applied_ligaments(model, &settings.forces_to_exclude, &mut warnings);
+    let mut kernel = lig_on
+        .iter()
+        .any(|x| *x)
+        .then(|| LigamentKernel::new(model, &lig_on));
+    let nf = traj.nframes();
     let mut ws = Workspace::new(model);
     let mut loads = Vec::new();
-    let mut tau = Vec::with_capacity(nf);
+    let mut tau = Vec::with_capacity(nf * nq);
     let mut tau_lig = Vec::new();
+    let mut tension = vec![0.0; kernel.as_ref().map_or(0, |k| k.ligaments().len())];
+    let (qd_all, qdd_all) = (
+        traj.series(Series::Qd).unwrap_or(&[]),
+        traj.series(Series::Qdd).unwrap_or(&[]),
+    );
     for f in 0..nf {
-        let t = out_time[f];
-        ws.update_positions(model, &q[f]);
-        body_loads_at(&ws, forces, t, &mut loads);
-        let mut row = inverse_dynamics(model, &mut ws, &q[f], &qd[f], &qdd[f], &loads).to_vec();
-        if applied.ligaments {
+        let t = traj.time()[f];
+        let (q, qd, qdd) = (
+            traj.q(f),
+            &qd_all[f * nq..(f + 1) * nq],
+            &qdd_all[f * nq..(f + 1) * nq],
+        );
+        ws.update_positions(model, q);
+        forces.body_loads_at(&ws, t, &mut loads);
+        let mut row = inverse_dynamics(model, &mut ws, q, qd, qdd, &loads).to_vec();
+        if let Some(k) = kernel.as_mut() {
             let mut lt = vec![0.0; nq];
-            for (l, on) in model.ligaments().iter().zip(&lig_on) {
-                if !on {
-                    continue;
-                }
-                let pk = path_kinematics(model, &ws, &l.path, &q[f], &qd[f]);
-                let tension = ligament_tension(l, pk.length);
-                for k in 0..nq {
-                    lt[k] += tension * pk.moment_arms[k];
-                }
-            }
+            k.eval(model, &ws, q, qd, &mut tension, &mut lt, None);
             for k in 0..nq {
                 row[k] -= lt[k];
             }
-            tau_lig.push(lt);
+            tau_lig.extend(lt);
         }
-        tau.push(row);
+        tau.extend(row);
         if f % 64 == 63 || f + 1 == nf {
             progress(f + 1, nf);
         }
     }
-    let labels = model
-        .coordinates()
-        .iter()
-        .map(|c| {
-            format!(
-                "{}{}",
-                c.name,
-                if c.motion_type == MotionType::Rotational {
-                    "_moment"
-                } else {
-                    "_force"
-                }
-            )
-        })
-        .collect();
+    let labels = generalized_force_labels(model);
+    let time = traj.time();
+    let ligament_forces =
+        kernel.map(|_| result_table("ligament generalized forces", labels.clone(), time, tau_lig));
     Ok(IdOutput {
-        time: out_time,
-        labels,
-        tau,
-        q,
-        qd,
-        qdd,
-        tau_ligaments: tau_lig,
-        warnings,
+        generalized_forces: result_table("Inverse Dynamics Generalized Forces", labels, time, tau),
+        ligament_forces,
+        trajectory: traj,
+        diagnostics: warnings,
     })
 }

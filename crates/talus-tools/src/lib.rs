@@ -1,15 +1,33 @@
-//! talus-tools: the algorithms of talus as pure functions over in-memory data.
+//! talus-tools: the tools of talus as pure functions over a trial's in-memory data.
 //!
-//! What it does: coordinate trajectories matched to a model ([`motion`]); inverse dynamics of a
-//! trial as OpenSim's InverseDynamicsTool does it ([`id`]). What it does not do: read or write
+//! Every tool has the same shape: a module with
+//! `run(model: &Model, input: &XInput, settings: &XSettings) -> Result<XOutput, ToolError>`
+//! (and `run_with_progress(.., progress: &mut dyn FnMut(done, total))` where it is long).
+//! Inputs are the trial types of talus-trial ([`talus_trial::Markers`],
+//! [`talus_trial::Table`], [`talus_trial::Loads`], [`talus_trial::Trajectory`]); outputs carry
+//! a [`talus_trial::Trajectory`] where they have coordinates, labelled
+//! [`talus_trial::Table`]s for tabular results and a [`talus_trial::Diagnostics`]; settings are
+//! plain data (serde, `Default` = the tool's defaults). The tools:
+//! * [`ik`]: inverse kinematics, per frame (OpenSim's objective) or by the Kalman smoother;
+//! * [`id`]: inverse dynamics of a trial as OpenSim's InverseDynamicsTool;
+//! * [`scale`]: OpenSim's ScaleTool (factors, model scaling, marker placement);
+//! * [`analyze`]: path lengths, speeds, tensions and moment arms over a motion;
+//! * [`power`]: joint powers `tau * qd`;
+//! * [`ligament_forces`]: ligament tensions and their generalized forces over a trajectory.
+//!
+//! [`motion`] matches coordinate tables to a model. What this crate does not do: read or write
 //! files (talus-cli does), or know about paths and working directories.
 
 pub mod analyze;
-pub mod motion;
-
-pub use motion::{CoordinateTrajectory, coordinates_from_table};
+mod error;
 pub mod id;
-
-pub use id::{IdOutput, IdSettings, run_inverse_dynamics};
 pub mod ik;
+pub mod ligament_forces;
+pub mod motion;
+pub mod power;
 pub mod scale;
+mod serde_f64;
+
+pub use error::{LoadComponent, TaskKind, ToolError};
+pub use id::{IdInput, IdOutput, IdSettings};
+pub use motion::{CoordinateTrajectory, coordinates_from_table};

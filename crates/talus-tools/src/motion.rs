@@ -1,7 +1,10 @@
-//! Coordinate trajectories: a [`talus_io::Table`] of coordinates matched to a model.
+//! Coordinate trajectories: a [`Table`] of coordinates matched to a model, and the
+//! [`Trajectory`] labels and units of a model's coordinates.
 
-use talus_io::Table;
 use talus_model::{Model, MotionType};
+use talus_trial::{CoordinateUnit, Series, Table, Trajectory, TrialError};
+
+use crate::ToolError;
 
 /// Coordinates of a model over time, in SI units and the model's q order.
 #[derive(Debug, Clone, PartialEq)]
@@ -75,19 +78,43 @@ pub fn coordinates_from_table(model: &Model, table: &Table) -> CoordinateTraject
     }
 }
 
+/// The unit of a coordinate of `motion` type in a [`Trajectory`].
+pub fn coordinate_unit(motion: MotionType) -> CoordinateUnit {
+    match motion {
+        MotionType::Rotational => CoordinateUnit::Radian,
+        MotionType::Translational => CoordinateUnit::Metre,
+        MotionType::Coupled => CoordinateUnit::None,
+    }
+}
+
+/// The coordinate names and units of `model`, in q order (the labels of every trajectory a
+/// tool makes).
+pub fn model_coordinates(model: &Model) -> (Vec<String>, Vec<CoordinateUnit>) {
+    model
+        .coordinates()
+        .iter()
+        .map(|c| (c.name.clone(), coordinate_unit(c.motion_type)))
+        .unzip()
+}
+
+/// A trajectory of the model's coordinates from frame-major q (`[f * nq + k]`).
+pub(crate) fn trajectory_of(
+    model: &Model,
+    time: Vec<f64>,
+    q: Vec<f64>,
+) -> Result<Trajectory, TrialError> {
+    let (labels, units) = model_coordinates(model);
+    Trajectory::new(labels, units, time, q)
+}
+
 /// Coordinates processed as OpenSim's InverseDynamicsTool and AnalyzeTool do (padding and
 /// low-pass filter when asked, quintic splines, values and derivatives at the output times),
-/// in the model's q order; coordinates the table lacks are held at their defaults.
+/// in the model's q order; coordinates the table lacks are held at their defaults (speed and
+/// acceleration 0).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SplinedCoordinates {
-    /// Output times (s).
-    pub time: Vec<f64>,
-    /// `[frame][coordinate]` values (rad or m).
-    pub q: Vec<Vec<f64>>,
-    /// Speeds.
-    pub qd: Vec<Vec<f64>>,
-    /// Accelerations.
-    pub qdd: Vec<Vec<f64>>,
+    /// q, qd and qdd at the output times, labelled with the model's coordinates.
+    pub trajectory: Trajectory,
     /// Coordinates the table did not have.
     pub missing: Vec<String>,
 }
@@ -97,14 +124,15 @@ pub struct SplinedCoordinates {
 /// [`coordinates_from_table`]).
 ///
 /// # Errors
-/// The pipeline's error (too few rows, bad time column, ...).
+/// [`ToolError::CoordinateProcessing`] with the pipeline's error (too few rows, bad time
+/// column, an empty time range, ...).
 pub fn splined_coordinates(
     model: &Model,
     table: &Table,
     lowpass_cutoff_hz: f64,
     time_range: (f64, f64),
     spline_fit: talus_signal::SplineFit,
-) -> Result<SplinedCoordinates, talus_signal::SignalError> {
+) -> Result<SplinedCoordinates, ToolError> {
     let nq = model.nq();
     // (table column, q index) of every column that is a coordinate, in table order.
     let mut cols: Vec<(usize, usize)> = Vec::new();
@@ -136,28 +164,30 @@ pub fn splined_coordinates(
             .collect(),
         spline_fit,
     };
-    let p = talus_signal::opensim_id_coordinate_pipeline(&table.time, &columns, &options)?;
+    let p = talus_signal::opensim_id_coordinate_pipeline(&table.time, &columns, &options)
+        .map_err(|source| ToolError::CoordinateProcessing { source })?;
     let nf = p.time.len();
     let default = model.default_q();
-    let spread = |src: &Vec<Vec<f64>>, fill: &dyn Fn(usize) -> f64| -> Vec<Vec<f64>> {
-        (0..nf)
-            .map(|f| {
-                let mut v: Vec<f64> = (0..nq).map(fill).collect();
-                for (j, (_, k)) in cols.iter().enumerate() {
-                    v[*k] = src[j][f];
-                }
-                v
-            })
-            .collect()
+    let spread = |src: &Vec<Vec<f64>>, fill: &dyn Fn(usize) -> f64| -> Vec<f64> {
+        let mut v = Vec::with_capacity(nf * nq);
+        for f in 0..nf {
+            let row = v.len();
+            v.extend((0..nq).map(fill));
+            for (j, (_, k)) in cols.iter().enumerate() {
+                v[row + *k] = src[j][f];
+            }
+        }
+        v
     };
     let q = spread(&p.q, &|k| default[k]);
     let qd = spread(&p.qd, &|_| 0.0);
     let qdd = spread(&p.qdd, &|_| 0.0);
+    let trajectory = trajectory_of(model, p.time, q)?
+        .with(Series::Qd, qd)
+        .and_then(|t| t.with(Series::Qdd, qdd))
+        .map_err(TrialError::from)?;
     Ok(SplinedCoordinates {
-        time: p.time,
-        q,
-        qd,
-        qdd,
+        trajectory,
         missing,
     })
 }

@@ -1,9 +1,9 @@
-//! `run_analyze` against OpenSim 4.6 on the KUL foot model (reference made by
+//! `analyze::run` against OpenSim 4.6 on the KUL foot model (reference made by
 //! /work/shared/tools/opensim_kul_foot_reference.py: 20 poses, zero speed), and its speeds
 //! against finite differences of its lengths on a smooth motion.
 
 use talus_io::Table;
-use talus_tools::analyze::{AnalyzeSettings, run_analyze};
+use talus_tools::analyze::{AnalyzeInput, AnalyzeSettings, run};
 
 #[test]
 fn kul_foot_analysis_equals_opensim_reference() {
@@ -18,19 +18,22 @@ fn kul_foot_analysis_equals_opensim_reference() {
     let lf = talus_io::read_sto(refdir.join("lengths_forces.sto")).unwrap();
     let ma = talus_io::read_sto(refdir.join("moment_arms_r.sto")).unwrap();
     // --lowpass -1: no filtering; q is the interpolating spline at the poses.
-    let out = run_analyze(&model, &poses, &AnalyzeSettings::default()).unwrap();
-    assert_eq!(out.time.len(), 20);
+    let input = AnalyzeInput {
+        coordinates: &poses,
+    };
+    let out = run(&model, &input, &AnalyzeSettings::default()).unwrap();
+    assert_eq!(out.time().len(), 20);
     let (mut wl, mut wt, mut wm) = (0.0f64, 0.0f64, 0.0f64);
     let mut n = [0usize; 3];
     for (e, name) in out.names.iter().enumerate() {
         if let Some(col) = lf.column(&format!("{name}_length")) {
             for f in 0..20 {
-                let d = (out.length[f][e] - col[f]).abs();
+                let d = (out.length.row(f)[e] - col[f]).abs();
                 // 1e-9 m: the reference has 12 significant digits (< 1e-12 m here).
                 assert!(
                     d <= 1e-9,
                     "{name} pose {f}: length {} vs {}",
-                    out.length[f][e],
+                    out.length.row(f)[e],
                     col[f]
                 );
                 wl = wl.max(d);
@@ -39,27 +42,27 @@ fn kul_foot_analysis_equals_opensim_reference() {
         }
         if let Some(col) = lf.column(&format!("{name}_tension")) {
             for f in 0..20 {
-                let d = (out.tension[f][e] - col[f]).abs() / col[f].abs().max(1e-3);
+                let d = (out.tension.row(f)[e] - col[f]).abs() / col[f].abs().max(1e-3);
                 // relative 1e-6 (12-digit reference)
                 assert!(
                     d <= 1e-6,
                     "{name} pose {f}: tension {} vs {}",
-                    out.tension[f][e],
+                    out.tension.row(f)[e],
                     col[f]
                 );
                 wt = wt.max(d);
             }
             n[1] += 1;
         }
-        for (k, c) in out.coordinates.iter().enumerate() {
+        for (c, arms) in &out.moment_arms {
             if let Some(col) = ma.column(&format!("{name}_on_{c}")) {
                 for f in 0..20 {
-                    let d = (out.moment_arms[k][f][e] - col[f]).abs();
+                    let d = (arms.row(f)[e] - col[f]).abs();
                     // 1e-7 m
                     assert!(
                         d <= 1e-7,
                         "{name} on {c} pose {f}: {} vs {}",
-                        out.moment_arms[k][f][e],
+                        arms.row(f)[e],
                         col[f]
                     );
                     wm = wm.max(d);
@@ -117,19 +120,24 @@ fn lengthening_speed_is_the_time_derivative_of_length() {
             .collect();
         t.push_row(time, &row).unwrap();
     }
-    let out = run_analyze(&model, &t, &AnalyzeSettings::default()).unwrap();
-    let nf = out.time.len();
+    let out = run(
+        &model,
+        &AnalyzeInput { coordinates: &t },
+        &AnalyzeSettings::default(),
+    )
+    .unwrap();
+    let nf = out.time().len();
     let mut worst = 0.0f64;
     let mut peak = 0.0f64;
     for e in 0..out.names.len() {
         for f in 10..nf - 10 {
-            let l = |g: usize| out.length[g][e];
+            let l = |g: usize| out.length.row(g)[e];
             // fourth-order central difference (frames within 10 samples of the ends are left
             // out: the quintic spline's end conditions make its high derivatives large there,
             // and the difference's truncation error with them, ~3e-7 m/s)
             let fd = (-l(f + 2) + 8.0 * l(f + 1) - 8.0 * l(f - 1) + l(f - 2)) / (12.0 * dt);
-            worst = worst.max((out.lengthening_speed[f][e] - fd).abs());
-            peak = peak.max(out.lengthening_speed[f][e].abs());
+            worst = worst.max((out.lengthening_speed.row(f)[e] - fd).abs());
+            peak = peak.max(out.lengthening_speed.row(f)[e].abs());
         }
     }
     eprintln!(

@@ -63,12 +63,16 @@ fn check(test: &str, with_grf: bool) {
             .join("../../subject01_gait2354");
         let xml = dir.join("subject01_walk1_grf.xml");
         let loads = talus_io::read_external_loads(&xml).expect("loads");
-        let data = talus_io::read_sto(dir.join(loads.datafile.as_deref().unwrap().trim()))
-            .expect("grf data");
-        talus_tools::id::external_forces(model, &loads, &data).expect("forces")
+        let datafile = loads.datafile.as_deref().unwrap().trim();
+        let data = talus_io::read_sto(dir.join(datafile)).expect("grf data");
+        talus_tools::id::loads_from_external_loads(&loads, &data, "grf.xml", datafile)
+            .expect("loads")
     } else {
-        Vec::new()
+        talus_trial::Loads::none()
     };
+    let forces =
+        talus_tools::id::LoadFunctions::new(model, &forces, talus_signal::SplineFit::Interpolating)
+            .expect("forces");
     let mut loads = Vec::new();
     let mut ws = Workspace::new(model);
     let frames = table.nrows();
@@ -78,7 +82,7 @@ fn check(test: &str, with_grf: bool) {
         let qdf: Vec<f64> = (0..n).map(|k| qd[k][f]).collect();
         let qddf: Vec<f64> = (0..n).map(|k| qdd[k][f]).collect();
         ws.update_positions(model, &qf);
-        talus_tools::id::body_loads_at(&ws, &forces, table.time[f], &mut loads);
+        forces.body_loads_at(&ws, table.time[f], &mut loads);
         let tau = inverse_dynamics(model, &mut ws, &qf, &qdf, &qddf, &loads);
         for k in 0..n {
             ours[k][f] = tau[k];

@@ -11,10 +11,10 @@
 use std::f64::consts::PI;
 
 use talus_dynamics::Workspace;
-use talus_io::Trc;
 use talus_model::{Model, MotionType};
 use talus_tools::coordinates_from_table;
-use talus_tools::ik::{IkSettings, KalmanSettings, TaskSpec, run_frame_ik, run_kalman_ik};
+use talus_tools::ik::{FrameSettings, IkInput, IkMethod, IkSettings, KalmanSettings};
+use talus_trial::{Markers, Series, Trajectory};
 
 /// xorshift64* with Box-Muller: a deterministic Gaussian source for the test.
 struct Rng(u64);
@@ -78,6 +78,16 @@ fn truth(model: &Model, reference: &[Vec<f64>], time: &[f64]) -> Truth {
         tr.qdd.push(qdd);
     }
     tr
+}
+
+/// The rows of one series of a trajectory (`[frame][coordinate]`).
+fn rows(t: &Trajectory, s: Series) -> Vec<Vec<f64>> {
+    let n = t.ncoords();
+    t.series(s)
+        .expect("series computed")
+        .chunks(n)
+        .map(<[f64]>::to_vec)
+        .collect()
 }
 
 fn rms_rot(model: &Model, a: &[Vec<f64>], b: &[Vec<f64>], frames: &[usize]) -> f64 {
@@ -150,50 +160,47 @@ fn kalman_smoother_beats_per_frame_ik_on_synthetic_walk() {
         }
     }
     assert!(dropped_frames >= 8, "about 10 % of 150 frames lose markers");
-    let trc = Trc {
-        marker_names: names.clone(),
-        data_rate: rate,
-        camera_rate: rate,
-        units_original: "m".into(),
-        frame_numbers: (1..=nfr as i64).collect(),
-        time: time.clone(),
-        positions,
-        ..Trc::default()
+    let trial = Markers::new(names.clone(), time.clone(), positions).expect("markers");
+    let input = IkInput {
+        markers: &trial,
+        coordinates: None,
     };
-    let tasks = TaskSpec::default(); // every marker, weight 1
-    let frame = run_frame_ik(
-        &model,
-        &trc,
-        &IkSettings {
-            tasks: tasks.clone(),
+    // Every marker, weight 1.
+    let settings = IkSettings {
+        frame: FrameSettings {
             initial_q: Some(tr.q[0].clone()),
-            ..IkSettings::default()
+            ..FrameSettings::default()
         },
-    )
-    .expect("frame ik");
-    let ks = KalmanSettings {
-        tasks,
-        marker_noise: 1e-3,
-        frame: IkSettings {
-            initial_q: Some(tr.q[0].clone()),
-            ..IkSettings::default()
-        },
-        ..KalmanSettings::default()
+        ..IkSettings::default()
     };
-    let kal = run_kalman_ik(&model, &trc, &ks).expect("kalman");
+    let frame = talus_tools::ik::run(&model, &input, &settings).expect("frame ik");
+    let ks = IkSettings {
+        method: IkMethod::Kalman,
+        kalman: KalmanSettings {
+            marker_noise: 1e-3,
+            ..KalmanSettings::default()
+        },
+        ..settings
+    };
+    let kal = talus_tools::ik::run(&model, &input, &ks).expect("kalman");
+    let frame_q = rows(&frame.trajectory, Series::Q);
+    let kal_q = rows(&kal.trajectory, Series::Q);
+    let kal_qd = rows(&kal.trajectory, Series::Qd);
+    let kal_qdd = rows(&kal.trajectory, Series::Qdd);
+    let kal_q_std = rows(&kal.trajectory, Series::QStd);
 
     let all: Vec<usize> = (0..nfr).collect();
     let outside: Vec<usize> = (0..nfr).filter(|f| !gap.contains(f)).collect();
-    let e_frame = rms_rot(&model, &frame.q, &tr.q, &all);
-    let e_kal = rms_rot(&model, &kal.ik.q, &tr.q, &all);
-    let e_gap = rms_rot(&model, &kal.ik.q, &tr.q, &gap);
-    let e_out = rms_rot(&model, &kal.ik.q, &tr.q, &outside);
+    let e_frame = rms_rot(&model, &frame_q, &tr.q, &all);
+    let e_kal = rms_rot(&model, &kal_q, &tr.q, &all);
+    let e_gap = rms_rot(&model, &kal_q, &tr.q, &gap);
+    let e_out = rms_rot(&model, &kal_q, &tr.q, &outside);
 
     // qd, qdd: central differences of 6 Hz (4th order zero-lag Butterworth) filtered IK.
     let nq = model.nq();
     let mut filt = vec![vec![0.0; nq]; nfr];
     for k in 0..nq {
-        let col: Vec<f64> = frame.q.iter().map(|r| r[k]).collect();
+        let col: Vec<f64> = frame_q.iter().map(|r| r[k]).collect();
         let f = talus_signal::butterworth_filtfilt(&col, rate, 6.0, 4).expect("filter");
         for i in 0..nfr {
             filt[i][k] = f[i];
@@ -210,9 +217,9 @@ fn kalman_smoother_beats_per_frame_ik_on_synthetic_walk() {
         }
     }
     let e_qd_fd = rms_rot(&model, &fd_qd, &tr.qd, &inner);
-    let e_qd_k = rms_rot(&model, &kal.qd, &tr.qd, &inner);
+    let e_qd_k = rms_rot(&model, &kal_qd, &tr.qd, &inner);
     let e_qdd_fd = rms_rot(&model, &fd_qdd, &tr.qdd, &inner);
-    let e_qdd_k = rms_rot(&model, &kal.qdd, &tr.qdd, &inner);
+    let e_qdd_k = rms_rot(&model, &kal_qdd, &tr.qdd, &inner);
     eprintln!(
         "synthetic walk: RMS angle error per-frame IK {:.4} deg, Kalman {:.4} deg; Kalman in the 40-frame R.Heel gap {:.4} deg, outside {:.4} deg",
         e_frame.to_degrees(),
@@ -250,7 +257,7 @@ fn kalman_smoother_beats_per_frame_ik_on_synthetic_walk() {
             .find_coordinate("subtalar_angle_r")
             .expect("subtalar")
             .index();
-        frames.iter().map(|&f| kal.q_std[f][k]).sum::<f64>() / frames.len() as f64
+        frames.iter().map(|&f| kal_q_std[f][k]).sum::<f64>() / frames.len() as f64
     };
     // Away from the trial's ends (where the smoother has data on one side only).
     let interior: Vec<usize> = (10..nfr - 10).filter(|f| !gap.contains(f)).collect();

@@ -5,7 +5,44 @@
 
 use talus_io::Trc;
 use talus_model::{Model, MotionType};
-use talus_tools::ik::{IkError, IkSettings, KalmanSettings, TaskSpec, run_frame_ik, run_kalman_ik};
+use talus_tools::ToolError;
+use talus_tools::ik::{IkInput, IkMethod, IkOutput, IkSettings, KalmanSettings, TaskSpec};
+use talus_trial::Series;
+
+/// IK of `trc` by `settings` (its method).
+fn ik(model: &Model, trc: &Trc, settings: &IkSettings) -> Result<IkOutput, ToolError> {
+    let markers = trc.to_markers("walk1.trc").expect("markers");
+    let input = IkInput {
+        markers: &markers,
+        coordinates: None,
+    };
+    talus_tools::ik::run(model, &input, settings)
+}
+
+/// Per-frame IK with `tasks`.
+fn run_frame_ik(model: &Model, trc: &Trc, tasks: TaskSpec) -> Result<IkOutput, ToolError> {
+    let settings = IkSettings {
+        tasks,
+        ..IkSettings::default()
+    };
+    ik(model, trc, &settings)
+}
+
+/// The smoother with `tasks` and `kalman`.
+fn run_kalman_ik(
+    model: &Model,
+    trc: &Trc,
+    tasks: TaskSpec,
+    kalman: KalmanSettings,
+) -> Result<IkOutput, ToolError> {
+    let settings = IkSettings {
+        method: IkMethod::Kalman,
+        tasks,
+        kalman,
+        ..IkSettings::default()
+    };
+    ik(model, trc, &settings)
+}
 
 fn load() -> Option<(Model, Trc)> {
     let mp = talus_testkit::shared_or_skip(
@@ -51,45 +88,46 @@ fn nan_rows_are_reported_per_frame_and_bridged_by_the_smoother() {
             trc.positions[f * nm + m] = [f64::NAN; 3];
         }
     }
-    let out = run_frame_ik(&model, &trc, &IkSettings::default()).expect("frame ik");
-    assert_eq!(out.q.len(), trc.nframes(), "every frame has a row");
+    let out = run_frame_ik(&model, &trc, TaskSpec::default()).expect("frame ik");
+    assert_eq!(out.nframes(), trc.nframes(), "every frame has a row");
     for f in empty.clone() {
-        let d = &out.diagnostics[f];
+        let d = &out.per_frame[f];
         assert_eq!(d.markers_used, 0, "frame {f}: no marker used");
         assert!(!d.converged, "frame {f}: not marked converged");
         assert!(
-            out.warnings
+            out.warning_lines()
                 .iter()
                 .any(|w| w.contains(&format!("frame {f} ")) && w.contains("no marker present")),
             "frame {f} named in a warning: {:?}",
-            out.warnings
+            out.warning_lines()
         );
-        assert!(out.q[f].iter().all(|v| v.is_finite()), "finite pose");
+        assert!(out.q(f).iter().all(|v| v.is_finite()), "finite pose");
     }
     // The frames after the gap are solved again (not stuck).
-    assert!(out.diagnostics[64].converged, "frame 64 converges");
+    assert!(out.per_frame[64].converged, "frame 64 converges");
     assert!(
-        out.diagnostics[64].markers_used > 20,
+        out.per_frame[64].markers_used > 20,
         "frame 64 uses the markers"
     );
 
-    let k = run_kalman_ik(&model, &trc, &KalmanSettings::default()).expect("kalman");
-    assert_eq!(k.ik.q.len(), trc.nframes(), "every frame");
+    let k = run_kalman_ik(&model, &trc, TaskSpec::default(), KalmanSettings::default())
+        .expect("kalman");
+    assert_eq!(k.nframes(), trc.nframes(), "every frame");
     for f in empty.clone() {
         assert!(
-            k.ik.warnings
+            k.warning_lines()
                 .iter()
                 .any(|w| w.contains(&format!("frame {f} ")) && w.contains("no marker")),
             "Kalman names the empty frame {f}: {:?}",
-            k.ik.warnings
+            k.warning_lines()
         );
-        assert!(k.ik.q[f].iter().all(|v| v.is_finite()), "finite estimate");
+        assert!(k.q(f).iter().all(|v| v.is_finite()), "finite estimate");
     }
     // Bridged smoothly: within the gap the smoothed q stays between its neighbours' range
     // plus the motion of 4 frames at 60 Hz (walking joints move < 10 degree in 67 ms).
-    let q_gap_jump = max_rot_diff(&model, &k.ik.q[59], &k.ik.q[64]);
+    let q_gap_jump = max_rot_diff(&model, k.q(59), k.q(64));
     for f in empty {
-        let d = max_rot_diff(&model, &k.ik.q[f], &k.ik.q[59]);
+        let d = max_rot_diff(&model, k.q(f), k.q(59));
         assert!(
             d <= q_gap_jump + 10.0,
             "frame {f}: {d:.2} deg from frame 59 (59 -> 64: {q_gap_jump:.2} deg)"
@@ -98,7 +136,8 @@ fn nan_rows_are_reported_per_frame_and_bridged_by_the_smoother() {
     // The standard deviations grow inside the gap (no information there).
     let k_idx = model.find_coordinate("knee_angle_r").expect("knee").index();
     assert!(
-        k.q_std[62][k_idx] > k.q_std[50][k_idx],
+        k.trajectory.at(Series::QStd, 62).unwrap()[k_idx]
+            > k.trajectory.at(Series::QStd, 50).unwrap()[k_idx],
         "knee std larger in the gap"
     );
 }
@@ -110,20 +149,20 @@ fn marker_never_seen_is_named_and_does_not_contribute() {
     };
     let heel = col(&trc, "R.Heel");
     let nm = trc.nmarkers();
-    let clean = run_frame_ik(&model, &trc, &IkSettings::default()).expect("clean");
+    let clean = run_frame_ik(&model, &trc, TaskSpec::default()).expect("clean");
     for f in 0..trc.nframes() {
         trc.positions[f * nm + heel] = [f64::NAN; 3];
     }
-    let out = run_frame_ik(&model, &trc, &IkSettings::default()).expect("frame ik");
+    let out = run_frame_ik(&model, &trc, TaskSpec::default()).expect("frame ik");
     assert!(
-        out.warnings
+        out.warning_lines()
             .iter()
             .any(|w| w.contains("'R.Heel'") && w.contains("every frame")),
         "R.Heel named: {:?}",
-        out.warnings
+        out.warning_lines()
     );
     assert!(
-        out.diagnostics.iter().all(|d| d.converged),
+        out.per_frame.iter().all(|d| d.converged),
         "every frame still converges"
     );
     let hi = out
@@ -132,20 +171,21 @@ fn marker_never_seen_is_named_and_does_not_contribute() {
         .position(|n| n == "R.Heel")
         .expect("task");
     assert!(
-        out.diagnostics.iter().all(|d| d.worst != Some(hi)),
+        out.per_frame.iter().all(|d| d.worst != Some(hi)),
         "a missing marker is never the worst"
     );
     // One marker of 31 less: the pose moves, but by little (the other foot markers remain);
     // 5 degree bounds the effect on subtalar/ankle, far below a failed solve.
     let worst = (0..trc.nframes())
-        .map(|f| max_rot_diff(&model, &out.q[f], &clean.q[f]))
+        .map(|f| max_rot_diff(&model, out.q(f), clean.q(f)))
         .fold(0.0, f64::max);
     eprintln!("without R.Heel: largest change of a rotation {worst:.3} deg");
     assert!(worst < 5.0, "{worst}");
 
-    let k = run_kalman_ik(&model, &trc, &KalmanSettings::default()).expect("kalman");
+    let k = run_kalman_ik(&model, &trc, TaskSpec::default(), KalmanSettings::default())
+        .expect("kalman");
     assert!(
-        k.ik.warnings.iter().any(|w| w.contains("'R.Heel'")),
+        k.warning_lines().iter().any(|w| w.contains("'R.Heel'")),
         "Kalman names R.Heel"
     );
 }
@@ -161,13 +201,13 @@ fn wild_marker_is_the_worst_per_frame_and_gated_by_the_smoother() {
     let mut wild = trc.clone();
     wild.positions[wf * nm + m][0] += 0.5;
 
-    let out = run_frame_ik(&model, &wild, &IkSettings::default()).expect("frame ik");
+    let out = run_frame_ik(&model, &wild, TaskSpec::default()).expect("frame ik");
     let task = out
         .marker_names
         .iter()
         .position(|n| n == "R.Shank.Front")
         .expect("task");
-    let d = &out.diagnostics[wf];
+    let d = &out.per_frame[wf];
     assert_eq!(d.worst, Some(task), "the wild marker is the worst");
     // Least squares spreads a 0.5 m outlier: its error stays well above 0.25 m.
     assert!(d.max > 0.25, "its error is reported: {} m", d.max);
@@ -179,27 +219,27 @@ fn wild_marker_is_the_worst_per_frame_and_gated_by_the_smoother() {
     );
 
     let s = KalmanSettings::default();
-    let clean = run_kalman_ik(&model, &trc, &s).expect("clean");
-    let k = run_kalman_ik(&model, &wild, &s).expect("wild");
+    let clean = run_kalman_ik(&model, &trc, TaskSpec::default(), s.clone()).expect("clean");
+    let k = run_kalman_ik(&model, &wild, TaskSpec::default(), s.clone()).expect("wild");
     assert!(
-        k.ik.diagnostics[wf].gated.contains(&task),
+        k.per_frame[wf].gated.contains(&task),
         "gated at frame {wf}: {:?}",
-        k.ik.diagnostics[wf].gated
+        k.per_frame[wf].gated
     );
     assert!(
-        k.ik.warnings
+        k.warning_lines()
             .iter()
             .any(|w| w.contains(&format!("frame {wf} ")) && w.contains("R.Shank.Front")),
         "the gate is reported"
     );
-    let other_gated: usize =
-        k.ik.diagnostics
-            .iter()
-            .enumerate()
-            .filter(|(f, _)| *f != wf)
-            .map(|(_, d)| d.gated.len())
-            .sum::<usize>();
-    let clean_gated: usize = clean.ik.diagnostics.iter().map(|d| d.gated.len()).sum();
+    let other_gated: usize = k
+        .per_frame
+        .iter()
+        .enumerate()
+        .filter(|(f, _)| *f != wf)
+        .map(|(_, d)| d.gated.len())
+        .sum::<usize>();
+    let clean_gated: usize = clean.per_frame.iter().map(|d| d.gated.len()).sum();
     assert_eq!(
         other_gated, clean_gated,
         "no other frame gated because of it"
@@ -208,13 +248,14 @@ fn wild_marker_is_the_worst_per_frame_and_gated_by_the_smoother() {
     // (dropping one of 31 markers at one frame moves the smoothed pose by ~0.01 degree).
     let mut dev = 0.0f64;
     for f in wf - 2..=wf + 2 {
-        dev = dev.max(max_rot_diff(&model, &k.ik.q[f], &clean.ik.q[f]));
+        dev = dev.max(max_rot_diff(&model, k.q(f), clean.q(f)));
     }
     // Without the gate the same outlier pulls the pose (shows the check can fail).
     let ungated = run_kalman_ik(
         &model,
         &wild,
-        &KalmanSettings {
+        TaskSpec::default(),
+        KalmanSettings {
             gate_threshold: f64::INFINITY,
             ..s.clone()
         },
@@ -222,7 +263,7 @@ fn wild_marker_is_the_worst_per_frame_and_gated_by_the_smoother() {
     .expect("ungated");
     let mut dev_ungated = 0.0f64;
     for f in wf - 2..=wf + 2 {
-        dev_ungated = dev_ungated.max(max_rot_diff(&model, &ungated.ik.q[f], &clean.ik.q[f]));
+        dev_ungated = dev_ungated.max(max_rot_diff(&model, ungated.q(f), clean.q(f)));
     }
     eprintln!(
         "wild marker: smoothed pose change near frame {wf}: gated {dev:.4} deg, ungated {dev_ungated:.3} deg"
@@ -250,21 +291,13 @@ fn unknown_names_in_the_tasks_are_reported() {
         markers: Some(markers),
         coordinates: vec![],
     };
-    let out = run_frame_ik(
-        &model,
-        &trc,
-        &IkSettings {
-            tasks: spec.clone(),
-            ..IkSettings::default()
-        },
-    )
-    .expect("runs without the unknown marker");
+    let out = run_frame_ik(&model, &trc, spec.clone()).expect("runs without the unknown marker");
     assert!(
-        out.warnings
+        out.warning_lines()
             .iter()
             .any(|w| w.contains("'R.Knee.Typo'") && w.contains("no marker of that name")),
         "unknown marker named: {:?}",
-        out.warnings
+        out.warning_lines()
     );
     assert!(
         !out.marker_names.iter().any(|n| n == "R.Knee.Typo"),
@@ -275,21 +308,13 @@ fn unknown_names_in_the_tasks_are_reported() {
     let mut trc2 = trc.clone();
     let heel = col(&trc2, "R.Heel");
     trc2.marker_names[heel] = "R.Heel.Renamed".into();
-    let out = run_frame_ik(
-        &model,
-        &trc2,
-        &IkSettings {
-            tasks: spec,
-            ..IkSettings::default()
-        },
-    )
-    .expect("runs");
+    let out = run_frame_ik(&model, &trc2, spec).expect("runs");
     assert!(
-        out.warnings
+        out.warning_lines()
             .iter()
             .any(|w| w.contains("'R.Heel'") && w.contains("marker file has no such marker")),
         "{:?}",
-        out.warnings
+        out.warning_lines()
     );
 
     // Only unknown markers: an error, not an empty result.
@@ -297,16 +322,8 @@ fn unknown_names_in_the_tasks_are_reported() {
         markers: Some(vec![("Nope".into(), 1.0), ("Neither".into(), 2.0)]),
         coordinates: vec![],
     };
-    let err = run_frame_ik(
-        &model,
-        &trc,
-        &IkSettings {
-            tasks: none,
-            ..IkSettings::default()
-        },
-    )
-    .expect_err("no usable marker");
-    assert_eq!(err, IkError::NoMarkers { tasks: 2 });
+    let err = run_frame_ik(&model, &trc, none).expect_err("no usable marker");
+    assert_eq!(err, ToolError::NoMarkers { tasks: 2 });
     assert!(err.to_string().contains("2 marker task(s)"), "{err}");
 
     // Unknown coordinate: an error naming it.
@@ -318,14 +335,7 @@ fn unknown_names_in_the_tasks_are_reported() {
             value: talus_tools::ik::CoordinateValue::DefaultValue,
         }],
     };
-    let err = run_kalman_ik(
-        &model,
-        &trc,
-        &KalmanSettings {
-            tasks: bad,
-            ..KalmanSettings::default()
-        },
-    )
-    .expect_err("unknown coordinate");
+    let err = run_kalman_ik(&model, &trc, bad, KalmanSettings::default())
+        .expect_err("unknown coordinate");
     assert!(err.to_string().contains("'knee_angle_x'"), "{err}");
 }

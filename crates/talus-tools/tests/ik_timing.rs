@@ -5,8 +5,7 @@
 use std::time::Instant;
 
 use talus_dynamics::Workspace;
-use talus_io::Trc;
-use talus_tools::ik::{IkSettings, KalmanSettings, TaskSpec, run_frame_ik, run_kalman_ik};
+use talus_tools::ik::{IkInput, IkMethod, IkSettings};
 
 #[test]
 #[ignore]
@@ -25,14 +24,19 @@ fn time_frame_ik_walk1() {
     };
     let model = talus_osim::load_model(&mp).expect("model").model;
     let trc = talus_io::read_trc(&tp).expect("trc");
+    let markers = trc.to_markers("walk1.trc").expect("markers");
+    let input = IkInput {
+        markers: &markers,
+        coordinates: None,
+    };
     let s = IkSettings::default();
     let mut best = f64::INFINITY;
     for _ in 0..5 {
         let t0 = Instant::now();
-        let out = run_frame_ik(&model, &trc, &s).expect("ik");
+        let out = talus_tools::ik::run(&model, &input, &s).expect("ik");
         best = best.min(t0.elapsed().as_secs_f64());
-        assert_eq!(out.q.len(), 151, "all frames");
-        let it: usize = out.diagnostics.iter().map(|d| d.iterations).sum();
+        assert_eq!(out.nframes(), 151, "all frames");
+        let it: usize = out.per_frame.iter().map(|d| d.iterations).sum();
         eprintln!("mean iterations {:.2}", it as f64 / 151.0);
     }
     eprintln!(
@@ -81,22 +85,17 @@ fn time_kalman_kul_foot_1000_frames() {
             positions.push([p.x, p.y, p.z]);
         }
     }
-    let trc = Trc {
-        marker_names: names,
-        data_rate: rate,
-        camera_rate: rate,
-        units_original: "m".into(),
-        frame_numbers: (1..=nfr as i64).collect(),
-        time,
-        positions,
-        ..Trc::default()
+    let markers = talus_trial::Markers::new(names, time, positions).expect("markers");
+    let s = IkSettings {
+        method: IkMethod::Kalman,
+        ..IkSettings::default()
     };
-    let s = KalmanSettings {
-        tasks: TaskSpec::default(),
-        ..KalmanSettings::default()
+    let input = IkInput {
+        markers: &markers,
+        coordinates: None,
     };
     let t0 = Instant::now();
-    let out = run_kalman_ik(&model, &trc, &s).expect("kalman");
+    let out = talus_tools::ik::run(&model, &input, &s).expect("kalman");
     let dt = t0.elapsed().as_secs_f64();
     eprintln!(
         "Kalman smoother, KUL foot model ({} coordinates, {} markers), {nfr} frames: {:.3} s",
@@ -104,5 +103,5 @@ fn time_kalman_kul_foot_1000_frames() {
         model.markers().len(),
         dt
     );
-    assert_eq!(out.ik.q.len(), nfr, "all frames");
+    assert_eq!(out.nframes(), nfr, "all frames");
 }

@@ -150,8 +150,9 @@ fn run(wanted: &[f64]) -> (IkTasks, Vec<talus_tools::ik::MarkerImd>) {
     let trc = trial(&d, &[]);
     let tasks = IkTasks::new(&model, &trc.marker_names, &TaskSpec::default()).expect("tasks");
     let w = imd_weights(
+        &model,
         &tasks,
-        &trc,
+        &trc.to_markers("trial").expect("markers"),
         0..trc.nframes(),
         &ImdWeightSettings::default(),
     );
@@ -320,8 +321,9 @@ fn marker_without_partner_keeps_weight_and_apply_writes_weights() {
     };
     let mut tasks = IkTasks::new(&model, &trc.marker_names, &spec).expect("tasks");
     let w = imd_weights(
+        &model,
         &tasks,
-        &trc,
+        &trc.to_markers("trial").expect("markers"),
         0..trc.nframes(),
         &ImdWeightSettings::default(),
     );
@@ -348,12 +350,17 @@ fn only_listed_bodies_are_weighted() {
     let model = model(5);
     let trc = trial(&d, &[(0, vec![3])]);
     let tasks = IkTasks::new(&model, &trc.marker_names, &TaskSpec::default()).expect("tasks");
-    let other = model.find_body("other").expect("other");
     let s = ImdWeightSettings {
-        bodies: Some(vec![other]),
+        bodies: Some(vec!["other".to_string()]),
         ..ImdWeightSettings::default()
     };
-    let w = imd_weights(&tasks, &trc, 0..trc.nframes(), &s);
+    let w = imd_weights(
+        &model,
+        &tasks,
+        &trc.to_markers("trial").expect("markers"),
+        0..trc.nframes(),
+        &s,
+    );
     let names: Vec<&str> = w.iter().map(|m| m.name.as_str()).collect();
     assert_eq!(names, ["O0", "O1"], "only the listed body");
 }

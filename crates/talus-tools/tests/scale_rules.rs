@@ -2,15 +2,15 @@
 //! under any scale factors (thesis eq. 3.5), and bad inputs are clear errors.
 
 use talus_dynamics::{Workspace, path_length};
-use talus_io::Trc;
 use talus_model::{
     CoordinateSpec, JointSpec, JointType, LigamentLaw, Mat3, Model, ModelBuilder, MotionType,
     PathPointSpec, PathSpec, Transform, Vec3,
 };
 use talus_tools::scale::{
-    BodyScale, MarkerPair, Measurement, ScaleError, ScaleFactors, ScalerSettings, ScalingStep,
+    BodyScale, MarkerPair, Measurement, ScaleFactors, ScalerSettings, ScalingStep,
     compute_scale_factors, default_pose, scale_model,
 };
+use talus_trial::Markers;
 
 fn fixed(n: &str, b: &str, l: [f64; 3]) -> PathPointSpec {
     PathPointSpec::Fixed {
@@ -115,17 +115,13 @@ fn ligament_strain_in_default_pose_is_invariant_under_scaling() {
     assert!((scaled.total_mass() - 80.0).abs() < 1e-12 * 80.0);
 }
 
-fn trc(names: &[&str], frames: &[Vec<[f64; 3]>]) -> Trc {
-    Trc {
-        marker_names: names.iter().map(|s| s.to_string()).collect(),
-        data_rate: 100.0,
-        camera_rate: 100.0,
-        units_original: "m".into(),
-        time: (0..frames.len()).map(|i| i as f64 * 0.01).collect(),
-        frame_numbers: (1..=frames.len() as i64).collect(),
-        positions: frames.iter().flatten().copied().collect(),
-        ..Default::default()
-    }
+fn trc(names: &[&str], frames: &[Vec<[f64; 3]>]) -> Markers {
+    Markers::new(
+        names.iter().map(|s| s.to_string()).collect(),
+        (0..frames.len()).map(|i| i as f64 * 0.01).collect(),
+        frames.iter().flatten().copied().collect(),
+    )
+    .expect("markers")
 }
 
 fn settings(pair: (&str, &str), range: (f64, f64)) -> ScalerSettings {
@@ -184,7 +180,7 @@ fn bad_inputs_are_errors_naming_the_element() {
             [0.1, 0.1, 0.0],
         ]],
     );
-    let msg = |e: ScaleError| e.to_string();
+    let msg = |e: talus_tools::ToolError| e.to_string();
     let e = compute_scale_factors(&m, Some(&t), &settings(("A1", "Nope"), (0.0, 0.0))).unwrap_err();
     assert!(
         msg(e.clone()).contains("Measurement 'thigh' (line 12), marker pair 1")

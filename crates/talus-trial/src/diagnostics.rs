@@ -77,12 +77,18 @@ pub struct Warning {
 }
 
 /// A tool's per-frame outcomes and its warnings.
+///
+/// Besides the deduplicated [`Warning`]s it keeps the order in which every occurrence was
+/// raised (see [`Diagnostics::occurrences`]), so that a log can list them as they happened.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Diagnostics {
     /// One entry per output frame (empty for tools without frames).
     pub frames: Vec<FrameDiagnostic>,
     /// Warnings, deduplicated, in the order first raised.
     pub warnings: Vec<Warning>,
+    /// Every occurrence in the order raised: (index into `warnings`, frame).
+    #[serde(default)]
+    raised: Vec<(usize, Option<usize>)>,
 }
 
 impl Diagnostics {
@@ -96,14 +102,13 @@ impl Diagnostics {
         message: impl Into<String>,
     ) {
         let message = message.into();
-        let found = self
-            .warnings
-            .iter_mut()
-            .find(|w| w.code == code && w.subject.as_deref() == subject && w.message == message);
-        let w = match found {
-            Some(w) => {
-                w.count += 1;
-                w
+        let found = self.warnings.iter().position(|w| {
+            w.code == code && w.subject.as_deref() == subject && w.message == message
+        });
+        let index = match found {
+            Some(i) => {
+                self.warnings[i].count += 1;
+                i
             }
             None => {
                 self.warnings.push(Warning {
@@ -113,12 +118,39 @@ impl Diagnostics {
                     frames: Vec::new(),
                     count: 1,
                 });
-                self.warnings.last_mut().expect("just pushed")
+                self.warnings.len() - 1
             }
         };
         if let Some(f) = frame {
-            w.frames.push(f);
+            self.warnings[index].frames.push(f);
         }
+        self.raised.push((index, frame));
+    }
+
+    /// Every occurrence of a warning in the order raised, with its frame (0-based, `None`
+    /// when not frame-specific). A warning raised `count` times appears `count` times.
+    pub fn occurrences(&self) -> impl Iterator<Item = (&Warning, Option<usize>)> {
+        self.raised.iter().map(|&(i, f)| (&self.warnings[i], f))
+    }
+
+    /// The occurrences as text lines, in the order raised: the message, preceded by
+    /// `frame_prefix(frame)` for a frame-specific one.
+    pub fn lines(&self, frame_prefix: impl Fn(usize) -> String) -> Vec<String> {
+        self.occurrences()
+            .map(|(w, f)| match f {
+                Some(f) => format!("{}{}", frame_prefix(f), w.message),
+                None => w.message.clone(),
+            })
+            .collect()
+    }
+
+    /// Raises every occurrence of `other`'s warnings here, in `other`'s order (frames kept as
+    /// they are), and appends its per-frame entries.
+    pub fn append(&mut self, other: &Diagnostics) {
+        for (w, f) in other.occurrences() {
+            self.warn(w.code, w.subject.as_deref(), f, w.message.clone());
+        }
+        self.frames.extend(other.frames.iter().cloned());
     }
 
     /// Frames whose status is not [`FrameStatus::Ok`], as (0-based frame, status).

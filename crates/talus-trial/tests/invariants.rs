@@ -135,6 +135,35 @@ fn warnings_are_counted_once() {
 }
 
 #[test]
+fn occurrences_keep_the_order_raised() {
+    let mut d = Diagnostics::default();
+    d.warn(WarningCode::NotFound, Some("A"), None, "task ignored");
+    d.warn(WarningCode::Rejected, None, Some(7), "gated: A, B");
+    d.warn(WarningCode::Rejected, None, Some(8), "gated: A");
+    d.warn(WarningCode::Rejected, None, Some(9), "gated: A, B");
+    // Three distinct warnings, the repeated one counted twice with both frames.
+    assert_eq!(d.warnings.len(), 3);
+    assert_eq!(d.warnings[1].frames, vec![7, 9]);
+    let lines = d.lines(|f| format!("frame {f}: "));
+    assert_eq!(
+        lines,
+        [
+            "task ignored",
+            "frame 7: gated: A, B",
+            "frame 8: gated: A",
+            "frame 9: gated: A, B"
+        ]
+    );
+    let mut e = Diagnostics::default();
+    e.warn(WarningCode::Other, None, None, "first");
+    e.append(&d);
+    assert_eq!(e.lines(|f| format!("{f} ")).len(), 5);
+    assert_eq!(e.warnings[2].count, 2);
+    let back: Diagnostics = serde_json::from_str(&serde_json::to_string(&e).unwrap()).unwrap();
+    assert_eq!(back, e);
+}
+
+#[test]
 fn json_round_trip_is_exact() {
     let m = Markers::new(
         labels(&["A"]),

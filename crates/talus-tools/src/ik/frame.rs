@@ -13,19 +13,18 @@
 //!    `objective_tolerance` **and** the largest step component is below `step_tolerance`, or
 //!    when the projected gradient is below `gradient_tolerance`.
 
+use serde::{Deserialize, Serialize};
 use talus_dynamics::{Workspace, point_jacobian_into};
-use talus_io::Trc;
 use talus_model::{Model, Vec3};
+use talus_trial::{Markers, WarningCode};
 
-use super::{CoordinateRole, FrameDiagnostics, IkError, IkOutput, IkTasks, TaskSpec, frame_range};
+use super::{CoordinateRole, FrameDiagnostics, IkOutput, IkSettings, IkTasks};
+use crate::ToolError;
 
-/// Settings of per-frame IK.
-#[derive(Debug, Clone, PartialEq)]
-pub struct IkSettings {
-    /// Marker and coordinate tasks.
-    pub tasks: TaskSpec,
-    /// Time range (s); the frames nearest to its ends are included (as OpenSim).
-    pub time_range: (f64, f64),
+/// Settings of the per-frame solver.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FrameSettings {
     /// Largest number of Levenberg-Marquardt iterations per frame.
     pub max_iterations: usize,
     /// Relative decrease of the objective below which (with the step test) a frame has
@@ -40,11 +39,9 @@ pub struct IkSettings {
     pub initial_q: Option<Vec<f64>>,
 }
 
-impl Default for IkSettings {
+impl Default for FrameSettings {
     fn default() -> Self {
         Self {
-            tasks: TaskSpec::default(),
-            time_range: (f64::NEG_INFINITY, f64::INFINITY),
             max_iterations: 200,
             objective_tolerance: 1e-10,
             step_tolerance: 1e-6,
@@ -278,7 +275,7 @@ impl FrameSolver {
         targets: &[f64],
         q_init: &[f64],
         t: f64,
-        settings: &IkSettings,
+        settings: &FrameSettings,
     ) -> FrameResult {
         tasks.check_frame_inputs(model, obs, targets, q_init);
         assert_eq!(self.nf, tasks.free.len(), "solver made for these tasks");
@@ -497,7 +494,7 @@ pub fn solve_frame(
     targets: &[f64],
     q_init: &[f64],
     t: f64,
-    settings: &IkSettings,
+    settings: &FrameSettings,
 ) -> FrameResult {
     FrameSolver::new(model, tasks).solve(model, ws, tasks, obs, targets, q_init, t, settings)
 }
@@ -543,48 +540,40 @@ pub(crate) fn diagnostics(
     }
 }
 
-/// Per-frame IK of a whole trial: matches `settings.tasks` to the model and the trial, then
-/// [`run_frame_ik_with`].
+/// Per-frame IK of the frames `range` of `trial` with matched tasks; each frame starts from
+/// the previous solution (the first from `settings.frame.initial_q`, checked by the caller,
+/// or the default pose). `progress(done, total)` is called after each frame. Frames that do
+/// not converge are warned about.
 ///
 /// # Errors
-/// As [`IkTasks::new`] and [`frame_range`].
-pub fn run_frame_ik(model: &Model, trc: &Trc, settings: &IkSettings) -> Result<IkOutput, IkError> {
-    let tasks = IkTasks::new(model, &trc.marker_names, &settings.tasks)?;
-    run_frame_ik_with(model, trc, &tasks, settings, &mut |_, _| {})
-}
-
-/// Per-frame IK of a whole trial with prepared tasks; each frame starts from the previous
-/// solution (the first from `settings.initial_q` or the default pose). `progress(done, total)`
-/// is called after each frame. Frames that do not converge are reported in `warnings`.
-///
-/// # Errors
-/// [`IkError::EmptyRange`] if the time range selects no frame; [`IkError::Invalid`] if
-/// `initial_q` has the wrong length or a `PerFrame` target is shorter than the trial.
-pub fn run_frame_ik_with(
+/// [`ToolError::Trial`] if the output trajectory cannot be formed (it always can from a valid
+/// [`Markers`]).
+pub(crate) fn run_frames(
     model: &Model,
-    trc: &Trc,
+    trial: &Markers,
     tasks: &IkTasks,
+    range: std::ops::Range<usize>,
     settings: &IkSettings,
     progress: &mut dyn FnMut(usize, usize),
-) -> Result<IkOutput, IkError> {
-    let range = frame_range(trc, settings.time_range)?;
-    check_inputs(model, trc, tasks, settings.initial_q.as_deref())?;
+) -> Result<IkOutput, ToolError> {
+    let fs = &settings.frame;
     let mut ws = Workspace::new(model);
-    let mut q = settings
-        .initial_q
-        .clone()
-        .unwrap_or_else(|| model.default_q());
-    let mut out = empty_output(model, tasks);
-    out.warnings.extend(tasks.check_trial(trc, range.clone()));
+    let mut q = fs.initial_q.clone().unwrap_or_else(|| model.default_q());
+    let mut warnings = tasks.diagnostics.clone();
+    tasks.check_trial(trial, range.clone(), &mut warnings);
     let total = range.len();
+    let mut time = Vec::with_capacity(total);
+    let mut frames = Vec::with_capacity(total);
+    let mut qs = Vec::with_capacity(total * model.nq());
+    let mut per_frame = Vec::with_capacity(total);
     let mut solver = FrameSolver::new(model, tasks);
     let mut prev: Option<Vec<f64>> = None;
     let mut prev2: Option<Vec<f64>> = None;
     let mut guess = q.clone();
     for (done, fi) in range.enumerate() {
-        let obs = tasks.observations(trc, fi);
+        let obs = tasks.observations(trial, fi);
         let targets = tasks.coordinate_targets(model, fi);
-        let t = trc.time[fi];
+        let t = trial.time()[fi];
         // Warm start: linear extrapolation of the last two converged solutions (same step).
         let any_present = obs.iter().any(|p| p.iter().all(|v| v.is_finite()));
         let init = match (&prev, &prev2) {
@@ -596,27 +585,30 @@ pub fn run_frame_ik_with(
             }
             _ => &q,
         };
-        let res = solver.solve(model, &mut ws, tasks, &obs, &targets, init, t, settings);
+        let res = solver.solve(model, &mut ws, tasks, &obs, &targets, init, t, fs);
         if res.converged {
             prev2 = prev.take();
             prev = Some(res.q.clone());
         } else {
             prev = None;
             prev2 = None;
-        }
-        if !res.converged {
-            out.warnings.push(if obs.iter().all(|p| !p.iter().all(|v| v.is_finite())) {
-                format!(
-                    "frame {fi} (t = {t} s): no marker present; the previous frame's pose is repeated"
-                )
+            if any_present {
+                warnings.warn(
+                    WarningCode::NotConverged,
+                    None,
+                    Some(done),
+                    format!("not converged after {} iterations", res.iterations),
+                );
             } else {
-                format!(
-                    "frame {fi} (t = {t} s): not converged after {} iterations",
-                    res.iterations
-                )
-            });
+                warnings.warn(
+                    WarningCode::MarkerMissing,
+                    None,
+                    Some(done),
+                    "no marker present; the previous frame's pose is repeated",
+                );
+            }
         }
-        out.diagnostics.push(diagnostics(
+        per_frame.push(diagnostics(
             t,
             res.iterations,
             res.converged,
@@ -625,66 +617,13 @@ pub fn run_frame_ik_with(
             Vec::new(),
         ));
         q.clone_from(&res.q);
-        out.time.push(t);
-        out.frames.push(fi);
-        out.q.push(res.q);
+        time.push(t);
+        frames.push(fi);
+        qs.extend_from_slice(&res.q);
         progress(done + 1, total);
     }
-    Ok(out)
-}
-
-pub(crate) fn empty_output(model: &Model, tasks: &IkTasks) -> IkOutput {
-    IkOutput {
-        names: model.coordinates().iter().map(|c| c.name.clone()).collect(),
-        motion: model.coordinates().iter().map(|c| c.motion_type).collect(),
-        time: Vec::new(),
-        frames: Vec::new(),
-        q: Vec::new(),
-        diagnostics: Vec::new(),
-        marker_names: tasks.markers.iter().map(|m| m.name.clone()).collect(),
-        warnings: tasks.warnings.clone(),
-    }
-}
-
-pub(crate) fn check_inputs(
-    model: &Model,
-    trc: &Trc,
-    tasks: &IkTasks,
-    initial_q: Option<&[f64]>,
-) -> Result<(), IkError> {
-    if let Some(q0) = initial_q
-        && q0.len() != model.nq()
-    {
-        return Err(IkError::Invalid(format!(
-            "initial_q has {} values, the model has {} coordinates",
-            q0.len(),
-            model.nq()
-        )));
-    }
-    if tasks.roles.len() != model.nq() {
-        return Err(IkError::Invalid(
-            "the tasks were made for another model".into(),
-        ));
-    }
-    for c in &tasks.coordinates {
-        if let super::CoordinateValue::PerFrame(v) = &c.value
-            && v.len() < trc.nframes()
-        {
-            return Err(IkError::Invalid(format!(
-                "coordinate task '{}': {} targets for {} frames",
-                c.name,
-                v.len(),
-                trc.nframes()
-            )));
-        }
-    }
-    if let Some(m) = tasks.markers.iter().find(|m| m.trc_index >= trc.nmarkers()) {
-        return Err(IkError::Invalid(format!(
-            "marker task '{}' refers to column {} of a trial with {} markers",
-            m.name,
-            m.trc_index,
-            trc.nmarkers()
-        )));
-    }
-    Ok(())
+    let trajectory = crate::motion::trajectory_of(model, time, qs)?;
+    Ok(super::output(
+        tasks, trajectory, frames, per_frame, warnings,
+    ))
 }

@@ -31,26 +31,30 @@
 //!   per frame, to the 4 printed decimals of the ground-truth test).
 //!   q, qd and qdd and their standard deviations come out of the smoother directly.
 //!
+//! The stages: [`SmootherModel`] (noise per coordinate and marker), the starting pose (per-frame
+//! IK of the first frame), the forward pass ([`Forward`]: predict, linearise and gate, iterated
+//! update, covariance), the backward pass, and the output (q, qd, qdd and standard deviations,
+//! completed for locked, prescribed and coupled coordinates; marker errors at the smoothed q).
+//!
 //! Not enforced by the smoother: coordinate clamping ranges (estimates outside a clamped
 //! range are reported as warnings) and coordinate tasks (the thesis' smoother has none; they
 //! are ignored with a warning). Locked, prescribed and coupled coordinates are handled as in
 //! per-frame IK.
 
 use nalgebra::{DMatrix, DVector};
+use serde::{Deserialize, Serialize};
 use talus_dynamics::{Workspace, point_jacobian_into};
-use talus_io::{Table, Trc};
 use talus_model::{Model, MotionType};
+use talus_trial::{Diagnostics, Markers, Series, TrialError, WarningCode};
 
-use super::frame::{chain_couplers, check_inputs, diagnostics, empty_output, marker_errors};
-use super::{CoordinateRole, IkError, IkOutput, IkSettings, IkTasks, TaskSpec, frame_range};
+use super::frame::{chain_couplers, diagnostics, marker_errors};
+use super::{CoordinateRole, FrameDiagnostics, IkOutput, IkSettings, IkTasks};
+use crate::ToolError;
 
 /// Settings of the Kalman smoother.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct KalmanSettings {
-    /// Marker tasks (coordinate tasks are ignored with a warning).
-    pub tasks: TaskSpec,
-    /// Time range (s).
-    pub time_range: (f64, f64),
     /// Marker measurement noise standard deviation at weight 1 (m).
     pub marker_noise: f64,
     /// White-jerk spectral density of rotational coordinates (rad^2 / s^5).
@@ -62,23 +66,21 @@ pub struct KalmanSettings {
     /// IEKF stops when the largest change of q is below this (rad or m). The default 1e-5
     /// (0.0006 degree, 0.01 mm) is far below the marker noise and the posterior standard
     /// deviations (0.1 degree and more in the ground-truth test, whose errors are the same
-    /// to their 4 printed decimals at 1e-9 and 1e-5, and move by 1 in the 4th at 1e-4); the iterations converge linearly
-    /// (about one decade each on the KUL foot model), so each decade costs an iteration.
+    /// to their 4 printed decimals at 1e-9 and 1e-5, and move by 1 in the 4th at 1e-4); the
+    /// iterations converge linearly (about one decade each on the KUL foot model), so each
+    /// decade costs an iteration.
     pub iteration_tolerance: f64,
-    /// Chi-square threshold (3 dof) of the innovation gate; infinity disables gating.
-    /// The default 21.1 is the 99.99 % quantile.
+    /// Chi-square threshold (3 dof) of the innovation gate; infinity (`"inf"` in a settings
+    /// file) disables gating. The default 21.1 is the 99.99 % quantile.
+    #[serde(with = "crate::serde_f64")]
     pub gate_threshold: f64,
     /// Initial standard deviations of q (rad or m), qd (per s) and qdd (per s^2).
     pub initial_std: [f64; 3],
-    /// Per-frame IK settings used for the starting pose (first frame).
-    pub frame: IkSettings,
 }
 
 impl Default for KalmanSettings {
     fn default() -> Self {
         Self {
-            tasks: TaskSpec::default(),
-            time_range: (f64::NEG_INFINITY, f64::INFINITY),
             marker_noise: 0.005,
             jerk_noise_rotational: 1e3,
             jerk_noise_translational: 10.0,
@@ -86,65 +88,7 @@ impl Default for KalmanSettings {
             iteration_tolerance: 1e-5,
             gate_threshold: 21.1,
             initial_std: [0.1, 10.0, 500.0],
-            frame: IkSettings::default(),
         }
-    }
-}
-
-/// Output of the Kalman smoother.
-#[derive(Debug, Clone, PartialEq)]
-pub struct KalmanOutput {
-    /// q per frame and the diagnostics (`iterations` = IEKF iterations of the forward pass;
-    /// `gated` = markers rejected by the gate; errors evaluated at the smoothed q).
-    pub ik: IkOutput,
-    /// Coordinate speeds per frame (rad/s or m/s), q order.
-    pub qd: Vec<Vec<f64>>,
-    /// Coordinate accelerations per frame (rad/s^2 or m/s^2), q order.
-    pub qdd: Vec<Vec<f64>>,
-    /// Standard deviations of q, qd, qdd per frame (0 for coordinates not estimated).
-    pub q_std: Vec<Vec<f64>>,
-    /// See `q_std`.
-    pub qd_std: Vec<Vec<f64>>,
-    /// See `q_std`.
-    pub qdd_std: Vec<Vec<f64>>,
-}
-
-impl KalmanOutput {
-    /// q, qd, qdd and their standard deviations as one table: columns `<name>`, `<name>_u`,
-    /// `<name>_dudt`, `<name>_std`, `<name>_u_std`, `<name>_dudt_std`; rotational values in
-    /// degrees (`inDegrees=yes`).
-    pub fn states_table(&self) -> Table {
-        let names = &self.ik.names;
-        let mut labels = Vec::new();
-        for suffix in ["", "_u", "_dudt", "_std", "_u_std", "_dudt_std"] {
-            for n in names {
-                labels.push(format!("{n}{suffix}"));
-            }
-        }
-        let mut t = Table::new(labels);
-        for f in 0..self.ik.time.len() {
-            t.time.push(self.ik.time[f]);
-            for block in [
-                &self.ik.q[f],
-                &self.qd[f],
-                &self.qdd[f],
-                &self.q_std[f],
-                &self.qd_std[f],
-                &self.qdd_std[f],
-            ] {
-                for (v, m) in block.iter().zip(&self.ik.motion) {
-                    t.data.push(if *m == MotionType::Rotational {
-                        v.to_degrees()
-                    } else {
-                        *v
-                    });
-                }
-            }
-        }
-        t.meta.name = "Kalman smoother states".into();
-        t.meta.version = Some(1);
-        t.meta.in_degrees = Some(true);
-        t
     }
 }
 
@@ -310,320 +254,505 @@ struct Step {
     dt: f64,
 }
 
-/// Kalman-smoother IK of a whole trial: matches `settings.tasks`, then [`run_kalman_ik_with`].
-///
-/// # Errors
-/// As [`IkTasks::new`] and [`run_kalman_ik_with`].
-pub fn run_kalman_ik(
-    model: &Model,
-    trc: &Trc,
-    settings: &KalmanSettings,
-) -> Result<KalmanOutput, IkError> {
-    let tasks = IkTasks::new(model, &trc.marker_names, &settings.tasks)?;
-    run_kalman_ik_with(model, trc, &tasks, settings, &mut |_, _| {})
+/// The noise model of the smoother for one task set: jerk spectral density per free
+/// coordinate and inverse measurement variance per marker task.
+struct SmootherModel {
+    /// Free coordinates.
+    nf: usize,
+    /// State size `3 nf`.
+    n: usize,
+    /// Marker tasks.
+    nm: usize,
+    s_jerk: Vec<f64>,
+    inv_var: Vec<f64>,
 }
 
-/// Kalman-smoother IK with prepared tasks (module doc). `progress(done, total)` counts the
-/// forward frames then the backward frames (total = 2 x frames).
+impl SmootherModel {
+    /// # Errors
+    /// [`ToolError::NotPositive`] for a noise setting that is not > 0.
+    fn new(model: &Model, tasks: &IkTasks, s: &KalmanSettings) -> Result<Self, ToolError> {
+        for (setting, value) in [
+            ("marker_noise", s.marker_noise),
+            ("jerk_noise_rotational", s.jerk_noise_rotational),
+            ("jerk_noise_translational", s.jerk_noise_translational),
+        ] {
+            if value.is_nan() || value <= 0.0 {
+                return Err(ToolError::NotPositive { setting, value });
+            }
+        }
+        let nf = tasks.free.len();
+        Ok(Self {
+            nf,
+            n: 3 * nf,
+            nm: tasks.markers.len(),
+            s_jerk: tasks
+                .free
+                .iter()
+                .map(|&k| match model.coordinates()[k].motion_type {
+                    MotionType::Translational => s.jerk_noise_translational,
+                    _ => s.jerk_noise_rotational,
+                })
+                .collect(),
+            inv_var: tasks
+                .markers
+                .iter()
+                .map(|m| m.weight / (s.marker_noise * s.marker_noise))
+                .collect(),
+        })
+    }
+}
+
+/// Kalman-smoother IK of the frames `range` of `trial` with matched tasks (module doc).
+/// `progress(done, total)` counts the forward frames then the backward frames (total = 2 x
+/// frames). `settings.frame.initial_q` (checked by the caller) starts the first frame's
+/// per-frame IK.
 ///
 /// # Errors
-/// [`IkError::EmptyRange`]; [`IkError::Invalid`] for non-positive noise settings, a time step
-/// that is not positive, or inconsistent inputs.
-pub fn run_kalman_ik_with(
+/// [`ToolError::NotPositive`] for non-positive noise settings.
+pub(crate) fn run_smoother(
     model: &Model,
-    trc: &Trc,
+    trial: &Markers,
     tasks: &IkTasks,
-    settings: &KalmanSettings,
+    range: std::ops::Range<usize>,
+    settings: &IkSettings,
     progress: &mut dyn FnMut(usize, usize),
-) -> Result<KalmanOutput, IkError> {
-    let range = frame_range(trc, settings.time_range)?;
-    check_inputs(model, trc, tasks, settings.frame.initial_q.as_deref())?;
-    if !(settings.marker_noise > 0.0
-        && settings.jerk_noise_rotational > 0.0
-        && settings.jerk_noise_translational > 0.0)
-    {
-        return Err(IkError::Invalid(
-            "marker_noise and jerk noise densities must be > 0".into(),
-        ));
-    }
+) -> Result<IkOutput, ToolError> {
+    let sm = SmootherModel::new(model, tasks, &settings.kalman)?;
     let frames: Vec<usize> = range.clone().collect();
-    for w in frames.windows(2) {
-        if trc.time[w[1]].is_nan() || trc.time[w[0]].is_nan() || trc.time[w[1]] <= trc.time[w[0]] {
-            return Err(IkError::Invalid(format!(
-                "trial time is not increasing at frame {} ({} s after {} s)",
-                w[1], trc.time[w[1]], trc.time[w[0]]
-            )));
-        }
-    }
-    let nfr = frames.len();
-    let total = 2 * nfr;
-    let mut out = empty_output(model, tasks);
-    out.warnings.extend(tasks.check_trial(trc, range.clone()));
+    let mut warnings = tasks.diagnostics.clone();
+    tasks.check_trial(trial, range, &mut warnings);
     if !tasks.coordinates.is_empty() {
-        out.warnings.push(format!(
-            "{} coordinate task(s) ignored by the Kalman smoother",
-            tasks.coordinates.len()
-        ));
+        warnings.warn(
+            WarningCode::Unsupported,
+            None,
+            None,
+            format!(
+                "{} coordinate task(s) ignored by the Kalman smoother",
+                tasks.coordinates.len()
+            ),
+        );
     }
-    let nf = tasks.free.len();
-    let n = 3 * nf;
-    let nm = tasks.markers.len();
     let mut ws = Workspace::new(model);
-    let s_jerk: Vec<f64> = tasks
-        .free
-        .iter()
-        .map(|&k| match model.coordinates()[k].motion_type {
-            MotionType::Translational => settings.jerk_noise_translational,
-            _ => settings.jerk_noise_rotational,
-        })
-        .collect();
-    let inv_var: Vec<f64> = tasks
-        .markers
-        .iter()
-        .map(|m| m.weight / (settings.marker_noise * settings.marker_noise))
-        .collect();
-
-    // Starting pose: per-frame IK of the first frame (without coordinate tasks).
-    let t0 = trc.time[frames[0]];
-    let q_start = {
-        let obs = tasks.observations(trc, frames[0]);
-        let mut tk = tasks.clone();
-        tk.coordinates.clear();
-        let q0 = settings
-            .frame
-            .initial_q
-            .clone()
-            .unwrap_or_else(|| model.default_q());
-        super::solve_frame(model, &mut ws, &tk, &obs, &[], &q0, t0, &settings.frame).q
-    };
-    let mut q = q_start.clone();
-
-    let mut x = DVector::zeros(n);
-    for (i, &k) in tasks.free.iter().enumerate() {
-        x[i] = q_start[k];
-    }
-    let mut p = DMatrix::zeros(n, n);
-    for i in 0..nf {
-        for b in 0..3 {
-            p[(b * nf + i, b * nf + i)] = settings.initial_std[b].powi(2);
-        }
-    }
-    let mut steps: Vec<Step> = Vec::with_capacity(nfr);
-    let mut last_resid: Vec<Option<[f64; 3]>> = vec![None; nm];
-    let mut iters_per_frame = Vec::with_capacity(nfr);
-    let mut gated_per_frame = Vec::with_capacity(nfr);
-    let mut jfull = nalgebra::Matrix3xX::<f64>::zeros(model.nq());
-    let mut jstack = DMatrix::<f64>::zeros(3 * nm, nf);
-    let mut ja = DMatrix::<f64>::zeros(3 * nm, nf);
-    let mut jw = DMatrix::<f64>::zeros(3 * nm, nf);
-    let mut jwt = DMatrix::<f64>::zeros(nf, 3 * nm);
-    let mut nuw = DVector::<f64>::zeros(3 * nm);
-    let mut wrow = DVector::<f64>::zeros(3 * nm);
-    let mut jd = DVector::<f64>::zeros(3 * nm);
-    let mut lam = DMatrix::<f64>::zeros(nf, nf);
-    let mut resid_it = vec![[0.0; 3]; nm];
+    let q_start = starting_pose(model, &mut ws, tasks, trial, frames[0], settings);
+    let total = 2 * frames.len();
+    let mut fwd = Forward::new(model, tasks, &settings.kalman, &sm, &q_start);
     for (step_i, &fi) in frames.iter().enumerate() {
-        let t = trc.time[fi];
         let dt = if step_i == 0 {
             0.0
         } else {
-            t - trc.time[frames[step_i - 1]]
+            trial.time()[fi] - trial.time()[frames[step_i - 1]]
         };
-        // Predict.
-        if step_i > 0 {
-            let h = 0.5 * dt * dt;
-            for i in 0..nf {
-                let (v, a) = (x[nf + i], x[2 * nf + i]);
-                x[i] += dt * v + h * a;
-                x[nf + i] += dt * a;
-            }
-            f_left(&mut p, nf, dt);
-            f_right_t(&mut p, nf, dt);
-            add_q(&mut p, nf, dt, &s_jerk);
+        fwd.step(&mut ws, trial, fi, step_i, dt, &mut warnings);
+        progress(step_i + 1, total);
+    }
+    let (xs_all, var_all) = backward_pass(&fwd.steps, sm.nf, frames.len(), total, progress);
+    assemble(
+        model,
+        &mut ws,
+        tasks,
+        trial,
+        &frames,
+        &Smoothed {
+            xs: xs_all,
+            var: var_all,
+            iterations: fwd.iterations,
+            gated: fwd.gated,
+        },
+        warnings,
+    )
+}
+
+/// Per-frame IK of the first frame (without coordinate tasks) from `initial_q` or the default
+/// pose: the smoother's starting mean.
+fn starting_pose(
+    model: &Model,
+    ws: &mut Workspace,
+    tasks: &IkTasks,
+    trial: &Markers,
+    first: usize,
+    settings: &IkSettings,
+) -> Vec<f64> {
+    let t0 = trial.time()[first];
+    let obs = tasks.observations(trial, first);
+    let mut tk = tasks.clone();
+    tk.coordinates.clear();
+    let q0 = settings
+        .frame
+        .initial_q
+        .clone()
+        .unwrap_or_else(|| model.default_q());
+    super::solve_frame(model, ws, &tk, &obs, &[], &q0, t0, &settings.frame).q
+}
+
+/// The forward pass (iterated extended Kalman filter): its state, its buffers (allocated once)
+/// and what it keeps of each frame for the backward pass.
+struct Forward<'a> {
+    model: &'a Model,
+    tasks: &'a IkTasks,
+    settings: &'a KalmanSettings,
+    sm: &'a SmootherModel,
+    /// Filtered mean and covariance.
+    x: DVector<f64>,
+    p: DMatrix<f64>,
+    /// Full pose (all coordinates) used for the kinematics.
+    q: Vec<f64>,
+    /// Residual of each marker at its last filtered estimate (for the gate).
+    last_resid: Vec<Option<[f64; 3]>>,
+    jfull: nalgebra::Matrix3xX<f64>,
+    /// Jacobian rows of every marker task (3 per marker, free columns).
+    jstack: DMatrix<f64>,
+    ja: DMatrix<f64>,
+    jw: DMatrix<f64>,
+    jwt: DMatrix<f64>,
+    nuw: DVector<f64>,
+    wrow: DVector<f64>,
+    jd: DVector<f64>,
+    lam: DMatrix<f64>,
+    resid_pred: Vec<[f64; 3]>,
+    resid_it: Vec<[f64; 3]>,
+    steps: Vec<Step>,
+    iterations: Vec<usize>,
+    gated: Vec<Vec<usize>>,
+}
+
+impl<'a> Forward<'a> {
+    fn new(
+        model: &'a Model,
+        tasks: &'a IkTasks,
+        settings: &'a KalmanSettings,
+        sm: &'a SmootherModel,
+        q_start: &[f64],
+    ) -> Self {
+        let (nf, n, nm) = (sm.nf, sm.n, sm.nm);
+        let mut x = DVector::zeros(n);
+        for (i, &k) in tasks.free.iter().enumerate() {
+            x[i] = q_start[k];
         }
-        let x_pred = x.clone();
-        let p_pred = p.clone();
-        let obs = tasks.observations(trc, fi);
+        let mut p = DMatrix::zeros(n, n);
+        for i in 0..nf {
+            for b in 0..3 {
+                p[(b * nf + i, b * nf + i)] = settings.initial_std[b].powi(2);
+            }
+        }
+        Self {
+            model,
+            tasks,
+            settings,
+            sm,
+            x,
+            p,
+            q: q_start.to_vec(),
+            last_resid: vec![None; nm],
+            jfull: nalgebra::Matrix3xX::<f64>::zeros(model.nq()),
+            jstack: DMatrix::<f64>::zeros(3 * nm, nf),
+            ja: DMatrix::<f64>::zeros(3 * nm, nf),
+            jw: DMatrix::<f64>::zeros(3 * nm, nf),
+            jwt: DMatrix::<f64>::zeros(nf, 3 * nm),
+            nuw: DVector::<f64>::zeros(3 * nm),
+            wrow: DVector::<f64>::zeros(3 * nm),
+            jd: DVector::<f64>::zeros(3 * nm),
+            lam: DMatrix::<f64>::zeros(nf, nf),
+            resid_pred: vec![[0.0; 3]; nm],
+            resid_it: vec![[0.0; 3]; nm],
+            steps: Vec::new(),
+            iterations: Vec::new(),
+            gated: Vec::new(),
+        }
+    }
+
+    /// Sets the free coordinates of `q` from the first `nf` entries of `x`, completes the
+    /// others at time `t` and updates the positions stage.
+    fn pose_at(&mut self, ws: &mut Workspace, x: &DVector<f64>, t: f64) {
+        for (i, &k) in self.tasks.free.iter().enumerate() {
+            self.q[k] = x[i];
+        }
+        self.tasks.complete_q(self.model, &mut self.q, t);
+        ws.update_positions(self.model, &self.q);
+    }
+
+    /// One frame `fi` (forward step `step_i`, `dt` after the previous one): predict,
+    /// linearise and gate, iterated update, filtered covariance.
+    fn step(
+        &mut self,
+        ws: &mut Workspace,
+        trial: &Markers,
+        fi: usize,
+        step_i: usize,
+        dt: f64,
+        warnings: &mut Diagnostics,
+    ) {
+        let (nf, n) = (self.sm.nf, self.sm.n);
+        let t = trial.time()[fi];
+        if step_i > 0 {
+            self.predict(dt);
+        }
+        let x_pred = self.x.clone();
+        let p_pred = self.p.clone();
+        let obs = self.tasks.observations(trial, fi);
         let present: Vec<bool> = obs
             .iter()
             .map(|o| o.iter().all(|v| v.is_finite()))
             .collect();
         let a_qq = p_pred.view((0, 0), (nf, nf)).into_owned();
         if !present.iter().any(|&b| b) {
-            out.warnings.push(format!(
-                "frame {fi} (t = {t} s): no marker present; the estimate comes from the process model and the neighbouring frames"
-            ));
+            warnings.warn(
+                WarningCode::MarkerMissing,
+                None,
+                Some(step_i),
+                "no marker present; the estimate comes from the process model and the neighbouring frames",
+            );
         }
-
-        // Linearise at the prediction; gate.
-        for (i, &k) in tasks.free.iter().enumerate() {
-            q[k] = x_pred[i];
-        }
-        tasks.complete_q(model, &mut q, t);
-        ws.update_positions(model, &q);
-        // Jacobian rows of every marker task at the prediction (3 per marker, free columns).
-        let mut resid_pred = vec![[0.0; 3]; nm];
-        for (i, m) in tasks.markers.iter().enumerate() {
-            point_jacobian_into(model, &ws, m.body, &m.location, &mut jfull);
-            chain_couplers(model, tasks, &q, &mut jfull);
-            for a in 0..3 {
-                for (c, &k) in tasks.free.iter().enumerate() {
-                    jstack[(3 * i + a, c)] = jfull[(a, k)];
-                }
-            }
-            let e = obs[i] - ws.point_position(m.body, &m.location);
-            resid_pred[i] = [e.x, e.y, e.z];
-        }
+        self.linearise(ws, &x_pred, &obs, t);
         let mut use_m = present.clone();
         let mut gated = Vec::new();
-        if settings.gate_threshold.is_finite() && step_i > 0 {
-            // S_i = J_i A J_i^T + sigma_i^2 I: one product J A for all markers.
-            ja.gemm(1.0, &jstack, &a_qq, 0.0);
-            for i in 0..nm {
-                if !present[i] {
-                    continue;
-                }
-                let mut s3 = nalgebra::Matrix3::<f64>::zeros();
-                for a in 0..3 {
-                    for b in 0..3 {
-                        let mut v = 0.0;
-                        for c in 0..nf {
-                            v += ja[(3 * i + a, c)] * jstack[(3 * i + b, c)];
-                        }
-                        s3[(a, b)] = v;
-                    }
-                    s3[(a, a)] += 1.0 / inv_var[i];
-                }
-                let mut nu =
-                    nalgebra::Vector3::new(resid_pred[i][0], resid_pred[i][1], resid_pred[i][2]);
-                if let Some(prev) = last_resid[i] {
-                    nu -= nalgebra::Vector3::new(prev[0], prev[1], prev[2]);
-                }
-                let d2 = s3
-                    .cholesky()
-                    .map(|c| nu.dot(&c.solve(&nu)))
-                    .unwrap_or(f64::INFINITY);
-                if d2 > settings.gate_threshold {
-                    gated.push(i);
-                }
-            }
-            let npresent = present.iter().filter(|&&b| b).count();
-            if 2 * gated.len() > npresent {
-                out.warnings.push(format!(
-                    "frame {fi} (t = {t} s): {} of {} markers failed the innovation gate; none rejected",
-                    gated.len(),
-                    npresent
-                ));
-                gated.clear();
-            }
+        if self.settings.gate_threshold.is_finite() && step_i > 0 {
+            gated = self.gate(&a_qq, &present, step_i, warnings);
             for &g in &gated {
                 use_m[g] = false;
             }
         }
-
-        // Iterated update.
-        let mut qi: DVector<f64> = x_pred.rows(0, nf).into_owned();
-        let mut last_lu = None;
-        let mut mvec = DVector::zeros(nf);
-        let mut iterations = 0;
-        for it in 0..settings.max_iterations.max(1) {
-            iterations = it + 1;
-            if it > 0 {
-                for (i, &k) in tasks.free.iter().enumerate() {
-                    q[k] = qi[i];
-                }
-                tasks.complete_q(model, &mut q, t);
-                ws.update_positions(model, &q);
-            }
-            let dq: DVector<f64> = x_pred.rows(0, nf) - &qi;
-            // Weighted rows sqrt(1/sigma^2) J and innovations nu = y - h(q_i) - J (q- - q_i)
-            // of the markers in use (others zero), then Lambda = Js^T Js, b = Js^T nu_s.
-            for (i, m) in tasks.markers.iter().enumerate() {
-                let w = if use_m[i] { inv_var[i].sqrt() } else { 0.0 };
-                if it > 0 && use_m[i] {
-                    point_jacobian_into(model, &ws, m.body, &m.location, &mut jfull);
-                    chain_couplers(model, tasks, &q, &mut jfull);
-                    for (c, &k) in tasks.free.iter().enumerate() {
-                        for a in 0..3 {
-                            jstack[(3 * i + a, c)] = jfull[(a, k)];
-                        }
-                    }
-                    let e = obs[i] - ws.point_position(m.body, &m.location);
-                    resid_it[i] = [e.x, e.y, e.z];
-                } else if it == 0 {
-                    resid_it[i] = resid_pred[i];
-                }
-                for a in 0..3 {
-                    wrow[3 * i + a] = w;
-                    nuw[3 * i + a] = if use_m[i] { w * resid_it[i][a] } else { 0.0 };
-                }
-            }
-            // nu_s -= W J dq; Js = W J (column by column, the storage order).
-            jd.gemv(1.0, &jstack, &dq, 0.0);
-            for ((v, w), j) in nuw.iter_mut().zip(wrow.iter()).zip(jd.iter()) {
-                *v -= w * j;
-            }
-            jw.copy_from(&jstack);
-            for mut col in jw.column_iter_mut() {
-                col.component_mul_assign(&wrow);
-            }
-            jw.transpose_to(&mut jwt);
-            lam.gemm(1.0, &jwt, &jw, 0.0);
-            let b = &jwt * &nuw;
-            let ila = DMatrix::<f64>::identity(nf, nf) + &lam * &a_qq;
-            let Some(lu) = Some(ila.lu()) else { break };
-            let mv = lu.solve(&b).unwrap_or_else(|| DVector::zeros(nf));
-            // x+ = x- + C m, C = P-[:, q]
-            let c = p_pred.view((0, 0), (n, nf));
-            let x_new = &x_pred + c * &mv;
-            let q_new: DVector<f64> = x_new.rows(0, nf).into_owned();
-            let change = (&q_new - &qi).amax();
-            qi = q_new;
-            x = x_new;
-            last_lu = Some(lu);
-            mvec = mv;
-            if change <= settings.iteration_tolerance {
-                break;
-            }
-        }
-        // Z = (I + Lambda A)^-1 Lambda at the last linearisation (only needed once).
-        let z = last_lu
-            .and_then(|lu| lu.solve(&lam))
-            .unwrap_or_else(|| DMatrix::zeros(nf, nf));
+        let (z, mvec, iterations) = self.update(ws, &x_pred, &p_pred, &a_qq, &obs, &use_m, t);
         // Symmetrise Z, P+ = P- - C Z C^T. P+ is symmetric: only the 6 nf x nf blocks on and
         // below the block diagonal are computed, the 3 above are mirrored.
         let zs = (&z + z.transpose()) * 0.5;
         {
             let c = p_pred.view((0, 0), (n, nf));
             let cz = c * &zs;
-            p.copy_from(&p_pred);
-            sub_sym_product(&mut p, &cz, &c, nf);
+            self.p.copy_from(&p_pred);
+            sub_sym_product(&mut self.p, &cz, &c, nf);
         }
         // Residuals at the filtered estimate (for the next gate).
-        for (i, &k) in tasks.free.iter().enumerate() {
-            q[k] = x[i];
-        }
-        tasks.complete_q(model, &mut q, t);
-        ws.update_positions(model, &q);
-        for (i, m) in tasks.markers.iter().enumerate() {
+        let x = self.x.clone();
+        self.pose_at(ws, &x, t);
+        for (i, m) in self.tasks.markers.iter().enumerate() {
             if use_m[i] {
                 let e = obs[i] - ws.point_position(m.body, &m.location);
-                last_resid[i] = Some([e.x, e.y, e.z]);
+                self.last_resid[i] = Some([e.x, e.y, e.z]);
             }
         }
-        steps.push(Step {
+        self.steps.push(Step {
             x_pred,
             p_pred,
             z: zs,
             m: mvec,
             dt,
         });
-        iters_per_frame.push(iterations);
-        gated_per_frame.push(gated);
-        progress(step_i + 1, total);
+        self.iterations.push(iterations);
+        self.gated.push(gated);
     }
 
-    // Backward pass (modified Bryson-Frazier).
+    /// The constant-acceleration prediction over `dt`: `x = F x`, `P = F P F^T + Q`.
+    fn predict(&mut self, dt: f64) {
+        let nf = self.sm.nf;
+        let h = 0.5 * dt * dt;
+        for i in 0..nf {
+            let (v, a) = (self.x[nf + i], self.x[2 * nf + i]);
+            self.x[i] += dt * v + h * a;
+            self.x[nf + i] += dt * a;
+        }
+        f_left(&mut self.p, nf, dt);
+        f_right_t(&mut self.p, nf, dt);
+        add_q(&mut self.p, nf, dt, &self.sm.s_jerk);
+    }
+
+    /// Jacobian rows and residuals of every marker task at the prediction.
+    fn linearise(
+        &mut self,
+        ws: &mut Workspace,
+        x_pred: &DVector<f64>,
+        obs: &[talus_model::Vec3],
+        t: f64,
+    ) {
+        self.pose_at(ws, x_pred, t);
+        for (i, m) in self.tasks.markers.iter().enumerate() {
+            point_jacobian_into(self.model, ws, m.body, &m.location, &mut self.jfull);
+            chain_couplers(self.model, self.tasks, &self.q, &mut self.jfull);
+            for a in 0..3 {
+                for (c, &k) in self.tasks.free.iter().enumerate() {
+                    self.jstack[(3 * i + a, c)] = self.jfull[(a, k)];
+                }
+            }
+            let e = obs[i] - ws.point_position(m.body, &m.location);
+            self.resid_pred[i] = [e.x, e.y, e.z];
+        }
+    }
+
+    /// The innovation gate (module doc): the present markers whose chi-square value exceeds
+    /// the threshold, or none (with a warning) when more than half of them do.
+    fn gate(
+        &mut self,
+        a_qq: &DMatrix<f64>,
+        present: &[bool],
+        step_i: usize,
+        warnings: &mut Diagnostics,
+    ) -> Vec<usize> {
+        let nf = self.sm.nf;
+        let mut gated = Vec::new();
+        // S_i = J_i A J_i^T + sigma_i^2 I: one product J A for all markers.
+        self.ja.gemm(1.0, &self.jstack, a_qq, 0.0);
+        for i in 0..self.sm.nm {
+            if !present[i] {
+                continue;
+            }
+            let mut s3 = nalgebra::Matrix3::<f64>::zeros();
+            for a in 0..3 {
+                for b in 0..3 {
+                    let mut v = 0.0;
+                    for c in 0..nf {
+                        v += self.ja[(3 * i + a, c)] * self.jstack[(3 * i + b, c)];
+                    }
+                    s3[(a, b)] = v;
+                }
+                s3[(a, a)] += 1.0 / self.sm.inv_var[i];
+            }
+            let r = self.resid_pred[i];
+            let mut nu = nalgebra::Vector3::new(r[0], r[1], r[2]);
+            if let Some(prev) = self.last_resid[i] {
+                nu -= nalgebra::Vector3::new(prev[0], prev[1], prev[2]);
+            }
+            let d2 = s3
+                .cholesky()
+                .map(|c| nu.dot(&c.solve(&nu)))
+                .unwrap_or(f64::INFINITY);
+            if d2 > self.settings.gate_threshold {
+                gated.push(i);
+            }
+        }
+        let npresent = present.iter().filter(|&&b| b).count();
+        if 2 * gated.len() > npresent {
+            warnings.warn(
+                WarningCode::Rejected,
+                None,
+                Some(step_i),
+                format!(
+                    "{} of {} markers failed the innovation gate; none rejected",
+                    gated.len(),
+                    npresent
+                ),
+            );
+            gated.clear();
+        }
+        gated
+    }
+
+    /// The iterated update (IEKF) from the prediction with the markers `use_m`; sets the
+    /// filtered mean and returns `Z = (I + Lambda A)^-1 Lambda` at the last linearisation,
+    /// `m` and the iterations done.
+    #[allow(clippy::too_many_arguments)]
+    fn update(
+        &mut self,
+        ws: &mut Workspace,
+        x_pred: &DVector<f64>,
+        p_pred: &DMatrix<f64>,
+        a_qq: &DMatrix<f64>,
+        obs: &[talus_model::Vec3],
+        use_m: &[bool],
+        t: f64,
+    ) -> (DMatrix<f64>, DVector<f64>, usize) {
+        let (nf, n) = (self.sm.nf, self.sm.n);
+        let mut qi: DVector<f64> = x_pred.rows(0, nf).into_owned();
+        let mut last_lu = None;
+        let mut mvec = DVector::zeros(nf);
+        let mut iterations = 0;
+        for it in 0..self.settings.max_iterations.max(1) {
+            iterations = it + 1;
+            if it > 0 {
+                let qv = qi.clone();
+                self.pose_at(ws, &qv, t);
+            }
+            let dq: DVector<f64> = x_pred.rows(0, nf) - &qi;
+            self.weighted_rows(ws, obs, use_m, it);
+            // nu_s -= W J dq; Js = W J (column by column, the storage order).
+            self.jd.gemv(1.0, &self.jstack, &dq, 0.0);
+            for ((v, w), j) in self
+                .nuw
+                .iter_mut()
+                .zip(self.wrow.iter())
+                .zip(self.jd.iter())
+            {
+                *v -= w * j;
+            }
+            self.jw.copy_from(&self.jstack);
+            for mut col in self.jw.column_iter_mut() {
+                col.component_mul_assign(&self.wrow);
+            }
+            self.jw.transpose_to(&mut self.jwt);
+            self.lam.gemm(1.0, &self.jwt, &self.jw, 0.0);
+            let b = &self.jwt * &self.nuw;
+            let ila = DMatrix::<f64>::identity(nf, nf) + &self.lam * a_qq;
+            let lu = ila.lu();
+            let mv = lu.solve(&b).unwrap_or_else(|| DVector::zeros(nf));
+            // x+ = x- + C m, C = P-[:, q]
+            let c = p_pred.view((0, 0), (n, nf));
+            let x_new = x_pred + c * &mv;
+            let q_new: DVector<f64> = x_new.rows(0, nf).into_owned();
+            let change = (&q_new - &qi).amax();
+            qi = q_new;
+            self.x = x_new;
+            last_lu = Some(lu);
+            mvec = mv;
+            if change <= self.settings.iteration_tolerance {
+                break;
+            }
+        }
+        // Z = (I + Lambda A)^-1 Lambda at the last linearisation (only needed once).
+        let z = last_lu
+            .and_then(|lu| lu.solve(&self.lam))
+            .unwrap_or_else(|| DMatrix::zeros(nf, nf));
+        (z, mvec, iterations)
+    }
+
+    /// Weighted rows `sqrt(1/sigma^2) J` (into `wrow` and, re-linearised after the first
+    /// iteration, `jstack`) and weighted innovations `nu = y - h(q_i)` of the markers in use
+    /// (others zero), at the pose of `ws`.
+    fn weighted_rows(
+        &mut self,
+        ws: &Workspace,
+        obs: &[talus_model::Vec3],
+        use_m: &[bool],
+        it: usize,
+    ) {
+        for (i, m) in self.tasks.markers.iter().enumerate() {
+            let w = if use_m[i] {
+                self.sm.inv_var[i].sqrt()
+            } else {
+                0.0
+            };
+            if it > 0 && use_m[i] {
+                point_jacobian_into(self.model, ws, m.body, &m.location, &mut self.jfull);
+                chain_couplers(self.model, self.tasks, &self.q, &mut self.jfull);
+                for (c, &k) in self.tasks.free.iter().enumerate() {
+                    for a in 0..3 {
+                        self.jstack[(3 * i + a, c)] = self.jfull[(a, k)];
+                    }
+                }
+                let e = obs[i] - ws.point_position(m.body, &m.location);
+                self.resid_it[i] = [e.x, e.y, e.z];
+            } else if it == 0 {
+                self.resid_it[i] = self.resid_pred[i];
+            }
+            for a in 0..3 {
+                self.wrow[3 * i + a] = w;
+                self.nuw[3 * i + a] = if use_m[i] {
+                    w * self.resid_it[i][a]
+                } else {
+                    0.0
+                };
+            }
+        }
+    }
+}
+
+/// The backward pass (modified Bryson-Frazier) over the forward steps: smoothed means and
+/// the diagonals of the smoothed covariances, per frame. Calls `progress(nfr + done, total)`.
+fn backward_pass(
+    steps: &[Step],
+    nf: usize,
+    nfr: usize,
+    total: usize,
+    progress: &mut dyn FnMut(usize, usize),
+) -> (Vec<DVector<f64>>, Vec<DVector<f64>>) {
+    let n = 3 * nf;
     let mut lam_hat = DMatrix::<f64>::zeros(n, n);
     let mut l_hat = DVector::<f64>::zeros(n);
     let mut xs_all = vec![DVector::zeros(0); nfr];
@@ -680,22 +809,44 @@ pub fn run_kalman_ik_with(
         }
         progress(nfr + (nfr - k), total);
     }
+    (xs_all, var_all)
+}
 
-    // Assemble outputs.
+/// What the passes found per frame.
+struct Smoothed {
+    /// Smoothed state means.
+    xs: Vec<DVector<f64>>,
+    /// Diagonals of the smoothed covariances.
+    var: Vec<DVector<f64>>,
+    /// IEKF iterations of the forward pass.
+    iterations: Vec<usize>,
+    /// Markers rejected by the gate.
+    gated: Vec<Vec<usize>>,
+}
+
+/// The output: every coordinate's q, qd, qdd and standard deviations (locked, prescribed and
+/// coupled ones completed), marker errors and objective at the smoothed q, clamp-range and
+/// gate warnings.
+fn assemble(
+    model: &Model,
+    ws: &mut Workspace,
+    tasks: &IkTasks,
+    trial: &Markers,
+    frames: &[usize],
+    sm: &Smoothed,
+    mut warnings: Diagnostics,
+) -> Result<IkOutput, ToolError> {
     let nq = model.nq();
-    let mut res = KalmanOutput {
-        ik: out,
-        qd: Vec::with_capacity(nfr),
-        qdd: Vec::with_capacity(nfr),
-        q_std: Vec::with_capacity(nfr),
-        qd_std: Vec::with_capacity(nfr),
-        qdd_std: Vec::with_capacity(nfr),
-    };
+    let nf = tasks.free.len();
+    let nfr = frames.len();
+    let mut series: [Vec<f64>; 6] = std::array::from_fn(|_| Vec::with_capacity(nfr * nq));
+    let mut time = Vec::with_capacity(nfr);
+    let mut per_frame = Vec::with_capacity(nfr);
     let mut clamp_warned = vec![false; nf];
     for (k, &fi) in frames.iter().enumerate() {
-        let t = trc.time[fi];
-        let xs = &xs_all[k];
-        let var = &var_all[k];
+        let t = trial.time()[fi];
+        let xs = &sm.xs[k];
+        let var = &sm.var[k];
         let mut qv = vec![0.0; nq];
         let mut qdv = vec![0.0; nq];
         let mut qddv = vec![0.0; nq];
@@ -710,67 +861,119 @@ pub fn run_kalman_ik_with(
             let [lo, hi] = tasks.bounds[i];
             if (xs[i] < lo || xs[i] > hi) && !clamp_warned[i] {
                 clamp_warned[i] = true;
-                res.ik.warnings.push(format!(
-                    "coordinate '{}' leaves its clamped range at t = {t} s (the smoother does not enforce ranges)",
-                    model.coordinates()[kq].name
-                ));
+                let name = &model.coordinates()[kq].name;
+                warnings.warn(
+                    WarningCode::OutOfRange,
+                    Some(name),
+                    None,
+                    format!(
+                        "coordinate '{name}' leaves its clamped range at t = {t} s (the smoother does not enforce ranges)"
+                    ),
+                );
             }
         }
-        tasks.complete_q(model, &mut qv, t);
-        for (kq, r) in tasks.roles.iter().enumerate() {
-            if let CoordinateRole::Prescribed = r
-                && let Some(f) = &model.coordinates()[kq].prescribed
-            {
-                let (_, d1, d2) = f.eval(t);
-                qdv[kq] = d1;
-                qddv[kq] = d2;
-            }
-        }
-        for cp in model.couplers() {
-            let dep = cp.dependent.index();
-            if let CoordinateRole::Coupled(_) = tasks.roles[dep] {
-                let ind = cp.independent.index();
-                let (_, d1, d2) = cp.function.eval(qv[ind]);
-                qdv[dep] = d1 * qdv[ind];
-                qddv[dep] = d2 * qdv[ind] * qdv[ind] + d1 * qddv[ind];
-                for b in 0..3 {
-                    sd[b][dep] = d1.abs() * sd[b][ind];
-                }
-            }
-        }
-        let obs = tasks.observations(trc, fi);
-        let errs = marker_errors(model, &mut ws, tasks, &obs, &qv);
-        let targets = tasks.coordinate_targets(model, fi);
-        let f_obj = super::objective(model, &mut ws, tasks, &obs, &targets, &qv);
-        let [s0, s1, s2] = sd;
-        res.ik.diagnostics.push(diagnostics(
-            t,
-            iters_per_frame[k],
-            true,
-            f_obj,
-            &errs,
-            gated_per_frame[k].clone(),
-        ));
-        if !gated_per_frame[k].is_empty() {
-            let names: Vec<&str> = gated_per_frame[k]
+        complete_derivatives(model, tasks, t, &mut qv, &mut qdv, &mut qddv, &mut sd);
+        per_frame.push(frame_figures(model, ws, tasks, trial, fi, &qv, sm, k));
+        if !sm.gated[k].is_empty() {
+            let names: Vec<&str> = sm.gated[k]
                 .iter()
                 .map(|&i| tasks.markers[i].name.as_str())
                 .collect();
-            res.ik.warnings.push(format!(
-                "frame {fi} (t = {t} s): marker(s) rejected by the innovation gate: {}",
-                names.join(", ")
-            ));
+            warnings.warn(
+                WarningCode::Rejected,
+                None,
+                Some(k),
+                format!(
+                    "marker(s) rejected by the innovation gate: {}",
+                    names.join(", ")
+                ),
+            );
         }
-        res.ik.time.push(t);
-        res.ik.frames.push(fi);
-        res.ik.q.push(qv);
-        res.qd.push(qdv);
-        res.qdd.push(qddv);
-        res.q_std.push(s0);
-        res.qd_std.push(s1);
-        res.qdd_std.push(s2);
+        time.push(t);
+        let [s0, s1, s2] = sd;
+        for (dst, src) in series.iter_mut().zip([qv, qdv, qddv, s0, s1, s2]) {
+            dst.extend(src);
+        }
     }
-    Ok(res)
+    let [q, qd, qdd, q_std, qd_std, qdd_std] = series;
+    let trajectory = (|| -> Result<_, TrialError> {
+        Ok(crate::motion::trajectory_of(model, time, q)?
+            .with(Series::Qd, qd)?
+            .with(Series::Qdd, qdd)?
+            .with(Series::QStd, q_std)?
+            .with(Series::QdStd, qd_std)?
+            .with(Series::QddStd, qdd_std)?)
+    })()?;
+    Ok(super::output(
+        tasks,
+        trajectory,
+        frames.to_vec(),
+        per_frame,
+        warnings,
+    ))
+}
+
+/// Fills the coordinates the smoother does not estimate: locked, prescribed (values and
+/// derivatives of their functions of time `t`) and coupled (chain rule through the coupler;
+/// standard deviations scaled by `|f'|`).
+fn complete_derivatives(
+    model: &Model,
+    tasks: &IkTasks,
+    t: f64,
+    qv: &mut [f64],
+    qdv: &mut [f64],
+    qddv: &mut [f64],
+    sd: &mut [Vec<f64>; 3],
+) {
+    tasks.complete_q(model, qv, t);
+    for (kq, r) in tasks.roles.iter().enumerate() {
+        if let CoordinateRole::Prescribed = r
+            && let Some(f) = &model.coordinates()[kq].prescribed
+        {
+            let (_, d1, d2) = f.eval(t);
+            qdv[kq] = d1;
+            qddv[kq] = d2;
+        }
+    }
+    for cp in model.couplers() {
+        let dep = cp.dependent.index();
+        if let CoordinateRole::Coupled(_) = tasks.roles[dep] {
+            let ind = cp.independent.index();
+            let (_, d1, d2) = cp.function.eval(qv[ind]);
+            qdv[dep] = d1 * qdv[ind];
+            qddv[dep] = d2 * qdv[ind] * qdv[ind] + d1 * qddv[ind];
+            for b in 0..3 {
+                sd[b][dep] = d1.abs() * sd[b][ind];
+            }
+        }
+    }
+}
+
+/// Marker errors and the objective at the smoothed pose `qv` of output frame `k` (trial frame
+/// `fi`).
+#[allow(clippy::too_many_arguments)]
+fn frame_figures(
+    model: &Model,
+    ws: &mut Workspace,
+    tasks: &IkTasks,
+    trial: &Markers,
+    fi: usize,
+    qv: &[f64],
+    sm: &Smoothed,
+    k: usize,
+) -> FrameDiagnostics {
+    let obs = tasks.observations(trial, fi);
+    let errs = marker_errors(model, ws, tasks, &obs, qv);
+    let targets = tasks.coordinate_targets(model, fi);
+    let f_obj = super::objective(model, ws, tasks, &obs, &targets, qv);
+    diagnostics(
+        trial.time()[fi],
+        sm.iterations[k],
+        true,
+        f_obj,
+        &errs,
+        sm.gated[k].clone(),
+    )
 }
 
 #[cfg(test)]

@@ -25,13 +25,15 @@
 //! * a marker with no partner on its segment (alone, or never seen together with another)
 //!   keeps its weight, and is reported with `case = None`.
 
-use talus_io::Trc;
-use talus_model::BodyId;
+use serde::{Deserialize, Serialize};
+use talus_model::{BodyId, Model};
+use talus_trial::Markers;
 
 use super::IkTasks;
 
 /// Settings of the IMD weights.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct ImdWeightSettings {
     /// Upper limit `U` (m); 0.02 in the thesis.
     pub upper_limit: f64,
@@ -39,9 +41,10 @@ pub struct ImdWeightSettings {
     pub w_min: f64,
     /// Highest weight; 2.
     pub w_max: f64,
-    /// Bodies whose markers are weighted (`None`: every body with two or more marker tasks).
-    /// The thesis weights the foot segments this way and keeps fixed weights elsewhere.
-    pub bodies: Option<Vec<BodyId>>,
+    /// Names of the bodies whose markers are weighted (`None`: every body with two or more
+    /// marker tasks; names that are not bodies of the model select nothing). The thesis
+    /// weights the foot segments this way and keeps fixed weights elsewhere.
+    pub bodies: Option<Vec<String>>,
 }
 
 impl Default for ImdWeightSettings {
@@ -113,11 +116,12 @@ pub fn imd_weight(imd: f64, a: f64, m: f64, s: &ImdWeightSettings) -> (f64, ImdC
     }
 }
 
-/// IMD weights of the marker tasks of `tasks` over the frames `frames` of `trc` (see the
-/// module doc). Returns one entry per marker task on a weighted body.
+/// IMD weights of the marker tasks of `tasks` (matched to `model`) over the frames `frames`
+/// of `trial` (see the module doc). Returns one entry per marker task on a weighted body.
 pub fn imd_weights(
+    model: &Model,
     tasks: &IkTasks,
-    trc: &Trc,
+    trial: &Markers,
     frames: std::ops::Range<usize>,
     s: &ImdWeightSettings,
 ) -> Vec<MarkerImd> {
@@ -128,6 +132,7 @@ pub fn imd_weights(
         }
     }
     if let Some(only) = &s.bodies {
+        let only: Vec<BodyId> = only.iter().filter_map(|n| model.find_body(n)).collect();
         bodies.retain(|b| only.contains(b));
     }
     let mut out = Vec::new();
@@ -150,7 +155,7 @@ pub fn imd_weights(
                 let mut lo = f64::INFINITY;
                 let mut hi = f64::NEG_INFINITY;
                 for f in frames.clone() {
-                    if let (Some(p), Some(q)) = (trc.marker(f, ia), trc.marker(f, ic)) {
+                    if let (Some(p), Some(q)) = (trial.position(f, ia), trial.position(f, ic)) {
                         let d =
                             ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2))
                                 .sqrt();

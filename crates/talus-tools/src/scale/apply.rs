@@ -7,7 +7,10 @@ use talus_model::{
     Model, MuscleId, Vec3, WrapShape,
 };
 
-use super::{ScaleError, ScaleFactors};
+use talus_trial::{Diagnostics, WarningCode};
+
+use super::ScaleFactors;
+use crate::ToolError;
 
 /// The default pose: every coordinate at its default value, then each enforced coupler's
 /// dependent coordinate set from its independent one (OpenSim assembles the default state,
@@ -127,40 +130,52 @@ fn scale_function(f: &mut Function, factor: f64) {
 /// apply, whose path-length ratios can differ from OpenSim's).
 ///
 /// # Errors
-/// [`ScaleError::Model`] if the factors do not match the model, are not finite, or give an
-/// invalid body (negative mass).
+/// [`ToolError::ScaleFactorCount`] if the factors do not match the model,
+/// [`ToolError::NonFiniteScaleFactor`], or [`ToolError::ScaledModel`] for an invalid body
+/// (negative mass).
 pub fn scale_model(
     model: &Model,
     factors: &ScaleFactors,
     preserve_mass_distribution: bool,
     subject_mass: f64,
-) -> Result<(Model, Vec<String>), ScaleError> {
+) -> Result<(Model, Diagnostics), ToolError> {
     let nb = model.nbodies();
     if factors.factors.len() != nb {
-        return Err(ScaleError::Model(format!(
-            "{} scale factors for {nb} bodies",
-            factors.factors.len()
-        )));
+        return Err(ToolError::ScaleFactorCount {
+            found: factors.factors.len(),
+            expected: nb,
+        });
     }
     if let Some(i) = factors
         .factors
         .iter()
         .position(|s| s.iter().any(|v| !v.is_finite()))
     {
-        return Err(ScaleError::Model(format!(
-            "body '{}': non-finite scale factors {:?}",
-            model.bodies()[i].name,
-            factors.factors[i]
-        )));
+        let f = factors.factors[i];
+        return Err(ToolError::NonFiniteScaleFactor {
+            body: model.bodies()[i].name.clone(),
+            factors: [f.x, f.y, f.z],
+        });
     }
     let s = |b: BodyId| factors.factors[b.index()];
-    let mut warnings = Vec::new();
     // ---- pre-scale path lengths in the default pose ----
     let q0 = default_pose(model);
     let mut ws = Workspace::new(model);
     ws.update_positions(model, &q0);
     let lig0 = path_lengths(model, &ws, &q0, model.ligaments().iter().map(|l| &l.path));
     let mus0 = path_lengths(model, &ws, &q0, model.muscles().iter().map(|m| &m.path));
+    let warnings = unsupported_wrap_warnings(model);
+    let mut m = model.clone();
+    scale_geometry(model, &mut m, &s)?;
+    scale_wrap_objects(&mut m, &s);
+    scale_inertial(&mut m, &s, preserve_mass_distribution, subject_mass)?;
+    rescale_path_properties(&mut m, &lig0, &mus0);
+    Ok((m, warnings))
+}
+
+/// Warnings for ligament and muscle paths over wrap objects of a type talus does not apply.
+fn unsupported_wrap_warnings(model: &Model) -> Diagnostics {
+    let mut warnings = Diagnostics::default();
     for (what, name, path) in model
         .ligaments()
         .iter()
@@ -175,19 +190,32 @@ pub fn scale_model(
             .map(|o| o.name.as_str())
             .collect();
         if !unsupported.is_empty() {
-            warnings.push(format!(
-                "{what} '{name}': its path wraps over {unsupported:?}, of a type talus does not apply, so its length ratio may differ from OpenSim's"
-            ));
+            warnings.warn(
+                WarningCode::Unsupported,
+                Some(name),
+                None,
+                format!(
+                    "{what} '{name}': its path wraps over {unsupported:?}, of a type talus does not apply, so its length ratio may differ from OpenSim's"
+                ),
+            );
         }
     }
-    let mut m = model.clone();
-    // ---- geometry ----
+    warnings
+}
+
+/// Geometry of `m` (a copy of `model`) by the factors `s` of each body: centres of mass,
+/// joint frames and translation functions, markers, path points.
+fn scale_geometry(
+    model: &Model,
+    m: &mut Model,
+    s: &dyn Fn(BodyId) -> Vec3,
+) -> Result<(), ToolError> {
+    let nb = model.nbodies();
     for b in 1..nb {
         let id = BodyId(b as u32);
         let body = &model.bodies()[b];
         let sb = s(id);
-        m.set_mass_properties(id, body.mass, body.com.component_mul(&sb), body.inertia)
-            .map_err(|e| ScaleError::Model(e.to_string()))?;
+        m.set_mass_properties(id, body.mass, body.com.component_mul(&sb), body.inertia)?;
     }
     for (j, joint) in model.joints().iter().enumerate() {
         let sp = s(joint.parent);
@@ -235,7 +263,12 @@ pub fn scale_model(
     for k in 0..model.muscles().len() {
         scale_points(m.muscle_mut(MuscleId(k as u32)).points);
     }
-    for k in 0..model.wrap_objects().len() {
+    Ok(())
+}
+
+/// Wrap-object origins and dimensions (OpenSim's `extendScale` of each shape).
+fn scale_wrap_objects(m: &mut Model, s: &dyn Fn(BodyId) -> Vec3) {
+    for k in 0..m.wrap_objects().len() {
         let w = m.wrap_object_mut(k);
         let sb = s(w.body);
         if sb == Vec3::repeat(1.0) {
@@ -269,7 +302,16 @@ pub fn scale_model(
             }
         }
     }
-    // ---- inertial properties ----
+}
+
+/// Masses and inertias (`Body::scaleInertialProperties`), then the subject-mass rescaling.
+fn scale_inertial(
+    m: &mut Model,
+    s: &dyn Fn(BodyId) -> Vec3,
+    preserve_mass_distribution: bool,
+    subject_mass: f64,
+) -> Result<(), ToolError> {
+    let nb = m.nbodies();
     for b in 1..nb {
         let id = BodyId(b as u32);
         let body = m.bodies()[b].clone();
@@ -279,8 +321,7 @@ pub fn scale_model(
             &s(id),
             !preserve_mass_distribution,
         );
-        m.set_mass_properties(id, mass, body.com, inertia)
-            .map_err(|e| ScaleError::Model(e.to_string()))?;
+        m.set_mass_properties(id, mass, body.com, inertia)?;
     }
     if subject_mass > 0.0 {
         let total = m.total_mass();
@@ -289,17 +330,21 @@ pub fn scale_model(
             for b in 1..nb {
                 let id = BodyId(b as u32);
                 let body = m.bodies()[b].clone();
-                m.set_mass_properties(id, body.mass * k, body.com, body.inertia * k)
-                    .map_err(|e| ScaleError::Model(e.to_string()))?;
+                m.set_mass_properties(id, body.mass * k, body.com, body.inertia * k)?;
             }
         }
     }
-    // ---- post-scale: lengths in the scaled default pose ----
-    let q1 = default_pose(&m);
-    let mut ws1 = Workspace::new(&m);
-    ws1.update_positions(&m, &q1);
-    let lig1 = path_lengths(&m, &ws1, &q1, m.ligaments().iter().map(|l| &l.path));
-    let mus1 = path_lengths(&m, &ws1, &q1, m.muscles().iter().map(|x| &x.path));
+    Ok(())
+}
+
+/// Ligament resting lengths and muscle fibre and tendon lengths times the ratio of the path
+/// lengths in the scaled and the generic default pose (`lig0`, `mus0`).
+fn rescale_path_properties(m: &mut Model, lig0: &[f64], mus0: &[f64]) {
+    let q1 = default_pose(m);
+    let mut ws1 = Workspace::new(m);
+    ws1.update_positions(m, &q1);
+    let lig1 = path_lengths(m, &ws1, &q1, m.ligaments().iter().map(|l| &l.path));
+    let mus1 = path_lengths(m, &ws1, &q1, m.muscles().iter().map(|x| &x.path));
     for k in 0..lig0.len() {
         if lig0[k] > 0.0 {
             let r = lig1[k] / lig0[k];
@@ -314,7 +359,6 @@ pub fn scale_model(
             *mm.tendon_slack_length *= r;
         }
     }
-    Ok((m, warnings))
 }
 
 #[cfg(test)]

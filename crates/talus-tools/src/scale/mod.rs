@@ -14,12 +14,12 @@
 //!    fully converged, [`PoseSolver`]), then every non-fixed model marker moved onto its
 //!    experimental marker.
 //!
-//! [`run_scale`] runs the three as the tool does. [`uniform_foot_measurement`] is the thesis'
+//! [`run`] runs the three as the tool does, on the static trial's [`Markers`] ([`ScaleInput`]). [`uniform_foot_measurement`] is the thesis'
 //! foot option: one factor for all foot segments from the foot marker pairs.
 //!
 //! Units: metres, kilograms, radians. Deviations from OpenSim, all on bad input: a marker pair
 //! naming a marker absent from the model or the trial, a zero model distance, or a time range
-//! that selects no frame is an error here ([`ScaleError`]); OpenSim logs a warning and skips
+//! that selects no frame is an error here ([`ToolError`]); OpenSim logs a warning and skips
 //! the measurement (or silently uses the first or last frame).
 
 mod apply;
@@ -33,40 +33,17 @@ pub use place::{
     opensim_static_pose, place_markers, place_markers_at, static_pose_problem, static_targets,
 };
 
+use serde::{Deserialize, Serialize};
 use talus_dynamics::Workspace;
-use talus_io::Trc;
 use talus_model::{Model, Vec3};
+use talus_trial::{Diagnostics, Markers, WarningCode};
 
+use crate::ToolError;
 use crate::ik::CoordinateValue;
 
-/// Why scaling could not be done. Every variant names the setup element at fault.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum ScaleError {
-    /// A setup element is inconsistent with the model, the trial or itself.
-    #[error("{element}: {message}")]
-    Setup {
-        /// The element, e.g. `Measurement 'torso' (line 34), marker pair 1`.
-        element: String,
-        /// What is wrong.
-        message: String,
-    },
-    /// The scaled model could not be represented (e.g. a negative mass from bad factors).
-    #[error("scaled model: {0}")]
-    Model(String),
-    /// Marker placement's IK could not be set up.
-    #[error("MarkerPlacer IKTaskSet: {0}")]
-    Ik(String),
-}
-
-fn setup_err(element: impl Into<String>, message: impl Into<String>) -> ScaleError {
-    ScaleError::Setup {
-        element: element.into(),
-        message: message.into(),
-    }
-}
-
 /// A marker pair of a measurement.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct MarkerPair {
     /// First marker name.
     pub first: String,
@@ -75,7 +52,8 @@ pub struct MarkerPair {
 }
 
 /// A body scaled by a measurement, on some of its axes.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct BodyScale {
     /// Body name.
     pub body: String,
@@ -84,7 +62,8 @@ pub struct BodyScale {
 }
 
 /// OpenSim's `Measurement`: marker pairs whose mean distance ratio scales some bodies.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Measurement {
     /// Name.
     pub name: String,
@@ -95,6 +74,7 @@ pub struct Measurement {
     /// Bodies and axes it scales.
     pub bodies: Vec<BodyScale>,
     /// Line in the setup file (0 when not from a file), for messages.
+    #[serde(default)]
     pub line: u32,
 }
 
@@ -109,7 +89,8 @@ impl Measurement {
 }
 
 /// OpenSim's manual `Scale`: factors for one segment.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct ManualScale {
     /// Segment (body) name.
     pub segment: String,
@@ -120,7 +101,8 @@ pub struct ManualScale {
 }
 
 /// A step of `scaling_order`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum ScalingStep {
     /// `measurements`.
     Measurements,
@@ -128,8 +110,10 @@ pub enum ScalingStep {
     ManualScale,
 }
 
-/// OpenSim's `ModelScaler` settings.
-#[derive(Debug, Clone, PartialEq)]
+/// OpenSim's `ModelScaler` settings. The default is OpenSim's: measurements first, none
+/// given, the whole trial, masses scaled with the volume.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct ScalerSettings {
     /// Steps in order.
     pub scaling_order: Vec<ScalingStep>,
@@ -138,25 +122,42 @@ pub struct ScalerSettings {
     /// Manual scales.
     pub manual_scales: Vec<ManualScale>,
     /// Time range of the static trial averaged for measurements (s).
+    #[serde(with = "crate::serde_f64::pair")]
     pub time_range: (f64, f64),
     /// Keep the mass distribution (masses not scaled by the volume factor before the
     /// subject-mass rescaling).
     pub preserve_mass_distribution: bool,
 }
 
+impl Default for ScalerSettings {
+    fn default() -> Self {
+        Self {
+            scaling_order: vec![ScalingStep::Measurements],
+            measurements: Vec::new(),
+            manual_scales: Vec::new(),
+            time_range: (f64::NEG_INFINITY, f64::INFINITY),
+            preserve_mass_distribution: false,
+        }
+    }
+}
+
 /// A coordinate task of the marker placer's IK.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct PlacerCoordinateTask {
     /// Coordinate name.
     pub name: String,
     /// Weight.
     pub weight: f64,
-    /// Target (`PerFrame` is not accepted here).
+    /// Target (`FromFile` is not accepted here).
     pub value: CoordinateValue,
 }
 
-/// OpenSim's `MarkerPlacer` settings.
-#[derive(Debug, Clone, PartialEq)]
+/// OpenSim's `MarkerPlacer` settings. The default: every model marker in the trial with
+/// weight 1, no coordinate task, the whole trial, no movement check, markers moved, the pose
+/// solved as OpenSim does.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct PlacerSettings {
     /// Applied marker tasks `(name, weight)` in task order. Empty: every model marker that is
     /// in the trial, weight 1 (OpenSim's `MarkersReference` with an empty weight set).
@@ -164,6 +165,7 @@ pub struct PlacerSettings {
     /// Applied coordinate tasks.
     pub coordinate_tasks: Vec<PlacerCoordinateTask>,
     /// Time range averaged (s); clamped to the trial's times as OpenSim does.
+    #[serde(with = "crate::serde_f64::pair")]
     pub time_range: (f64, f64),
     /// Largest marker movement in the range before a warning (m); negative: no check.
     pub max_marker_movement: f64,
@@ -173,8 +175,22 @@ pub struct PlacerSettings {
     pub pose_solver: PoseSolver,
 }
 
+impl Default for PlacerSettings {
+    fn default() -> Self {
+        Self {
+            marker_tasks: Vec::new(),
+            coordinate_tasks: Vec::new(),
+            time_range: (f64::NEG_INFINITY, f64::INFINITY),
+            max_marker_movement: -1.0,
+            move_markers: true,
+            pose_solver: PoseSolver::OpenSim,
+        }
+    }
+}
+
 /// How marker placement solves its static pose.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum PoseSolver {
     /// As OpenSim 4.6: Simbody's `Assembler` (goal `F/2`, accuracy 1e-4) minimised from the
     /// default pose by its LBFGS ([`lbfgs`]) or, when a free coordinate is clamped, its
@@ -187,15 +203,42 @@ pub enum PoseSolver {
     Converged,
 }
 
-/// Everything the scale tool needs besides the model and the trial.
-#[derive(Debug, Clone, PartialEq)]
+/// Everything the scale tool needs besides the model and the trial. The default applies
+/// neither step and keeps the model's mass.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct ScaleSettings {
     /// Subject mass (kg); `<= 0` keeps the scaled model's mass.
     pub subject_mass: f64,
+    /// Name of the scaled model (OpenSim: the ScaleTool's name); `None` keeps the generic
+    /// model's.
+    pub model_name: Option<String>,
     /// The model scaler, if applied.
     pub scaler: Option<ScalerSettings>,
     /// The marker placer, if applied.
     pub placer: Option<PlacerSettings>,
+}
+
+impl Default for ScaleSettings {
+    fn default() -> Self {
+        Self {
+            subject_mass: -1.0,
+            model_name: None,
+            scaler: None,
+            placer: None,
+        }
+    }
+}
+
+/// The static trials of the scale tool (m, lab frame).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct ScaleInput<'a> {
+    /// The static trial of the measurements (`ModelScaler/marker_file`); needed when a
+    /// measurement is applied.
+    pub static_trial: Option<&'a Markers>,
+    /// The static trial of marker placement (`MarkerPlacer/marker_file`, often the same as
+    /// `static_trial`); needed when marker placement is applied.
+    pub placer_trial: Option<&'a Markers>,
 }
 
 /// Scale factors per body (ground first, in [`Model::bodies`] order), OpenSim's applied
@@ -246,60 +289,142 @@ pub struct FactorsReport {
     /// Frames `first..=last` of the trial averaged (when measurements were used).
     pub frames: Option<(usize, usize)>,
     /// Non-fatal findings (bodies not in the model, measurements skipped for missing data).
-    pub warnings: Vec<String>,
+    pub diagnostics: Diagnostics,
 }
 
 /// OpenSim's `MarkerData::findFrameRange`: from the last frame at or before `t0` (default
 /// the first) to the first frame from there at or after `t1` (default the last).
 ///
 /// # Errors
-/// `t0 > t1`, an empty trial, or a range entirely outside the trial's times.
+/// [`ToolError::TimeRangeReversed`] for `t0 > t1`, [`ToolError::EmptyTrial`],
+/// [`ToolError::TimeRangeOutsideTrial`] for a range entirely outside the trial's times; each
+/// names `element`.
 pub fn find_frame_range(
-    trc: &Trc,
+    trial: &Markers,
     t0: f64,
     t1: f64,
     element: &str,
-) -> Result<(usize, usize), ScaleError> {
-    let n = trc.nframes();
+) -> Result<(usize, usize), ToolError> {
+    let time = trial.time();
+    let n = time.len();
     if t0.is_nan() || t1.is_nan() || t0 > t1 {
-        return Err(setup_err(
-            element,
-            format!("time_range {t0} .. {t1}: the start is after the end (an empty range)"),
-        ));
+        return Err(ToolError::TimeRangeReversed {
+            element: element.into(),
+            start: t0,
+            end: t1,
+        });
     }
     if n == 0 {
-        return Err(setup_err(element, "the marker file has no frames"));
+        return Err(ToolError::EmptyTrial {
+            element: element.into(),
+        });
     }
-    let (first, last) = (trc.time[0], trc.time[n - 1]);
+    let (first, last) = (time[0], time[n - 1]);
     if t1 < first || t0 > last {
-        return Err(setup_err(
-            element,
-            format!(
-                "time_range {t0} .. {t1} selects no frame of the marker file (times {first} .. {last})"
-            ),
-        ));
+        return Err(ToolError::TimeRangeOutsideTrial {
+            element: element.into(),
+            start: t0,
+            end: t1,
+            first,
+            last,
+        });
     }
-    let start = (0..n).rev().find(|&i| trc.time[i] <= t0).unwrap_or(0);
-    let end = (start..n).find(|&i| trc.time[i] >= t1).unwrap_or(n - 1);
+    let start = (0..n).rev().find(|&i| time[i] <= t0).unwrap_or(0);
+    let end = (start..n).find(|&i| time[i] >= t1).unwrap_or(n - 1);
     Ok((start, end))
+}
+
+/// One measurement's factor over frames `f0..=f1` of `trial` with the model's markers at the
+/// positions stage of `ws`; `None` (with a warning, as OpenSim) when a marker is missing in a
+/// frame of the range.
+fn measurement_factor(
+    model: &Model,
+    ws: &Workspace,
+    trial: &Markers,
+    m: &Measurement,
+    (f0, f1): (usize, usize),
+    warnings: &mut Diagnostics,
+) -> Result<Option<MeasurementResult>, ToolError> {
+    let mut sum = 0.0;
+    let mut pairs = Vec::new();
+    for (k, p) in m.pairs.iter().enumerate() {
+        let el = format!(
+            "{}, marker pair {} ({} {})",
+            m.element(),
+            k + 1,
+            p.first,
+            p.second
+        );
+        let model_pt = |name: &str| {
+            model
+                .find_marker(name)
+                .map(|id| {
+                    let mk = &model.markers()[id.index()];
+                    ws.point_position(mk.body, &mk.location)
+                })
+                .ok_or_else(|| ToolError::MarkerNotInModel {
+                    element: el.clone(),
+                    marker: name.into(),
+                })
+        };
+        let v = (model_pt(&p.first)? - model_pt(&p.second)?).norm();
+        if v.is_nan() || v <= 0.0 {
+            return Err(ToolError::ZeroModelDistance { element: el });
+        }
+        let col = |name: &str| {
+            trial.find(name).ok_or_else(|| ToolError::MarkerNotInTrial {
+                element: el.clone(),
+                marker: name.into(),
+            })
+        };
+        let (c1, c2) = (col(&p.first)?, col(&p.second)?);
+        let nm = trial.nmarkers();
+        let mut e = 0.0;
+        for fi in f0..=f1 {
+            let a = Vec3::from(trial.positions()[fi * nm + c1]);
+            let b = Vec3::from(trial.positions()[fi * nm + c2]);
+            e += (b - a).norm();
+        }
+        let e = e / (f1 - f0 + 1) as f64;
+        if e.is_nan() {
+            // OpenSim: NaN factor, measurement not used, warning.
+            warnings.warn(
+                WarningCode::MarkerMissing,
+                Some(&m.name),
+                None,
+                format!(
+                    "{el}: a marker is missing in frames {f0}..={f1}; measurement not used (as OpenSim)"
+                ),
+            );
+            return Ok(None);
+        }
+        pairs.push((v, e));
+        sum += e / v;
+    }
+    Ok(Some(MeasurementResult {
+        name: m.name.clone(),
+        pairs,
+        factor: sum / m.pairs.len() as f64,
+    }))
 }
 
 /// Scale factors as OpenSim's `ModelScaler::processModel` computes them.
 ///
-/// `trc` is needed only when a measurement is applied. Model distances are taken in
+/// `trial` is needed only when a measurement is applied. Model distances are taken in
 /// [`default_pose`].
 ///
 /// # Errors
-/// [`ScaleError::Setup`] naming the measurement and pair for a marker absent from the model
-/// or the trial, a zero model distance, no marker file, or an empty time range.
+/// [`ToolError::MarkerNotInModel`], [`ToolError::MarkerNotInTrial`] and
+/// [`ToolError::ZeroModelDistance`] naming the measurement and pair;
+/// [`ToolError::NoScalerTrial`]; the errors of [`find_frame_range`].
 pub fn compute_scale_factors(
     model: &Model,
-    trc: Option<&Trc>,
+    trial: Option<&Markers>,
     settings: &ScalerSettings,
-) -> Result<FactorsReport, ScaleError> {
+) -> Result<FactorsReport, ToolError> {
     let mut factors = ScaleFactors::unity(model);
     let mut report_m = Vec::new();
-    let mut warnings = Vec::new();
+    let mut warnings = Diagnostics::default();
     let mut frames = None;
     let q = default_pose(model);
     let mut ws = Workspace::new(model);
@@ -308,112 +433,67 @@ pub fn compute_scale_factors(
         match step {
             ScalingStep::Measurements => {
                 for m in settings.measurements.iter().filter(|m| m.apply) {
-                    let trc = trc.ok_or_else(|| {
-                        setup_err(
-                            m.element(),
-                            "measurements are used but no marker_file is given",
-                        )
+                    let trial = trial.ok_or_else(|| ToolError::NoScalerTrial {
+                        element: m.element(),
                     })?;
-                    let (f0, f1) = find_frame_range(
-                        trc,
+                    let range = find_frame_range(
+                        trial,
                         settings.time_range.0,
                         settings.time_range.1,
                         "ModelScaler time_range",
                     )?;
-                    frames = Some((f0, f1));
+                    frames = Some(range);
                     if m.pairs.is_empty() {
-                        warnings.push(format!("{}: no marker pairs; not used", m.element()));
-                        continue;
-                    }
-                    let mut sum = 0.0;
-                    let mut pairs = Vec::new();
-                    let mut skipped = false;
-                    for (k, p) in m.pairs.iter().enumerate() {
-                        let el = format!(
-                            "{}, marker pair {} ({} {})",
-                            m.element(),
-                            k + 1,
-                            p.first,
-                            p.second
+                        warnings.warn(
+                            WarningCode::Other,
+                            Some(&m.name),
+                            None,
+                            format!("{}: no marker pairs; not used", m.element()),
                         );
-                        let model_pt = |name: &str| {
-                            model
-                                .find_marker(name)
-                                .map(|id| {
-                                    let mk = &model.markers()[id.index()];
-                                    ws.point_position(mk.body, &mk.location)
-                                })
-                                .ok_or_else(|| {
-                                    setup_err(&el, format!("marker '{name}' is not in the model"))
-                                })
-                        };
-                        let v = (model_pt(&p.first)? - model_pt(&p.second)?).norm();
-                        if v.is_nan() || v <= 0.0 {
-                            return Err(setup_err(
-                                &el,
-                                "the two model markers coincide in the default pose (zero model distance)",
-                            ));
-                        }
-                        let col = |name: &str| {
-                            trc.marker_index(name).ok_or_else(|| {
-                                setup_err(&el, format!("marker '{name}' is not in the marker file"))
-                            })
-                        };
-                        let (c1, c2) = (col(&p.first)?, col(&p.second)?);
-                        let nm = trc.nmarkers();
-                        let mut e = 0.0;
-                        for fi in f0..=f1 {
-                            let a = Vec3::from(trc.positions[fi * nm + c1]);
-                            let b = Vec3::from(trc.positions[fi * nm + c2]);
-                            e += (b - a).norm();
-                        }
-                        let e = e / (f1 - f0 + 1) as f64;
-                        if e.is_nan() {
-                            // OpenSim: NaN factor, measurement not used, warning.
-                            warnings.push(format!(
-                                "{el}: a marker is missing in frames {f0}..={f1}; measurement not used (as OpenSim)"
-                            ));
-                            skipped = true;
-                            break;
-                        }
-                        pairs.push((v, e));
-                        sum += e / v;
-                    }
-                    if skipped {
                         continue;
                     }
-                    let factor = sum / m.pairs.len() as f64;
+                    let Some(result) =
+                        measurement_factor(model, &ws, trial, m, range, &mut warnings)?
+                    else {
+                        continue;
+                    };
                     for bs in &m.bodies {
                         match factors.names.iter().position(|n| n == &bs.body) {
                             Some(i) => {
                                 for a in 0..3 {
                                     if bs.axes[a] {
-                                        factors.factors[i][a] = factor;
+                                        factors.factors[i][a] = result.factor;
                                     }
                                 }
                             }
-                            None => warnings.push(format!(
-                                "{}: body '{}' is not in the model; ignored (as OpenSim)",
-                                m.element(),
-                                bs.body
-                            )),
+                            None => warnings.warn(
+                                WarningCode::NotFound,
+                                Some(&bs.body),
+                                None,
+                                format!(
+                                    "{}: body '{}' is not in the model; ignored (as OpenSim)",
+                                    m.element(),
+                                    bs.body
+                                ),
+                            ),
                         }
                     }
-                    report_m.push(MeasurementResult {
-                        name: m.name.clone(),
-                        pairs,
-                        factor,
-                    });
+                    report_m.push(result);
                 }
             }
             ScalingStep::ManualScale => {
                 for s in settings.manual_scales.iter().filter(|s| s.apply) {
                     match factors.names.iter().position(|n| n == &s.segment) {
                         Some(i) => factors.factors[i] = Vec3::from(s.factors),
-                        None => warnings.push(format!(
-                            "ScaleSet: segment '{}' is not in the model; ignored (as OpenSim)",
-                            s.segment
-                        )),
+                        None => warnings.warn(
+                            WarningCode::NotFound,
+                            Some(&s.segment),
+                            None,
+                            format!(
+                                "ScaleSet: segment '{}' is not in the model; ignored (as OpenSim)",
+                                s.segment
+                            ),
+                        ),
                     }
                 }
             }
@@ -423,7 +503,7 @@ pub fn compute_scale_factors(
         factors,
         measurements: report_m,
         frames,
-        warnings,
+        diagnostics: warnings,
     })
 }
 
@@ -500,8 +580,8 @@ pub struct ScaleOutput {
     pub scaled: Model,
     /// Marker placement, if applied (its model is the final one).
     pub placement: Option<MarkerPlacement>,
-    /// Non-fatal findings of all steps.
-    pub warnings: Vec<String>,
+    /// Non-fatal findings of all steps, in the order they arose.
+    pub diagnostics: Diagnostics,
 }
 
 impl ScaleOutput {
@@ -509,31 +589,37 @@ impl ScaleOutput {
     pub fn model(&self) -> &Model {
         self.placement.as_ref().map_or(&self.scaled, |p| &p.model)
     }
+
+    /// The warnings as text lines, in the order raised.
+    pub fn warning_lines(&self) -> Vec<String> {
+        self.diagnostics.lines(|f| format!("frame {f}: "))
+    }
 }
 
-/// OpenSim's `ScaleTool::run`: scale factors, model scaling (with the subject mass), marker
-/// placement. `trc` is the static trial (needed for measurements and placement).
+/// OpenSim's `ScaleTool::run`: scale factors, model scaling (with the subject mass, named
+/// `settings.model_name`), marker placement on the scaled model.
 ///
 /// # Errors
-/// As [`compute_scale_factors`], [`scale_model`] and [`place_markers`]; nothing is
-/// returned half-done.
-pub fn run_scale(
+/// As [`compute_scale_factors`], [`scale_model`] and [`place_markers`];
+/// [`ToolError::NoPlacerTrial`] when marker placement has no trial. Nothing is returned
+/// half-done.
+pub fn run(
     model: &Model,
-    trc: Option<&Trc>,
+    input: &ScaleInput,
     settings: &ScaleSettings,
-) -> Result<ScaleOutput, ScaleError> {
-    let mut warnings = Vec::new();
-    let (factors, scaled) = match &settings.scaler {
+) -> Result<ScaleOutput, ToolError> {
+    let mut warnings = Diagnostics::default();
+    let (factors, mut scaled) = match &settings.scaler {
         Some(sc) => {
-            let rep = compute_scale_factors(model, trc, sc)?;
+            let rep = compute_scale_factors(model, input.static_trial, sc)?;
             let (m, w) = scale_model(
                 model,
                 &rep.factors,
                 sc.preserve_mass_distribution,
                 settings.subject_mass,
             )?;
-            warnings.extend(rep.warnings.iter().cloned());
-            warnings.extend(w);
+            warnings.append(&rep.diagnostics);
+            warnings.append(&w);
             (rep, m)
         }
         None => (
@@ -541,17 +627,19 @@ pub fn run_scale(
                 factors: ScaleFactors::unity(model),
                 measurements: Vec::new(),
                 frames: None,
-                warnings: Vec::new(),
+                diagnostics: Diagnostics::default(),
             },
             model.clone(),
         ),
     };
+    if let Some(name) = &settings.model_name {
+        scaled.name = name.clone();
+    }
     let placement = match &settings.placer {
         Some(p) => {
-            let trc = trc
-                .ok_or_else(|| setup_err("MarkerPlacer marker_file", "no marker file is given"))?;
-            let pl = place_markers(&scaled, trc, p)?;
-            warnings.extend(pl.warnings.iter().cloned());
+            let trial = input.placer_trial.ok_or(ToolError::NoPlacerTrial)?;
+            let pl = place_markers(&scaled, trial, p)?;
+            warnings.append(&pl.diagnostics);
             Some(pl)
         }
         None => None,
@@ -560,6 +648,6 @@ pub fn run_scale(
         factors,
         scaled,
         placement,
-        warnings,
+        diagnostics: warnings,
     })
 }

@@ -2,16 +2,17 @@
 //! onto the experimental ones.
 
 use talus_dynamics::Workspace;
-use talus_io::Trc;
 use talus_model::{MarkerId, Model, Vec3};
+use talus_trial::{Diagnostics, Markers, WarningCode};
 
 use talus_dynamics::point_forces_to_generalized;
 
 use super::lbfgs::{self, LbfgsSettings, LbfgsStatus};
 use super::lbfgsb::{self, LbfgsbSettings, LbfgsbStatus};
-use super::{PlacerSettings, PoseSolver, ScaleError, find_frame_range, setup_err};
+use super::{PlacerSettings, PoseSolver, find_frame_range};
+use crate::ToolError;
 use crate::ik::{
-    CoordinateRole, CoordinateTaskSpec, CoordinateValue, FrameResult, IkSettings, IkTasks,
+    CoordinateRole, CoordinateTaskSpec, CoordinateValue, FrameResult, FrameSettings, IkTasks,
     TaskSpec, solve_frame,
 };
 
@@ -35,22 +36,22 @@ pub struct MarkerPlacement {
     /// Names of the markers moved.
     pub moved: Vec<String>,
     /// Findings (deleted markers, large movement, missing markers).
-    pub warnings: Vec<String>,
+    pub diagnostics: Diagnostics,
 }
 
 /// Mean position (m) of each trial marker over frames `f0..=f1`, skipping missing samples
 /// (NaN if missing in all), as OpenSim's `MarkerData::averageFrames`; also the largest
 /// per-axis range of each marker over those frames.
-pub fn average_markers(trc: &Trc, f0: usize, f1: usize) -> (Vec<Vec3>, Vec<f64>) {
-    let nm = trc.nmarkers();
+pub fn average_markers(trial: &Markers, f0: usize, f1: usize) -> (Vec<Vec3>, Vec<f64>) {
+    let nm = trial.nmarkers();
     let mut avg = vec![Vec3::zeros(); nm];
     let mut range = vec![0.0; nm];
     for (k, (a, r)) in avg.iter_mut().zip(range.iter_mut()).enumerate() {
         let mut n = 0usize;
         let mut lo = Vec3::repeat(f64::INFINITY);
         let mut hi = Vec3::repeat(f64::NEG_INFINITY);
-        for fi in f0..=f1.min(trc.nframes().saturating_sub(1)) {
-            let p = Vec3::from(trc.positions[fi * nm + k]);
+        for fi in f0..=f1.min(trial.nframes().saturating_sub(1)) {
+            let p = Vec3::from(trial.positions()[fi * nm + k]);
             if p.iter().any(|v| v.is_nan()) {
                 continue;
             }
@@ -84,52 +85,52 @@ pub fn average_markers(trc: &Trc, f0: usize, f1: usize) -> (Vec<Vec3>, Vec<f64>)
 ///    which can include one more frame than step 3 when no frame falls on the end time).
 ///
 /// # Errors
-/// [`ScaleError::Setup`] for an empty time range or no frames; [`ScaleError::Ik`] for tasks
-/// that cannot be matched (unknown coordinate, no usable marker, a `PerFrame` target).
+/// The errors of [`static_targets`] and [`find_frame_range`] for an empty time range or no
+/// frames; [`ToolError::PlacerTasks`] and [`ToolError::PlacerFromFile`] for tasks that cannot
+/// be matched (unknown coordinate, no usable marker, a `from_file` target).
 pub fn place_markers(
     model: &Model,
-    trc: &Trc,
+    trial: &Markers,
     settings: &PlacerSettings,
-) -> Result<MarkerPlacement, ScaleError> {
-    place_markers_at(model, trc, settings, None)
+) -> Result<MarkerPlacement, ToolError> {
+    place_markers_at(model, trial, settings, None)
 }
 
 /// [`place_markers`] with the static pose given (`Some(q)`, length nq: no IK is solved, e.g.
 /// to place markers at another tool's pose) or solved (`None`).
 ///
 /// # Errors
-/// As [`place_markers`]; [`ScaleError::Ik`] if `q` has the wrong length.
+/// As [`place_markers`]; [`ToolError::PoseLength`] if `q` has the wrong length.
 pub fn place_markers_at(
     model: &Model,
-    trc: &Trc,
+    trial: &Markers,
     settings: &PlacerSettings,
     pose: Option<&[f64]>,
-) -> Result<MarkerPlacement, ScaleError> {
+) -> Result<MarkerPlacement, ToolError> {
     let el = "MarkerPlacer time_range";
-    let n = trc.nframes();
-    if n == 0 {
-        return Err(setup_err(
-            "MarkerPlacer marker_file",
-            "the marker file has no frames",
-        ));
-    }
-    let (t0, t1, target) = static_targets(trc, settings.time_range)?;
-    let mut warnings = Vec::new();
+    let (t0, t1, target) = static_targets(trial, settings.time_range)?;
+    let mut warnings = Diagnostics::default();
     // ---- positions the markers are moved to: MarkerData::averageFrames ----
-    let (f0, f1) = find_frame_range(trc, t0, t1, el)?;
-    let (placed, range) = average_markers(trc, f0, f1);
+    let (f0, f1) = find_frame_range(trial, t0, t1, el)?;
+    let (placed, range) = average_markers(trial, f0, f1);
     if settings.max_marker_movement > 0.0 {
         for (k, r) in range.iter().enumerate() {
             if *r > settings.max_marker_movement {
-                warnings.push(format!(
-                    "marker '{}' moves {r} m in frames {f0}..={f1} (max_marker_movement {})",
-                    trc.marker_names[k], settings.max_marker_movement
-                ));
+                let name = &trial.labels()[k];
+                warnings.warn(
+                    WarningCode::OutOfRange,
+                    Some(name),
+                    None,
+                    format!(
+                        "marker '{name}' moves {r} m in frames {f0}..={f1} (max_marker_movement {})",
+                        settings.max_marker_movement
+                    ),
+                );
             }
         }
     }
-    let sp = static_pose_problem(model, trc, settings, &target)?;
-    warnings.extend(sp.warnings.iter().cloned());
+    let sp = static_pose_problem(model, trial, settings, &target)?;
+    warnings.append(&sp.diagnostics);
     let StaticPoseProblem {
         model: mut m,
         tasks,
@@ -139,42 +140,22 @@ pub fn place_markers_at(
     } = sp;
     let mut ws = Workspace::new(&m);
     let q_init = super::default_pose(&m);
+    let problem = PoseProblem {
+        tasks: &tasks,
+        obs: &obs,
+        targets: &targets,
+        q_init: &q_init,
+        t0,
+    };
     let res = match pose {
-        None => {
-            let converged = |ws: &mut Workspace| {
-                let ik = IkSettings::default();
-                solve_frame(&m, ws, &tasks, &obs, &targets, &q_init, t0, &ik)
-            };
-            match settings.pose_solver {
-                PoseSolver::Converged => converged(&mut ws),
-                PoseSolver::OpenSim => {
-                    match opensim_static_pose(&m, &mut ws, &tasks, &obs, &targets, &q_init) {
-                        Ok((r, rep)) => {
-                            if let Some(why) = rep.abnormal_end() {
-                                warnings.push(format!(
-                                    "static pose: {why} after {} iterations; its last point is kept (as OpenSim)",
-                                    rep.iterations
-                                ));
-                            }
-                            r
-                        }
-                        Err(why) => {
-                            warnings.push(format!(
-                                "static pose: {why}; OpenSim's optimizer (IPOPT) is not reproduced, the pose is solved to convergence instead"
-                            ));
-                            converged(&mut ws)
-                        }
-                    }
-                }
-            }
-        }
+        None => solve_static_pose(&m, &mut ws, &problem, settings.pose_solver, &mut warnings),
         Some(q) => {
             if q.len() != m.nq() {
-                return Err(ScaleError::Ik(format!(
-                    "the given pose has {} values, the model {} coordinates",
-                    q.len(),
-                    m.nq()
-                )));
+                return Err(ToolError::PoseLength {
+                    what: "the given pose",
+                    found: q.len(),
+                    expected: m.nq(),
+                });
             }
             FrameResult {
                 marker_errors: crate::ik::marker_errors(&m, &mut ws, &tasks, &obs, q),
@@ -186,10 +167,15 @@ pub fn place_markers_at(
         }
     };
     if !res.converged {
-        warnings.push(format!(
-            "static pose IK did not converge in {} iterations",
-            res.iterations
-        ));
+        warnings.warn(
+            WarningCode::NotConverged,
+            None,
+            None,
+            format!(
+                "static pose IK did not converge in {} iterations",
+                res.iterations
+            ),
+        );
     }
     let marker_errors = tasks
         .markers
@@ -197,31 +183,12 @@ pub fn place_markers_at(
         .map(|t| t.name.clone())
         .zip(res.marker_errors.iter().copied())
         .collect();
-    // ---- move the markers ----
-    ws.update_positions(&m, &res.q);
-    let mut moved = Vec::new();
-    if settings.move_markers {
-        for k in 0..m.markers().len() {
-            let mk = m.markers()[k].clone();
-            if mk.fixed {
-                continue;
-            }
-            let Some(col) = trc.marker_index(&mk.name) else {
-                continue;
-            };
-            let g = placed[col];
-            if g.iter().any(|v| v.is_nan()) {
-                warnings.push(format!(
-                    "marker '{}' is missing in frames {f0}..={f1}; not moved (as OpenSim)",
-                    mk.name
-                ));
-                continue;
-            }
-            let local = ws.pose(mk.body).inverse().apply(&g);
-            *m.marker_mut(MarkerId(k as u32)).location = local;
-            moved.push(mk.name);
-        }
-    }
+    let moved = if settings.move_markers {
+        ws.update_positions(&m, &res.q);
+        move_markers(&mut m, &ws, trial, &placed, (f0, f1), &mut warnings)
+    } else {
+        Vec::new()
+    };
     Ok(MarkerPlacement {
         model: m,
         q: res.q,
@@ -230,8 +197,103 @@ pub fn place_markers_at(
         objective: res.objective,
         converged: res.converged,
         moved,
-        warnings,
+        diagnostics: warnings,
     })
+}
+
+/// The static pose's IK problem: tasks, observations and targets, start and time.
+struct PoseProblem<'a> {
+    tasks: &'a IkTasks,
+    obs: &'a [Vec3],
+    targets: &'a [f64],
+    q_init: &'a [f64],
+    t0: f64,
+}
+
+/// The static pose by `solver` (as OpenSim, falling back to the converged solve with a
+/// warning where OpenSim would use IPOPT).
+fn solve_static_pose(
+    m: &Model,
+    ws: &mut Workspace,
+    pp: &PoseProblem,
+    solver: PoseSolver,
+    warnings: &mut Diagnostics,
+) -> FrameResult {
+    let converged = |ws: &mut Workspace| {
+        let ik = FrameSettings::default();
+        solve_frame(m, ws, pp.tasks, pp.obs, pp.targets, pp.q_init, pp.t0, &ik)
+    };
+    match solver {
+        PoseSolver::Converged => converged(ws),
+        PoseSolver::OpenSim => {
+            match opensim_static_pose(m, ws, pp.tasks, pp.obs, pp.targets, pp.q_init) {
+                Ok((r, rep)) => {
+                    if let Some(why) = rep.abnormal_end() {
+                        warnings.warn(
+                            WarningCode::NotConverged,
+                            None,
+                            None,
+                            format!(
+                                "static pose: {why} after {} iterations; its last point is kept (as OpenSim)",
+                                rep.iterations
+                            ),
+                        );
+                    }
+                    r
+                }
+                Err(why) => {
+                    warnings.warn(
+                        WarningCode::Unsupported,
+                        None,
+                        None,
+                        format!(
+                            "static pose: {why}; OpenSim's optimizer (IPOPT) is not reproduced, the pose is solved to convergence instead"
+                        ),
+                    );
+                    converged(ws)
+                }
+            }
+        }
+    }
+}
+
+/// Moves every non-fixed marker of `m` that is a trial marker onto its averaged experimental
+/// position `placed` (per trial marker, m, ground) at the pose of `ws`; returns the names moved.
+fn move_markers(
+    m: &mut Model,
+    ws: &Workspace,
+    trial: &Markers,
+    placed: &[Vec3],
+    (f0, f1): (usize, usize),
+    warnings: &mut Diagnostics,
+) -> Vec<String> {
+    let mut moved = Vec::new();
+    for k in 0..m.markers().len() {
+        let mk = m.markers()[k].clone();
+        if mk.fixed {
+            continue;
+        }
+        let Some(col) = trial.find(&mk.name) else {
+            continue;
+        };
+        let g = placed[col];
+        if g.iter().any(|v| v.is_nan()) {
+            warnings.warn(
+                WarningCode::MarkerMissing,
+                Some(&mk.name),
+                None,
+                format!(
+                    "marker '{}' is missing in frames {f0}..={f1}; not moved (as OpenSim)",
+                    mk.name
+                ),
+            );
+            continue;
+        }
+        let local = ws.pose(mk.body).inverse().apply(&g);
+        *m.marker_mut(MarkerId(k as u32)).location = local;
+        moved.push(mk.name);
+    }
+    moved
 }
 
 /// The static-pose IK problem of marker placement: the model without the markers absent from
@@ -249,45 +311,50 @@ pub struct StaticPoseProblem {
     /// Coordinate-task targets (rad or m).
     pub targets: Vec<f64>,
     /// Findings (deleted markers, ignored tasks).
-    pub warnings: Vec<String>,
+    pub diagnostics: Diagnostics,
 }
 
 /// Builds the [`StaticPoseProblem`] (see [`place_markers`]).
 ///
 /// # Errors
-/// [`ScaleError::Ik`] for tasks that cannot be matched.
+/// [`ToolError::PlacerFromFile`] for a `from_file` coordinate task, [`ToolError::PlacerTasks`]
+/// for tasks that cannot be matched.
 pub fn static_pose_problem(
     model: &Model,
-    trc: &Trc,
+    trial: &Markers,
     settings: &PlacerSettings,
     target: &[Vec3],
-) -> Result<StaticPoseProblem, ScaleError> {
-    let mut warnings = Vec::new();
+) -> Result<StaticPoseProblem, ToolError> {
+    let mut warnings = Diagnostics::default();
     // ---- the model, without markers absent from the trial ----
     let mut m = model.clone();
     let mut deleted = Vec::new();
     m.retain_markers(|mk| {
-        let keep = trc.marker_index(&mk.name).is_some();
+        let keep = trial.find(&mk.name).is_some();
         if !keep {
             deleted.push(mk.name.clone());
         }
         keep
     });
     if !deleted.is_empty() {
-        warnings.push(format!(
-            "deleted {} model marker(s) not in the marker file (as OpenSim): {}",
-            deleted.len(),
-            deleted.join(", ")
-        ));
+        warnings.warn(
+            WarningCode::NotFound,
+            None,
+            None,
+            format!(
+                "deleted {} model marker(s) not in the marker file (as OpenSim): {}",
+                deleted.len(),
+                deleted.join(", ")
+            ),
+        );
     }
     // ---- IK ----
     let mut coords = Vec::new();
     for c in &settings.coordinate_tasks {
-        if let CoordinateValue::PerFrame(_) = c.value {
-            return Err(ScaleError::Ik(format!(
-                "IKCoordinateTask '{}': value_type from_file (a coordinate_file) is not supported by talus scale",
-                c.name
-            )));
+        if c.value == CoordinateValue::FromFile {
+            return Err(ToolError::PlacerFromFile {
+                coordinate: c.name.clone(),
+            });
         }
         coords.push(CoordinateTaskSpec {
             name: c.name.clone(),
@@ -304,8 +371,8 @@ pub fn static_pose_problem(
         coordinates: coords,
     };
     let tasks =
-        IkTasks::new(&m, &trc.marker_names, &spec).map_err(|e| ScaleError::Ik(e.to_string()))?;
-    warnings.extend(tasks.warnings.iter().cloned());
+        IkTasks::new(&m, trial.labels(), &spec).map_err(|e| ToolError::PlacerTasks(Box::new(e)))?;
+    warnings.append(&tasks.diagnostics);
     let obs: Vec<Vec3> = tasks.markers.iter().map(|t| target[t.trc_index]).collect();
     let targets = tasks.coordinate_targets(&m, 0);
     Ok(StaticPoseProblem {
@@ -313,7 +380,7 @@ pub fn static_pose_problem(
         tasks,
         obs,
         targets,
-        warnings,
+        diagnostics: warnings,
     })
 }
 
@@ -322,46 +389,46 @@ pub fn static_pose_problem(
 /// `TimeSeriesTable::averageRow`; a marker missing in any row is NaN).
 ///
 /// # Errors
-/// [`ScaleError::Setup`] if the clamped range is empty (`t1 <= t0`) or holds no row.
+/// [`ToolError::EmptyTrial`]; [`ToolError::TimeRangeEmptyInTrial`] if the clamped range is
+/// empty (`t1 <= t0`); [`ToolError::TimeRangeBetweenFrames`] if it holds no row.
 pub fn static_targets(
-    trc: &Trc,
+    trial: &Markers,
     time_range: (f64, f64),
-) -> Result<(f64, f64, Vec<Vec3>), ScaleError> {
+) -> Result<(f64, f64, Vec<Vec3>), ToolError> {
     let el = "MarkerPlacer time_range";
-    let n = trc.nframes();
+    let time = trial.time();
+    let n = time.len();
     if n == 0 {
-        return Err(setup_err(
-            "MarkerPlacer marker_file",
-            "the marker file has no frames",
-        ));
+        return Err(ToolError::EmptyTrial {
+            element: "MarkerPlacer marker_file".into(),
+        });
     }
     let (mut t0, mut t1) = time_range;
-    t0 = t0.max(trc.time[0]);
-    t1 = t1.min(trc.time[n - 1]);
+    t0 = t0.max(time[0]);
+    t1 = t1.min(time[n - 1]);
     if t0.is_nan() || t1.is_nan() || t1 <= t0 {
-        return Err(setup_err(
-            el,
-            format!(
-                "time_range {} .. {} (clamped to the trial: {t0} .. {t1}) is empty: the end must be after the start",
-                time_range.0, time_range.1
-            ),
-        ));
+        return Err(ToolError::TimeRangeEmptyInTrial {
+            element: el.into(),
+            start: time_range.0,
+            end: time_range.1,
+            clamped_start: t0,
+            clamped_end: t1,
+        });
     }
     // ---- IK targets: averageRow ----
-    let nm = trc.nmarkers();
-    let rows: Vec<usize> = (0..n)
-        .filter(|&i| trc.time[i] >= t0 && trc.time[i] <= t1)
-        .collect();
+    let nm = trial.nmarkers();
+    let rows: Vec<usize> = (0..n).filter(|&i| time[i] >= t0 && time[i] <= t1).collect();
     if rows.is_empty() {
-        return Err(setup_err(
-            el,
-            format!("time_range {t0} .. {t1} contains no frame"),
-        ));
+        return Err(ToolError::TimeRangeBetweenFrames {
+            element: el.into(),
+            start: t0,
+            end: t1,
+        });
     }
     let mut target = vec![Vec3::zeros(); nm];
     for &r in &rows {
         for (k, t) in target.iter_mut().enumerate() {
-            *t += Vec3::from(trc.positions[r * nm + k]);
+            *t += Vec3::from(trial.positions()[r * nm + k]);
         }
     }
     for t in &mut target {
@@ -448,8 +515,9 @@ impl StaticPoseReport {
 /// optimizer iterations; `converged`: the optimizer's stopping test held) and the report.
 ///
 /// # Errors
-/// A message when Simbody would not use LBFGS or LBFGS-B: a locked, prescribed or coupled
-/// coordinate (constraints: IPOPT), or no free coordinate.
+/// When Simbody would not use LBFGS or LBFGS-B: [`ToolError::ConstrainedCoordinate`] for a
+/// locked, prescribed or coupled coordinate (constraints: IPOPT),
+/// [`ToolError::NoFreeCoordinate`].
 ///
 /// # Panics
 /// On length mismatches (contract violation).
@@ -461,85 +529,29 @@ pub fn opensim_static_pose(
     obs: &[Vec3],
     targets: &[f64],
     q_init: &[f64],
-) -> Result<(FrameResult, StaticPoseReport), String> {
+) -> Result<(FrameResult, StaticPoseReport), ToolError> {
     tasks.check_frame_inputs(model, obs, targets, q_init);
     for (k, r) in tasks.roles.iter().enumerate() {
-        let what = match r {
+        let role = match r {
             CoordinateRole::Free(_) => continue,
             CoordinateRole::Locked(_) => "locked",
             CoordinateRole::Prescribed => "prescribed",
             CoordinateRole::Coupled(_) => "coupled (an enforced coupler constraint)",
         };
-        return Err(format!(
-            "coordinate '{}' is {what}",
-            model.coordinates()[k].name
-        ));
+        return Err(ToolError::ConstrainedCoordinate {
+            coordinate: model.coordinates()[k].name.clone(),
+            role,
+        });
     }
     if tasks.free.is_empty() {
-        return Err("no free coordinate".to_string());
+        return Err(ToolError::NoFreeCoordinate);
     }
-    // Simbody's Markers goal visits bodies in mobilized-body order, then their markers.
-    let mut order: Vec<usize> = (0..tasks.markers.len())
-        .filter(|&i| obs[i].iter().all(|v| v.is_finite()))
-        .collect();
-    order.sort_by_key(|&i| (tasks.markers[i].body.index(), tasks.markers[i].trc_index));
-    let wtot: f64 = order.iter().map(|&i| tasks.markers[i].weight).sum();
+    let mut goal = AssemblerGoal::new(model, tasks, obs, targets);
     let mut q = q_init.to_vec();
-    let mut point_forces = Vec::with_capacity(order.len());
-    let mut qgrad = vec![0.0; model.nq()];
-    let mut mg = vec![0.0; model.nq()];
-    let free = tasks.free.clone();
-    let mut goal_and_gradient = |q: &mut [f64], x: &[f64], grad: Option<&mut [f64]>| -> f64 {
-        for (i, &k) in free.iter().enumerate() {
-            q[k] = x[i];
-        }
-        ws.update_positions(model, q);
-        let mut f = 0.0;
-        for (c, t) in tasks.coordinates.iter().zip(targets) {
-            let d = q[c.coord.index()] - t;
-            f += c.weight * (d * d / 2.0);
-        }
-        let mut goal = 0.0;
-        for &i in &order {
-            let mk = &tasks.markers[i];
-            let e = ws.point_position(mk.body, &mk.location) - obs[i];
-            goal += mk.weight * e.norm_squared();
-        }
-        if wtot > 0.0 {
-            f += goal / (2.0 * wtot);
-        }
-        if let Some(grad) = grad {
-            qgrad.iter_mut().for_each(|v| *v = 0.0);
-            for (c, t) in tasks.coordinates.iter().zip(targets) {
-                qgrad[c.coord.index()] += c.weight * (q[c.coord.index()] - t);
-            }
-            if wtot > 0.0 {
-                // sum_i w_i J_i^T (x_i - y_i), in one sweep over the tree.
-                point_forces.clear();
-                point_forces.extend(order.iter().map(|&i| {
-                    let mk = &tasks.markers[i];
-                    let x = ws.point_position(mk.body, &mk.location);
-                    (mk.body, x, (x - obs[i]) * mk.weight)
-                }));
-                point_forces_to_generalized(model, ws, point_forces.iter().copied(), &mut mg);
-                for (g, v) in qgrad.iter_mut().zip(&mg) {
-                    *g += v / wtot;
-                }
-            }
-            for (i, &k) in free.iter().enumerate() {
-                grad[i] = qgrad[k];
-            }
-        }
-        f
-    };
-    let mut x: Vec<f64> = free.iter().map(|&k| q_init[k]).collect();
+    let mut x: Vec<f64> = tasks.free.iter().map(|&k| q_init[k]).collect();
     let x0 = x.clone();
-    let f0 = goal_and_gradient(&mut q, &x0, None);
+    let f0 = goal.eval(ws, &mut q, &x0, None);
     let tolerance = 1e-4 / 10.0; // Assembler::getErrorToleranceInUse at accuracy 1e-4
-    let bounded = tasks
-        .bounds
-        .iter()
-        .any(|b| b[0].is_finite() || b[1].is_finite());
     let report = if f0 <= tolerance * tolerance {
         StaticPoseReport {
             optimizer: AssemblerOptimizer::NotRun,
@@ -549,43 +561,15 @@ pub fn opensim_static_pose(
         }
     } else {
         let mut qq = q.clone();
-        let mut rep = if bounded {
-            let lower: Vec<f64> = tasks.bounds.iter().map(|b| b[0]).collect();
-            let upper: Vec<f64> = tasks.bounds.iter().map(|b| b[1]).collect();
-            let settings = LbfgsbSettings {
-                history: 50,
-                pgtol: 1e-4,
-                factr: 1e7,
-                max_iterations: None,
-            };
-            let r = lbfgsb::minimize(&mut x, &lower, &upper, &settings, |x, g| {
-                goal_and_gradient(&mut qq, x, Some(g))
-            });
-            StaticPoseReport {
-                optimizer: AssemblerOptimizer::Lbfgsb(r.status),
-                iterations: r.iterations,
-                evaluations: r.evaluations,
-                f: r.f,
-            }
-        } else {
-            let r = lbfgs::minimize(&mut x, &LbfgsSettings::default(), |x, g| {
-                goal_and_gradient(&mut qq, x, Some(g))
-            });
-            StaticPoseReport {
-                optimizer: AssemblerOptimizer::Lbfgs(r.status),
-                iterations: r.iterations,
-                evaluations: r.evaluations,
-                f: r.f,
-            }
-        };
-        rep.f = goal_and_gradient(&mut q, &x, None);
+        let mut rep = minimise(&mut goal, ws, &mut qq, &mut x);
+        rep.f = goal.eval(ws, &mut q, &x, None);
         if rep.f > f0 {
             x.copy_from_slice(&x0);
             rep.f = f0;
         }
         rep
     };
-    for (i, &k) in free.iter().enumerate() {
+    for (i, &k) in tasks.free.iter().enumerate() {
         q[k] = x[i];
     }
     let result = FrameResult {
@@ -596,4 +580,143 @@ pub fn opensim_static_pose(
         q,
     };
     Ok((result, report))
+}
+
+/// Simbody's Assembler goal of the static pose (see [`opensim_static_pose`]) and its
+/// analytic gradient, with the buffers they need.
+struct AssemblerGoal<'a> {
+    model: &'a Model,
+    tasks: &'a IkTasks,
+    obs: &'a [Vec3],
+    targets: &'a [f64],
+    /// Present marker tasks in Simbody's order: mobilized-body order, then their markers.
+    order: Vec<usize>,
+    /// Sum of the present markers' weights.
+    wtot: f64,
+    point_forces: Vec<(talus_model::BodyId, Vec3, Vec3)>,
+    qgrad: Vec<f64>,
+    mg: Vec<f64>,
+}
+
+impl<'a> AssemblerGoal<'a> {
+    fn new(model: &'a Model, tasks: &'a IkTasks, obs: &'a [Vec3], targets: &'a [f64]) -> Self {
+        let mut order: Vec<usize> = (0..tasks.markers.len())
+            .filter(|&i| obs[i].iter().all(|v| v.is_finite()))
+            .collect();
+        order.sort_by_key(|&i| (tasks.markers[i].body.index(), tasks.markers[i].trc_index));
+        let wtot: f64 = order.iter().map(|&i| tasks.markers[i].weight).sum();
+        Self {
+            model,
+            tasks,
+            obs,
+            targets,
+            point_forces: Vec::with_capacity(order.len()),
+            order,
+            wtot,
+            qgrad: vec![0.0; model.nq()],
+            mg: vec![0.0; model.nq()],
+        }
+    }
+
+    /// The goal at the free coordinates `x` (written into `q`, positions stage updated), and
+    /// its gradient into `grad` when given.
+    fn eval(
+        &mut self,
+        ws: &mut Workspace,
+        q: &mut [f64],
+        x: &[f64],
+        grad: Option<&mut [f64]>,
+    ) -> f64 {
+        let (model, tasks) = (self.model, self.tasks);
+        for (i, &k) in tasks.free.iter().enumerate() {
+            q[k] = x[i];
+        }
+        ws.update_positions(model, q);
+        let mut f = 0.0;
+        for (c, t) in tasks.coordinates.iter().zip(self.targets) {
+            let d = q[c.coord.index()] - t;
+            f += c.weight * (d * d / 2.0);
+        }
+        let mut goal = 0.0;
+        for &i in &self.order {
+            let mk = &tasks.markers[i];
+            let e = ws.point_position(mk.body, &mk.location) - self.obs[i];
+            goal += mk.weight * e.norm_squared();
+        }
+        if self.wtot > 0.0 {
+            f += goal / (2.0 * self.wtot);
+        }
+        if let Some(grad) = grad {
+            self.gradient(ws, q, grad);
+        }
+        f
+    }
+
+    /// The goal's gradient over the free coordinates at the pose of `ws` (`q`).
+    fn gradient(&mut self, ws: &mut Workspace, q: &[f64], grad: &mut [f64]) {
+        let (model, tasks) = (self.model, self.tasks);
+        self.qgrad.iter_mut().for_each(|v| *v = 0.0);
+        for (c, t) in tasks.coordinates.iter().zip(self.targets) {
+            self.qgrad[c.coord.index()] += c.weight * (q[c.coord.index()] - t);
+        }
+        if self.wtot > 0.0 {
+            // sum_i w_i J_i^T (x_i - y_i), in one sweep over the tree.
+            self.point_forces.clear();
+            let obs = self.obs;
+            self.point_forces.extend(self.order.iter().map(|&i| {
+                let mk = &tasks.markers[i];
+                let x = ws.point_position(mk.body, &mk.location);
+                (mk.body, x, (x - obs[i]) * mk.weight)
+            }));
+            point_forces_to_generalized(model, ws, self.point_forces.iter().copied(), &mut self.mg);
+            for (g, v) in self.qgrad.iter_mut().zip(&self.mg) {
+                *g += v / self.wtot;
+            }
+        }
+        for (i, &k) in tasks.free.iter().enumerate() {
+            grad[i] = self.qgrad[k];
+        }
+    }
+}
+
+/// Minimises the goal from `x` with the optimizer Simbody's `Optimizer` picks: LBFGS-B with
+/// the clamped ranges as bounds when a free coordinate is clamped, else LBFGS (`q`: the pose
+/// buffer the goal writes into).
+fn minimise(
+    goal: &mut AssemblerGoal,
+    ws: &mut Workspace,
+    q: &mut [f64],
+    x: &mut [f64],
+) -> StaticPoseReport {
+    let bounds = &goal.tasks.bounds;
+    let bounded = bounds.iter().any(|b| b[0].is_finite() || b[1].is_finite());
+    if bounded {
+        let lower: Vec<f64> = bounds.iter().map(|b| b[0]).collect();
+        let upper: Vec<f64> = bounds.iter().map(|b| b[1]).collect();
+        let settings = LbfgsbSettings {
+            history: 50,
+            pgtol: 1e-4,
+            factr: 1e7,
+            max_iterations: None,
+        };
+        let r = lbfgsb::minimize(x, &lower, &upper, &settings, |x, g| {
+            goal.eval(ws, q, x, Some(g))
+        });
+        StaticPoseReport {
+            optimizer: AssemblerOptimizer::Lbfgsb(r.status),
+            iterations: r.iterations,
+            evaluations: r.evaluations,
+            f: r.f,
+        }
+    } else {
+        let r = lbfgs::minimize(x, &LbfgsSettings::default(), |x, g| {
+            goal.eval(ws, q, x, Some(g))
+        });
+        StaticPoseReport {
+            optimizer: AssemblerOptimizer::Lbfgs(r.status),
+            iterations: r.iterations,
+            evaluations: r.evaluations,
+            f: r.f,
+        }
+    }
 }

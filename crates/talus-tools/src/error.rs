@@ -1,0 +1,348 @@
+//! The one error type of every tool: each variant says what is wrong and names the marker,
+//! coordinate, load, frame, setup element or setting at fault.
+
+use talus_signal::SignalError;
+use talus_trial::TrialError;
+
+/// Which kind of IK task a message is about.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TaskKind {
+    /// An `IKMarkerTask`.
+    Marker,
+    /// An `IKCoordinateTask`.
+    Coordinate,
+}
+
+impl std::fmt::Display for TaskKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            TaskKind::Marker => "marker",
+            TaskKind::Coordinate => "coordinate",
+        })
+    }
+}
+
+/// Which component of an external load.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LoadComponent {
+    /// The force vector.
+    Force,
+    /// The point of application.
+    Point,
+    /// The torque.
+    Torque,
+}
+
+impl std::fmt::Display for LoadComponent {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            LoadComponent::Force => "force",
+            LoadComponent::Point => "point",
+            LoadComponent::Torque => "torque",
+        })
+    }
+}
+
+/// Why a tool could not run. Nothing is returned half-done.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ToolError {
+    // ---- tasks and settings ----
+    /// A coordinate task names a coordinate the model does not have.
+    #[error("coordinate task '{coordinate}': the model has no coordinate of that name")]
+    UnknownCoordinate {
+        /// The name given.
+        coordinate: String,
+    },
+    /// A task weight is negative or not finite.
+    #[error("{task} task '{name}': weight {weight} is not a finite number >= 0")]
+    TaskWeight {
+        /// Marker or coordinate task.
+        task: TaskKind,
+        /// The task's name.
+        name: String,
+        /// The weight given.
+        weight: f64,
+    },
+    /// No marker task can be used (no marker is both in the model and in the trial).
+    #[error(
+        "no usable marker: none of the {tasks} marker task(s) is both a model marker and a .trc column"
+    )]
+    NoMarkers {
+        /// Number of marker tasks asked for.
+        tasks: usize,
+    },
+    /// A `from_file` coordinate task, but no coordinate table was given.
+    #[error(
+        "coordinate task '{coordinate}': value_type from_file, but no coordinate data is given"
+    )]
+    NoCoordinateData {
+        /// The task's coordinate.
+        coordinate: String,
+    },
+    /// A `from_file` coordinate task has no column in the coordinate data.
+    #[error(
+        "coordinate task '{coordinate}': value_type from_file, but the coordinate data has no such column"
+    )]
+    MissingCoordinateColumn {
+        /// The task's coordinate.
+        coordinate: String,
+    },
+    /// A coordinate column cannot be splined (too few rows, times not increasing, ...).
+    #[error("coordinate data for '{coordinate}': {source}")]
+    CoordinateSpline {
+        /// The column's coordinate.
+        coordinate: String,
+        /// What the spline fit found.
+        source: SignalError,
+    },
+    /// A setting that must be positive is not.
+    #[error("setting '{setting}' is {value}; it must be > 0")]
+    NotPositive {
+        /// The setting's name.
+        setting: &'static str,
+        /// The value given.
+        value: f64,
+    },
+    /// A pose (a setting or an argument) has the wrong number of values.
+    #[error("{what} has {found} values, the model has {expected} coordinates")]
+    PoseLength {
+        /// Which pose (`initial_q`, `the given pose`).
+        what: &'static str,
+        /// Values given.
+        found: usize,
+        /// Coordinates of the model.
+        expected: usize,
+    },
+    /// A ligament named in a setting is not in the model.
+    #[error("ligament '{ligament}' is not in the model")]
+    UnknownLigament {
+        /// The name given.
+        ligament: String,
+    },
+
+    // ---- trial data ----
+    /// The time range selects no frame of the marker trial.
+    #[error("time range {start} .. {end} s selects no frame of the trial")]
+    EmptyMarkerRange {
+        /// Start asked for (s).
+        start: f64,
+        /// End asked for (s).
+        end: f64,
+    },
+    /// The time range selects no frame of the coordinates.
+    #[error("time range {start} to {end} s selects no frames of the coordinates")]
+    EmptyCoordinateRange {
+        /// Start asked for (s).
+        start: f64,
+        /// End asked for (s).
+        end: f64,
+    },
+    /// The coordinate table cannot be processed (OpenSim's coordinate pipeline refused it).
+    #[error("coordinates: {source}")]
+    CoordinateProcessing {
+        /// What the signal pipeline found.
+        source: SignalError,
+    },
+    /// A trajectory lacks a coordinate of the model.
+    #[error("coordinate '{coordinate}' of the model is not in the trajectory")]
+    TrajectoryMissingCoordinate {
+        /// The model's coordinate.
+        coordinate: String,
+    },
+    /// A trajectory lacks the series a tool needs.
+    #[error("the trajectory has no {series}")]
+    TrajectoryMissingSeries {
+        /// Which series (`speeds (qd)`).
+        series: &'static str,
+    },
+    /// Two inputs do not have the same frames.
+    #[error("{what}: frame {frame} (0-based) is at {found} s, the trajectory's at {expected} s")]
+    TimeMismatch {
+        /// Which input.
+        what: &'static str,
+        /// 0-based frame.
+        frame: usize,
+        /// The input's time (s); NaN when the input has fewer frames.
+        found: f64,
+        /// The trajectory's time (s); NaN when it has fewer frames.
+        expected: f64,
+    },
+    /// A data column names no coordinate of the trajectory.
+    #[error("column '{column}' of the {what} names no coordinate of the trajectory")]
+    UnmatchedColumn {
+        /// Which input.
+        what: &'static str,
+        /// The column's label.
+        column: String,
+    },
+    /// Data that breaks a trial type's invariants (the source names the label or frame).
+    #[error(transparent)]
+    Trial(#[from] TrialError),
+
+    // ---- external loads ----
+    /// An external load acts on, or is expressed in, a body the model does not have.
+    #[error("external force '{load}': body '{body}' is not in the model")]
+    UnknownLoadBody {
+        /// The load's name.
+        load: String,
+        /// The body named.
+        body: String,
+    },
+    /// An ExternalForce identifier does not match exactly three columns of its data.
+    #[error(
+        "external force '{load}': {component} identifier '{identifier}' matches {found} columns of the load data, expected 3"
+    )]
+    LoadColumns {
+        /// The load's name.
+        load: String,
+        /// Which component.
+        component: LoadComponent,
+        /// The identifier (column prefix).
+        identifier: String,
+        /// Columns that start with it.
+        found: usize,
+    },
+    /// A load component's data cannot be made into OpenSim's load functions.
+    #[error("external force '{load}': {component} data: {source}")]
+    LoadData {
+        /// The load's name.
+        load: String,
+        /// Which component.
+        component: LoadComponent,
+        /// What the fit found.
+        source: SignalError,
+    },
+
+    // ---- scaling ----
+    /// A time range whose start is after its end.
+    #[error("{element}: time_range {start} .. {end}: the start is after the end (an empty range)")]
+    TimeRangeReversed {
+        /// The setup element.
+        element: String,
+        /// Start (s).
+        start: f64,
+        /// End (s).
+        end: f64,
+    },
+    /// A time range outside the trial's times.
+    #[error(
+        "{element}: time_range {start} .. {end} selects no frame of the marker file (times {first} .. {last})"
+    )]
+    TimeRangeOutsideTrial {
+        /// The setup element.
+        element: String,
+        /// Start (s).
+        start: f64,
+        /// End (s).
+        end: f64,
+        /// The trial's first time (s).
+        first: f64,
+        /// The trial's last time (s).
+        last: f64,
+    },
+    /// A time range that is empty once clamped to the trial.
+    #[error(
+        "{element}: time_range {start} .. {end} (clamped to the trial: {clamped_start} .. {clamped_end}) is empty: the end must be after the start"
+    )]
+    TimeRangeEmptyInTrial {
+        /// The setup element.
+        element: String,
+        /// Start asked for (s).
+        start: f64,
+        /// End asked for (s).
+        end: f64,
+        /// Start after clamping (s).
+        clamped_start: f64,
+        /// End after clamping (s).
+        clamped_end: f64,
+    },
+    /// A time range between two frames of the trial.
+    #[error("{element}: time_range {start} .. {end} contains no frame")]
+    TimeRangeBetweenFrames {
+        /// The setup element.
+        element: String,
+        /// Start (s).
+        start: f64,
+        /// End (s).
+        end: f64,
+    },
+    /// A static trial with no frames.
+    #[error("{element}: the marker file has no frames")]
+    EmptyTrial {
+        /// The setup element.
+        element: String,
+    },
+    /// Measurements are applied but no static trial is given.
+    #[error("{element}: measurements are used but no marker_file is given")]
+    NoScalerTrial {
+        /// The measurement.
+        element: String,
+    },
+    /// Marker placement is applied but no static trial is given.
+    #[error("MarkerPlacer marker_file: no marker file is given")]
+    NoPlacerTrial,
+    /// A measurement's marker is not in the model.
+    #[error("{element}: marker '{marker}' is not in the model")]
+    MarkerNotInModel {
+        /// The measurement and marker pair.
+        element: String,
+        /// The marker.
+        marker: String,
+    },
+    /// A measurement's marker is not in the static trial.
+    #[error("{element}: marker '{marker}' is not in the marker file")]
+    MarkerNotInTrial {
+        /// The measurement and marker pair.
+        element: String,
+        /// The marker.
+        marker: String,
+    },
+    /// A measurement's two model markers coincide.
+    #[error("{element}: the two model markers coincide in the default pose (zero model distance)")]
+    ZeroModelDistance {
+        /// The measurement and marker pair.
+        element: String,
+    },
+    /// Scale factors that do not fit the model.
+    #[error("scaled model: {found} scale factors for {expected} bodies")]
+    ScaleFactorCount {
+        /// Factors given.
+        found: usize,
+        /// Bodies of the model.
+        expected: usize,
+    },
+    /// A scale factor that is not finite.
+    #[error("scaled model: body '{body}': non-finite scale factors {factors:?}")]
+    NonFiniteScaleFactor {
+        /// The body.
+        body: String,
+        /// Its factors along X, Y, Z.
+        factors: [f64; 3],
+    },
+    /// The scaled model cannot be represented (e.g. a negative mass from bad factors).
+    #[error("scaled model: {0}")]
+    ScaledModel(#[from] talus_model::ModelError),
+    /// A `from_file` coordinate task in the marker placer.
+    #[error(
+        "MarkerPlacer IKTaskSet: IKCoordinateTask '{coordinate}': value_type from_file (a coordinate_file) is not supported by talus scale"
+    )]
+    PlacerFromFile {
+        /// The task's coordinate.
+        coordinate: String,
+    },
+    /// The marker placer's IK tasks cannot be matched.
+    #[error("MarkerPlacer IKTaskSet: {0}")]
+    PlacerTasks(Box<ToolError>),
+    /// Simbody's Assembler would not minimise this static pose with LBFGS or LBFGS-B: a
+    /// coordinate is constrained (it would use IPOPT).
+    #[error("coordinate '{coordinate}' is {role}")]
+    ConstrainedCoordinate {
+        /// The coordinate.
+        coordinate: String,
+        /// `locked`, `prescribed`, or `coupled (an enforced coupler constraint)`.
+        role: &'static str,
+    },
+    /// A static pose with nothing to solve for.
+    #[error("no free coordinate")]
+    NoFreeCoordinate,
+}
