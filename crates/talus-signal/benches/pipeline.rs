@@ -43,6 +43,8 @@ fn grf_like() -> (Vec<f64>, Vec<Vec<f64>>) {
 
 fn bench(c: &mut Criterion) {
     let (time, cols) = walk1_like();
+    let labels: Vec<String> = (0..cols.len()).map(|c| format!("c{c}")).collect();
+    let table = talus_trial::Table::from_columns(labels, time.clone(), &cols).expect("table");
     let opts = IdCoordinateOptions {
         lowpass_cutoff_hz: 6.0,
         time_range: (0.0, 2.5),
@@ -51,14 +53,14 @@ fn bench(c: &mut Criterion) {
         spline_fit: talus_signal::SplineFit::OpenSimSearch,
     };
     c.bench_function("id_coordinate_pipeline_walk1_size", |b| {
-        b.iter(|| opensim_id_coordinate_pipeline(black_box(&time), black_box(&cols), &opts))
+        b.iter(|| opensim_id_coordinate_pipeline(black_box(&table), &opts))
     });
     let unfiltered = IdCoordinateOptions {
         lowpass_cutoff_hz: -1.0,
         ..opts.clone()
     };
     c.bench_function("id_coordinate_pipeline_walk1_size_unfiltered", |b| {
-        b.iter(|| opensim_id_coordinate_pipeline(black_box(&time), black_box(&cols), &unfiltered))
+        b.iter(|| opensim_id_coordinate_pipeline(black_box(&table), &unfiltered))
     });
     let x: Vec<f64> = (0..313).map(|i| -1.25 + 0.016 * i as f64).collect();
     let y: Vec<f64> = x.iter().map(|t| t.sin()).collect();

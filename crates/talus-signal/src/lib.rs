@@ -1,6 +1,7 @@
 //! # talus-signal
 //!
-//! Pure numerics on slices of `f64`: OpenSim 4.6's signal processing reproduced to rounding
+//! Pure numerics on slices of `f64` and on the columns of a [`talus_trial::Table`] (the one
+//! table type of talus; OpenSim's `Storage` operations take and return one): OpenSim 4.6's signal processing reproduced to rounding
 //! (reflect padding, its third-order IIR low-pass, GCV-spline resampling, Woltring's GCV
 //! splines), the coordinate pipeline of OpenSim's `InverseDynamicsTool`, the functions that
 //! OpenSim's `ExternalForce` builds from load data, and a standard zero-lag Butterworth
@@ -21,10 +22,10 @@
 //!      on each data column. Padded times are mirrored: `2 t_0 - t_k` in front and
 //!      `2 t_{n-1} - t_{n-1-k}` at the back, so the padded table spans
 //!      `[2 t_0 - t_{n/2}, 2 t_{n-1} - t_{n-1-n/2}]`.
-//! 3. `lowpassIIR(cutoff)` ([`Table::lowpass_iir`]):
+//! 3. `lowpassIIR(cutoff)` ([`storage_lowpass_iir`]):
 //!    * `dtmin` = smallest difference of consecutive (padded) times, `avg` = (last - first) /
 //!      (rows - 1). If `avg - dtmin > SimTK::Eps` the data are resampled
-//!      ([`Table::resample_gcv`]): a quintic GCV spline (error variance 0, i.e. almost
+//!      ([`storage_resample`]): a quintic GCV spline (error variance 0, i.e. almost
 //!      interpolating) per column, evaluated at `t = first; t <= last; t += dtmin` (an
 //!      accumulated sum, not `first + k dtmin`).
 //!    * Each column is filtered by [`lowpass_iir_opensim`] with `dt = dtmin`: third-order
@@ -79,7 +80,7 @@
 //! ## Speed
 //!
 //! Every column of a table shares its time grid, so [`GcvSpline::fit_many`] / [`GcvBasis`]
-//! (used by [`Table::resample_gcv`], [`opensim_id_coordinate_pipeline`] and
+//! (used by [`storage_resample`], [`opensim_id_coordinate_pipeline`] and
 //! [`opensim_external_load_functions`]) build GCVSPL's basis and penalty matrices once, run
 //! the columns' searches for `p` in lockstep, factor the band matrix `B + p W` once per
 //! distinct `p` (GCVSPL's halving ladder is the same for every column; the next ladder steps
@@ -106,7 +107,8 @@ pub use error::{Result, SignalError};
 pub use gcv::{Execution, FitStatistics, GcvBasis, GcvSpline, SmoothingCriterion};
 pub use opensim::{
     DEGREES_TO_RADIANS, IdCoordinateOptions, IdCoordinates, LoadFunction, MAX_RESAMPLE_SIZE,
-    SIMTK_EPS, SplineFit, Table, find_index, lowpass_iir_opensim, min_time_step,
+    SIMTK_EPS, SplineFit, find_index, lowpass_iir_opensim, min_time_step,
     opensim_external_load_functions, opensim_external_load_functions_with,
-    opensim_id_coordinate_pipeline, pad_reflect,
+    opensim_id_coordinate_pipeline, pad_reflect, storage_lowpass_iir, storage_lowpass_iir_with,
+    storage_pad, storage_resample, storage_resample_with,
 };

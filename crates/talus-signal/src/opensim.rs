@@ -3,6 +3,8 @@
 //! Every function here names the OpenSim routine it reproduces. Columns are slices of samples
 //! sharing one time column; all arithmetic follows OpenSim's operation order.
 
+use talus_trial::Table;
+
 use crate::error::{Result, SignalError, check_finite, check_increasing};
 use crate::gcv::{GcvSpline, SmoothingCriterion, validate_column_fit};
 
@@ -226,160 +228,198 @@ pub fn lowpass_iir_opensim(signal: &[f64], dt: f64, cutoff_hz: f64) -> Result<Ve
     Ok(backward)
 }
 
-/// A table of samples: one time column and data columns of the same length
-/// (the part of an OpenSim `Storage` that the signal processing touches).
-#[derive(Debug, Clone, PartialEq)]
-pub struct Table {
-    /// Time of each row in s.
-    pub time: Vec<f64>,
-    /// Data columns, `columns[c][row]`.
-    pub columns: Vec<Vec<f64>>,
+/// The columns of `table` (time, data columns), checked: every column one value per time.
+fn table_columns(table: &Table) -> Result<Vec<Vec<f64>>> {
+    table.columns().map_err(|e| match e {
+        talus_trial::ShapeError::Length {
+            what,
+            expected,
+            found,
+        } => SignalError::LengthMismatch {
+            what,
+            expected,
+            found,
+        },
+    })
 }
 
-impl Table {
-    /// Builds a table, checking that every column has one value per time.
-    ///
-    /// Errors: [`SignalError::LengthMismatch`] naming the first bad column (0-based data index).
-    pub fn new<C: AsRef<[f64]>>(time: &[f64], columns: &[C]) -> Result<Self> {
-        for (c, col) in columns.iter().enumerate() {
-            if col.as_ref().len() != time.len() {
-                return Err(SignalError::LengthMismatch {
-                    what: format!("column {c}"),
-                    expected: time.len(),
-                    found: col.as_ref().len(),
-                });
-            }
-        }
-        Ok(Self {
-            time: time.to_vec(),
-            columns: columns.iter().map(|c| c.as_ref().to_vec()).collect(),
-        })
-    }
+/// A table with the data columns `columns` (`columns[c][row]`) at `time`, labelled `labels`.
+fn table_of(labels: &[String], time: Vec<f64>, columns: &[Vec<f64>]) -> Result<Table> {
+    Table::from_columns(labels.to_vec(), time, columns).map_err(|e| match e {
+        talus_trial::ShapeError::Length {
+            what,
+            expected,
+            found,
+        } => SignalError::LengthMismatch {
+            what,
+            expected,
+            found,
+        },
+    })
+}
 
-    /// Number of rows.
-    pub fn len(&self) -> usize {
-        self.time.len()
-    }
+/// `Storage::pad(pad)`: [`pad_reflect`] of the time column and of every data column of
+/// `table` (labels kept).
+///
+/// Errors: as [`pad_reflect`]; [`SignalError::LengthMismatch`] for a table whose data do not
+/// fill its rows.
+pub fn storage_pad(table: &Table, pad: usize) -> Result<Table> {
+    let (time, columns) = pad_columns(&table.time, &table_columns(table)?, pad)?;
+    table_of(&table.labels, time, &columns)
+}
 
-    /// True when the table has no rows.
-    pub fn is_empty(&self) -> bool {
-        self.time.is_empty()
-    }
-
-    /// `Storage::pad(pad)`: [`pad_reflect`] of the time column and of every data column.
-    ///
-    /// Errors: as [`pad_reflect`].
-    pub fn pad(&self, pad: usize) -> Result<Self> {
-        Ok(Self {
-            time: pad_reflect(&self.time, pad)?,
-            columns: self
-                .columns
-                .iter()
-                .map(|c| pad_reflect(c, pad))
-                .collect::<Result<_>>()?,
-        })
-    }
-
-    /// `Storage::resample(dt, degree)`: fits an OpenSim GCV spline of `degree` (error variance
-    /// 0) to every column and evaluates it on the grid `t = t_0; while t <= t_last { t += dt }`
-    /// (the accumulated sum, as `GCVSplineSet::constructStorage` steps). If the range would need
-    /// more than [`MAX_RESAMPLE_SIZE`] steps, `dt = (t_last - t_0) / MAX_RESAMPLE_SIZE`.
-    /// Returns the resampled table and the `dt` used.
-    ///
-    /// Errors: as [`GcvSpline::opensim`]; [`SignalError::InvalidParameter`] for `dt <= 0`.
-    pub fn resample_gcv(&self, dt: f64, degree: usize) -> Result<(Self, f64)> {
-        self.resample_gcv_with(dt, degree, SplineFit::OpenSimSearch)
-    }
-
-    /// [`Table::resample_gcv`] with the splines computed as `fit` says.
-    pub fn resample_gcv_with(&self, dt: f64, degree: usize, fit: SplineFit) -> Result<(Self, f64)> {
-        if self.time.len() <= 1 {
-            return Ok((self.clone(), dt));
-        }
-        if !(dt > 0.0 && dt.is_finite()) {
-            return Err(SignalError::InvalidParameter {
-                name: "dt",
-                value: dt,
-                expected: "a positive, finite time step in s",
-            });
-        }
-        let first = self.time[0];
-        let last = self.time[self.time.len() - 1];
-        let mut dt = dt;
-        if (last - first) / dt > MAX_RESAMPLE_SIZE as f64 {
-            dt = (last - first) / MAX_RESAMPLE_SIZE as f64;
-        }
-        let splines = GcvSpline::fit_many(&self.time, &self.columns, degree, fit.criterion())?;
-        let mut grid = Vec::new();
-        let mut x = first;
-        while x <= last {
-            grid.push(x);
-            x += dt;
-        }
-        let columns = splines
+fn pad_columns(
+    time: &[f64],
+    columns: &[Vec<f64>],
+    pad: usize,
+) -> Result<(Vec<f64>, Vec<Vec<f64>>)> {
+    Ok((
+        pad_reflect(time, pad)?,
+        columns
             .iter()
-            .map(|s| grid.iter().map(|&t| s.value(t)).collect())
-            .collect();
-        Ok((
-            Self {
-                time: grid,
-                columns,
-            },
-            dt,
-        ))
-    }
+            .map(|c| pad_reflect(c, pad))
+            .collect::<Result<_>>()?,
+    ))
+}
 
-    /// `Storage::lowpassIIR(cutoff)`: if the sampling is not uniform
-    /// (`mean step - min step > SimTK::Eps`), first [`Table::resample_gcv`] at the minimum step
-    /// with degree 5; then [`lowpass_iir_opensim`] of every column with `dt` = that step.
-    /// Returns the filtered table, the `dt` used and whether it was resampled.
-    ///
-    /// Errors: [`SignalError::TooFewSamples`] (< 4 rows, before or after resampling),
-    /// [`SignalError::InvalidParameter`] when the minimum step is below `SimTK::Eps` (OpenSim
-    /// logs "storage cannot be resampled" and leaves the data unfiltered; we refuse instead),
-    /// and the errors of the steps.
-    pub fn lowpass_iir(&self, cutoff_hz: f64) -> Result<(Self, f64, bool)> {
-        self.lowpass_iir_with(cutoff_hz, SplineFit::OpenSimSearch)
-    }
+/// `Storage::resample(dt, degree)`: fits an OpenSim GCV spline of `degree` (error variance
+/// 0) to every column of `table` and evaluates it on the grid
+/// `t = t_0; while t <= t_last { t += dt }` (the accumulated sum, as
+/// `GCVSplineSet::constructStorage` steps). If the range would need more than
+/// [`MAX_RESAMPLE_SIZE`] steps, `dt = (t_last - t_0) / MAX_RESAMPLE_SIZE`. Returns the
+/// resampled table (labels kept) and the `dt` used.
+///
+/// Errors: as [`GcvSpline::opensim`]; [`SignalError::InvalidParameter`] for `dt <= 0`;
+/// [`SignalError::LengthMismatch`] for a table whose data do not fill its rows.
+pub fn storage_resample(table: &Table, dt: f64, degree: usize) -> Result<(Table, f64)> {
+    storage_resample_with(table, dt, degree, SplineFit::OpenSimSearch)
+}
 
-    /// [`Table::lowpass_iir`] with the resampling splines computed as `fit` says.
-    pub fn lowpass_iir_with(&self, cutoff_hz: f64, fit: SplineFit) -> Result<(Self, f64, bool)> {
-        let n = self.time.len();
-        if n < 4 {
-            return Err(SignalError::TooFewSamples {
-                what: "Storage::lowpassIIR",
-                needed: 4,
-                found: n,
-            });
-        }
-        let mut dtmin = min_time_step(&self.time);
-        let avg = (self.time[n - 1] - self.time[0]) / (n - 1) as f64;
-        if dtmin < SIMTK_EPS {
-            return Err(SignalError::InvalidParameter {
-                name: "minimum time step",
-                value: dtmin,
-                expected: "at least SimTK::Eps (2.2e-16 s)",
-            });
-        }
-        let mut table = self.clone();
-        let resampled = avg - dtmin > SIMTK_EPS;
-        if resampled {
-            let (t, dt) = self.resample_gcv_with(dtmin, 5, fit)?;
-            table = t;
-            dtmin = dt;
-        }
-        if table.len() < 4 {
-            return Err(SignalError::TooFewSamples {
-                what: "Storage::lowpassIIR after resampling",
-                needed: 4,
-                found: table.len(),
-            });
-        }
-        for c in &mut table.columns {
-            *c = lowpass_iir_opensim(c, dtmin, cutoff_hz)?;
-        }
-        Ok((table, dtmin, resampled))
+/// [`storage_resample`] with the splines computed as `fit` says.
+///
+/// Errors: as [`storage_resample`].
+pub fn storage_resample_with(
+    table: &Table,
+    dt: f64,
+    degree: usize,
+    fit: SplineFit,
+) -> Result<(Table, f64)> {
+    let (time, columns, dt) =
+        resample_columns(&table.time, &table_columns(table)?, dt, degree, fit)?;
+    Ok((table_of(&table.labels, time, &columns)?, dt))
+}
+
+/// Time, data columns and time step of a resampled table.
+type Resampled = (Vec<f64>, Vec<Vec<f64>>, f64);
+
+/// Time, data columns, time step and whether it was resampled, of a filtered table.
+type Filtered = (Vec<f64>, Vec<Vec<f64>>, f64, bool);
+
+fn resample_columns(
+    time: &[f64],
+    columns: &[Vec<f64>],
+    dt: f64,
+    degree: usize,
+    fit: SplineFit,
+) -> Result<Resampled> {
+    if time.len() <= 1 {
+        return Ok((time.to_vec(), columns.to_vec(), dt));
     }
+    if !(dt > 0.0 && dt.is_finite()) {
+        return Err(SignalError::InvalidParameter {
+            name: "dt",
+            value: dt,
+            expected: "a positive, finite time step in s",
+        });
+    }
+    let first = time[0];
+    let last = time[time.len() - 1];
+    let mut dt = dt;
+    if (last - first) / dt > MAX_RESAMPLE_SIZE as f64 {
+        dt = (last - first) / MAX_RESAMPLE_SIZE as f64;
+    }
+    let splines = GcvSpline::fit_many(time, columns, degree, fit.criterion())?;
+    let mut grid = Vec::new();
+    let mut x = first;
+    while x <= last {
+        grid.push(x);
+        x += dt;
+    }
+    let columns = splines
+        .iter()
+        .map(|s| grid.iter().map(|&t| s.value(t)).collect())
+        .collect();
+    Ok((grid, columns, dt))
+}
+
+/// `Storage::lowpassIIR(cutoff)` on `table`: if the sampling is not uniform
+/// (`mean step - min step > SimTK::Eps`), first [`storage_resample`] at the minimum step
+/// with degree 5; then [`lowpass_iir_opensim`] of every column with `dt` = that step.
+/// Returns the filtered table (labels kept), the `dt` used and whether it was resampled.
+///
+/// Errors: [`SignalError::TooFewSamples`] (< 4 rows, before or after resampling),
+/// [`SignalError::InvalidParameter`] when the minimum step is below `SimTK::Eps` (OpenSim
+/// logs "storage cannot be resampled" and leaves the data unfiltered; we refuse instead),
+/// and the errors of the steps.
+pub fn storage_lowpass_iir(table: &Table, cutoff_hz: f64) -> Result<(Table, f64, bool)> {
+    storage_lowpass_iir_with(table, cutoff_hz, SplineFit::OpenSimSearch)
+}
+
+/// [`storage_lowpass_iir`] with the resampling splines computed as `fit` says.
+///
+/// Errors: as [`storage_lowpass_iir`].
+pub fn storage_lowpass_iir_with(
+    table: &Table,
+    cutoff_hz: f64,
+    fit: SplineFit,
+) -> Result<(Table, f64, bool)> {
+    let (time, columns, dt, resampled) =
+        lowpass_columns(&table.time, &table_columns(table)?, cutoff_hz, fit)?;
+    Ok((table_of(&table.labels, time, &columns)?, dt, resampled))
+}
+
+fn lowpass_columns(
+    time: &[f64],
+    columns: &[Vec<f64>],
+    cutoff_hz: f64,
+    fit: SplineFit,
+) -> Result<Filtered> {
+    let n = time.len();
+    if n < 4 {
+        return Err(SignalError::TooFewSamples {
+            what: "Storage::lowpassIIR",
+            needed: 4,
+            found: n,
+        });
+    }
+    let mut dtmin = min_time_step(time);
+    let avg = (time[n - 1] - time[0]) / (n - 1) as f64;
+    if dtmin < SIMTK_EPS {
+        return Err(SignalError::InvalidParameter {
+            name: "minimum time step",
+            value: dtmin,
+            expected: "at least SimTK::Eps (2.2e-16 s)",
+        });
+    }
+    let resampled = avg - dtmin > SIMTK_EPS;
+    let (time, mut columns) = if resampled {
+        let (t, c, dt) = resample_columns(time, columns, dtmin, 5, fit)?;
+        dtmin = dt;
+        (t, c)
+    } else {
+        (time.to_vec(), columns.to_vec())
+    };
+    if time.len() < 4 {
+        return Err(SignalError::TooFewSamples {
+            what: "Storage::lowpassIIR after resampling",
+            needed: 4,
+            found: time.len(),
+        });
+    }
+    for c in &mut columns {
+        *c = lowpass_iir_opensim(c, dtmin, cutoff_hz)?;
+    }
+    Ok((time, columns, dtmin, resampled))
 }
 
 /// Inputs of [`opensim_id_coordinate_pipeline`] besides the data.
@@ -454,7 +494,8 @@ pub struct IdCoordinates {
     /// The quintic splines of each column (knots = `processed.time`), for evaluation at other
     /// times (e.g. speeds for joint reaction reporting).
     pub splines: Vec<GcvSpline>,
-    /// The table the splines were fitted to (padded, resampled, filtered, in radians).
+    /// The table the splines were fitted to (padded, resampled, filtered, in radians),
+    /// labelled as the input.
     pub processed: Table,
     /// Sample interval the filter used (s), `None` without filtering.
     pub filter_dt: Option<f64>,
@@ -466,8 +507,8 @@ pub struct IdCoordinates {
 
 /// The coordinate processing of OpenSim 4.6's `InverseDynamicsTool::run`, step by step:
 ///
-/// 1. If `lowpass_cutoff_hz >= 0`: `pad(n / 2)` ([`Table::pad`], integer division), then
-///    `lowpassIIR(cutoff)` ([`Table::lowpass_iir`]: resample at the smallest time step with
+/// 1. If `lowpass_cutoff_hz >= 0`: `pad(n / 2)` ([`storage_pad`], integer division), then
+///    `lowpassIIR(cutoff)` ([`storage_lowpass_iir`]: resample at the smallest time step with
 ///    quintic GCV splines if the padded times are not uniform, then [`lowpass_iir_opensim`]).
 /// 2. If `in_degrees`: multiply the rotational columns by pi/180 (after filtering).
 /// 3. `GCVSplineSet(5, storage)`: a quintic [`GcvSpline::opensim`] (error variance 0) per column.
@@ -477,40 +518,45 @@ pub struct IdCoordinates {
 ///    `time_range.0`.
 /// 5. q, qd, qdd = spline value, first and second derivative at those row times.
 ///
-/// * `time`: time column in s (strictly increasing), `columns[c][row]`: the coordinate file's
-///   data columns.
+/// * `table`: the coordinate file's time column (s, strictly increasing) and data columns
+///   (values as in the file).
 ///
-/// Errors: [`SignalError::LengthMismatch`] (a column or `rotational` of the wrong length),
+/// Errors: [`SignalError::LengthMismatch`] (data that do not fill the table's rows, or
+/// `rotational` of the wrong length),
 /// [`SignalError::NotIncreasing`], [`SignalError::NonFinite`], [`SignalError::TooFewSamples`]
 /// (fewer than 6 rows), [`SignalError::EmptyTimeRange`] (`time_range.0 > time_range.1` beyond
 /// the data), and the errors of the steps.
-pub fn opensim_id_coordinate_pipeline<C: AsRef<[f64]>>(
-    time: &[f64],
-    columns: &[C],
+pub fn opensim_id_coordinate_pipeline(
+    table: &Table,
     options: &IdCoordinateOptions,
 ) -> Result<IdCoordinates> {
-    let input = Table::new(time, columns)?;
-    if options.rotational.len() != input.columns.len() {
+    let columns = table_columns(table)?;
+    if options.rotational.len() != columns.len() {
         return Err(SignalError::LengthMismatch {
             what: "IdCoordinateOptions::rotational".into(),
-            expected: input.columns.len(),
+            expected: columns.len(),
             found: options.rotational.len(),
         });
     }
-    check_finite("time", &input.time)?;
-    check_increasing("coordinate time column", &input.time)?;
-    for (c, col) in input.columns.iter().enumerate() {
+    check_finite("time", &table.time)?;
+    check_increasing("coordinate time column", &table.time)?;
+    for (c, col) in columns.iter().enumerate() {
         check_finite(&format!("column {c}"), col)?;
     }
-    let (mut table, filter_dt, resampled) = if options.lowpass_cutoff_hz >= 0.0 {
-        let padded = input.pad(input.len() / 2)?;
-        let (t, dt, r) = padded.lowpass_iir_with(options.lowpass_cutoff_hz, options.spline_fit)?;
-        (t, Some(dt), r)
+    let (time, mut columns, filter_dt, resampled) = if options.lowpass_cutoff_hz >= 0.0 {
+        let (time, padded) = pad_columns(&table.time, &columns, table.nrows() / 2)?;
+        let (t, c, dt, r) = lowpass_columns(
+            &time,
+            &padded,
+            options.lowpass_cutoff_hz,
+            options.spline_fit,
+        )?;
+        (t, c, Some(dt), r)
     } else {
-        (input, None, false)
+        (table.time.clone(), columns, None, false)
     };
     if options.in_degrees {
-        for (col, &rot) in table.columns.iter_mut().zip(&options.rotational) {
+        for (col, &rot) in columns.iter_mut().zip(&options.rotational) {
             if rot {
                 for v in col.iter_mut() {
                     *v *= DEGREES_TO_RADIANS;
@@ -518,21 +564,16 @@ pub fn opensim_id_coordinate_pipeline<C: AsRef<[f64]>>(
             }
         }
     }
-    let splines = GcvSpline::fit_many(
-        &table.time,
-        &table.columns,
-        5,
-        options.spline_fit.criterion(),
-    )?;
-    if table.time.len() < 6 {
+    let splines = GcvSpline::fit_many(&time, &columns, 5, options.spline_fit.criterion())?;
+    if time.len() < 6 {
         return Err(SignalError::TooFewSamples {
             what: "InverseDynamicsTool coordinates",
             needed: 6,
-            found: table.time.len(),
+            found: time.len(),
         });
     }
-    let first = table.time[0];
-    let last = table.time[table.time.len() - 1];
+    let first = time[0];
+    let last = time[time.len() - 1];
     let start = if first > options.time_range.0 {
         first
     } else {
@@ -549,12 +590,12 @@ pub fn opensim_id_coordinate_pipeline<C: AsRef<[f64]>>(
         first,
         last,
     };
-    let i0 = find_index(&table.time, start).ok_or_else(empty)?;
-    let i1 = find_index(&table.time, end).ok_or_else(empty)?;
+    let i0 = find_index(&time, start).ok_or_else(empty)?;
+    let i1 = find_index(&time, end).ok_or_else(empty)?;
     if i1 < i0 {
         return Err(empty());
     }
-    let out_time = table.time[i0..=i1].to_vec();
+    let out_time = time[i0..=i1].to_vec();
     let eval = |order: usize| -> Vec<Vec<f64>> {
         splines
             .iter()
@@ -567,7 +608,7 @@ pub fn opensim_id_coordinate_pipeline<C: AsRef<[f64]>>(
         qdd: eval(2),
         time: out_time,
         splines,
-        processed: table,
+        processed: table_of(&table.labels, time, &columns)?,
         filter_dt,
         resampled,
         start_index: i0,
@@ -747,9 +788,10 @@ mod tests {
         for (c, f) in cols.iter().zip(&loads) {
             assert_eq!(*f, LoadFunction::opensim(&time, c).unwrap());
         }
-        let table = Table::new(&time, &cols).unwrap();
-        let (resampled, dt) = table.resample_gcv(0.016, 5).unwrap();
-        for (c, col) in cols.iter().zip(&resampled.columns) {
+        let labels: Vec<String> = (0..cols.len()).map(|c| format!("c{c}")).collect();
+        let table = Table::from_columns(labels, time.clone(), &cols).unwrap();
+        let (resampled, dt) = storage_resample(&table, 0.016, 5).unwrap();
+        for (c, col) in cols.iter().zip(&resampled.columns().unwrap()) {
             let s = GcvSpline::opensim(&time, c, 5).unwrap();
             let expected: Vec<f64> = resampled.time.iter().map(|&t| s.value(t)).collect();
             assert_eq!(*col, expected);

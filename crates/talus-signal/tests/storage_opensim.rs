@@ -3,7 +3,9 @@
 
 mod common;
 use common::*;
-use talus_signal::{Table, butterworth_filtfilt, lowpass_iir_opensim, pad_reflect};
+use talus_signal::{
+    butterworth_filtfilt, lowpass_iir_opensim, pad_reflect, storage_lowpass_iir, storage_resample,
+};
 
 #[test]
 fn pad_matches_storage_pad() {
@@ -43,24 +45,24 @@ fn lowpass_iir_matches_storage_lowpass_iir() {
 fn resample_matches_storage_resample() {
     let fx = fixture("storage_synthetic.json");
     let r = &fx["resample"];
-    let table = Table::new(&f64s(&r["time_in"]), &f64s2(&r["data_in"])).unwrap();
-    let (out, dt) = table.resample_gcv(r["dt_in"].as_f64().unwrap(), 5).unwrap();
+    let table = table(&[], &f64s(&r["time_in"]), &f64s2(&r["data_in"]));
+    let (out, dt) = storage_resample(&table, r["dt_in"].as_f64().unwrap(), 5).unwrap();
     assert_eq!(dt, r["dt_out"].as_f64().unwrap());
     // Exact: the grid is the same accumulated sum, the splines are bit-exact (see gcv tests).
     assert_eq!(out.time, f64s(&r["time_out"]));
-    assert_eq!(out.columns, f64s2(&r["data_out"]));
+    assert_eq!(out.columns().unwrap(), f64s2(&r["data_out"]));
 }
 
 #[test]
 fn lowpass_with_uneven_steps_resamples_like_opensim() {
     let fx = fixture("storage_synthetic.json");
     let r = &fx["lowpass_iir_nonuniform"];
-    let table = Table::new(&f64s(&r["time_in"]), &f64s2(&r["data_in"])).unwrap();
-    let (out, _dt, resampled) = table.lowpass_iir(r["cutoff"].as_f64().unwrap()).unwrap();
+    let table = table(&[], &f64s(&r["time_in"]), &f64s2(&r["data_in"]));
+    let (out, _dt, resampled) = storage_lowpass_iir(&table, r["cutoff"].as_f64().unwrap()).unwrap();
     assert!(resampled, "1 ms rounded 60 Hz times are uneven");
     assert_eq!(out.time, f64s(&r["time_out"]), "grid must be identical");
     for (c, expected) in f64s2(&r["data_out"]).iter().enumerate() {
-        let e = rel_err(&out.columns[c], expected, 1e-300);
+        let e = rel_err(&out.columns().unwrap()[c], expected, 1e-300);
         // Tolerance 0 as for lowpass_iir; resampling itself is exact.
         assert!(e == 0.0, "column {c}: {e:e}");
     }

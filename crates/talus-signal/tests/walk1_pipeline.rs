@@ -42,7 +42,7 @@ fn filtered_pipeline_matches_opensim() {
         rotational: rotational(&fx),
         spline_fit: talus_signal::SplineFit::OpenSimSearch,
     };
-    let out = opensim_id_coordinate_pipeline(&time, &cols, &opts).unwrap();
+    let out = opensim_id_coordinate_pipeline(&table(&labels, &time, &cols), &opts).unwrap();
 
     // Rows: exactly OpenSim's (bit for bit): 157 rows from -0.002 s on the resampled grid.
     assert_eq!(out.time.len(), 157);
@@ -61,7 +61,7 @@ fn filtered_pipeline_matches_opensim() {
             1.0
         };
         let expected: Vec<f64> = f64s(expected).iter().map(|v| v * factor).collect();
-        let e = rel_err(&out.processed.columns[c], &expected, 1e-300);
+        let e = rel_err(&out.processed.columns().unwrap()[c], &expected, 1e-300);
         // Tolerance 0: bit-exact (see storage_opensim.rs: only glibc tan() is not pure
         // IEEE arithmetic on this path).
         assert!(e == 0.0, "{name}: filtered column error {e:e}");
@@ -94,8 +94,7 @@ fn filtered_pipeline_matches_opensim() {
 
     // Default time range keeps the padded rows.
     let all = opensim_id_coordinate_pipeline(
-        &time,
-        &cols,
+        &table(&labels, &time, &cols),
         &IdCoordinateOptions {
             time_range: (f64::NEG_INFINITY, f64::INFINITY),
             ..opts.clone()
@@ -114,7 +113,7 @@ fn output_rows_match_opensim_id_output_file() {
     let Some(shared) = shared() else { return };
     let fx = fixture("walk1_pipeline.json");
     let base = shared.join("data/opensim/reference/subject01_gait2354");
-    let (_, time, cols, in_degrees) = read_sto(&base.join("subject01_walk1_ik.mot"));
+    let (labels, time, cols, in_degrees) = read_sto(&base.join("subject01_walk1_ik.mot"));
     let (_, id_time, _, _) = read_sto(&base.join("subject01_walk1_id_grf.sto"));
     let opts = IdCoordinateOptions {
         lowpass_cutoff_hz: 6.0,
@@ -123,7 +122,7 @@ fn output_rows_match_opensim_id_output_file() {
         rotational: rotational(&fx),
         spline_fit: talus_signal::SplineFit::OpenSimSearch,
     };
-    let out = opensim_id_coordinate_pipeline(&time, &cols, &opts).unwrap();
+    let out = opensim_id_coordinate_pipeline(&table(&labels, &time, &cols), &opts).unwrap();
     assert_eq!(out.time.len(), id_time.len());
     for (a, b) in out.time.iter().zip(&id_time) {
         // 5e-9: the file prints times with 8 decimals.
@@ -144,7 +143,7 @@ fn unfiltered_pipeline_matches_opensim_and_id_solver_reference() {
         rotational: rotational(&fx),
         spline_fit: talus_signal::SplineFit::OpenSimSearch,
     };
-    let out = opensim_id_coordinate_pipeline(&time, &cols, &opts).unwrap();
+    let out = opensim_id_coordinate_pipeline(&table(&labels, &time, &cols), &opts).unwrap();
     assert_eq!(out.time, time, "no filter: the rows are the file's rows");
     assert!(out.filter_dt.is_none() && !out.resampled);
     let f = &fx["unfiltered"];

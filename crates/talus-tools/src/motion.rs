@@ -154,6 +154,12 @@ pub fn splined_coordinates(
         .iter()
         .map(|(c, _)| (0..table.nrows()).map(|r| table.row(r)[*c]).collect())
         .collect();
+    let coordinates = Table::from_columns(
+        cols.iter().map(|(c, _)| table.labels[*c].clone()).collect(),
+        table.time.clone(),
+        &columns,
+    )
+    .map_err(TrialError::from)?;
     let options = talus_signal::IdCoordinateOptions {
         lowpass_cutoff_hz,
         time_range,
@@ -164,7 +170,7 @@ pub fn splined_coordinates(
             .collect(),
         spline_fit,
     };
-    let p = talus_signal::opensim_id_coordinate_pipeline(&table.time, &columns, &options)
+    let p = talus_signal::opensim_id_coordinate_pipeline(&coordinates, &options)
         .map_err(|source| ToolError::CoordinateProcessing { source })?;
     let nf = p.time.len();
     let default = model.default_q();

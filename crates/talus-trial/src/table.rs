@@ -136,6 +136,26 @@ impl Table {
         }
     }
 
+    /// Every data column, column-major (`columns()[c][r]` is row r of column c), for
+    /// algorithms that work column by column.
+    ///
+    /// # Errors
+    /// [`ShapeError`] when `data` does not hold `nrows() * ncols()` values (the fields are
+    /// public, so a table can be built inconsistent).
+    pub fn columns(&self) -> Result<Vec<Vec<f64>>, ShapeError> {
+        let (nr, nc) = (self.nrows(), self.ncols());
+        if self.data.len() != nr * nc {
+            return Err(ShapeError::Length {
+                what: "table data (rows x columns)".into(),
+                expected: nr * nc,
+                found: self.data.len(),
+            });
+        }
+        Ok((0..nc)
+            .map(|c| (0..nr).map(|r| self.data[r * nc + c]).collect())
+            .collect())
+    }
+
     /// The data values of row `i` (length `ncols()`, time excluded).
     ///
     /// # Panics

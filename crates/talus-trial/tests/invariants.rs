@@ -135,6 +135,24 @@ fn warnings_are_counted_once() {
 }
 
 #[test]
+fn columns_are_the_inverse_of_from_columns() {
+    let cols = vec![vec![1.0, 2.0, 3.0], vec![-4.0, 5.5, 6.25]];
+    let t = Table::from_columns(labels(&["a", "b"]), vec![0.0, 0.1, 0.2], &cols).unwrap();
+    assert_eq!(t.row(1), &[2.0, 5.5]);
+    assert_eq!(t.columns().unwrap(), cols);
+    let mut bad = t.clone();
+    bad.data.pop();
+    assert_eq!(
+        bad.columns().unwrap_err(),
+        talus_trial::ShapeError::Length {
+            what: "table data (rows x columns)".into(),
+            expected: 6,
+            found: 5
+        }
+    );
+}
+
+#[test]
 fn occurrences_keep_the_order_raised() {
     let mut d = Diagnostics::default();
     d.warn(WarningCode::NotFound, Some("A"), None, "task ignored");

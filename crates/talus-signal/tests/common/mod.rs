@@ -86,3 +86,14 @@ pub fn rel_err(a: &[f64], b: &[f64], floor: f64) -> f64 {
         .zip(b)
         .fold(0.0_f64, |m, (x, y)| m.max((x - y).abs() / scale))
 }
+
+/// A table of `cols` (`cols[c][row]`) at `time`, labelled `labels` (or `c0`, `c1`, ... when
+/// `labels` is empty).
+pub fn table(labels: &[String], time: &[f64], cols: &[Vec<f64>]) -> talus_trial::Table {
+    let labels = if labels.is_empty() {
+        (0..cols.len()).map(|c| format!("c{c}")).collect()
+    } else {
+        labels.to_vec()
+    };
+    talus_trial::Table::from_columns(labels, time.to_vec(), cols).expect("table")
+}
