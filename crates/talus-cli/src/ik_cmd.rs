@@ -8,7 +8,7 @@ use std::time::Instant;
 use anyhow::{Context, Result, anyhow, bail};
 use talus_tools::ik::{
     CoordinateTaskSpec, CoordinateValue, IkInput, IkMethod, IkOutput, IkSettings,
-    ImdWeightSettings, KalmanSettings, MarkerWeights, TaskSpec,
+    ImdWeightSettings, MarkerWeights, TaskSpec,
 };
 
 use crate::setup::resolve;
@@ -400,7 +400,6 @@ pub fn compute(job: &IkJob, show_progress: bool) -> Result<IkResult> {
             MarkerWeights::Tasks
         },
         time_range: job.time_range,
-        kalman: KalmanSettings::default(),
         ..IkSettings::default()
     };
     if let Some(v) = job.marker_noise {

@@ -500,7 +500,7 @@ pub fn marker_error_table(errors: &[(String, f64)], time: f64) -> Table {
 /// Loads the inputs of a job and runs the scale tool (no file is written).
 ///
 /// # Errors
-/// Unreadable inputs or any [`talus_tools::scale::ScaleError`], prefixed with the setup path.
+/// Unreadable inputs or any [`talus_tools::ToolError`], prefixed with the setup path.
 pub fn compute(
     job: &ScaleJob,
     setup: &Path,

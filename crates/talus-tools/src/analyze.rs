@@ -25,7 +25,7 @@ use talus_model::{GeometryPath, Model};
 use talus_trial::{Diagnostics, Series, Table, Trajectory, WarningCode};
 
 use crate::ToolError;
-use crate::ligament_forces::result_table;
+use crate::motion::result_table;
 
 /// What an analysis works on.
 #[derive(Debug, Clone, Copy)]

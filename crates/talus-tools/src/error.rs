@@ -167,13 +167,11 @@ pub enum ToolError {
         /// The trajectory's time (s); NaN when it has fewer frames.
         expected: f64,
     },
-    /// A data column names no coordinate of the trajectory.
-    #[error("column '{column}' of the {what} names no coordinate of the trajectory")]
-    UnmatchedColumn {
-        /// Which input.
-        what: &'static str,
-        /// The column's label.
-        column: String,
+    /// A coordinate asked for has no column in the moments.
+    #[error("no moment column for coordinate '{coordinate}'")]
+    MissingMomentColumn {
+        /// The coordinate.
+        coordinate: String,
     },
     /// Data that breaks a trial type's invariants (the source names the label or frame).
     #[error(transparent)]

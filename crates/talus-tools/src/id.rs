@@ -26,7 +26,8 @@ use talus_model::{BodyId, Model, Vec3};
 use talus_signal::LoadFunction;
 use talus_trial::{Diagnostics, LoadSource, Loads, Series, Table, Trajectory, WarningCode};
 
-use crate::ligament_forces::{LigamentKernel, generalized_force_labels, result_table};
+use crate::ligament_forces::LigamentKernel;
+use crate::motion::{generalized_force_labels, result_table};
 use crate::{LoadComponent, ToolError};
 
 /// What inverse dynamics works on.

@@ -16,6 +16,7 @@ use talus_model::Model;
 use talus_trial::{Diagnostics, Series, Table, Trajectory};
 
 use crate::ToolError;
+use crate::motion::{generalized_force_labels, result_table};
 
 /// What the tool works on: a trajectory of the model's coordinates (q; qd when present is
 /// used for nothing here, tensions being rate-independent).
@@ -124,38 +125,6 @@ impl LigamentKernel {
             }
         }
     }
-}
-
-/// Column labels of generalized forces, OpenSim style: `<coordinate>_moment` for rotational
-/// coordinates, `<coordinate>_force` otherwise, q order.
-pub fn generalized_force_labels(model: &Model) -> Vec<String> {
-    model
-        .coordinates()
-        .iter()
-        .map(|c| {
-            format!(
-                "{}{}",
-                c.name,
-                if c.motion_type == talus_model::MotionType::Rotational {
-                    "_moment"
-                } else {
-                    "_force"
-                }
-            )
-        })
-        .collect()
-}
-
-/// A table named `name` with `labels`, `time` and frame-major `data` (`version=1`,
-/// `inDegrees=no`).
-pub(crate) fn result_table(name: &str, labels: Vec<String>, time: &[f64], data: Vec<f64>) -> Table {
-    let mut t = Table::new(labels);
-    t.meta.name = name.to_string();
-    t.meta.version = Some(1);
-    t.meta.in_degrees = Some(false);
-    t.time = time.to_vec();
-    t.data = data;
-    t
 }
 
 /// q (and qd, zeros when absent) of every frame in the model's q order, from a trajectory

@@ -1,5 +1,6 @@
-//! Coordinate trajectories: a [`Table`] of coordinates matched to a model, and the
-//! [`Trajectory`] labels and units of a model's coordinates.
+//! Coordinate trajectories: a [`Table`] of coordinates matched to a model, the
+//! [`Trajectory`] labels and units of a model's coordinates, and the labelled result tables
+//! the tools build.
 
 use talus_model::{Model, MotionType};
 use talus_trial::{CoordinateUnit, Series, Table, Trajectory, TrialError};
@@ -76,6 +77,38 @@ pub fn coordinates_from_table(model: &Model, table: &Table) -> CoordinateTraject
         missing,
         unused,
     }
+}
+
+/// Column labels of generalized forces, OpenSim style: `<coordinate>_moment` for rotational
+/// coordinates, `<coordinate>_force` otherwise, q order.
+pub fn generalized_force_labels(model: &Model) -> Vec<String> {
+    model
+        .coordinates()
+        .iter()
+        .map(|c| {
+            format!(
+                "{}{}",
+                c.name,
+                if c.motion_type == MotionType::Rotational {
+                    "_moment"
+                } else {
+                    "_force"
+                }
+            )
+        })
+        .collect()
+}
+
+/// A table named `name` with `labels`, `time` and frame-major `data` (`version=1`,
+/// `inDegrees=no`).
+pub(crate) fn result_table(name: &str, labels: Vec<String>, time: &[f64], data: Vec<f64>) -> Table {
+    let mut t = Table::new(labels);
+    t.meta.name = name.to_string();
+    t.meta.version = Some(1);
+    t.meta.in_degrees = Some(false);
+    t.time = time.to_vec();
+    t.data = data;
+    t
 }
 
 /// The unit of a coordinate of `motion` type in a [`Trajectory`].

@@ -11,7 +11,7 @@ use talus_model::Model;
 use talus_trial::{Diagnostics, Series, Table, Trajectory, WarningCode};
 
 use crate::ToolError;
-use crate::ligament_forces::result_table;
+use crate::motion::result_table;
 
 /// Largest difference between a moment row's time and the trajectory's (s) for the two to be
 /// the same frame: files print times with 8 or more significant digits.
@@ -63,8 +63,8 @@ fn coordinate_of<'a>(label: &'a str, model: &Model) -> Option<&'a str> {
 /// [`ToolError::TrajectoryMissingSeries`] when the trajectory has no qd;
 /// [`ToolError::TimeMismatch`] when the moments' rows are not the trajectory's frames (another
 /// count, or a time more than 1e-9 s apart); [`ToolError::TrajectoryMissingCoordinate`] for a
-/// moment's coordinate the trajectory lacks; [`ToolError::UnmatchedColumn`] when a coordinate
-/// asked for has no moment column (named `<coordinate>` in the error).
+/// moment's coordinate the trajectory lacks; [`ToolError::MissingMomentColumn`] when a
+/// coordinate asked for has no moment column.
 pub fn run(
     model: &Model,
     input: &PowerInput,
@@ -105,9 +105,8 @@ pub fn run(
                     .iter()
                     .find(|(_, _, m)| m == n)
                     .cloned()
-                    .ok_or_else(|| ToolError::UnmatchedColumn {
-                        what: "power settings (no moment column for it)",
-                        column: n.clone(),
+                    .ok_or_else(|| ToolError::MissingMomentColumn {
+                        coordinate: n.clone(),
                     })
             })
             .collect::<Result<_, _>>()?,
