@@ -31,8 +31,8 @@
 //!   per frame, to the 4 printed decimals of the ground-truth test).
 //!   q, qd and qdd and their standard deviations come out of the smoother directly.
 //!
-//! The stages: [`SmootherModel`] (noise per coordinate and marker), the starting pose (per-frame
-//! IK of the first frame), the forward pass ([`Forward`]: predict, linearise and gate, iterated
+//! The stages: `SmootherModel` (noise per coordinate and marker), the starting pose (per-frame
+//! IK of the first frame), the forward pass (`Forward`: predict, linearise and gate, iterated
 //! update, covariance), the backward pass, and the output (q, qd, qdd and standard deviations,
 //! completed for locked, prescribed and coupled coordinates; marker errors at the smoothed q).
 //!
