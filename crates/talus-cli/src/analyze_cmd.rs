@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, anyhow, bail};
 use talus_osim::setup::{Analysis, AnalysisKind, AnalyzeSetup};
-use talus_tools::analyze::{AnalyzeOutput, AnalyzeSettings, run_analyze};
+use talus_tools::analyze::{AnalyzeInput, AnalyzeOutput, AnalyzeSettings};
 
 use crate::setup::{SetupFile, path_in};
 use crate::warnings::{load_model, print_warnings};
@@ -231,7 +231,7 @@ fn run_tool(
     table: &talus_io::Table,
     job: &AnalyzeJob,
 ) -> Result<AnalyzeOutput> {
-    run_analyze(model, table, &job.settings)
+    talus_tools::analyze::run(model, &AnalyzeInput { coordinates: table }, &job.settings)
         .with_context(|| format!("analysis of {}", job.coordinates.display()))
 }
 
@@ -247,7 +247,7 @@ pub fn execute(job: &AnalyzeJob) -> Result<(AnalyzeOutput, Vec<PathBuf>)> {
     let table = talus_io::read_sto(&job.coordinates)
         .with_context(|| format!("cannot read coordinates {}", job.coordinates.display()))?;
     let out = run_tool(&lm.model, &table, job)?;
-    print_warnings(&out.warnings);
+    print_warnings(&out.warning_lines());
     let written = write(job, &out)?;
     Ok((out, written))
 }
@@ -276,7 +276,7 @@ pub fn run(flags: &AnalyzeFlags) -> Result<()> {
     let (out, written) = execute(&job)?;
     eprintln!(
         "analyze: {} frames x {} elements, {} files in {:.1} ms -> {}",
-        out.time.len(),
+        out.time().len(),
         out.names.len(),
         written.len(),
         start.elapsed().as_secs_f64() * 1e3,

@@ -24,18 +24,16 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use talus_dynamics::{
-    BodyLoad, Workspace, inverse_dynamics, ligament_tension, path_kinematics, path_length,
-};
+use talus_dynamics::{BodyLoad, Workspace, inverse_dynamics, ligament_tension, path_length};
 use talus_foot::{Dof, FootOptions, Sides};
 use talus_io::{Table, Trc};
 use talus_model::{Model, Vec3};
 use talus_report::{Panel, Series};
 use talus_synth::{FOOT_CURVES, StanceSettings, SyntheticStance};
-use talus_tools::ik::{
-    IkOutput, IkSettings, IkTasks, KalmanSettings, TaskSpec, run_frame_ik_with, run_kalman_ik,
-};
-use talus_trial::Markers;
+use talus_tools::ik::{IkInput, IkOutput, IkSettings, KalmanSettings};
+use talus_tools::ligament_forces::LigamentKernel;
+use talus_tools::power::{PowerInput, PowerSettings};
+use talus_trial::{Markers, Series as TrialSeries, Trajectory};
 
 /// Fewest frames the demo runs on (its IK and splines need a dozen).
 const MIN_FRAMES: usize = 12;
@@ -263,54 +261,75 @@ struct IkStates {
 }
 
 /// Stage 3: inverse kinematics of the markers by `opts.ik`.
-fn solve_ik(model: &Model, trc: &Trc, opts: &DemoOptions) -> Result<IkStates> {
+fn solve_ik(model: &Model, markers: &Markers, opts: &DemoOptions) -> Result<IkStates> {
+    let input = IkInput {
+        markers,
+        coordinates: None,
+    };
     match opts.ik {
         IkMethod::Kalman => {
-            let settings = KalmanSettings {
-                marker_noise: opts.stance.marker_noise_m.max(1e-4),
-                jerk_noise_rotational: opts.jerk_noise,
-                jerk_noise_translational: opts.jerk_noise / 100.0,
-                ..KalmanSettings::default()
+            let settings = IkSettings {
+                method: talus_tools::ik::IkMethod::Kalman,
+                kalman: KalmanSettings {
+                    marker_noise: opts.stance.marker_noise_m.max(1e-4),
+                    jerk_noise_rotational: opts.jerk_noise,
+                    jerk_noise_translational: opts.jerk_noise / 100.0,
+                    ..KalmanSettings::default()
+                },
+                ..IkSettings::default()
             };
-            let out = run_kalman_ik(model, trc, &settings)?;
-            let states = out.states_table();
+            let ik = talus_tools::ik::run(model, &input, &settings)?;
+            let states = ik.states_table();
+            let qd = series_rows(&ik.trajectory, TrialSeries::Qd);
+            let qdd = series_rows(&ik.trajectory, TrialSeries::Qdd);
             Ok(IkStates {
-                ik: out.ik,
-                qd: out.qd,
-                qdd: out.qdd,
-                states: Some(states),
+                ik,
+                qd,
+                qdd,
+                states,
             })
         }
         IkMethod::PerFrame => {
-            let tasks = IkTasks::new(model, &trc.marker_names, &TaskSpec::default())?;
-            let ik = run_frame_ik_with(model, trc, &tasks, &IkSettings::default(), &mut |_, _| {})?;
+            let ik = talus_tools::ik::run(model, &input, &IkSettings::default())?;
             gcv_states(model, ik)
         }
     }
 }
 
+/// The rows of one series of a trajectory (`[frame][coordinate]`).
+fn series_rows(t: &Trajectory, s: TrialSeries) -> Vec<Vec<f64>> {
+    t.series(s)
+        .map(|v| v.chunks(t.ncoords().max(1)).map(<[f64]>::to_vec).collect())
+        .unwrap_or_default()
+}
+
 /// Per-frame IK's q replaced by quintic GCV splines of it, with their qd and qdd.
 fn gcv_states(model: &Model, mut ik: IkOutput) -> Result<IkStates> {
     let nq = model.nq();
-    let nf = ik.time.len();
+    let nf = ik.nframes();
+    let time = ik.time().to_vec();
+    let mut q = series_rows(&ik.trajectory, TrialSeries::Q);
     let mut qd = vec![vec![0.0; nq]; nf];
     let mut qdd = vec![vec![0.0; nq]; nf];
     for k in 0..nq {
-        let y: Vec<f64> = ik.q.iter().map(|q| q[k]).collect();
+        let y: Vec<f64> = q.iter().map(|q| q[k]).collect();
         let sp = talus_signal::GcvSpline::fit(
-            &ik.time,
+            &time,
             &y,
             5,
             talus_signal::SmoothingCriterion::GeneralizedCrossValidation,
         )
         .with_context(|| format!("GCV spline of coordinate {k}"))?;
         for f in 0..nf {
-            let t = ik.time[f];
-            ik.q[f][k] = sp.value(t);
+            let t = time[f];
+            q[f][k] = sp.value(t);
             qd[f][k] = sp.derivative(1, t);
             qdd[f][k] = sp.derivative(2, t);
         }
     }
+    let tr = &ik.trajectory;
+    ik.trajectory = Trajectory::new(tr.labels().to_vec(), tr.units().to_vec(), time, q.concat())?
+        .with(TrialSeries::Qd, qd.concat())?;
     Ok(IkStates {
         ik,
         qd,
@@ -344,7 +363,7 @@ fn inverse_dynamics_stage(
         .zip(&ligament_tau)
         .map(|(tau, lig)| tau.iter().zip(lig).map(|(a, b)| a - b).collect())
         .collect();
-    let powers = joint_powers(&tau_without, &tau_with, &ik.qd, foot);
+    let powers = joint_powers(model, &tau_without, &tau_with, ik, foot)?;
     Ok(IdResult {
         tau_without,
         tau_with,
@@ -384,7 +403,7 @@ fn inverse_dynamics_run(
                 torque: v(&l.torque, fi),
             });
         }
-        let q = &st.ik.q[f];
+        let q = st.ik.q(f);
         out.push(inverse_dynamics(model, &mut ws, q, &st.qd[f], &st.qdd[f], &loads).to_vec());
     }
     Ok(out)
@@ -393,43 +412,65 @@ fn inverse_dynamics_run(
 /// The ligaments at the IK poses: tensions (N, one per ligament) and their generalized forces
 /// `sum_l r_l T_l` (one per coordinate), per IK frame.
 fn ligament_forces(model: &Model, st: &IkStates) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
-    let nq = model.nq();
+    let (nq, nl) = (model.nq(), model.ligaments().len());
     let mut ws = Workspace::new(model);
-    let mut tensions = Vec::with_capacity(st.ik.q.len());
-    let mut generalized = Vec::with_capacity(st.ik.q.len());
-    for (q, qd) in st.ik.q.iter().zip(&st.qd) {
+    let mut kernel = LigamentKernel::new(model, &vec![true; nl]);
+    let nf = st.ik.nframes();
+    let mut tensions = Vec::with_capacity(nf);
+    let mut generalized = Vec::with_capacity(nf);
+    for (f, qd) in st.qd.iter().enumerate() {
+        let q = st.ik.q(f);
         ws.update_positions(model, q);
         let mut lig = vec![0.0; nq];
-        let mut tens = Vec::with_capacity(model.ligaments().len());
-        for l in model.ligaments() {
-            let pk = path_kinematics(model, &ws, &l.path, q, qd);
-            let t = ligament_tension(l, pk.length);
-            for k in 0..nq {
-                lig[k] += t * pk.moment_arms[k];
-            }
-            tens.push(t);
-        }
+        let mut tens = vec![0.0; nl];
+        kernel.eval(model, &ws, q, qd, &mut tens, &mut lig, None);
         tensions.push(tens);
         generalized.push(lig);
     }
     (tensions, generalized)
 }
 
-/// Joint powers `P = tau qd` (W) of the foot DOF per frame: the net moment's (no ligaments),
-/// then the moment left after the ligaments'.
+/// Joint powers `P = tau qd` (W) of the foot DOF per frame (talus-tools' power tool): the net
+/// moment's (no ligaments), then the moment left after the ligaments'.
 fn joint_powers(
+    model: &Model,
     tau_without: &[Vec<f64>],
     tau_with: &[Vec<f64>],
-    qd: &[Vec<f64>],
+    ik: &IkStates,
     foot: &[usize],
-) -> Vec<Vec<f64>> {
-    (0..qd.len())
-        .map(|f| {
-            let mut row: Vec<f64> = foot.iter().map(|&k| tau_without[f][k] * qd[f][k]).collect();
-            row.extend(foot.iter().map(|&k| tau_with[f][k] * qd[f][k]));
-            row
-        })
-        .collect()
+) -> Result<Vec<Vec<f64>>> {
+    let time = ik.ik.time();
+    let trajectory = Trajectory::new(
+        ik.ik.trajectory.labels().to_vec(),
+        ik.ik.trajectory.units().to_vec(),
+        time.to_vec(),
+        (0..ik.ik.nframes())
+            .flat_map(|f| ik.ik.q(f).to_vec())
+            .collect(),
+    )?
+    .with(TrialSeries::Qd, ik.qd.concat())?;
+    let settings = PowerSettings {
+        coordinates: Some(
+            foot.iter()
+                .map(|&k| model.coordinates()[k].name.clone())
+                .collect(),
+        ),
+    };
+    let power = |rows: &[Vec<f64>]| -> Result<Table> {
+        let mut moments = table(moment_labels(model), "moments", false);
+        for (t, r) in time.iter().zip(rows) {
+            moments.push_row(*t, r)?;
+        }
+        let input = PowerInput {
+            moments: &moments,
+            trajectory: &trajectory,
+        };
+        Ok(talus_tools::power::run(model, &input, &settings)?.power)
+    };
+    let (net, lig) = (power(tau_without)?, power(tau_with)?);
+    Ok((0..net.nrows())
+        .map(|f| [net.row(f), lig.row(f)].concat())
+        .collect())
 }
 
 /// The model indices of the foot DOF, in [`FOOT_CURVES`] order.
@@ -480,19 +521,19 @@ fn dof_summaries(
     foot: &[usize],
     body_mass_kg: f64,
 ) -> (Vec<DofSummary>, f64) {
-    let nfr = ik.ik.time.len();
+    let nfr = ik.ik.nframes();
     let truth_at = |f: usize| stance.truth.q(ik.ik.frames[f]);
     let mut dofs = Vec::new();
     let mut sq_all = 0.0;
     for &k in foot {
         let err2: f64 = (0..nfr)
-            .map(|f| (ik.ik.q[f][k] - truth_at(f)[k]).to_degrees().powi(2))
+            .map(|f| (ik.ik.q(f)[k] - truth_at(f)[k]).to_degrees().powi(2))
             .sum();
         sq_all += err2;
         dofs.push(DofSummary {
             name: model.coordinates()[k].name.clone(),
             rom_true_deg: range_of((0..nfr).map(|f| truth_at(f)[k].to_degrees())),
-            rom_ik_deg: range_of((0..nfr).map(|f| ik.ik.q[f][k].to_degrees())),
+            rom_ik_deg: range_of((0..nfr).map(|f| ik.ik.q(f)[k].to_degrees())),
             ik_rms_deg: (err2 / nfr as f64).sqrt(),
             peak_without: signed_peak((0..nfr).map(|f| id.tau_without[f][k] / body_mass_kg)),
             peak_with: signed_peak((0..nfr).map(|f| id.tau_with[f][k] / body_mass_kg)),
@@ -541,12 +582,12 @@ fn findings(
 ) -> Findings {
     let (dofs, ik_rms_deg) = dof_summaries(model, stance, ik, id, foot, settings.body_mass_kg);
     let marker_rms_m = {
-        let (s, n) = ik.ik.diagnostics.iter().fold((0.0, 0usize), |(s, n), d| {
+        let (s, n) = ik.ik.per_frame.iter().fold((0.0, 0usize), |(s, n), d| {
             (s + d.total_squared_error, n + d.markers_used)
         });
         (s / n.max(1) as f64).sqrt()
     };
-    let pct = percent(&ik.ik.time, settings.stance_s);
+    let pct = percent(ik.ik.time(), settings.stance_s);
     let true_pct = percent(stance.truth.time(), settings.stance_s);
     let bw = settings.body_mass_kg * model.gravity.norm();
     let grf = &stance.total.force;
@@ -705,7 +746,7 @@ fn write_ik(out: &Path, ik: &IkStates, w: &mut Written) -> Result<PathBuf> {
     let diag = out.join("ik_diagnostics.tsv");
     talus_io::write_atomic(&diag, ik.ik.diagnostics_text().as_bytes())?;
     w.files.push(("IK per-frame diagnostics".into(), diag));
-    let warnings = &ik.ik.warnings;
+    let warnings = ik.ik.warning_lines();
     if !warnings.is_empty() {
         let p = out.join("ik_warnings.txt");
         let mut text = warnings.join("\n");
@@ -751,7 +792,7 @@ fn write_id(
     foot: &[usize],
     w: &mut Written,
 ) -> Result<()> {
-    let time = &ik.ik.time;
+    let time = ik.ik.time();
     let title = "Inverse Dynamics Generalized Forces";
     for (what, name, rows) in [
         (
@@ -827,7 +868,9 @@ fn angle_panels(
                 line(
                     ik_label,
                     pct[1],
-                    ik.ik.q.iter().map(|q| q[k].to_degrees()).collect(),
+                    (0..ik.ik.nframes())
+                        .map(|f| ik.ik.q(f)[k].to_degrees())
+                        .collect(),
                 ),
             ],
         })
@@ -928,7 +971,7 @@ fn plot(
         IkMethod::PerFrame => "IK (per frame)",
     };
     let true_pct = percent(stance.truth.time(), settings.stance_s);
-    let pct = percent(&ik.ik.time, settings.stance_s);
+    let pct = percent(ik.ik.time(), settings.stance_s);
     let bw = settings.body_mass_kg * model.gravity.norm();
     let pcts = [true_pct.as_slice(), pct.as_slice()];
     let grids = [
@@ -1049,7 +1092,7 @@ pub fn run_with(out: &Path, opts: &DemoOptions) -> Result<DemoSummary> {
         IkMethod::Kalman => "inverse kinematics (Kalman smoother)",
         IkMethod::PerFrame => "inverse kinematics (per frame + GCV splines)",
     });
-    let ik = solve_ik(&model, &trc, opts)?;
+    let ik = solve_ik(&model, &stance.markers, opts)?;
     st.end("IK");
 
     st.begin("inverse dynamics with and without ligaments");
@@ -1082,7 +1125,7 @@ pub fn run_with(out: &Path, opts: &DemoOptions) -> Result<DemoSummary> {
 
     Ok(DemoSummary {
         body_mass_kg: settings.body_mass_kg,
-        frames: ik.ik.time.len(),
+        frames: ik.ik.nframes(),
         rate_hz: settings.rate_hz,
         stance_s: settings.stance_s,
         markers: stance.markers.nmarkers(),

@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, anyhow, bail};
 use talus_osim::setup::{IdSetup, Located};
-use talus_tools::id::{IdOutput, IdSettings};
+use talus_tools::id::{IdInput, IdOutput, IdSettings};
 
 use crate::setup::{SetupFile, path_in, resolve as resolve_path};
 use crate::warnings::{load_model, print_warnings};
@@ -155,8 +155,8 @@ fn value<T: Clone>(v: Option<&Located<T>>) -> Option<T> {
 struct IdInputs {
     model: talus_model::Model,
     coordinates: talus_io::Table,
-    /// The ExternalLoads document, its path and its data table.
-    loads: Option<(talus_io::ExternalLoads, PathBuf, talus_io::Table)>,
+    /// The external loads (none when the job has no ExternalLoads file).
+    loads: talus_trial::Loads,
 }
 
 /// Reads the model (printing its load warnings), the coordinates and the external loads with
@@ -167,7 +167,7 @@ fn read_inputs(job: &IdJob) -> Result<IdInputs> {
     let coordinates = talus_io::read_sto(&job.coordinates)
         .with_context(|| format!("cannot read coordinates {}", job.coordinates.display()))?;
     let loads = match &job.external_loads {
-        None => None,
+        None => talus_trial::Loads::none(),
         Some(x) => {
             let loads = talus_io::read_external_loads(x)
                 .with_context(|| format!("cannot read external loads {}", x.display()))?;
@@ -185,7 +185,13 @@ fn read_inputs(job: &IdJob) -> Result<IdInputs> {
                     x.display()
                 )
             })?;
-            Some((loads, x.clone(), data))
+            talus_tools::id::loads_from_external_loads(
+                &loads,
+                &data,
+                &x.display().to_string(),
+                &data_path.display().to_string(),
+            )
+            .with_context(|| format!("in {}", x.display()))?
         }
     };
     Ok(IdInputs {
@@ -225,28 +231,18 @@ pub fn compute(job: &IdJob) -> Result<IdOutput> {
     Ok(out)
 }
 
-/// The tool: external forces from the loads, then inverse dynamics over the trial.
+/// The tool: inverse dynamics over the trial with its external loads.
 fn run_tool(
     job: &IdJob,
     inputs: &IdInputs,
     report: &mut dyn FnMut(usize, usize),
 ) -> Result<IdOutput> {
-    let model = &inputs.model;
-    let forces = match &inputs.loads {
-        None => Vec::new(),
-        Some((loads, x, data)) => {
-            talus_tools::id::external_forces_with(model, loads, data, job.settings.spline_fit)
-                .with_context(|| format!("in {}", x.display()))?
-        }
+    let input = IdInput {
+        coordinates: &inputs.coordinates,
+        loads: &inputs.loads,
     };
-    talus_tools::id::run_inverse_dynamics_with_progress(
-        model,
-        &inputs.coordinates,
-        &forces,
-        &job.settings,
-        report,
-    )
-    .with_context(|| format!("inverse dynamics of {}", job.coordinates.display()))
+    talus_tools::id::run_with_progress(&inputs.model, &input, &job.settings, report)
+        .with_context(|| format!("inverse dynamics of {}", job.coordinates.display()))
 }
 
 /// The command.
@@ -254,12 +250,12 @@ pub fn run(flags: &IdFlags) -> Result<()> {
     let job = job_from(flags)?;
     let start = Instant::now();
     let out = compute(&job)?;
-    print_warnings(&out.warnings);
+    print_warnings(&out.warning_lines());
     talus_io::write_sto(&job.output, &out.to_table())?;
     eprintln!(
         "inverse dynamics: {} frames x {} coordinates in {:.1} ms -> {}",
-        out.time.len(),
-        out.labels.len(),
+        out.time().len(),
+        out.generalized_forces.ncols(),
         start.elapsed().as_secs_f64() * 1e3,
         job.output.display()
     );

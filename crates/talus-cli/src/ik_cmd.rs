@@ -7,9 +7,8 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, anyhow, bail};
 use talus_tools::ik::{
-    CoordinateTaskSpec, CoordinateValue, IkOutput, IkSettings, IkTasks, ImdWeightSettings,
-    KalmanSettings, TaskSpec, apply_weights, coordinate_targets_from_table, frame_range,
-    imd_weights, kalman::run_kalman_ik_with, run_frame_ik_with,
+    CoordinateTaskSpec, CoordinateValue, IkInput, IkMethod, IkOutput, IkSettings,
+    ImdWeightSettings, MarkerWeights, TaskSpec,
 };
 
 use talus_osim::setup::{CoordinateTaskValue, IkSetup, IkTaskSet};
@@ -142,13 +141,13 @@ pub fn task_spec(set: &IkTaskSet) -> (TaskSpec, Vec<String>) {
     )
 }
 
-/// The target of a coordinate task as talus-tools takes it; `from_file` targets are empty
-/// until the trial's times are known.
+/// The target of a coordinate task as talus-tools takes it (`from_file` targets are read from
+/// the coordinate table given to the tool).
 pub fn coordinate_value(v: CoordinateTaskValue) -> CoordinateValue {
     match v {
         CoordinateTaskValue::DefaultValue => CoordinateValue::DefaultValue,
         CoordinateTaskValue::ManualValue(x) => CoordinateValue::Manual(x),
-        CoordinateTaskValue::FromFile => CoordinateValue::PerFrame(Vec::new()),
+        CoordinateTaskValue::FromFile => CoordinateValue::FromFile,
     }
 }
 
@@ -338,10 +337,8 @@ pub fn resolve(flags: &IkFlags, setup: Option<&SetupFile<IkSetup>>) -> Result<Ik
 /// What a run computed.
 #[derive(Debug, Clone)]
 pub struct IkResult {
-    /// Coordinates and diagnostics.
+    /// Coordinates (with qd, qdd and SDs for method kalman) and diagnostics.
     pub ik: IkOutput,
-    /// Kalman output (method kalman).
-    pub kalman: Option<talus_tools::ik::KalmanOutput>,
     /// Marker weights used `(name, weight)`.
     pub weights: Vec<(String, f64)>,
 }
@@ -349,7 +346,7 @@ pub struct IkResult {
 /// The inputs of a job, read from its files.
 struct IkInputs {
     model: talus_model::Model,
-    trc: talus_io::Trc,
+    markers: talus_trial::Markers,
     /// The job's tasks, with the marker weights of a `--weights FILE`.
     spec: TaskSpec,
     /// The coordinate table for `from_file` tasks (when there are any).
@@ -362,6 +359,9 @@ fn read_inputs(job: &IkJob) -> Result<IkInputs> {
     let lm = load_model(&job.model)
         .with_context(|| format!("cannot load model {}", job.model.display()))?;
     let trc = talus_io::read_trc(&job.markers)
+        .with_context(|| format!("cannot read markers {}", job.markers.display()))?;
+    let markers = trc
+        .to_markers(&job.markers.display().to_string())
         .with_context(|| format!("cannot read markers {}", job.markers.display()))?;
     let mut spec = job.tasks.clone();
     if let Weights::File(f) = &job.weights {
@@ -380,7 +380,7 @@ fn read_inputs(job: &IkJob) -> Result<IkInputs> {
     };
     Ok(IkInputs {
         model: lm.model,
-        trc,
+        markers,
         spec,
         coordinates,
     })
@@ -413,90 +413,58 @@ pub fn compute(job: &IkJob, show_progress: bool) -> Result<IkResult> {
     Ok(res)
 }
 
-/// The tool: per-frame targets of `from_file` tasks, the tasks matched to model and trial,
-/// automatic weights, then per-frame IK or the Kalman smoother.
+/// The job's tool settings: method, tasks, weights, time range and the smoother's noise.
+fn settings(job: &IkJob, spec: TaskSpec) -> IkSettings {
+    let mut settings = IkSettings {
+        method: match job.method {
+            Method::Frame => IkMethod::Frame,
+            Method::Kalman => IkMethod::Kalman,
+        },
+        tasks: spec,
+        weights: if job.weights == Weights::Auto {
+            MarkerWeights::Imd(ImdWeightSettings::default())
+        } else {
+            MarkerWeights::Tasks
+        },
+        time_range: job.time_range,
+        ..IkSettings::default()
+    };
+    if let Some(v) = job.marker_noise {
+        settings.kalman.marker_noise = v;
+    }
+    if let Some(v) = job.jerk_noise {
+        settings.kalman.jerk_noise_rotational = v;
+        settings.kalman.jerk_noise_translational = v * 1e-2;
+    }
+    settings
+}
+
+/// The tool: per-frame IK or the Kalman smoother, with the job's weights.
 fn run_tool(
     job: &IkJob,
     inputs: IkInputs,
     report: &mut dyn FnMut(usize, usize),
 ) -> Result<IkResult> {
-    let IkInputs {
-        model,
-        trc,
-        mut spec,
-        coordinates,
-    } = inputs;
-    let model = &model;
-    if let (Some(table), Some(cpath)) = (&coordinates, &job.coordinates) {
-        for t in &mut spec.coordinates {
-            if job.from_file.contains(&t.name) {
-                let v = coordinate_targets_from_table(model, table, &t.name, &trc.time)
-                    .with_context(|| format!("in {}", cpath.display()))?;
-                t.value = CoordinateValue::PerFrame(v);
-            }
-        }
-    }
-    let mut tasks = IkTasks::new(model, &trc.marker_names, &spec).with_context(|| {
-        format!(
-            "tasks for {} on {}",
-            job.markers.display(),
-            job.model.display()
-        )
-    })?;
-    let range = frame_range(&trc, job.time_range)?;
-    let mut extra_warnings = Vec::new();
-    if job.weights == Weights::Auto {
-        let w = imd_weights(&tasks, &trc, range.clone(), &ImdWeightSettings::default());
-        for m in &w {
-            if m.case.is_none() {
-                extra_warnings.push(format!(
-                    "auto weights: marker '{}' has no partner seen with it on its body; weight kept",
-                    m.name
-                ));
-            }
-        }
-        apply_weights(&mut tasks, &w);
-    }
-    let weights = tasks
-        .markers
+    let settings = settings(job, inputs.spec);
+    let input = IkInput {
+        markers: &inputs.markers,
+        coordinates: inputs.coordinates.as_ref(),
+    };
+    let ik = talus_tools::ik::run_with_progress(&inputs.model, &input, &settings, report)
+        .with_context(|| {
+            format!(
+                "tasks for {} on {}",
+                job.markers.display(),
+                job.model.display()
+            )
+        })?;
+    let weights = ik
+        .marker_names
         .iter()
-        .map(|m| (m.name.clone(), m.weight))
+        .cloned()
+        .zip(ik.marker_weights.iter().copied())
         .collect();
-    Ok(match job.method {
-        Method::Frame => {
-            let settings = IkSettings {
-                time_range: job.time_range,
-                ..IkSettings::default()
-            };
-            let mut ik = run_frame_ik_with(model, &trc, &tasks, &settings, report)?;
-            ik.warnings.extend(extra_warnings);
-            IkResult {
-                ik,
-                kalman: None,
-                weights,
-            }
-        }
-        Method::Kalman => {
-            let mut settings = KalmanSettings {
-                time_range: job.time_range,
-                ..KalmanSettings::default()
-            };
-            if let Some(v) = job.marker_noise {
-                settings.marker_noise = v;
-            }
-            if let Some(v) = job.jerk_noise {
-                settings.jerk_noise_rotational = v;
-                settings.jerk_noise_translational = v * 1e-2;
-            }
-            let mut k = run_kalman_ik_with(model, &trc, &tasks, &settings, report)?;
-            k.ik.warnings.extend(extra_warnings);
-            IkResult {
-                ik: k.ik.clone(),
-                kalman: Some(k),
-                weights,
-            }
-        }
-    })
+    Ok(IkResult { ik, weights })
 }
 
 /// Writes the outputs of a run (atomically).
@@ -513,8 +481,8 @@ pub fn write(job: &IkJob, res: &IkResult) -> Result<()> {
         .with_context(|| format!("cannot write {}", job.out_errors.display()))?;
     talus_io::write_atomic(&job.out_diagnostics, res.ik.diagnostics_text().as_bytes())
         .with_context(|| format!("cannot write {}", job.out_diagnostics.display()))?;
-    if let Some(k) = &res.kalman {
-        talus_io::write_sto(&job.out_states, &k.states_table())
+    if let Some(states) = res.ik.states_table() {
+        talus_io::write_sto(&job.out_states, &states)
             .with_context(|| format!("cannot write {}", job.out_states.display()))?;
     }
     Ok(())
@@ -526,16 +494,16 @@ pub fn run(flags: &IkFlags) -> Result<()> {
     let start = Instant::now();
     let res = compute(&job, true)?;
     let secs = start.elapsed().as_secs_f64();
-    print_warnings(&res.ik.warnings);
+    print_warnings(&res.ik.warning_lines());
     write(&job, &res)?;
-    let n = res.ik.time.len();
+    let n = res.ik.nframes();
     let worst = res
         .ik
-        .diagnostics
+        .per_frame
         .iter()
         .filter(|d| d.worst.is_some())
         .max_by(|a, b| a.max.total_cmp(&b.max));
-    let rms_mean = res.ik.diagnostics.iter().map(|d| d.rms).sum::<f64>() / n.max(1) as f64;
+    let rms_mean = res.ik.per_frame.iter().map(|d| d.rms).sum::<f64>() / n.max(1) as f64;
     eprintln!(
         "inverse kinematics ({}): {n} frames in {:.1} ms; marker error RMS {:.1} mm (mean over frames){}",
         match job.method {
@@ -559,7 +527,7 @@ pub fn run(flags: &IkFlags) -> Result<()> {
         job.out_motion.display(),
         job.out_errors.display(),
         job.out_diagnostics.display(),
-        if res.kalman.is_some() {
+        if job.method == Method::Kalman {
             format!("\n-> {}", job.out_states.display())
         } else {
             String::new()

@@ -1,7 +1,7 @@
 //! `talus scale`: OpenSim's ScaleTool from its setup file.
 //!
 //! Reads the setup as OpenSim does (`GenericModelMaker`, `ModelScaler`, `MarkerPlacer`; every
-//! path relative to the setup's folder), runs [`talus_tools::scale::run_scale`] and writes
+//! path relative to the setup's folder), runs [`talus_tools::scale::run`] and writes
 //! the outputs the setup names: the scaled model (`ModelScaler/output_model_file`), the applied
 //! scale set (`output_scale_file`), the placed model (`MarkerPlacer/output_model_file`), the
 //! static pose (`output_motion_file`) and, beside it, the marker errors of the static pose.
@@ -11,13 +11,14 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result, anyhow, bail};
-use talus_io::{Table, Trc, read_trc, sto_to_string, write_all_atomic};
+use talus_io::{Table, read_trc, sto_to_string, write_all_atomic};
 use talus_model::{Marker, Model, Vec3};
 use talus_tools::scale::{
     BodyScale, ManualScale, MarkerPair, Measurement, PlacerCoordinateTask, PlacerSettings,
-    PoseSolver, ScaleFactors, ScaleOutput, ScaleSettings, ScalerSettings, ScalingStep,
-    kul_foot_measurement, run_scale,
+    PoseSolver, ScaleFactors, ScaleInput, ScaleOutput, ScaleSettings, ScalerSettings, ScalingStep,
+    kul_foot_measurement,
 };
+use talus_trial::Markers;
 
 use talus_osim::setup::{
     Located, MarkerPlacerSetup, MarkerSetFile, ModelScalerSetup, ScaleSetup, ScaleStep,
@@ -127,6 +128,8 @@ pub fn resolve(flags: &ScaleFlags, setup: &SetupFile<ScaleSetup>) -> Result<Scal
         placer_marker_file: placer.and_then(|mp| setup.path_of(&mp.marker_file)),
         settings: ScaleSettings {
             subject_mass: doc.mass.as_ref().map_or(-1.0, |m| m.value),
+            // Named after the setup's tool when the job runs (see `run_tool`).
+            model_name: None,
             scaler: scaler.map(scaler_settings),
             placer: placer.map(placer_settings),
         },
@@ -358,14 +361,14 @@ struct ScaleInputs {
     /// The generic model with the marker set put on it.
     model: Model,
     /// The ModelScaler's static trial.
-    scaler_trial: Option<Trc>,
+    scaler_trial: Option<Markers>,
     /// The MarkerPlacer's static trial when it is another file than the ModelScaler's.
-    placer_trial: Option<Trc>,
+    placer_trial: Option<Markers>,
 }
 
 impl ScaleInputs {
     /// The MarkerPlacer's trial.
-    fn placer_trial(&self, job: &ScaleJob) -> Option<&Trc> {
+    fn placer_trial(&self, job: &ScaleJob) -> Option<&Markers> {
         if job.placer_marker_file == job.scaler_marker_file {
             self.scaler_trial.as_ref()
         } else {
@@ -377,9 +380,13 @@ impl ScaleInputs {
 /// Reads the generic model (printing its load warnings) with the marker set put on it, and the
 /// static trials.
 fn read_inputs(job: &ScaleJob) -> Result<ScaleInputs> {
-    let read = |p: &Option<PathBuf>| -> Result<Option<Trc>> {
+    let read = |p: &Option<PathBuf>| -> Result<Option<Markers>> {
         p.as_ref()
-            .map(|p| read_trc(p).with_context(|| format!("marker_file {}", p.display())))
+            .map(|p| {
+                read_trc(p)
+                    .and_then(|t| t.to_markers(&p.display().to_string()))
+                    .with_context(|| format!("marker_file {}", p.display()))
+            })
             .transpose()
     };
     // The model, the marker set and the static trial are independent reads: the model on
@@ -453,36 +460,28 @@ pub fn compute(
         }
     }
     let out = run_tool(&settings, &inputs, job, setup)?;
-    let warnings = out.warnings.clone();
+    let warnings = out.warning_lines();
     Ok((out, warnings))
 }
 
-/// The tool: scaling with the ModelScaler's trial, the scaled model named after the setup's
-/// tool, then marker placement with the MarkerPlacer's trial (the tool takes one trial per
-/// step).
+/// The tool: scaling with the ModelScaler's trial (the scaled model named after the setup's
+/// tool), then marker placement with the MarkerPlacer's trial.
 fn run_tool(
     settings: &ScaleSettings,
     inputs: &ScaleInputs,
     job: &ScaleJob,
     setup: &Path,
 ) -> Result<ScaleOutput> {
-    let mut s1 = settings.clone();
-    s1.placer = None;
-    let mut out = run_scale(&inputs.model, inputs.scaler_trial.as_ref(), &s1)
-        .map_err(|e| anyhow!("{}: {e}", setup.display()))?;
+    let mut settings = settings.clone();
     if !job.name.is_empty() {
-        out.scaled.name = job.name.clone();
+        settings.model_name = Some(job.name.clone());
     }
-    if let Some(p) = &settings.placer {
-        let trc = inputs
-            .placer_trial(job)
-            .ok_or_else(|| anyhow!("{}: MarkerPlacer: no marker_file", setup.display()))?;
-        let pl = talus_tools::scale::place_markers(&out.scaled, trc, p)
-            .map_err(|e| anyhow!("{}: {e}", setup.display()))?;
-        out.warnings.extend(pl.warnings.iter().cloned());
-        out.placement = Some(pl);
-    }
-    Ok(out)
+    let input = ScaleInput {
+        static_trial: inputs.scaler_trial.as_ref(),
+        placer_trial: inputs.placer_trial(job),
+    };
+    talus_tools::scale::run(&inputs.model, &input, &settings)
+        .map_err(|e| anyhow!("{}: {e}", setup.display()))
 }
 
 /// Where each output goes after `--out-model` / `--out-dir`.

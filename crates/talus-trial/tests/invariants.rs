@@ -135,6 +135,53 @@ fn warnings_are_counted_once() {
 }
 
 #[test]
+fn columns_are_the_inverse_of_from_columns() {
+    let cols = vec![vec![1.0, 2.0, 3.0], vec![-4.0, 5.5, 6.25]];
+    let t = Table::from_columns(labels(&["a", "b"]), vec![0.0, 0.1, 0.2], &cols).unwrap();
+    assert_eq!(t.row(1), &[2.0, 5.5]);
+    assert_eq!(t.columns().unwrap(), cols);
+    let mut bad = t.clone();
+    bad.data.pop();
+    assert_eq!(
+        bad.columns().unwrap_err(),
+        talus_trial::ShapeError::Length {
+            what: "table data (rows x columns)".into(),
+            expected: 6,
+            found: 5
+        }
+    );
+}
+
+#[test]
+fn occurrences_keep_the_order_raised() {
+    let mut d = Diagnostics::default();
+    d.warn(WarningCode::NotFound, Some("A"), None, "task ignored");
+    d.warn(WarningCode::Rejected, None, Some(7), "gated: A, B");
+    d.warn(WarningCode::Rejected, None, Some(8), "gated: A");
+    d.warn(WarningCode::Rejected, None, Some(9), "gated: A, B");
+    // Three distinct warnings, the repeated one counted twice with both frames.
+    assert_eq!(d.warnings.len(), 3);
+    assert_eq!(d.warnings[1].frames, vec![7, 9]);
+    let lines = d.lines(|f| format!("frame {f}: "));
+    assert_eq!(
+        lines,
+        [
+            "task ignored",
+            "frame 7: gated: A, B",
+            "frame 8: gated: A",
+            "frame 9: gated: A, B"
+        ]
+    );
+    let mut e = Diagnostics::default();
+    e.warn(WarningCode::Other, None, None, "first");
+    e.append(&d);
+    assert_eq!(e.lines(|f| format!("{f} ")).len(), 5);
+    assert_eq!(e.warnings[2].count, 2);
+    let back: Diagnostics = serde_json::from_str(&serde_json::to_string(&e).unwrap()).unwrap();
+    assert_eq!(back, e);
+}
+
+#[test]
 fn json_round_trip_is_exact() {
     let m = Markers::new(
         labels(&["A"]),
