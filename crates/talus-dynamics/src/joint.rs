@@ -1,6 +1,13 @@
-//! Joint-level kinematics of a [`SpatialTransform`], as Simbody's FunctionBased mobilizer.
+//! Joint-level kinematics: the motion `X_FM(q)` of every joint from its [`SpatialTransform`],
+//! and the velocity map `H` (with `Hdot u`) of its Simbody mobilizer ([`Mobilizer`]).
 //!
-//! For joint coordinates `u` (= `qd`, one speed per coordinate):
+//! Ball and Free mobilizers (OpenSim's BallJoint and FreeJoint, Euler-angle mode): the speeds
+//! are the angular velocity of M in F (and, for Free, the velocity of M's origin), expressed in
+//! F, so `H` is the identity (`[I; 0]` for Ball) and `Hdot = 0`
+//! (Simbody's `RigidBodyNodeSpec_Ball.h`, `RigidBodyNodeSpec_Free.h`).
+//!
+//! FunctionBased mobilizer (every other joint), for joint speeds `u` (= `qd`, one speed per
+//! coordinate):
 //! * `X_FM(q)`: `R = R(a1, f1) R(a2, f2) R(a3, f3)` (body-fixed sequence), `p = sum f_{3+i} a_{3+i}`
 //!   in F.
 //! * `H(q)` (6 x n, F frame, at M's origin): `[omega_FM; v_FM] = H u`, with
@@ -17,7 +24,7 @@
 
 use nalgebra::Vector6;
 use talus_model::spatial::axis_angle;
-use talus_model::{Joint, Mat3, Transform, Vec3};
+use talus_model::{Joint, Mat3, Mobilizer, Transform, Vec3};
 
 /// Function values and derivatives of the six axes at the current q.
 #[derive(Debug, Clone, Copy, Default)]
@@ -67,8 +74,16 @@ fn w_matrix(joint: &Joint, angles: [f64; 3]) -> Mat3 {
     Mat3::from_columns(&[a[0].axis, r1 * a[1].axis, r2 * a[2].axis])
 }
 
-/// Columns of H (F frame): `h[k] = [omega; v]` for local mobility k.
+/// Columns of H (F frame, at M's origin): `h[k] = [omega; v]` for local mobility k.
 pub(crate) fn h_columns(joint: &Joint, e: &AxisEval, out: &mut [Vector6<f64>]) {
+    if joint.mobilizer != Mobilizer::FunctionBased {
+        // Ball: [I; 0]; Free: I (speeds are w_FM, then v_FM, in F).
+        for (k, h) in out.iter_mut().enumerate() {
+            *h = Vector6::zeros();
+            h[k] = 1.0;
+        }
+        return;
+    }
     let a = &joint.transform.axes;
     // Simbody's buildH: angles of coordinate-free axes count as 0 in W.
     let ang = |i: usize| if e.mob[i].is_some() { e.val[i] } else { 0.0 };
@@ -95,8 +110,12 @@ pub(crate) fn h_columns(joint: &Joint, e: &AxisEval, out: &mut [Vector6<f64>]) {
 
 use std::ops::AddAssign;
 
-/// `Hdot u` (F frame) given the local speeds `u` and the columns of H.
+/// `Hdot u` (F frame) given the local speeds `u` and the columns of H (zero for the constant
+/// H of the Ball and Free mobilizers).
 pub(crate) fn hdot_u(joint: &Joint, e: &AxisEval, h: &[Vector6<f64>], u: &[f64]) -> Vector6<f64> {
+    if joint.mobilizer != Mobilizer::FunctionBased {
+        return Vector6::zeros();
+    }
     let a = &joint.transform.axes;
     let n = u.len();
     // Fqdot(i, j) = sum_k d2f_i/dq_j dq_k u_k; single-argument functions: f_i'' u_c at j = c.

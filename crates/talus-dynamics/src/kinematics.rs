@@ -1,6 +1,12 @@
 //! Position, velocity and acceleration passes, and Jacobians.
+//!
+//! Speeds `u` and Jacobians are in mobility space (NOTATION.md, "Joints"): `u = qd` for every
+//! joint but Ball and Free ones, whose rotational speeds are the angular velocity of the joint's
+//! M frame in F, expressed in F. [`point_jacobian_dq_into`] and [`generalized_forces_to_dq`]
+//! give the coordinate-space forms (`d/dq`) that IK and the static pose need.
 
 use nalgebra::{DMatrix, Matrix3xX, Matrix6, Vector6};
+use talus_model::spatial::body_xyz_n_inv;
 use talus_model::{BodyId, Mat3, Model, Transform, Vec3};
 
 use crate::joint::{AxisEval, eval_axes, h_columns, hdot_u, x_fm};
@@ -21,19 +27,49 @@ pub(crate) fn svec(a: Vec3, l: Vec3) -> SVec {
     SVec::new(a.x, a.y, a.z, l.x, l.y, l.z)
 }
 
+/// How far a workspace's kinematic stages are computed; each stage needs the previous one.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub(crate) enum Stage {
+    /// Nothing computed yet (a new workspace).
+    Empty,
+    /// [`Workspace::update_positions`] ran.
+    Positions,
+    /// [`Workspace::update_velocities`] ran after it.
+    Velocities,
+    /// [`Workspace::update_accelerations`] ran after that.
+    Accelerations,
+}
+
+impl Stage {
+    fn call(self) -> &'static str {
+        match self {
+            Stage::Empty => "nothing",
+            Stage::Positions => "Workspace::update_positions",
+            Stage::Velocities => "Workspace::update_velocities",
+            Stage::Accelerations => "Workspace::update_accelerations",
+        }
+    }
+}
+
 /// Per-thread scratch and results for one model, sized by [`Workspace::new`].
 ///
 /// Filled in stages: [`Workspace::update_positions`] (poses, joint motion subspaces),
-/// [`Workspace::update_velocities`], [`Workspace::update_accelerations`]. Each field's doc
-/// says which stage fills it. Spatial vectors are in ground, at the ground origin.
+/// [`Workspace::update_velocities`], [`Workspace::update_accelerations`]. Each stage needs the
+/// previous one, and each reader needs its stage: both are checked (a panic names the missing
+/// call); recomputing a stage invalidates the later ones. Spatial vectors are in ground, at the
+/// ground origin.
 #[derive(Debug, Clone)]
 pub struct Workspace {
     pub(crate) nq: usize,
     pub(crate) nb: usize,
+    /// The last stage computed.
+    pub(crate) stage: Stage,
+    /// q of the positions stage.
+    pub(crate) q: Vec<f64>,
     /// Evaluated transform axes per joint (positions stage).
     pub(crate) axes: Vec<AxisEval>,
     /// `ground_from_body` per body (positions stage). Index = BodyId.
-    pub body_pose: Vec<Transform>,
+    pub(crate) body_pose: Vec<Transform>,
     /// `ground_from_F` per joint (positions stage).
     pub(crate) f_pose: Vec<Transform>,
     /// Origin of M per joint, in ground (positions stage).
@@ -43,11 +79,11 @@ pub struct Workspace {
     /// Motion subspace column per coordinate, ground Plücker at origin (positions stage).
     pub(crate) s_world: Vec<SVec>,
     /// Spatial velocity per body (velocities stage).
-    pub body_vel: Vec<SVec>,
+    pub(crate) body_vel: Vec<SVec>,
     /// Velocity-product acceleration `sum sdot_k u_k` per joint (velocities stage).
     pub(crate) sdot_u: Vec<SVec>,
     /// Spatial acceleration per body (accelerations stage).
-    pub body_acc: Vec<SVec>,
+    pub(crate) body_acc: Vec<SVec>,
     /// Spatial inertia per body at the ground origin (positions stage).
     pub(crate) inertia_world: Vec<Matrix6<f64>>,
     /// RNEA scratch: net force per body.
@@ -60,35 +96,26 @@ pub struct Workspace {
     pub(crate) mass: DMatrix<f64>,
     /// First coordinate index per joint.
     pub(crate) first_coord: Vec<usize>,
-    /// Per body, the coordinates of every joint from it to ground (fixed by the topology).
-    pub(crate) support: Vec<Vec<u32>>,
+    /// Forward dynamics: the couplers' plan and buffers.
+    pub(crate) fd: crate::dynamics::ForwardBuffers,
 }
 
 impl Workspace {
-    /// A workspace for `model` (allocates once).
+    /// A workspace for `model` (allocates once; no kernel allocates afterwards).
     pub fn new(model: &Model) -> Self {
         let nb = model.nbodies();
         let nq = model.nq();
         let nj = model.joints().len();
-        let mut first_coord = vec![0; nj];
-        for (j, joint) in model.joints().iter().enumerate() {
-            first_coord[j] = joint.coordinates.first().map_or(0, |c| c.index());
-        }
-        let mut support = vec![Vec::new(); nb];
-        for (b, body) in model.bodies().iter().enumerate() {
-            let mut list = Vec::new();
-            let mut cur = body.joint;
-            while let Some(j) = cur {
-                let joint = &model.joints()[j.index()];
-                list.extend(joint.coordinates.iter().map(|c| c.0));
-                cur = model.body(joint.parent).joint;
-            }
-            support[b] = list;
-        }
+        let first_coord = model
+            .joints()
+            .iter()
+            .map(|joint| joint.coordinates.first().map_or(0, |c| c.index()))
+            .collect();
         Self {
             nq,
             nb,
-            support,
+            stage: Stage::Empty,
+            q: vec![0.0; nq],
             axes: vec![AxisEval::default(); nj],
             body_pose: vec![Transform::identity(); nb],
             f_pose: vec![Transform::identity(); nj],
@@ -104,19 +131,13 @@ impl Workspace {
             composite: vec![Matrix6::zeros(); nb],
             mass: DMatrix::zeros(nq, nq),
             first_coord,
+            fd: crate::dynamics::ForwardBuffers::new(model),
         }
     }
 
     #[track_caller]
     fn check(&self, model: &Model, v: &[f64], what: &str) {
-        assert!(
-            self.nb == model.nbodies() && self.nq == model.nq(),
-            "workspace was made for another model ({} bodies, {} coordinates; model has {} and {})",
-            self.nb,
-            self.nq,
-            model.nbodies(),
-            model.nq()
-        );
+        self.check_model(model);
         assert_eq!(
             v.len(),
             self.nq,
@@ -125,11 +146,55 @@ impl Workspace {
         );
     }
 
+    /// Panics unless the workspace was made for a model of `model`'s size.
+    #[track_caller]
+    pub(crate) fn check_model(&self, model: &Model) {
+        assert!(
+            self.nb == model.nbodies() && self.nq == model.nq(),
+            "workspace was made for another model ({} bodies, {} coordinates; model has {} and {})",
+            self.nb,
+            self.nq,
+            model.nbodies(),
+            model.nq()
+        );
+    }
+
+    /// Panics, naming the missing call, unless `stage` has been computed; `what` names the
+    /// caller.
+    #[track_caller]
+    #[inline]
+    pub(crate) fn require(&self, stage: Stage, what: &str) {
+        if self.stage < stage {
+            panic!(
+                "{what} needs {} first (the workspace has {})",
+                stage.call(),
+                self.stage.call()
+            );
+        }
+    }
+
+    /// [`Workspace::require`] for a kernel that also takes the positions' `q`: in debug builds,
+    /// checks that `q` is the positions stage's.
+    #[track_caller]
+    #[inline]
+    pub(crate) fn require_positions_at(&self, model: &Model, q: &[f64], what: &str) {
+        self.check_model(model);
+        self.require(Stage::Positions, what);
+        debug_assert!(
+            q == self.q.as_slice(),
+            "{what}: q differs from the q of Workspace::update_positions"
+        );
+    }
+
     /// Positions stage: joint transforms, body poses, motion subspaces, spatial inertias.
     /// `q`: one value per coordinate (rad or m), in the model's q order.
+    ///
+    /// # Panics
+    /// If `q` does not have nq entries or the workspace is another model's.
     #[track_caller]
     pub fn update_positions(&mut self, model: &Model, q: &[f64]) {
         self.check(model, q, "q");
+        self.q.copy_from_slice(q);
         for (j, joint) in model.joints().iter().enumerate() {
             let first = self.first_coord[j];
             let n = joint.coordinates.len();
@@ -168,13 +233,20 @@ impl Workspace {
                 .copy_from(&(Mat3::identity() * m));
             self.inertia_world[b] = i6;
         }
+        self.stage = Stage::Positions;
     }
 
-    /// Velocities stage (needs positions): body spatial velocities and the velocity-product
-    /// terms of the joint accelerations. `qd`: coordinate rates.
+    /// Velocities stage: body spatial velocities and the velocity-product terms of the joint
+    /// accelerations. `u`: the generalized speeds (mobility space, q order: `qd` for every
+    /// joint but Ball and Free, see NOTATION.md).
+    ///
+    /// # Panics
+    /// If the positions stage has not been computed, `u` does not have nq entries or the
+    /// workspace is another model's.
     #[track_caller]
-    pub fn update_velocities(&mut self, model: &Model, qd: &[f64]) {
-        self.check(model, qd, "qd");
+    pub fn update_velocities(&mut self, model: &Model, u: &[f64]) {
+        self.check(model, u, "u");
+        self.require(Stage::Positions, "Workspace::update_velocities");
         self.body_vel[0] = SVec::zeros();
         for (j, joint) in model.joints().iter().enumerate() {
             let first = self.first_coord[j];
@@ -182,14 +254,14 @@ impl Workspace {
             let vp = self.body_vel[joint.parent.index()];
             let mut rel = SVec::zeros();
             for k in first..first + n {
-                rel += self.s_world[k] * qd[k];
+                rel += self.s_world[k] * u[k];
             }
             self.body_vel[joint.child.index()] = vp + rel;
             // sum_k sdot_k u_k, with S columns [Om; Vc + pM x Om] (Vc at M's origin):
             //   dOm/dt = w_p x Om + R_F hdot_w,  dVc/dt = w_p x Vc + R_F hdot_v,
             //   d(pM x Om)/dt = pMdot x Om + pM x dOm/dt.
-            let u = &qd[first..first + n];
-            let hdu = hdot_u(joint, &self.axes[j], &self.h_local[first..first + n], u);
+            let uj = &u[first..first + n];
+            let hdu = hdot_u(joint, &self.axes[j], &self.h_local[first..first + n], uj);
             let rf = self.f_pose[j].r;
             let pm = self.m_origin[j];
             let wp = ang(&vp);
@@ -197,8 +269,8 @@ impl Workspace {
             let mut vc_rel = Vec3::zeros();
             for k in first..first + n {
                 let h = &self.h_local[k];
-                om_rel += rf * ang(h) * qd[k];
-                vc_rel += rf * lin(h) * qd[k];
+                om_rel += rf * ang(h) * u[k];
+                vc_rel += rf * lin(h) * u[k];
             }
             let b_w = rf * ang(&hdu);
             let b_v = rf * lin(&hdu);
@@ -207,88 +279,133 @@ impl Workspace {
             let pm_dot = lin(&vp) + wp.cross(&pm) + vc_rel;
             self.sdot_u[j] = svec(d_om, d_vc + pm_dot.cross(&om_rel) + pm.cross(&d_om));
         }
+        self.stage = Stage::Velocities;
     }
 
-    /// Accelerations stage (needs velocities): body spatial accelerations. `qdd`: coordinate
-    /// second derivatives. Ground does not accelerate (gravity is an applied force).
+    /// Accelerations stage: body spatial accelerations. `udot`: the speeds' time derivatives
+    /// (q order). Ground does not accelerate (gravity is an applied force).
+    ///
+    /// # Panics
+    /// If the velocities stage has not been computed, `udot` does not have nq entries or the
+    /// workspace is another model's.
     #[track_caller]
-    pub fn update_accelerations(&mut self, model: &Model, qdd: &[f64]) {
-        self.check(model, qdd, "qdd");
+    pub fn update_accelerations(&mut self, model: &Model, udot: &[f64]) {
+        self.check(model, udot, "udot");
+        self.require(Stage::Velocities, "Workspace::update_accelerations");
         self.body_acc[0] = SVec::zeros();
         for (j, joint) in model.joints().iter().enumerate() {
             let first = self.first_coord[j];
             let n = joint.coordinates.len();
             let mut a = self.body_acc[joint.parent.index()] + self.sdot_u[j];
             for k in first..first + n {
-                a += self.s_world[k] * qdd[k];
+                a += self.s_world[k] * udot[k];
             }
             self.body_acc[joint.child.index()] = a;
         }
+        self.stage = Stage::Accelerations;
     }
 
-    /// Position in ground of a point fixed on `body` (positions stage needed).
-    pub fn point_position(&self, body: BodyId, local: &Vec3) -> Vec3 {
+    /// Position in ground of a point on `body` without the stage check (for kernels that
+    /// checked once).
+    #[inline]
+    pub(crate) fn point_in_ground(&self, body: BodyId, local: &Vec3) -> Vec3 {
         self.body_pose[body.index()].apply(local)
     }
-    /// Velocity in ground of a point fixed on `body` (velocities stage needed).
+
+    /// Position in ground (m) of a point fixed on `body` at `local` (body frame, m).
+    ///
+    /// # Panics
+    /// If the positions stage has not been computed.
+    #[track_caller]
+    pub fn point_position(&self, body: BodyId, local: &Vec3) -> Vec3 {
+        self.require(Stage::Positions, "Workspace::point_position");
+        self.point_in_ground(body, local)
+    }
+    /// Velocity in ground (m/s) of a point fixed on `body`.
+    ///
+    /// # Panics
+    /// If the velocities stage has not been computed.
+    #[track_caller]
     pub fn point_velocity(&self, body: BodyId, local: &Vec3) -> Vec3 {
-        let x = self.point_position(body, local);
+        self.require(Stage::Velocities, "Workspace::point_velocity");
+        let x = self.point_in_ground(body, local);
         let v = &self.body_vel[body.index()];
         lin(v) + ang(v).cross(&x)
     }
-    /// Acceleration in ground of a point fixed on `body` (accelerations stage needed).
+    /// Acceleration in ground (m/s^2) of a point fixed on `body`.
+    ///
+    /// # Panics
+    /// If the accelerations stage has not been computed.
+    #[track_caller]
     pub fn point_acceleration(&self, body: BodyId, local: &Vec3) -> Vec3 {
-        let x = self.point_position(body, local);
+        self.require(Stage::Accelerations, "Workspace::point_acceleration");
+        let x = self.point_in_ground(body, local);
         let v = &self.body_vel[body.index()];
         let a = &self.body_acc[body.index()];
         let vx = lin(v) + ang(v).cross(&x);
         lin(a) + ang(a).cross(&x) + ang(v).cross(&vx)
     }
-    /// Angular velocity of `body` in ground (velocities stage needed).
+    /// Angular velocity of `body` in ground (rad/s, ground axes).
+    ///
+    /// # Panics
+    /// If the velocities stage has not been computed.
+    #[track_caller]
     pub fn angular_velocity(&self, body: BodyId) -> Vec3 {
+        self.require(Stage::Velocities, "Workspace::angular_velocity");
         ang(&self.body_vel[body.index()])
     }
-    /// Angular acceleration of `body` in ground (accelerations stage needed).
+    /// Angular acceleration of `body` in ground (rad/s^2, ground axes).
+    ///
+    /// # Panics
+    /// If the accelerations stage has not been computed.
+    #[track_caller]
     pub fn angular_acceleration(&self, body: BodyId) -> Vec3 {
+        self.require(Stage::Accelerations, "Workspace::angular_acceleration");
         ang(&self.body_acc[body.index()])
     }
-    /// `ground_from_body` (positions stage needed).
+    /// `ground_from_body`.
+    ///
+    /// # Panics
+    /// If the positions stage has not been computed.
+    #[track_caller]
     pub fn pose(&self, body: BodyId) -> &Transform {
+        self.require(Stage::Positions, "Workspace::pose");
         &self.body_pose[body.index()]
     }
 
-    /// Calls `f(coordinate index, S column)` for every coordinate that moves `body`, i.e. the
-    /// coordinates of the joints from `body` back to ground.
+    /// Calls `f(coordinate index, S column)` for every coordinate of `body`'s support (the
+    /// coordinates that move it, [`Model::support`]).
+    #[inline]
     pub(crate) fn for_each_supporting(
         &self,
         model: &Model,
         body: BodyId,
         mut f: impl FnMut(usize, &SVec),
     ) {
-        debug_assert_eq!(self.nb, model.nbodies());
-        for &k in &self.support[body.index()] {
-            f(k as usize, &self.s_world[k as usize]);
+        for c in model.support(body) {
+            f(c.index(), &self.s_world[c.index()]);
         }
     }
 }
 
-/// Point Jacobian (3 x nq): `v_point = J qd` in ground, for a point fixed on `body` at `local`
-/// (body frame, m). Positions stage needed.
+/// Point Jacobian (3 x nq, mobility space): `v_point = J u` in ground, for a point fixed on
+/// `body` at `local` (body frame, m).
+///
+/// # Panics
+/// If the positions stage has not been computed or the workspace is another model's.
+#[track_caller]
 pub fn point_jacobian(model: &Model, ws: &Workspace, body: BodyId, local: &Vec3) -> Matrix3xX<f64> {
-    let x = ws.point_position(body, local);
     let mut j = Matrix3xX::zeros(ws.nq);
-    ws.for_each_supporting(model, body, |k, s| {
-        let col = lin(s) + ang(s).cross(&x);
-        j.set_column(k, &col);
-    });
+    point_jacobian_into(model, ws, body, local, &mut j);
     j
 }
 
 /// [`point_jacobian`] into a preallocated 3 x nq matrix (no allocation): every column is
-/// overwritten (zero for the coordinates that do not move `body`). Positions stage needed.
+/// overwritten (zero for the coordinates that do not move `body`).
 ///
 /// # Panics
-/// If `out` does not have nq columns (contract violation).
+/// If `out` does not have nq columns, the positions stage has not been computed or the
+/// workspace is another model's (contract violations).
 #[track_caller]
 pub fn point_jacobian_into(
     model: &Model,
@@ -297,12 +414,14 @@ pub fn point_jacobian_into(
     local: &Vec3,
     out: &mut Matrix3xX<f64>,
 ) {
+    ws.check_model(model);
+    ws.require(Stage::Positions, "point_jacobian_into");
     assert_eq!(
         out.ncols(),
         ws.nq,
         "point_jacobian_into: out must have nq columns"
     );
-    let x = ws.point_position(body, local);
+    let x = ws.point_in_ground(body, local);
     out.fill(0.0);
     ws.for_each_supporting(model, body, |k, s| {
         let col = lin(s) + ang(s).cross(&x);
@@ -310,16 +429,75 @@ pub fn point_jacobian_into(
     });
 }
 
-/// Generalized forces of point forces, `tau = sum_i J_i^T f_i` (N or N m per coordinate),
-/// without forming any Jacobian: each force becomes the spatial force `[x_i x f_i; f_i]` at the
-/// ground origin, these are summed per body and then over each body's subtree (leaves to
+/// The derivative of a point's ground position with respect to the coordinates, `dx/dq`
+/// (3 x nq, m/rad or m/m), into a preallocated matrix: [`point_jacobian_into`] (`dx/du`)
+/// times `N(q)^-1`, which changes only the columns of Ball and Free joints' rotations
+/// (`J_u N^-1`, [`talus_model::spatial::body_xyz_n_inv`]). This is the Jacobian IK needs.
+///
+/// # Panics
+/// As [`point_jacobian_into`].
+#[track_caller]
+pub fn point_jacobian_dq_into(
+    model: &Model,
+    ws: &Workspace,
+    body: BodyId,
+    local: &Vec3,
+    out: &mut Matrix3xX<f64>,
+) {
+    point_jacobian_into(model, ws, body, local, out);
+    for_each_rotation_block(model, ws, |k, n_inv| {
+        for r in 0..3 {
+            let row = nalgebra::RowVector3::new(out[(r, k)], out[(r, k + 1)], out[(r, k + 2)]);
+            let dq = row * n_inv;
+            for i in 0..3 {
+                out[(r, k + i)] = dq[i];
+            }
+        }
+    });
+}
+
+/// Converts generalized forces in mobility space (as [`point_forces_to_generalized`] returns
+/// them) to their coordinate-space form in place: `tau_q = N(q)^-T tau_u`, the gradient with
+/// respect to q of the forces' work, which differs from `tau_u` on Ball and Free joints'
+/// rotations only (Simbody's `multiplyByNInv` with the matrix on the right, as its Assembler's
+/// marker goal uses it).
+///
+/// # Panics
+/// If `tau` does not have nq entries, the positions stage has not been computed or the
+/// workspace is another model's.
+#[track_caller]
+pub fn generalized_forces_to_dq(model: &Model, ws: &Workspace, tau: &mut [f64]) {
+    ws.check_model(model);
+    ws.require(Stage::Positions, "generalized_forces_to_dq");
+    assert_eq!(tau.len(), ws.nq, "tau must have one entry per coordinate");
+    for_each_rotation_block(model, ws, |k, n_inv| {
+        let t = nalgebra::RowVector3::new(tau[k], tau[k + 1], tau[k + 2]) * n_inv;
+        tau[k..k + 3].copy_from_slice(t.as_slice());
+    });
+}
+
+/// Calls `f(first coordinate, N(q)^-1)` for the rotation of every Ball and Free joint, at the
+/// positions stage's q.
+fn for_each_rotation_block(model: &Model, ws: &Workspace, mut f: impl FnMut(usize, &Mat3)) {
+    for j in model.angular_velocity_joints() {
+        let k = ws.first_coord[j.index()];
+        let n_inv = body_xyz_n_inv([ws.q[k], ws.q[k + 1], ws.q[k + 2]]);
+        f(k, &n_inv);
+    }
+}
+
+/// Generalized forces of point forces, `tau = sum_i J_i^T f_i` (N or N m per speed, mobility
+/// space), without forming any Jacobian: each force becomes the spatial force `[x_i x f_i; f_i]`
+/// at the ground origin, these are summed per body and then over each body's subtree (leaves to
 /// root), and `tau_k` is the motion subspace column of coordinate `k` dotted with the subtree
 /// force of its joint's child body. `forces`: `(body, x_i, f_i)` with `x_i` the point of
 /// application and `f_i` the force, both in ground (m, N). `tau` is overwritten (length nq).
-/// Positions stage needed; the workspace's inverse-dynamics scratch is overwritten.
+/// The workspace's inverse-dynamics scratch is overwritten. For the gradient with respect to q,
+/// follow with [`generalized_forces_to_dq`].
 ///
 /// # Panics
-/// If `tau` does not have nq entries or a body id is out of range (contract violation).
+/// If `tau` does not have nq entries, a body id is out of range, the positions stage has not
+/// been computed or the workspace is another model's (contract violations).
 #[track_caller]
 pub fn point_forces_to_generalized(
     model: &Model,
@@ -327,6 +505,8 @@ pub fn point_forces_to_generalized(
     forces: impl IntoIterator<Item = (BodyId, Vec3, Vec3)>,
     tau: &mut [f64],
 ) {
+    ws.check_model(model);
+    ws.require(Stage::Positions, "point_forces_to_generalized");
     assert_eq!(tau.len(), ws.nq, "tau must have one entry per coordinate");
     let w = &mut ws.force;
     w.fill(SVec::zeros());
@@ -348,15 +528,21 @@ pub fn point_forces_to_generalized(
     }
 }
 
-/// Frame Jacobian (6 x nq): `[omega; v_point] = J qd` in ground for a frame fixed on `body` with
-/// origin at `local`. Positions stage needed.
+/// Frame Jacobian (6 x nq, mobility space): `[omega; v_point] = J u` in ground for a frame fixed
+/// on `body` with origin at `local`.
+///
+/// # Panics
+/// If the positions stage has not been computed or the workspace is another model's.
+#[track_caller]
 pub fn frame_jacobian(
     model: &Model,
     ws: &Workspace,
     body: BodyId,
     local: &Vec3,
 ) -> nalgebra::Matrix6xX<f64> {
-    let x = ws.point_position(body, local);
+    ws.check_model(model);
+    ws.require(Stage::Positions, "frame_jacobian");
+    let x = ws.point_in_ground(body, local);
     let mut j = nalgebra::Matrix6xX::zeros(ws.nq);
     ws.for_each_supporting(model, body, |k, s| {
         let col = svec(ang(s), lin(s) + ang(s).cross(&x));

@@ -73,7 +73,13 @@ fn local_point(p: &PathPoint, q: &[f64]) -> (Vec3, [(usize, Vec3); 3], bool) {
 
 /// Path length (m) at the current positions stage of `ws` (`q` needed for conditional and
 /// moving points), wrapped over the path's wrap objects as OpenSim does.
+///
+/// # Panics
+/// If the positions stage has not been computed (in debug builds also: at another `q`) or the
+/// workspace is another model's.
+#[track_caller]
 pub fn path_length(model: &Model, ws: &Workspace, path: &GeometryPath, q: &[f64]) -> f64 {
+    ws.require_positions_at(model, q, "path_length");
     if !path.wraps.is_empty() {
         return wrapped_path(model, ws, path, q).length;
     }
@@ -84,7 +90,7 @@ pub fn path_length(model: &Model, ws: &Workspace, path: &GeometryPath, q: &[f64]
         if !active {
             continue;
         }
-        let x = ws.point_position(p.body(), &loc);
+        let x = ws.point_in_ground(p.body(), &loc);
         if let Some(px) = prev {
             len += (x - px).norm();
         }
@@ -196,7 +202,7 @@ fn wrapped_path(model: &Model, ws: &Workspace, path: &GeometryPath, q: &[f64]) -
         if on {
             elems.push(Elem {
                 body: p.body(),
-                x: ws.point_position(p.body(), &loc),
+                x: ws.point_in_ground(p.body(), &loc),
                 point: idx,
                 wrap: NO_WRAP,
                 k: usize::MAX,
@@ -259,7 +265,7 @@ fn wrapped_path(model: &Model, ws: &Workspace, path: &GeometryPath, q: &[f64]) -
             let (Some(start), Some(end)) = (start, end) else {
                 break 'rounds;
             };
-            let body_pose = ws.pose(wo.body);
+            let body_pose = &ws.body_pose[wo.body.index()];
             let wrap_from_body = wo.body_from_wrap.inverse();
             let body_from_ground = body_pose.inverse();
             let to_wrap = |x: &Vec3| wrap_from_body.apply(&body_from_ground.apply(x));
@@ -353,12 +359,17 @@ fn wrapped_path(model: &Model, ws: &Workspace, path: &GeometryPath, q: &[f64]) -
 /// active points and tangent points in path order, with the wrap object of each tangent point
 /// (`None` for a path point). The positions are those OpenSim reports (see [`path_length`]
 /// on multi-wrap paths). For drawing and checks.
+///
+/// # Panics
+/// As [`path_length`].
+#[track_caller]
 pub fn path_geometry(
     model: &Model,
     ws: &Workspace,
     path: &GeometryPath,
     q: &[f64],
 ) -> Vec<(Vec3, Option<WrapId>)> {
+    ws.require_positions_at(model, q, "path_geometry");
     let c = wrapped_path(model, ws, path, q);
     c.elems
         .iter()
@@ -367,21 +378,26 @@ pub fn path_geometry(
         .collect()
 }
 
-/// Length, lengthening speed and moment arms of `path` (positions stage needed; `qd` gives the
-/// speed). Conditional points switch in or out as OpenSim's do (inclusive range); moving
-/// points contribute their own motion on the body; wraps are applied as in [`path_length`],
-/// their tangent points moving with the wrap object's body (OpenSim's `MomentArmSolver`
-/// convention: exactly `-dL/dq` where the tangent points are exact tangents). Allocates the moment-arm vector; see
-/// [`path_kinematics_into`] for the allocation-free kernel.
+/// Length, lengthening speed and moment arms of `path` at the positions stage's `q`; `u` (the
+/// speeds, mobility space) gives the speed. Conditional points switch in or out as OpenSim's
+/// do (inclusive range); moving points contribute their own motion on the body; wraps are
+/// applied as in [`path_length`], their tangent points moving with the wrap object's body
+/// (OpenSim's `MomentArmSolver` convention: exactly `-dL/dq` where the tangent points are exact
+/// tangents). Allocates the moment-arm vector; see [`path_kinematics_into`] for the
+/// allocation-free kernel.
+///
+/// # Panics
+/// As [`path_kinematics_into`].
+#[track_caller]
 pub fn path_kinematics(
     model: &Model,
     ws: &Workspace,
     path: &GeometryPath,
     q: &[f64],
-    qd: &[f64],
+    u: &[f64],
 ) -> PathKinematics {
     let mut moment_arms = vec![0.0; model.nq()];
-    let (length, speed) = path_kinematics_into(model, ws, path, q, qd, &mut moment_arms);
+    let (length, speed) = path_kinematics_into(model, ws, path, q, u, &mut moment_arms);
     PathKinematics {
         length,
         speed,
@@ -389,24 +405,36 @@ pub fn path_kinematics(
     }
 }
 
-/// The kernel of [`path_kinematics`]: writes the moment arms (`-dL/dq`, one per coordinate)
-/// into `moment_arms` and returns `(length, speed)`. No allocation for paths without wraps
-/// (a path with wraps builds its current path in a small vector).
+/// The kernel of [`path_kinematics`]: writes the moment arms (one per speed) into
+/// `moment_arms` and returns `(length, speed)`, `speed = -sum_k r_k u_k` (m/s). No allocation
+/// for paths without wraps (a path with wraps builds its current path in a small vector).
+///
+/// The moment arm about speed k is the generalized force of a unit tension in mobility space,
+/// as OpenSim's `computeMomentArm` (`MomentArmSolver`: `J^T` of the path's point forces):
+/// `r_k = -dL/dq_k` for coordinates whose speed is their rate; for a Ball or Free joint's
+/// rotation it is the moment about the F axis k through M's origin (`r = -N(q)^T dL/dq`).
+/// A moving point's term `f . dP/dq_c` is added to its coordinate's entry as OpenSim adds it.
 ///
 /// Method: with `e_i` the unit vector of segment i, `dL/dq = sum_points f_p . dx_p/dq` where
 /// `f_p = e_(p-1) - e_p` (the unit-tension force the path applies at point p, with the sign of
 /// a lengthening). Each point's force is applied as the ground-origin wrench `[x_p x f_p; f_p]`
-/// and projected on the motion subspace of every coordinate from its body to ground; a moving
-/// point adds `f_p . R d(location)/dq_c`.
+/// and projected on the motion subspace of every coordinate of its body's support
+/// ([`Model::support`]); a moving point adds `f_p . R d(location)/dq_c`.
+///
+/// # Panics
+/// If `moment_arms` or `u` does not have nq entries, the positions stage has not been computed
+/// (in debug builds also: at another `q`) or the workspace is another model's.
 #[track_caller]
 pub fn path_kinematics_into(
     model: &Model,
     ws: &Workspace,
     path: &GeometryPath,
     q: &[f64],
-    qd: &[f64],
+    u: &[f64],
     moment_arms: &mut [f64],
 ) -> (f64, f64) {
+    ws.require_positions_at(model, q, "path_kinematics_into");
+    assert_eq!(u.len(), model.nq(), "u needs one entry per coordinate");
     assert_eq!(
         moment_arms.len(),
         model.nq(),
@@ -414,7 +442,7 @@ pub fn path_kinematics_into(
     );
     moment_arms.fill(0.0);
     if !path.wraps.is_empty() {
-        return wrapped_kinematics(model, ws, path, q, qd, moment_arms);
+        return wrapped_kinematics(model, ws, path, q, u, moment_arms);
     }
     // Pass 1 (over active points): positions and segment directions, kept in a small stack
     // buffer for typical paths; longer paths fall back to the heap.
@@ -429,7 +457,7 @@ pub fn path_kinematics_into(
         if !active {
             continue;
         }
-        let x = ws.point_position(p.body(), &loc);
+        let x = ws.point_in_ground(p.body(), &loc);
         if n < STACK && heap_x.is_empty() {
             buf_x[n] = x;
             buf_i[n] = idx;
@@ -469,7 +497,7 @@ pub fn path_kinematics_into(
     for &i in &ids[1..] {
         common = common_ancestor(model, common, path.points[i].body());
     }
-    let skip = ws.support[common.index()].len();
+    let skip = model.support(common).len();
     // Pass 2: dL/dq accumulated into moment_arms (negated at the end).
     for a in 0..n {
         let before = if a > 0 { unit(a - 1) } else { Vec3::zeros() };
@@ -481,13 +509,13 @@ pub fn path_kinematics_into(
         let p = &path.points[ids[a]];
         let body = p.body();
         let w = svec(xs[a].cross(&f), f);
-        let chain = &ws.support[body.index()];
-        for &k in &chain[..chain.len() - skip] {
-            moment_arms[k as usize] += ws.s_world[k as usize].dot(&w);
+        let chain = model.support(body);
+        for k in &chain[..chain.len() - skip] {
+            moment_arms[k.index()] += ws.s_world[k.index()].dot(&w);
         }
         moving_point_terms(ws, p, body, q, &f, moment_arms);
     }
-    let speed = moment_arms.iter().zip(qd).map(|(a, b)| a * b).sum();
+    let speed = moment_arms.iter().zip(u).map(|(a, b)| a * b).sum();
     for m in moment_arms.iter_mut() {
         *m = -*m;
     }
@@ -504,14 +532,14 @@ pub fn path_kinematics_into(
 ///   its direction (with moving points' own motion).
 ///
 /// Directions use the positions OpenSim uses ([`Current`]); where these are the current ones
-/// (always, but for some paths with several wraps) speed is `-sum(r_k qd_k)` exactly.
+/// (always, but for some paths with several wraps) speed is `-sum(r_k u_k)` exactly.
 #[inline(never)]
 fn wrapped_kinematics(
     model: &Model,
     ws: &Workspace,
     path: &GeometryPath,
     q: &[f64],
-    qd: &[f64],
+    u: &[f64],
     moment_arms: &mut [f64],
 ) -> (f64, f64) {
     let c = wrapped_path(model, ws, path, q);
@@ -535,7 +563,7 @@ fn wrapped_kinematics(
         for e in &elems[1..] {
             common = common_ancestor(model, common, e.body);
         }
-        ws.support[common.index()].len()
+        model.support(common).len()
     } else {
         0
     };
@@ -554,14 +582,14 @@ fn wrapped_kinematics(
             Vec3::zeros()
         });
         let f_sp = before - after;
-        let chain = &ws.support[e.body.index()];
+        let chain = model.support(e.body);
         for (f, out) in [(f_ma, &mut *moment_arms), (f_sp, &mut speed_raw[..])] {
             if f == Vec3::zeros() {
                 continue;
             }
             let w = svec(e.x.cross(&f), f);
-            for &k in &chain[..chain.len() - skip] {
-                out[k as usize] += ws.s_world[k as usize].dot(&w);
+            for k in &chain[..chain.len() - skip] {
+                out[k.index()] += ws.s_world[k.index()].dot(&w);
             }
             if e.point == usize::MAX {
                 continue;
@@ -569,7 +597,7 @@ fn wrapped_kinematics(
             moving_point_terms(ws, &path.points[e.point], e.body, q, &f, out);
         }
     }
-    let speed = speed_raw.iter().zip(qd).map(|(a, b)| a * b).sum();
+    let speed = speed_raw.iter().zip(u).map(|(a, b)| a * b).sum();
     for m in moment_arms.iter_mut() {
         *m = -*m;
     }
@@ -587,7 +615,7 @@ fn moving_point_terms(
     out: &mut [f64],
 ) {
     if let PathPoint::Moving { components, .. } = p {
-        let r = ws.pose(body).r;
+        let r = ws.body_pose[body.index()].r;
         for (i, comp) in components.iter().enumerate() {
             if let Some((c, func)) = comp {
                 let mut d = Vec3::zeros();

@@ -3,12 +3,16 @@
 //! knee), a pin, a universal joint and a path with conditional and moving points.
 //!
 //! Truths used: finite differences (Jacobians, velocities, accelerations, moment arms), the
-//! identity M qdd = ID(q, qd, qdd) - ID(q, qd, 0), forward(inverse) = identity, and the work-
-//! energy theorem d(KE)/dt = qd . (tau_inertial).
+//! identity M udot = ID(q, u, udot) - ID(q, u, 0), forward(inverse) = identity, and the work-
+//! energy theorem d(KE)/dt = u . (tau_inertial). The pelvis's free joint has angular-velocity
+//! speeds: the motions are given as q(t) and converted with `Model::u_from_qdot` and
+//! `Model::udot_from_qddot`, so every finite difference in q or t checks the mobility-space
+//! kernels and the conversions together.
 
 use talus_dynamics::{
-    BodyLoad, Workspace, forward_dynamics, inverse_dynamics, mass_matrix, path_kinematics,
-    path_length, point_forces_to_generalized, point_jacobian,
+    BodyLoad, Workspace, forward_dynamics, generalized_forces_to_dq, inverse_dynamics, mass_matrix,
+    path_kinematics, path_length, point_forces_to_generalized, point_jacobian,
+    point_jacobian_dq_into,
 };
 use talus_model::{
     AxisSpec, CoordinateSpec, CubicSpline, Function, JointSpec, JointType, Mat3, Model,
@@ -201,6 +205,20 @@ pub fn fixture() -> Model {
     mb.build().unwrap()
 }
 
+/// The speeds `u = N(q)^-1 qd` of coordinate rates `qd`.
+fn speeds(m: &Model, q: &[f64], qd: &[f64]) -> Vec<f64> {
+    let mut u = vec![0.0; m.nq()];
+    m.u_from_qdot(q, qd, &mut u);
+    u
+}
+
+/// The speed derivatives of the motion `q + qd t + qdd t^2 / 2` at t = 0.
+fn speed_derivatives(m: &Model, q: &[f64], qd: &[f64], qdd: &[f64]) -> Vec<f64> {
+    let mut udot = vec![0.0; m.nq()];
+    m.udot_from_qddot(q, qd, qdd, &mut udot);
+    udot
+}
+
 fn state(seed: f64, n: usize) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     let f = |k: usize, s: f64| ((k as f64 + 1.0) * 1.7 + s).sin();
     let q = (0..n).map(|k| 0.6 * f(k, seed)).collect();
@@ -232,9 +250,14 @@ fn point_jacobian_and_velocity_match_finite_differences() {
         let toes = m.find_body("toes").unwrap();
         let loc = Vec3::new(0.05, 0.01, -0.02);
         ws.update_positions(&m, &q);
-        let j = point_jacobian(&m, &ws, toes, &loc);
-        ws.update_velocities(&m, &qd);
+        let mut j = nalgebra::Matrix3xX::zeros(n);
+        point_jacobian_dq_into(&m, &ws, toes, &loc, &mut j);
+        let ju = point_jacobian(&m, &ws, toes, &loc);
+        let u = speeds(&m, &q, &qd);
+        ws.update_velocities(&m, &u);
         let v = ws.point_velocity(toes, &loc);
+        // The mobility-space Jacobian maps the speeds to the same velocity (rounding only).
+        assert!((&ju * nalgebra::DVector::from_vec(u.clone()) - v).norm() < 1e-12);
         let h = 1e-6;
         let mut v_fd = Vec3::zeros();
         for k in 0..n {
@@ -314,15 +337,15 @@ fn accelerations_match_finite_differences_of_velocities() {
             .collect();
         let qdt: Vec<f64> = (0..n).map(|k| qd[k] + qdd[k] * t).collect();
         ws.update_positions(&m, &qt);
-        ws.update_velocities(&m, &qdt);
+        ws.update_velocities(&m, &speeds(&m, &qt, &qdt));
         (ws.point_velocity(toes, &loc), ws.angular_velocity(toes))
     };
     let h = 1e-5;
     let (vp, wp) = vel_at(&mut ws, h);
     let (vm, wm) = vel_at(&mut ws, -h);
     ws.update_positions(&m, &q);
-    ws.update_velocities(&m, &qd);
-    ws.update_accelerations(&m, &qdd);
+    ws.update_velocities(&m, &speeds(&m, &q, &qd));
+    ws.update_accelerations(&m, &speed_derivatives(&m, &q, &qd, &qdd));
     let a = ws.point_acceleration(toes, &loc);
     let al = ws.angular_acceleration(toes);
     // Central difference in time, h = 1e-5 s: truncation ~h^2 * dddx ~ 1e-8.
@@ -364,7 +387,9 @@ fn forward_then_inverse_is_identity() {
         point: Vec3::new(0.1, -0.9, 0.05),
         torque: Vec3::new(0.0, 1.5, 0.0),
     };
-    let qdd = forward_dynamics(&m, &mut ws, &q, &qd, &tau, &[load]).unwrap();
+    let qdd = forward_dynamics(&m, &mut ws, &q, &qd, &tau, &[load])
+        .unwrap()
+        .to_vec();
     let back = inverse_dynamics(&m, &mut ws, &q, &qd, &qdd, &[load]);
     for k in 0..n {
         // Cholesky solve of a well-conditioned 13x13 system: round-off ~1e-12 N m.
@@ -379,21 +404,25 @@ fn forward_then_inverse_is_identity() {
 
 #[test]
 fn power_of_inertial_forces_is_rate_of_kinetic_energy() {
-    // Work-energy: d/dt (1/2 qd' M qd) = qd . tau_inertial (no gravity, no loads).
+    // Work-energy: d/dt (1/2 u' M u) = u . tau_inertial (no gravity, no loads), along the
+    // motion q(t) = q + qd t + qdd t^2 / 2 with u(t) = N(q(t))^-1 qd(t).
     let mut m = fixture();
     m.gravity = Vec3::zeros();
     let mut ws = Workspace::new(&m);
     let n = m.nq();
     let (q, qd, qdd) = state(0.4, n);
-    let tau = inverse_dynamics(&m, &mut ws, &q, &qd, &qdd, &[]).to_vec();
-    let power: f64 = tau.iter().zip(&qd).map(|(a, b)| a * b).sum();
+    let u = speeds(&m, &q, &qd);
+    let udot = speed_derivatives(&m, &q, &qd, &qdd);
+    let tau = inverse_dynamics(&m, &mut ws, &q, &u, &udot, &[]).to_vec();
+    let power: f64 = tau.iter().zip(&u).map(|(a, b)| a * b).sum();
     let ke = |ws: &mut Workspace, t: f64| {
         let qt: Vec<f64> = (0..n)
             .map(|k| q[k] + qd[k] * t + 0.5 * qdd[k] * t * t)
             .collect();
-        let qdt = nalgebra::DVector::from_iterator(n, (0..n).map(|k| qd[k] + qdd[k] * t));
+        let qdt: Vec<f64> = (0..n).map(|k| qd[k] + qdd[k] * t).collect();
+        let ut = nalgebra::DVector::from_vec(speeds(&m, &qt, &qdt));
         let mm = mass_matrix(&m, ws, &qt).clone();
-        0.5 * qdt.dot(&(&mm * &qdt))
+        0.5 * ut.dot(&(&mm * &ut))
     };
     let h = 1e-5;
     let dke = (ke(&mut ws, h) - ke(&mut ws, -h)) / (2.0 * h);
@@ -437,6 +466,7 @@ fn static_gravity_torque_is_weight_times_lever_arm() {
 
 #[test]
 fn moment_arms_are_minus_dl_dq() {
+    // In mobility space r = -N^T dL/dq; generalized_forces_to_dq turns it back into -dL/dq.
     let m = fixture();
     let mut ws = Workspace::new(&m);
     let n = m.nq();
@@ -445,8 +475,9 @@ fn moment_arms_are_minus_dl_dq() {
         let (mut q, qd, _) = state(seed, n);
         q[6] = -0.3; // keep the conditional point's switching coordinate away from its bounds
         ws.update_positions(&m, &q);
-        let pk = path_kinematics(&m, &ws, &lig.path, &q, &qd);
+        let mut pk = path_kinematics(&m, &ws, &lig.path, &q, &speeds(&m, &q, &qd));
         assert!((pk.length - path_length(&m, &ws, &lig.path, &q)).abs() < 1e-15);
+        generalized_forces_to_dq(&m, &ws, &mut pk.moment_arms);
         let h = 1e-6;
         let mut speed_fd = 0.0;
         for k in 0..n {

@@ -65,6 +65,8 @@ pub struct JointMut<'a> {
     /// Joint frame M in the child body.
     pub child_from_m: &'a mut Transform,
     /// The functions of the six transform axes (rotation1..3, translation1..3); rad or m.
+    /// A Ball or Free joint's driven axes must keep the identity: its speeds
+    /// ([`crate::Mobilizer`]) are defined for the standard transform.
     pub functions: [&'a mut Function; 6],
 }
 

@@ -1,11 +1,13 @@
 //! talus-model: the multibody model of talus.
 //!
 //! What it does: bodies with mass properties, joints (weld, pin, slider, universal, ball,
-//! gimbal, planar, free and OpenSim's CustomJoint, all expressed as one [`SpatialTransform`]),
-//! coordinates, the functions that drive joints and paths ([`Function`], OpenSim parity),
-//! markers, path points and the *parameters* of path-based forces (ligaments, path
-//! actuators, muscles). A [`ModelBuilder`] resolves names and validates; [`Model`] is
-//! immutable, topologically ordered and `Send + Sync`.
+//! gimbal, planar, free and OpenSim's CustomJoint, the motion of each expressed as one
+//! [`SpatialTransform`], its speeds by its [`Mobilizer`]: Simbody's FunctionBased, Ball or
+//! Free), coordinates and the maps between coordinate rates and speeds (`N(q)`), the functions
+//! that drive joints and paths ([`Function`], OpenSim parity), markers, path points and the
+//! *parameters* of path-based forces (ligaments, path actuators, muscles). A [`ModelBuilder`]
+//! resolves names and validates; [`Model`] is immutable, topologically ordered, knows each
+//! body's support (the coordinates from it to ground) and is `Send + Sync`.
 //!
 //! What it does not do: kinematics, dynamics and force laws (talus-dynamics), file formats
 //! (talus-io, talus-osim).

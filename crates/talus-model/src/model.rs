@@ -125,7 +125,8 @@ pub struct SpatialTransform {
     pub axes: [TransformAxis; 6],
 }
 
-/// The OpenSim joint type a joint was made from (every joint is a [`SpatialTransform`]).
+/// The OpenSim joint type a joint was made from (every joint's motion is a
+/// [`SpatialTransform`]; its speeds are given by its [`Mobilizer`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum JointType {
     /// No relative motion.
@@ -136,16 +137,37 @@ pub enum JointType {
     Slider,
     /// Rotation about x then about the rotated y.
     Universal,
-    /// Three body-fixed X-Y-Z rotations (speeds are Euler-angle rates, see NOTATION.md).
+    /// Three body-fixed X-Y-Z rotations; speeds are the angular velocity ([`Mobilizer::Ball`]).
     Ball,
     /// Body-fixed X-Y-Z Euler angles.
     Gimbal,
     /// Rotation about z, translations along x and y.
     Planar,
-    /// Three rotations and three translations (Euler-angle rates as speeds, see NOTATION.md).
+    /// Three body-fixed X-Y-Z rotations and three translations; speeds are the angular and
+    /// linear velocity ([`Mobilizer::Free`]).
     Free,
     /// OpenSim's CustomJoint.
     Custom,
+}
+
+/// How a joint's generalized speeds `u` relate to its coordinates `q`: the Simbody mobilizer
+/// OpenSim 4.6 builds for the joint. For every kind `nu = nq` and the motion `X_FM(q)` is the
+/// joint's [`SpatialTransform`]; the speeds differ (NOTATION.md, "Joints").
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mobilizer {
+    /// Simbody's FunctionBased mobilizer (OpenSim's CustomJoint, and the joints whose
+    /// coordinates each drive one axis): `u = qdot`; the velocity map `H(q)` follows the
+    /// transform's functions and axes.
+    FunctionBased,
+    /// Simbody's `MobilizedBody::Ball` in Euler-angle mode (OpenSim's BallJoint): `q` are the
+    /// body-fixed X-Y-Z angles of `R_FM` (rad), `u` the angular velocity of M in F expressed in
+    /// F (rad/s), `qdot = N(q) u` ([`crate::spatial::body_xyz_n`]); `H = [I; 0]`, constant.
+    Ball,
+    /// Simbody's `MobilizedBody::Free` in Euler-angle mode (OpenSim's FreeJoint): `q` are the
+    /// X-Y-Z angles as for [`Mobilizer::Ball`], then the position of M's origin in F (m, F
+    /// axes); `u` the angular velocity of M in F, then the velocity of M's origin in F, both
+    /// expressed in F; `qdot = [N(q) u_rot; u_trans]`; `H = I`, constant.
+    Free,
 }
 
 /// A joint between a parent frame and a child frame.
@@ -155,6 +177,9 @@ pub struct Joint {
     pub name: String,
     /// The OpenSim type it came from.
     pub joint_type: JointType,
+    /// Its speeds: Ball and Free joints have Simbody's Ball and Free mobilizers, every other
+    /// joint the FunctionBased one.
+    pub mobilizer: Mobilizer,
     /// Parent body.
     pub parent: BodyId,
     /// Child body (the body this joint moves).
@@ -589,6 +614,12 @@ pub struct Model {
     pub(crate) body_names: HashMap<String, BodyId>,
     pub(crate) coord_names: HashMap<String, CoordId>,
     pub(crate) marker_names: HashMap<String, MarkerId>,
+    /// Offsets of each body's support in `support` (nbodies + 1 entries).
+    pub(crate) support_start: Vec<u32>,
+    /// Every body's support, concatenated (see [`Model::support`]).
+    pub(crate) support: Vec<CoordId>,
+    /// The joints whose speeds are not the coordinate rates (Ball and Free), in joint order.
+    pub(crate) angular_velocity_joints: Vec<JointId>,
 }
 
 impl Model {
@@ -641,6 +672,88 @@ impl Model {
     pub fn nq(&self) -> usize {
         self.coordinates.len()
     }
+    /// The support of `body` (Pinocchio's `supports`): the coordinates of every joint from the
+    /// body to ground, its own joint's first (in mobility order), then its parent's, and so on;
+    /// empty for ground. These are the coordinates whose speeds move the body; the support of
+    /// an ancestor is a suffix of the body's.
+    ///
+    /// # Panics
+    /// If `body` is not of this model.
+    #[track_caller]
+    pub fn support(&self, body: BodyId) -> &[CoordId] {
+        let b = body.index();
+        &self.support[self.support_start[b] as usize..self.support_start[b + 1] as usize]
+    }
+    /// The joints whose speeds are angular (and linear) velocities rather than coordinate
+    /// rates: every joint with a [`Mobilizer::Ball`] or [`Mobilizer::Free`], in joint order.
+    /// Their first three coordinates are the X-Y-Z angles of the rotation.
+    pub fn angular_velocity_joints(&self) -> &[JointId] {
+        &self.angular_velocity_joints
+    }
+    /// The first coordinate index of each Ball or Free joint's rotation (three coordinates).
+    fn rotation_blocks(&self) -> impl Iterator<Item = usize> + '_ {
+        self.angular_velocity_joints
+            .iter()
+            .map(|j| self.joints[j.index()].coordinates[0].index())
+    }
+    #[track_caller]
+    fn check_lengths(&self, what: &str, slices: &[usize]) {
+        let nq = self.nq();
+        assert!(
+            slices.iter().all(|&n| n == nq),
+            "{what}: every vector needs one entry per coordinate ({nq}), got {slices:?}"
+        );
+    }
+    /// The speeds `u = N(q)^-1 qdot` of the coordinate rates `qdot` (q order, nq entries each;
+    /// rad/s or m/s): `u = qdot` for FunctionBased joints; for a Ball or Free joint's rotation
+    /// the angular velocity in F ([`crate::spatial::body_xyz_n_inv`]). `u` is overwritten.
+    ///
+    /// # Panics
+    /// If a slice does not have nq entries.
+    #[track_caller]
+    pub fn u_from_qdot(&self, q: &[f64], qdot: &[f64], u: &mut [f64]) {
+        self.check_lengths("u_from_qdot", &[q.len(), qdot.len(), u.len()]);
+        u.copy_from_slice(qdot);
+        for k in self.rotation_blocks() {
+            let w = crate::spatial::body_xyz_n_inv(block(q, k)) * Vec3::from(block(qdot, k));
+            u[k..k + 3].copy_from_slice(w.as_slice());
+        }
+    }
+    /// The coordinate rates `qdot = N(q) u` of the speeds `u` (inverse of
+    /// [`Model::u_from_qdot`]; singular where a Ball or Free joint's middle angle is +-pi/2).
+    /// `qdot` is overwritten.
+    ///
+    /// # Panics
+    /// If a slice does not have nq entries.
+    #[track_caller]
+    pub fn qdot_from_u(&self, q: &[f64], u: &[f64], qdot: &mut [f64]) {
+        self.check_lengths("qdot_from_u", &[q.len(), u.len(), qdot.len()]);
+        qdot.copy_from_slice(u);
+        for k in self.rotation_blocks() {
+            let r = crate::spatial::body_xyz_n(block(q, k)) * Vec3::from(block(u, k));
+            qdot[k..k + 3].copy_from_slice(r.as_slice());
+        }
+    }
+    /// The speed derivatives `udot = d/dt (N(q)^-1 qdot) = N^-1 qddot + (d/dt N^-1) qdot` of a
+    /// motion with rates `qdot` and second derivatives `qddot` (q order, nq entries each).
+    /// `udot` is overwritten.
+    ///
+    /// # Panics
+    /// If a slice does not have nq entries.
+    #[track_caller]
+    pub fn udot_from_qddot(&self, q: &[f64], qdot: &[f64], qddot: &[f64], udot: &mut [f64]) {
+        self.check_lengths(
+            "udot_from_qddot",
+            &[q.len(), qdot.len(), qddot.len(), udot.len()],
+        );
+        udot.copy_from_slice(qddot);
+        for k in self.rotation_blocks() {
+            let (a, r) = (block(q, k), block(qdot, k));
+            let wd = crate::spatial::body_xyz_n_inv(a) * Vec3::from(block(qddot, k))
+                + crate::spatial::body_xyz_n_inv_dot(a, r) * Vec3::from(r);
+            udot[k..k + 3].copy_from_slice(wd.as_slice());
+        }
+    }
     /// Number of bodies including ground.
     pub fn nbodies(&self) -> usize {
         self.bodies.len()
@@ -690,6 +803,12 @@ impl Model {
         m.ligaments.clear();
         m
     }
+}
+
+/// The three entries of `v` from `k`.
+#[inline]
+fn block(v: &[f64], k: usize) -> [f64; 3] {
+    [v[k], v[k + 1], v[k + 2]]
 }
 
 /// A coordinate as given to the builder, before it has an index.
@@ -1059,16 +1178,64 @@ impl ModelBuilder {
 
     /// Validates and builds the model: resolves names, orders bodies by tree depth (as Simbody
     /// does; within a depth, depth-first in joint order), so each parent precedes its
-    /// children, and numbers the
-    /// coordinates in Simbody's mobility order (joint by joint in body order; inside a joint,
-    /// the order in which the transform axes first name them, as OpenSim's SpatialTransform).
+    /// children, numbers the coordinates in Simbody's mobility order (joint by joint in body
+    /// order; inside a joint, the order in which the transform axes first name them, as
+    /// OpenSim's SpatialTransform), gives every joint its [`Mobilizer`] and every body its
+    /// support (the coordinates from it to ground, [`Model::support`]).
+    ///
+    /// Stages, in the order their errors are reported: bodies, the tree (joints), the
+    /// mobility order, joints and coordinates, markers, wrap objects, path forces, couplers.
     ///
     /// # Errors
     /// A [`ModelError`] naming the offending element: duplicate names, unknown bodies or
     /// coordinates, a body with no joint or two, a loop, non-finite or negative mass, a
-    /// non-symmetric inertia, collinear axes.
+    /// non-symmetric inertia, collinear axes, a Ball or Free joint whose transform is not the
+    /// type's standard one.
     pub fn build(&self) -> Result<Model, ModelError> {
-        // ---- bodies by name (ground is implicit) ----
+        let input_idx = self.check_bodies()?;
+        let tree = self.tree(&input_idx)?;
+        let order = self.mobility_order(&tree)?;
+        let (bodies, body_names) = self.ordered_bodies(&tree, &order);
+        let (joints, coordinates, coord_names) = self.ordered_joints(&tree, &order, &bodies)?;
+        let names = Names {
+            bodies: body_names,
+            coords: coord_names,
+        };
+        let (markers, marker_names) = self.resolve_markers(&names)?;
+        let (wrap_objects, wrap_names) = self.resolve_wraps(&names)?;
+        let (ligaments, actuators, muscles) = self.resolve_forces(&names, &wrap_names)?;
+        let couplers = self.resolve_couplers(&names)?;
+        let (support_start, support) = supports(&bodies, &joints);
+        let angular_velocity_joints = joints
+            .iter()
+            .enumerate()
+            .filter(|(_, j)| j.mobilizer != Mobilizer::FunctionBased)
+            .map(|(k, _)| JointId(k as u32))
+            .collect();
+        Ok(Model {
+            name: self.name.clone(),
+            gravity: self.gravity,
+            bodies,
+            joints,
+            coordinates,
+            markers,
+            ligaments,
+            actuators,
+            muscles,
+            wrap_objects,
+            couplers,
+            body_names: names.bodies,
+            coord_names: names.coords,
+            marker_names,
+            support_start,
+            support,
+            angular_velocity_joints,
+        })
+    }
+
+    /// Stage 1: body names (ground is implicit) and mass properties. Returns each body's input
+    /// index by name.
+    fn check_bodies(&self) -> Result<HashMap<&str, usize>, ModelError> {
         let mut input_idx: HashMap<&str, usize> = HashMap::new();
         for (i, (name, mass, com, inertia)) in self.bodies.iter().enumerate() {
             if name == "ground" || input_idx.insert(name.as_str(), i).is_some() {
@@ -1096,7 +1263,11 @@ impl ModelBuilder {
                 });
             }
         }
-        // ---- which joint moves each body ----
+        Ok(input_idx)
+    }
+
+    /// Stage 2: which joint moves each body and which body is its parent (input indices).
+    fn tree(&self, input_idx: &HashMap<&str, usize>) -> Result<Tree, ModelError> {
         let mut joint_of: Vec<Option<usize>> = vec![None; self.bodies.len()];
         let mut joint_names: HashMap<&str, ()> = HashMap::new();
         let body_ref = |name: &str, joint: &str| -> Result<Option<usize>, ModelError> {
@@ -1146,16 +1317,28 @@ impl ModelBuilder {
                 message: "no joint connects this body to the model".into(),
             });
         }
-        // ---- topological order: depth-first from ground, children in joint order ----
-        let mut order: Vec<usize> = Vec::with_capacity(self.bodies.len());
-        let mut placed = vec![false; self.bodies.len()];
+        Ok(Tree {
+            joint_of: joint_of
+                .into_iter()
+                .map(Option::unwrap_or_default)
+                .collect(),
+            parent_of,
+        })
+    }
+
+    /// Stage 3: the input bodies in Simbody's mobility order: by tree depth (all bodies at
+    /// depth 1, then depth 2, ...), depth-first in joint order within a depth.
+    fn mobility_order(&self, tree: &Tree) -> Result<Vec<usize>, ModelError> {
+        let nb = self.bodies.len();
+        let mut order: Vec<usize> = Vec::with_capacity(nb);
+        let mut placed = vec![false; nb];
         let mut frontier: Vec<Option<usize>> = vec![None];
         while let Some(cur) = frontier.pop() {
             // children of `cur` in joint order, pushed reversed so the first is visited first
-            let mut kids: Vec<usize> = (0..self.bodies.len())
-                .filter(|&b| parent_of[b] == cur && !placed[b])
+            let mut kids: Vec<usize> = (0..nb)
+                .filter(|&b| tree.parent_of[b] == cur && !placed[b])
                 .collect();
-            kids.sort_by_key(|&b| joint_of[b]);
+            kids.sort_by_key(|&b| tree.joint_of[b]);
             for &k in kids.iter().rev() {
                 frontier.push(Some(k));
             }
@@ -1164,14 +1347,12 @@ impl ModelBuilder {
                 order.push(c);
             }
         }
-        // Simbody numbers mobilities level by level (all bodies at tree depth 1, then depth
-        // 2, ...), so q follows that order; within a level, depth-first joint order.
         let depth_of = |mut b: usize| {
             let mut d = 0usize;
-            while let Some(p) = parent_of[b] {
+            while let Some(p) = tree.parent_of[b] {
                 d += 1;
                 b = p;
-                if d > parent_of.len() {
+                if d > nb {
                     break;
                 }
             }
@@ -1184,6 +1365,11 @@ impl ModelBuilder {
                 message: "body is in a kinematic loop not connected to ground".into(),
             });
         }
+        Ok(order)
+    }
+
+    /// Stage 4a: the bodies in mobility order (ground first) and their ids by name.
+    fn ordered_bodies(&self, tree: &Tree, order: &[usize]) -> (Vec<Body>, HashMap<String, BodyId>) {
         // new index of input body b = position in order + 1
         let mut new_idx = vec![0usize; self.bodies.len()];
         for (k, &b) in order.iter().enumerate() {
@@ -1201,7 +1387,7 @@ impl ModelBuilder {
         body_names.insert("ground".to_string(), BodyId(0));
         for (k, &b) in order.iter().enumerate() {
             let (name, mass, com, inertia) = &self.bodies[b];
-            let parent = parent_of[b].map_or(BodyId(0), |p| BodyId(new_idx[p] as u32));
+            let parent = tree.parent_of[b].map_or(BodyId(0), |p| BodyId(new_idx[p] as u32));
             bodies.push(Body {
                 name: name.clone(),
                 mass: *mass,
@@ -1212,44 +1398,27 @@ impl ModelBuilder {
             });
             body_names.insert(name.clone(), BodyId(k as u32 + 1));
         }
-        // ---- joints and coordinates in mobility order ----
+        (bodies, body_names)
+    }
+
+    /// Stage 4b: the joints in body order (joint `k` moves body `k + 1`) with their coordinates
+    /// numbered in mobility order.
+    #[allow(clippy::type_complexity)]
+    fn ordered_joints(
+        &self,
+        tree: &Tree,
+        order: &[usize],
+        bodies: &[Body],
+    ) -> Result<(Vec<Joint>, Vec<Coordinate>, HashMap<String, CoordId>), ModelError> {
         let mut joints = Vec::with_capacity(order.len());
         let mut coordinates: Vec<Coordinate> = Vec::new();
         let mut coord_names: HashMap<String, CoordId> = HashMap::new();
         for (k, &b) in order.iter().enumerate() {
-            let js = &self.joints[joint_of[b].unwrap_or_default()];
+            let js = &self.joints[tree.joint_of[b]];
             let jid = JointId(k as u32);
-            // mobility order: first appearance in the axes, then any unused coordinates
-            let mut mob: Vec<usize> = Vec::new();
-            for ax in &js.axes {
-                if let Some(c) = ax.coordinate {
-                    if c >= js.coordinates.len() {
-                        return Err(ModelError::InvalidJoint {
-                            joint: js.name.clone(),
-                            message: format!(
-                                "transform axis names coordinate #{c}, joint has {}",
-                                js.coordinates.len()
-                            ),
-                        });
-                    }
-                    if !mob.contains(&c) {
-                        mob.push(c);
-                    }
-                }
-            }
-            for c in 0..js.coordinates.len() {
-                if !mob.contains(&c) {
-                    return Err(ModelError::InvalidJoint {
-                        joint: js.name.clone(),
-                        message: format!(
-                            "coordinate '{}' drives no transform axis",
-                            js.coordinates[c].name
-                        ),
-                    });
-                }
-            }
+            let mob = joint_mobilities(js)?;
             let mut local_to_global = vec![CoordId(0); js.coordinates.len()];
-            let mut ids = Vec::new();
+            let mut ids = Vec::with_capacity(mob.len());
             for &c in &mob {
                 let cs = &js.coordinates[c];
                 let id = CoordId(coordinates.len() as u32);
@@ -1273,45 +1442,13 @@ impl ModelBuilder {
                     prescribed: cs.prescribed.clone(),
                 });
             }
-            let mut axes: Vec<TransformAxis> = Vec::with_capacity(6);
-            for (i, ax) in js.axes.iter().enumerate() {
-                let n = ax.axis.norm();
-                if !n.is_finite() || n < 1e-12 {
-                    return Err(ModelError::InvalidJoint {
-                        joint: js.name.clone(),
-                        message: format!(
-                            "transform axis {} has zero or non-finite direction",
-                            i + 1
-                        ),
-                    });
-                }
-                axes.push(TransformAxis {
-                    axis: ax.axis / n,
-                    coordinate: ax.coordinate.map(|c| local_to_global[c]),
-                    function: ax.function.clone(),
-                });
-            }
-            // Non-collinear rotation axes and translation axes (as OpenSim checks, tol 1e-5).
-            for s in [0usize, 3] {
-                for (a, bb) in [(0usize, 1usize), (0, 2), (1, 2)] {
-                    if axes[s + a].axis.cross(&axes[s + bb].axis).norm() < 1e-5 {
-                        return Err(ModelError::InvalidJoint {
-                            joint: js.name.clone(),
-                            message: "collinear transform axes".into(),
-                        });
-                    }
-                }
-            }
-            let axes: [TransformAxis; 6] =
-                axes.try_into().map_err(|_| ModelError::InvalidJoint {
-                    joint: js.name.clone(),
-                    message: "needs six transform axes".into(),
-                })?;
-            let parent = bodies[k + 1].parent.unwrap_or(BodyId(0));
+            let axes = joint_axes(js, &local_to_global)?;
+            let mobilizer = joint_mobilizer(js, &axes, &ids)?;
             joints.push(Joint {
                 name: js.name.clone(),
                 joint_type: js.joint_type,
-                parent,
+                mobilizer,
+                parent: bodies[k + 1].parent.unwrap_or(BodyId(0)),
                 child: BodyId(k as u32 + 1),
                 parent_from_f: js.parent_from_f,
                 child_from_m: js.child_from_m,
@@ -1319,27 +1456,14 @@ impl ModelBuilder {
                 coordinates: ids,
             });
         }
-        let find_body = |name: &str, ctx: &str| -> Result<BodyId, ModelError> {
-            body_names
-                .get(name)
-                .copied()
-                .ok_or_else(|| ModelError::Unknown {
-                    kind: "body",
-                    name: name.into(),
-                    context: ctx.into(),
-                })
-        };
-        let find_coord = |name: &str, ctx: &str| -> Result<CoordId, ModelError> {
-            coord_names
-                .get(name)
-                .copied()
-                .ok_or_else(|| ModelError::Unknown {
-                    kind: "coordinate",
-                    name: name.into(),
-                    context: ctx.into(),
-                })
-        };
-        // ---- markers ----
+        Ok((joints, coordinates, coord_names))
+    }
+
+    /// Stage 5: markers on their bodies.
+    fn resolve_markers(
+        &self,
+        names: &Names,
+    ) -> Result<(Vec<Marker>, HashMap<String, MarkerId>), ModelError> {
         let mut markers = Vec::new();
         let mut marker_names = HashMap::new();
         for (name, body, loc, fixed) in &self.markers {
@@ -1355,48 +1479,23 @@ impl ModelBuilder {
             }
             markers.push(Marker {
                 name: name.clone(),
-                body: find_body(body, &ctx)?,
+                body: names.body(body, &ctx)?,
                 location: *loc,
                 fixed: *fixed,
             });
         }
+        Ok((markers, marker_names))
+    }
+
+    /// Stage 6: wrap objects, validated, on their bodies.
+    fn resolve_wraps(
+        &self,
+        names: &Names,
+    ) -> Result<(Vec<WrapObject>, HashMap<String, WrapId>), ModelError> {
         let mut wrap_objects = Vec::new();
         let mut wrap_names: HashMap<String, WrapId> = HashMap::new();
         for w in &self.wraps {
-            let bad = |message: String| ModelError::InvalidWrap {
-                wrap: w.name.clone(),
-                message,
-            };
-            let x = &w.body_from_wrap;
-            if !(x.p.iter().all(|v| v.is_finite()) && x.r.iter().all(|v| v.is_finite())) {
-                return Err(bad("pose is not finite".into()));
-            }
-            let ok = |v: f64| v.is_finite() && v >= 0.0;
-            match &w.shape {
-                WrapShape::Cylinder { radius, length } => {
-                    if !ok(*radius) || !ok(*length) {
-                        return Err(bad(format!(
-                            "cylinder radius {radius} and length {length} must be finite and >= 0"
-                        )));
-                    }
-                }
-                WrapShape::Sphere { radius } => {
-                    if !ok(*radius) {
-                        return Err(bad(format!(
-                            "sphere radius {radius} must be finite and >= 0"
-                        )));
-                    }
-                }
-                WrapShape::Ellipsoid { radii } => {
-                    if !radii.iter().all(|v| v.is_finite() && *v > 0.0) {
-                        return Err(bad(format!(
-                            "ellipsoid radii {:?} must be finite and > 0",
-                            radii.as_slice()
-                        )));
-                    }
-                }
-                WrapShape::Unsupported { .. } => {}
-            }
+            check_wrap(w)?;
             let id = WrapId(wrap_objects.len() as u32);
             if wrap_names.insert(w.name.clone(), id).is_some() {
                 return Err(ModelError::Duplicate {
@@ -1406,96 +1505,24 @@ impl ModelBuilder {
             }
             wrap_objects.push(WrapObject {
                 name: w.name.clone(),
-                body: find_body(&w.body, &format!("wrap object '{}'", w.name))?,
-                body_from_wrap: *x,
+                body: names.body(&w.body, &format!("wrap object '{}'", w.name))?,
+                body_from_wrap: w.body_from_wrap,
                 shape: w.shape.clone(),
                 quadrant: w.quadrant,
                 active: w.active,
             });
         }
-        let build_path = |spec: &PathSpec, ctx: &str| -> Result<GeometryPath, ModelError> {
-            let mut points = Vec::new();
-            for p in &spec.points {
-                points.push(match p {
-                    PathPointSpec::Fixed {
-                        name,
-                        body,
-                        location,
-                    } => PathPoint::Fixed {
-                        name: name.clone(),
-                        body: find_body(body, ctx)?,
-                        location: *location,
-                    },
-                    PathPointSpec::Conditional {
-                        name,
-                        body,
-                        location,
-                        coordinate,
-                        range,
-                    } => PathPoint::Conditional {
-                        name: name.clone(),
-                        body: find_body(body, ctx)?,
-                        location: *location,
-                        coordinate: find_coord(coordinate, ctx)?,
-                        range: *range,
-                    },
-                    PathPointSpec::Moving {
-                        name,
-                        body,
-                        components,
-                        default,
-                    } => {
-                        let mut comps: [Option<(CoordId, Function)>; 3] = [None, None, None];
-                        for (i, c) in components.iter().enumerate() {
-                            if let Some((cn, f)) = c {
-                                comps[i] = Some((find_coord(cn, ctx)?, f.clone()));
-                            }
-                        }
-                        PathPoint::Moving {
-                            name: name.clone(),
-                            body: find_body(body, ctx)?,
-                            components: comps,
-                            default: *default,
-                        }
-                    }
-                });
-            }
-            if points.len() < 2 {
-                return Err(ModelError::InvalidPath {
-                    force: ctx.into(),
-                    message: format!("a path needs at least 2 points, has {}", points.len()),
-                });
-            }
-            let mut wraps = Vec::new();
-            for w in &spec.wraps {
-                let id = *wrap_names
-                    .get(&w.wrap_object)
-                    .ok_or_else(|| ModelError::Unknown {
-                        kind: "wrap object",
-                        name: w.wrap_object.clone(),
-                        context: ctx.into(),
-                    })?;
-                let n = points.len() as i32;
-                let in_range = |v: i32| v < 1 || v <= n;
-                let (a, b) = (w.range[0], w.range[1]);
-                if !in_range(a) || !in_range(b) || (a >= 1 && b >= 1 && a > b) {
-                    return Err(ModelError::InvalidPath {
-                        force: ctx.into(),
-                        message: format!(
-                            "wrap over '{}': range [{a}, {b}] must be point numbers 1..={n} \
-                             (first <= last) or values below 1 for the ends",
-                            w.wrap_object
-                        ),
-                    });
-                }
-                wraps.push(PathWrap {
-                    wrap_object: id,
-                    method: w.method,
-                    range: w.range,
-                });
-            }
-            Ok(GeometryPath { points, wraps })
-        };
+        Ok((wrap_objects, wrap_names))
+    }
+
+    /// Stage 7: ligaments, path actuators and muscles with their paths (force names unique
+    /// across the three).
+    #[allow(clippy::type_complexity)]
+    fn resolve_forces(
+        &self,
+        names: &Names,
+        wrap_names: &HashMap<String, WrapId>,
+    ) -> Result<(Vec<Ligament>, Vec<PathActuator>, Vec<Muscle>), ModelError> {
         let mut force_names: HashMap<String, ()> = HashMap::new();
         let mut check_force_name = |n: &str| -> Result<(), ModelError> {
             if force_names.insert(n.to_string(), ()).is_some() {
@@ -1507,6 +1534,7 @@ impl ModelBuilder {
                 Ok(())
             }
         };
+        let build_path = |spec: &PathSpec, ctx: &str| names.path(spec, ctx, wrap_names);
         let mut ligaments = Vec::new();
         for (name, path, l0, law) in &self.ligaments {
             check_force_name(name)?;
@@ -1540,32 +1568,325 @@ impl ModelBuilder {
             m.path = build_path(path, &format!("muscle '{}'", m.name))?;
             muscles.push(m);
         }
-        let mut couplers = Vec::new();
+        Ok((ligaments, actuators, muscles))
+    }
+
+    /// Stage 8: coordinate couplers.
+    fn resolve_couplers(&self, names: &Names) -> Result<Vec<CoordinateCoupler>, ModelError> {
+        let mut couplers = Vec::with_capacity(self.couplers.len());
         for (name, ind, dep, f, en) in &self.couplers {
             let ctx = format!("constraint '{name}'");
             couplers.push(CoordinateCoupler {
                 name: name.clone(),
-                independent: find_coord(ind, &ctx)?,
-                dependent: find_coord(dep, &ctx)?,
+                independent: names.coord(ind, &ctx)?,
+                dependent: names.coord(dep, &ctx)?,
                 function: f.clone(),
                 enforced: *en,
             });
         }
-        Ok(Model {
-            name: self.name.clone(),
-            gravity: self.gravity,
-            bodies,
-            joints,
-            coordinates,
-            markers,
-            ligaments,
-            actuators,
-            muscles,
-            wrap_objects,
-            couplers,
-            body_names,
-            coord_names,
-            marker_names,
+        Ok(couplers)
+    }
+}
+
+/// Which joint moves each input body, and its parent (input indices; `None`: ground).
+struct Tree {
+    joint_of: Vec<usize>,
+    parent_of: Vec<Option<usize>>,
+}
+
+/// Body and coordinate ids by name, for the stages after the tree is numbered.
+struct Names {
+    bodies: HashMap<String, BodyId>,
+    coords: HashMap<String, CoordId>,
+}
+
+impl Names {
+    fn body(&self, name: &str, ctx: &str) -> Result<BodyId, ModelError> {
+        self.bodies
+            .get(name)
+            .copied()
+            .ok_or_else(|| ModelError::Unknown {
+                kind: "body",
+                name: name.into(),
+                context: ctx.into(),
+            })
+    }
+
+    fn coord(&self, name: &str, ctx: &str) -> Result<CoordId, ModelError> {
+        self.coords
+            .get(name)
+            .copied()
+            .ok_or_else(|| ModelError::Unknown {
+                kind: "coordinate",
+                name: name.into(),
+                context: ctx.into(),
+            })
+    }
+
+    /// A path point with its body and coordinates resolved.
+    fn path_point(&self, p: &PathPointSpec, ctx: &str) -> Result<PathPoint, ModelError> {
+        Ok(match p {
+            PathPointSpec::Fixed {
+                name,
+                body,
+                location,
+            } => PathPoint::Fixed {
+                name: name.clone(),
+                body: self.body(body, ctx)?,
+                location: *location,
+            },
+            PathPointSpec::Conditional {
+                name,
+                body,
+                location,
+                coordinate,
+                range,
+            } => PathPoint::Conditional {
+                name: name.clone(),
+                body: self.body(body, ctx)?,
+                location: *location,
+                coordinate: self.coord(coordinate, ctx)?,
+                range: *range,
+            },
+            PathPointSpec::Moving {
+                name,
+                body,
+                components,
+                default,
+            } => {
+                let mut comps: [Option<(CoordId, Function)>; 3] = [None, None, None];
+                for (i, c) in components.iter().enumerate() {
+                    if let Some((cn, f)) = c {
+                        comps[i] = Some((self.coord(cn, ctx)?, f.clone()));
+                    }
+                }
+                PathPoint::Moving {
+                    name: name.clone(),
+                    body: self.body(body, ctx)?,
+                    components: comps,
+                    default: *default,
+                }
+            }
         })
     }
+
+    /// A path: its points (at least two) and its wraps (known objects, point ranges that fit).
+    fn path(
+        &self,
+        spec: &PathSpec,
+        ctx: &str,
+        wrap_names: &HashMap<String, WrapId>,
+    ) -> Result<GeometryPath, ModelError> {
+        let points = spec
+            .points
+            .iter()
+            .map(|p| self.path_point(p, ctx))
+            .collect::<Result<Vec<_>, _>>()?;
+        if points.len() < 2 {
+            return Err(ModelError::InvalidPath {
+                force: ctx.into(),
+                message: format!("a path needs at least 2 points, has {}", points.len()),
+            });
+        }
+        let mut wraps = Vec::with_capacity(spec.wraps.len());
+        for w in &spec.wraps {
+            let id = *wrap_names
+                .get(&w.wrap_object)
+                .ok_or_else(|| ModelError::Unknown {
+                    kind: "wrap object",
+                    name: w.wrap_object.clone(),
+                    context: ctx.into(),
+                })?;
+            let n = points.len() as i32;
+            let in_range = |v: i32| v < 1 || v <= n;
+            let (a, b) = (w.range[0], w.range[1]);
+            if !in_range(a) || !in_range(b) || (a >= 1 && b >= 1 && a > b) {
+                return Err(ModelError::InvalidPath {
+                    force: ctx.into(),
+                    message: format!(
+                        "wrap over '{}': range [{a}, {b}] must be point numbers 1..={n} \
+                         (first <= last) or values below 1 for the ends",
+                        w.wrap_object
+                    ),
+                });
+            }
+            wraps.push(PathWrap {
+                wrap_object: id,
+                method: w.method,
+                range: w.range,
+            });
+        }
+        Ok(GeometryPath { points, wraps })
+    }
+}
+
+/// A joint's coordinates (indices into its spec's list) in mobility order: first appearance in
+/// the transform axes; every coordinate must drive an axis.
+fn joint_mobilities(js: &JointSpec) -> Result<Vec<usize>, ModelError> {
+    let mut mob: Vec<usize> = Vec::with_capacity(js.coordinates.len());
+    for ax in &js.axes {
+        if let Some(c) = ax.coordinate {
+            if c >= js.coordinates.len() {
+                return Err(ModelError::InvalidJoint {
+                    joint: js.name.clone(),
+                    message: format!(
+                        "transform axis names coordinate #{c}, joint has {}",
+                        js.coordinates.len()
+                    ),
+                });
+            }
+            if !mob.contains(&c) {
+                mob.push(c);
+            }
+        }
+    }
+    for c in 0..js.coordinates.len() {
+        if !mob.contains(&c) {
+            return Err(ModelError::InvalidJoint {
+                joint: js.name.clone(),
+                message: format!(
+                    "coordinate '{}' drives no transform axis",
+                    js.coordinates[c].name
+                ),
+            });
+        }
+    }
+    Ok(mob)
+}
+
+/// The six transform axes with unit directions and model coordinate ids; rotation axes and
+/// translation axes must each be pairwise non-collinear (as OpenSim checks, tolerance 1e-5).
+fn joint_axes(
+    js: &JointSpec,
+    local_to_global: &[CoordId],
+) -> Result<[TransformAxis; 6], ModelError> {
+    let mut axes: Vec<TransformAxis> = Vec::with_capacity(6);
+    for (i, ax) in js.axes.iter().enumerate() {
+        let n = ax.axis.norm();
+        if !n.is_finite() || n < 1e-12 {
+            return Err(ModelError::InvalidJoint {
+                joint: js.name.clone(),
+                message: format!("transform axis {} has zero or non-finite direction", i + 1),
+            });
+        }
+        axes.push(TransformAxis {
+            axis: ax.axis / n,
+            coordinate: ax.coordinate.map(|c| local_to_global[c]),
+            function: ax.function.clone(),
+        });
+    }
+    for s in [0usize, 3] {
+        for (a, bb) in [(0usize, 1usize), (0, 2), (1, 2)] {
+            if axes[s + a].axis.cross(&axes[s + bb].axis).norm() < 1e-5 {
+                return Err(ModelError::InvalidJoint {
+                    joint: js.name.clone(),
+                    message: "collinear transform axes".into(),
+                });
+            }
+        }
+    }
+    axes.try_into().map_err(|_| ModelError::InvalidJoint {
+        joint: js.name.clone(),
+        message: "needs six transform axes".into(),
+    })
+}
+
+/// The mobilizer of a joint: Ball and Free joints get Simbody's Ball and Free mobilizers,
+/// which need the type's standard transform (axes x, y, z each driven by the identity of the
+/// next coordinate; a ball's translations constant zero); every other joint is FunctionBased.
+fn joint_mobilizer(
+    js: &JointSpec,
+    axes: &[TransformAxis; 6],
+    ids: &[CoordId],
+) -> Result<Mobilizer, ModelError> {
+    let (mobilizer, driven) = match js.joint_type {
+        JointType::Ball => (Mobilizer::Ball, 3),
+        JointType::Free => (Mobilizer::Free, 6),
+        _ => return Ok(Mobilizer::FunctionBased),
+    };
+    let unit = [Vec3::x(), Vec3::y(), Vec3::z()];
+    let standard = axes.iter().enumerate().all(|(i, ax)| {
+        let along = ax.axis == unit[i % 3];
+        if i < driven {
+            along && ax.coordinate == Some(ids[i]) && ax.function.is_identity()
+        } else {
+            along && ax.coordinate.is_none() && ax.function == Function::Constant(0.0)
+        }
+    });
+    if ids.len() != driven || !standard {
+        return Err(ModelError::InvalidJoint {
+            joint: js.name.clone(),
+            message: format!(
+                "a {:?} joint needs its standard transform (rotations about x, y, z{}, each the \
+                 identity of its coordinate): Simbody's {:?} mobilizer",
+                js.joint_type,
+                if driven == 6 {
+                    ", then translations along x, y, z"
+                } else {
+                    ", no translation"
+                },
+                mobilizer
+            ),
+        });
+    }
+    Ok(mobilizer)
+}
+
+/// A wrap object's pose and dimensions: finite pose; radius and length >= 0; ellipsoid radii
+/// > 0.
+fn check_wrap(w: &WrapObjectSpec) -> Result<(), ModelError> {
+    let bad = |message: String| ModelError::InvalidWrap {
+        wrap: w.name.clone(),
+        message,
+    };
+    let x = &w.body_from_wrap;
+    if !(x.p.iter().all(|v| v.is_finite()) && x.r.iter().all(|v| v.is_finite())) {
+        return Err(bad("pose is not finite".into()));
+    }
+    let ok = |v: f64| v.is_finite() && v >= 0.0;
+    match &w.shape {
+        WrapShape::Cylinder { radius, length } => {
+            if !ok(*radius) || !ok(*length) {
+                return Err(bad(format!(
+                    "cylinder radius {radius} and length {length} must be finite and >= 0"
+                )));
+            }
+        }
+        WrapShape::Sphere { radius } => {
+            if !ok(*radius) {
+                return Err(bad(format!(
+                    "sphere radius {radius} must be finite and >= 0"
+                )));
+            }
+        }
+        WrapShape::Ellipsoid { radii } => {
+            if !radii.iter().all(|v| v.is_finite() && *v > 0.0) {
+                return Err(bad(format!(
+                    "ellipsoid radii {:?} must be finite and > 0",
+                    radii.as_slice()
+                )));
+            }
+        }
+        WrapShape::Unsupported { .. } => {}
+    }
+    Ok(())
+}
+
+/// Per body, the coordinates of every joint from it to ground (its own joint's first, then its
+/// parent's, ...), as Pinocchio's `supports`: one flat list and each body's start in it
+/// (`nbodies + 1` offsets).
+fn supports(bodies: &[Body], joints: &[Joint]) -> (Vec<u32>, Vec<CoordId>) {
+    let mut start = Vec::with_capacity(bodies.len() + 1);
+    let mut flat = Vec::new();
+    start.push(0);
+    for body in bodies {
+        let mut cur = body.joint;
+        while let Some(j) = cur {
+            let joint = &joints[j.index()];
+            flat.extend_from_slice(&joint.coordinates);
+            cur = bodies[joint.parent.index()].joint;
+        }
+        start.push(flat.len() as u32);
+    }
+    (start, flat)
 }

@@ -104,6 +104,57 @@ pub fn to_body_fixed_xyz(r: &Mat3) -> [f64; 3] {
     [a, b, c]
 }
 
+/// `N(q)^-1` of body-fixed X-Y-Z angles `q = [a, b, c]` (rad): the angular velocity of
+/// `R = Rx(a) Ry(b) Rz(c)`, expressed in the frame it is measured from (Simbody's F), is
+/// `w = N^-1 qdot`, with columns `x`, `Rx(a) y`, `Rx(a) Ry(b) z`:
+/// `[[1, 0, sin b], [0, cos a, -sin a cos b], [0, sin a, cos a cos b]]`. Its determinant is
+/// `cos b`.
+pub fn body_xyz_n_inv(q: [f64; 3]) -> Mat3 {
+    let (sa, ca) = q[0].sin_cos();
+    let (sb, cb) = q[1].sin_cos();
+    Mat3::new(1.0, 0.0, sb, 0.0, ca, -sa * cb, 0.0, sa, ca * cb)
+}
+
+/// `N(q)` of body-fixed X-Y-Z angles (the inverse of [`body_xyz_n_inv`]): the angle rates
+/// `qdot = N w` of an angular velocity `w` expressed in F, as Simbody's
+/// `Rotation::convertAngVelInParentToBodyXYZDot`. Singular (entries `1/cos b`) where the middle
+/// angle is +-pi/2.
+pub fn body_xyz_n(q: [f64; 3]) -> Mat3 {
+    let (sa, ca) = q[0].sin_cos();
+    let (sb, cb) = q[1].sin_cos();
+    let k = 1.0 / cb;
+    Mat3::new(
+        1.0,
+        sa * sb * k,
+        -ca * sb * k,
+        0.0,
+        ca,
+        sa,
+        0.0,
+        -sa * k,
+        ca * k,
+    )
+}
+
+/// The time derivative of [`body_xyz_n_inv`] along the angle rates `qdot` (rad/s): the
+/// angular acceleration is `wdot = N^-1 qddot + (d/dt N^-1) qdot`.
+pub fn body_xyz_n_inv_dot(q: [f64; 3], qdot: [f64; 3]) -> Mat3 {
+    let (sa, ca) = q[0].sin_cos();
+    let (sb, cb) = q[1].sin_cos();
+    let (da, db) = (qdot[0], qdot[1]);
+    Mat3::new(
+        0.0,
+        0.0,
+        cb * db,
+        0.0,
+        -sa * da,
+        -ca * cb * da + sa * sb * db,
+        0.0,
+        ca * da,
+        -sa * cb * da - ca * sb * db,
+    )
+}
+
 /// Skew-symmetric cross-product matrix: `skew(a) * b = a x b`.
 pub fn skew(a: &Vec3) -> Mat3 {
     Mat3::new(0.0, -a.z, a.y, a.z, 0.0, -a.x, -a.y, a.x, 0.0)
@@ -132,5 +183,33 @@ mod tests {
         let k = Vec3::new(0.3, -0.5, 0.8).normalize();
         let na = nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(k), 0.77);
         assert!((axis_angle(&k, 0.77) - na.matrix()).norm() < 1e-15);
+    }
+
+    #[test]
+    fn body_xyz_n_maps_rates_to_angular_velocity() {
+        let q = [0.4, -1.1, 2.3];
+        let qd = [0.7, -0.3, 1.9];
+        let qdd = [-2.0, 0.5, 1.1];
+        let at =
+            |t: f64| std::array::from_fn::<f64, 3, _>(|i| q[i] + qd[i] * t + 0.5 * qdd[i] * t * t);
+        // w from finite differences of R: [w]x = Rdot R^T (expressed in the parent frame).
+        let h = 1e-6;
+        let rdot = (body_fixed_xyz(at(h)) - body_fixed_xyz(at(-h))) / (2.0 * h);
+        let wx = rdot * body_fixed_xyz(q).transpose();
+        let w_fd = Vec3::new(wx[(2, 1)], wx[(0, 2)], wx[(1, 0)]);
+        let w = body_xyz_n_inv(q) * Vec3::from(qd);
+        // Central differences at h = 1e-6 on unit-scale rotations: ~1e-10.
+        assert!((w - w_fd).norm() < 1e-9, "{w:?} vs {w_fd:?}");
+        // N is the inverse to round-off.
+        assert!((body_xyz_n(q) * body_xyz_n_inv(q) - Mat3::identity()).norm() < 1e-14);
+        // d/dt (N^-1(q(t)) qdot(t)) at t = 0 against a central difference of w(t).
+        let w_at = |t: f64| {
+            let qdt = Vec3::from(std::array::from_fn::<f64, 3, _>(|i| qd[i] + qdd[i] * t));
+            body_xyz_n_inv(at(t)) * qdt
+        };
+        let wdot_fd = (w_at(1e-5) - w_at(-1e-5)) / 2e-5;
+        let wdot = body_xyz_n_inv(q) * Vec3::from(qdd) + body_xyz_n_inv_dot(q, qd) * Vec3::from(qd);
+        // Central difference at h = 1e-5: truncation ~1e-10 times the third derivative.
+        assert!((wdot - wdot_fd).norm() < 1e-8, "{wdot:?} vs {wdot_fd:?}");
     }
 }

@@ -197,14 +197,6 @@ pub fn to_model(d: &OsimDocument) -> Result<(tm::Model, Vec<Warning>), OsimError
             doc::JointType::Free => tm::JointType::Free,
             doc::JointType::Custom => tm::JointType::Custom,
         };
-        if matches!(joint_type, tm::JointType::Ball | tm::JointType::Free) {
-            warnings.push(Warning {
-                element_type: j.joint_type.element_name().into(),
-                name: j.name.clone(),
-                line: j.line,
-                message: "talus uses Euler-angle rates as this joint's speeds; OpenSim uses angular velocity, so generalized forces of its rotational coordinates differ from OpenSim's unless the rotations are zero (NOTATION.md)".into(),
-            });
-        }
         let spec = if let (tm::JointType::Custom, Some(st)) = (joint_type, &j.spatial_transform) {
             let index: HashMap<&str, usize> = j
                 .coordinates

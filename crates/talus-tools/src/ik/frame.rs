@@ -3,7 +3,7 @@
 //!
 //! Algorithm per frame (free coordinates `x`, residual `r(x)` with `|r|^2 = F`, see the
 //! module doc of [`crate::ik`]):
-//! 1. `J = dr/dx` from [`talus_dynamics::point_jacobian_into`] (couplers chained in; each
+//! 1. `J = dr/dx` from [`talus_dynamics::point_jacobian_dq_into`] (couplers chained in; each
 //!    marker only on the free columns of its chain), `g = J^T r`,
 //!    `H = J^T J`.
 //! 2. Active set: a clamped coordinate at a bound whose gradient points outward is held.
@@ -13,7 +13,7 @@
 //!    `objective_tolerance` **and** the largest step component is below `step_tolerance`, or
 //!    when the projected gradient is below `gradient_tolerance`.
 
-use talus_dynamics::{Workspace, point_jacobian_into};
+use talus_dynamics::{Workspace, point_jacobian_dq_into};
 use talus_io::Trc;
 use talus_model::{Model, Vec3};
 
@@ -175,13 +175,8 @@ impl FrameSolver {
             .iter()
             .map(|m| {
                 let mut moves = vec![false; nq];
-                let mut b = m.body;
-                while let Some(j) = model.body(b).joint {
-                    let joint = &model.joints()[j.index()];
-                    for c in &joint.coordinates {
-                        moves[c.index()] = true;
-                    }
-                    b = joint.parent;
+                for c in model.support(m.body) {
+                    moves[c.index()] = true;
                 }
                 for cp in model.couplers().iter().rev() {
                     if let CoordinateRole::Coupled(_) = tasks.roles[cp.dependent.index()]
@@ -230,7 +225,7 @@ impl FrameSolver {
                 continue;
             }
             let e = (ws.point_position(m.body, &m.location) - obs[i]) * s;
-            point_jacobian_into(model, ws, m.body, &m.location, &mut self.jfull);
+            point_jacobian_dq_into(model, ws, m.body, &m.location, &mut self.jfull);
             chain_couplers(model, tasks, q, &mut self.jfull);
             let cols = &self.cols[i];
             self.jm.clear();

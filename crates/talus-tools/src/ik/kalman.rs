@@ -37,7 +37,7 @@
 //! per-frame IK.
 
 use nalgebra::{DMatrix, DVector};
-use talus_dynamics::{Workspace, point_jacobian_into};
+use talus_dynamics::{Workspace, point_jacobian_dq_into};
 use talus_io::{Table, Trc};
 use talus_model::{Model, MotionType};
 
@@ -464,7 +464,7 @@ pub fn run_kalman_ik_with(
         // Jacobian rows of every marker task at the prediction (3 per marker, free columns).
         let mut resid_pred = vec![[0.0; 3]; nm];
         for (i, m) in tasks.markers.iter().enumerate() {
-            point_jacobian_into(model, &ws, m.body, &m.location, &mut jfull);
+            point_jacobian_dq_into(model, &ws, m.body, &m.location, &mut jfull);
             chain_couplers(model, tasks, &q, &mut jfull);
             for a in 0..3 {
                 for (c, &k) in tasks.free.iter().enumerate() {
@@ -541,7 +541,7 @@ pub fn run_kalman_ik_with(
             for (i, m) in tasks.markers.iter().enumerate() {
                 let w = if use_m[i] { inv_var[i].sqrt() } else { 0.0 };
                 if it > 0 && use_m[i] {
-                    point_jacobian_into(model, &ws, m.body, &m.location, &mut jfull);
+                    point_jacobian_dq_into(model, &ws, m.body, &m.location, &mut jfull);
                     chain_couplers(model, tasks, &q, &mut jfull);
                     for (c, &k) in tasks.free.iter().enumerate() {
                         for a in 0..3 {

@@ -5,7 +5,7 @@ use talus_dynamics::Workspace;
 use talus_io::Trc;
 use talus_model::{MarkerId, Model, Vec3};
 
-use talus_dynamics::point_forces_to_generalized;
+use talus_dynamics::{generalized_forces_to_dq, point_forces_to_generalized};
 
 use super::lbfgs::{self, LbfgsSettings, LbfgsStatus};
 use super::lbfgsb::{self, LbfgsbSettings, LbfgsbStatus};
@@ -514,7 +514,7 @@ pub fn opensim_static_pose(
                 qgrad[c.coord.index()] += c.weight * (q[c.coord.index()] - t);
             }
             if wtot > 0.0 {
-                // sum_i w_i J_i^T (x_i - y_i), in one sweep over the tree.
+                // sum_i w_i J_i^T (x_i - y_i), in one sweep over the tree, then in q (N^-T).
                 point_forces.clear();
                 point_forces.extend(order.iter().map(|&i| {
                     let mk = &tasks.markers[i];
@@ -522,6 +522,7 @@ pub fn opensim_static_pose(
                     (mk.body, x, (x - obs[i]) * mk.weight)
                 }));
                 point_forces_to_generalized(model, ws, point_forces.iter().copied(), &mut mg);
+                generalized_forces_to_dq(model, ws, &mut mg);
                 for (g, v) in qgrad.iter_mut().zip(&mg) {
                     *g += v / wtot;
                 }
