@@ -32,6 +32,13 @@ pub struct IdSettings {
     /// How the coordinate and load splines are computed: the interpolating spline OpenSim's
     /// GCV search converges to (default, fast), or the search itself (bit-exact with OpenSim).
     pub spline_fit: talus_signal::SplineFit,
+    /// The speeds fed to the dynamics. `false` (default), as OpenSim's InverseDynamicsTool:
+    /// the coordinate splines' first and second derivatives are used as the speeds `u` and
+    /// their derivatives `udot` (what parity with OpenSim needs). `true`: the speeds of the
+    /// motion the coordinates describe, `u = N(q)^-1 qd` and `udot = d/dt (N(q)^-1 qd)`
+    /// ([`Model::u_from_qdot`], [`Model::udot_from_qddot`]). The two differ only for Ball and
+    /// Free joints, whose rotational speeds are angular velocities (NOTATION.md).
+    pub physical_speeds: bool,
 }
 
 impl Default for IdSettings {
@@ -41,6 +48,7 @@ impl Default for IdSettings {
             time_range: (f64::NEG_INFINITY, f64::INFINITY),
             forces_to_exclude: vec!["Muscles".into()],
             spline_fit: talus_signal::SplineFit::Interpolating,
+            physical_speeds: false,
         }
     }
 }
@@ -342,6 +350,7 @@ pub fn run_inverse_dynamics_with_progress(
         ..
     } = sc;
     let mut ws = Workspace::new(model);
+    let (mut u_buf, mut udot_buf) = (vec![0.0; nq], vec![0.0; nq]);
     let mut loads = Vec::new();
     let mut tau = Vec::with_capacity(nf);
     let mut tau_lig = Vec::new();
@@ -349,7 +358,14 @@ pub fn run_inverse_dynamics_with_progress(
         let t = out_time[f];
         ws.update_positions(model, &q[f]);
         body_loads_at(&ws, forces, t, &mut loads);
-        let mut row = inverse_dynamics(model, &mut ws, &q[f], &qd[f], &qdd[f], &loads).to_vec();
+        let (u, udot) = if settings.physical_speeds {
+            model.u_from_qdot(&q[f], &qd[f], &mut u_buf);
+            model.udot_from_qddot(&q[f], &qd[f], &qdd[f], &mut udot_buf);
+            (&u_buf[..], &udot_buf[..])
+        } else {
+            (&qd[f][..], &qdd[f][..])
+        };
+        let mut row = inverse_dynamics(model, &mut ws, &q[f], u, udot, &loads).to_vec();
         if applied.ligaments {
             let mut lt = vec![0.0; nq];
             for (l, on) in model.ligaments().iter().zip(&lig_on) {
