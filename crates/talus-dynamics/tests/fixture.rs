@@ -501,3 +501,32 @@ fn moment_arms_are_minus_dl_dq() {
         assert!((pk.speed - speed_fd).abs() < 1e-8);
     }
 }
+
+#[test]
+fn kinetic_energy_from_speeds_is_the_sum_over_bodies() {
+    // 1/2 u' M u (CRBA) against sum_b 1/2 m |v_com|^2 + 1/2 w' I_ground w with each body's
+    // velocity from the velocities stage (the free pelvis's u is its angular velocity in F).
+    let m = fixture();
+    let mut ws = Workspace::new(&m);
+    let n = m.nq();
+    for seed in [0.3, 1.9] {
+        let (q, qd, _) = state(seed, n);
+        let u = speeds(&m, &q, &qd);
+        let mm = mass_matrix(&m, &mut ws, &q).clone();
+        let uv = nalgebra::DVector::from_vec(u.clone());
+        let ke_m = 0.5 * uv.dot(&(&mm * &uv));
+        ws.update_positions(&m, &q);
+        ws.update_velocities(&m, &u);
+        let mut ke = 0.0;
+        for (b, body) in m.bodies().iter().enumerate().skip(1) {
+            let id = talus_model::BodyId(b as u32);
+            let v = ws.point_velocity(id, &body.com);
+            let w = ws.angular_velocity(id);
+            let r = ws.pose(id).r;
+            let i_ground = r * body.inertia * r.transpose();
+            ke += 0.5 * body.mass * v.norm_squared() + 0.5 * w.dot(&(i_ground * w));
+        }
+        // Two summations of the same energy (~10 J): rounding ~1e-14 J.
+        assert!((ke - ke_m).abs() < 1e-11 * ke.max(1.0), "{ke} vs {ke_m}");
+    }
+}
