@@ -127,7 +127,8 @@ fn inertia(i: &[f64; 6]) -> Mat3 {
     Mat3::new(i[0], i[3], i[4], i[3], i[1], i[5], i[4], i[5], i[2])
 }
 
-/// Converts a parsed document into a model.
+/// Converts a parsed document into a model, in named stages: bodies, joints, markers, path
+/// forces (with their paths), wrap objects, couplers, then [`ModelBuilder::build`].
 ///
 /// # Errors
 /// [`OsimError`] with the element's line for content talus cannot represent.
@@ -135,16 +136,59 @@ pub fn to_model(d: &OsimDocument) -> Result<(tm::Model, Vec<Warning>), OsimError
     let mut warnings = d.warnings.clone();
     let mut mb = ModelBuilder::new(d.name.clone());
     mb.set_gravity(Vec3::from(d.gravity));
-    let ground = d.ground.name.clone();
-    let body_name = |n: &str| {
-        if n == ground {
+    let names = BodyNames {
+        ground: &d.ground.name,
+    };
+    add_bodies(d, &names, &mut mb)?;
+    for j in &d.joints {
+        mb.add_joint(joint_spec(d, j, &names, &mut warnings)?);
+    }
+    for m in &d.markers {
+        mb.add_marker(
+            m.name.clone(),
+            names.of(&m.body),
+            Vec3::from(m.location),
+            m.fixed,
+        );
+    }
+    let paths = Paths {
+        d,
+        names: &names,
+        // Wrap objects of the document by name (types talus does not read at all are absent).
+        wraps: d
+            .ground
+            .wrap_objects
+            .iter()
+            .chain(d.bodies.iter().flat_map(|b| b.wrap_objects.iter()))
+            .map(|w| (w.name.as_str(), w))
+            .collect(),
+    };
+    add_forces(d, &paths, &mut mb, &mut warnings)?;
+    add_wrap_objects(d, &names, &mut mb)?;
+    add_couplers(d, &mut mb)?;
+    let model = mb.build().map_err(|e| err(d, 0, "Model", e.to_string()))?;
+    Ok((model, warnings))
+}
+
+/// The document's ground is the model's `ground`; every other body keeps its name.
+struct BodyNames<'a> {
+    ground: &'a str,
+}
+
+impl BodyNames<'_> {
+    fn of(&self, n: &str) -> String {
+        if n == self.ground {
             "ground".to_string()
         } else {
             n.to_string()
         }
-    };
+    }
+}
+
+/// Stage 1: bodies with their mass properties.
+fn add_bodies(d: &OsimDocument, names: &BodyNames, mb: &mut ModelBuilder) -> Result<(), OsimError> {
     for b in &d.bodies {
-        if b.name == "ground" && ground != "ground" {
+        if b.name == "ground" && names.ground != "ground" {
             return Err(err(
                 d,
                 b.line,
@@ -159,251 +203,297 @@ pub fn to_model(d: &OsimDocument) -> Result<(tm::Model, Vec<Warning>), OsimError
             inertia(&b.inertia),
         );
     }
-    for j in &d.joints {
-        let coords: Vec<CoordinateSpec> = j
-            .coordinates
-            .iter()
-            .map(|c| {
-                Ok(CoordinateSpec {
-                    name: c.name.clone(),
-                    motion_type: motion(c.motion_type),
-                    default_value: c.default_value,
-                    default_speed: c.default_speed_value,
-                    range: c.range,
-                    clamped: c.clamped,
-                    locked: c.locked,
-                    prescribed: match (&c.prescribed_function, c.prescribed) {
-                        (Some(f), true) => Some(function(
-                            d,
-                            f,
-                            c.line,
-                            &format!("coordinate '{}' prescribed_function", c.name),
-                        )?),
-                        _ => None,
-                    },
-                })
-            })
-            .collect::<Result<_, OsimError>>()?;
-        let parent_from_f = Transform::from_opensim(j.parent.translation, j.parent.orientation);
-        let child_from_m = Transform::from_opensim(j.child.translation, j.child.orientation);
-        let joint_type = match j.joint_type {
-            doc::JointType::Weld => tm::JointType::Weld,
-            doc::JointType::Pin => tm::JointType::Pin,
-            doc::JointType::Slider => tm::JointType::Slider,
-            doc::JointType::Universal => tm::JointType::Universal,
-            doc::JointType::Ball => tm::JointType::Ball,
-            doc::JointType::Gimbal => tm::JointType::Gimbal,
-            doc::JointType::Planar => tm::JointType::Planar,
-            doc::JointType::Free => tm::JointType::Free,
-            doc::JointType::Custom => tm::JointType::Custom,
-        };
-        let spec = if let (tm::JointType::Custom, Some(st)) = (joint_type, &j.spatial_transform) {
-            let index: HashMap<&str, usize> = j
-                .coordinates
-                .iter()
-                .enumerate()
-                .map(|(i, c)| (c.name.as_str(), i))
-                .collect();
-            let mut axes = Vec::with_capacity(6);
-            for (i, ta) in st.axes.iter().enumerate() {
-                let what = format!("joint '{}' {}", j.name, doc::TRANSFORM_AXIS_NAMES[i]);
-                let coordinate = match ta.coordinates.as_slice() {
-                    [] => None,
-                    [c] => Some(*index.get(c.as_str()).ok_or_else(|| {
-                        err(
-                            d,
-                            ta.line,
-                            "TransformAxis",
-                            format!(
-                                "{what}: coordinate '{c}' is not one of the joint's coordinates"
-                            ),
-                        )
-                    })?),
-                    _ => {
-                        return Err(err(
-                            d,
-                            ta.line,
-                            "TransformAxis",
-                            format!("{what}: functions of several coordinates are not supported"),
-                        ));
-                    }
-                };
-                let f = function(d, &ta.function, ta.line, &what)?;
-                if i < 3 && coordinate.is_none() && f.value(0.0) != 0.0 {
-                    warnings.push(Warning {
-                        element_type: "TransformAxis".into(),
-                        name: ta.name.clone(),
-                        line: ta.line,
-                        message: format!("{what}: constant non-zero rotation; talus reproduces Simbody's velocity map, which treats this angle as 0 (NOTATION.md)"),
-                    });
-                }
-                axes.push(AxisSpec {
-                    axis: Vec3::from(ta.axis),
-                    coordinate,
-                    function: f,
-                });
-            }
-            let axes: [AxisSpec; 6] = axes
-                .try_into()
-                .map_err(|_| err(d, j.line, "SpatialTransform", "needs six transform axes"))?;
-            JointSpec {
-                name: j.name.clone(),
-                joint_type,
-                parent: body_name(&j.parent.body),
-                child: body_name(&j.child.body),
-                parent_from_f,
-                child_from_m,
-                coordinates: coords,
-                axes,
-            }
-        } else if joint_type == tm::JointType::Custom {
-            return Err(err(
-                d,
-                j.line,
-                "CustomJoint",
-                format!("joint '{}' has no SpatialTransform", j.name),
-            ));
-        } else {
-            JointSpec::standard(
-                j.name.clone(),
-                joint_type,
-                body_name(&j.parent.body),
-                parent_from_f,
-                body_name(&j.child.body),
-                child_from_m,
-                coords,
-            )
-            .map_err(|e| err(d, j.line, j.joint_type.element_name(), e.to_string()))?
-        };
-        mb.add_joint(spec);
-    }
-    for m in &d.markers {
-        mb.add_marker(
-            m.name.clone(),
-            body_name(&m.body),
-            Vec3::from(m.location),
-            m.fixed,
-        );
-    }
-    // Wrap objects of the document by name (types talus does not read at all are absent).
-    let doc_wraps: HashMap<&str, &doc::WrapObject> = d
-        .ground
-        .wrap_objects
+    Ok(())
+}
+
+/// A joint's coordinates as builder specs.
+fn coordinate_specs(d: &OsimDocument, j: &doc::Joint) -> Result<Vec<CoordinateSpec>, OsimError> {
+    j.coordinates
         .iter()
-        .chain(d.bodies.iter().flat_map(|b| b.wrap_objects.iter()))
-        .map(|w| (w.name.as_str(), w))
+        .map(|c| {
+            Ok(CoordinateSpec {
+                name: c.name.clone(),
+                motion_type: motion(c.motion_type),
+                default_value: c.default_value,
+                default_speed: c.default_speed_value,
+                range: c.range,
+                clamped: c.clamped,
+                locked: c.locked,
+                prescribed: match (&c.prescribed_function, c.prescribed) {
+                    (Some(f), true) => Some(function(
+                        d,
+                        f,
+                        c.line,
+                        &format!("coordinate '{}' prescribed_function", c.name),
+                    )?),
+                    _ => None,
+                },
+            })
+        })
+        .collect()
+}
+
+/// Stage 2: one joint (a CustomJoint with its six transform axes, every other type with its
+/// standard ones).
+fn joint_spec(
+    d: &OsimDocument,
+    j: &doc::Joint,
+    names: &BodyNames,
+    warnings: &mut Vec<Warning>,
+) -> Result<JointSpec, OsimError> {
+    let coords = coordinate_specs(d, j)?;
+    let parent_from_f = Transform::from_opensim(j.parent.translation, j.parent.orientation);
+    let child_from_m = Transform::from_opensim(j.child.translation, j.child.orientation);
+    let joint_type = match j.joint_type {
+        doc::JointType::Weld => tm::JointType::Weld,
+        doc::JointType::Pin => tm::JointType::Pin,
+        doc::JointType::Slider => tm::JointType::Slider,
+        doc::JointType::Universal => tm::JointType::Universal,
+        doc::JointType::Ball => tm::JointType::Ball,
+        doc::JointType::Gimbal => tm::JointType::Gimbal,
+        doc::JointType::Planar => tm::JointType::Planar,
+        doc::JointType::Free => tm::JointType::Free,
+        doc::JointType::Custom => tm::JointType::Custom,
+    };
+    match (joint_type, &j.spatial_transform) {
+        (tm::JointType::Custom, Some(st)) => Ok(JointSpec {
+            name: j.name.clone(),
+            joint_type,
+            parent: names.of(&j.parent.body),
+            child: names.of(&j.child.body),
+            parent_from_f,
+            child_from_m,
+            coordinates: coords,
+            axes: custom_axes(d, j, st, warnings)?,
+        }),
+        (tm::JointType::Custom, None) => Err(err(
+            d,
+            j.line,
+            "CustomJoint",
+            format!("joint '{}' has no SpatialTransform", j.name),
+        )),
+        _ => JointSpec::standard(
+            j.name.clone(),
+            joint_type,
+            names.of(&j.parent.body),
+            parent_from_f,
+            names.of(&j.child.body),
+            child_from_m,
+            coords,
+        )
+        .map_err(|e| err(d, j.line, j.joint_type.element_name(), e.to_string())),
+    }
+}
+
+/// A CustomJoint's six transform axes, each a function of at most one of its coordinates.
+fn custom_axes(
+    d: &OsimDocument,
+    j: &doc::Joint,
+    st: &doc::SpatialTransform,
+    warnings: &mut Vec<Warning>,
+) -> Result<[AxisSpec; 6], OsimError> {
+    let index: HashMap<&str, usize> = j
+        .coordinates
+        .iter()
+        .enumerate()
+        .map(|(i, c)| (c.name.as_str(), i))
         .collect();
-    let path = |p: &doc::GeometryPath,
-                owner: &str,
-                warnings: &mut Vec<Warning>|
-     -> Result<PathSpec, OsimError> {
-        let mut points = Vec::with_capacity(p.points.len());
-        for pt in &p.points {
-            let body = body_name(&pt.body);
-            points.push(match &pt.kind {
-                PathPointKind::Fixed { location } => PathPointSpec::Fixed {
-                    name: pt.name.clone(),
-                    body,
-                    location: Vec3::from(*location),
-                },
-                PathPointKind::Conditional {
-                    location,
-                    coordinate,
-                    range,
-                } => PathPointSpec::Conditional {
-                    name: pt.name.clone(),
-                    body,
-                    location: Vec3::from(*location),
-                    coordinate: coordinate.clone(),
-                    range: *range,
-                },
-                PathPointKind::Moving { x, y, z } => {
-                    let mut components: [Option<(String, tm::Function)>; 3] = [None, None, None];
-                    let mut default = Vec3::zeros();
-                    for (i, ax) in [x, y, z].into_iter().enumerate() {
-                        let what = format!("{owner} path point '{}'", pt.name);
-                        let f = function(d, &ax.location, pt.line, &what)?;
-                        match &ax.coordinate {
-                            Some(c) => components[i] = Some((c.clone(), f)),
-                            // OpenSim evaluates an unconnected component's function at 0.
-                            None => default[i] = f.value(0.0),
-                        }
-                    }
-                    PathPointSpec::Moving {
-                        name: pt.name.clone(),
-                        body,
-                        components,
-                        default,
-                    }
-                }
-            });
-        }
-        let mut wraps = Vec::with_capacity(p.wraps.len());
-        for w in &p.wraps {
-            let method = tm::WrapMethod::from_opensim(w.method.trim()).ok_or_else(|| {
+    let mut axes = Vec::with_capacity(6);
+    for (i, ta) in st.axes.iter().enumerate() {
+        let what = format!("joint '{}' {}", j.name, doc::TRANSFORM_AXIS_NAMES[i]);
+        let coordinate = match ta.coordinates.as_slice() {
+            [] => None,
+            [c] => Some(*index.get(c.as_str()).ok_or_else(|| {
                 err(
                     d,
-                    w.line,
-                    "PathWrap",
-                    format!(
-                        "{owner}: wrap over '{}': method '{}' is not hybrid, midpoint or axial",
-                        w.wrap_object, w.method
-                    ),
+                    ta.line,
+                    "TransformAxis",
+                    format!("{what}: coordinate '{c}' is not one of the joint's coordinates"),
                 )
-            })?;
-            let n = p.points.len() as i32;
-            let [a, b] = w.range;
-            if a > n || b > n || (a >= 1 && b >= 1 && a > b) {
+            })?),
+            _ => {
                 return Err(err(
                     d,
-                    w.line,
-                    "PathWrap",
-                    format!(
-                        "{owner}: wrap over '{}': range {a} {b} must be path point numbers \
-                         1..={n} with first <= last (or -1 for the first/last point)",
-                        w.wrap_object
-                    ),
+                    ta.line,
+                    "TransformAxis",
+                    format!("{what}: functions of several coordinates are not supported"),
                 ));
             }
-            match doc_wraps.get(w.wrap_object.as_str()) {
-                Some(o) => {
-                    if let doc::WrapShape::Torus { .. } = o.shape {
-                        warnings.push(Warning {
-                            element_type: "PathWrap".into(),
-                            name: w.wrap_object.clone(),
-                            line: w.line,
-                            message: format!(
-                                "{owner}: wraps over WrapTorus '{}', which talus does not \
-                                 apply: its length and moment arms are computed without it",
-                                w.wrap_object
-                            ),
-                        });
+        };
+        let f = function(d, &ta.function, ta.line, &what)?;
+        if i < 3 && coordinate.is_none() && f.value(0.0) != 0.0 {
+            warnings.push(Warning {
+                element_type: "TransformAxis".into(),
+                name: ta.name.clone(),
+                line: ta.line,
+                message: format!("{what}: constant non-zero rotation; talus reproduces Simbody's velocity map, which treats this angle as 0 (NOTATION.md)"),
+            });
+        }
+        axes.push(AxisSpec {
+            axis: Vec3::from(ta.axis),
+            coordinate,
+            function: f,
+        });
+    }
+    axes.try_into()
+        .map_err(|_| err(d, j.line, "SpatialTransform", "needs six transform axes"))
+}
+
+/// What converting a geometry path needs: the document, the body names and the document's
+/// wrap objects by name.
+struct Paths<'a> {
+    d: &'a OsimDocument,
+    names: &'a BodyNames<'a>,
+    wraps: HashMap<&'a str, &'a doc::WrapObject>,
+}
+
+impl Paths<'_> {
+    /// A geometry path of the force `owner` (for messages): its points and the wraps talus
+    /// applies (others dropped with a warning).
+    fn spec(
+        &self,
+        p: &doc::GeometryPath,
+        owner: &str,
+        warnings: &mut Vec<Warning>,
+    ) -> Result<PathSpec, OsimError> {
+        let points = p
+            .points
+            .iter()
+            .map(|pt| self.point(pt, owner))
+            .collect::<Result<Vec<_>, _>>()?;
+        let mut wraps = Vec::with_capacity(p.wraps.len());
+        for w in &p.wraps {
+            if let Some(spec) = self.wrap(w, p.points.len(), owner, warnings)? {
+                wraps.push(spec);
+            }
+        }
+        Ok(PathSpec { points, wraps })
+    }
+
+    /// One path point.
+    fn point(&self, pt: &doc::PathPoint, owner: &str) -> Result<PathPointSpec, OsimError> {
+        let body = self.names.of(&pt.body);
+        Ok(match &pt.kind {
+            PathPointKind::Fixed { location } => PathPointSpec::Fixed {
+                name: pt.name.clone(),
+                body,
+                location: Vec3::from(*location),
+            },
+            PathPointKind::Conditional {
+                location,
+                coordinate,
+                range,
+            } => PathPointSpec::Conditional {
+                name: pt.name.clone(),
+                body,
+                location: Vec3::from(*location),
+                coordinate: coordinate.clone(),
+                range: *range,
+            },
+            PathPointKind::Moving { x, y, z } => {
+                let mut components: [Option<(String, tm::Function)>; 3] = [None, None, None];
+                let mut default = Vec3::zeros();
+                for (i, ax) in [x, y, z].into_iter().enumerate() {
+                    let what = format!("{owner} path point '{}'", pt.name);
+                    let f = function(self.d, &ax.location, pt.line, &what)?;
+                    match &ax.coordinate {
+                        Some(c) => components[i] = Some((c.clone(), f)),
+                        // OpenSim evaluates an unconnected component's function at 0.
+                        None => default[i] = f.value(0.0),
                     }
                 }
-                None => {
-                    // A type talus does not read (e.g. WrapDoubleCylinderObst): dropped.
+                PathPointSpec::Moving {
+                    name: pt.name.clone(),
+                    body,
+                    components,
+                    default,
+                }
+            }
+        })
+    }
+
+    /// One path wrap over a path of `npoints` points: `None` (with a warning) when talus does
+    /// not read the object's type.
+    fn wrap(
+        &self,
+        w: &doc::PathWrap,
+        npoints: usize,
+        owner: &str,
+        warnings: &mut Vec<Warning>,
+    ) -> Result<Option<tm::PathWrapSpec>, OsimError> {
+        let d = self.d;
+        let method = tm::WrapMethod::from_opensim(w.method.trim()).ok_or_else(|| {
+            err(
+                d,
+                w.line,
+                "PathWrap",
+                format!(
+                    "{owner}: wrap over '{}': method '{}' is not hybrid, midpoint or axial",
+                    w.wrap_object, w.method
+                ),
+            )
+        })?;
+        let n = npoints as i32;
+        let [a, b] = w.range;
+        if a > n || b > n || (a >= 1 && b >= 1 && a > b) {
+            return Err(err(
+                d,
+                w.line,
+                "PathWrap",
+                format!(
+                    "{owner}: wrap over '{}': range {a} {b} must be path point numbers \
+                     1..={n} with first <= last (or -1 for the first/last point)",
+                    w.wrap_object
+                ),
+            ));
+        }
+        match self.wraps.get(w.wrap_object.as_str()) {
+            Some(o) => {
+                if let doc::WrapShape::Torus { .. } = o.shape {
                     warnings.push(Warning {
                         element_type: "PathWrap".into(),
                         name: w.wrap_object.clone(),
                         line: w.line,
                         message: format!(
-                            "{owner}: wraps over '{}', whose type talus does not support: \
-                             the wrap is dropped, its length and moment arms are computed \
-                             without it",
+                            "{owner}: wraps over WrapTorus '{}', which talus does not \
+                             apply: its length and moment arms are computed without it",
                             w.wrap_object
                         ),
                     });
-                    continue;
                 }
             }
-            wraps.push(tm::PathWrapSpec {
-                wrap_object: w.wrap_object.clone(),
-                method,
-                range: w.range,
-            });
+            None => {
+                // A type talus does not read (e.g. WrapDoubleCylinderObst): dropped.
+                warnings.push(Warning {
+                    element_type: "PathWrap".into(),
+                    name: w.wrap_object.clone(),
+                    line: w.line,
+                    message: format!(
+                        "{owner}: wraps over '{}', whose type talus does not support: \
+                         the wrap is dropped, its length and moment arms are computed \
+                         without it",
+                        w.wrap_object
+                    ),
+                });
+                return Ok(None);
+            }
         }
-        Ok(PathSpec { points, wraps })
-    };
+        Ok(Some(tm::PathWrapSpec {
+            wrap_object: w.wrap_object.clone(),
+            method,
+            range: w.range,
+        }))
+    }
+}
+
+/// Stage 4: ligaments, path actuators and muscles with their paths; other forces are
+/// reported.
+fn add_forces(
+    d: &OsimDocument,
+    paths: &Paths,
+    mb: &mut ModelBuilder,
+    warnings: &mut Vec<Warning>,
+) -> Result<(), OsimError> {
     for f in &d.forces {
         match f {
             Force::Ligament(l) => {
@@ -411,7 +501,7 @@ pub fn to_model(d: &OsimDocument) -> Result<(tm::Model, Vec<Warning>), OsimError
                 let curve = function(d, &l.force_length_curve, l.line, &what)?;
                 mb.add_ligament(
                     l.name.clone(),
-                    path(&l.path, &what, &mut warnings)?,
+                    paths.spec(&l.path, &what, warnings)?,
                     l.resting_length,
                     tm::LigamentLaw::Curve {
                         pcsa_force: l.pcsa_force,
@@ -434,7 +524,7 @@ pub fn to_model(d: &OsimDocument) -> Result<(tm::Model, Vec<Warning>), OsimError
                 }
                 mb.add_ligament(
                     l.name.clone(),
-                    path(&l.path, &what, &mut warnings)?,
+                    paths.spec(&l.path, &what, warnings)?,
                     l.slack_length,
                     tm::LigamentLaw::Blankevoort {
                         linear_stiffness: l.linear_stiffness,
@@ -445,11 +535,7 @@ pub fn to_model(d: &OsimDocument) -> Result<(tm::Model, Vec<Warning>), OsimError
             Force::PathActuator(a) => {
                 mb.add_actuator(
                     a.name.clone(),
-                    path(
-                        &a.path,
-                        &format!("path actuator '{}'", a.name),
-                        &mut warnings,
-                    )?,
+                    paths.spec(&a.path, &format!("path actuator '{}'", a.name), warnings)?,
                     a.optimal_force,
                     [a.min_control, a.max_control],
                 );
@@ -465,7 +551,7 @@ pub fn to_model(d: &OsimDocument) -> Result<(tm::Model, Vec<Warning>), OsimError
                     pennation_angle_at_optimal: m.pennation_angle_at_optimal,
                     max_contraction_velocity: m.max_contraction_velocity,
                 };
-                let p = path(&m.path, &format!("muscle '{}'", m.name), &mut warnings)?;
+                let p = paths.spec(&m.path, &format!("muscle '{}'", m.name), warnings)?;
                 mb.add_muscle(muscle, p);
             }
             Force::PathSpring(s) => warnings.push(Warning {
@@ -482,6 +568,15 @@ pub fn to_model(d: &OsimDocument) -> Result<(tm::Model, Vec<Warning>), OsimError
             }),
         }
     }
+    Ok(())
+}
+
+/// Stage 5: wrap objects (ground's, then each body's) with OpenSim's checks.
+fn add_wrap_objects(
+    d: &OsimDocument,
+    names: &BodyNames,
+    mb: &mut ModelBuilder,
+) -> Result<(), OsimError> {
     for w in d
         .ground
         .wrap_objects
@@ -509,53 +604,54 @@ pub fn to_model(d: &OsimDocument) -> Result<(tm::Model, Vec<Warning>), OsimError
         }
         mb.add_wrap_object(tm::WrapObjectSpec {
             name: w.name.clone(),
-            body: body_name(&w.body),
+            body: names.of(&w.body),
             body_from_wrap: Transform::from_opensim(w.translation, w.xyz_body_rotation),
             shape,
             quadrant,
             active: w.active,
         });
     }
+    Ok(())
+}
+
+/// Stage 6: CoordinateCouplerConstraints (one independent coordinate; the scale factor folded
+/// into the function).
+fn add_couplers(d: &OsimDocument, mb: &mut ModelBuilder) -> Result<(), OsimError> {
     for c in &d.constraints {
-        match c.independent_coordinate_names.as_slice() {
-            [ind] => {
-                let f = function(
-                    d,
-                    &c.coupled_coordinates_function,
-                    c.line,
-                    &format!("constraint '{}'", c.name),
-                )?;
-                let f = if c.scale_factor != 1.0 {
-                    tm::Function::Multiplier {
-                        scale: c.scale_factor,
-                        inner: Box::new(f),
-                    }
-                } else {
-                    f
-                };
-                mb.add_coupler(
-                    c.name.clone(),
-                    ind.clone(),
-                    c.dependent_coordinate_name.clone(),
-                    f,
-                    c.is_enforced,
-                );
+        let [ind] = c.independent_coordinate_names.as_slice() else {
+            return Err(err(
+                d,
+                c.line,
+                "CoordinateCouplerConstraint",
+                format!(
+                    "constraint '{}': only one independent coordinate is supported",
+                    c.name
+                ),
+            ));
+        };
+        let f = function(
+            d,
+            &c.coupled_coordinates_function,
+            c.line,
+            &format!("constraint '{}'", c.name),
+        )?;
+        let f = if c.scale_factor != 1.0 {
+            tm::Function::Multiplier {
+                scale: c.scale_factor,
+                inner: Box::new(f),
             }
-            _ => {
-                return Err(err(
-                    d,
-                    c.line,
-                    "CoordinateCouplerConstraint",
-                    format!(
-                        "constraint '{}': only one independent coordinate is supported",
-                        c.name
-                    ),
-                ));
-            }
-        }
+        } else {
+            f
+        };
+        mb.add_coupler(
+            c.name.clone(),
+            ind.clone(),
+            c.dependent_coordinate_name.clone(),
+            f,
+            c.is_enforced,
+        );
     }
-    let model = mb.build().map_err(|e| err(d, 0, "Model", e.to_string()))?;
-    Ok((model, warnings))
+    Ok(())
 }
 
 /// The model's shape of a document wrap object, with OpenSim's checks (cylinder and sphere:
