@@ -35,6 +35,8 @@ pub(crate) struct AxisEval {
     pub d2: [f64; 6],
     /// Local mobility index (0..n) driving each axis.
     pub mob: [Option<usize>; 6],
+    /// W (columns a1, R1 a2, R1 R2 a3) at the axes' values, set by [`x_fm`].
+    pub w: Mat3,
 }
 
 pub(crate) fn eval_axes(joint: &Joint, q: &[f64], first: usize) -> AxisEval {
@@ -56,22 +58,25 @@ pub(crate) fn eval_axes(joint: &Joint, q: &[f64], first: usize) -> AxisEval {
     e
 }
 
-/// `X_FM` from evaluated axes.
-pub(crate) fn x_fm(joint: &Joint, e: &AxisEval) -> Transform {
+/// `X_FM` from evaluated axes; also sets `e.w` from the same partial rotations.
+pub(crate) fn x_fm(joint: &Joint, e: &mut AxisEval) -> Transform {
     let a = &joint.transform.axes;
-    let r = axis_angle(&a[0].axis, e.val[0])
-        * axis_angle(&a[1].axis, e.val[1])
-        * axis_angle(&a[2].axis, e.val[2]);
+    let (w, r12) = w_and_r12(joint, e.val[0], e.val[1]);
+    e.w = w;
+    let r = r12 * axis_angle(&a[2].axis, e.val[2]);
     let p = a[3].axis * e.val[3] + a[4].axis * e.val[4] + a[5].axis * e.val[5];
     Transform::new(r, p)
 }
 
-/// The matrix W (columns a1, R1 a2, R1 R2 a3) for the given three angles.
-fn w_matrix(joint: &Joint, angles: [f64; 3]) -> Mat3 {
+/// The matrix W (columns a1, R1 a2, R1 R2 a3) and `R1 R2` for the first two angles.
+fn w_and_r12(joint: &Joint, angle1: f64, angle2: f64) -> (Mat3, Mat3) {
     let a = &joint.transform.axes;
-    let r1 = axis_angle(&a[0].axis, angles[0]);
-    let r2 = r1 * axis_angle(&a[1].axis, angles[1]);
-    Mat3::from_columns(&[a[0].axis, r1 * a[1].axis, r2 * a[2].axis])
+    let r1 = axis_angle(&a[0].axis, angle1);
+    let r12 = r1 * axis_angle(&a[1].axis, angle2);
+    (
+        Mat3::from_columns(&[a[0].axis, r1 * a[1].axis, r12 * a[2].axis]),
+        r12,
+    )
 }
 
 /// Columns of H (F frame, at M's origin): `h[k] = [omega; v]` for local mobility k.
@@ -85,9 +90,14 @@ pub(crate) fn h_columns(joint: &Joint, e: &AxisEval, out: &mut [Vector6<f64>]) {
         return;
     }
     let a = &joint.transform.axes;
-    // Simbody's buildH: angles of coordinate-free axes count as 0 in W.
+    // Simbody's buildH: angles of coordinate-free axes count as 0 in W (only the first two
+    // enter it); W at the axes' values serves unless such an angle is not 0.
     let ang = |i: usize| if e.mob[i].is_some() { e.val[i] } else { 0.0 };
-    let w = w_matrix(joint, [ang(0), ang(1), ang(2)]);
+    let w = if (0..2).all(|i| ang(i) == e.val[i]) {
+        e.w
+    } else {
+        w_and_r12(joint, ang(0), ang(1)).0
+    };
     for h in out.iter_mut() {
         *h = Vector6::zeros();
     }
@@ -128,7 +138,7 @@ pub(crate) fn hdot_u(joint: &Joint, e: &AxisEval, h: &[Vector6<f64>], u: &[f64])
         }
     }
     // W with the true angles (buildHdot evaluates every function).
-    let w = w_matrix(joint, [e.val[0], e.val[1], e.val[2]]);
+    let w = e.w;
     // V1 = h * u with only u(0); V2 = h * u with u(2) zeroed (when n > 2).
     let mut v1 = Vec3::zeros();
     let mut v2 = Vec3::zeros();

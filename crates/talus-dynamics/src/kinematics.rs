@@ -64,7 +64,8 @@ pub struct Workspace {
     pub(crate) nb: usize,
     /// The last stage computed.
     pub(crate) stage: Stage,
-    /// q of the positions stage.
+    /// q of the positions stage (debug builds: checked by the kernels that take q).
+    #[cfg(debug_assertions)]
     pub(crate) q: Vec<f64>,
     /// Evaluated transform axes per joint (positions stage).
     pub(crate) axes: Vec<AxisEval>,
@@ -115,6 +116,7 @@ impl Workspace {
             nq,
             nb,
             stage: Stage::Empty,
+            #[cfg(debug_assertions)]
             q: vec![0.0; nq],
             axes: vec![AxisEval::default(); nj],
             body_pose: vec![Transform::identity(); nb],
@@ -180,10 +182,13 @@ impl Workspace {
     pub(crate) fn require_positions_at(&self, model: &Model, q: &[f64], what: &str) {
         self.check_model(model);
         self.require(Stage::Positions, what);
-        debug_assert!(
+        #[cfg(debug_assertions)]
+        assert!(
             q == self.q.as_slice(),
             "{what}: q differs from the q of Workspace::update_positions"
         );
+        #[cfg(not(debug_assertions))]
+        let _ = q;
     }
 
     /// Positions stage: joint transforms, body poses, motion subspaces, spatial inertias.
@@ -194,14 +199,15 @@ impl Workspace {
     #[track_caller]
     pub fn update_positions(&mut self, model: &Model, q: &[f64]) {
         self.check(model, q, "q");
+        #[cfg(debug_assertions)]
         self.q.copy_from_slice(q);
         for (j, joint) in model.joints().iter().enumerate() {
             let first = self.first_coord[j];
             let n = joint.coordinates.len();
-            let e = eval_axes(joint, q, first);
-            self.axes[j] = e;
-            let xfm = x_fm(joint, &e);
+            let mut e = eval_axes(joint, q, first);
+            let xfm = x_fm(joint, &mut e);
             h_columns(joint, &e, &mut self.h_local[first..first + n]);
+            self.axes[j] = e;
             let parent = &self.body_pose[joint.parent.index()];
             let g_f = parent.compose(&joint.parent_from_f);
             let g_m = g_f.compose(&xfm);
@@ -477,12 +483,12 @@ pub fn generalized_forces_to_dq(model: &Model, ws: &Workspace, tau: &mut [f64]) 
 }
 
 /// Calls `f(first coordinate, N(q)^-1)` for the rotation of every Ball and Free joint, at the
-/// positions stage's q.
+/// positions stage's q (the angles are the values of the joint's identity rotation axes).
 fn for_each_rotation_block(model: &Model, ws: &Workspace, mut f: impl FnMut(usize, &Mat3)) {
     for j in model.angular_velocity_joints() {
-        let k = ws.first_coord[j.index()];
-        let n_inv = body_xyz_n_inv([ws.q[k], ws.q[k + 1], ws.q[k + 2]]);
-        f(k, &n_inv);
+        let e = &ws.axes[j.index()];
+        let n_inv = body_xyz_n_inv([e.val[0], e.val[1], e.val[2]]);
+        f(ws.first_coord[j.index()], &n_inv);
     }
 }
 

@@ -614,10 +614,8 @@ pub struct Model {
     pub(crate) body_names: HashMap<String, BodyId>,
     pub(crate) coord_names: HashMap<String, CoordId>,
     pub(crate) marker_names: HashMap<String, MarkerId>,
-    /// Offsets of each body's support in `support` (nbodies + 1 entries).
-    pub(crate) support_start: Vec<u32>,
-    /// Every body's support, concatenated (see [`Model::support`]).
-    pub(crate) support: Vec<CoordId>,
+    /// Each body's support (see [`Model::support`]).
+    pub(crate) support: Vec<Vec<CoordId>>,
     /// The joints whose speeds are not the coordinate rates (Ball and Free), in joint order.
     pub(crate) angular_velocity_joints: Vec<JointId>,
 }
@@ -681,8 +679,7 @@ impl Model {
     /// If `body` is not of this model.
     #[track_caller]
     pub fn support(&self, body: BodyId) -> &[CoordId] {
-        let b = body.index();
-        &self.support[self.support_start[b] as usize..self.support_start[b + 1] as usize]
+        &self.support[body.index()]
     }
     /// The joints whose speeds are angular (and linear) velocities rather than coordinate
     /// rates: every joint with a [`Mobilizer::Ball`] or [`Mobilizer::Free`], in joint order.
@@ -1205,7 +1202,7 @@ impl ModelBuilder {
         let (wrap_objects, wrap_names) = self.resolve_wraps(&names)?;
         let (ligaments, actuators, muscles) = self.resolve_forces(&names, &wrap_names)?;
         let couplers = self.resolve_couplers(&names)?;
-        let (support_start, support) = supports(&bodies, &joints);
+        let support = supports(&bodies, &joints);
         let angular_velocity_joints = joints
             .iter()
             .enumerate()
@@ -1227,7 +1224,6 @@ impl ModelBuilder {
             body_names: names.bodies,
             coord_names: names.coords,
             marker_names,
-            support_start,
             support,
             angular_velocity_joints,
         })
@@ -1873,20 +1869,19 @@ fn check_wrap(w: &WrapObjectSpec) -> Result<(), ModelError> {
 }
 
 /// Per body, the coordinates of every joint from it to ground (its own joint's first, then its
-/// parent's, ...), as Pinocchio's `supports`: one flat list and each body's start in it
-/// (`nbodies + 1` offsets).
-fn supports(bodies: &[Body], joints: &[Joint]) -> (Vec<u32>, Vec<CoordId>) {
-    let mut start = Vec::with_capacity(bodies.len() + 1);
-    let mut flat = Vec::new();
-    start.push(0);
-    for body in bodies {
-        let mut cur = body.joint;
-        while let Some(j) = cur {
-            let joint = &joints[j.index()];
-            flat.extend_from_slice(&joint.coordinates);
-            cur = bodies[joint.parent.index()].joint;
-        }
-        start.push(flat.len() as u32);
-    }
-    (start, flat)
+/// parent's, ...), as Pinocchio's `supports`.
+fn supports(bodies: &[Body], joints: &[Joint]) -> Vec<Vec<CoordId>> {
+    bodies
+        .iter()
+        .map(|body| {
+            let mut list = Vec::new();
+            let mut cur = body.joint;
+            while let Some(j) = cur {
+                let joint = &joints[j.index()];
+                list.extend_from_slice(&joint.coordinates);
+                cur = bodies[joint.parent.index()].joint;
+            }
+            list
+        })
+        .collect()
 }
