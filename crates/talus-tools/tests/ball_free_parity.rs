@@ -437,3 +437,42 @@ fn ik_recovers_the_poses_of_exact_markers() {
         truth.len()
     );
 }
+
+#[test]
+fn static_pose_recovers_a_known_pose() {
+    // The scaling static pose (Simbody's Assembler: LBFGS on the analytic gradient in q, which
+    // for the ball and free rotations is N^-T J_u^T f) on exact markers of a pose 0.3-0.5 rad
+    // from the default.
+    use talus_tools::ik::{IkTasks, TaskSpec};
+    let m = model();
+    let truth: Vec<f64> = (0..m.nq())
+        .map(|k| 0.4 * ((k as f64 + 1.0) * 2.3).sin())
+        .collect();
+    let trc = synthetic_trial(&m, std::slice::from_ref(&truth));
+    let tasks = IkTasks::new(&m, &trc.marker_names, &TaskSpec::default()).expect("tasks");
+    let obs = tasks.observations(&trc, 0);
+    let targets = tasks.coordinate_targets(&m, 0);
+    let mut ws = Workspace::new(&m);
+    let (pose, report) = talus_tools::scale::opensim_static_pose(
+        &m,
+        &mut ws,
+        &tasks,
+        &obs,
+        &targets,
+        &m.default_q(),
+    )
+    .expect("static pose");
+    let err = pose
+        .q
+        .iter()
+        .zip(&truth)
+        .fold(0.0f64, |e, (a, b)| e.max((a - b).abs()));
+    eprintln!(
+        "static pose: {err:e} rad or m from the truth, {} iterations, {:?}",
+        report.iterations, report.optimizer
+    );
+    assert!(report.converged(), "{:?}", report.optimizer);
+    // The Assembler stops at accuracy 1e-4 (3e-4 rad from the truth here); with the
+    // mobility-space gradient its line search fails 3e-2 away: 1e-3 separates the two.
+    assert!(err < 1e-3, "static pose {err:e} from the truth");
+}
