@@ -8,14 +8,13 @@
 //! so `load_model(write_osim(m))` reproduces `m` bit for bit except where noted below.
 //!
 //! What is written, and how:
-//! * **Joints.** talus represents every joint as a [`talus_model::SpatialTransform`]. A joint
-//!   whose type is Weld, Pin, Slider, Universal, Gimbal or Planar *and* whose transform is
-//!   exactly that type's standard one is written as that OpenSim class (its Simbody mobilizer
-//!   has the same kinematics and the same generalized speeds, `u = qd`). Every other joint —
-//!   CustomJoints, and Ball and Free joints — is written as a `CustomJoint` with its six
-//!   `TransformAxis`es: OpenSim's Ball and Free joints use angular velocity as speeds, talus
-//!   uses Euler-angle rates (NOTATION.md), and a CustomJoint makes OpenSim compute what talus
-//!   computes. Offsets: translation and body-fixed XYZ angles from
+//! * **Joints.** talus represents every joint's motion as a [`talus_model::SpatialTransform`].
+//!   A joint whose type is Weld, Pin, Slider, Universal, Gimbal, Planar, Ball or Free *and*
+//!   whose transform is exactly that type's standard one is written as that OpenSim class (its
+//!   Simbody mobilizer has the same kinematics and the same generalized speeds: `u = qd`, and
+//!   for Ball and Free joints the angular velocity, as talus's [`talus_model::Mobilizer`]).
+//!   Every other joint is written as a `CustomJoint` with its six `TransformAxis`es. Offsets:
+//!   translation and body-fixed XYZ angles from
 //!   [`talus_model::spatial::to_body_fixed_xyz`] (the rotation matrix reads back to within
 //!   a few units in the last place, not bit for bit).
 //! * **Coordinates.** Default value and speed, range, clamped, locked, prescribed function.
@@ -438,8 +437,9 @@ fn specific_class(j: &Joint) -> Option<&'static str> {
         JointType::Universal => "UniversalJoint",
         JointType::Gimbal => "GimbalJoint",
         JointType::Planar => "PlanarJoint",
-        // Ball/Free: OpenSim's speeds are angular velocities (see module docs).
-        JointType::Ball | JointType::Free | JointType::Custom => return None,
+        JointType::Ball => "BallJoint",
+        JointType::Free => "FreeJoint",
+        JointType::Custom => return None,
     };
     let (x, y, z) = (Vec3::x(), Vec3::y(), Vec3::z());
     // (axis, index into j.coordinates or None)
@@ -492,7 +492,23 @@ fn specific_class(j: &Joint) -> Option<&'static str> {
             (y, Some(2)),
             (z, None),
         ],
-        _ => return None,
+        JointType::Ball => [
+            (x, Some(0)),
+            (y, Some(1)),
+            (z, Some(2)),
+            (x, None),
+            (y, None),
+            (z, None),
+        ],
+        JointType::Free => [
+            (x, Some(0)),
+            (y, Some(1)),
+            (z, Some(2)),
+            (x, Some(3)),
+            (y, Some(4)),
+            (z, Some(5)),
+        ],
+        JointType::Custom => return None,
     };
     let n = std.iter().filter(|(_, c)| c.is_some()).count();
     if j.coordinates.len() != n {

@@ -102,12 +102,8 @@ fn assert_same_model(a: &Model, b: &Model, file: &str) {
     for (x, y) in a.joints().iter().zip(b.joints()) {
         let what = format!("{file}: joint {}", x.name);
         assert_eq!(x.name, y.name, "{what}");
-        let want_type = match x.joint_type {
-            // written as CustomJoint (see talus_osim::export)
-            JointType::Ball | JointType::Free => JointType::Custom,
-            t => t,
-        };
-        assert_eq!(want_type, y.joint_type, "{what}: type");
+        assert_eq!(x.joint_type, y.joint_type, "{what}: type");
+        assert_eq!(x.mobilizer, y.mobilizer, "{what}: mobilizer");
         assert_eq!((x.parent, x.child), (y.parent, y.child), "{what}: bodies");
         same_transform(&x.parent_from_f, &y.parent_from_f, &what);
         same_transform(&x.child_from_m, &y.child_from_m, &what);
@@ -578,7 +574,7 @@ fn synthetic_model_with_every_feature_round_trips() {
     let back = round_trip(&m, "synthetic.osim", "synthetic");
     assert_same_model(&m, &back, "synthetic");
     let text = model_to_osim_string(&m);
-    // Joint classes: exact standard joints keep their class; Ball and Free become CustomJoints.
+    // Joint classes: exact standard joints (Ball and Free included) keep their class.
     for class in [
         "<PinJoint name=\"pin\">",
         "<SliderJoint name=\"slider\">",
@@ -586,8 +582,8 @@ fn synthetic_model_with_every_feature_round_trips() {
         "<GimbalJoint name=\"gimbal\">",
         "<PlanarJoint name=\"planar\">",
         "<WeldJoint name=\"weld\">",
-        "<CustomJoint name=\"ball\">",
-        "<CustomJoint name=\"free\">",
+        "<BallJoint name=\"ball\">",
+        "<FreeJoint name=\"free\">",
         "<CustomJoint name=\"custom\">",
         "<Blankevoort1991Ligament name=\"lig_blankevoort\">",
         "<slack_length>0.07</slack_length>",

@@ -439,6 +439,32 @@ fn ik_recovers_the_poses_of_exact_markers() {
 }
 
 #[test]
+fn exported_model_keeps_the_mobilizers() {
+    // write_osim writes BallJoint and FreeJoint (OpenSim 4.6 on the exported file gives the
+    // reference forces to 6e-14 N m); read back, talus's dynamics are OpenSim's again.
+    let m = model();
+    let dir = std::env::temp_dir().join(format!("talus-ball-free-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let out = dir.join("exported.osim");
+    talus_osim::write_osim(&m, &out).expect("export");
+    let text = std::fs::read_to_string(&out).expect("exported file");
+    let back = talus_osim::load_model(&out).expect("read back").model;
+    std::fs::remove_dir_all(&dir).expect("clean up");
+    assert!(text.contains("<FreeJoint name=\"ground_pelvis\">"));
+    assert!(text.contains("<BallJoint name=\"hip\">"));
+    let r = reference();
+    let mut ws = Workspace::new(&back);
+    let (mut ours, mut theirs) = (Vec::new(), Vec::new());
+    for s in &r.id {
+        ours.extend_from_slice(inverse_dynamics(&back, &mut ws, &s.q, &s.u, &s.udot, &[]));
+        theirs.extend_from_slice(&s.tau);
+    }
+    // As inverse_dynamics_equals_opensims_solver (offsets read back to an ulp or two).
+    let err = max_rel_to_peak(&ours, &theirs, 1.0);
+    assert!(err < 1e-9, "exported model: {err:e} of peak");
+}
+
+#[test]
 fn static_pose_recovers_a_known_pose() {
     // The scaling static pose (Simbody's Assembler: LBFGS on the analytic gradient in q, which
     // for the ball and free rotations is N^-T J_u^T f) on exact markers of a pose 0.3-0.5 rad
