@@ -48,6 +48,9 @@ pub struct IdFlags {
     pub out: Option<PathBuf>,
     /// `--exact-splines`: OpenSim's GCV search step by step (bit-exact, slower).
     pub exact_splines: bool,
+    /// `--physical-speeds`: Ball and Free joints get the motion's angular velocity as speeds
+    /// (`u = N(q)^-1 qd`) instead of OpenSim's coordinate rates.
+    pub physical_speeds: bool,
 }
 
 /// Reads the setup the flags name (if any) and resolves the job ([`resolve`]).
@@ -124,6 +127,7 @@ pub fn resolve(flags: &IdFlags, setup: Option<&SetupFile<IdSetup>>) -> Result<Id
         } else {
             defaults.spline_fit
         },
+        physical_speeds: flags.physical_speeds,
     };
     let output = flags.out.clone().unwrap_or_else(|| match setup {
         Some(s) => s.results_dir(&s.doc.results_directory).join(

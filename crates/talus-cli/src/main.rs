@@ -115,6 +115,12 @@ enum Command {
         /// (equal to ~1e-15 of the data's peak).
         #[arg(long)]
         exact_splines: bool,
+        /// For Ball and Free joints, feed the angular velocity the coordinates describe as
+        /// the speeds (u = N(q)^-1 qd, the physically consistent choice) instead of the
+        /// coordinates' time derivatives, which OpenSim's InverseDynamicsTool feeds (the
+        /// default, for parity). Other joints are unaffected. See NOTATION.md.
+        #[arg(long)]
+        physical_speeds: bool,
     },
     /// Inverse kinematics: per-frame (OpenSim's IK objective) or a Kalman smoother over the
     /// whole trial; marker weights from the setup, automatic (inter-marker distance) or a file.
@@ -308,6 +314,7 @@ fn main() -> ExitCode {
             exclude,
             out,
             exact_splines,
+            physical_speeds,
         } => {
             let flags = id_cmd::IdFlags {
                 setup,
@@ -320,6 +327,7 @@ fn main() -> ExitCode {
                 exclude,
                 out,
                 exact_splines,
+                physical_speeds,
             };
             id_cmd::run(&flags)
         }

@@ -298,7 +298,8 @@ fn malformed_setup_names_file_line_and_element() {
     assert_eq!(names(&d), ["setup.xml"], "nothing written");
 }
 
-/// Two bodies on FreeJoints to ground (OpenSim 3.x layout): talus warns once per FreeJoint.
+/// Two bodies on FreeJoints to ground (OpenSim 3.x layout), each with a WrapTorus: talus warns
+/// once per WrapTorus (it computes paths without them).
 fn two_free_bodies() -> String {
     let body = |b: &str| {
         let coords: String = ["rx", "ry", "rz", "tx", "ty", "tz"]
@@ -312,7 +313,7 @@ fn two_free_bodies() -> String {
             })
             .collect();
         format!(
-            "<Body name=\"{b}\"><mass>1</mass><mass_center>0 0 0</mass_center>\n<inertia_xx>0.1</inertia_xx><inertia_yy>0.1</inertia_yy><inertia_zz>0.1</inertia_zz>\n<Joint><FreeJoint name=\"j{b}\"><parent_body>ground</parent_body>\n<CoordinateSet><objects>\n{coords}</objects></CoordinateSet></FreeJoint></Joint></Body>\n"
+            "<Body name=\"{b}\"><mass>1</mass><mass_center>0 0 0</mass_center>\n<inertia_xx>0.1</inertia_xx><inertia_yy>0.1</inertia_yy><inertia_zz>0.1</inertia_zz>\n<Joint><FreeJoint name=\"j{b}\"><parent_body>ground</parent_body>\n<CoordinateSet><objects>\n{coords}</objects></CoordinateSet></FreeJoint></Joint>\n<WrapObjectSet><objects><WrapTorus name=\"t{b}\"/></objects></WrapObjectSet></Body>\n"
         )
     };
     format!(
@@ -349,9 +350,9 @@ fn model_load_warnings_go_to_stderr_grouped_with_a_count() {
     let coords = d.join("q.mot");
     std::fs::write(&coords, q).expect("write");
     let expected = format!(
-        "warning: {}:{}: FreeJoint 'ja', 'jb': talus uses Euler-angle rates",
+        "warning: {}:{}: WrapTorus 'ta', 'tb': WrapTorus is not applied by talus",
         s(&model),
-        line_of(&model_text, "<FreeJoint name=\"ja\"")
+        line_of(&model_text, "<WrapTorus name=\"ta\"")
     );
     let out_id = d.join("id.sto");
     for args in [
@@ -376,7 +377,7 @@ fn model_load_warnings_go_to_stderr_grouped_with_a_count() {
     ] {
         let (code, out, err) = talus(&args);
         assert_eq!(code, 0, "{}: {err}", args[0]);
-        let lines: Vec<&str> = err.lines().filter(|l| l.contains("FreeJoint")).collect();
+        let lines: Vec<&str> = err.lines().filter(|l| l.contains("WrapTorus")).collect();
         assert_eq!(
             lines.len(),
             1,

@@ -1,6 +1,13 @@
-//! Joint-level kinematics of a [`SpatialTransform`], as Simbody's FunctionBased mobilizer.
+//! Joint-level kinematics: the motion `X_FM(q)` of every joint from its [`SpatialTransform`],
+//! and the velocity map `H` (with `Hdot u`) of its Simbody mobilizer ([`Mobilizer`]).
 //!
-//! For joint coordinates `u` (= `qd`, one speed per coordinate):
+//! Ball and Free mobilizers (OpenSim's BallJoint and FreeJoint, Euler-angle mode): the speeds
+//! are the angular velocity of M in F (and, for Free, the velocity of M's origin), expressed in
+//! F, so `H` is the identity (`[I; 0]` for Ball) and `Hdot = 0`
+//! (Simbody's `RigidBodyNodeSpec_Ball.h`, `RigidBodyNodeSpec_Free.h`).
+//!
+//! FunctionBased mobilizer (every other joint), for joint speeds `u` (= `qd`, one speed per
+//! coordinate):
 //! * `X_FM(q)`: `R = R(a1, f1) R(a2, f2) R(a3, f3)` (body-fixed sequence), `p = sum f_{3+i} a_{3+i}`
 //!   in F.
 //! * `H(q)` (6 x n, F frame, at M's origin): `[omega_FM; v_FM] = H u`, with
@@ -17,7 +24,7 @@
 
 use nalgebra::Vector6;
 use talus_model::spatial::axis_angle;
-use talus_model::{Joint, Mat3, Transform, Vec3};
+use talus_model::{Joint, Mat3, Mobilizer, Transform, Vec3};
 
 /// Function values and derivatives of the six axes at the current q.
 #[derive(Debug, Clone, Copy, Default)]
@@ -28,6 +35,8 @@ pub(crate) struct AxisEval {
     pub d2: [f64; 6],
     /// Local mobility index (0..n) driving each axis.
     pub mob: [Option<usize>; 6],
+    /// W (columns a1, R1 a2, R1 R2 a3) at the axes' values, set by [`x_fm`].
+    pub w: Mat3,
 }
 
 pub(crate) fn eval_axes(joint: &Joint, q: &[f64], first: usize) -> AxisEval {
@@ -49,30 +58,46 @@ pub(crate) fn eval_axes(joint: &Joint, q: &[f64], first: usize) -> AxisEval {
     e
 }
 
-/// `X_FM` from evaluated axes.
-pub(crate) fn x_fm(joint: &Joint, e: &AxisEval) -> Transform {
+/// `X_FM` from evaluated axes; also sets `e.w` from the same partial rotations.
+pub(crate) fn x_fm(joint: &Joint, e: &mut AxisEval) -> Transform {
     let a = &joint.transform.axes;
-    let r = axis_angle(&a[0].axis, e.val[0])
-        * axis_angle(&a[1].axis, e.val[1])
-        * axis_angle(&a[2].axis, e.val[2]);
+    let (w, r12) = w_and_r12(joint, e.val[0], e.val[1]);
+    e.w = w;
+    let r = r12 * axis_angle(&a[2].axis, e.val[2]);
     let p = a[3].axis * e.val[3] + a[4].axis * e.val[4] + a[5].axis * e.val[5];
     Transform::new(r, p)
 }
 
-/// The matrix W (columns a1, R1 a2, R1 R2 a3) for the given three angles.
-fn w_matrix(joint: &Joint, angles: [f64; 3]) -> Mat3 {
+/// The matrix W (columns a1, R1 a2, R1 R2 a3) and `R1 R2` for the first two angles.
+fn w_and_r12(joint: &Joint, angle1: f64, angle2: f64) -> (Mat3, Mat3) {
     let a = &joint.transform.axes;
-    let r1 = axis_angle(&a[0].axis, angles[0]);
-    let r2 = r1 * axis_angle(&a[1].axis, angles[1]);
-    Mat3::from_columns(&[a[0].axis, r1 * a[1].axis, r2 * a[2].axis])
+    let r1 = axis_angle(&a[0].axis, angle1);
+    let r12 = r1 * axis_angle(&a[1].axis, angle2);
+    (
+        Mat3::from_columns(&[a[0].axis, r1 * a[1].axis, r12 * a[2].axis]),
+        r12,
+    )
 }
 
-/// Columns of H (F frame): `h[k] = [omega; v]` for local mobility k.
+/// Columns of H (F frame, at M's origin): `h[k] = [omega; v]` for local mobility k.
 pub(crate) fn h_columns(joint: &Joint, e: &AxisEval, out: &mut [Vector6<f64>]) {
+    if joint.mobilizer != Mobilizer::FunctionBased {
+        // Ball: [I; 0]; Free: I (speeds are w_FM, then v_FM, in F).
+        for (k, h) in out.iter_mut().enumerate() {
+            *h = Vector6::zeros();
+            h[k] = 1.0;
+        }
+        return;
+    }
     let a = &joint.transform.axes;
-    // Simbody's buildH: angles of coordinate-free axes count as 0 in W.
+    // Simbody's buildH: angles of coordinate-free axes count as 0 in W (only the first two
+    // enter it); W at the axes' values serves unless such an angle is not 0.
     let ang = |i: usize| if e.mob[i].is_some() { e.val[i] } else { 0.0 };
-    let w = w_matrix(joint, [ang(0), ang(1), ang(2)]);
+    let w = if (0..2).all(|i| ang(i) == e.val[i]) {
+        e.w
+    } else {
+        w_and_r12(joint, ang(0), ang(1)).0
+    };
     for h in out.iter_mut() {
         *h = Vector6::zeros();
     }
@@ -95,8 +120,12 @@ pub(crate) fn h_columns(joint: &Joint, e: &AxisEval, out: &mut [Vector6<f64>]) {
 
 use std::ops::AddAssign;
 
-/// `Hdot u` (F frame) given the local speeds `u` and the columns of H.
+/// `Hdot u` (F frame) given the local speeds `u` and the columns of H (zero for the constant
+/// H of the Ball and Free mobilizers).
 pub(crate) fn hdot_u(joint: &Joint, e: &AxisEval, h: &[Vector6<f64>], u: &[f64]) -> Vector6<f64> {
+    if joint.mobilizer != Mobilizer::FunctionBased {
+        return Vector6::zeros();
+    }
     let a = &joint.transform.axes;
     let n = u.len();
     // Fqdot(i, j) = sum_k d2f_i/dq_j dq_k u_k; single-argument functions: f_i'' u_c at j = c.
@@ -109,7 +138,7 @@ pub(crate) fn hdot_u(joint: &Joint, e: &AxisEval, h: &[Vector6<f64>], u: &[f64])
         }
     }
     // W with the true angles (buildHdot evaluates every function).
-    let w = w_matrix(joint, [e.val[0], e.val[1], e.val[2]]);
+    let w = e.w;
     // V1 = h * u with only u(0); V2 = h * u with u(2) zeroed (when n > 2).
     let mut v1 = Vec3::zeros();
     let mut v2 = Vec3::zeros();

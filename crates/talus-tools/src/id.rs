@@ -56,6 +56,13 @@ pub struct IdSettings {
     /// How the coordinate and load splines are computed: the interpolating spline OpenSim's
     /// GCV search converges to (default, fast), or the search itself (bit-exact with OpenSim).
     pub spline_fit: talus_signal::SplineFit,
+    /// The speeds fed to the dynamics. `false` (default), as OpenSim's InverseDynamicsTool:
+    /// the coordinate splines' first and second derivatives are used as the speeds `u` and
+    /// their derivatives `udot` (what parity with OpenSim needs). `true`: the speeds of the
+    /// motion the coordinates describe, `u = N(q)^-1 qd` and `udot = d/dt (N(q)^-1 qd)`
+    /// ([`Model::u_from_qdot`], [`Model::udot_from_qddot`]). The two differ only for Ball and
+    /// Free joints, whose rotational speeds are angular velocities (NOTATION.md).
+    pub physical_speeds: bool,
 }
 
 impl Default for IdSettings {
@@ -65,6 +72,7 @@ impl Default for IdSettings {
             time_range: (f64::NEG_INFINITY, f64::INFINITY),
             forces_to_exclude: vec!["Muscles".into()],
             spline_fit: talus_signal::SplineFit::Interpolating,
+            physical_speeds: false,
         }
     }
 }
@@ -384,6 +392,7 @@ pub fn run_with_progress(
         traj.series(Series::Qd).unwrap_or(&[]),
         traj.series(Series::Qdd).unwrap_or(&[]),
     );
+    let (mut u_buf, mut udot_buf) = (vec![0.0; nq], vec![0.0; nq]);
     for f in 0..nf {
         let t = traj.time()[f];
         let (q, qd, qdd) = (
@@ -393,7 +402,14 @@ pub fn run_with_progress(
         );
         ws.update_positions(model, q);
         forces.body_loads_at(&ws, t, &mut loads);
-        let mut row = inverse_dynamics(model, &mut ws, q, qd, qdd, &loads).to_vec();
+        let (u, udot) = if settings.physical_speeds {
+            model.u_from_qdot(q, qd, &mut u_buf);
+            model.udot_from_qddot(q, qd, qdd, &mut udot_buf);
+            (&u_buf[..], &udot_buf[..])
+        } else {
+            (qd, qdd)
+        };
+        let mut row = inverse_dynamics(model, &mut ws, q, u, udot, &loads).to_vec();
         if let Some(k) = kernel.as_mut() {
             let mut lt = vec![0.0; nq];
             k.eval(model, &ws, q, qd, &mut tension, &mut lt, None);

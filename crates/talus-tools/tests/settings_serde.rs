@@ -90,6 +90,7 @@ fn id_analyze_power_ligament_settings_round_trip() {
         time_range: (0.6, 1.2),
         forces_to_exclude: vec!["Muscles".into(), "ACL_r".into()],
         spline_fit: talus_signal::SplineFit::OpenSimSearch,
+        physical_speeds: true,
     };
     round_trip(&id);
     round_trip(&IdSettings::default());

@@ -3,7 +3,7 @@
 //!
 //! Algorithm per frame (free coordinates `x`, residual `r(x)` with `|r|^2 = F`, see the
 //! module doc of [`crate::ik`]):
-//! 1. `J = dr/dx` from [`talus_dynamics::point_jacobian_into`] (couplers chained in; each
+//! 1. `J = dr/dx` from [`talus_dynamics::point_jacobian_dq_into`] (couplers chained in; each
 //!    marker only on the free columns of its chain), `g = J^T r`,
 //!    `H = J^T J`.
 //! 2. Active set: a clamped coordinate at a bound whose gradient points outward is held.
@@ -14,7 +14,7 @@
 //!    when the projected gradient is below `gradient_tolerance`.
 
 use serde::{Deserialize, Serialize};
-use talus_dynamics::{Workspace, point_jacobian_into};
+use talus_dynamics::{Workspace, point_jacobian_dq_into};
 use talus_model::{Model, Vec3};
 use talus_trial::{Markers, WarningCode};
 
@@ -172,13 +172,8 @@ impl FrameSolver {
             .iter()
             .map(|m| {
                 let mut moves = vec![false; nq];
-                let mut b = m.body;
-                while let Some(j) = model.body(b).joint {
-                    let joint = &model.joints()[j.index()];
-                    for c in &joint.coordinates {
-                        moves[c.index()] = true;
-                    }
-                    b = joint.parent;
+                for c in model.support(m.body) {
+                    moves[c.index()] = true;
                 }
                 for cp in model.couplers().iter().rev() {
                     if let CoordinateRole::Coupled(_) = tasks.roles[cp.dependent.index()]
@@ -227,7 +222,7 @@ impl FrameSolver {
                 continue;
             }
             let e = (ws.point_position(m.body, &m.location) - obs[i]) * s;
-            point_jacobian_into(model, ws, m.body, &m.location, &mut self.jfull);
+            point_jacobian_dq_into(model, ws, m.body, &m.location, &mut self.jfull);
             chain_couplers(model, tasks, q, &mut self.jfull);
             let cols = &self.cols[i];
             self.jm.clear();

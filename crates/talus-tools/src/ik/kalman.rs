@@ -43,7 +43,7 @@
 
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
-use talus_dynamics::{Workspace, point_jacobian_into};
+use talus_dynamics::{Workspace, point_jacobian_dq_into};
 use talus_model::{Model, MotionType};
 use talus_trial::{Diagnostics, Markers, Series, TrialError, WarningCode};
 
@@ -565,7 +565,7 @@ impl<'a> Forward<'a> {
     ) {
         self.pose_at(ws, x_pred, t);
         for (i, m) in self.tasks.markers.iter().enumerate() {
-            point_jacobian_into(self.model, ws, m.body, &m.location, &mut self.jfull);
+            point_jacobian_dq_into(self.model, ws, m.body, &m.location, &mut self.jfull);
             chain_couplers(self.model, self.tasks, &self.q, &mut self.jfull);
             for a in 0..3 {
                 for (c, &k) in self.tasks.free.iter().enumerate() {
@@ -719,7 +719,7 @@ impl<'a> Forward<'a> {
                 0.0
             };
             if it > 0 && use_m[i] {
-                point_jacobian_into(self.model, ws, m.body, &m.location, &mut self.jfull);
+                point_jacobian_dq_into(self.model, ws, m.body, &m.location, &mut self.jfull);
                 chain_couplers(self.model, self.tasks, &self.q, &mut self.jfull);
                 for (c, &k) in self.tasks.free.iter().enumerate() {
                     for a in 0..3 {

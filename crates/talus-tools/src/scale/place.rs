@@ -5,7 +5,7 @@ use talus_dynamics::Workspace;
 use talus_model::{MarkerId, Model, Vec3};
 use talus_trial::{Diagnostics, Markers, WarningCode};
 
-use talus_dynamics::point_forces_to_generalized;
+use talus_dynamics::{generalized_forces_to_dq, point_forces_to_generalized};
 
 use super::{PlacerSettings, PoseSolver, find_frame_range};
 use crate::ToolError;
@@ -660,7 +660,7 @@ impl<'a> AssemblerGoal<'a> {
             self.qgrad[c.coord.index()] += c.weight * (q[c.coord.index()] - t);
         }
         if self.wtot > 0.0 {
-            // sum_i w_i J_i^T (x_i - y_i), in one sweep over the tree.
+            // sum_i w_i J_i^T (x_i - y_i), in one sweep over the tree, then in q (N^-T).
             self.point_forces.clear();
             let obs = self.obs;
             self.point_forces.extend(self.order.iter().map(|&i| {
@@ -669,6 +669,7 @@ impl<'a> AssemblerGoal<'a> {
                 (mk.body, x, (x - obs[i]) * mk.weight)
             }));
             point_forces_to_generalized(model, ws, self.point_forces.iter().copied(), &mut self.mg);
+            generalized_forces_to_dq(model, ws, &mut self.mg);
             for (g, v) in self.qgrad.iter_mut().zip(&self.mg) {
                 *g += v / self.wtot;
             }
