@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Times OpenSim 4.6 on the work `talus id` does, for BENCHMARKS.md (same machine, same session).
+"""Times OpenSim 4.6 on the work `talus id` does, for BENCHMARKS.md (same machine, same run).
 
   InverseDynamicsTool on subject01 walk1 (the shared setup, output to a temporary folder),
   and InverseDynamicsSolver.solve per frame on the same model (the RNEA kernel's equivalent).
