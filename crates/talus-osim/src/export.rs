@@ -57,19 +57,42 @@ pub fn model_to_osim_string(model: &Model) -> String {
     w.line("<?xml version=\"1.0\" encoding=\"UTF-8\" ?>");
     w.open("OpenSimDocument Version=\"40600\"");
     w.open(&format!("Model name=\"{}\"", esc(&model.name)));
-    // ---- ground ----
+    ground_and_units(&mut w, model);
+    body_set(&mut w, model);
+    joint_set(&mut w, model);
+    empty_set(&mut w, "ControllerSet name=\"controllerset\"");
+    constraint_set(&mut w, model);
+    force_set(&mut w, model);
+    marker_set(&mut w, model);
+    for set in [
+        "ContactGeometrySet name=\"contactgeometryset\"",
+        "ProbeSet name=\"probeset\"",
+        "ComponentSet name=\"componentset\"",
+    ] {
+        empty_set(&mut w, set);
+    }
+    w.close("Model");
+    w.close("OpenSimDocument");
+    w.out
+}
+
+/// `Ground` with its wrap objects, then the model's gravity and units.
+fn ground_and_units(w: &mut Xml, model: &Model) {
     w.open("Ground name=\"ground\"");
-    wrap_object_set(&mut w, model, BodyId(0));
+    wrap_object_set(w, model, BodyId(0));
     w.close("Ground");
     w.leaf("gravity", &vec3(&model.gravity));
     w.leaf("length_units", "meters");
     w.leaf("force_units", "N");
-    // ---- bodies ----
+}
+
+/// `BodySet`: every body but ground with its wrap objects, mass, centre of mass and inertia.
+fn body_set(w: &mut Xml, model: &Model) {
     w.open("BodySet name=\"bodyset\"");
     w.open("objects");
     for (i, b) in model.bodies().iter().enumerate().skip(1) {
         w.open(&format!("Body name=\"{}\"", esc(&b.name)));
-        wrap_object_set(&mut w, model, BodyId(i as u32));
+        wrap_object_set(w, model, BodyId(i as u32));
         w.leaf("mass", &num(b.mass));
         w.leaf("mass_center", &vec3(&b.com));
         let j = &b.inertia;
@@ -89,20 +112,31 @@ pub fn model_to_osim_string(model: &Model) -> String {
     w.close("objects");
     w.empty("groups");
     w.close("BodySet");
-    // ---- joints ----
+}
+
+/// `JointSet`: every joint in model order.
+fn joint_set(w: &mut Xml, model: &Model) {
     w.open("JointSet name=\"jointset\"");
     w.open("objects");
     for j in model.joints() {
-        joint(&mut w, model, j);
+        joint(w, model, j);
     }
     w.close("objects");
     w.empty("groups");
     w.close("JointSet");
-    w.open("ControllerSet name=\"controllerset\"");
+}
+
+/// A set with no objects; `head` is the opening tag's text (`"ProbeSet name=\"probeset\""`).
+fn empty_set(w: &mut Xml, head: &str) {
+    w.open(head);
     w.empty("objects");
     w.empty("groups");
-    w.close("ControllerSet");
-    // ---- constraints ----
+    let tag = head.split(' ').next().unwrap_or(head);
+    w.close(tag);
+}
+
+/// `ConstraintSet`: every coupler as a `CoordinateCouplerConstraint` with scale factor 1.
+fn constraint_set(w: &mut Xml, model: &Model) {
     w.open("ConstraintSet name=\"constraintset\"");
     if model.couplers().is_empty() {
         w.empty("objects");
@@ -115,7 +149,7 @@ pub fn model_to_osim_string(model: &Model) -> String {
             ));
             w.leaf("isEnforced", if c.enforced { "true" } else { "false" });
             w.open("coupled_coordinates_function");
-            function(&mut w, &c.function, None);
+            function(w, &c.function, None);
             w.close("coupled_coordinates_function");
             w.leaf(
                 "independent_coordinate_names",
@@ -132,78 +166,100 @@ pub fn model_to_osim_string(model: &Model) -> String {
     }
     w.empty("groups");
     w.close("ConstraintSet");
-    // ---- forces ----
+}
+
+/// `ForceSet`: the muscles, then the path actuators, then the ligaments.
+fn force_set(w: &mut Xml, model: &Model) {
     w.open("ForceSet name=\"forceset\"");
     if model.ligaments().is_empty() && model.actuators().is_empty() && model.muscles().is_empty() {
         w.empty("objects");
     } else {
         w.open("objects");
         for m in model.muscles() {
-            let kind = if m.kind.is_empty() {
-                "Thelen2003Muscle"
-            } else {
-                m.kind.as_str()
-            };
-            w.open(&format!("{} name=\"{}\"", esc(kind), esc(&m.name)));
-            w.leaf("appliesForce", "true");
-            geometry_path(&mut w, model, &m.path);
-            w.leaf("max_isometric_force", &num(m.max_isometric_force));
-            w.leaf("optimal_fiber_length", &num(m.optimal_fiber_length));
-            w.leaf("tendon_slack_length", &num(m.tendon_slack_length));
-            w.leaf(
-                "pennation_angle_at_optimal",
-                &num(m.pennation_angle_at_optimal),
-            );
-            w.leaf("max_contraction_velocity", &num(m.max_contraction_velocity));
-            w.close(esc(kind).as_str());
+            muscle(w, model, m);
         }
         for a in model.actuators() {
-            w.open(&format!("PathActuator name=\"{}\"", esc(&a.name)));
-            w.leaf("appliesForce", "true");
-            w.leaf("min_control", &num(a.control_range[0]));
-            w.leaf("max_control", &num(a.control_range[1]));
-            geometry_path(&mut w, model, &a.path);
-            w.leaf("optimal_force", &num(a.optimal_force));
-            w.close("PathActuator");
+            path_actuator(w, model, a);
         }
         for l in model.ligaments() {
-            match &l.law {
-                LigamentLaw::Blankevoort {
-                    linear_stiffness,
-                    transition_strain,
-                } => {
-                    w.open(&format!(
-                        "Blankevoort1991Ligament name=\"{}\"",
-                        esc(&l.name)
-                    ));
-                    w.leaf("appliesForce", "true");
-                    geometry_path(&mut w, model, &l.path);
-                    w.leaf("linear_stiffness", &num(*linear_stiffness));
-                    w.leaf("transition_strain", &num(*transition_strain));
-                    w.leaf("damping_coefficient", "0");
-                    w.leaf("slack_length", &num(l.resting_length));
-                    w.close("Blankevoort1991Ligament");
-                }
-                LigamentLaw::Curve { pcsa_force, curve } => {
-                    ligament(&mut w, model, l, *pcsa_force, curve);
-                }
-                LigamentLaw::Polynomial {
-                    nominal_force,
-                    nominal_strain,
-                    a0,
-                    a1,
-                    beyond,
-                } => {
-                    let curve = polynomial_law_curve(*nominal_strain, *a0, *a1, *beyond);
-                    ligament(&mut w, model, l, *nominal_force, &curve);
-                }
-            }
+            ligament_of_law(w, model, l);
         }
         w.close("objects");
     }
     w.empty("groups");
     w.close("ForceSet");
-    // ---- markers ----
+}
+
+/// A muscle as its class (`Thelen2003Muscle` when none is kept) with the five parameters.
+fn muscle(w: &mut Xml, model: &Model, m: &talus_model::Muscle) {
+    let kind = if m.kind.is_empty() {
+        "Thelen2003Muscle"
+    } else {
+        m.kind.as_str()
+    };
+    w.open(&format!("{} name=\"{}\"", esc(kind), esc(&m.name)));
+    w.leaf("appliesForce", "true");
+    geometry_path(w, model, &m.path);
+    w.leaf("max_isometric_force", &num(m.max_isometric_force));
+    w.leaf("optimal_fiber_length", &num(m.optimal_fiber_length));
+    w.leaf("tendon_slack_length", &num(m.tendon_slack_length));
+    w.leaf(
+        "pennation_angle_at_optimal",
+        &num(m.pennation_angle_at_optimal),
+    );
+    w.leaf("max_contraction_velocity", &num(m.max_contraction_velocity));
+    w.close(esc(kind).as_str());
+}
+
+/// A `PathActuator` with its control range, path and optimal force.
+fn path_actuator(w: &mut Xml, model: &Model, a: &talus_model::PathActuator) {
+    w.open(&format!("PathActuator name=\"{}\"", esc(&a.name)));
+    w.leaf("appliesForce", "true");
+    w.leaf("min_control", &num(a.control_range[0]));
+    w.leaf("max_control", &num(a.control_range[1]));
+    geometry_path(w, model, &a.path);
+    w.leaf("optimal_force", &num(a.optimal_force));
+    w.close("PathActuator");
+}
+
+/// A ligament by its law: `Blankevoort1991Ligament`, or a `Ligament` with its own curve or
+/// with the polynomial law's [`polynomial_law_curve`].
+fn ligament_of_law(w: &mut Xml, model: &Model, l: &talus_model::Ligament) {
+    match &l.law {
+        LigamentLaw::Blankevoort {
+            linear_stiffness,
+            transition_strain,
+        } => {
+            w.open(&format!(
+                "Blankevoort1991Ligament name=\"{}\"",
+                esc(&l.name)
+            ));
+            w.leaf("appliesForce", "true");
+            geometry_path(w, model, &l.path);
+            w.leaf("linear_stiffness", &num(*linear_stiffness));
+            w.leaf("transition_strain", &num(*transition_strain));
+            w.leaf("damping_coefficient", "0");
+            w.leaf("slack_length", &num(l.resting_length));
+            w.close("Blankevoort1991Ligament");
+        }
+        LigamentLaw::Curve { pcsa_force, curve } => {
+            ligament(w, model, l, *pcsa_force, curve);
+        }
+        LigamentLaw::Polynomial {
+            nominal_force,
+            nominal_strain,
+            a0,
+            a1,
+            beyond,
+        } => {
+            let curve = polynomial_law_curve(*nominal_strain, *a0, *a1, *beyond);
+            ligament(w, model, l, *nominal_force, &curve);
+        }
+    }
+}
+
+/// `MarkerSet`: every marker on its body frame, with location and `fixed`.
+fn marker_set(w: &mut Xml, model: &Model) {
     w.open("MarkerSet name=\"markerset\"");
     if model.markers().is_empty() {
         w.empty("objects");
@@ -220,20 +276,6 @@ pub fn model_to_osim_string(model: &Model) -> String {
     }
     w.empty("groups");
     w.close("MarkerSet");
-    for set in [
-        "ContactGeometrySet name=\"contactgeometryset\"",
-        "ProbeSet name=\"probeset\"",
-        "ComponentSet name=\"componentset\"",
-    ] {
-        w.open(set);
-        w.empty("objects");
-        w.empty("groups");
-        let tag = set.split(' ').next().unwrap_or(set);
-        w.close(tag);
-    }
-    w.close("Model");
-    w.close("OpenSimDocument");
-    w.out
 }
 
 /// Writes `model` as an `.osim` file ([`model_to_osim_string`]) atomically: the text goes to a
