@@ -244,8 +244,69 @@ fn parse_body(ctx: &mut Ctx, node: Node, legacy: bool) -> Res<Body> {
 }
 
 fn parse_document<'a, 'input>(ctx: &mut Ctx<'a, 'input>) -> Res<OsimDocument> {
-    let doc = ctx.doc;
-    let root = doc.root_element();
+    let root = ctx.doc.root_element();
+    let version = document_version(ctx, root)?;
+    let model = ctx.req_child(root, "Model")?;
+    let legacy = version < 30500;
+    if (30500..40000).contains(&version) {
+        ctx.warn(
+            root,
+            format!("development document version {version}; read with OpenSim 4.0 rules"),
+        );
+    }
+    let gravity = ctx.arr_or::<3>(model, "gravity", [0.0, -9.80665, 0.0])?;
+
+    let mut refs = Refs::default();
+    let comps = model_components(model, legacy);
+    let mut read = read_body_set(ctx, &mut refs, model, legacy)?;
+    if !legacy {
+        add_v4_ground_and_bodies(ctx, &mut refs, model, &comps, &mut read)?;
+    }
+    refs.bodies.insert(read.ground.name.clone());
+    refs.bodies
+        .extend(read.bodies.iter().map(|b| b.name.clone()));
+
+    let jointset_name = set_name(child(model, "JointSet"), "jointset");
+    let (joints, joint_elems) = if legacy {
+        read_joints_v3(ctx, &refs, model, &read, &jointset_name)?
+    } else {
+        add_v4_offset_frames(ctx, &mut refs, model, &comps, &jointset_name)?;
+        read_joints_v4(ctx, &refs, model, &comps, &jointset_name)?
+    };
+    check_joint_tree(ctx, &mut refs, legacy, &joints, &joint_elems, &read)?;
+
+    let links = Links {
+        legacy,
+        version,
+        refs: &refs,
+    };
+    let markers = read_markers(ctx, &links, model)?;
+    let constraints = read_constraints(ctx, &links, model)?;
+    let forces = read_forces(ctx, &links, model)?;
+    warn_unused_sets(ctx, model);
+
+    Ok(OsimDocument {
+        display_path: ctx.path.to_string(),
+        version,
+        legacy_layout: legacy,
+        name: name_of(model).to_string(),
+        credits: opt_text(model, "credits"),
+        publications: opt_text(model, "publications"),
+        length_units: opt_text(model, "length_units"),
+        force_units: opt_text(model, "force_units"),
+        gravity,
+        ground: read.ground,
+        bodies: read.bodies,
+        joints,
+        markers,
+        constraints,
+        forces,
+        warnings: Vec::new(),
+    })
+}
+
+/// The `Version` of the `<OpenSimDocument>` root: an integer, 20000 (OpenSim 2.0) or later.
+fn document_version(ctx: &Ctx, root: Node) -> Res<u32> {
     if root.tag_name() != "OpenSimDocument" {
         return Err(ctx.err(
             root,
@@ -273,26 +334,44 @@ fn parse_document<'a, 'input>(ctx: &mut Ctx<'a, 'input>) -> Res<OsimDocument> {
             format!("document version {version} predates OpenSim 2.0; not supported"),
         ));
     }
-    let model = ctx.req_child(root, "Model")?;
-    let legacy = version < 30500;
-    if (30500..40000).contains(&version) {
-        ctx.warn(
-            root,
-            format!("development document version {version}; read with OpenSim 4.0 rules"),
-        );
-    }
-    let gravity = ctx.arr_or::<3>(model, "gravity", [0.0, -9.80665, 0.0])?;
+    Ok(version)
+}
 
-    // Ground and bodies.
-    let mut refs = Refs::default();
-    let body_set = child(model, "BodySet");
-    let bodyset_name = set_name(body_set, "bodyset");
-    let mut ground = Ground {
-        name: "ground".to_string(),
-        wrap_objects: Vec::new(),
+/// The elements of the model's `<components>` list (OpenSim 4 models may hold bodies, joints
+/// and frames there); none in a 3.x document.
+fn model_components<'a, 'input>(model: Node<'a, 'input>, legacy: bool) -> Vec<Node<'a, 'input>> {
+    if legacy {
+        Vec::new()
+    } else {
+        child(model, "components")
+            .map(|c| elements(c).collect())
+            .unwrap_or_default()
+    }
+}
+
+/// Ground and the bodies read so far, each body with its element.
+struct BodiesRead<'a, 'input> {
+    ground: Ground,
+    bodies: Vec<Body>,
+    nodes: Vec<Node<'a, 'input>>,
+}
+
+/// The `BodySet`: its bodies in file order (3.x: the first body named `ground` becomes ground),
+/// their wrap object names registered.
+fn read_body_set<'a, 'input>(
+    ctx: &mut Ctx<'a, 'input>,
+    refs: &mut Refs<'a, 'input>,
+    model: Node<'a, 'input>,
+    legacy: bool,
+) -> Res<BodiesRead<'a, 'input>> {
+    let mut read = BodiesRead {
+        ground: Ground {
+            name: "ground".to_string(),
+            wrap_objects: Vec::new(),
+        },
+        bodies: Vec::new(),
+        nodes: Vec::new(),
     };
-    let mut bodies = Vec::new();
-    let mut body_nodes = Vec::new();
     let mut ground_taken = false;
     for b in set_objects(model, "BodySet") {
         if b.tag_name() != "Body" {
@@ -300,7 +379,7 @@ fn parse_document<'a, 'input>(ctx: &mut Ctx<'a, 'input>) -> Res<OsimDocument> {
         }
         if legacy && !ground_taken && name_of(b) == "ground" {
             ground_taken = true;
-            ground.wrap_objects = parse_wrap_objects(ctx, b, "ground")?;
+            read.ground.wrap_objects = parse_wrap_objects(ctx, b, "ground")?;
             refs.wrap_names.extend(wrap_names(b));
             if let Some(j) = child(b, "Joint")
                 && elements(j).next().is_some()
@@ -313,146 +392,209 @@ fn parse_document<'a, 'input>(ctx: &mut Ctx<'a, 'input>) -> Res<OsimDocument> {
             continue;
         }
         let body = parse_body(ctx, b, legacy)?;
-        if body.name == ground.name || bodies.iter().any(|o: &Body| o.name == body.name) {
+        if body.name == read.ground.name || read.bodies.iter().any(|o| o.name == body.name) {
             return Err(ctx.err(b, format!("body name '{}' used twice", body.name)));
         }
         refs.wrap_names.extend(wrap_names(b));
-        bodies.push(body);
-        body_nodes.push(b);
+        read.bodies.push(body);
+        read.nodes.push(b);
     }
-    // OpenSim 4 models may also hold bodies and joints in the model's <components> list.
-    let comps: Vec<Node> = if legacy {
-        Vec::new()
-    } else {
-        child(model, "components")
-            .map(|c| elements(c).collect())
-            .unwrap_or_default()
-    };
-    if !legacy {
-        if let Some(g) = child(model, "Ground") {
-            let n = name_of(g).trim();
-            if !n.is_empty() {
-                ground.name = n.to_string();
-            }
-            ground.wrap_objects = parse_wrap_objects(ctx, g, &ground.name)?;
-            refs.wrap_names.extend(wrap_names(g));
-        }
-        for b in &bodies {
-            refs.frames.insert(
-                format!("/{bodyset_name}/{}", b.name),
-                FrameEntry::Base(b.name.clone()),
-            );
-        }
-        for c in comps.iter().filter(|c| c.tag_name() == "Body") {
-            let body = parse_body(ctx, *c, legacy)?;
-            if bodies.iter().any(|o: &Body| o.name == body.name) {
-                return Err(ctx.err(*c, format!("body name '{}' used twice", body.name)));
-            }
-            refs.wrap_names.extend(wrap_names(*c));
-            refs.frames.insert(
-                format!("/{}", body.name),
-                FrameEntry::Base(body.name.clone()),
-            );
-            bodies.push(body);
-            body_nodes.push(*c);
-        }
-        if let Some(b) = bodies
-            .iter()
-            .zip(&body_nodes)
-            .find(|(b, _)| b.name == ground.name)
-        {
-            return Err(ctx.err(
-                *b.1,
-                format!("a body is named like ground '{}'", ground.name),
-            ));
-        }
-        refs.frames.insert(
-            format!("/{}", ground.name),
-            FrameEntry::Base(ground.name.clone()),
-        );
-    }
-    refs.bodies.insert(ground.name.clone());
-    refs.bodies.extend(bodies.iter().map(|b| b.name.clone()));
+    Ok(read)
+}
 
-    // Joints, with their elements and the component path prefix of their owner.
-    let mut joints: Vec<Joint> = Vec::new();
-    let mut joint_elems: Vec<(Node, Vec<String>)> = Vec::new();
-    let jointset_name = set_name(child(model, "JointSet"), "jointset");
-    if legacy {
-        if child(model, "JointSet").is_some() {
+/// OpenSim 4: the `<Ground>` element, the base frames of the `BodySet`'s bodies, the bodies of
+/// `<components>` with theirs, and ground's own frame (no body may be named like ground).
+fn add_v4_ground_and_bodies<'a, 'input>(
+    ctx: &mut Ctx<'a, 'input>,
+    refs: &mut Refs<'a, 'input>,
+    model: Node<'a, 'input>,
+    comps: &[Node<'a, 'input>],
+    read: &mut BodiesRead<'a, 'input>,
+) -> Res<()> {
+    let bodyset_name = set_name(child(model, "BodySet"), "bodyset");
+    let ground = &mut read.ground;
+    if let Some(g) = child(model, "Ground") {
+        let n = name_of(g).trim();
+        if !n.is_empty() {
+            ground.name = n.to_string();
+        }
+        ground.wrap_objects = parse_wrap_objects(ctx, g, &ground.name)?;
+        refs.wrap_names.extend(wrap_names(g));
+    }
+    for b in &read.bodies {
+        refs.frames.insert(
+            format!("/{bodyset_name}/{}", b.name),
+            FrameEntry::Base(b.name.clone()),
+        );
+    }
+    for c in comps.iter().filter(|c| c.tag_name() == "Body") {
+        let body = parse_body(ctx, *c, false)?;
+        if read.bodies.iter().any(|o| o.name == body.name) {
+            return Err(ctx.err(*c, format!("body name '{}' used twice", body.name)));
+        }
+        refs.wrap_names.extend(wrap_names(*c));
+        refs.frames.insert(
+            format!("/{}", body.name),
+            FrameEntry::Base(body.name.clone()),
+        );
+        read.bodies.push(body);
+        read.nodes.push(*c);
+    }
+    let ground = &read.ground;
+    if let Some(b) = read
+        .bodies
+        .iter()
+        .zip(&read.nodes)
+        .find(|(b, _)| b.name == ground.name)
+    {
+        return Err(ctx.err(
+            *b.1,
+            format!("a body is named like ground '{}'", ground.name),
+        ));
+    }
+    refs.frames.insert(
+        format!("/{}", ground.name),
+        FrameEntry::Base(ground.name.clone()),
+    );
+    Ok(())
+}
+
+/// Joints in file order, each with its element and the component path of its owner.
+type JointsRead<'a, 'input> = (Vec<Joint>, Vec<(Node<'a, 'input>, Vec<String>)>);
+
+/// OpenSim 3.x: the first joint inside each body, with that body as child (a `JointSet` is
+/// ignored).
+fn read_joints_v3<'a, 'input>(
+    ctx: &mut Ctx<'a, 'input>,
+    refs: &Refs<'a, 'input>,
+    model: Node<'a, 'input>,
+    read: &BodiesRead<'a, 'input>,
+    jointset_name: &str,
+) -> Res<JointsRead<'a, 'input>> {
+    let mut joints = Vec::new();
+    let mut joint_elems = Vec::new();
+    if child(model, "JointSet").is_some() {
+        ctx.warn(
+            model,
+            "JointSet in a 3.x document ignored; joints are read from the bodies",
+        );
+    }
+    for (b, body) in read.nodes.iter().zip(&read.bodies) {
+        let Some(jn) = child(*b, "Joint") else {
+            continue;
+        };
+        let mut concrete = elements(jn);
+        let Some(j) = concrete.next() else {
+            continue;
+        };
+        if let Some(extra) = concrete.next() {
             ctx.warn(
-                model,
-                "JointSet in a 3.x document ignored; joints are read from the bodies",
+                extra,
+                "only the first joint of a body is used (as OpenSim 4's updater does)",
             );
         }
-        for (b, body) in body_nodes.iter().zip(&bodies) {
-            let Some(jn) = child(*b, "Joint") else {
-                continue;
-            };
-            let mut concrete = elements(jn);
-            let Some(j) = concrete.next() else {
-                continue;
-            };
-            if let Some(extra) = concrete.next() {
-                ctx.warn(
-                    extra,
-                    "only the first joint of a body is used (as OpenSim 4's updater does)",
-                );
+        let joint = parse_joint_v3(ctx, refs, j, &body.name)?;
+        joints.push(joint);
+        joint_elems.push((j, vec![jointset_name.to_string()]));
+    }
+    Ok((joints, joint_elems))
+}
+
+/// OpenSim 4's joint elements: the `JointSet`'s, then those of `<components>`, each with the
+/// component path of its owner.
+fn v4_joint_nodes<'a, 'input>(
+    model: Node<'a, 'input>,
+    comps: &[Node<'a, 'input>],
+    jointset_name: &str,
+) -> Vec<(Node<'a, 'input>, Vec<String>)> {
+    let mut joint_nodes: Vec<(Node, Vec<String>)> = set_objects(model, "JointSet")
+        .into_iter()
+        .map(|j| (j, vec![jointset_name.to_string()]))
+        .collect();
+    joint_nodes.extend(
+        comps
+            .iter()
+            .filter(|c| c.tag_name().ends_with("Joint"))
+            .map(|c| (*c, Vec::new())),
+    );
+    joint_nodes
+}
+
+/// OpenSim 4: every offset frame, before any joint (a socket may name a frame of another
+/// joint): the joints' `<frames>`, then those of `<components>` and of the `ComponentSet`;
+/// other components are warned about.
+fn add_v4_offset_frames<'a, 'input>(
+    ctx: &mut Ctx<'a, 'input>,
+    refs: &mut Refs<'a, 'input>,
+    model: Node<'a, 'input>,
+    comps: &[Node<'a, 'input>],
+    jointset_name: &str,
+) -> Res<()> {
+    for (j, prefix) in &v4_joint_nodes(model, comps, jointset_name) {
+        if let Some(frames) = child(*j, "frames") {
+            for f in elements(frames) {
+                let mut owner = prefix.clone();
+                owner.push(comp_name(*j));
+                add_offset_frame(ctx, refs, f, owner)?;
             }
-            let joint = parse_joint_v3(ctx, &refs, j, &body.name)?;
-            joints.push(joint);
-            joint_elems.push((j, vec![jointset_name.clone()]));
-        }
-    } else {
-        let mut joint_nodes: Vec<(Node, Vec<String>)> = set_objects(model, "JointSet")
-            .into_iter()
-            .map(|j| (j, vec![jointset_name.clone()]))
-            .collect();
-        joint_nodes.extend(
-            comps
-                .iter()
-                .filter(|c| c.tag_name().ends_with("Joint"))
-                .map(|c| (*c, Vec::new())),
-        );
-        // Offset frames first: a socket may name a frame of another joint.
-        for (j, prefix) in &joint_nodes {
-            if let Some(frames) = child(*j, "frames") {
-                for f in elements(frames) {
-                    let mut owner = prefix.clone();
-                    owner.push(comp_name(*j));
-                    add_offset_frame(ctx, &mut refs, f, owner)?;
-                }
-            }
-        }
-        for c in &comps {
-            let tag = c.tag_name();
-            if tag == "PhysicalOffsetFrame" {
-                add_offset_frame(ctx, &mut refs, *c, Vec::new())?;
-            } else if tag != "Body" && !tag.ends_with("Joint") {
-                ctx.warn(*c, "model component not used by talus; ignored");
-            }
-        }
-        let compset_name = set_name(child(model, "ComponentSet"), "componentset");
-        for c in set_objects(model, "ComponentSet") {
-            if c.tag_name() == "PhysicalOffsetFrame" {
-                add_offset_frame(ctx, &mut refs, c, vec![compset_name.clone()])?;
-            } else {
-                ctx.warn(c, "model component not used by talus; ignored");
-            }
-        }
-        for (j, prefix) in joint_nodes {
-            let mut owner = prefix.clone();
-            owner.push(comp_name(j));
-            let joint = parse_joint_v4(ctx, &refs, j, &owner)?;
-            if joints.iter().any(|o| o.name == joint.name) {
-                return Err(ctx.err(j, format!("joint name '{}' used twice", joint.name)));
-            }
-            joints.push(joint);
-            joint_elems.push((j, prefix));
         }
     }
+    for c in comps {
+        let tag = c.tag_name();
+        if tag == "PhysicalOffsetFrame" {
+            add_offset_frame(ctx, refs, *c, Vec::new())?;
+        } else if tag != "Body" && !tag.ends_with("Joint") {
+            ctx.warn(*c, "model component not used by talus; ignored");
+        }
+    }
+    let compset_name = set_name(child(model, "ComponentSet"), "componentset");
+    for c in set_objects(model, "ComponentSet") {
+        if c.tag_name() == "PhysicalOffsetFrame" {
+            add_offset_frame(ctx, refs, c, vec![compset_name.clone()])?;
+        } else {
+            ctx.warn(c, "model component not used by talus; ignored");
+        }
+    }
+    Ok(())
+}
+
+/// OpenSim 4: the joints of the `JointSet` and of `<components>`, their sockets resolved
+/// against the frames registered; joint names unique.
+fn read_joints_v4<'a, 'input>(
+    ctx: &mut Ctx<'a, 'input>,
+    refs: &Refs<'a, 'input>,
+    model: Node<'a, 'input>,
+    comps: &[Node<'a, 'input>],
+    jointset_name: &str,
+) -> Res<JointsRead<'a, 'input>> {
+    let mut joints: Vec<Joint> = Vec::new();
+    let mut joint_elems = Vec::new();
+    for (j, prefix) in v4_joint_nodes(model, comps, jointset_name) {
+        let mut owner = prefix.clone();
+        owner.push(comp_name(j));
+        let joint = parse_joint_v4(ctx, refs, j, &owner)?;
+        if joints.iter().any(|o| o.name == joint.name) {
+            return Err(ctx.err(j, format!("joint name '{}' used twice", joint.name)));
+        }
+        joints.push(joint);
+        joint_elems.push((j, prefix));
+    }
+    Ok((joints, joint_elems))
+}
+
+/// Registers every coordinate by name and component path (names unique in the model) and
+/// checks the tree: joint names unique (3.x), ground never a child; a body that is the child
+/// of several joints or of none is warned about.
+fn check_joint_tree(
+    ctx: &mut Ctx,
+    refs: &mut Refs,
+    legacy: bool,
+    joints: &[Joint],
+    joint_elems: &[(Node, Vec<String>)],
+    read: &BodiesRead,
+) -> Res<()> {
     let mut children: HashSet<&str> = HashSet::new();
-    for (j, (at, prefix)) in joints.iter().zip(&joint_elems) {
+    for (j, (at, prefix)) in joints.iter().zip(joint_elems) {
         if legacy && joints.iter().filter(|o| o.name == j.name).count() > 1 {
             return Err(ctx.err(*at, format!("joint name '{}' used twice", j.name)));
         }
@@ -469,7 +611,7 @@ fn parse_document<'a, 'input>(ctx: &mut Ctx<'a, 'input>) -> Res<OsimDocument> {
             refs.coords_by_path
                 .insert(format!("/{}", path.join("/")), c.name.clone());
         }
-        if j.child.body == ground.name {
+        if j.child.body == read.ground.name {
             return Err(ctx.err(*at, format!("joint '{}' has ground as its child", j.name)));
         }
         if !children.insert(j.child.body.as_str()) {
@@ -482,19 +624,16 @@ fn parse_document<'a, 'input>(ctx: &mut Ctx<'a, 'input>) -> Res<OsimDocument> {
             );
         }
     }
-    for (b, node) in bodies.iter().zip(&body_nodes) {
+    for (b, node) in read.bodies.iter().zip(&read.nodes) {
         if !children.contains(b.name.as_str()) {
             ctx.warn(*node, "body is not the child of any joint");
         }
     }
+    Ok(())
+}
 
-    let links = Links {
-        legacy,
-        version,
-        refs: &refs,
-    };
-
-    // Markers.
+/// The `MarkerSet`'s markers (names unique; other marker types warned about).
+fn read_markers(ctx: &mut Ctx, links: &Links, model: Node) -> Res<Vec<Marker>> {
     let markerset_name = set_name(child(model, "MarkerSet"), "markerset");
     let mut markers: Vec<Marker> = Vec::new();
     for m in set_objects(model, "MarkerSet") {
@@ -502,58 +641,53 @@ fn parse_document<'a, 'input>(ctx: &mut Ctx<'a, 'input>) -> Res<OsimDocument> {
             ctx.warn(m, "marker type not supported by talus; ignored");
             continue;
         }
-        let marker = parse_marker(ctx, &links, m, &markerset_name)?;
+        let marker = parse_marker(ctx, links, m, &markerset_name)?;
         if markers.iter().any(|o| o.name == marker.name) {
             return Err(ctx.err(m, format!("marker name '{}' used twice", marker.name)));
         }
         markers.push(marker);
     }
+    Ok(markers)
+}
 
-    // Constraints.
+/// The `ConstraintSet`'s coordinate couplers (other constraints warned about).
+fn read_constraints(
+    ctx: &mut Ctx,
+    links: &Links,
+    model: Node,
+) -> Res<Vec<CoordinateCouplerConstraint>> {
     let mut constraints = Vec::new();
     for c in set_objects(model, "ConstraintSet") {
         if c.tag_name() == "CoordinateCouplerConstraint" {
-            constraints.push(parse_coupler(ctx, &links, c)?);
+            constraints.push(parse_coupler(ctx, links, c)?);
         } else {
             ctx.warn(c, "constraint type not supported by talus; ignored");
         }
     }
+    Ok(constraints)
+}
 
-    // Forces.
+/// The `ForceSet`'s forces (names unique).
+fn read_forces(ctx: &mut Ctx, links: &Links, model: Node) -> Res<Vec<Force>> {
     let forceset_name = set_name(child(model, "ForceSet"), "forceset");
     let mut forces: Vec<Force> = Vec::new();
     for f in set_objects(model, "ForceSet") {
-        let force = parse_force(ctx, &links, f, &forceset_name)?;
+        let force = parse_force(ctx, links, f, &forceset_name)?;
         if forces.iter().any(|o| o.name() == force.name()) {
             return Err(ctx.err(f, format!("force name '{}' used twice", force.name())));
         }
         forces.push(force);
     }
+    Ok(forces)
+}
 
+/// Warns about every controller, probe and contact geometry (talus models none).
+fn warn_unused_sets(ctx: &mut Ctx, model: Node) {
     for set in ["ControllerSet", "ProbeSet", "ContactGeometrySet"] {
         for o in set_objects(model, set) {
             ctx.warn(o, format!("{set} entry not used by talus; ignored"));
         }
     }
-
-    Ok(OsimDocument {
-        display_path: ctx.path.to_string(),
-        version,
-        legacy_layout: legacy,
-        name: name_of(model).to_string(),
-        credits: opt_text(model, "credits"),
-        publications: opt_text(model, "publications"),
-        length_units: opt_text(model, "length_units"),
-        force_units: opt_text(model, "force_units"),
-        gravity,
-        ground,
-        bodies,
-        joints,
-        markers,
-        constraints,
-        forces,
-        warnings: Vec::new(),
-    })
 }
 
 fn add_offset_frame<'a, 'input>(
