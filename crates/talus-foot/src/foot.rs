@@ -168,15 +168,88 @@ pub(crate) fn add_foot(
     foot_mass: f64,
     skip_marker: &dyn Fn(&str) -> bool,
 ) -> Result<Vec<String>, FootError> {
-    let s = side.suffix();
-    let body = |seg: &str| -> String {
+    let bodies = FootBodies { side, mount };
+    add_segments(mb, def, &bodies, foot_mass)?;
+    let dof = dof_label(opts.dof);
+    let kul_ankle = add_joints(mb, def, &bodies, dof)?;
+    let placement = Placement { bodies, kul_ankle };
+    add_ligaments(mb, def, opts, &placement)?;
+    add_intrinsic_muscles(mb, def, &placement)?;
+    add_markers(mb, def, dof, &placement, skip_marker)
+}
+
+/// The definition files' name of a DOF variant (`dof` column of `joints.csv`, `markers.csv`).
+fn dof_label(dof: Dof) -> &'static str {
+    match dof {
+        Dof::Eight => "8",
+        Dof::Fifteen => "15",
+    }
+}
+
+/// The bodies of one mounted foot: a definition segment's body name on this side.
+struct FootBodies<'m> {
+    side: Side,
+    mount: &'m Mount,
+}
+
+impl FootBodies<'_> {
+    /// `tibia` is the mount's shank body; every other segment `<seg>_<side>`.
+    fn body(&self, seg: &str) -> String {
         if seg == "tibia" {
-            mount.tibia.clone()
+            self.mount.tibia.clone()
         } else {
-            format!("{seg}_{s}")
+            format!("{seg}_{}", self.side.suffix())
         }
-    };
-    // ---- segments ----
+    }
+}
+
+/// Where the definition's points go on one mounted foot.
+struct Placement<'m> {
+    bodies: FootBodies<'m>,
+    /// KUL ankle centre in the KUL tibia frame: tibia points are expressed relative to it.
+    kul_ankle: Vec3,
+}
+
+impl Placement<'_> {
+    /// A definition point on `seg` in its body: mirrored for the side, and on the tibia moved
+    /// from the KUL ankle centre to the mount's ankle frame.
+    fn place(&self, seg: &str, p: Vec3) -> Vec3 {
+        let side = self.bodies.side;
+        if seg == "tibia" {
+            self.bodies
+                .mount
+                .ankle_in_tibia
+                .apply(&(mirror_point(side, p) - mirror_point(side, self.kul_ankle)))
+        } else {
+            mirror_point(side, p)
+        }
+    }
+
+    /// A path of fixed points `<name>-P1`, `<name>-P2`, ... through the definition's points.
+    fn path(&self, name: &str, pts: Vec<(String, Vec3)>) -> PathSpec {
+        PathSpec {
+            points: pts
+                .into_iter()
+                .enumerate()
+                .map(|(k, (seg, p))| PathPointSpec::Fixed {
+                    name: format!("{name}-P{}", k + 1),
+                    body: self.bodies.body(&seg),
+                    location: self.place(&seg, p),
+                })
+                .collect(),
+            wraps: vec![],
+        }
+    }
+}
+
+/// The five segments' bodies: `foot_mass` split in proportion to the KUL masses, inertia per
+/// kg from the table, centre of mass mirrored for the side.
+fn add_segments(
+    mb: &mut ModelBuilder,
+    def: &Definition,
+    bodies: &FootBodies,
+    foot_mass: f64,
+) -> Result<(), FootError> {
     let mut kul_total = 0.0;
     for r in def.segments.iter() {
         if FOOT_SEGMENTS.contains(&r.str("segment")?) {
@@ -201,18 +274,25 @@ pub(crate) fn add_foot(
             r.num("izz_per_kg")?,
         );
         mb.add_body(
-            body(seg),
+            bodies.body(seg),
             m,
-            mirror_point(side, r.vec3("com")?),
+            mirror_point(bodies.side, r.vec3("com")?),
             Mat3::from_diagonal(&(ik * m)),
         );
     }
-    // ---- joints ----
-    let dof = match opts.dof {
-        Dof::Eight => "8",
-        Dof::Fifteen => "15",
-    };
-    // KUL ankle centre in the KUL tibia frame: tibia points are expressed relative to it.
+    Ok(())
+}
+
+/// The five joints of the `dof` variant, proximal to distal, each a [`rotation_joint`] with the
+/// rows' mirrored axes; the ankle hangs from the mount's frame F, the others from their KUL
+/// locations. Returns the KUL ankle centre.
+fn add_joints(
+    mb: &mut ModelBuilder,
+    def: &Definition,
+    bodies: &FootBodies,
+    dof: &str,
+) -> Result<Vec3, FootError> {
+    let side = bodies.side;
     let mut kul_ankle: Option<Vec3> = None;
     for joint in [
         "ankle",
@@ -237,7 +317,7 @@ pub(crate) fn add_foot(
         let loc = first.vec3("loc")?;
         let parent_from_f = if joint == "ankle" {
             kul_ankle = Some(loc);
-            mount.ankle_in_tibia
+            bodies.mount.ankle_in_tibia
         } else {
             Transform::new(Mat3::identity(), mirror_point(side, loc))
         };
@@ -253,40 +333,25 @@ pub(crate) fn add_foot(
             ));
         }
         mb.add_joint(rotation_joint(
-            format!("{joint}_{s}"),
-            body(first.str("parent")?),
+            format!("{joint}_{}", side.suffix()),
+            bodies.body(first.str("parent")?),
             parent_from_f,
-            body(first.str("child")?),
+            bodies.body(first.str("child")?),
             coords,
         ));
     }
-    let kul_ankle = kul_ankle.unwrap_or_default();
-    let place = |seg: &str, p: Vec3| -> Vec3 {
-        if seg == "tibia" {
-            mount
-                .ankle_in_tibia
-                .apply(&(mirror_point(side, p) - mirror_point(side, kul_ankle)))
-        } else {
-            mirror_point(side, p)
-        }
-    };
-    let path = |name: &str, pts: Vec<(String, Vec3)>| -> PathSpec {
-        PathSpec {
-            points: pts
-                .into_iter()
-                .enumerate()
-                .map(|(k, (seg, p))| PathPointSpec::Fixed {
-                    name: format!("{name}-P{}", k + 1),
-                    body: body(&seg),
-                    location: place(&seg, p),
-                })
-                .collect(),
-            wraps: vec![],
-        }
-    };
-    // ---- ligaments ----
+    Ok(kul_ankle.unwrap_or_default())
+}
+
+/// The ligaments `<name>_<side>` with their law under `opts` and resting length.
+fn add_ligaments(
+    mb: &mut ModelBuilder,
+    def: &Definition,
+    opts: &FootOptions,
+    placement: &Placement,
+) -> Result<(), FootError> {
     for r in def.ligaments.iter() {
-        let name = format!("{}_{s}", r.str("name")?);
+        let name = format!("{}_{}", r.str("name")?, placement.bodies.side.suffix());
         let law = ligament_law(
             r.num("nominal_force_N")?,
             r.num("nominal_strain")?,
@@ -294,28 +359,52 @@ pub(crate) fn add_foot(
             r.num("a1")?,
             opts,
         );
-        let p = path(&name, r.path("path")?);
+        let p = placement.path(&name, r.path("path")?);
         mb.add_ligament(name, p, r.num("resting_length_m")?, law);
     }
-    // ---- intrinsic muscles ----
+    Ok(())
+}
+
+/// The intrinsic muscles as path actuators `<name>_<side>`, controls in [0, 1].
+fn add_intrinsic_muscles(
+    mb: &mut ModelBuilder,
+    def: &Definition,
+    placement: &Placement,
+) -> Result<(), FootError> {
     for r in def.muscles.iter() {
-        let name = format!("{}_{s}", r.str("name")?);
-        let p = path(&name, r.path("path")?);
+        let name = format!("{}_{}", r.str("name")?, placement.bodies.side.suffix());
+        let p = placement.path(&name, r.path("path")?);
         mb.add_actuator(name, p, r.num("optimal_force_N")?, [0.0, 1.0]);
     }
-    // ---- markers ----
+    Ok(())
+}
+
+/// The markers of the `dof` variant (or of all variants) not skipped, named with the side's
+/// prefix; returns their names.
+fn add_markers(
+    mb: &mut ModelBuilder,
+    def: &Definition,
+    dof: &str,
+    placement: &Placement,
+    skip_marker: &dyn Fn(&str) -> bool,
+) -> Result<Vec<String>, FootError> {
     let mut added = Vec::new();
     for r in def.markers.iter() {
         let variant = r.str("dof")?;
         if variant != "all" && variant != dof {
             continue;
         }
-        let name = format!("{}{}", side.prefix(), r.str("name")?);
+        let name = format!("{}{}", placement.bodies.side.prefix(), r.str("name")?);
         if skip_marker(&name) {
             continue;
         }
         let seg = r.str("segment")?;
-        mb.add_marker(name.clone(), body(seg), place(seg, r.vec3("")?), false);
+        mb.add_marker(
+            name.clone(),
+            placement.bodies.body(seg),
+            placement.place(seg, r.vec3("")?),
+            false,
+        );
         added.push(name);
     }
     Ok(added)
@@ -443,10 +532,7 @@ pub fn build_foot(opts: &FootOptions) -> Result<Model, FootError> {
 /// [`FootError::Data`] if a definition file is malformed.
 pub fn foot_elements(dof: Dof) -> Result<(usize, usize, usize, usize, usize), FootError> {
     let def = Definition::load()?;
-    let d = match dof {
-        Dof::Eight => "8",
-        Dof::Fifteen => "15",
-    };
+    let d = dof_label(dof);
     let mut ncoord = 0;
     for r in def.joints.iter() {
         if r.str("dof")? == d {
