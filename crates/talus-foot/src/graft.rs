@@ -90,12 +90,50 @@ pub fn graft_with_report(
     let body_mass = opts.body_mass.unwrap_or_else(|| leg.total_mass());
     check_options(opts, body_mass)?;
     let def = Definition::load()?;
-    let gerr = |message: String| FootError::Graft {
+    let mut report = GraftReport::default();
+    let feet = find_old_feet(leg, opts)?;
+    report.old_foot_mass = weigh_old_feet(leg, &feet.removed)?;
+    let removed_coords = removed_coordinates(leg, &feet.removed);
+    let mut mb = leg_without_feet(leg, opts, &feet.removed);
+    let foot_mass = opts.foot_mass_fraction * body_mass;
+    add_new_feet(
+        &mut mb,
+        &def,
+        opts,
+        leg,
+        &feet.mounts,
+        foot_mass,
+        &mut report,
+    )?;
+    report.new_foot_mass = foot_mass * feet.mounts.len() as f64;
+    let skeleton = mb.build()?;
+    let mover = Relocator::new(leg, &skeleton, &feet, &removed_coords)?;
+    let rules = insertion_rules(&def)?;
+    let dropped_wraps = copy_wrap_objects(&mut mb, leg, &feet.removed, &mut report);
+    add_forces(&mut mb, &mover, &rules, &dropped_wraps, &mut report)?;
+    add_leg_markers(&mut mb, &mover, &mut report)?;
+    add_couplers(&mut mb, leg, &removed_coords, &mut report);
+    Ok((mb.build()?, report))
+}
+
+/// A [`FootError::Graft`] on `leg`.
+fn graft_error(leg: &Model, message: String) -> FootError {
+    FootError::Graft {
         model: leg.name.clone(),
         message,
-    };
-    let mut report = GraftReport::default();
-    // ---- what goes ----
+    }
+}
+
+/// The leg's feet: the bodies that go (with side and segment) and where each new foot hangs.
+struct OldFeet {
+    removed: HashMap<BodyId, (Side, &'static str)>,
+    mounts: Vec<(Side, Mount)>,
+}
+
+/// Per side, `talus_<s>`, `calcn_<s>` and `toes_<s>` and the ankle: the joint into the most
+/// proximal of them, which must hang from a shank body (not ground, not a foot body).
+fn find_old_feet(leg: &Model, opts: &FootOptions) -> Result<OldFeet, FootError> {
+    let gerr = |message: String| graft_error(leg, message);
     let mut removed: HashMap<BodyId, (Side, &'static str)> = HashMap::new();
     let mut mounts: Vec<(Side, Mount)> = Vec::new();
     for &side in opts.sides.list() {
@@ -130,27 +168,53 @@ pub fn graft_with_report(
             },
         ));
     }
+    Ok(OldFeet { removed, mounts })
+}
+
+/// The mass of the removed bodies, checking that no other body hangs from them.
+fn weigh_old_feet(
+    leg: &Model,
+    removed: &HashMap<BodyId, (Side, &'static str)>,
+) -> Result<f64, FootError> {
+    let mut mass = 0.0;
     for (b, body) in leg.bodies().iter().enumerate().skip(1) {
         let id = BodyId(b as u32);
         if removed.contains_key(&id) {
-            report.old_foot_mass += body.mass;
+            mass += body.mass;
         } else if let Some(p) = body.parent
             && removed.contains_key(&p)
         {
-            return Err(gerr(format!(
-                "body '{}' hangs from the foot body '{}'",
-                body.name,
-                bname(leg, p)
-            )));
+            return Err(graft_error(
+                leg,
+                format!(
+                    "body '{}' hangs from the foot body '{}'",
+                    body.name,
+                    bname(leg, p)
+                ),
+            ));
         }
     }
-    let removed_coords: HashSet<usize> = leg
-        .joints()
+    Ok(mass)
+}
+
+/// Indices of the coordinates of the joints into removed bodies.
+fn removed_coordinates(
+    leg: &Model,
+    removed: &HashMap<BodyId, (Side, &'static str)>,
+) -> HashSet<usize> {
+    leg.joints()
         .iter()
         .filter(|j| removed.contains_key(&j.child))
         .flat_map(|j| j.coordinates.iter().map(|c| c.index()))
-        .collect();
-    // ---- the leg without its feet ----
+        .collect()
+}
+
+/// A builder holding the leg's gravity, bodies and joints without the removed bodies.
+fn leg_without_feet(
+    leg: &Model,
+    opts: &FootOptions,
+    removed: &HashMap<BodyId, (Side, &'static str)>,
+) -> ModelBuilder {
     let mut mb = ModelBuilder::new(format!("{}_talusfoot{}", leg.name, opts.dof.count()));
     mb.set_gravity(leg.gravity);
     for (b, body) in leg.bodies().iter().enumerate().skip(1) {
@@ -159,43 +223,60 @@ pub fn graft_with_report(
         }
     }
     for j in leg.joints() {
-        if removed.contains_key(&j.child) {
-            continue;
+        if !removed.contains_key(&j.child) {
+            mb.add_joint(joint_spec(leg, j));
         }
-        let local: HashMap<usize, usize> = j
+    }
+    mb
+}
+
+/// A leg joint as a spec: bodies and coordinates by name, axes on the joint's own coordinates.
+fn joint_spec(leg: &Model, j: &talus_model::Joint) -> JointSpec {
+    let local: HashMap<usize, usize> = j
+        .coordinates
+        .iter()
+        .enumerate()
+        .map(|(k, c)| (c.index(), k))
+        .collect();
+    let axes: [AxisSpec; 6] = std::array::from_fn(|i| {
+        let a = &j.transform.axes[i];
+        AxisSpec {
+            axis: a.axis,
+            coordinate: a.coordinate.and_then(|c| local.get(&c.index()).copied()),
+            function: a.function.clone(),
+        }
+    });
+    JointSpec {
+        name: j.name.clone(),
+        joint_type: j.joint_type,
+        parent: bname(leg, j.parent),
+        child: bname(leg, j.child),
+        parent_from_f: j.parent_from_f,
+        child_from_m: j.child_from_m,
+        coordinates: j
             .coordinates
             .iter()
-            .enumerate()
-            .map(|(k, c)| (c.index(), k))
-            .collect();
-        let axes: [AxisSpec; 6] = std::array::from_fn(|i| {
-            let a = &j.transform.axes[i];
-            AxisSpec {
-                axis: a.axis,
-                coordinate: a.coordinate.and_then(|c| local.get(&c.index()).copied()),
-                function: a.function.clone(),
-            }
-        });
-        mb.add_joint(JointSpec {
-            name: j.name.clone(),
-            joint_type: j.joint_type,
-            parent: bname(leg, j.parent),
-            child: bname(leg, j.child),
-            parent_from_f: j.parent_from_f,
-            child_from_m: j.child_from_m,
-            coordinates: j
-                .coordinates
-                .iter()
-                .map(|&c| coordinate_spec(leg, c))
-                .collect(),
-            axes,
-        });
+            .map(|&c| coordinate_spec(leg, c))
+            .collect(),
+        axes,
     }
+}
+
+/// The new foot on every mount, without the foot markers whose names the leg already uses
+/// (reported as skipped).
+fn add_new_feet(
+    mb: &mut ModelBuilder,
+    def: &Definition,
+    opts: &FootOptions,
+    leg: &Model,
+    mounts: &[(Side, Mount)],
+    foot_mass: f64,
+    report: &mut GraftReport,
+) -> Result<(), FootError> {
     let leg_markers: HashSet<String> = leg.markers().iter().map(|m| m.name.clone()).collect();
-    let foot_mass = opts.foot_mass_fraction * body_mass;
-    for (side, mount) in &mounts {
+    for (side, mount) in mounts {
         let skip = |n: &str| leg_markers.contains(n);
-        add_foot(&mut mb, &def, opts, *side, mount, foot_mass, &skip)?;
+        add_foot(mb, def, opts, *side, mount, foot_mass, &skip)?;
         for r in def.markers.iter() {
             let n = format!("{}{}", side.prefix(), r.str("name")?);
             if skip(&n) && !report.skipped_markers.contains(&n) {
@@ -203,31 +284,12 @@ pub fn graft_with_report(
             }
         }
     }
-    report.new_foot_mass = foot_mass * mounts.len() as f64;
-    // Default poses of both models (shank poses agree: same joints above the ankle).
-    let skeleton = mb.build()?;
-    let mut ws_new = Workspace::new(&skeleton);
-    ws_new.update_positions(&skeleton, &skeleton.default_q());
-    let mut ws_leg = Workspace::new(leg);
-    ws_leg.update_positions(leg, &leg.default_q());
-    let new_pose = |name: &str| -> Result<talus_model::Transform, FootError> {
-        let id = skeleton
-            .find_body(name)
-            .ok_or_else(|| gerr(format!("internal: no new body '{name}'")))?;
-        Ok(*ws_new.pose(id))
-    };
-    // Region boundaries along the new calcaneus's x axis: Chopart, TMT and MTP centres.
-    let mut bounds: HashMap<char, [f64; 3]> = HashMap::new();
-    for (side, _) in &mounts {
-        let s = side.suffix();
-        let calcn = new_pose(&format!("calcn_{s}"))?;
-        let x = |b: &str| -> Result<f64, FootError> {
-            Ok(calcn.inverse().apply(&new_pose(&format!("{b}_{s}"))?.p).x)
-        };
-        bounds.insert(side.prefix(), [x("midfoot")?, x("forefoot")?, x("toes")?]);
-    }
-    let rules: HashMap<String, String> = def
-        .extrinsic
+    Ok(())
+}
+
+/// The extrinsic muscles' insertion segments, by muscle name without side suffix.
+fn insertion_rules(def: &Definition) -> Result<HashMap<String, String>, FootError> {
+    def.extrinsic
         .iter()
         .map(|r| {
             Ok((
@@ -235,153 +297,270 @@ pub fn graft_with_report(
                 r.str("insertion_segment")?.to_string(),
             ))
         })
-        .collect::<Result<_, FootError>>()?;
-    // Moves a point on a removed body: returns (new body, new location).
-    let relocate =
-        |old: BodyId, loc: &Vec3, cap: Option<&str>| -> Result<(String, Vec3), FootError> {
-            let (side, seg) = removed[&old];
-            let g = ws_leg.point_position(old, loc);
-            let s = side.suffix();
-            let region = match seg {
-                "talus" => "talus",
-                "toes" => "toes",
-                _ => {
-                    let calcn = new_pose(&format!("calcn_{s}"))?;
-                    let x = calcn.inverse().apply(&g).x;
-                    let b = bounds[&side.prefix()];
-                    if x < b[0] {
-                        "calcn"
-                    } else if x < b[1] {
-                        "midfoot"
-                    } else if x < b[2] {
-                        "forefoot"
-                    } else {
-                        "toes"
-                    }
-                }
-            };
-            let seg = match cap {
-                Some(c) if seg_rank(region) > seg_rank(c) => c,
-                _ => region,
-            };
-            let name = format!("{seg}_{s}");
-            let local = new_pose(&name)?.inverse().apply(&g);
-            Ok((name, local))
+        .collect()
+}
+
+/// Moves points on the removed bodies onto the new segments, their positions in both models'
+/// default poses (the shanks' poses agree: same joints above the ankle) the same.
+struct Relocator<'l> {
+    leg: &'l Model,
+    removed: &'l HashMap<BodyId, (Side, &'static str)>,
+    removed_coords: &'l HashSet<usize>,
+    skeleton: &'l Model,
+    ws_leg: Workspace,
+    ws_new: Workspace,
+    /// Region boundaries along the new calcaneus's x axis, by side prefix: Chopart, TMT and
+    /// MTP centres.
+    bounds: HashMap<char, [f64; 3]>,
+}
+
+impl<'l> Relocator<'l> {
+    /// Both models in their default poses and the region boundaries of every new foot.
+    fn new(
+        leg: &'l Model,
+        skeleton: &'l Model,
+        feet: &'l OldFeet,
+        removed_coords: &'l HashSet<usize>,
+    ) -> Result<Self, FootError> {
+        let mut ws_new = Workspace::new(skeleton);
+        ws_new.update_positions(skeleton, &skeleton.default_q());
+        let mut ws_leg = Workspace::new(leg);
+        ws_leg.update_positions(leg, &leg.default_q());
+        let mut mover = Relocator {
+            leg,
+            removed: &feet.removed,
+            removed_coords,
+            skeleton,
+            ws_leg,
+            ws_new,
+            bounds: HashMap::new(),
         };
-    let convert_path = |owner: &str,
-                        path: &GeometryPath,
-                        rule: Option<&str>,
-                        report: &mut GraftReport|
-     -> Result<PathSpec, FootError> {
-        let last_foot = path
-            .points
-            .iter()
-            .rposition(|p| removed.contains_key(&p.body()));
+        for (side, _) in &feet.mounts {
+            let s = side.suffix();
+            let calcn = mover.new_pose(&format!("calcn_{s}"))?;
+            let x = |b: &str| -> Result<f64, FootError> {
+                Ok(calcn
+                    .inverse()
+                    .apply(&mover.new_pose(&format!("{b}_{s}"))?.p)
+                    .x)
+            };
+            let b = [x("midfoot")?, x("forefoot")?, x("toes")?];
+            mover.bounds.insert(side.prefix(), b);
+        }
+        Ok(mover)
+    }
+
+    fn gerr(&self, message: String) -> FootError {
+        graft_error(self.leg, message)
+    }
+
+    fn on_foot(&self, body: BodyId) -> bool {
+        self.removed.contains_key(&body)
+    }
+
+    /// The default pose of the new body `name`.
+    fn new_pose(&self, name: &str) -> Result<talus_model::Transform, FootError> {
+        let id = self
+            .skeleton
+            .find_body(name)
+            .ok_or_else(|| self.gerr(format!("internal: no new body '{name}'")))?;
+        Ok(*self.ws_new.pose(id))
+    }
+
+    /// The new segment for a point at `g` (ground) on the removed segment `seg`: talus and
+    /// toes stay, a calcaneus point goes by its region along the new calcaneus's x axis.
+    fn region(&self, side: Side, seg: &str, g: &Vec3) -> Result<&'static str, FootError> {
+        Ok(match seg {
+            "talus" => "talus",
+            "toes" => "toes",
+            _ => {
+                let calcn = self.new_pose(&format!("calcn_{}", side.suffix()))?;
+                let x = calcn.inverse().apply(g).x;
+                let b = self.bounds[&side.prefix()];
+                if x < b[0] {
+                    "calcn"
+                } else if x < b[1] {
+                    "midfoot"
+                } else if x < b[2] {
+                    "forefoot"
+                } else {
+                    "toes"
+                }
+            }
+        })
+    }
+
+    /// Moves a point on a removed body to its region's segment, never distal to `cap`:
+    /// returns (new body, new location).
+    fn relocate(
+        &self,
+        old: BodyId,
+        loc: &Vec3,
+        cap: Option<&str>,
+    ) -> Result<(String, Vec3), FootError> {
+        let (side, seg) = self.removed[&old];
+        let g = self.ws_leg.point_position(old, loc);
+        let region = self.region(side, seg, &g)?;
+        let seg = match cap {
+            Some(c) if seg_rank(region) > seg_rank(c) => c,
+            _ => region,
+        };
+        let name = format!("{seg}_{}", side.suffix());
+        let local = self.new_pose(&name)?.inverse().apply(&g);
+        Ok((name, local))
+    }
+
+    /// Moves a point on a removed body to the segment `seg` whatever its region.
+    fn move_to(&self, old: BodyId, loc: &Vec3, seg: &str) -> Result<(String, Vec3), FootError> {
+        let (side, _) = self.removed[&old];
+        let name = format!("{seg}_{}", side.suffix());
+        let g = self.ws_leg.point_position(old, loc);
+        Ok((name.clone(), self.new_pose(&name)?.inverse().apply(&g)))
+    }
+
+    /// A leg path with its points on removed bodies moved (the last of them, the insertion,
+    /// to `rule`'s segment when there is a rule; the others never distal to it), each move
+    /// reported; the wraps as they were (points map one to one, so their ranges stay valid).
+    fn convert_path(
+        &self,
+        owner: &str,
+        path: &GeometryPath,
+        rule: Option<&str>,
+        report: &mut GraftReport,
+    ) -> Result<PathSpec, FootError> {
+        let last_foot = path.points.iter().rposition(|p| self.on_foot(p.body()));
         let mut points = Vec::with_capacity(path.points.len());
         for (k, p) in path.points.iter().enumerate() {
-            let body = p.body();
-            let on_foot = removed.contains_key(&body);
             let cap = if Some(k) == last_foot { rule } else { None };
-            let (new_body, new_loc) = match p {
-                PathPoint::Fixed { location, .. } | PathPoint::Conditional { location, .. } => {
-                    if on_foot {
-                        let (b, l) = match cap {
-                            // The insertion goes to the rule's segment whatever its region.
-                            Some(c) => {
-                                let (side, _) = removed[&body];
-                                let name = format!("{c}_{}", side.suffix());
-                                let g = ws_leg.point_position(body, location);
-                                (name.clone(), new_pose(&name)?.inverse().apply(&g))
-                            }
-                            None => relocate(body, location, rule)?,
-                        };
-                        report.moved.push((
-                            owner.to_string(),
-                            p.name().to_string(),
-                            bname(leg, body),
-                            b.clone(),
-                        ));
-                        (b, l)
-                    } else {
-                        (bname(leg, body), *location)
-                    }
-                }
-                PathPoint::Moving { .. } => {
-                    if on_foot {
-                        return Err(gerr(format!(
-                            "{owner}: moving path point '{}' on a foot body",
-                            p.name()
-                        )));
-                    }
-                    (bname(leg, body), Vec3::zeros())
-                }
-            };
-            points.push(match p {
-                PathPoint::Fixed { name, .. } => PathPointSpec::Fixed {
-                    name: name.clone(),
-                    body: new_body,
-                    location: new_loc,
-                },
-                PathPoint::Conditional {
-                    name,
-                    coordinate,
-                    range,
-                    ..
-                } => {
-                    if removed_coords.contains(&coordinate.index()) {
-                        return Err(gerr(format!(
-                            "{owner}: conditional point '{name}' depends on removed coordinate '{}'",
-                            leg.coordinate(*coordinate).name
-                        )));
-                    }
-                    PathPointSpec::Conditional {
-                        name: name.clone(),
-                        body: new_body,
-                        location: new_loc,
-                        coordinate: leg.coordinate(*coordinate).name.clone(),
-                        range: *range,
-                    }
-                }
-                PathPoint::Moving {
-                    name,
-                    components,
-                    default,
-                    ..
-                } => {
-                    let mut comps: [Option<(String, talus_model::Function)>; 3] =
-                        [None, None, None];
-                    for (i, c) in components.iter().enumerate() {
-                        if let Some((cid, f)) = c {
-                            if removed_coords.contains(&cid.index()) {
-                                return Err(gerr(format!(
-                                    "{owner}: moving point '{name}' depends on a removed coordinate"
-                                )));
-                            }
-                            comps[i] = Some((leg.coordinate(*cid).name.clone(), f.clone()));
-                        }
-                    }
-                    PathPointSpec::Moving {
-                        name: name.clone(),
-                        body: new_body,
-                        components: comps,
-                        default: *default,
-                    }
-                }
-            });
+            let (new_body, new_loc) = self.point_place(owner, p, cap, rule, report)?;
+            points.push(self.point_spec(owner, p, new_body, new_loc)?);
         }
-        // Points map one to one, so the wraps' point ranges stay valid.
         let wraps = path
             .wraps
             .iter()
             .map(|w| talus_model::PathWrapSpec {
-                wrap_object: leg.wrap_object(w.wrap_object).name.clone(),
+                wrap_object: self.leg.wrap_object(w.wrap_object).name.clone(),
                 method: w.method,
                 range: w.range,
             })
             .collect();
         Ok(PathSpec { points, wraps })
-    };
-    // ---- wrap objects ----
+    }
+
+    /// The new body and location of a path point: moved (and reported) if on a removed body,
+    /// where the insertion rule `cap` or the region rule capped by `rule` says; moving points
+    /// on a removed body are an error.
+    fn point_place(
+        &self,
+        owner: &str,
+        p: &PathPoint,
+        cap: Option<&str>,
+        rule: Option<&str>,
+        report: &mut GraftReport,
+    ) -> Result<(String, Vec3), FootError> {
+        let body = p.body();
+        let on_foot = self.on_foot(body);
+        Ok(match p {
+            PathPoint::Fixed { location, .. } | PathPoint::Conditional { location, .. } => {
+                if on_foot {
+                    let (b, l) = match cap {
+                        Some(c) => self.move_to(body, location, c)?,
+                        None => self.relocate(body, location, rule)?,
+                    };
+                    report.moved.push((
+                        owner.to_string(),
+                        p.name().to_string(),
+                        bname(self.leg, body),
+                        b.clone(),
+                    ));
+                    (b, l)
+                } else {
+                    (bname(self.leg, body), *location)
+                }
+            }
+            PathPoint::Moving { .. } => {
+                if on_foot {
+                    return Err(self.gerr(format!(
+                        "{owner}: moving path point '{}' on a foot body",
+                        p.name()
+                    )));
+                }
+                (bname(self.leg, body), Vec3::zeros())
+            }
+        })
+    }
+
+    /// The spec of a path point at its new place, coordinates by name; a point depending on a
+    /// removed coordinate is an error.
+    fn point_spec(
+        &self,
+        owner: &str,
+        p: &PathPoint,
+        new_body: String,
+        new_loc: Vec3,
+    ) -> Result<PathPointSpec, FootError> {
+        let leg = self.leg;
+        Ok(match p {
+            PathPoint::Fixed { name, .. } => PathPointSpec::Fixed {
+                name: name.clone(),
+                body: new_body,
+                location: new_loc,
+            },
+            PathPoint::Conditional {
+                name,
+                coordinate,
+                range,
+                ..
+            } => {
+                if self.removed_coords.contains(&coordinate.index()) {
+                    return Err(self.gerr(format!(
+                        "{owner}: conditional point '{name}' depends on removed coordinate '{}'",
+                        leg.coordinate(*coordinate).name
+                    )));
+                }
+                PathPointSpec::Conditional {
+                    name: name.clone(),
+                    body: new_body,
+                    location: new_loc,
+                    coordinate: leg.coordinate(*coordinate).name.clone(),
+                    range: *range,
+                }
+            }
+            PathPoint::Moving {
+                name,
+                components,
+                default,
+                ..
+            } => {
+                let mut comps: [Option<(String, talus_model::Function)>; 3] = [None, None, None];
+                for (i, c) in components.iter().enumerate() {
+                    if let Some((cid, f)) = c {
+                        if self.removed_coords.contains(&cid.index()) {
+                            return Err(self.gerr(format!(
+                                "{owner}: moving point '{name}' depends on a removed coordinate"
+                            )));
+                        }
+                        comps[i] = Some((leg.coordinate(*cid).name.clone(), f.clone()));
+                    }
+                }
+                PathPointSpec::Moving {
+                    name: name.clone(),
+                    body: new_body,
+                    components: comps,
+                    default: *default,
+                }
+            }
+        })
+    }
+}
+
+/// The leg's wrap objects not on removed bodies; returns the names of those dropped (reported).
+fn copy_wrap_objects(
+    mb: &mut ModelBuilder,
+    leg: &Model,
+    removed: &HashMap<BodyId, (Side, &'static str)>,
+    report: &mut GraftReport,
+) -> HashSet<String> {
     let mut dropped_wraps: HashSet<String> = HashSet::new();
     for w in leg.wrap_objects() {
         if removed.contains_key(&w.body) {
@@ -402,18 +581,43 @@ pub fn graft_with_report(
             });
         }
     }
-    let strip_wraps = |mut p: PathSpec| {
-        p.wraps.retain(|w| !dropped_wraps.contains(&w.wrap_object));
-        p
-    };
-    // ---- forces ----
+    dropped_wraps
+}
+
+/// `p` without its wraps over dropped wrap objects.
+fn strip_wraps(mut p: PathSpec, dropped_wraps: &HashSet<String>) -> PathSpec {
+    p.wraps.retain(|w| !dropped_wraps.contains(&w.wrap_object));
+    p
+}
+
+/// The leg's ligaments, path actuators and muscles on converted paths; a muscle takes the
+/// insertion rule of its name without side suffix, and one with foot points but no rule is
+/// reported.
+fn add_forces(
+    mb: &mut ModelBuilder,
+    mover: &Relocator,
+    rules: &HashMap<String, String>,
+    dropped_wraps: &HashSet<String>,
+    report: &mut GraftReport,
+) -> Result<(), FootError> {
+    let leg = mover.leg;
     for l in leg.ligaments() {
-        let p = strip_wraps(convert_path(&l.name, &l.path, None, &mut report)?);
-        mb.add_ligament(l.name.clone(), p, l.resting_length, l.law.clone());
+        let p = mover.convert_path(&l.name, &l.path, None, report)?;
+        mb.add_ligament(
+            l.name.clone(),
+            strip_wraps(p, dropped_wraps),
+            l.resting_length,
+            l.law.clone(),
+        );
     }
     for a in leg.actuators() {
-        let p = strip_wraps(convert_path(&a.name, &a.path, None, &mut report)?);
-        mb.add_actuator(a.name.clone(), p, a.optimal_force, a.control_range);
+        let p = mover.convert_path(&a.name, &a.path, None, report)?;
+        mb.add_actuator(
+            a.name.clone(),
+            strip_wraps(p, dropped_wraps),
+            a.optimal_force,
+            a.control_range,
+        );
     }
     for m in leg.muscles() {
         let base = m
@@ -422,21 +626,25 @@ pub fn graft_with_report(
             .or_else(|| m.name.strip_suffix("_l"))
             .unwrap_or(&m.name);
         let rule = rules.get(base).map(String::as_str);
-        if rule.is_none()
-            && m.path
-                .points
-                .iter()
-                .any(|p| removed.contains_key(&p.body()))
-        {
+        if rule.is_none() && m.path.points.iter().any(|p| mover.on_foot(p.body())) {
             report.unruled_muscles.push(m.name.clone());
         }
-        let p = strip_wraps(convert_path(&m.name, &m.path, rule, &mut report)?);
-        mb.add_muscle(m.clone(), p);
+        let p = mover.convert_path(&m.name, &m.path, rule, report)?;
+        mb.add_muscle(m.clone(), strip_wraps(p, dropped_wraps));
     }
-    // ---- markers of the leg ----
+    Ok(())
+}
+
+/// The leg's markers, those on removed bodies moved by region (and reported).
+fn add_leg_markers(
+    mb: &mut ModelBuilder,
+    mover: &Relocator,
+    report: &mut GraftReport,
+) -> Result<(), FootError> {
+    let leg = mover.leg;
     for mk in leg.markers() {
-        if removed.contains_key(&mk.body) {
-            let (b, l) = relocate(mk.body, &mk.location, None)?;
+        if mover.on_foot(mk.body) {
+            let (b, l) = mover.relocate(mk.body, &mk.location, None)?;
             report.moved.push((
                 mk.name.clone(),
                 mk.name.clone(),
@@ -448,7 +656,16 @@ pub fn graft_with_report(
             mb.add_marker(mk.name.clone(), bname(leg, mk.body), mk.location, mk.fixed);
         }
     }
-    // ---- couplers ----
+    Ok(())
+}
+
+/// The leg's coordinate couplers, but those using a removed coordinate (reported as dropped).
+fn add_couplers(
+    mb: &mut ModelBuilder,
+    leg: &Model,
+    removed_coords: &HashSet<usize>,
+    report: &mut GraftReport,
+) {
     for c in leg.couplers() {
         if removed_coords.contains(&c.independent.index())
             || removed_coords.contains(&c.dependent.index())
@@ -467,5 +684,4 @@ pub fn graft_with_report(
             c.enforced,
         );
     }
-    Ok((mb.build()?, report))
 }
