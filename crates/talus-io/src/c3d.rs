@@ -21,7 +21,9 @@
 
 use crate::IoError;
 use crate::atomic::display_name;
+use crate::error::{Location, Rule};
 use crate::trc::unit_to_metres;
+use crate::validate::{MIN_TIME_STEP, bad_number, beyond_lab, distance_message, first_duplicate};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -99,7 +101,7 @@ pub struct C3dPoints {
     /// Number of frames.
     pub nframes: usize,
     /// Positions, row-major frames × points, metres; NaN where the point is invalid (residual
-    /// word negative) or non-finite.
+    /// word negative). A valid point is finite (the reader refuses one that is not).
     pub positions: Vec<[f64; 3]>,
     /// Residual per frame × point, metres; −1 where the point is invalid.
     pub residuals: Vec<f64>,
@@ -269,11 +271,29 @@ pub fn read_c3d(path: impl AsRef<Path>) -> Result<C3d, IoError> {
 
 /// Parses the bytes of a C3D file; `path` is used in messages. Never panics.
 ///
+/// # Validation
+/// The rules of [`crate::validate`], as they apply to this format:
+/// * point labels (`POINT:LABELS`, `LABELS2`, …) unique;
+/// * the frame count (header words 4-5, or the `TRIAL:ACTUAL_*_FIELD`s past 65535) agrees
+///   with `POINT:FRAMES` when that is given, and with the data section: not shorter than the
+///   frames need, and not a whole frame longer beyond the padding of its last 512-byte block;
+/// * the point rate at most 1 / [`crate::validate::MIN_TIME_STEP`] (times are `i / rate`);
+/// * a point whose residual word is negative is invalid (missing, NaN); any other point
+///   (its residual word included) is finite, within [`crate::validate::MAX_MAGNITUDE`] in the
+///   file's unit and within [`crate::validate::MAX_MARKER_DISTANCE`] of the lab origin;
+/// * every scaled analog value, and the header scale factor, finite and within
+///   [`crate::validate::MAX_MAGNITUDE`].
+///
+/// Analog labels may repeat (force plates often share channel names), and force-plate
+/// outputs are not bounded: the centre of pressure is meaningless where the vertical force is
+/// near zero (see [`ForcePlate::cop`]).
+///
 /// # Errors
 /// [`IoError::Binary`] naming `path` and the byte offset: file shorter than its header says,
 /// unknown processor byte, malformed parameter record, data section too short for the frame
 /// count, unknown `POINT:UNITS`, inconsistent analog counts, a force-plate channel number
-/// outside the analog channels.
+/// outside the analog channels. [`IoError::Invalid`] naming the byte offset, the point,
+/// channel or parameter and the [`crate::Rule`] for a file that breaks a validation rule.
 pub fn parse_c3d(bytes: &[u8], path: &str) -> Result<C3d, IoError> {
     Parser { b: bytes, path }.parse()
 }
@@ -281,6 +301,70 @@ pub fn parse_c3d(bytes: &[u8], path: &str) -> Result<C3d, IoError> {
 struct Parser<'a> {
     b: &'a [u8],
     path: &'a str,
+}
+
+/// Where the data section is and how its words read.
+struct Layout {
+    /// Byte order / float format.
+    d: Dec,
+    /// True for float data (negative header scale).
+    float: bool,
+    /// Bytes per data word (4 for floats, 2 for integers).
+    word_size: usize,
+    /// |header scale|: metres per integer unit before `len_scale`, and the residual unit.
+    pscale: f64,
+    /// Metres per `POINT:UNITS` unit.
+    len_scale: f64,
+    /// Byte offset of the data section.
+    dstart: usize,
+    /// Number of frames.
+    nframes: usize,
+    /// Bytes of point data per frame.
+    point_bytes: usize,
+    /// Bytes per frame (points and analog).
+    bpf: usize,
+}
+
+/// The parameters of a file, looked up by group and name (case-insensitive).
+struct Params(Vec<C3dParameter>);
+
+impl Params {
+    fn find(&self, group: &str, name: &str) -> Option<&C3dParameter> {
+        self.0
+            .iter()
+            .find(|p| p.group.eq_ignore_ascii_case(group) && p.name.eq_ignore_ascii_case(name))
+    }
+
+    /// The first number of a numeric parameter.
+    fn first_f64(&self, group: &str, name: &str) -> Option<f64> {
+        self.find(group, name)
+            .and_then(|p| p.as_f64s())
+            .and_then(|v| v.first().copied())
+    }
+
+    /// Up to `count` strings of `group:base`, continued in `base2`, `base3`, … (how C3D stores
+    /// more than 255 labels), each with the offset of the parameter it comes from.
+    fn strings(&self, group: &str, base: &str, count: usize) -> Vec<(String, usize)> {
+        let mut out = Vec::new();
+        let mut k = 1;
+        while out.len() < count {
+            let name = if k == 1 {
+                base.to_string()
+            } else {
+                format!("{base}{k}")
+            };
+            match self.find(group, &name) {
+                Some(p) => match p.as_strings() {
+                    Some(s) => out.extend(s.iter().map(|s| (s.clone(), p.offset))),
+                    None => break,
+                },
+                None => break,
+            }
+            k += 1;
+        }
+        out.truncate(count);
+        out
+    }
 }
 
 /// Bytes reader honouring the processor type.
@@ -383,63 +467,14 @@ impl<'a> Parser<'a> {
         let data_block = w(9)? as usize;
         let spf_header = w(10)? as usize;
         let rate_header = d.f32(self.arr4(20, "header frame rate")?);
-
-        let params = self.parse_parameters(pstart, d)?;
-        let find = |g: &str, n: &str| {
-            params
-                .iter()
-                .find(|p| p.group.eq_ignore_ascii_case(g) && p.name.eq_ignore_ascii_case(n))
-        };
-        let strings = |g: &str, base: &str, count: usize| -> Vec<String> {
-            let mut out: Vec<String> = Vec::new();
-            let mut k = 1;
-            while out.len() < count {
-                let name = if k == 1 {
-                    base.to_string()
-                } else {
-                    format!("{base}{k}")
-                };
-                match find(g, &name).and_then(|p| p.as_strings()) {
-                    Some(s) => out.extend(s.iter().cloned()),
-                    None => break,
-                }
-                k += 1;
-            }
-            out.truncate(count);
-            out
-        };
-
-        // Frame count.
-        let mut nframes = last_frame
-            .checked_sub(first_frame.max(1))
-            .map_or(0, |d| d + 1);
-        if let (Some(s), Some(e)) = (
-            find("TRIAL", "ACTUAL_START_FIELD"),
-            find("TRIAL", "ACTUAL_END_FIELD"),
-        ) && let (Some(s), Some(e)) = (s.as_f64s(), e.as_f64s())
-            && s.len() >= 2
-            && e.len() >= 2
-        {
-            let word = |v: f64| (v as i64 as i16 as u16) as usize;
-            let start = word(s[0]) + (word(s[1]) << 16);
-            let end = word(e[0]) + (word(e[1]) << 16);
-            if end >= start && end - start + 1 > nframes {
-                nframes = end - start + 1;
-            }
+        if let Some((rule, what)) = bad_number(scale) {
+            return Err(self.invalid(12, rule, None, format!("header scale factor: {what}")));
         }
 
-        // Point rate and units.
-        let mut rate = rate_header;
-        if !(rate.is_finite() && rate > 0.0) {
-            rate = find("POINT", "RATE")
-                .and_then(|p| p.as_f64s())
-                .and_then(|v| v.first().copied())
-                .unwrap_or(f64::NAN);
-        }
-        if npoints > 0 && !(rate.is_finite() && rate > 0.0) {
-            return Err(self.err(20, format!("point frame rate {rate} is not positive")));
-        }
-        let (units, unit_off) = match find("POINT", "UNITS") {
+        let params = Params(self.parse_parameters(pstart, d)?);
+        let nframes = self.frame_count(&params, first_frame, last_frame)?;
+        let rate = self.point_rate(&params, rate_header, npoints)?;
+        let (units, unit_off) = match params.find("POINT", "UNITS") {
             Some(p) => (
                 p.as_strings()
                     .and_then(|s| s.first().cloned())
@@ -462,9 +497,8 @@ impl<'a> Parser<'a> {
         })?;
 
         // Analog layout.
-        let analog_used = find("ANALOG", "USED")
-            .and_then(|p| p.as_f64s())
-            .and_then(|v| v.first().copied())
+        let analog_used = params
+            .first_f64("ANALOG", "USED")
             .map(|v| v as i64 as i16 as u16 as usize);
         let (nch, spf) = if analog_total == 0 {
             (0, 0)
@@ -486,14 +520,10 @@ impl<'a> Parser<'a> {
 
         // Data section.
         let float = scale < 0.0;
-        let pscale = scale.abs();
         let word_size = if float { 4 } else { 2 };
-        let point_bytes = npoints * 4 * word_size;
-        let bpf = point_bytes + analog_total * word_size;
         let data_block = if data_block == 0 {
-            find("POINT", "DATA_START")
-                .and_then(|p| p.as_f64s())
-                .and_then(|v| v.first().copied())
+            params
+                .first_f64("POINT", "DATA_START")
                 .map(|v| v as i64 as i16 as u16 as usize)
                 .unwrap_or(0)
         } else {
@@ -502,22 +532,165 @@ impl<'a> Parser<'a> {
         if data_block == 0 {
             return Err(self.err(16, "data start block is 0, expected >= 1"));
         }
-        let dstart = (data_block - 1) * 512;
-        let need = nframes
-            .checked_mul(bpf)
-            .ok_or_else(|| self.err(8, "frame count overflows"))?;
-        let avail = self.b.len().saturating_sub(dstart);
-        if avail < need {
-            return Err(self.err(
-                dstart.min(self.b.len()),
+        let layout = Layout {
+            d,
+            float,
+            word_size,
+            pscale: scale.abs(),
+            len_scale,
+            dstart: (data_block - 1) * 512,
+            nframes,
+            point_bytes: npoints * 4 * word_size,
+            bpf: npoints * 4 * word_size + analog_total * word_size,
+        };
+        self.check_data_length(&layout)?;
+        let points = self.read_points(&params, &layout, npoints, first_frame, &mut warnings)?;
+        let points = C3dPoints {
+            rate,
+            units_original: units,
+            ..points
+        };
+        let analog = self.read_analog(&params, &layout, nch, spf, rate, &mut warnings)?;
+        let force_plates = self.force_plates(&params.0, &analog, len_scale, &mut warnings)?;
+        Ok(C3d {
+            processor,
+            points,
+            analog,
+            force_plates,
+            parameters: params.0,
+            warnings,
+        })
+    }
+
+    /// An [`IoError::Invalid`] at byte `offset`.
+    fn invalid(&self, offset: usize, rule: Rule, label: Option<&str>, msg: String) -> IoError {
+        IoError::invalid(self.path, Location::Byte(offset), rule, label, msg)
+    }
+
+    /// The number of frames: the header's first/last frame words, or the TRIAL fields when
+    /// they give more (the header's 16-bit words cannot count past 65535). `POINT:FRAMES`, when
+    /// present and the count fits its 16 bits, must agree.
+    fn frame_count(
+        &self,
+        params: &Params,
+        first_frame: usize,
+        last_frame: usize,
+    ) -> Result<usize, IoError> {
+        let mut nframes = last_frame
+            .checked_sub(first_frame.max(1))
+            .map_or(0, |d| d + 1);
+        if let (Some(s), Some(e)) = (
+            params.find("TRIAL", "ACTUAL_START_FIELD"),
+            params.find("TRIAL", "ACTUAL_END_FIELD"),
+        ) && let (Some(s), Some(e)) = (s.as_f64s(), e.as_f64s())
+            && s.len() >= 2
+            && e.len() >= 2
+        {
+            let word = |v: f64| (v as i64 as i16 as u16) as usize;
+            let start = word(s[0]) + (word(s[1]) << 16);
+            let end = word(e[0]) + (word(e[1]) << 16);
+            if end >= start && end - start + 1 > nframes {
+                nframes = end - start + 1;
+            }
+        }
+        if let Some(p) = params.find("POINT", "FRAMES")
+            && let Some(&v) = p.as_f64s().as_deref().and_then(|v| v.first())
+            && nframes <= 0xffff
+        {
+            // An integer parameter is a 16-bit word, unsigned past 32767.
+            let frames = match p.value {
+                C3dValue::Floats(_) => v,
+                _ => (v as i64 as i16 as u16) as f64,
+            };
+            if frames != nframes as f64 {
+                return Err(self.invalid(
+                    p.offset,
+                    Rule::Count,
+                    Some("POINT:FRAMES"),
+                    format!(
+                        "POINT:FRAMES is {frames}, but the header's frames {first_frame}..{last_frame} make {nframes}"
+                    ),
+                ));
+            }
+        }
+        Ok(nframes)
+    }
+
+    /// The point rate (Hz): the header's, or `POINT:RATE` when the header's is not positive.
+    /// Positive when there are points, and at most the inverse of the smallest time step.
+    fn point_rate(
+        &self,
+        params: &Params,
+        rate_header: f64,
+        npoints: usize,
+    ) -> Result<f64, IoError> {
+        let mut rate = rate_header;
+        if !(rate.is_finite() && rate > 0.0) {
+            rate = params.first_f64("POINT", "RATE").unwrap_or(f64::NAN);
+        }
+        if npoints > 0 && !(rate.is_finite() && rate > 0.0) {
+            return Err(self.err(20, format!("point frame rate {rate} is not positive")));
+        }
+        if rate * MIN_TIME_STEP > 1.0 {
+            return Err(self.invalid(
+                20,
+                Rule::TimeStep,
+                Some("POINT:RATE"),
                 format!(
-                    "data section holds {avail} bytes, but {nframes} frames of {bpf} bytes need {need} (file truncated?)"
+                    "point frame rate {rate} Hz makes a time step below the smallest of {MIN_TIME_STEP:e} s"
                 ),
             ));
         }
+        Ok(rate)
+    }
 
-        // Points.
-        let mut labels = strings("POINT", "LABELS", npoints);
+    /// The data section must hold the frames the header counts: not fewer (a cut file), and
+    /// not a whole frame more beyond the padding of its last 512-byte block (a frame count
+    /// that lost frames).
+    fn check_data_length(&self, l: &Layout) -> Result<(), IoError> {
+        let need = l
+            .nframes
+            .checked_mul(l.bpf)
+            .ok_or_else(|| self.err(8, "frame count overflows"))?;
+        let avail = self.b.len().saturating_sub(l.dstart);
+        if avail < need {
+            return Err(self.err(
+                l.dstart.min(self.b.len()),
+                format!(
+                    "data section holds {avail} bytes, but {} frames of {} bytes need {need} (file truncated?)",
+                    l.nframes, l.bpf
+                ),
+            ));
+        }
+        let padded = need.div_ceil(512) * 512;
+        if l.bpf > 0 && avail >= padded + l.bpf {
+            return Err(self.invalid(
+                l.dstart + need,
+                Rule::Count,
+                None,
+                format!(
+                    "data section holds {avail} bytes, {} whole frames of {} bytes, but the header counts {} frames",
+                    avail / l.bpf,
+                    l.bpf,
+                    l.nframes
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Reads the 3D points: labels (unique), positions in metres and residuals. A point whose
+    /// residual word is negative is invalid (NaN, residual −1); a valid one must be finite,
+    /// within [`MAX_MAGNITUDE`] in the file's unit and within [`MAX_MARKER_DISTANCE`].
+    fn read_points(
+        &self,
+        params: &Params,
+        l: &Layout,
+        npoints: usize,
+        first_frame: usize,
+        warnings: &mut Vec<String>,
+    ) -> Result<C3dPoints, IoError> {
+        let mut labels = params.strings("POINT", "LABELS", npoints);
         if labels.len() < npoints {
             warnings.push(format!(
                 "{}: {} point labels for {npoints} points; the rest are named P<n>",
@@ -525,62 +698,131 @@ impl<'a> Parser<'a> {
                 labels.len()
             ));
             for i in labels.len()..npoints {
-                labels.push(format!("P{}", i + 1));
+                labels.push((format!("P{}", i + 1), 0));
             }
         }
-        let mut positions = Vec::with_capacity(nframes * npoints);
-        let mut residuals = Vec::with_capacity(nframes * npoints);
-        for f in 0..nframes {
-            let base = dstart + f * bpf;
-            for p in 0..npoints {
-                let at = base + p * 4 * word_size;
-                let mut v = [0.0f64; 4];
-                for (k, vk) in v.iter_mut().enumerate() {
-                    let o = at + k * word_size;
-                    *vk = if float {
-                        d.f32(self.arr4(o, "point data")?)
-                    } else {
-                        d.i16(self.arr2(o, "point data")?) as f64
-                    };
-                }
-                let word = if float {
+        if let Some((first, second)) = first_duplicate(labels.iter().map(|(s, _)| s.as_str())) {
+            let (name, offset) = &labels[second];
+            return Err(self.invalid(
+                *offset,
+                Rule::DuplicateLabel,
+                Some(name),
+                format!(
+                    "point label '{name}' is given twice: points {} and {}",
+                    first + 1,
+                    second + 1
+                ),
+            ));
+        }
+        let labels: Vec<String> = labels.into_iter().map(|(s, _)| s).collect();
+        let xyz_scale = if l.float {
+            l.len_scale
+        } else {
+            l.pscale * l.len_scale
+        };
+        let mut positions = Vec::with_capacity(l.nframes * npoints);
+        let mut residuals = Vec::with_capacity(l.nframes * npoints);
+        for f in 0..l.nframes {
+            let base = l.dstart + f * l.bpf;
+            for (p, label) in labels.iter().enumerate() {
+                let at = base + p * 4 * l.word_size;
+                let v = self.words::<4>(l, at, "point data")?;
+                // The residual word: a float file stores the 16-bit integer as a float.
+                let word = if l.float {
                     v[3] as i64 as i16
                 } else {
                     v[3] as i16
                 };
-                let xyz_scale = if float { len_scale } else { pscale * len_scale };
-                if word < 0 || !v[3].is_finite() {
+                if word < 0 && v[3].is_finite() {
                     positions.push([f64::NAN; 3]);
                     residuals.push(-1.0);
-                } else {
-                    let mut q = [v[0] * xyz_scale, v[1] * xyz_scale, v[2] * xyz_scale];
-                    if q.iter().any(|x| !x.is_finite()) {
-                        q = [f64::NAN; 3];
-                    }
-                    positions.push(q);
-                    residuals.push((word & 0xff) as f64 * pscale * len_scale);
+                    continue;
                 }
+                let frame = first_frame.max(1) + f;
+                if let Some((k, (rule, what))) = v
+                    .iter()
+                    .enumerate()
+                    .find_map(|(k, &x)| Some((k, bad_number(x)?)))
+                {
+                    return Err(self.invalid(
+                        at + k * l.word_size,
+                        rule,
+                        Some(label),
+                        format!(
+                            "point '{label}' at frame {frame}, {}: {what} in a point the residual word does not mark invalid",
+                            ["x", "y", "z", "residual word"][k]
+                        ),
+                    ));
+                }
+                let q = [v[0] * xyz_scale, v[1] * xyz_scale, v[2] * xyz_scale];
+                if let Some(dist) = beyond_lab(&q) {
+                    return Err(self.invalid(
+                        at,
+                        Rule::Distance,
+                        Some(label),
+                        distance_message(label, frame, dist),
+                    ));
+                }
+                positions.push(q);
+                residuals.push((word & 0xff) as f64 * l.pscale * l.len_scale);
             }
         }
-        let points = C3dPoints {
+        Ok(C3dPoints {
             labels,
-            rate,
-            units_original: units,
+            nframes: l.nframes,
             first_frame,
-            nframes,
             positions,
             residuals,
-        };
+            ..C3dPoints::default()
+        })
+    }
 
-        // Analog.
-        let mut alabels = strings("ANALOG", "LABELS", nch);
-        for i in alabels.len()..nch {
-            alabels.push(format!("A{}", i + 1));
+    /// `N` data words at `at`: floats in a float file, 16-bit integers otherwise.
+    fn words<const N: usize>(
+        &self,
+        l: &Layout,
+        at: usize,
+        what: &str,
+    ) -> Result<[f64; N], IoError> {
+        let mut v = [0.0f64; N];
+        for (k, vk) in v.iter_mut().enumerate() {
+            let o = at + k * l.word_size;
+            *vk = if l.float {
+                l.d.f32(self.arr4(o, what)?)
+            } else {
+                l.d.i16(self.arr2(o, what)?) as f64
+            };
         }
-        let mut aunits = strings("ANALOG", "UNITS", nch);
-        aunits.resize(nch, String::new());
+        Ok(v)
+    }
+
+    /// Reads the analog channels, scaled `(raw − OFFSET) × SCALE × GEN_SCALE`; every value
+    /// must be finite and within [`MAX_MAGNITUDE`].
+    fn read_analog(
+        &self,
+        params: &Params,
+        l: &Layout,
+        nch: usize,
+        spf: usize,
+        rate: f64,
+        warnings: &mut Vec<String>,
+    ) -> Result<C3dAnalog, IoError> {
+        let names = |base: &str| -> Vec<String> {
+            params
+                .strings("ANALOG", base, nch)
+                .into_iter()
+                .map(|(s, _)| s)
+                .collect()
+        };
+        let mut labels = names("LABELS");
+        for i in labels.len()..nch {
+            labels.push(format!("A{}", i + 1));
+        }
+        let mut units = names("UNITS");
+        units.resize(nch, String::new());
         let nums = |n: &str| {
-            find("ANALOG", n)
+            params
+                .find("ANALOG", n)
                 .and_then(|p| p.as_f64s())
                 .unwrap_or_default()
         };
@@ -595,55 +837,58 @@ impl<'a> Parser<'a> {
                 aoffset.len()
             ));
         }
-        let unsigned = find("ANALOG", "FORMAT")
+        let unsigned = params
+            .find("ANALOG", "FORMAT")
             .and_then(|p| p.as_strings().and_then(|s| s.first().cloned()))
             .is_some_and(|s| s.trim().eq_ignore_ascii_case("UNSIGNED"));
-        let arate = find("ANALOG", "RATE")
-            .and_then(|p| p.as_f64s())
-            .and_then(|v| v.first().copied())
+        let arate = params
+            .first_f64("ANALOG", "RATE")
             .filter(|r| r.is_finite() && *r > 0.0)
             .unwrap_or(rate * spf as f64);
-        let nsamples = nframes * spf;
-        let mut adata = Vec::with_capacity(nsamples * nch);
-        for f in 0..nframes {
-            let base = dstart + f * bpf + point_bytes;
+        let nsamples = l.nframes * spf;
+        let mut data = Vec::with_capacity(nsamples * nch);
+        for f in 0..l.nframes {
+            let base = l.dstart + f * l.bpf + l.point_bytes;
             for s in 0..spf {
-                for c in 0..nch {
-                    let o = base + (s * nch + c) * word_size;
+                for (c, label) in labels.iter().enumerate() {
+                    let o = base + (s * nch + c) * l.word_size;
                     let off = aoffset.get(c).copied().unwrap_or(0.0);
-                    let raw = if float {
-                        d.f32(self.arr4(o, "analog data")?)
+                    let raw = if l.float {
+                        l.d.f32(self.arr4(o, "analog data")?)
                     } else if unsigned {
-                        d.u16(self.arr2(o, "analog data")?) as f64
+                        l.d.u16(self.arr2(o, "analog data")?) as f64
                     } else {
-                        d.i16(self.arr2(o, "analog data")?) as f64
+                        l.d.i16(self.arr2(o, "analog data")?) as f64
                     };
-                    let off = if unsigned && !float {
+                    let off = if unsigned && !l.float {
                         off as i64 as i16 as u16 as f64
                     } else {
                         off
                     };
-                    adata.push((raw - off) * ascale.get(c).copied().unwrap_or(1.0) * gen_scale);
+                    let sc = ascale.get(c).copied().unwrap_or(1.0);
+                    let v = (raw - off) * sc * gen_scale;
+                    if let Some((rule, what)) = bad_number(v) {
+                        return Err(self.invalid(
+                            o,
+                            rule,
+                            Some(label),
+                            format!(
+                                "analog channel '{label}' at sample {}: {what} (raw {raw}, OFFSET {off}, SCALE {sc}, GEN_SCALE {gen_scale})",
+                                f * spf + s
+                            ),
+                        ));
+                    }
+                    data.push(v);
                 }
             }
         }
-        let analog = C3dAnalog {
-            labels: alabels,
-            units: aunits,
+        Ok(C3dAnalog {
+            labels,
+            units,
             rate: arate,
             samples_per_frame: spf,
             nsamples,
-            data: adata,
-        };
-
-        let force_plates = self.force_plates(&params, &analog, len_scale, &mut warnings)?;
-        Ok(C3d {
-            processor,
-            points,
-            analog,
-            force_plates,
-            parameters: params,
-            warnings,
+            data,
         })
     }
 

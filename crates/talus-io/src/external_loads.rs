@@ -2,6 +2,7 @@
 
 use crate::IoError;
 use crate::atomic::{display_name, read_to_string};
+use crate::error::{Location, Rule};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -59,10 +60,18 @@ pub fn read_external_loads(path: impl AsRef<Path>) -> Result<ExternalLoads, IoEr
 /// Parses ExternalLoads XML text (with or without an `<OpenSimDocument>` root); `path` is used
 /// in messages.
 ///
+/// # Validation
+/// * every `<ExternalForce>` has a `name`, and no two share one;
+/// * `<applied_to_body>` is given and not empty; `<force_expressed_in_body>` and
+///   `<point_expressed_in_body>` are either absent (ground, OpenSim's default) or name a body;
+/// * an enabled force applies something: `<force_identifier>` or `<torque_identifier>` is
+///   given (an empty identifier means "not applied", as in OpenSim).
+///
 /// # Errors
 /// [`IoError::Parse`] naming `path` and the line: malformed XML, no `<ExternalLoads>` element,
-/// an `<ExternalForce>` without `applied_to_body`, a non-numeric cutoff frequency or
-/// `isDisabled` that is not true/false.
+/// a non-numeric cutoff frequency or `isDisabled` that is not true/false.
+/// [`IoError::Invalid`] naming the line and the element ([`crate::Rule::DuplicateLabel`],
+/// [`crate::Rule::EmptyName`]) for a file that breaks a validation rule.
 pub fn parse_external_loads(text: &str, path: &str) -> Result<ExternalLoads, IoError> {
     let doc = roxmltree::Document::parse(text).map_err(|e| {
         let p = e.pos();
@@ -77,17 +86,17 @@ pub fn parse_external_loads(text: &str, path: &str) -> Result<ExternalLoads, IoE
         name: root.attribute("name").unwrap_or("").to_string(),
         ..ExternalLoads::default()
     };
-    let child_text = |n: roxmltree::Node, tag: &str| -> Option<(String, usize)> {
-        n.children()
-            .find(|c| c.has_tag_name(tag))
-            .map(|c| (c.text().unwrap_or("").trim().to_string(), line_of(c)))
-    };
-    let non_empty = |v: Option<(String, usize)>| v.map(|(s, _)| s).filter(|s| !s.is_empty());
-    out.datafile = non_empty(child_text(root, "datafile"));
-    out.external_loads_model_kinematics_file =
-        non_empty(child_text(root, "external_loads_model_kinematics_file"));
-    if let Some((s, line)) = child_text(root, "lowpass_cutoff_frequency_for_load_kinematics")
-        && !s.is_empty()
+    out.datafile = non_empty(child_text(root, "datafile", &line_of));
+    out.external_loads_model_kinematics_file = non_empty(child_text(
+        root,
+        "external_loads_model_kinematics_file",
+        &line_of,
+    ));
+    if let Some((s, line)) = child_text(
+        root,
+        "lowpass_cutoff_frequency_for_load_kinematics",
+        &line_of,
+    ) && !s.is_empty()
     {
         let v = s.parse::<f64>().map_err(|_| {
             IoError::parse(
@@ -100,48 +109,122 @@ pub fn parse_external_loads(text: &str, path: &str) -> Result<ExternalLoads, IoE
         })?;
         out.lowpass_cutoff_frequency_for_load_kinematics = Some(v);
     }
+    let mut lines: Vec<usize> = Vec::new();
     for f in root
         .descendants()
         .filter(|n| n.has_tag_name("ExternalForce"))
     {
         let line = line_of(f);
-        let name = f.attribute("name").unwrap_or("").to_string();
-        let is_disabled = match child_text(f, "isDisabled") {
-            None => false,
-            Some((s, l)) => match s.to_ascii_lowercase().as_str() {
-                "" | "false" | "0" => false,
-                "true" | "1" => true,
-                _ => {
-                    return Err(IoError::parse(
-                        path,
-                        l,
-                        format!(
-                            "ExternalForce '{name}': <isDisabled> is '{s}', expected true or false"
-                        ),
-                    ));
-                }
-            },
-        };
-        let applied_to_body = non_empty(child_text(f, "applied_to_body")).ok_or_else(|| {
-            IoError::parse(
+        let force = read_force(f, line, path, &line_of)?;
+        if let Some(i) = out.forces.iter().position(|g| g.name == force.name) {
+            return Err(IoError::invalid(
                 path,
-                line,
-                format!("ExternalForce '{name}': missing or empty <applied_to_body>"),
-            )
-        })?;
-        out.forces.push(ExternalForce {
-            is_disabled,
-            applied_to_body,
-            force_expressed_in_body: non_empty(child_text(f, "force_expressed_in_body"))
-                .unwrap_or_else(|| "ground".into()),
-            point_expressed_in_body: non_empty(child_text(f, "point_expressed_in_body"))
-                .unwrap_or_else(|| "ground".into()),
-            force_identifier: non_empty(child_text(f, "force_identifier")),
-            point_identifier: non_empty(child_text(f, "point_identifier")),
-            torque_identifier: non_empty(child_text(f, "torque_identifier")),
-            data_source_name: non_empty(child_text(f, "data_source_name")),
-            name,
-        });
+                Location::Line(line),
+                Rule::DuplicateLabel,
+                Some(&force.name),
+                format!(
+                    "<ExternalForce name='{}'>: the name of the ExternalForce at line {} again",
+                    force.name, lines[i]
+                ),
+            ));
+        }
+        out.forces.push(force);
+        lines.push(line);
     }
     Ok(out)
+}
+
+/// The trimmed text and line of the child `tag` of `n`, if there is one.
+fn child_text(
+    n: roxmltree::Node,
+    tag: &str,
+    line_of: &impl Fn(roxmltree::Node) -> usize,
+) -> Option<(String, usize)> {
+    n.children()
+        .find(|c| c.has_tag_name(tag))
+        .map(|c| (c.text().unwrap_or("").trim().to_string(), line_of(c)))
+}
+
+/// The text of a child element, `None` when it is absent or empty.
+fn non_empty(v: Option<(String, usize)>) -> Option<String> {
+    v.map(|(s, _)| s).filter(|s| !s.is_empty())
+}
+
+/// Reads one `<ExternalForce>` (at `line`) and checks its names.
+fn read_force(
+    f: roxmltree::Node,
+    line: usize,
+    path: &str,
+    line_of: &impl Fn(roxmltree::Node) -> usize,
+) -> Result<ExternalForce, IoError> {
+    let name = f.attribute("name").unwrap_or("").trim().to_string();
+    let empty = |line: usize, element: &str, what: &str| {
+        IoError::invalid(
+            path,
+            Location::Line(line),
+            Rule::EmptyName,
+            Some(element),
+            format!("<ExternalForce name='{name}'>: {what}"),
+        )
+    };
+    if name.is_empty() {
+        return Err(empty(
+            line,
+            "ExternalForce",
+            "no name: every ExternalForce needs one",
+        ));
+    }
+    let is_disabled = match child_text(f, "isDisabled", line_of) {
+        None => false,
+        Some((s, l)) => match s.to_ascii_lowercase().as_str() {
+            "" | "false" | "0" => false,
+            "true" | "1" => true,
+            _ => {
+                return Err(IoError::parse(
+                    path,
+                    l,
+                    format!(
+                        "<ExternalForce name='{name}'> <isDisabled>: '{s}', expected true or false"
+                    ),
+                ));
+            }
+        },
+    };
+    let applied_to_body =
+        non_empty(child_text(f, "applied_to_body", line_of)).ok_or_else(|| {
+            empty(
+                line,
+                "applied_to_body",
+                "missing or empty <applied_to_body>",
+            )
+        })?;
+    // A frame is ground when its element is absent, as in OpenSim; an empty one names nothing.
+    let frame = |tag: &str| match child_text(f, tag, line_of) {
+        None => Ok("ground".to_string()),
+        Some((s, l)) if s.is_empty() => Err(empty(
+            l,
+            tag,
+            &format!("<{tag}> is empty: name a body, or leave the element out for ground"),
+        )),
+        Some((s, _)) => Ok(s),
+    };
+    let force = ExternalForce {
+        is_disabled,
+        applied_to_body,
+        force_expressed_in_body: frame("force_expressed_in_body")?,
+        point_expressed_in_body: frame("point_expressed_in_body")?,
+        force_identifier: non_empty(child_text(f, "force_identifier", line_of)),
+        point_identifier: non_empty(child_text(f, "point_identifier", line_of)),
+        torque_identifier: non_empty(child_text(f, "torque_identifier", line_of)),
+        data_source_name: non_empty(child_text(f, "data_source_name", line_of)),
+        name: name.clone(),
+    };
+    if !force.is_disabled && force.force_identifier.is_none() && force.torque_identifier.is_none() {
+        return Err(empty(
+            line,
+            "force_identifier",
+            "applies nothing: <force_identifier> and <torque_identifier> are both missing or empty",
+        ));
+    }
+    Ok(force)
 }

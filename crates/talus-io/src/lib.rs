@@ -18,6 +18,7 @@ pub mod external_loads;
 pub mod info;
 pub mod sto;
 pub mod trc;
+pub mod validate;
 
 pub use atomic::{write_all_atomic, write_atomic};
 pub use c3d::{
@@ -25,7 +26,7 @@ pub use c3d::{
     parse_c3d, read_c3d,
 };
 pub use csv::{csv_to_string, write_csv};
-pub use error::IoError;
+pub use error::{IoError, Location, Rule};
 pub use external_loads::{ExternalForce, ExternalLoads, parse_external_loads, read_external_loads};
 pub use info::{DataFileInfo, DataKind, ForcePlateInfo, data_file_info};
 pub use sto::{

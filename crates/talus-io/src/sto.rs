@@ -2,6 +2,8 @@
 //! and writer (OpenSim 4 format).
 
 use crate::atomic::{display_name, read_to_string, write_atomic};
+use crate::error::{Location, Rule};
+use crate::validate::{Field, TimeColumn, check_field, first_duplicate};
 use crate::{IoError, Table, TableMeta};
 use std::path::Path;
 
@@ -18,6 +20,9 @@ const SIMM_KEYS: &[&str] = &[
     "enforce_constraints",
     "calc_derivatives",
 ];
+
+/// Header keys that give a count of the data (OpenSim 4 and SIMM spellings).
+const COUNT_KEYS: &[&str] = &["nRows", "nColumns", "datarows", "datacolumns"];
 
 /// Header keys the writer computes itself and so never copies from `meta.header`.
 const DERIVED_KEYS: &[&str] = &[
@@ -54,18 +59,27 @@ pub fn parse_sto_bytes(bytes: &[u8], path: &str) -> Result<Table, IoError> {
 /// `nColumns=`, any other `key=value`, free text) or an OpenSim 3/SIMM header (`name …`,
 /// `datacolumns N`, `datarows N`, `range a b`, …), closed by `endheader`; then a line of column
 /// labels (tab-separated, or whitespace-separated if it has no tab) whose first column is time;
-/// then one line per row, fields separated by tabs and/or spaces. `NaN`/`nan`/`inf` are accepted.
-/// Times are kept in seconds and values as written (degrees stay degrees; see
-/// `meta.in_degrees`).
+/// then one line per row, fields separated by tabs and/or spaces. Times are kept in seconds and
+/// values as written (degrees stay degrees; see `meta.in_degrees`).
 ///
-/// Non-fatal problems are recorded in `meta.warnings`: `nRows`/`datarows` or
-/// `nColumns`/`datacolumns` disagreeing with the data, a first column not called `time` (it is
+/// Non-fatal problems are recorded in `meta.warnings`: a first column not called `time` (it is
 /// used as time all the same), an unparsable `version`/`inDegrees`.
+///
+/// # Validation
+/// The rules of [`crate::validate`], as they apply to this format (which has no missing
+/// values):
+/// * column labels unique, the time column's included;
+/// * `nRows`/`datarows` (if given) equal to the data rows, `nColumns`/`datacolumns` (if given)
+///   to the columns, time included (errors at the header line);
+/// * times finite, strictly increasing, at least [`crate::validate::MIN_TIME_STEP`] apart;
+/// * every value finite (`NaN` and `inf` are read, then refused at their line and column) and
+///   within [`crate::validate::MAX_MAGNITUDE`].
 ///
 /// # Errors
 /// [`IoError::Parse`] naming `path` and the 1-based line: no `endheader`, no label line, a row
 /// with the wrong number of fields (says expected and found), a field that is not a number
-/// (names the 1-based column and its label).
+/// (names the 1-based column and its label). [`IoError::Invalid`] naming the line, the column
+/// and the [`crate::Rule`] for a file that breaks a validation rule.
 pub fn parse_sto(text: &str, path: &str) -> Result<Table, IoError> {
     let lines: Vec<&str> = text.lines().collect();
     let end = lines
@@ -78,8 +92,83 @@ pub fn parse_sto(text: &str, path: &str) -> Result<Table, IoError> {
                 "no 'endheader' line: expected an OpenSim/SIMM header closed by 'endheader'",
             )
         })?;
+    let (mut meta, counts) = read_header(&lines[..end], path);
+
+    // Label line: first non-empty line after endheader.
+    let mut idx = end + 1;
+    while idx < lines.len() && lines[idx].trim().is_empty() {
+        idx += 1;
+    }
+    if idx >= lines.len() {
+        return Err(IoError::parse(
+            path,
+            end + 2,
+            "expected a line of column labels after 'endheader', found end of file",
+        ));
+    }
+    let labels = split_labels(lines[idx]);
+    let label_line = idx + 1;
+    if labels.is_empty() {
+        return Err(IoError::parse(path, label_line, "empty column-label line"));
+    }
+    if let Some((first, second)) = first_duplicate(labels.iter().map(String::as_str)) {
+        let l = &labels[second];
+        return Err(IoError::invalid(
+            path,
+            Location::Line(label_line),
+            Rule::DuplicateLabel,
+            Some(l),
+            format!(
+                "column {} ('{l}') repeats the label of column {}",
+                second + 1,
+                first + 1
+            ),
+        ));
+    }
+    let time_label = labels[0].clone();
+    if !time_label.eq_ignore_ascii_case("time") {
+        meta.warnings.push(format!(
+            "{path}:{label_line}: first column is '{time_label}', not 'time'; it is used as time"
+        ));
+    }
+    meta.time_label = time_label;
+    let mut table = Table {
+        labels: labels[1..].to_vec(),
+        time: Vec::new(),
+        data: Vec::new(),
+        meta: TableMeta::default(),
+    };
+    read_rows(&lines, idx + 1, &labels, label_line, path, &mut table)?;
+    check_counts(&counts, &table, path)?;
+    // OpenSim's Storage treats a `.mot` file without a `version` (a SIMM motion file) as being
+    // in degrees when it does not say (Storage.cpp: "Motion files from SIMM are in degrees").
+    if meta.in_degrees.is_none()
+        && meta.version.is_none()
+        && path.to_ascii_lowercase().ends_with(".mot")
+    {
+        meta.in_degrees = Some(true);
+        meta.warnings.push(format!(
+            "{path}: SIMM-format .mot without inDegrees: rotations taken as degrees, as OpenSim does"
+        ));
+    }
+    table.meta = meta;
+    Ok(table)
+}
+
+/// A count the header gives: its key (`nRows`, `datacolumns`, …), value as written and
+/// 1-based line.
+struct HeaderCount {
+    key: String,
+    value: String,
+    line: usize,
+}
+
+/// Reads the header lines (before `endheader`) into the table's metadata, and the counts they
+/// give.
+fn read_header(header: &[&str], path: &str) -> (TableMeta, Vec<HeaderCount>) {
     let mut meta = TableMeta::default();
-    for (i, raw) in lines[..end].iter().enumerate() {
+    let mut counts = Vec::new();
+    for (i, raw) in header.iter().enumerate() {
         let line = raw.trim();
         if i == 0 && !line.contains('=') {
             meta.name = line.to_string();
@@ -88,7 +177,7 @@ pub fn parse_sto(text: &str, path: &str) -> Result<Table, IoError> {
         if line.is_empty() {
             continue;
         }
-        if let Some((k, v)) = line.split_once('=') {
+        let (key, value) = if let Some((k, v)) = line.split_once('=') {
             let (k, v) = (k.trim(), v.trim());
             match k {
                 "version" => match v.parse::<u32>() {
@@ -114,142 +203,143 @@ pub fn parse_sto(text: &str, path: &str) -> Result<Table, IoError> {
                 },
                 _ => meta.header.push((k.to_string(), v.to_string())),
             }
-            continue;
-        }
-        let mut parts = line.splitn(2, char::is_whitespace);
-        let key = parts.next().unwrap_or("");
-        let rest = parts.next().unwrap_or("").trim();
-        if SIMM_KEYS.contains(&key) {
+            (k, v)
+        } else {
+            let mut parts = line.splitn(2, char::is_whitespace);
+            let key = parts.next().unwrap_or("");
+            let rest = parts.next().unwrap_or("").trim();
+            if !SIMM_KEYS.contains(&key) {
+                meta.comments.push(line.to_string());
+                continue;
+            }
             if key == "name" && meta.name.is_empty() {
                 meta.name = rest.to_string();
             }
             meta.header.push((key.to_string(), rest.to_string()));
-        } else {
-            meta.comments.push(line.to_string());
+            (key, rest)
+        };
+        if COUNT_KEYS.contains(&key) {
+            counts.push(HeaderCount {
+                key: key.to_string(),
+                value: value.to_string(),
+                line: i + 1,
+            });
         }
     }
+    (meta, counts)
+}
 
-    // Label line: first non-empty line after endheader.
-    let mut idx = end + 1;
-    while idx < lines.len() && lines[idx].trim().is_empty() {
-        idx += 1;
-    }
-    if idx >= lines.len() {
-        return Err(IoError::parse(
-            path,
-            end + 2,
-            "expected a line of column labels after 'endheader', found end of file",
-        ));
-    }
-    let labels = split_labels(lines[idx]);
-    let label_line = idx + 1;
-    if labels.is_empty() {
-        return Err(IoError::parse(path, label_line, "empty column-label line"));
-    }
-    let time_label = labels[0].clone();
-    if !time_label.eq_ignore_ascii_case("time") {
-        meta.warnings.push(format!(
-            "{path}:{label_line}: first column is '{time_label}', not 'time'; it is used as time"
-        ));
-    }
-    meta.time_label = time_label;
-    let data_labels: Vec<String> = labels[1..].to_vec();
+/// Reads the data rows, from 0-based line `first` on, into `table`, checking each.
+fn read_rows(
+    lines: &[&str],
+    first: usize,
+    labels: &[String],
+    label_line: usize,
+    path: &str,
+    table: &mut Table,
+) -> Result<(), IoError> {
     let nfields = labels.len();
-    let mut table = Table {
-        labels: data_labels,
-        time: Vec::new(),
-        data: Vec::new(),
-        meta: TableMeta::default(),
-    };
     let mut row: Vec<f64> = Vec::with_capacity(nfields);
-    for (j, raw) in lines.iter().enumerate().skip(idx + 1) {
+    let mut times = TimeColumn::default();
+    for (j, raw) in lines.iter().enumerate().skip(first) {
         let line_no = j + 1;
         if raw.trim().is_empty() {
             continue;
         }
         // The common case: a row of exactly `nfields` plain decimals separated by ASCII
-        // whitespace, parsed in one pass; any other row takes the general path below.
-        if fast_row(raw.as_bytes(), nfields, &mut row) {
-            table.time.push(row[0]);
-            table.data.extend_from_slice(&row[1..]);
+        // whitespace, parsed in one pass; any other row takes the general path.
+        if !fast_row(raw.as_bytes(), nfields, &mut row) {
+            general_row(raw, labels, label_line, path, line_no, &mut row)?;
+        }
+        let field = |c: usize| {
+            move || Field {
+                path,
+                line: line_no,
+                column: c + 1,
+                label: &labels[c],
+                suffix: String::new(),
+            }
+        };
+        times.push(row[0], line_no, field(0))?;
+        for (c, &v) in row.iter().enumerate().skip(1) {
+            check_field(v, field(c))?;
+        }
+        table.time.push(row[0]);
+        table.data.extend_from_slice(&row[1..]);
+    }
+    Ok(())
+}
+
+/// Parses a row that [`fast_row`] declined into `row`: every field a number (NaN and inf
+/// spellings included), exactly one per label.
+fn general_row(
+    raw: &str,
+    labels: &[String],
+    label_line: usize,
+    path: &str,
+    line_no: usize,
+    row: &mut Vec<f64>,
+) -> Result<(), IoError> {
+    let nfields = labels.len();
+    row.clear();
+    let mut n = 0usize;
+    for (c, field) in raw.split_whitespace().enumerate() {
+        n += 1;
+        if c >= nfields {
             continue;
         }
-        let mut n = 0usize;
-        let start = table.data.len();
-        for (c, field) in raw.split_whitespace().enumerate() {
-            n += 1;
-            if c >= nfields {
-                continue;
-            }
-            let v = parse_number(field).ok_or_else(|| {
-                IoError::parse(
-                    path,
-                    line_no,
-                    format!(
-                        "column {} ('{}'): cannot parse '{}' as a number",
-                        c + 1,
-                        labels[c],
-                        truncate(field)
-                    ),
-                )
-            })?;
-            if c == 0 {
-                table.time.push(v);
-            } else {
-                table.data.push(v);
-            }
-        }
-        if n != nfields {
-            let _ = start;
-            return Err(IoError::parse(
+        let v = parse_number(field).ok_or_else(|| {
+            IoError::parse(
                 path,
                 line_no,
                 format!(
-                    "row has {n} fields, expected {nfields} (time + {} columns as in the label line {label_line})",
-                    nfields - 1
+                    "column {} ('{}'): cannot parse '{}' as a number",
+                    c + 1,
+                    labels[c],
+                    truncate(field)
+                ),
+            )
+        })?;
+        row.push(v);
+    }
+    if n != nfields {
+        return Err(IoError::parse(
+            path,
+            line_no,
+            format!(
+                "row has {n} fields, expected {nfields} (time + {} columns as in the label line {label_line})",
+                nfields - 1
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The header counts must be those of the data: rows for `nRows`/`datarows`, columns with
+/// time for `nColumns`/`datacolumns`.
+fn check_counts(counts: &[HeaderCount], table: &Table, path: &str) -> Result<(), IoError> {
+    for c in counts {
+        let (found, what) = if c.key == "nRows" || c.key == "datarows" {
+            (table.nrows(), "data rows")
+        } else {
+            (table.ncols() + 1, "columns (time included)")
+        };
+        if c.value.parse::<usize>().ok() != Some(found) {
+            return Err(IoError::invalid(
+                path,
+                Location::Line(c.line),
+                Rule::Count,
+                Some(&c.key),
+                format!(
+                    "{}={}: the header says {} {what}, but the file has {found}",
+                    c.key,
+                    truncate(&c.value),
+                    truncate(&c.value)
                 ),
             ));
         }
     }
-    check_counts(&mut meta, &table, path);
-    // OpenSim's Storage treats a `.mot` file without a `version` (a SIMM motion file) as being
-    // in degrees when it does not say (Storage.cpp: "Motion files from SIMM are in degrees").
-    if meta.in_degrees.is_none()
-        && meta.version.is_none()
-        && path.to_ascii_lowercase().ends_with(".mot")
-    {
-        meta.in_degrees = Some(true);
-        meta.warnings.push(format!(
-            "{path}: SIMM-format .mot without inDegrees: rotations taken as degrees, as OpenSim does"
-        ));
-    }
-    table.meta = meta;
-    Ok(table)
-}
-
-fn check_counts(meta: &mut TableMeta, table: &Table, path: &str) {
-    for key in ["nRows", "datarows"] {
-        if let Some(v) = meta.get(key) {
-            match v.trim().parse::<usize>() {
-                Ok(n) if n == table.nrows() => {}
-                _ => meta.warnings.push(format!(
-                    "{path}: header says {key}={v} but the file has {} data rows",
-                    table.nrows()
-                )),
-            }
-        }
-    }
-    for key in ["nColumns", "datacolumns"] {
-        if let Some(v) = meta.get(key) {
-            match v.trim().parse::<usize>() {
-                Ok(n) if n == table.ncols() + 1 => {}
-                _ => meta.warnings.push(format!(
-                    "{path}: header says {key}={v} but the file has {} columns (time included)",
-                    table.ncols() + 1
-                )),
-            }
-        }
-    }
+    Ok(())
 }
 
 /// Parses a row of exactly `nfields` plain decimals separated by spaces, tabs or carriage

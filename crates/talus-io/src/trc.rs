@@ -2,9 +2,14 @@
 
 use crate::IoError;
 use crate::atomic::{display_name, read_to_string, write_atomic};
+use crate::error::{Location, Rule};
 use crate::sto::{format_number, parse_number, push_number, split_labels, truncate};
+use crate::validate::{
+    Field, TimeColumn, beyond_lab, check_field, distance_message, first_duplicate,
+};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
+use talus_trial::TrialError;
 
 /// Marker trajectories of a `.trc` file, positions in metres.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
@@ -34,7 +39,11 @@ pub struct Trc {
     /// Positions, row-major frames × markers (`positions[f * nmarkers + m]`), in metres; a
     /// missing coordinate is NaN.
     pub positions: Vec<[f64; 3]>,
-    /// Non-fatal problems found while reading (e.g. `NumFrames` disagreeing with the data).
+    /// 1-based line of each frame in the file it was read from (empty for a [`Trc`] built in
+    /// memory): what [`Trc::to_markers`] names in its errors.
+    #[serde(default)]
+    pub frame_lines: Vec<usize>,
+    /// Non-fatal problems found while reading (e.g. no `Units` key, mm assumed).
     pub warnings: Vec<String>,
 }
 
@@ -71,15 +80,35 @@ impl Trc {
     /// The trajectories as trial data ([`talus_trial::Markers`], metres, missing = NaN).
     ///
     /// # Errors
-    /// [`IoError::Format`] naming this file when a marker label is repeated or the times are
-    /// not finite and strictly increasing (what [`talus_trial::Markers::new`] requires).
+    /// What [`talus_trial::Markers::new`] refuses, naming `path`: a repeated marker label
+    /// ([`IoError::Invalid`] at line 4, the marker-name line, [`Rule::DuplicateLabel`]), a
+    /// time that is not finite or not after the previous one ([`IoError::Invalid`] at the
+    /// frame's line, [`Rule::Time`], when `frame_lines` knows it), positions that do not fit
+    /// frames × markers, or the same without a line for a [`Trc`] built in memory
+    /// ([`IoError::Format`]). A [`Trc`] returned by [`parse_trc`] has been checked already.
     pub fn to_markers(&self, path: &str) -> Result<talus_trial::Markers, IoError> {
         talus_trial::Markers::new(
             self.marker_names.clone(),
             self.time.clone(),
             self.positions.clone(),
         )
-        .map_err(|e| IoError::format(path, e.to_string()))
+        .map_err(|e| {
+            let (line, rule, label) = match &e {
+                TrialError::DuplicateLabel { label, .. } => {
+                    (Some(4), Rule::DuplicateLabel, Some(label.as_str()))
+                }
+                TrialError::Time { frame, .. } => {
+                    (self.frame_lines.get(*frame).copied(), Rule::Time, None)
+                }
+                _ => (None, Rule::Count, None),
+            };
+            match line {
+                Some(l) if !self.frame_lines.is_empty() => {
+                    IoError::invalid(path, Location::Line(l), rule, label, e.to_string())
+                }
+                _ => IoError::format(path, e.to_string()),
+            }
+        })
     }
 
     /// Trajectory (m, NaN = missing) of marker `idx` over all frames; empty if out of range.
@@ -125,16 +154,77 @@ pub fn parse_trc_bytes(bytes: &[u8], path: &str) -> Result<Trc, IoError> {
 /// Layout: line 1 `PathFileType 4 (X/Y/Z) name`; line 2 header keys (`DataRate CameraRate
 /// NumFrames NumMarkers Units OrigDataRate …`); line 3 their values; line 4 `Frame# Time` and
 /// marker names (tab-separated, each name followed by two empty fields); line 5 `X1 Y1 Z1 …`;
-/// then data rows `frame time x y z …` (blank lines skipped). Empty fields, and fields missing
-/// at the end of a row, are missing coordinates (NaN). Positions are converted from `Units`
-/// (mm, cm or m) to metres.
+/// then data rows `frame time x y z …` (blank lines skipped). Empty fields, `NaN`, and fields
+/// missing at the end of a row are missing coordinates (NaN). Positions are converted from
+/// `Units` (mm, cm or m) to metres.
+///
+/// # Validation
+/// The rules of [`crate::validate`], as they apply to this format:
+/// * marker names unique (line 4);
+/// * `NumMarkers` (if given) equal to the names of line 4 and `NumFrames` (if given) to the
+///   data rows (errors at line 3); a last row shorter than a full row in a file that does not
+///   end with a line break is a cut file;
+/// * times finite, strictly increasing, at least [`crate::validate::MIN_TIME_STEP`] apart;
+/// * every number (header values, `Frame#`, time, coordinates in the file's unit) within
+///   [`crate::validate::MAX_MAGNITUDE`]; a coordinate may be missing (empty or NaN) but not
+///   infinite;
+/// * every marker within [`crate::validate::MAX_MARKER_DISTANCE`] of the lab origin.
 ///
 /// # Errors
 /// [`IoError::Parse`] naming `path` and the line: missing header lines, no `DataRate`, an
 /// unknown unit, a non-numeric field (names the column and the marker/coordinate), a row with
-/// more fields than `2 + 3 × markers`.
+/// more fields than `2 + 3 × markers`. [`IoError::Invalid`] naming the line, the column or
+/// marker and the [`crate::Rule`] for a file that breaks a validation rule.
 pub fn parse_trc(text: &str, path: &str) -> Result<Trc, IoError> {
     let lines: Vec<&str> = text.lines().collect();
+    let mut trc = Trc::default();
+    let header = read_header(&lines, path, &mut trc)?;
+    read_marker_names(&lines, path, header.num_markers, &mut trc)?;
+    let last_fields = read_rows(&lines, path, header.scale, &mut trc)?;
+    if let Some((n, col)) = header.num_frames
+        && n != trc.nframes() as f64
+    {
+        return Err(IoError::invalid(
+            path,
+            Location::Line(3),
+            Rule::Count,
+            Some("NumFrames"),
+            format!(
+                "column {col} ('NumFrames'): the header says {n} frames, but the file has {} data rows",
+                trc.nframes()
+            ),
+        ));
+    }
+    let full = 2 + 3 * trc.nmarkers();
+    if let (Some(&line), Some(found)) = (trc.frame_lines.last(), last_fields)
+        && found < full
+        && !text.ends_with('\n')
+    {
+        return Err(IoError::invalid(
+            path,
+            Location::Line(line),
+            Rule::Count,
+            None,
+            format!(
+                "the last row has {found} of {full} fields and the file does not end with a line break: it looks cut short"
+            ),
+        ));
+    }
+    Ok(trc)
+}
+
+/// What lines 1-3 give beyond the fields they set in the [`Trc`].
+struct Header {
+    /// Metres per file unit.
+    scale: f64,
+    /// `NumFrames` and its 1-based column, if given.
+    num_frames: Option<(f64, usize)>,
+    /// `NumMarkers` and its 1-based column, if given.
+    num_markers: Option<(f64, usize)>,
+}
+
+/// Reads lines 1-3 (file type, header keys, header values) into `trc`.
+fn read_header(lines: &[&str], path: &str, trc: &mut Trc) -> Result<Header, IoError> {
     let first = lines.first().map(|l| l.trim()).unwrap_or("");
     if !first.starts_with("PathFileType") {
         return Err(IoError::parse(
@@ -146,46 +236,50 @@ pub fn parse_trc(text: &str, path: &str) -> Result<Trc, IoError> {
             ),
         ));
     }
-    let mut trc = Trc {
-        file_name: split_labels(first).get(3).cloned().unwrap_or_default(),
-        ..Trc::default()
-    };
-    let need = |i: usize, what: &str| -> Result<&str, IoError> {
-        lines.get(i).copied().ok_or_else(|| {
-            IoError::parse(path, i + 1, format!("expected {what}, found end of file"))
-        })
-    };
-    let keys = split_labels(need(1, "the header-key line (DataRate CameraRate …)")?);
-    let vals = split_labels(need(2, "the header-value line")?);
+    trc.file_name = split_labels(first).get(3).cloned().unwrap_or_default();
+    let keys = split_labels(need(
+        lines,
+        path,
+        1,
+        "the header-key line (DataRate CameraRate …)",
+    )?);
+    let vals = split_labels(need(lines, path, 2, "the header-value line")?);
     for (i, k) in keys.iter().enumerate() {
         trc.header
             .push((k.clone(), vals.get(i).cloned().unwrap_or_default()));
     }
-    let get_num = |key: &str| -> Result<Option<f64>, IoError> {
-        match keys.iter().position(|k| k == key) {
-            None => Ok(None),
-            Some(i) => {
-                let v = vals.get(i).map(|s| s.as_str()).unwrap_or("");
-                parse_number(v).map(Some).ok_or_else(|| {
-                    IoError::parse(
-                        path,
-                        3,
-                        format!(
-                            "column {} ('{key}'): cannot parse '{}' as a number",
-                            i + 1,
-                            truncate(v)
-                        ),
-                    )
-                })
-            }
-        }
+    let get_num = |key: &str| -> Result<Option<(f64, usize)>, IoError> {
+        let Some(i) = keys.iter().position(|k| k == key) else {
+            return Ok(None);
+        };
+        let v = vals.get(i).map(|s| s.as_str()).unwrap_or("");
+        let x = parse_number(v).ok_or_else(|| {
+            IoError::parse(
+                path,
+                3,
+                format!(
+                    "column {} ('{key}'): cannot parse '{}' as a number",
+                    i + 1,
+                    truncate(v)
+                ),
+            )
+        })?;
+        check_field(x, || Field {
+            path,
+            line: 3,
+            column: i + 1,
+            label: key,
+            suffix: String::new(),
+        })?;
+        Ok(Some((x, i + 1)))
     };
-    trc.data_rate = get_num("DataRate")?
+    let value = |key: &str| get_num(key).map(|v| v.map(|(x, _)| x));
+    trc.data_rate = value("DataRate")?
         .ok_or_else(|| IoError::parse(path, 2, "header has no 'DataRate' key"))?;
-    trc.camera_rate = get_num("CameraRate")?.unwrap_or(trc.data_rate);
-    trc.orig_data_rate = get_num("OrigDataRate")?;
-    trc.orig_data_start_frame = get_num("OrigDataStartFrame")?;
-    trc.orig_num_frames = get_num("OrigNumFrames")?;
+    trc.camera_rate = value("CameraRate")?.unwrap_or(trc.data_rate);
+    trc.orig_data_rate = value("OrigDataRate")?;
+    trc.orig_data_start_frame = value("OrigDataStartFrame")?;
+    trc.orig_num_frames = value("OrigNumFrames")?;
     let num_frames = get_num("NumFrames")?;
     let num_markers = get_num("NumMarkers")?;
     let unit_col = keys.iter().position(|k| k == "Units");
@@ -209,8 +303,30 @@ pub fn parse_trc(text: &str, path: &str) -> Result<Trc, IoError> {
         )
     })?;
     trc.units_original = units;
+    Ok(Header {
+        scale,
+        num_frames,
+        num_markers,
+    })
+}
 
-    let names_line = need(3, "the marker-name line (Frame# Time names…)")?;
+/// Line `i` (0-based) of the file, or an error at it saying `what` was expected.
+fn need<'a>(lines: &[&'a str], path: &str, i: usize, what: &str) -> Result<&'a str, IoError> {
+    lines
+        .get(i)
+        .copied()
+        .ok_or_else(|| IoError::parse(path, i + 1, format!("expected {what}, found end of file")))
+}
+
+/// Reads the marker names of line 4 (unique, as many as `NumMarkers` says) and checks that
+/// line 5 is there.
+fn read_marker_names(
+    lines: &[&str],
+    path: &str,
+    num_markers: Option<(f64, usize)>,
+    trc: &mut Trc,
+) -> Result<(), IoError> {
+    let names_line = need(lines, path, 3, "the marker-name line (Frame# Time names…)")?;
     let names = split_labels(names_line);
     if names.len() < 2 || !names[0].to_ascii_lowercase().starts_with("frame") {
         return Err(IoError::parse(
@@ -228,122 +344,230 @@ pub fn parse_trc(text: &str, path: &str) -> Result<Trc, IoError> {
         .cloned()
         .collect();
     let nm = trc.marker_names.len();
-    if let Some(n) = num_markers
-        && n != nm as f64
-    {
-        trc.warnings.push(format!(
-            "{path}: NumMarkers={n} but the name line lists {nm} markers"
+    if let Some((first, second)) = first_duplicate(trc.marker_names.iter().map(String::as_str)) {
+        let name = &trc.marker_names[second];
+        return Err(IoError::invalid(
+            path,
+            Location::Line(4),
+            Rule::DuplicateLabel,
+            Some(name),
+            format!(
+                "marker '{name}' is named twice: column {} (marker {}) and column {} (marker {})",
+                3 + 3 * first,
+                first + 1,
+                3 + 3 * second,
+                second + 1
+            ),
         ));
     }
-    need(4, "the coordinate line (X1 Y1 Z1 …)")?;
+    if let Some((n, col)) = num_markers
+        && n != nm as f64
+    {
+        return Err(IoError::invalid(
+            path,
+            Location::Line(3),
+            Rule::Count,
+            Some("NumMarkers"),
+            format!(
+                "column {col} ('NumMarkers'): the header says {n} markers, but line 4 names {nm}"
+            ),
+        ));
+    }
+    need(lines, path, 4, "the coordinate line (X1 Y1 Z1 …)")?;
+    Ok(())
+}
+
+/// Reads the data rows (from line 6) into `trc`, checking each; returns the field count of
+/// the last row, if any.
+fn read_rows(
+    lines: &[&str],
+    path: &str,
+    scale: f64,
+    trc: &mut Trc,
+) -> Result<Option<usize>, IoError> {
+    let nm = trc.nmarkers();
     let max_fields = 2 + 3 * nm;
-    let coord = ["X", "Y", "Z"];
     let mut fields: Vec<&str> = Vec::with_capacity(max_fields + 1);
     let mut vals: Vec<f64> = Vec::with_capacity(max_fields + 1);
-    trc.positions.reserve(lines.len().saturating_sub(5) * nm);
+    let mut times = TimeColumn::default();
+    let mut last_fields = None;
+    let rows = lines.len().saturating_sub(5);
+    trc.positions.reserve(rows * nm);
+    trc.time.reserve(rows);
     for (j, raw) in lines.iter().enumerate().skip(5) {
         let line_no = j + 1;
         if raw.trim().is_empty() {
             continue;
         }
         // The common case: a tab-separated row of plain decimals, parsed in one pass. Any
-        // other row (spaces, padding, NaN words, errors) takes the general path below.
-        if fast_row(raw.as_bytes(), max_fields, &mut vals) {
-            trc.frame_numbers.push(vals[0] as i64);
-            trc.time.push(vals[1]);
-            for m in 0..nm {
-                let mut p = [f64::NAN; 3];
-                for (k, pk) in p.iter_mut().enumerate() {
-                    if let Some(v) = vals.get(2 + 3 * m + k) {
-                        *pk = v * scale;
-                    }
-                }
-                trc.positions.push(p);
-            }
-            continue;
-        }
-        split_row(raw, &mut fields);
-        let used = fields
-            .iter()
-            .rposition(|s| !s.is_empty())
-            .map(|p| p + 1)
-            .unwrap_or(0);
-        if used > max_fields {
-            return Err(IoError::parse(
+        // other row (spaces, padding, NaN words, errors) takes the general path.
+        let n = if fast_row(raw.as_bytes(), max_fields, &mut vals) {
+            vals.len()
+        } else {
+            general_row(
+                raw,
                 path,
                 line_no,
-                format!(
-                    "row has {used} fields, expected at most {max_fields} (Frame#, Time and 3 × {nm} markers)"
-                ),
-            ));
-        }
-        if used < 2 {
-            return Err(IoError::parse(
-                path,
-                line_no,
-                format!("row has {used} fields, expected at least Frame# and Time"),
-            ));
-        }
-        let frame = parse_number(fields[0])
-            .filter(|v| v.is_finite() && v.fract() == 0.0 && v.abs() < 9.0e15)
-            .ok_or_else(|| {
-                IoError::parse(
-                    path,
-                    line_no,
-                    format!(
-                        "column 1 ('Frame#'): cannot parse '{}' as a frame number",
-                        truncate(fields[0])
-                    ),
-                )
-            })?;
-        let t = parse_number(fields[1]).ok_or_else(|| {
+                &trc.marker_names,
+                &mut fields,
+                &mut vals,
+            )?;
+            fields.len()
+        };
+        last_fields = Some(n);
+        push_row(trc, &vals, scale, path, line_no, &mut times)?;
+    }
+    Ok(last_fields)
+}
+
+/// The name of 0-based data column `c` of a row for messages: the marker and its coordinate
+/// (`'L.ASIS' Y2` is said as label `L.ASIS`, suffix ` Y2`).
+fn coordinate_field<'a>(path: &'a str, line: usize, names: &'a [String], c: usize) -> Field<'a> {
+    let (m, k) = ((c - 2) / 3, (c - 2) % 3);
+    Field {
+        path,
+        line,
+        column: c + 1,
+        label: &names[m],
+        suffix: format!(" {}{}", ["X", "Y", "Z"][k], m + 1),
+    }
+}
+
+/// Parses a row that [`fast_row`] declined into `vals` (Frame#, time, then the coordinates in
+/// the file's unit, NaN where empty), splitting it into `fields`.
+fn general_row<'a>(
+    raw: &'a str,
+    path: &str,
+    line_no: usize,
+    names: &[String],
+    fields: &mut Vec<&'a str>,
+    vals: &mut Vec<f64>,
+) -> Result<(), IoError> {
+    let nm = names.len();
+    let max_fields = 2 + 3 * nm;
+    split_row(raw, fields);
+    let used = fields
+        .iter()
+        .rposition(|s| !s.is_empty())
+        .map(|p| p + 1)
+        .unwrap_or(0);
+    if used > max_fields {
+        return Err(IoError::parse(
+            path,
+            line_no,
+            format!(
+                "row has {used} fields, expected at most {max_fields} (Frame#, Time and 3 × {nm} markers)"
+            ),
+        ));
+    }
+    if used < 2 {
+        return Err(IoError::parse(
+            path,
+            line_no,
+            format!("row has {used} fields, expected at least Frame# and Time"),
+        ));
+    }
+    let frame = parse_number(fields[0])
+        .filter(|v| v.is_finite() && v.fract() == 0.0 && v.abs() < 9.0e15)
+        .ok_or_else(|| {
             IoError::parse(
                 path,
                 line_no,
                 format!(
-                    "column 2 ('Time'): cannot parse '{}' as a number",
-                    truncate(fields[1])
+                    "column 1 ('Frame#'): cannot parse '{}' as a frame number",
+                    truncate(fields[0])
                 ),
             )
         })?;
-        trc.frame_numbers.push(frame as i64);
-        trc.time.push(t);
-        for m in 0..nm {
-            let mut p = [f64::NAN; 3];
-            for (k, pk) in p.iter_mut().enumerate() {
-                let c = 2 + 3 * m + k;
-                let f = fields.get(c).copied().unwrap_or("");
-                if f.is_empty() {
-                    continue;
-                }
-                let v = parse_number(f).ok_or_else(|| {
-                    IoError::parse(
-                        path,
-                        line_no,
-                        format!(
-                            "column {} ('{}' {}{}): cannot parse '{}' as a number",
-                            c + 1,
-                            trc.marker_names[m],
-                            coord[k],
-                            m + 1,
-                            truncate(f)
-                        ),
-                    )
-                })?;
+    let t = parse_number(fields[1]).ok_or_else(|| {
+        IoError::parse(
+            path,
+            line_no,
+            format!(
+                "column 2 ('Time'): cannot parse '{}' as a number",
+                truncate(fields[1])
+            ),
+        )
+    })?;
+    vals.clear();
+    vals.extend([frame, t]);
+    for c in 2..max_fields {
+        let f = fields.get(c).copied().unwrap_or("");
+        if f.is_empty() {
+            vals.push(f64::NAN);
+            continue;
+        }
+        let v = parse_number(f).ok_or_else(|| {
+            let field = coordinate_field(path, line_no, names, c);
+            IoError::parse(
+                path,
+                line_no,
+                format!(
+                    "column {} ('{}'{}): cannot parse '{}' as a number",
+                    field.column,
+                    field.label,
+                    field.suffix,
+                    truncate(f)
+                ),
+            )
+        })?;
+        vals.push(v);
+    }
+    Ok(())
+}
+
+/// Checks a parsed row (`vals`: Frame#, time, coordinates in the file's unit, possibly fewer
+/// than all) and appends it to `trc` in metres.
+fn push_row(
+    trc: &mut Trc,
+    vals: &[f64],
+    scale: f64,
+    path: &str,
+    line_no: usize,
+    times: &mut TimeColumn,
+) -> Result<(), IoError> {
+    let field = |column: usize, label: &'static str| {
+        move || Field {
+            path,
+            line: line_no,
+            column,
+            label,
+            suffix: String::new(),
+        }
+    };
+    check_field(vals[0], field(1, "Frame#"))?;
+    times.push(vals[1], line_no, field(2, "Time"))?;
+    let names = &trc.marker_names;
+    for m in 0..names.len() {
+        let mut p = [f64::NAN; 3];
+        for (k, pk) in p.iter_mut().enumerate() {
+            let c = 2 + 3 * m + k;
+            let v = vals.get(c).copied().unwrap_or(f64::NAN);
+            if !v.is_nan() {
+                check_field(v, || coordinate_field(path, line_no, names, c))?;
                 *pk = v * scale;
             }
-            trc.positions.push(p);
         }
+        if let Some(d) = beyond_lab(&p) {
+            return Err(IoError::invalid(
+                path,
+                Location::Line(line_no),
+                Rule::Distance,
+                Some(&names[m]),
+                format!(
+                    "columns {}-{}: {}",
+                    3 + 3 * m,
+                    5 + 3 * m,
+                    distance_message(&names[m], vals[0], d)
+                ),
+            ));
+        }
+        trc.positions.push(p);
     }
-    if let Some(n) = num_frames
-        && n != trc.nframes() as f64
-    {
-        trc.warnings.push(format!(
-            "{path}: NumFrames={n} but the file has {} data rows",
-            trc.nframes()
-        ));
-    }
-    Ok(trc)
+    trc.frame_numbers.push(vals[0] as i64);
+    trc.time.push(vals[1]);
+    trc.frame_lines.push(line_no);
+    Ok(())
 }
 
 /// Parses a tab-separated row whose fields are all plain decimals (or empty) into `vals`

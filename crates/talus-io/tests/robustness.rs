@@ -43,21 +43,19 @@ fn cut_half(text: &str) -> &str {
 fn sto_truncated_garbled_headerless() {
     let Some(text) = read(GRF) else { return };
     let name = "subject01_walk1_grf.mot";
-    // Cut at half: either the cut ends a line (fewer rows: nRows warning) or it splits a row
-    // (error at the last line, which has too few fields).
+    // Cut at half: either the cut ends a line (fewer rows than nRows, line 3, says) or it
+    // splits a row (error at the last line, which has too few fields).
     let half = cut_half(&text);
     let last_line = half.lines().count();
     let last = half.lines().last().unwrap();
-    match parse_sto(half, name) {
-        Ok(t) => {
-            assert_eq!(last.split_whitespace().count(), t.ncols() + 1);
-            assert!(t.meta.warnings.iter().any(|w| w.contains("nRows")));
-        }
-        Err(e) => {
-            assert_eq!(e.path(), name);
-            assert_eq!(e.line(), Some(last_line), "{e}");
-            assert!(e.to_string().contains("fields, expected 19"), "{e}");
-        }
+    let e = parse_sto(half, name).unwrap_err();
+    assert_eq!(e.path(), name);
+    if last.split_whitespace().count() == 19 {
+        assert_eq!(e.rule(), Some(Rule::Count), "{e}");
+        assert_eq!((e.line(), e.label()), (Some(3), Some("nRows")), "{e}");
+    } else {
+        assert_eq!(e.line(), Some(last_line), "{e}");
+        assert!(e.to_string().contains("fields, expected 19"), "{e}");
     }
     // Garbage in line 20, field 6 (0-based 5 -> column 6, 'ground_force_py').
     let bad = garble(&text, 20, 5, "1.2.3");
@@ -84,14 +82,17 @@ fn sto_truncated_garbled_headerless() {
 fn trc_truncated_garbled_headerless() {
     let Some(text) = read(WALK) else { return };
     let name = "subject01_walk1.trc";
-    // Cut at half: a short last row is read as missing markers (the format allows it), and the
-    // NumFrames disagreement is reported.
-    let t = parse_trc(cut_half(&text), name).unwrap();
-    assert!(t.nframes() < 151);
-    assert!(
-        t.warnings.iter().any(|w| w.contains("NumFrames=151")),
-        "{:?}",
-        t.warnings
+    // Cut at half: the rows read are fewer than NumFrames (line 3, column 3) says.
+    let half = cut_half(&text);
+    let rows = half.lines().skip(6).count();
+    let e = parse_trc(half, name).unwrap_err();
+    assert_eq!(e.rule(), Some(Rule::Count), "{e}");
+    assert_eq!((e.line(), e.label()), (Some(3), Some("NumFrames")), "{e}");
+    assert_eq!(
+        e.to_string(),
+        format!(
+            "{name}:3: column 3 ('NumFrames'): the header says 151 frames, but the file has {rows} data rows"
+        )
     );
     // Garbage in data line 10, field 6 (0-based; column 7 = 'L.ASIS' Y2).
     let bad = garble(&text, 10, 6, "abc");

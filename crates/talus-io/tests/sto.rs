@@ -99,10 +99,11 @@ fn opensim4_ik_and_free_text_header() {
 fn written_sto_reads_back_exactly_here_and_in_opensim() {
     let Some(p) = shared_file(GRF) else { return };
     let mut t = read_sto(&p).unwrap();
-    // Values that need full precision and exponent notation.
+    // Values that need full precision, small ones exponent notation (the readers refuse
+    // magnitudes beyond 1e15, so large ones stay in plain decimal).
     t.data[0] = 0.1 + 0.2;
     t.data[1] = 1.234_567_890_123_456_7e-12;
-    t.data[2] = -9.876_543_210_987_654e20;
+    t.data[2] = -9.876_543_210_987_654e14;
     t.data[3] = f64::MIN_POSITIVE;
     let dir = temp_dir("sto-write");
     for ext in ["sto", "mot"] {
@@ -127,35 +128,40 @@ fn written_sto_reads_back_exactly_here_and_in_opensim() {
     }
 }
 
+/// NaN spellings are read as numbers (so that the error can say where), then refused: a
+/// `.sto`/`.mot` has no missing values. The writer still spells NaN so that OpenSim reads it.
 #[test]
-fn nan_literal_accepted_and_written() {
-    let text = "x\nversion=1\nnRows=2\nnColumns=3\nendheader\ntime\ta\tb\n0\tNaN\t1\n0.5\tnan\t-nan(ind)\n";
-    let t = parse_sto(text, "nan.sto").unwrap();
-    assert!(t.row(0)[0].is_nan() && t.row(1)[0].is_nan() && t.row(1)[1].is_nan());
-    assert_eq!(t.row(0)[1], 1.0);
+fn nan_literal_read_then_refused_and_written() {
+    let text =
+        "x\nversion=1\nnRows=2\nnColumns=3\nendheader\ntime\ta\tb\n0\t0\t1\n0.5\t2\t-nan(ind)\n";
+    let e = parse_sto(text, "nan.sto").unwrap_err();
+    assert_eq!(e.rule(), Some(Rule::NonFinite), "{e}");
+    assert_eq!((e.line(), e.label()), (Some(8), Some("b")), "{e}");
+    assert_eq!(
+        e.to_string(),
+        "nan.sto:8: column 3 ('b'): NaN is not a finite number"
+    );
+    let mut t = parse_sto(&text.replace("-nan(ind)", "3"), "ok.sto").unwrap();
+    t.data[1] = f64::NAN;
     let s = sto_to_string(&t);
-    let back = parse_sto(&s, "nan2.sto").unwrap();
-    assert!(back.row(0)[0].is_nan());
+    assert!(s.lines().nth(6).unwrap().ends_with("\tNaN"), "{s}");
     let dir = temp_dir("sto-nan");
     let out = dir.join("nan.sto");
     write_sto(&out, &t).unwrap();
     // OpenSim's TimeSeriesTable reads our NaN spelling as NaN.
     if let Some(o) = opensim_read(&out, "timeseries") {
-        assert!(o.data[0][0].is_nan() && o.data[1][1].is_nan());
-        assert_eq!(o.data[0][1], 1.0);
+        assert!(o.data[0][1].is_nan());
+        assert_eq!(o.data[0][0], 0.0);
     }
 }
 
 #[test]
-fn row_count_mismatch_is_a_warning() {
+fn row_count_mismatch_is_an_error_at_the_header_line() {
     let text = "x\nversion=1\nnRows=5\nnColumns=2\nendheader\ntime\ta\n0\t1\n1\t2\n";
-    let t = parse_sto(text, "short.sto").unwrap();
-    assert_eq!(t.nrows(), 2);
-    assert!(
-        t.meta.warnings.iter().any(|w| w.contains("nRows=5")),
-        "{:?}",
-        t.meta.warnings
-    );
+    let e = parse_sto(text, "short.sto").unwrap_err();
+    assert_eq!(e.rule(), Some(Rule::Count), "{e}");
+    assert_eq!((e.line(), e.label()), (Some(3), Some("nRows")), "{e}");
+    assert!(e.to_string().contains("the file has 2"), "{e}");
 }
 
 #[test]
