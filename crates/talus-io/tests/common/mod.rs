@@ -3,6 +3,8 @@
 
 use std::path::PathBuf;
 
+pub mod invariants;
+
 /// The shared read-only data folder (`TALUS_SHARED` or `<workspace>/../shared`), or `None`
 /// (with a message) when it is missing so that the calling test can skip.
 pub fn shared() -> Option<PathBuf> {
