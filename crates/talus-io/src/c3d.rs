@@ -18,6 +18,13 @@
 //! reaction on the subject. [`ForcePlate::ground_reaction`] always gives the load **acting on
 //! the foot**, which is what OpenSim `ground_force_v*`/`ground_torque_*` columns hold; the centre
 //! of pressure is the same either way.
+//!
+//! # Validation
+//! The reader refuses what [`crate::validate`] rules out, as it applies to C3D: repeated point
+//! labels, a frame count that `POINT:FRAMES` or the data length contradicts, a point rate above
+//! 1 MHz, valid points (residual word not negative) that are not finite, beyond 1e15 in the
+//! file's unit or beyond 100 m, analog values not finite or beyond 1e15. Points the residual
+//! word marks invalid are missing. The details are in [`parse_c3d`].
 
 use crate::IoError;
 use crate::atomic::display_name;
@@ -406,9 +413,9 @@ impl<'a> Parser<'a> {
             .and_then(|end| self.b.get(at..end))
             .ok_or_else(|| {
                 self.err(
-                    at,
+                    at.min(self.b.len()),
                     format!(
-                        "file ends at byte {} while reading {what} ({n} bytes needed)",
+                        "file ends at byte {} while reading {what} ({n} bytes needed at byte {at})",
                         self.b.len()
                     ),
                 )

@@ -1,4 +1,8 @@
 //! OpenSim `<ExternalLoads>` XML files (the ground-reaction set-up of inverse dynamics).
+//!
+//! The reader refuses repeated or missing `ExternalForce` names, an empty body element and an
+//! enabled force that applies nothing, naming the line and the element (see
+//! [`parse_external_loads`]).
 
 use crate::IoError;
 use crate::atomic::{display_name, read_to_string};

@@ -4,9 +4,12 @@
 //! ([`Trc`]), OpenSim `ExternalLoads` XML ([`ExternalLoads`]) and C3D files ([`C3d`], read
 //! only), plus a [`DataFileInfo`] summary. Every reader has a `parse_*` variant working on
 //! in-memory text/bytes with a display path for messages and a `read_*` variant taking a path;
-//! errors ([`IoError`]) name the file and the line (or byte offset) and never panic. Writers
-//! write atomically. Inside, lengths are metres and times seconds; `.sto` angles are kept as
-//! written (see [`TableMeta::in_degrees`]).
+//! errors ([`IoError`]) name the file and the line (or byte offset) and never panic. Data that
+//! parses but breaks a rule of [`validate`] (a repeated label, a header count the data
+//! contradicts, times out of order or too close, a value not finite or out of bounds, an empty
+//! name) is refused with [`IoError::Invalid`], which names the [`Rule`]; the table of rules per
+//! format is in the crate's README. Writers write atomically. Inside, lengths are metres and
+//! times seconds; `.sto` angles are kept as written (see [`TableMeta::in_degrees`]).
 
 #![warn(missing_docs)]
 

@@ -1,5 +1,12 @@
 //! OpenSim `.sto` / `.mot` time-series files: reader (OpenSim 4 and old OpenSim 3/SIMM headers)
 //! and writer (OpenSim 4 format).
+//!
+//! The reader refuses what [`crate::validate`] rules out; this format has no missing values,
+//! so NaN and inf are refused with the rest: repeated labels, `nRows`/`nColumns` (or SIMM
+//! `datarows`/`datacolumns`) the data contradicts, times not finite, not increasing or closer
+//! than 1 µs, values not finite or beyond 1e15. The details are in [`parse_sto`]; the table of
+//! every format is in the crate README. The writer writes what it is given, NaN included (as
+//! `NaN`, which OpenSim reads).
 
 use crate::atomic::{display_name, read_to_string, write_atomic};
 use crate::error::{Location, Rule};

@@ -1,4 +1,11 @@
 //! `.trc` marker-trajectory files (OpenSim / Motion Analysis "PathFileType 4" format).
+//!
+//! The reader refuses what [`crate::validate`] rules out, as this format allows: repeated
+//! marker names, `NumFrames`/`NumMarkers` the data contradicts, a file cut inside its last
+//! row, times not finite, not increasing or closer than 1 µs, infinite values, magnitudes
+//! beyond 1e15 and markers beyond 100 m. An empty field or NaN is a missing coordinate, as
+//! the format means it. The details are in [`parse_trc`]; the table of every format is in the
+//! crate README.
 
 use crate::IoError;
 use crate::atomic::{display_name, read_to_string, write_atomic};
