@@ -338,9 +338,8 @@ fn check_counts(counts: &[HeaderCount], table: &Table, path: &str) -> Result<(),
                 Rule::Count,
                 Some(&c.key),
                 format!(
-                    "{}={}: the header says {} {what}, but the file has {found}",
+                    "the header says {}={}, but the file has {found} {what}",
                     c.key,
-                    truncate(&c.value),
                     truncate(&c.value)
                 ),
             ));

@@ -245,7 +245,7 @@ fn sto_counts_must_match_the_header() {
     assert_eq!(site(&e), (Some(Rule::Count), Some(2), Some("nRows")));
     assert_eq!(
         e.to_string(),
-        "s.sto:2: nRows=3: the header says 3 data rows, but the file has 2"
+        "s.sto:2: the header says nRows=3, but the file has 2 data rows"
     );
     let e = sto_err(&format!("{STO}0.03\t1\t2\n"));
     assert_eq!(site(&e), (Some(Rule::Count), Some(2), Some("nRows")));
