@@ -104,9 +104,11 @@ impl Trc {
                 TrialError::DuplicateLabel { label, .. } => {
                     (Some(4), Rule::DuplicateLabel, Some(label.as_str()))
                 }
-                TrialError::Time { frame, .. } => {
-                    (self.frame_lines.get(*frame).copied(), Rule::Time, None)
-                }
+                TrialError::Time { frame, .. } => (
+                    self.frame_lines.get(*frame).copied(),
+                    Rule::Time,
+                    Some("Time"),
+                ),
                 _ => (None, Rule::Count, None),
             };
             match line {

@@ -194,7 +194,7 @@ fn trc_to_markers_names_the_line_of_the_frame() {
     let mut t = parse_trc(TRC, "v.trc").unwrap();
     t.time[2] = t.time[1];
     let e = t.to_markers("v.trc").unwrap_err();
-    assert_eq!(site(&e), (Some(Rule::Time), Some(9), None));
+    assert_eq!(site(&e), (Some(Rule::Time), Some(9), Some("Time")));
     let mut t = parse_trc(TRC, "v.trc").unwrap();
     t.marker_names[1] = "A".into();
     let e = t.to_markers("v.trc").unwrap_err();
