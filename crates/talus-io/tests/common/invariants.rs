@@ -21,10 +21,10 @@ fn unique<'a>(what: &str, labels: impl IntoIterator<Item = &'a str>) -> Result<(
 /// Times are finite, bounded, strictly increasing, at least `MIN_TIME_STEP` apart.
 fn times(what: &str, t: &[f64]) -> Result<(), String> {
     for (i, &v) in t.iter().enumerate() {
-        if !(v.abs() <= MAX_MAGNITUDE) {
-            return Err(format!("{what}: time {i} is {v}"));
-        }
-        if i > 0 && !(v - t[i - 1] >= MIN_TIME_STEP) {
+        bounded(what, i, v)?;
+        // Written so that a NaN step fails too.
+        let apart = i == 0 || v - t[i - 1] >= MIN_TIME_STEP;
+        if !apart {
             return Err(format!("{what}: time {i} is {v} after {}", t[i - 1]));
         }
     }
@@ -109,7 +109,8 @@ pub fn check_c3d(c: &C3d) -> Result<(), String> {
             p.nframes
         ));
     }
-    if !p.labels.is_empty() && !(p.rate > 0.0 && p.rate * MIN_TIME_STEP <= 1.0) {
+    let sane_rate = p.rate > 0.0 && p.rate * MIN_TIME_STEP <= 1.0;
+    if !p.labels.is_empty() && !sane_rate {
         return Err(format!("c3d: point rate {}", p.rate));
     }
     for (i, q) in p.positions.iter().enumerate() {
