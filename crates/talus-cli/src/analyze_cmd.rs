@@ -5,11 +5,11 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use anyhow::{Context, Result, anyhow, bail};
+use anyhow::{Context, Result, bail};
 use talus_osim::setup::{Analysis, AnalysisKind, AnalyzeSetup};
 use talus_tools::analyze::{AnalyzeInput, AnalyzeOutput, AnalyzeSettings};
 
-use crate::setup::{SetupFile, path_in};
+use crate::setup::{SetupFile, required_path};
 use crate::warnings::{load_model, print_warnings};
 
 /// Flags of `talus analyze`.
@@ -80,22 +80,22 @@ pub fn resolve(
     flags: &AnalyzeFlags,
     setup: Option<&SetupFile<AnalyzeSetup>>,
 ) -> Result<AnalyzeJob> {
-    let model = flags
-        .model
-        .clone()
-        .or_else(|| path_in(setup, |d| &d.model_file))
-        .ok_or_else(|| {
-            anyhow!("no model: give --setup SETUP.xml (with <model_file>) or --model MODEL.osim")
-        })?;
-    let coordinates = flags
-        .coordinates
-        .clone()
-        .or_else(|| path_in(setup, |d| &d.coordinates_file))
-        .ok_or_else(|| {
-            anyhow!(
-                "no coordinates: give --setup SETUP.xml (with <coordinates_file>) or --coordinates Q.mot"
-            )
-        })?;
+    let model = required_path(
+        &flags.model,
+        setup,
+        |d| &d.model_file,
+        "model",
+        "model_file",
+        "--model MODEL.osim",
+    )?;
+    let coordinates = required_path(
+        &flags.coordinates,
+        setup,
+        |d| &d.coordinates_file,
+        "coordinates",
+        "coordinates_file",
+        "--coordinates Q.mot",
+    )?;
     let defaults = AnalyzeSettings::default();
     let mut settings = AnalyzeSettings {
         lowpass_cutoff_hz: flags

@@ -3,11 +3,11 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use anyhow::{Context, Result, anyhow, bail};
+use anyhow::{Context, Result, bail};
 use talus_osim::setup::{IdSetup, Located};
 use talus_tools::id::{IdInput, IdOutput, IdSettings};
 
-use crate::setup::{SetupFile, path_in, resolve as resolve_path};
+use crate::setup::{SetupFile, path_in, required_path, resolve as resolve_path};
 use crate::warnings::{load_model, print_warnings};
 
 /// Everything `talus id` needs, after merging the setup file and the flags.
@@ -80,22 +80,22 @@ pub fn job_from(flags: &IdFlags) -> Result<IdJob> {
 /// # Errors
 /// No model or no coordinates from either the flags or the setup.
 pub fn resolve(flags: &IdFlags, setup: Option<&SetupFile<IdSetup>>) -> Result<IdJob> {
-    let model = flags
-        .model
-        .clone()
-        .or_else(|| path_in(setup, |d| &d.model_file))
-        .ok_or_else(|| {
-            anyhow!("no model: give --setup SETUP.xml (with <model_file>) or --model MODEL.osim")
-        })?;
-    let coordinates = flags
-        .coordinates
-        .clone()
-        .or_else(|| path_in(setup, |d| &d.coordinates_file))
-        .ok_or_else(|| {
-            anyhow!(
-                "no coordinates: give --setup SETUP.xml (with <coordinates_file>) or --coordinates Q.mot"
-            )
-        })?;
+    let model = required_path(
+        &flags.model,
+        setup,
+        |d| &d.model_file,
+        "model",
+        "model_file",
+        "--model MODEL.osim",
+    )?;
+    let coordinates = required_path(
+        &flags.coordinates,
+        setup,
+        |d| &d.coordinates_file,
+        "coordinates",
+        "coordinates_file",
+        "--coordinates Q.mot",
+    )?;
     let external_loads = if flags.no_external_loads {
         None
     } else {

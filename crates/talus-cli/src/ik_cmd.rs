@@ -13,7 +13,7 @@ use talus_tools::ik::{
 
 use talus_osim::setup::{CoordinateTaskValue, IkSetup, IkTaskSet};
 
-use crate::setup::{SetupFile, path_in};
+use crate::setup::{SetupFile, path_in, required_path};
 use crate::warnings::{load_model, print_warnings};
 
 /// IK method.
@@ -272,22 +272,22 @@ fn setup_outputs(s: &SetupFile<IkSetup>) -> Outputs {
 /// No model or no marker file, a setup without an `IKTaskSet`, or `from_file` coordinate
 /// tasks without a coordinate file.
 pub fn resolve(flags: &IkFlags, setup: Option<&SetupFile<IkSetup>>) -> Result<IkJob> {
-    let model = flags
-        .model
-        .clone()
-        .or_else(|| path_in(setup, |d| &d.model_file))
-        .ok_or_else(|| {
-            anyhow!("no model: give --setup SETUP.xml (with <model_file>) or --model MODEL.osim")
-        })?;
-    let markers = flags
-        .markers
-        .clone()
-        .or_else(|| path_in(setup, |d| &d.marker_file))
-        .ok_or_else(|| {
-            anyhow!(
-                "no markers: give --setup SETUP.xml (with <marker_file>) or --markers TRIAL.trc"
-            )
-        })?;
+    let model = required_path(
+        &flags.model,
+        setup,
+        |d| &d.model_file,
+        "model",
+        "model_file",
+        "--model MODEL.osim",
+    )?;
+    let markers = required_path(
+        &flags.markers,
+        setup,
+        |d| &d.marker_file,
+        "markers",
+        "marker_file",
+        "--markers TRIAL.trc",
+    )?;
     let coordinates = flags
         .coordinates
         .clone()

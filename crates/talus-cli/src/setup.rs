@@ -55,6 +55,24 @@ pub fn path_in<T>(
     setup.and_then(|s| s.path_of(get(&s.doc)))
 }
 
+/// A path the job cannot do without: the flag's, else the setup's property `get`, else an error
+/// saying both ways to give it (`element` the setup's element, `flag` e.g. `--model MODEL.osim`).
+///
+/// # Errors
+/// Neither the flag nor the setup gives the path.
+pub fn required_path<T>(
+    flag: &Option<PathBuf>,
+    setup: Option<&SetupFile<T>>,
+    get: impl Fn(&T) -> &Option<Located<String>>,
+    what: &str,
+    element: &str,
+    give: &str,
+) -> anyhow::Result<PathBuf> {
+    flag.clone().or_else(|| path_in(setup, get)).ok_or_else(|| {
+        anyhow::anyhow!("no {what}: give --setup SETUP.xml (with <{element}>) or {give}")
+    })
+}
+
 /// `rel` resolved against the folder of `file` (absolute paths are kept).
 pub fn resolve(file: &Path, rel: &str) -> PathBuf {
     let p = Path::new(rel.trim());
