@@ -17,6 +17,7 @@ mod atomic;
 pub mod c3d;
 pub mod csv;
 mod error;
+#[path = "../../talus-osim/src/setup/loads.rs"]
 pub mod external_loads;
 pub mod info;
 pub mod sto;
