@@ -13,16 +13,13 @@ fn main() {
         let coords =
             talus_io::read_sto(case.join("../reference/subject01_gait2354/subject01_walk1_ik.mot"))
                 .unwrap();
-        let loads = talus_io::read_external_loads(case.join("subject01_walk1_grf.xml")).unwrap();
+        let loads =
+            talus_osim::setup::ExternalLoads::read(case.join("subject01_walk1_grf.xml")).unwrap();
         let data = talus_io::read_sto(case.join("subject01_walk1_grf.mot")).unwrap();
         let t2 = Instant::now();
-        let forces = talus_tools::id::loads_from_external_loads(
-            &loads,
-            &data,
-            "subject01_walk1_grf.xml",
-            "subject01_walk1_grf.mot",
-        )
-        .unwrap();
+        let forces = loads
+            .to_loads(&data, "subject01_walk1_grf.xml", "subject01_walk1_grf.mot")
+            .unwrap();
         std::hint::black_box(
             talus_tools::id::LoadFunctions::new(
                 &lm.model,

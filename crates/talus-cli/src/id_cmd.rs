@@ -173,7 +173,7 @@ fn read_inputs(job: &IdJob) -> Result<IdInputs> {
     let loads = match &job.external_loads {
         None => talus_trial::Loads::none(),
         Some(x) => {
-            let loads = talus_io::read_external_loads(x)
+            let loads = talus_osim::setup::ExternalLoads::read(x)
                 .with_context(|| format!("cannot read external loads {}", x.display()))?;
             let Some(df) = &loads.datafile else {
                 bail!(
@@ -189,13 +189,11 @@ fn read_inputs(job: &IdJob) -> Result<IdInputs> {
                     x.display()
                 )
             })?;
-            talus_tools::id::loads_from_external_loads(
-                &loads,
+            loads.to_loads(
                 &data,
                 &x.display().to_string(),
                 &data_path.display().to_string(),
-            )
-            .with_context(|| format!("in {}", x.display()))?
+            )?
         }
     };
     Ok(IdInputs {

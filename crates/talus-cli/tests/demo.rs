@@ -4,7 +4,8 @@
 use std::path::{Path, PathBuf};
 
 use talus_cli::demo::{DemoOptions, IkMethod, run_with};
-use talus_io::{Table, read_external_loads, read_sto, read_trc};
+use talus_io::{Table, read_sto, read_trc};
+use talus_osim::setup::ExternalLoads;
 use talus_synth::StanceSettings;
 
 /// A fresh folder under the system temp dir (removed at the end of each test).
@@ -151,10 +152,11 @@ fn demo_writes_consistent_outputs() {
     // The ExternalLoads file drives talus's own ID tool to the demo's numbers with ligaments:
     // the foot DOF depend on the GRF and the pose, and hardly on qdd (small foot inertias),
     // so GCV-spline derivatives instead of the smoother's change them by < 1 % of the peak.
-    let loads = read_external_loads(dir.join("grf.xml")).expect("grf.xml parses");
+    let loads = ExternalLoads::read(dir.join("grf.xml")).expect("grf.xml parses");
     assert_eq!(loads.forces.len(), 4);
     assert_eq!(loads.datafile.as_deref(), Some("grf.mot"));
-    let forces = talus_tools::id::loads_from_external_loads(&loads, &grf, "grf.xml", "grf.mot")
+    let forces = loads
+        .to_loads(&grf, "grf.xml", "grf.mot")
         .expect("loads resolve");
     let rerun = talus_tools::id::run(
         &loaded.model,

@@ -25,7 +25,7 @@ impl fmt::Display for Location {
 /// [`IoError::Invalid`] names the one it breaks.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Rule {
-    /// Two columns, markers or forces carry the same label.
+    /// Two columns or markers carry the same label.
     DuplicateLabel,
     /// A count given by the header (`NumFrames`, `NumMarkers`, `nRows`, `nColumns`, the C3D
     /// frame count) disagrees with the data, or the data stops in the middle of a row.
@@ -42,8 +42,6 @@ pub enum Rule {
     Magnitude,
     /// A marker is farther than [`crate::validate::MAX_MARKER_DISTANCE`] from the lab origin.
     Distance,
-    /// A name or identifier that must be given is missing or empty.
-    EmptyName,
 }
 
 /// An error of a reader or writer. Every variant names the file (the display path given to the

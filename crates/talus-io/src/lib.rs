@@ -1,14 +1,13 @@
 //! talus-io: the file-format layer of talus.
 //!
 //! Readers and writers for OpenSim `.sto`/`.mot` time series ([`Table`]), `.trc` marker files
-//! ([`Trc`]), OpenSim `ExternalLoads` XML ([`ExternalLoads`]) and C3D files ([`C3d`], read
-//! only), plus a [`DataFileInfo`] summary. Every reader has a `parse_*` variant working on
-//! in-memory text/bytes with a display path for messages and a `read_*` variant taking a path;
-//! errors ([`IoError`]) name the file and the line (or byte offset) and never panic. Data that
-//! parses but breaks a rule of [`validate`] (a repeated label, a header count the data
-//! contradicts, times out of order or too close, a value not finite or out of bounds, an empty
-//! name) is refused with [`IoError::Invalid`], which names the [`Rule`]; the table of rules per
-//! format is in the crate's README. Writers write atomically. Inside, lengths are metres and
+//! ([`Trc`]) and C3D files ([`C3d`], read only), plus a [`DataFileInfo`] summary. Every reader
+//! has a `parse_*` variant working on in-memory text/bytes with a display path for messages and
+//! a `read_*` variant taking a path; errors ([`IoError`]) name the file and the line (or byte
+//! offset) and never panic. Data that parses but breaks a rule of [`validate`] (a repeated
+//! label, a header count the data contradicts, times out of order or too close, a value not
+//! finite or out of bounds) is refused with [`IoError::Invalid`], which names the [`Rule`]; the
+//! table of rules per format is in the crate's README. Writers write atomically. Inside, lengths are metres and
 //! times seconds; `.sto` angles are kept as written (see [`TableMeta::in_degrees`]).
 
 #![warn(missing_docs)]
@@ -17,8 +16,6 @@ mod atomic;
 pub mod c3d;
 pub mod csv;
 mod error;
-#[path = "../../talus-osim/src/setup/loads.rs"]
-pub mod external_loads;
 pub mod info;
 pub mod sto;
 pub mod trc;
@@ -31,7 +28,6 @@ pub use c3d::{
 };
 pub use csv::{csv_to_string, write_csv};
 pub use error::{IoError, Location, Rule};
-pub use external_loads::{ExternalForce, ExternalLoads, parse_external_loads, read_external_loads};
 pub use info::{DataFileInfo, DataKind, ForcePlateInfo, data_file_info};
 pub use sto::{
     format_number, parse_sto, parse_sto_bytes, push_number, read_sto, sto_to_string, write_sto,

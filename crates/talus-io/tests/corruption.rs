@@ -26,7 +26,6 @@ const STO: [&str; 3] = [
     "data/opensim/reference/subject01_gait2354/subject01_walk1_ik.mot",
     "data/opensim/subject01_gait2354/std_ik/std_subject01_walk1_ik.mot",
 ];
-const XML: &str = "data/opensim/subject01_gait2354/subject01_walk1_grf.xml";
 const C3D: &str = "data/c3d/walking5.c3d";
 
 /// Fields a corruption may put in a text file: missing, non-finite, out of bounds, garbage.
@@ -332,29 +331,6 @@ fn corrupted_sto_files() {
             tally,
         )
     });
-}
-
-#[test]
-fn corrupted_external_loads_files() {
-    let Some(texts) = load_texts(&[XML]) else {
-        return;
-    };
-    run(
-        "ExternalLoads",
-        &texts,
-        text_edit(),
-        |text, edits, tally| {
-            let t = corrupt_text(text, edits);
-            let n = t.lines().count();
-            judge(
-                parse_external_loads(&t, "c.xml"),
-                "c.xml",
-                n,
-                invariants::check_external_loads,
-                tally,
-            )
-        },
-    );
 }
 
 #[test]

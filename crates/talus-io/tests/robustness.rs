@@ -7,7 +7,6 @@ use talus_io::*;
 
 const GRF: &str = "data/opensim/subject01_gait2354/subject01_walk1_grf.mot";
 const WALK: &str = "data/opensim/subject01_gait2354/subject01_walk1.trc";
-const XML: &str = "data/opensim/subject01_gait2354/subject01_walk1_grf.xml";
 const C3D: &str = "data/c3d/walking5.c3d";
 
 fn read(rel: &str) -> Option<String> {
@@ -113,19 +112,6 @@ fn trc_truncated_garbled_headerless() {
     // A bad DataRate names line 3.
     let e = parse_trc(&garble(&text, 3, 0, "fast"), name).unwrap_err();
     assert_eq!(e.line(), Some(3), "{e}");
-}
-
-#[test]
-fn xml_truncated() {
-    let Some(text) = read(XML) else { return };
-    let half = cut_half(&text);
-    let e = parse_external_loads(half, "grf.xml").unwrap_err();
-    assert_eq!(e.path(), "grf.xml");
-    let line = e.line().unwrap();
-    // roxmltree reports where the document ended: the last line of the cut text, or the
-    // line after it.
-    let n = half.lines().count();
-    assert!(line == n || line == n + 1, "{e} (text has {n} lines)");
 }
 
 #[test]

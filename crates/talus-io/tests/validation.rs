@@ -487,77 +487,7 @@ fn c3d_rate_makes_a_sane_time_step() {
     );
 }
 
-const XML: &str = "<ExternalLoads name=\"e\">\n<objects>\n\
-<ExternalForce name=\"r\">\n<applied_to_body>calcn_r</applied_to_body>\n<force_identifier>F</force_identifier>\n</ExternalForce>\n\
-<ExternalForce name=\"l\">\n<applied_to_body>calcn_l</applied_to_body>\n<torque_identifier>T</torque_identifier>\n</ExternalForce>\n\
-</objects>\n</ExternalLoads>\n";
-
-fn xml_err(text: &str) -> IoError {
-    let e = parse_external_loads(text, "e.xml").unwrap_err();
-    assert_eq!(e.path(), "e.xml");
-    e
-}
-
-#[test]
-fn external_loads_base_is_valid() {
-    let x = parse_external_loads(XML, "e.xml").unwrap();
-    assert_eq!(x.forces.len(), 2);
-    invariants::check_external_loads(&x).unwrap();
-}
-
-#[test]
-fn external_loads_duplicated_names() {
-    let e = xml_err(&XML.replace("name=\"l\"", "name=\"r\""));
-    assert_eq!(site(&e), (Some(Rule::DuplicateLabel), Some(7), Some("r")));
-    assert_eq!(
-        e.to_string(),
-        "e.xml:7: <ExternalForce name='r'>: the name of the ExternalForce at line 3 again"
-    );
-}
-
-#[test]
-fn external_loads_names_required() {
-    let e = xml_err(&XML.replace(" name=\"l\"", ""));
-    assert_eq!(
-        site(&e),
-        (Some(Rule::EmptyName), Some(7), Some("ExternalForce"))
-    );
-    let e = xml_err(&XML.replace("calcn_l", " "));
-    assert_eq!(
-        site(&e),
-        (Some(Rule::EmptyName), Some(7), Some("applied_to_body"))
-    );
-    // An empty frame element names nothing (absent, it is ground).
-    let e = xml_err(&XML.replace(
-        "<force_identifier>F",
-        "<force_expressed_in_body/>\n<force_identifier>F",
-    ));
-    assert_eq!(
-        site(&e),
-        (
-            Some(Rule::EmptyName),
-            Some(5),
-            Some("force_expressed_in_body")
-        )
-    );
-    // An enabled force with no identifier applies nothing; disabled, it is kept.
-    let none = XML.replace(
-        "<torque_identifier>T</torque_identifier>",
-        "<torque_identifier/>",
-    );
-    let e = xml_err(&none);
-    assert_eq!(
-        site(&e),
-        (Some(Rule::EmptyName), Some(7), Some("force_identifier"))
-    );
-    assert!(e.to_string().contains("applies nothing"), "{e}");
-    let off = none.replace("<torque_identifier/>", "<isDisabled>true</isDisabled>");
-    let x = parse_external_loads(&off, "e.xml").unwrap();
-    assert!(x.forces[1].is_disabled);
-}
-
-/// The shared trial files are clean: every `.trc`, `.sto`, `.mot`, `.c3d` and ExternalLoads
-/// file under the shared data folder reads, and keeps the promises.
+/// The shared trial files are clean: every `.trc`, `.sto`, `.mot` and `.c3d` file under the shared data folder reads, and keeps the promises.
 #[test]
 fn shared_files_are_valid() {
     let Some(root) = common::shared() else { return };
@@ -575,13 +505,6 @@ fn shared_files_are_valid() {
                 "trc" => invariants::check_trc(&read_trc(&p).unwrap()),
                 "sto" | "mot" => invariants::check_table(&read_sto(&p).unwrap()),
                 "c3d" => invariants::check_c3d(&read_c3d(&p).unwrap()),
-                "xml"
-                    if std::fs::read_to_string(&p)
-                        .unwrap()
-                        .contains("<ExternalLoads") =>
-                {
-                    invariants::check_external_loads(&read_external_loads(&p).unwrap())
-                }
                 _ => continue,
             };
             checked.unwrap_or_else(|e| panic!("{}: {e}", p.display()));

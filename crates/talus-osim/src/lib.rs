@@ -5,7 +5,8 @@
 //! * [`convert`]: `OsimDocument -> Model` ([`load_model`]);
 //! * [`export`]: any `Model` to an OpenSim 4 `.osim` ([`write_osim`]);
 //! * [`setup`]: typed readings of the tool setups (inverse kinematics, inverse dynamics,
-//!   scaling, analyses) and of standalone marker and IK task sets, every value with its line.
+//!   scaling, analyses), of standalone marker and IK task sets and of ExternalLoads files
+//!   (with the [`talus_trial::Loads`] they make from their data), every value with its line.
 //!
 //! Nothing here resolves paths against a working directory or runs a tool: paths are kept as
 //! written, and the tools live in talus-tools.

@@ -186,20 +186,6 @@ pub enum ToolError {
         /// The body named.
         body: String,
     },
-    /// An ExternalForce identifier does not match exactly three columns of its data.
-    #[error(
-        "external force '{load}': {component} identifier '{identifier}' matches {found} columns of the load data, expected 3"
-    )]
-    LoadColumns {
-        /// The load's name.
-        load: String,
-        /// Which component.
-        component: LoadComponent,
-        /// The identifier (column prefix).
-        identifier: String,
-        /// Columns that start with it.
-        found: usize,
-    },
     /// A load component's data cannot be made into OpenSim's load functions.
     #[error("external force '{load}': {component} data: {source}")]
     LoadData {

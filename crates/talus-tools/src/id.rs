@@ -2,8 +2,8 @@
 //!
 //! Steps (each reproduces OpenSim; talus-signal documents the signal processing in detail):
 //! [`run`] takes the coordinates as read from a `.mot` ([`IdInput::coordinates`]) and the
-//! external loads from any source ([`Loads`]; [`loads_from_external_loads`] makes them from an
-//! ExternalLoads file and its data table).
+//! external loads from any source ([`Loads`]; `talus_osim::setup::ExternalLoads::to_loads` makes
+//! them from an ExternalLoads file and its data table).
 //!
 //! 1. Match the coordinate table's columns to the model's coordinates; coordinates the table
 //!    lacks are held at their default value (OpenSim's `Constant(default)`).
@@ -21,10 +21,9 @@
 
 use serde::{Deserialize, Serialize};
 use talus_dynamics::{BodyLoad, Workspace, inverse_dynamics};
-use talus_io::ExternalLoads;
 use talus_model::{BodyId, Model, Vec3};
 use talus_signal::LoadFunction;
-use talus_trial::{Diagnostics, LoadSource, Loads, Series, Table, Trajectory, WarningCode};
+use talus_trial::{Diagnostics, Loads, Series, Table, Trajectory, WarningCode};
 
 use crate::ligament_forces::LigamentKernel;
 use crate::motion::{generalized_force_labels, result_table};
@@ -147,81 +146,6 @@ fn applied_ligaments(model: &Model, exclude: &[String], warnings: &mut Diagnosti
         );
     }
     lig_on
-}
-
-/// OpenSim's `Storage::getColumnIndicesForIdentifier`: the columns whose label starts with
-/// `identifier`, in file order, which must be three; their values per row.
-fn identifier_columns(
-    data: &Table,
-    load: &str,
-    component: LoadComponent,
-    identifier: &Option<String>,
-) -> Result<Option<Vec<[f64; 3]>>, ToolError> {
-    let Some(id) = identifier
-        .as_deref()
-        .map(str::trim)
-        .filter(|s| !s.is_empty())
-    else {
-        return Ok(None);
-    };
-    let idx: Vec<usize> = data
-        .labels
-        .iter()
-        .enumerate()
-        .filter(|(_, l)| l.starts_with(id))
-        .map(|(i, _)| i)
-        .collect();
-    let [a, b, c] = idx[..] else {
-        return Err(ToolError::LoadColumns {
-            load: load.to_string(),
-            component,
-            identifier: id.to_string(),
-            found: idx.len(),
-        });
-    };
-    Ok(Some(
-        (0..data.nrows())
-            .map(|r| {
-                let row = data.row(r);
-                [row[a], row[b], row[c]]
-            })
-            .collect(),
-    ))
-}
-
-/// The loads of an OpenSim ExternalLoads description: each enabled `<ExternalForce>` becomes a
-/// [`talus_trial::BodyLoad`] whose force, point and torque are the three `data` columns its
-/// identifiers name (OpenSim's prefix match), with the frames it names; `file` and `datafile`
-/// (as given, for [`LoadSource::ExternalLoads`]) say where they came from. Bodies are checked
-/// against a model by [`run`] ([`LoadFunctions::new`]).
-///
-/// # Errors
-/// [`ToolError::LoadColumns`] when an identifier does not match exactly three columns;
-/// [`ToolError::Trial`] when the data's times are not strictly increasing or two forces share a
-/// name.
-pub fn loads_from_external_loads(
-    loads: &ExternalLoads,
-    data: &Table,
-    file: &str,
-    datafile: &str,
-) -> Result<Loads, ToolError> {
-    let mut out = Vec::new();
-    for f in loads.forces.iter().filter(|f| !f.is_disabled) {
-        out.push(talus_trial::BodyLoad {
-            name: f.name.clone(),
-            body: f.applied_to_body.clone(),
-            force_expressed_in: f.force_expressed_in_body.clone(),
-            point_expressed_in: f.point_expressed_in_body.clone(),
-            force: identifier_columns(data, &f.name, LoadComponent::Force, &f.force_identifier)?,
-            point: identifier_columns(data, &f.name, LoadComponent::Point, &f.point_identifier)?,
-            torque: identifier_columns(data, &f.name, LoadComponent::Torque, &f.torque_identifier)?,
-            source: LoadSource::ExternalLoads {
-                file: file.to_string(),
-                datafile: datafile.to_string(),
-            },
-        });
-    }
-    Ok(Loads::new(data.time.clone(), out)?)
 }
 
 /// One load resolved against a model, each component a function of time.

@@ -17,6 +17,7 @@ use talus_dynamics::{
     point_forces_to_generalized, point_jacobian_dq_into,
 };
 use talus_model::{GeometryPath, JointType, Mobilizer, Model, Vec3};
+use talus_osim::setup::ExternalLoads;
 use talus_testkit::max_rel_to_peak;
 use talus_tools::IdSettings;
 use talus_tools::id::{IdInput, IdOutput};
@@ -267,15 +268,11 @@ fn id_run_equals_opensims_tool() {
     eprintln!("InverseDynamicsTool without loads: {err:e} of peak");
     assert!(err < 1e-6, "without loads: {err:e} of peak");
 
-    let loads = talus_io::read_external_loads(fixture("ball_free_loads.xml")).expect("loads");
+    let loads = ExternalLoads::read(fixture("ball_free_loads.xml")).expect("loads");
     let data = talus_io::read_sto(fixture("ball_free_loads.mot")).expect("load data");
-    let loads = talus_tools::id::loads_from_external_loads(
-        &loads,
-        &data,
-        "ball_free_loads.xml",
-        "ball_free_loads.mot",
-    )
-    .expect("loads");
+    let loads = loads
+        .to_loads(&data, "ball_free_loads.xml", "ball_free_loads.mot")
+        .expect("loads");
     let out = run_id(&m, &coords, &loads, &id_settings());
     let err = compare_with_opensim(&out, "ball_free_id_loads.sto");
     eprintln!("InverseDynamicsTool with loads: {err:e} of peak");

@@ -62,11 +62,10 @@ fn check(test: &str, with_grf: bool) {
             .unwrap()
             .join("../../subject01_gait2354");
         let xml = dir.join("subject01_walk1_grf.xml");
-        let loads = talus_io::read_external_loads(&xml).expect("loads");
+        let loads = talus_osim::setup::ExternalLoads::read(&xml).expect("loads");
         let datafile = loads.datafile.as_deref().unwrap().trim();
         let data = talus_io::read_sto(dir.join(datafile)).expect("grf data");
-        talus_tools::id::loads_from_external_loads(&loads, &data, "grf.xml", datafile)
-            .expect("loads")
+        loads.to_loads(&data, "grf.xml", datafile).expect("loads")
     } else {
         talus_trial::Loads::none()
     };

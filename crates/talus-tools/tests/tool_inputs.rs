@@ -5,8 +5,8 @@
 
 use talus_dynamics::Workspace;
 use talus_foot::{Dof, FootOptions, Sides};
-use talus_io::{ExternalForce, ExternalLoads};
 use talus_model::Model;
+use talus_osim::setup::{ExternalForce, ExternalLoads};
 use talus_tools::ToolError;
 use talus_tools::id::{IdInput, IdSettings};
 use talus_tools::ik::{
@@ -60,8 +60,7 @@ fn external_loads_become_loads_and_bad_ones_are_named() {
         forces: vec![force("grf_heel", "calcn_r", "heel"), disabled],
         ..ExternalLoads::default()
     };
-    let loads = talus_tools::id::loads_from_external_loads(&xml, &data, "grf.xml", "grf.mot")
-        .expect("loads");
+    let loads = xml.to_loads(&data, "grf.xml", "grf.mot").expect("loads");
     assert_eq!(loads.loads().len(), 1, "the disabled force is left out");
     let l = &loads.loads()[0];
     assert_eq!((l.name.as_str(), l.body.as_str()), ("grf_heel", "calcn_r"));
@@ -74,16 +73,16 @@ fn external_loads_become_loads_and_bad_ones_are_named() {
     // A column "heel_pz2" (in place of toe_vx) also starts with "heel_p": four, not three.
     let mut wide = data.clone();
     wide.labels[6] = "heel_pz2".into();
-    let e =
-        talus_tools::id::loads_from_external_loads(&xml, &wide, "grf.xml", "grf.mot").unwrap_err();
+    let mut named = xml.clone();
+    named.forces[0].line = 7;
+    let e = named.to_loads(&wide, "grf.xml", "grf.mot").unwrap_err();
     assert_eq!(
-        e,
-        ToolError::LoadColumns {
-            load: "grf_heel".into(),
-            component: talus_tools::LoadComponent::Point,
-            identifier: "heel_p".into(),
-            found: 4
-        }
+        (e.path.as_str(), e.line, e.element.as_str()),
+        ("grf.xml", 7, "ExternalForce")
+    );
+    assert_eq!(
+        e.to_string(),
+        "grf.xml:7:0: <ExternalForce>: ExternalForce 'grf_heel': point identifier 'heel_p' matches 4 columns of the load data, expected 3"
     );
 
     // A body the model does not have: ID names the load and the body.
@@ -91,8 +90,7 @@ fn external_loads_become_loads_and_bad_ones_are_named() {
         forces: vec![force("grf_heel", "calcaneus", "heel")],
         ..ExternalLoads::default()
     };
-    let loads = talus_tools::id::loads_from_external_loads(&xml, &data, "grf.xml", "grf.mot")
-        .expect("loads");
+    let loads = xml.to_loads(&data, "grf.xml", "grf.mot").expect("loads");
     let model = foot();
     let (labels, _) = talus_tools::motion::model_coordinates(&model);
     let mut coords = Table::new(labels);

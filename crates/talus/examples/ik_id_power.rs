@@ -14,9 +14,9 @@ fn main() -> anyhow::Result<()> {
     let dir = std::path::PathBuf::from(std::env::args().nth(1).unwrap_or("talus-demo".into()));
     let model = osim::load_model(dir.join("foot_8dof_r.osim"))?.model;
     let markers = io::read_trc(dir.join("markers.trc"))?.to_markers("markers.trc")?;
-    let xml = io::read_external_loads(dir.join("grf.xml"))?;
+    let xml = osim::setup::ExternalLoads::read(dir.join("grf.xml"))?;
     let grf = io::read_sto(dir.join("grf.mot"))?;
-    let loads = id::loads_from_external_loads(&xml, &grf, "grf.xml", "grf.mot")?;
+    let loads = xml.to_loads(&grf, "grf.xml", "grf.mot")?;
     let smoother = IkSettings {
         method: IkMethod::Kalman,
         ..Default::default()

@@ -5,7 +5,7 @@
 
 use std::collections::HashSet;
 use talus_io::validate::{MAX_MAGNITUDE, MAX_MARKER_DISTANCE, MIN_TIME_STEP};
-use talus_io::{C3d, ExternalLoads, IoError, Location, Table, Trc};
+use talus_io::{C3d, IoError, Location, Table, Trc};
 
 /// Labels are unique.
 fn unique<'a>(what: &str, labels: impl IntoIterator<Item = &'a str>) -> Result<(), String> {
@@ -125,26 +125,6 @@ pub fn check_c3d(c: &C3d) -> Result<(), String> {
     }
     for (i, &v) in a.data.iter().enumerate() {
         bounded("c3d analog", i, v)?;
-    }
-    Ok(())
-}
-
-/// The promises of an ExternalLoads reading.
-pub fn check_external_loads(x: &ExternalLoads) -> Result<(), String> {
-    unique("external forces", x.forces.iter().map(|f| f.name.as_str()))?;
-    for f in &x.forces {
-        let named = [
-            &f.name,
-            &f.applied_to_body,
-            &f.force_expressed_in_body,
-            &f.point_expressed_in_body,
-        ];
-        if named.iter().any(|s| s.is_empty()) {
-            return Err(format!("external force {f:?} has an empty name"));
-        }
-        if !f.is_disabled && f.force_identifier.is_none() && f.torque_identifier.is_none() {
-            return Err(format!("external force '{}' applies nothing", f.name));
-        }
     }
     Ok(())
 }

@@ -1,14 +1,20 @@
-//! OpenSim `<ExternalLoads>` XML files (the ground-reaction set-up of inverse dynamics).
+//! OpenSim `<ExternalLoads>` files (the ground-reaction set-up of inverse dynamics) and the
+//! [`Loads`] they make from their data table.
 //!
 //! The reader refuses repeated or missing `ExternalForce` names, an empty body element and an
-//! enabled force that applies nothing, naming the line and the element (see
-//! [`parse_external_loads`]).
+//! enabled force that applies nothing, naming the file, line and element (see
+//! [`ExternalLoads::read`]).
 
-use crate::IoError;
-use crate::atomic::{display_name, read_to_string};
-use crate::error::{Location, Rule};
-use serde::{Deserialize, Serialize};
 use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+use talus_trial::{BodyLoad, LoadSource, Loads, Table};
+
+use crate::doc::OsimError;
+use crate::doc::tree::Node;
+use crate::doc::xml::{Ctx, Res, child, elements, name_of, text_ref};
+
+use super::{parse_element, props, read_element};
 
 /// One `<ExternalForce>` of an ExternalLoads file. Text values are trimmed; an element that is
 /// absent or empty gives `None` (for the identifiers this means "not applied", as in OpenSim).
@@ -16,6 +22,9 @@ use std::path::Path;
 pub struct ExternalForce {
     /// `name` attribute.
     pub name: String,
+    /// 1-based line of the `<ExternalForce>` element (0 for a force not read from a file).
+    #[serde(default)]
+    pub line: u32,
     /// `<isDisabled>` (false when absent).
     pub is_disabled: bool,
     /// `<applied_to_body>`: body that receives the force.
@@ -41,7 +50,10 @@ pub struct ExternalForce {
 pub struct ExternalLoads {
     /// `name` attribute of `<ExternalLoads>` (may be empty).
     pub name: String,
-    /// The `<ExternalForce>` entries, in file order.
+    /// 1-based line of the `<ExternalLoads>` element (0 for loads not read from a file).
+    #[serde(default)]
+    pub line: u32,
+    /// The `<ExternalForce>` entries of `<objects>`, in file order.
     pub forces: Vec<ExternalForce>,
     /// `<datafile>`: the `.mot`/`.sto` file holding the force data, as written.
     pub datafile: Option<String>,
@@ -51,181 +63,207 @@ pub struct ExternalLoads {
     pub lowpass_cutoff_frequency_for_load_kinematics: Option<f64>,
 }
 
-/// Reads an ExternalLoads XML file; see [`parse_external_loads`].
-///
-/// # Errors
-/// [`IoError::Io`] if unreadable; otherwise as [`parse_external_loads`].
-pub fn read_external_loads(path: impl AsRef<Path>) -> Result<ExternalLoads, IoError> {
-    let path = path.as_ref();
-    let text = read_to_string(path)?;
-    parse_external_loads(&text, &display_name(path))
+impl ExternalLoads {
+    /// Reads an ExternalLoads file (`<ExternalLoads>` as the root or a child of
+    /// `<OpenSimDocument>`).
+    ///
+    /// # Validation
+    /// * every `<ExternalForce>` has a `name`, and no two share one;
+    /// * `<applied_to_body>` is given and not empty; `<force_expressed_in_body>` and
+    ///   `<point_expressed_in_body>` are either absent (ground, OpenSim's default) or name a
+    ///   body;
+    /// * an enabled force applies something: `<force_identifier>` or `<torque_identifier>` is
+    ///   given (an empty identifier means "not applied", as in OpenSim).
+    ///
+    /// # Errors
+    /// An [`OsimError`] naming the file, line and element: an unreadable file, malformed XML,
+    /// no `<ExternalLoads>` (the message lists the elements found), a cutoff frequency that is
+    /// not a number, an `isDisabled` that is not a boolean, or a file that breaks a validation
+    /// rule.
+    pub fn read(path: impl AsRef<Path>) -> Result<ExternalLoads, OsimError> {
+        read_element(path.as_ref(), "ExternalLoads", read)
+    }
+
+    /// Parses the text of an ExternalLoads file; `path` names it in messages.
+    ///
+    /// # Errors
+    /// As [`ExternalLoads::read`].
+    pub fn from_str(text: &str, path: impl AsRef<Path>) -> Result<ExternalLoads, OsimError> {
+        parse_element(text, path.as_ref(), "ExternalLoads", read)
+    }
+
+    /// The loads these forces apply: each enabled `<ExternalForce>` becomes a
+    /// [`talus_trial::BodyLoad`] whose force, point and torque are the three `data` columns its
+    /// identifiers name (OpenSim's `Storage::getColumnIndicesForIdentifier`: the columns whose
+    /// label starts with the identifier, in file order), with the frames it names; `file` (this
+    /// ExternalLoads file, also the path of the errors) and `datafile` (as given, for
+    /// [`LoadSource::ExternalLoads`]) say where they came from. Bodies are checked against a
+    /// model by the tool that applies the loads.
+    ///
+    /// # Errors
+    /// An [`OsimError`] in `file` at the force's line, naming the ExternalForce and the
+    /// identifier, when an identifier does not match exactly three columns; one at the
+    /// `<ExternalLoads>` line when the data's times are not strictly increasing or two forces
+    /// share a name.
+    pub fn to_loads(&self, data: &Table, file: &str, datafile: &str) -> Result<Loads, OsimError> {
+        let mut out = Vec::new();
+        for f in self.forces.iter().filter(|f| !f.is_disabled) {
+            let columns =
+                |what: &str, id: &Option<String>| identifier_columns(data, file, f, what, id);
+            out.push(BodyLoad {
+                name: f.name.clone(),
+                body: f.applied_to_body.clone(),
+                force_expressed_in: f.force_expressed_in_body.clone(),
+                point_expressed_in: f.point_expressed_in_body.clone(),
+                force: columns("force", &f.force_identifier)?,
+                point: columns("point", &f.point_identifier)?,
+                torque: columns("torque", &f.torque_identifier)?,
+                source: LoadSource::ExternalLoads {
+                    file: file.to_string(),
+                    datafile: datafile.to_string(),
+                },
+            });
+        }
+        Loads::new(data.time.clone(), out).map_err(|e| OsimError {
+            path: file.to_string(),
+            line: self.line,
+            column: 0,
+            element: "ExternalLoads".into(),
+            message: format!("load data {datafile}: {e}"),
+        })
+    }
 }
 
-/// Parses ExternalLoads XML text (with or without an `<OpenSimDocument>` root); `path` is used
-/// in messages.
-///
-/// # Validation
-/// * every `<ExternalForce>` has a `name`, and no two share one;
-/// * `<applied_to_body>` is given and not empty; `<force_expressed_in_body>` and
-///   `<point_expressed_in_body>` are either absent (ground, OpenSim's default) or name a body;
-/// * an enabled force applies something: `<force_identifier>` or `<torque_identifier>` is
-///   given (an empty identifier means "not applied", as in OpenSim).
-///
-/// # Errors
-/// [`IoError::Parse`] naming `path` and the line: malformed XML, no `<ExternalLoads>` element,
-/// a non-numeric cutoff frequency or `isDisabled` that is not true/false.
-/// [`IoError::Invalid`] naming the line and the element ([`crate::Rule::DuplicateLabel`],
-/// [`crate::Rule::EmptyName`]) for a file that breaks a validation rule.
-pub fn parse_external_loads(text: &str, path: &str) -> Result<ExternalLoads, IoError> {
-    let doc = roxmltree::Document::parse(text).map_err(|e| {
-        let p = e.pos();
-        IoError::parse(path, p.row as usize, format!("malformed XML: {e}"))
-    })?;
-    let line_of = |n: roxmltree::Node| doc.text_pos_at(n.range().start).row as usize;
-    let root = doc
-        .descendants()
-        .find(|n| n.has_tag_name("ExternalLoads"))
-        .ok_or_else(|| IoError::parse(path, 1, "no <ExternalLoads> element"))?;
+/// The values per row of the three columns of `data` whose label starts with the
+/// `what` identifier of force `f` (`None` when it has none).
+fn identifier_columns(
+    data: &Table,
+    file: &str,
+    f: &ExternalForce,
+    what: &str,
+    identifier: &Option<String>,
+) -> Result<Option<Vec<[f64; 3]>>, OsimError> {
+    let Some(id) = identifier
+        .as_deref()
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+    else {
+        return Ok(None);
+    };
+    let idx: Vec<usize> = data
+        .labels
+        .iter()
+        .enumerate()
+        .filter(|(_, l)| l.starts_with(id))
+        .map(|(i, _)| i)
+        .collect();
+    let [a, b, c] = idx[..] else {
+        return Err(OsimError {
+            path: file.to_string(),
+            line: f.line,
+            column: 0,
+            element: "ExternalForce".into(),
+            message: format!(
+                "ExternalForce '{}': {what} identifier '{id}' matches {} columns of the load data, expected 3",
+                f.name,
+                idx.len()
+            ),
+        });
+    };
+    Ok(Some(
+        (0..data.nrows())
+            .map(|r| {
+                let row = data.row(r);
+                [row[a], row[b], row[c]]
+            })
+            .collect(),
+    ))
+}
+
+fn read(cx: &Ctx, root: Node) -> Res<ExternalLoads> {
     let mut out = ExternalLoads {
-        name: root.attribute("name").unwrap_or("").to_string(),
+        name: name_of(root).to_string(),
+        line: cx.line(root),
+        datafile: filled(root, "datafile"),
+        external_loads_model_kinematics_file: filled(root, "external_loads_model_kinematics_file"),
+        lowpass_cutoff_frequency_for_load_kinematics: props::number(
+            cx,
+            root,
+            "lowpass_cutoff_frequency_for_load_kinematics",
+        )?
+        .map(|v| v.value),
         ..ExternalLoads::default()
     };
-    out.datafile = non_empty(child_text(root, "datafile", &line_of));
-    out.external_loads_model_kinematics_file = non_empty(child_text(
-        root,
-        "external_loads_model_kinematics_file",
-        &line_of,
-    ));
-    if let Some((s, line)) = child_text(
-        root,
-        "lowpass_cutoff_frequency_for_load_kinematics",
-        &line_of,
-    ) && !s.is_empty()
-    {
-        let v = s.parse::<f64>().map_err(|_| {
-            IoError::parse(
-                path,
-                line,
+    let forces = child(root, "objects")
+        .into_iter()
+        .flat_map(elements)
+        .filter(|n| n.tag_name() == "ExternalForce");
+    for f in forces {
+        let force = read_force(cx, f)?;
+        if let Some(first) = out.forces.iter().find(|g| g.name == force.name) {
+            return Err(cx.err(
+                f,
                 format!(
-                    "<lowpass_cutoff_frequency_for_load_kinematics>: cannot parse '{s}' as a number"
-                ),
-            )
-        })?;
-        out.lowpass_cutoff_frequency_for_load_kinematics = Some(v);
-    }
-    let mut lines: Vec<usize> = Vec::new();
-    for f in root
-        .descendants()
-        .filter(|n| n.has_tag_name("ExternalForce"))
-    {
-        let line = line_of(f);
-        let force = read_force(f, line, path, &line_of)?;
-        if let Some(i) = out.forces.iter().position(|g| g.name == force.name) {
-            return Err(IoError::invalid(
-                path,
-                Location::Line(line),
-                Rule::DuplicateLabel,
-                Some(&force.name),
-                format!(
-                    "<ExternalForce name='{}'>: the name of the ExternalForce at line {} again",
-                    force.name, lines[i]
+                    "ExternalForce '{}': the name of the ExternalForce at line {} again",
+                    force.name, first.line
                 ),
             ));
         }
         out.forces.push(force);
-        lines.push(line);
     }
     Ok(out)
 }
 
-/// The trimmed text and line of the child `tag` of `n`, if there is one.
-fn child_text(
-    n: roxmltree::Node,
-    tag: &str,
-    line_of: &impl Fn(roxmltree::Node) -> usize,
-) -> Option<(String, usize)> {
-    n.children()
-        .find(|c| c.has_tag_name(tag))
-        .map(|c| (c.text().unwrap_or("").trim().to_string(), line_of(c)))
+/// The trimmed text of child `tag`, `None` when it is absent or empty (kept as written
+/// otherwise, `Unassigned` included).
+fn filled(node: Node, tag: &str) -> Option<String> {
+    child(node, tag)
+        .map(|c| text_ref(c).into_owned())
+        .filter(|s| !s.is_empty())
 }
 
-/// The text of a child element, `None` when it is absent or empty.
-fn non_empty(v: Option<(String, usize)>) -> Option<String> {
-    v.map(|(s, _)| s).filter(|s| !s.is_empty())
-}
-
-/// Reads one `<ExternalForce>` (at `line`) and checks its names.
-fn read_force(
-    f: roxmltree::Node,
-    line: usize,
-    path: &str,
-    line_of: &impl Fn(roxmltree::Node) -> usize,
-) -> Result<ExternalForce, IoError> {
-    let name = f.attribute("name").unwrap_or("").trim().to_string();
-    let empty = |line: usize, element: &str, what: &str| {
-        IoError::invalid(
-            path,
-            Location::Line(line),
-            Rule::EmptyName,
-            Some(element),
-            format!("<ExternalForce name='{name}'>: {what}"),
-        )
+/// Reads one `<ExternalForce>` and checks its names.
+fn read_force(cx: &Ctx, f: Node) -> Res<ExternalForce> {
+    let name = name_of(f).trim().to_string();
+    // An error located at `node` about `element`.
+    let empty = |node: Node, element: &str, what: &str| OsimError {
+        element: element.to_string(),
+        ..cx.err(node, format!("ExternalForce '{name}': {what}"))
     };
     if name.is_empty() {
         return Err(empty(
-            line,
+            f,
             "ExternalForce",
             "no name: every ExternalForce needs one",
         ));
     }
-    let is_disabled = match child_text(f, "isDisabled", line_of) {
-        None => false,
-        Some((s, l)) => match s.to_ascii_lowercase().as_str() {
-            "" | "false" | "0" => false,
-            "true" | "1" => true,
-            _ => {
-                return Err(IoError::parse(
-                    path,
-                    l,
-                    format!(
-                        "<ExternalForce name='{name}'> <isDisabled>: '{s}', expected true or false"
-                    ),
-                ));
-            }
-        },
-    };
-    let applied_to_body =
-        non_empty(child_text(f, "applied_to_body", line_of)).ok_or_else(|| {
-            empty(
-                line,
-                "applied_to_body",
-                "missing or empty <applied_to_body>",
-            )
-        })?;
+    let applied_to_body = filled(f, "applied_to_body")
+        .ok_or_else(|| empty(f, "applied_to_body", "missing or empty <applied_to_body>"))?;
     // A frame is ground when its element is absent, as in OpenSim; an empty one names nothing.
-    let frame = |tag: &str| match child_text(f, tag, line_of) {
+    let frame = |tag: &str| match child(f, tag) {
         None => Ok("ground".to_string()),
-        Some((s, l)) if s.is_empty() => Err(empty(
-            l,
+        Some(c) if text_ref(c).is_empty() => Err(empty(
+            c,
             tag,
             &format!("<{tag}> is empty: name a body, or leave the element out for ground"),
         )),
-        Some((s, _)) => Ok(s),
+        Some(c) => Ok(text_ref(c).into_owned()),
     };
     let force = ExternalForce {
-        is_disabled,
+        line: cx.line(f),
+        is_disabled: props::flag(cx, f, "isDisabled", false)?,
         applied_to_body,
         force_expressed_in_body: frame("force_expressed_in_body")?,
         point_expressed_in_body: frame("point_expressed_in_body")?,
-        force_identifier: non_empty(child_text(f, "force_identifier", line_of)),
-        point_identifier: non_empty(child_text(f, "point_identifier", line_of)),
-        torque_identifier: non_empty(child_text(f, "torque_identifier", line_of)),
-        data_source_name: non_empty(child_text(f, "data_source_name", line_of)),
+        force_identifier: filled(f, "force_identifier"),
+        point_identifier: filled(f, "point_identifier"),
+        torque_identifier: filled(f, "torque_identifier"),
+        data_source_name: filled(f, "data_source_name"),
         name: name.clone(),
     };
     if !force.is_disabled && force.force_identifier.is_none() && force.torque_identifier.is_none() {
         return Err(empty(
-            line,
+            f,
             "force_identifier",
             "applies nothing: <force_identifier> and <torque_identifier> are both missing or empty",
         ));

@@ -1,7 +1,9 @@
 //! Typed reading of the OpenSim setup documents gait labs pass around: the tool setups
 //! ([`IkSetup`] for `InverseKinematicsTool`, [`IdSetup`] for `InverseDynamicsTool`,
 //! [`ScaleSetup`] for `ScaleTool`, [`AnalyzeSetup`] for `AnalyzeTool`) and the standalone
-//! [`MarkerSetFile`] (`<MarkerSet>`) and [`IkTaskSet`] (`<IKTaskSet>`) files.
+//! [`MarkerSetFile`] (`<MarkerSet>`) and [`IkTaskSet`] (`<IKTaskSet>`) files, and the
+//! [`ExternalLoads`] files of inverse dynamics with the [`talus_trial::Loads`] they make from
+//! their data table ([`ExternalLoads::to_loads`]).
 //!
 //! OpenSim's rules, as its `Object` reader applies them:
 //! * a tool element is the root or a child of `<OpenSimDocument>`;
@@ -23,6 +25,7 @@
 mod analyze;
 mod id;
 mod ik;
+mod loads;
 mod markers;
 mod props;
 mod scale;
@@ -34,6 +37,7 @@ pub use analyze::{
 };
 pub use id::IdSetup;
 pub use ik::IkSetup;
+pub use loads::{ExternalForce, ExternalLoads};
 pub use markers::MarkerSetFile;
 pub use scale::{
     BodyScaleSetup, GenericModelMakerSetup, ManualScaleSetup, MarkerPairSetup, MarkerPlacerSetup,
