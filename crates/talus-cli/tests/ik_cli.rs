@@ -12,46 +12,23 @@
 //! * A missing marker file and a garbled `.trc` give exit code 1 and a message naming the file
 //!   (and the line) and write nothing.
 
+mod common;
+use common::TempDir;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use std::time::SystemTime;
 
 const SETUP: &str = "data/opensim/subject01_gait2354/subject01_Setup_IK.xml";
 const REF_DIR: &str = "data/opensim/reference/subject01_gait2354";
 
+/// Exit code and stderr of one run.
 fn talus(args: &[&str]) -> (i32, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_talus"))
-        .args(args)
-        .output()
-        .expect("the talus binary runs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stderr).into(),
-    )
-}
-
-/// A fresh, empty temp folder for one test, removed when dropped.
-struct TempDir(PathBuf);
-
-impl std::ops::Deref for TempDir {
-    type Target = Path;
-    fn deref(&self) -> &Path {
-        &self.0
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
+    let (code, _, err) = common::talus(args);
+    (code, err)
 }
 
 fn tmp(name: &str) -> TempDir {
-    let d = std::env::temp_dir().join(format!("talus_ik_cli_{}_{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).expect("temp folder");
-    TempDir(d)
+    common::temp_dir("ik_cli", name)
 }
 
 /// File names in a folder (not recursive).

@@ -13,46 +13,16 @@
 //!
 //! Needs the shared data (TALUS_SHARED) except for the last two tests.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
+use common::TempDir;
+use common::talus;
+use std::path::Path;
 
 const CASE: &str = "data/opensim/subject01_gait2354";
 const REF: &str = "data/opensim/reference/subject01_gait2354";
 
-/// Exit code, stdout and stderr of one run.
-fn talus(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_talus"))
-        .args(args)
-        .output()
-        .expect("the talus binary runs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into(),
-        String::from_utf8_lossy(&out.stderr).into(),
-    )
-}
-
-/// A fresh, empty temp folder for one test, removed when dropped.
-struct TempDir(PathBuf);
-
-impl std::ops::Deref for TempDir {
-    type Target = Path;
-    fn deref(&self) -> &Path {
-        &self.0
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
-
 fn tmp(name: &str) -> TempDir {
-    let d = std::env::temp_dir().join(format!("talus_setup_cli_{}_{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).expect("temp folder");
-    TempDir(d)
+    common::temp_dir("setup_cli", name)
 }
 
 fn s(p: &Path) -> &str {
