@@ -32,7 +32,7 @@ fn bench(c: &mut Criterion) {
             uniform_foot: false,
             converged: false,
         };
-        g.bench_function(name, |b| b.iter(|| execute(&flags).expect("scale")));
+        g.bench_function(name, |b| b.iter(|| execute(&flags, true).expect("scale")));
     }
     g.finish();
     let _ = std::fs::remove_dir_all(&out_dir);

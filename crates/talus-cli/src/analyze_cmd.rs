@@ -9,6 +9,8 @@ use anyhow::{Context, Result, bail};
 use talus_osim::setup::{Analysis, AnalysisKind, AnalyzeSetup};
 use talus_tools::analyze::{AnalyzeInput, AnalyzeOutput, AnalyzeSettings};
 
+use crate::plan::{FilePlan, Outputs};
+use crate::report::{Global, Summary, print_tool_warnings};
 use crate::setup::{SetupFile, required_path};
 use crate::warnings::{load_model, print_warnings};
 
@@ -32,6 +34,8 @@ pub struct AnalyzeFlags {
 /// Everything a run needs, after merging the setup and the flags.
 #[derive(Debug, Clone)]
 pub struct AnalyzeJob {
+    /// The setup file, when one was read.
+    pub setup: Option<PathBuf>,
     /// Model file.
     pub model: PathBuf,
     /// Coordinates (.mot/.sto).
@@ -132,6 +136,7 @@ pub fn resolve(
             .unwrap_or_else(|| "trial".into()),
     };
     Ok(AnalyzeJob {
+        setup: setup.map(|s| s.path.clone()),
         model,
         coordinates,
         out_dir,
@@ -235,52 +240,105 @@ fn run_tool(
         .with_context(|| format!("analysis of {}", job.coordinates.display()))
 }
 
+/// The output file of one quantity (`suffix`, e.g. `PathAnalysis_length`).
+fn output_path(job: &AnalyzeJob, suffix: &str) -> PathBuf {
+    job.out_dir.join(format!("{}_{suffix}.sto", job.prefix))
+}
+
+/// The files a job reads (setup, model, coordinates) and writes: the length, lengthening
+/// speed and tension tables, and a moment-arm table per coordinate of `model` (written only
+/// for coordinates with a non-zero moment arm).
+pub fn files(job: &AnalyzeJob, model: &talus_model::Model) -> FilePlan {
+    let mut p = FilePlan::new();
+    if let Some(s) = &job.setup {
+        p.input("setup", s);
+    }
+    p.input("model", &job.model)
+        .input("coordinates", &job.coordinates);
+    for (role, suffix) in [
+        ("lengths", "PathAnalysis_length"),
+        ("lengthening speeds", "PathAnalysis_lengthening_speed"),
+        ("tensions", "PathAnalysis_tension"),
+    ] {
+        p.output(role, &output_path(job, suffix));
+    }
+    for c in model.coordinates() {
+        p.optional_output(
+            &format!("moment arms {}", c.name),
+            &output_path(job, &format!("PathAnalysis_MomentArm_{}", c.name)),
+        );
+    }
+    p
+}
+
 /// Runs a job and writes one `.sto` per quantity into the job's folder (created if missing):
 /// `<prefix>_PathAnalysis_length.sto`, `_lengthening_speed`, `_tension`,
-/// `_MomentArm_<coordinate>`.
+/// `_MomentArm_<coordinate>`, all or none, after checking the job's [`files`]; records the
+/// steps into `sum`. `None` for a dry run (nothing computed or written).
 ///
 /// # Errors
-/// Unreadable inputs, the tool's error, or an output that cannot be written.
-pub fn execute(job: &AnalyzeJob) -> Result<(AnalyzeOutput, Vec<PathBuf>)> {
+/// A refused plan (usage error), unreadable inputs, the tool's error, or an output that
+/// cannot be written.
+pub fn execute(
+    job: &AnalyzeJob,
+    g: Global,
+    sum: &mut Summary,
+) -> Result<Option<(AnalyzeOutput, Vec<PathBuf>)>> {
+    sum.step("read model");
     let lm = load_model(&job.model)
         .with_context(|| format!("cannot load model {}", job.model.display()))?;
+    sum.files = files(job, &lm.model);
+    sum.files.check(g.force)?;
+    if g.dry_run {
+        return Ok(None);
+    }
+    sum.step("read coordinates");
     let table = talus_io::read_sto(&job.coordinates)
         .with_context(|| format!("cannot read coordinates {}", job.coordinates.display()))?;
+    sum.step("compute");
     let out = run_tool(&lm.model, &table, job)?;
-    print_warnings(&out.warning_lines());
-    let written = write(job, &out)?;
-    Ok((out, written))
+    print_tool_warnings(&out.diagnostics, g);
+    sum.tool_warnings(&out.diagnostics);
+    sum.step("write");
+    let written = write(job, &out, &sum.files)?;
+    sum.end_step();
+    Ok(Some((out, written)))
 }
 
-/// Writes the tables of `out` into the job's folder.
-fn write(job: &AnalyzeJob, out: &AnalyzeOutput) -> Result<Vec<PathBuf>> {
-    std::fs::create_dir_all(&job.out_dir)
-        .with_context(|| format!("cannot create {}", job.out_dir.display()))?;
-    let mut written = Vec::new();
+/// Writes the tables of `out` into the job's folder, all or none.
+fn write(job: &AnalyzeJob, out: &AnalyzeOutput, plan: &FilePlan) -> Result<Vec<PathBuf>> {
+    let mut w = Outputs::new(plan)?;
     for (suffix, t) in &out.tables() {
-        let p = job.out_dir.join(format!("{}_{suffix}.sto", job.prefix));
-        talus_io::write_sto(&p, t).with_context(|| format!("cannot write {}", p.display()))?;
-        written.push(p);
+        w.sto(&output_path(job, suffix), t, false)?;
     }
-    Ok(written)
+    w.commit()
 }
 
-/// The command.
+/// The command: returns the summary for the caller to print.
 ///
 /// # Errors
 /// As [`job_from`] and [`execute`].
-pub fn run(flags: &AnalyzeFlags) -> Result<()> {
+pub fn run(flags: &AnalyzeFlags, g: Global) -> Result<Summary> {
     let start = Instant::now();
     let job = job_from(flags)?;
     print_warnings(&job.notes);
-    let (out, written) = execute(&job)?;
-    eprintln!(
+    let mut sum = Summary::new("analyze");
+    let Some((out, written)) = execute(&job, g, &mut sum)? else {
+        return Ok(sum);
+    };
+    sum.model_warnings(&crate::warnings::take_model_warnings());
+    sum.written = written;
+    let secs = start.elapsed().as_secs_f64();
+    sum.figure("frames", out.time().len());
+    sum.figure("elements", out.names.len());
+    sum.figure("seconds", secs);
+    sum.line(format!(
         "analyze: {} frames x {} elements, {} files in {:.1} ms -> {}",
         out.time().len(),
         out.names.len(),
-        written.len(),
-        start.elapsed().as_secs_f64() * 1e3,
+        sum.written.len(),
+        secs * 1e3,
         job.out_dir.display()
-    );
-    Ok(())
+    ));
+    Ok(sum)
 }

@@ -34,6 +34,8 @@ use talus_tools::ik::{IkInput, IkOutput, IkSettings, KalmanSettings};
 use talus_tools::ligament_forces::LigamentKernel;
 use talus_tools::power::{PowerInput, PowerSettings};
 use talus_trial::{Markers, Series as TrialSeries, Trajectory};
+use crate::plan::{FilePlan, Outputs};
+use crate::report::{Global, Summary};
 
 /// Fewest frames the demo runs on (its IK and splines need a dozen).
 const MIN_FRAMES: usize = 12;
@@ -681,43 +683,92 @@ fn grf_table(stance: &SyntheticStance) -> Result<Table> {
     Ok(grf)
 }
 
-/// Files written so far and the notes about them.
+/// Files staged so far and the notes about them.
 struct Written {
     files: Vec<(String, PathBuf)>,
     notes: Vec<String>,
-    /// The model file, when it could be written.
-    model: Option<PathBuf>,
+    /// The model file.
+    model: PathBuf,
     external_loads: PathBuf,
 }
 
+/// The demo's output file names in `out` (what, file, written only when needed): model,
+/// markers, truth, GRF, ExternalLoads, IK (coordinates, diagnostics, warnings, Kalman states),
+/// ID with and without ligaments, ligament tensions, joint powers, and the plots.
+fn demo_outputs(opts: &DemoOptions) -> Vec<(&'static str, String, bool)> {
+    let mut v: Vec<(&'static str, String, bool)> = [
+        ("model", "foot_8dof_r.osim"),
+        ("markers", "markers.trc"),
+        ("true coordinates", "true_coordinates.mot"),
+        ("GRF", "grf.mot"),
+        ("external loads", "grf.xml"),
+        ("IK coordinates", "ik.mot"),
+        ("IK diagnostics", "ik_diagnostics.tsv"),
+    ]
+    .into_iter()
+    .map(|(r, f)| (r, f.to_string(), false))
+    .collect();
+    v.push(("IK warnings", "ik_warnings.txt".into(), true));
+    if opts.ik == IkMethod::Kalman {
+        v.push(("Kalman states", "ik_states.sto".into(), false));
+    }
+    for (r, f) in [
+        ("ID without ligaments", "id_without_ligaments.sto"),
+        ("ID with ligaments", "id_with_ligaments.sto"),
+        ("ligament tensions", "ligament_forces.sto"),
+        ("joint powers", "joint_powers.sto"),
+    ] {
+        v.push((r, f.into(), false));
+    }
+    if opts.plots {
+        for name in PLOTS {
+            v.push(("plot", format!("{name}.svg"), false));
+            v.push(("plot", format!("{name}.png"), false));
+        }
+    }
+    v
+}
+
+/// The plot grids' file stems.
+const PLOTS: [&str; 3] = ["joint_angles", "joint_moments", "grf"];
+
+/// The files the demo writes into `out` (it reads none).
+pub fn files(out: &Path, opts: &DemoOptions) -> FilePlan {
+    let mut p = FilePlan::new();
+    for (role, f, optional) in demo_outputs(opts) {
+        if optional {
+            p.optional_output(role, &out.join(f));
+        } else {
+            p.output(role, &out.join(f));
+        }
+    }
+    p
+}
+
 /// Stage 5a: the inputs of the trial: model, markers, true coordinates, GRF, ExternalLoads.
-fn write_trial(out: &Path, model: &Model, stance: &SyntheticStance, trc: &Trc) -> Result<Written> {
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+fn write_trial(
+    out: &Path,
+    model: &Model,
+    stance: &SyntheticStance,
+    trc: &Trc,
+    w: &mut Outputs,
+) -> Result<Written> {
     let mut files: Vec<(String, PathBuf)> = Vec::new();
-    let mut notes = Vec::new();
     let osim = out.join("foot_8dof_r.osim");
-    let model_file = match talus_osim::export::write_osim(model, &osim) {
-        Ok(()) => {
-            files.push(("model (OpenSim 4)".into(), osim.clone()));
-            Some(osim)
-        }
-        Err(e) => {
-            notes.push(format!("model not written: {}: {e}", osim.display()));
-            None
-        }
-    };
+    w.bytes(&osim, talus_osim::model_to_osim_string(model).as_bytes())?;
+    files.push(("model (OpenSim 4)".into(), osim.clone()));
     let trc_path = out.join("markers.trc");
-    talus_io::write_trc(&trc_path, trc)?;
+    w.bytes(&trc_path, talus_io::trc_to_string(trc).as_bytes())?;
     files.push(("markers (mm, 1 mm noise)".into(), trc_path));
     let truth = stance
         .truth
         .table(talus_trial::Series::Q, "true coordinates (synthetic)", true)
         .context("the truth has coordinates")?;
     let truth_path = out.join("true_coordinates.mot");
-    talus_io::write_sto(&truth_path, &truth)?;
+    w.sto(&truth_path, &truth, false)?;
     files.push(("true coordinates (deg)".into(), truth_path));
     let grf_path = out.join("grf.mot");
-    talus_io::write_sto(&grf_path, &grf_table(stance)?)?;
+    w.sto(&grf_path, &grf_table(stance)?, false)?;
     files.push(("GRF (4 regions + total)".into(), grf_path));
     let xml_path = out.join("grf.xml");
     let bodies: Vec<&str> = stance
@@ -726,32 +777,32 @@ fn write_trial(out: &Path, model: &Model, stance: &SyntheticStance, trc: &Trc) -
         .iter()
         .map(|l| l.body.as_str())
         .collect();
-    talus_io::write_atomic(&xml_path, external_loads_xml("grf.mot", &bodies).as_bytes())?;
+    w.xml(&xml_path, &external_loads_xml("grf.mot", &bodies))?;
     files.push(("ExternalLoads for `talus id`".into(), xml_path.clone()));
     Ok(Written {
         files,
-        notes,
-        model: model_file,
+        notes: Vec::new(),
+        model: osim,
         external_loads: xml_path,
     })
 }
 
 /// Stage 5b: IK coordinates, diagnostics, warnings and the smoother's states; returns the
 /// coordinates' file.
-fn write_ik(out: &Path, ik: &IkStates, w: &mut Written) -> Result<PathBuf> {
+fn write_ik(out: &Path, ik: &IkStates, w: &mut Written, o: &mut Outputs) -> Result<PathBuf> {
     let ik_path = out.join("ik.mot");
-    talus_io::write_sto(&ik_path, &ik.ik.motion_table())?;
+    o.sto(&ik_path, &ik.ik.motion_table(), false)?;
     w.files
         .push(("IK coordinates (deg)".into(), ik_path.clone()));
     let diag = out.join("ik_diagnostics.tsv");
-    talus_io::write_atomic(&diag, ik.ik.diagnostics_text().as_bytes())?;
+    o.commented_text(&diag, &ik.ik.diagnostics_text())?;
     w.files.push(("IK per-frame diagnostics".into(), diag));
     let warnings = ik.ik.warning_lines();
     if !warnings.is_empty() {
         let p = out.join("ik_warnings.txt");
         let mut text = warnings.join("\n");
         text.push('\n');
-        talus_io::write_atomic(&p, text.as_bytes())?;
+        o.commented_text(&p, &text)?;
         w.notes.push(format!(
             "IK reported {} warning(s) (e.g. markers rejected by the innovation gate): {}",
             warnings.len(),
@@ -761,25 +812,26 @@ fn write_ik(out: &Path, ik: &IkStates, w: &mut Written) -> Result<PathBuf> {
     }
     if let Some(states) = &ik.states {
         let p = out.join("ik_states.sto");
-        talus_io::write_sto(&p, states)?;
+        o.sto(&p, states, false)?;
         w.files.push(("Kalman states q, qd, qdd and SDs".into(), p));
     }
     Ok(ik_path)
 }
 
-/// Writes `rows` (one per `time`) as the table `name` with `labels`, returning its path.
+/// Stages `rows` (one per `time`) as the table `name` with `labels`, returning its path.
 fn write_rows(
     out: &Path,
     name: &str,
     mut t: Table,
     time: &[f64],
     rows: &[Vec<f64>],
+    o: &mut Outputs,
 ) -> Result<PathBuf> {
     for (time, r) in time.iter().zip(rows) {
         t.push_row(*time, r)?;
     }
     let p = out.join(name);
-    talus_io::write_sto(&p, &t)?;
+    o.sto(&p, &t, false)?;
     Ok(p)
 }
 
@@ -791,6 +843,7 @@ fn write_id(
     id: &IdResult,
     foot: &[usize],
     w: &mut Written,
+    o: &mut Outputs,
 ) -> Result<()> {
     let time = ik.ik.time();
     let title = "Inverse Dynamics Generalized Forces";
@@ -808,11 +861,11 @@ fn write_id(
     ] {
         let t = table(moment_labels(model), title, false);
         w.files
-            .push((what.into(), write_rows(out, name, t, time, rows)?));
+            .push((what.into(), write_rows(out, name, t, time, rows, o)?));
     }
     let names = model.ligaments().iter().map(|l| l.name.clone()).collect();
     let lig = table(names, "ligament tensions", false);
-    let p = write_rows(out, "ligament_forces.sto", lig, time, &id.tensions)?;
+    let p = write_rows(out, "ligament_forces.sto", lig, time, &id.tensions, o)?;
     w.files.push(("ligament tensions (N)".into(), p));
     let coord = |k: usize| &model.coordinates()[k].name;
     let mut labels: Vec<String> = foot
@@ -827,7 +880,7 @@ fn write_id(
     pw.meta.comments = vec![
         "P = tau * qd (W) per foot DOF; <dof>_power uses the net moment (ID without ligaments), <dof>_power_with_ligaments the moment left after the ligaments.".into(),
     ];
-    let p = write_rows(out, "joint_powers.sto", pw, time, &id.powers)?;
+    let p = write_rows(out, "joint_powers.sto", pw, time, &id.powers, o)?;
     w.files.push(("joint powers (W)".into(), p));
     Ok(())
 }
@@ -964,6 +1017,7 @@ fn plot(
     foot: &[usize],
     opts: &DemoOptions,
     files: &mut Vec<(String, PathBuf)>,
+    o: &mut Outputs,
 ) -> Result<()> {
     let settings = &opts.stance;
     let ik_label = match opts.ik {
@@ -995,7 +1049,10 @@ fn plot(
         let cols = if name == "grf" { 3 } else { 4 };
         let svg = out.join(format!("{name}.svg"));
         let png = out.join(format!("{name}.png"));
-        talus_report::plot_grid(&panels, cols, Some(&svg), Some(&png))?;
+        let (svg_text, png_bytes) =
+            talus_report::render_grid(&panels, cols, &svg.display().to_string())?;
+        o.bytes(&svg, svg_text.as_bytes())?;
+        o.bytes(&png, &png_bytes)?;
         files.push((format!("plot: {what} (SVG)"), svg));
         files.push((format!("plot: {what} (PNG)"), png));
     }
@@ -1013,16 +1070,13 @@ fn rerun_command(out: &Path, w: &Written, ik: &Path) -> String {
             s
         }
     };
-    match &w.model {
-        Some(m) => format!(
-            "talus id --model {} --coordinates {} --external-loads {} --exclude Muscles --out {}",
-            q(m),
-            q(ik),
-            q(&w.external_loads),
-            q(&out.join("id_rerun.sto"))
-        ),
-        None => "(no model file was written, so `talus id` cannot be re-run)".into(),
-    }
+    format!(
+        "talus id --model {} --coordinates {} --external-loads {} --exclude Muscles --out {}",
+        q(&w.model),
+        q(ik),
+        q(&w.external_loads),
+        q(&out.join("id_rerun.sto"))
+    )
 }
 
 /// Stage timer with optional stderr messages.
@@ -1051,23 +1105,49 @@ impl Stages {
     }
 }
 
-/// Runs the demo with default options, writing into `out` and printing the summary.
+/// Runs the demo with default options, writing into `out`; returns the summary for the
+/// caller to print (`--dry-run`: the plan only).
 ///
 /// # Errors
-/// When the folder cannot be created or a file cannot be written.
-pub fn run(out: &Path) -> Result<()> {
-    let summary = run_with(out, &DemoOptions::default())?;
-    print!("{}", summary.to_text());
-    Ok(())
+/// A refused output (usage error), or what [`run_with`] reports.
+pub fn run(out: &Path, g: Global) -> Result<Summary> {
+    let opts = DemoOptions {
+        progress: !g.quiet,
+        ..DemoOptions::default()
+    };
+    let mut sum = Summary::new("demo");
+    sum.files = files(out, &opts);
+    sum.files.check(g.force)?;
+    if g.dry_run {
+        return Ok(sum);
+    }
+    let demo = run_planned(out, &opts, &sum.files)?;
+    for l in demo.to_text().lines() {
+        sum.line(l);
+    }
+    for (step, seconds) in &demo.timings {
+        sum.timings.push(crate::report::Step {
+            step: step.clone(),
+            seconds: *seconds,
+        });
+    }
+    Ok(sum)
 }
 
-/// Runs the demo (module doc) with `opts`, writing into `out` (created if missing); returns
-/// the summary without printing it.
+/// Runs the demo (module doc) with `opts`, writing into `out` (created if missing; files
+/// there that talus did not write are refused); returns the summary without printing it.
 ///
 /// # Errors
-/// Invalid options (fewer than 12 frames included), an IK failure, or a file that cannot be
-/// written (the error names it).
+/// A refused output, invalid options (fewer than 12 frames included), an IK failure, or a
+/// file that cannot be written (then none is; the error names it).
 pub fn run_with(out: &Path, opts: &DemoOptions) -> Result<DemoSummary> {
+    let mut plan = files(out, opts);
+    plan.check(false)?;
+    run_planned(out, opts, &plan)
+}
+
+/// [`run_with`] on a checked plan ([`files`]).
+fn run_planned(out: &Path, opts: &DemoOptions, plan: &FilePlan) -> Result<DemoSummary> {
     let mut st = Stages {
         progress: opts.progress,
         start: Instant::now(),
@@ -1103,9 +1183,10 @@ pub fn run_with(out: &Path, opts: &DemoOptions) -> Result<DemoSummary> {
     let found = findings(&model, &stance, &ik, &id, &foot, settings);
 
     st.begin("writing files");
-    let mut written = write_trial(out, &model, &stance, &trc)?;
-    let ik_path = write_ik(out, &ik, &mut written)?;
-    write_id(out, &model, &ik, &id, &foot, &mut written)?;
+    let mut o = Outputs::new(plan)?;
+    let mut written = write_trial(out, &model, &stance, &trc, &mut o)?;
+    let ik_path = write_ik(out, &ik, &mut written, &mut o)?;
+    write_id(out, &model, &ik, &id, &foot, &mut written, &mut o)?;
     st.end("files");
 
     st.begin("plotting");
@@ -1119,8 +1200,10 @@ pub fn run_with(out: &Path, opts: &DemoOptions) -> Result<DemoSummary> {
             &foot,
             opts,
             &mut written.files,
+            &mut o,
         )?;
     }
+    o.commit()?;
     st.end("plots");
 
     Ok(DemoSummary {

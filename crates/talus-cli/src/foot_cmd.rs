@@ -6,6 +6,8 @@ use std::path::Path;
 use anyhow::{Context, Result};
 use talus_foot::{Dof, FootOptions, LawChoice, YieldRegion};
 
+use crate::plan::{FilePlan, Outputs};
+use crate::report::{Global, Summary};
 use crate::warnings::load_model;
 
 /// Options shared by `talus foot graft` and `talus foot export`.
@@ -64,40 +66,70 @@ fn summary(m: &talus_model::Model) -> String {
 /// six-DOF joints to ground, with their feet).
 ///
 /// # Errors
-/// Bad options, or the file cannot be written.
-pub fn export(flags: &FootFlags, out: &Path) -> Result<()> {
-    let model = talus_foot::build_foot(&flags.options()?).context("building the foot model")?;
-    talus_osim::write_osim(&model, out).with_context(|| format!("writing {}", out.display()))?;
-    println!("wrote {} ({})", out.display(), summary(&model));
-    Ok(())
+/// Bad options, a refused output (usage error), or the file cannot be written.
+pub fn export(flags: &FootFlags, out: &Path, g: Global) -> Result<Summary> {
+    let mut sum = Summary::new("foot export");
+    let options = flags.options()?;
+    sum.files = FilePlan::new();
+    sum.files.output("model", out);
+    sum.files.check(g.force)?;
+    if g.dry_run {
+        return Ok(sum);
+    }
+    sum.step("build");
+    let model = talus_foot::build_foot(&options).context("building the foot model")?;
+    sum.step("write");
+    let mut w = Outputs::new(&sum.files)?;
+    w.bytes(out, talus_osim::model_to_osim_string(&model).as_bytes())?;
+    sum.written = w.commit()?;
+    sum.line(summary(&model));
+    Ok(sum)
 }
 
 /// `talus foot graft --model LEG.osim --dof 8|15 --out OUT.osim`: replaces the leg model's
 /// talus/calcn/toes with the five-segment foot on both sides.
 ///
 /// # Errors
-/// The leg cannot be read or grafted, or the output cannot be written.
-pub fn graft(flags: &FootFlags, model: &Path, out: &Path) -> Result<()> {
+/// A refused output (usage error), the leg cannot be read or grafted, or the output cannot
+/// be written.
+pub fn graft(flags: &FootFlags, model: &Path, out: &Path, g: Global) -> Result<Summary> {
+    let mut sum = Summary::new("foot graft");
+    let options = flags.options()?;
+    sum.files = FilePlan::new();
+    sum.files.input("leg model", model).output("model", out);
+    sum.files.check(g.force)?;
+    if g.dry_run {
+        return Ok(sum);
+    }
+    sum.step("graft");
     let leg = load_model(model).with_context(|| format!("reading {}", model.display()))?;
-    let (g, report) = talus_foot::graft_with_report(&leg.model, &flags.options()?)
+    let (gm, report) = talus_foot::graft_with_report(&leg.model, &options)
         .with_context(|| format!("grafting the foot onto {}", model.display()))?;
-    talus_osim::write_osim(&g, out).with_context(|| format!("writing {}", out.display()))?;
+    sum.model_warnings(&crate::warnings::take_model_warnings());
+    sum.step("write");
+    let mut w = Outputs::new(&sum.files)?;
+    w.bytes(out, talus_osim::model_to_osim_string(&gm).as_bytes())?;
+    sum.written = w.commit()?;
     for (owner, point, from, to) in &report.moved {
-        println!("moved {owner} {point}: {from} -> {to}");
+        sum.line(format!("moved {owner} {point}: {from} -> {to}"));
     }
     for d in &report.dropped {
-        println!("dropped {d}");
+        sum.line(format!("dropped {d}"));
     }
     for m in &report.unruled_muscles {
-        println!("note: {m} has no insertion rule; its foot points follow the region rule");
+        sum.line(format!(
+            "note: {m} has no insertion rule; its foot points follow the region rule"
+        ));
     }
     for m in &report.skipped_markers {
-        println!("note: foot marker {m} not added (the model already has one of that name)");
+        sum.line(format!(
+            "note: foot marker {m} not added (the model already has one of that name)"
+        ));
     }
-    println!(
+    sum.line(format!(
         "foot mass {:.3} kg replaced by {:.3} kg",
         report.old_foot_mass, report.new_foot_mass
-    );
-    println!("wrote {} ({})", out.display(), summary(&g));
-    Ok(())
+    ));
+    sum.line(summary(&gm));
+    Ok(sum)
 }

@@ -7,12 +7,16 @@ use anyhow::{Context, Result, bail};
 use talus_osim::setup::{IdSetup, Located};
 use talus_tools::id::{IdInput, IdOutput, IdSettings};
 
+use crate::plan::{FilePlan, Outputs};
+use crate::report::{Global, Summary, print_tool_warnings};
 use crate::setup::{SetupFile, path_in, required_path, resolve as resolve_path};
-use crate::warnings::{load_model, print_warnings};
+use crate::warnings::load_model;
 
 /// Everything `talus id` needs, after merging the setup file and the flags.
 #[derive(Debug, Clone, Default)]
 pub struct IdJob {
+    /// The setup file, when one was read.
+    pub setup: Option<PathBuf>,
     /// Model file.
     pub model: PathBuf,
     /// Coordinates (.mot/.sto).
@@ -139,6 +143,7 @@ pub fn resolve(flags: &IdFlags, setup: Option<&SetupFile<IdSetup>>) -> Result<Id
         None => PathBuf::from(DEFAULT_OUTPUT),
     });
     Ok(IdJob {
+        setup: setup.map(|s| s.path.clone()),
         model,
         coordinates,
         external_loads,
@@ -247,19 +252,64 @@ fn run_tool(
         .with_context(|| format!("inverse dynamics of {}", job.coordinates.display()))
 }
 
-/// The command.
-pub fn run(flags: &IdFlags) -> Result<()> {
+/// The files a job reads (setup, model, coordinates, external loads and the data file they
+/// name) and writes (the generalized forces).
+///
+/// # Errors
+/// The external loads file cannot be read (its data file is named inside it).
+pub fn files(job: &IdJob) -> Result<FilePlan> {
+    let mut p = FilePlan::new();
+    if let Some(s) = &job.setup {
+        p.input("setup", s);
+    }
+    p.input("model", &job.model)
+        .input("coordinates", &job.coordinates);
+    if let Some(x) = &job.external_loads {
+        p.input("external loads", x);
+        if let Ok(loads) = talus_osim::setup::ExternalLoads::read(x) {
+            if let Some(df) = &loads.datafile {
+                p.input("load data", &resolve_path(x, df));
+            }
+        }
+    }
+    p.output("generalized forces", &job.output);
+    Ok(p)
+}
+
+/// The command: resolves the job, checks its files ([`files`]), and unless `--dry-run`
+/// computes and writes; returns the summary for the caller to print.
+///
+/// # Errors
+/// A usage error (exit 2) for a refused plan; otherwise the error of reading, computing or
+/// writing (nothing written).
+pub fn run(flags: &IdFlags, g: Global) -> Result<Summary> {
     let job = job_from(flags)?;
+    let mut sum = Summary::new("id");
+    sum.files = files(&job)?;
+    sum.files.check(g.force)?;
+    if g.dry_run {
+        return Ok(sum);
+    }
+    sum.step("compute");
     let start = Instant::now();
     let out = compute(&job)?;
-    print_warnings(&out.warning_lines());
-    talus_io::write_sto(&job.output, &out.to_table())?;
-    eprintln!(
-        "inverse dynamics: {} frames x {} coordinates in {:.1} ms -> {}",
-        out.time().len(),
-        out.generalized_forces.ncols(),
-        start.elapsed().as_secs_f64() * 1e3,
-        job.output.display()
-    );
-    Ok(())
+    let secs = start.elapsed().as_secs_f64();
+    sum.model_warnings(&crate::warnings::take_model_warnings());
+    print_tool_warnings(&out.diagnostics, g);
+    sum.tool_warnings(&out.diagnostics);
+    sum.step("write");
+    let mut w = Outputs::new(&sum.files)?;
+    w.sto(&job.output, &out.to_table(), false)?;
+    sum.written = w.commit()?;
+    sum.end_step();
+    let frames = out.time().len();
+    let ncoord = out.generalized_forces.ncols();
+    sum.figure("frames", frames);
+    sum.figure("coordinates", ncoord);
+    sum.figure("seconds", secs);
+    sum.line(format!(
+        "inverse dynamics: {frames} frames x {ncoord} coordinates in {:.1} ms",
+        secs * 1e3
+    ));
+    Ok(sum)
 }

@@ -13,8 +13,10 @@ use talus_tools::ik::{
 
 use talus_osim::setup::{CoordinateTaskValue, IkSetup, IkTaskSet};
 
+use crate::plan::{FilePlan, Outputs};
+use crate::report::{Global, Summary, print_tool_warnings};
 use crate::setup::{SetupFile, path_in, required_path};
-use crate::warnings::{load_model, print_warnings};
+use crate::warnings::load_model;
 
 /// IK method.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -77,6 +79,8 @@ pub struct IkFlags {
 /// Everything a run needs, after merging setup and flags.
 #[derive(Debug, Clone)]
 pub struct IkJob {
+    /// The setup files read (the setup, an IKTaskSet file it names), with their roles.
+    pub setup_files: Vec<(String, PathBuf)>,
     /// Model file.
     pub model: PathBuf,
     /// Marker file.
@@ -225,10 +229,10 @@ pub fn job_from(flags: &IkFlags) -> Result<IkJob> {
 }
 
 /// The four outputs of a run: motion, marker errors, diagnostics, Kalman states.
-type Outputs = (PathBuf, PathBuf, PathBuf, PathBuf);
+type OutputPaths = (PathBuf, PathBuf, PathBuf, PathBuf);
 
 /// The outputs beside `motion`: `<stem>_marker_errors.sto`, `_diagnostics.tsv`, `_states.sto`.
-fn beside(motion: PathBuf) -> Outputs {
+fn beside(motion: PathBuf) -> OutputPaths {
     let errors = sibling(&motion, "_marker_errors.sto");
     let diagnostics = sibling(&motion, "_diagnostics.tsv");
     let states = sibling(&motion, "_states.sto");
@@ -238,7 +242,7 @@ fn beside(motion: PathBuf) -> Outputs {
 /// The outputs a setup names: `output_motion_file` (or `<results_directory>/<name>_ik.mot`)
 /// and `<results_directory>/<name>_ik_marker_errors.sto`, `_ik_diagnostics.tsv`,
 /// `_ik_states.sto` (`<name>` is the tool's name, `ik` without one).
-fn setup_outputs(s: &SetupFile<IkSetup>) -> Outputs {
+fn setup_outputs(s: &SetupFile<IkSetup>) -> OutputPaths {
     let dir = s.results_dir(&s.doc.results_directory);
     let name = if s.doc.name.is_empty() {
         "ik"
@@ -292,12 +296,17 @@ pub fn resolve(flags: &IkFlags, setup: Option<&SetupFile<IkSetup>>) -> Result<Ik
         .coordinates
         .clone()
         .or_else(|| path_in(setup, |d| &d.coordinate_file));
+    let mut setup_files = Vec::new();
     let (tasks, from_file) = match setup {
         None => (TaskSpec::default(), Vec::new()),
         Some(s) => {
+            setup_files.push(("setup".to_string(), s.path.clone()));
             let Some(set) = &s.doc.tasks else {
                 bail!("{}: no <IKTaskSet> element", s.path.display());
             };
+            if let Some(f) = &set.file {
+                setup_files.push(("IK task set".to_string(), f.clone()));
+            }
             task_spec(set)
         }
     };
@@ -317,6 +326,7 @@ pub fn resolve(flags: &IkFlags, setup: Option<&SetupFile<IkSetup>>) -> Result<Ik
         (None, None) => beside(sibling(&markers, "_ik.mot")),
     };
     Ok(IkJob {
+        setup_files,
         model,
         markers,
         coordinates,
@@ -467,35 +477,75 @@ fn run_tool(
     Ok(IkResult { ik, weights })
 }
 
-/// Writes the outputs of a run (atomically).
-pub fn write(job: &IkJob, res: &IkResult) -> Result<()> {
-    for p in [&job.out_motion, &job.out_errors, &job.out_diagnostics] {
-        if let Some(d) = p.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(d)
-                .with_context(|| format!("cannot create folder {}", d.display()))?;
-        }
+/// The files a job reads and writes: the setup files, model, markers, the coordinates of
+/// `from_file` tasks and a weights file; the motion, marker errors, diagnostics and (Kalman)
+/// the states.
+pub fn files(job: &IkJob) -> FilePlan {
+    let mut p = FilePlan::new();
+    for (role, f) in &job.setup_files {
+        p.input(role, f);
     }
-    talus_io::write_sto(&job.out_motion, &res.ik.motion_table())
-        .with_context(|| format!("cannot write {}", job.out_motion.display()))?;
-    talus_io::write_sto(&job.out_errors, &res.ik.marker_error_table())
-        .with_context(|| format!("cannot write {}", job.out_errors.display()))?;
-    talus_io::write_atomic(&job.out_diagnostics, res.ik.diagnostics_text().as_bytes())
-        .with_context(|| format!("cannot write {}", job.out_diagnostics.display()))?;
-    if let Some(states) = res.ik.states_table() {
-        talus_io::write_sto(&job.out_states, &states)
-            .with_context(|| format!("cannot write {}", job.out_states.display()))?;
+    p.input("model", &job.model).input("markers", &job.markers);
+    if let (Some(c), false) = (&job.coordinates, job.from_file.is_empty()) {
+        p.input("coordinates", c);
     }
-    Ok(())
+    if let Weights::File(f) = &job.weights {
+        p.input("weights", f);
+    }
+    p.output("motion", &job.out_motion)
+        .output("marker errors", &job.out_errors)
+        .output("diagnostics", &job.out_diagnostics);
+    if job.method == Method::Kalman {
+        p.output("states", &job.out_states);
+    }
+    p
 }
 
-/// The command.
-pub fn run(flags: &IkFlags) -> Result<()> {
+/// Writes the outputs of a run, all or none, and returns their paths. `plan` is the job's
+/// checked [`files`].
+///
+/// # Errors
+/// A non-finite value in a result, or a file that cannot be written (then none is).
+pub fn write(job: &IkJob, res: &IkResult, plan: &FilePlan) -> Result<Vec<PathBuf>> {
+    let mut out = Outputs::new(plan)?;
+    out.sto(&job.out_motion, &res.ik.motion_table(), false)?;
+    // A marker missing at a frame has no error there: NaN, as OpenSim writes it.
+    out.sto(&job.out_errors, &res.ik.marker_error_table(), true)?;
+    out.commented_text(&job.out_diagnostics, &res.ik.diagnostics_text())?;
+    if job.method == Method::Kalman {
+        let states = res
+            .ik
+            .states_table()
+            .ok_or_else(|| anyhow!("internal error: the Kalman smoother gave no states"))?;
+        out.sto(&job.out_states, &states, false)?;
+    }
+    out.commit()
+}
+
+/// The command: resolves the job, checks its files ([`files`]), and unless `--dry-run`
+/// computes and writes; returns the summary for the caller to print.
+///
+/// # Errors
+/// A usage error (exit 2) for a refused plan; otherwise the error of reading, computing or
+/// writing (nothing written).
+pub fn run(flags: &IkFlags, g: Global) -> Result<Summary> {
     let job = job_from(flags)?;
+    let mut sum = Summary::new("ik");
+    sum.files = files(&job);
+    sum.files.check(g.force)?;
+    if g.dry_run {
+        return Ok(sum);
+    }
+    sum.step("compute");
     let start = Instant::now();
-    let res = compute(&job, true)?;
+    let res = compute(&job, !g.quiet)?;
     let secs = start.elapsed().as_secs_f64();
-    print_warnings(&res.ik.warning_lines());
-    write(&job, &res)?;
+    sum.model_warnings(&crate::warnings::take_model_warnings());
+    print_tool_warnings(&res.ik.diagnostics, g);
+    sum.tool_warnings(&res.ik.diagnostics);
+    sum.step("write");
+    sum.written = write(&job, &res, &sum.files)?;
+    sum.end_step();
     let n = res.ik.nframes();
     let worst = res
         .ik
@@ -504,12 +554,21 @@ pub fn run(flags: &IkFlags) -> Result<()> {
         .filter(|d| d.worst.is_some())
         .max_by(|a, b| a.max.total_cmp(&b.max));
     let rms_mean = res.ik.per_frame.iter().map(|d| d.rms).sum::<f64>() / n.max(1) as f64;
-    eprintln!(
-        "inverse kinematics ({}): {n} frames in {:.1} ms; marker error RMS {:.1} mm (mean over frames){}",
-        match job.method {
-            Method::Frame => "per frame",
-            Method::Kalman => "Kalman smoother",
-        },
+    let method = match job.method {
+        Method::Frame => "per frame",
+        Method::Kalman => "Kalman smoother",
+    };
+    sum.figure("method", method);
+    sum.figure("frames", n);
+    sum.figure("seconds", secs);
+    sum.figure("marker_rms_mean_m", rms_mean);
+    if let Some((d, w)) = worst.and_then(|d| d.worst.map(|w| (d, w))) {
+        sum.figure("marker_error_max_m", d.max);
+        sum.figure("marker_error_max_marker", res.ik.marker_names[w].clone());
+        sum.figure("marker_error_max_time_s", d.time);
+    }
+    sum.line(format!(
+        "inverse kinematics ({method}): {n} frames in {:.1} ms; marker error RMS {:.1} mm (mean over frames){}",
         secs * 1e3,
         rms_mean * 1e3,
         worst
@@ -521,17 +580,6 @@ pub fn run(flags: &IkFlags) -> Result<()> {
                 d.time
             ))
             .unwrap_or_default()
-    );
-    eprintln!(
-        "-> {}\n-> {}\n-> {}{}",
-        job.out_motion.display(),
-        job.out_errors.display(),
-        job.out_diagnostics.display(),
-        if job.method == Method::Kalman {
-            format!("\n-> {}", job.out_states.display())
-        } else {
-            String::new()
-        }
-    );
-    Ok(())
+    ));
+    Ok(sum)
 }

@@ -8,6 +8,8 @@ pub mod id_cmd;
 pub mod ik_cmd;
 pub mod info;
 pub mod inspect;
+pub mod plan;
+pub mod report;
 pub mod scale_cmd;
 pub mod setup;
 pub mod warnings;

@@ -3,15 +3,40 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 use talus_cli::analyze_cmd;
+use talus_cli::plan::UsageError;
+use talus_cli::report::{self, Global, Summary};
 use talus_cli::{demo, foot_cmd, id_cmd, info, inspect, scale_cmd};
 
 /// talus: ankle-foot kinematics and kinetics from motion capture, force plates and plantar
 /// pressure, on OpenSim models. Reads and writes OpenSim's files.
 #[derive(Parser)]
-#[command(name = "talus", version, about, long_about = None, after_help = "Start with `talus demo`. Every command has --help with examples.")]
+#[command(
+    name = "talus",
+    version,
+    about,
+    long_about = None,
+    after_help = "Start with `talus demo`. Every command has --help with examples.\n\nFiles: before any work, every command resolves what it reads and writes (through symlinks\nand ..), refuses to write over one of its inputs, and refuses to replace a file talus did not\nwrite (talus signs its outputs in their header) unless --force is given. Outputs are written all\nor none: a run that fails leaves the files as they were.\n\nExit codes: 0 success; 1 the work failed (unreadable or invalid input, a computation that broke\ndown, an output that could not be written: nothing was written); 2 the command line or a setup\ncannot be run as given (a wrong option, a missing input, an output that is an input or would\nreplace a file talus did not write: nothing was read or written).\n\nStreams: the results summary goes to stdout (one JSON object with --json), warnings, progress\nand errors to stderr."
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// Replace existing files that talus did not write (never an input of the command).
+    #[arg(long, global = true)]
+    force: bool,
+    /// Print what would be read and written (paths resolved), then stop.
+    #[arg(long, global = true)]
+    dry_run: bool,
+    /// Print nothing but errors (and the JSON of --json).
+    #[arg(long, short, global = true, conflicts_with = "verbose")]
+    quiet: bool,
+    /// Print every warning occurrence (not only each distinct one) and the step timings.
+    #[arg(long, short, global = true)]
+    verbose: bool,
+    /// Print JSON on stdout: for inspect and info what they show; for the other commands the
+    /// run's summary as one object (files read and written, step timings, warnings with their
+    /// codes, the command's figures).
+    #[arg(long, global = true)]
+    json: bool,
 }
 
 #[derive(Subcommand)]
@@ -62,9 +87,6 @@ enum Command {
     Inspect {
         /// An OpenSim model (.osim, OpenSim 3.x or 4.x).
         model: PathBuf,
-        /// Print JSON instead of text.
-        #[arg(long)]
-        json: bool,
     },
     /// Show what a data file holds: labels, rate, frames, units, force platforms.
     #[command(
@@ -73,9 +95,6 @@ enum Command {
     Info {
         /// A .c3d, .trc, .mot or .sto file.
         file: PathBuf,
-        /// Print JSON instead of text.
-        #[arg(long)]
-        json: bool,
     },
     /// Inverse dynamics: generalized forces from coordinates and external loads, as OpenSim's
     /// InverseDynamicsTool computes them.
@@ -250,7 +269,15 @@ fn main() -> ExitCode {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
     let cli = Cli::parse();
-    let result = match cli.command {
+    let g = Global {
+        force: cli.force,
+        dry_run: cli.dry_run,
+        quiet: cli.quiet,
+        verbose: cli.verbose,
+        json: cli.json,
+    };
+    talus_cli::warnings::set_quiet(g.quiet);
+    let result: anyhow::Result<Option<Summary>> = match cli.command {
         Command::Analyze {
             setup,
             model,
@@ -258,15 +285,19 @@ fn main() -> ExitCode {
             lowpass,
             time_range,
             out,
-        } => analyze_cmd::run(&analyze_cmd::AnalyzeFlags {
-            setup,
-            model,
-            coordinates,
-            lowpass,
-            time_range: time_range.map(|v| (v[0], v[1])),
-            out,
-        }),
-        Command::Demo { out } => demo::run(&out),
+        } => analyze_cmd::run(
+            &analyze_cmd::AnalyzeFlags {
+                setup,
+                model,
+                coordinates,
+                lowpass,
+                time_range: time_range.map(|v| (v[0], v[1])),
+                out,
+            },
+            g,
+        )
+        .map(Some),
+        Command::Demo { out } => demo::run(&out, g).map(Some),
         Command::Ik {
             setup,
             model,
@@ -295,14 +326,16 @@ fn main() -> ExitCode {
                 jerk_noise,
                 out,
             };
-            talus_cli::ik_cmd::run(&flags)
+            talus_cli::ik_cmd::run(&flags, g).map(Some)
         }
         Command::Foot(FootAction::Graft { model, out, foot }) => {
-            foot_cmd::graft(&foot.flags(), &model, &out)
+            foot_cmd::graft(&foot.flags(), &model, &out, g).map(Some)
         }
-        Command::Foot(FootAction::Export { out, foot }) => foot_cmd::export(&foot.flags(), &out),
-        Command::Inspect { model, json } => inspect::run(&model, json),
-        Command::Info { file, json } => info::run(&file, json),
+        Command::Foot(FootAction::Export { out, foot }) => {
+            foot_cmd::export(&foot.flags(), &out, g).map(Some)
+        }
+        Command::Inspect { model } => inspect::run(&model, g.json).map(|()| None),
+        Command::Info { file } => info::run(&file, g.json).map(|()| None),
         Command::Id {
             setup,
             model,
@@ -329,7 +362,7 @@ fn main() -> ExitCode {
                 exact_splines,
                 physical_speeds,
             };
-            id_cmd::run(&flags)
+            id_cmd::run(&flags, g).map(Some)
         }
         Command::Scale {
             setup,
@@ -337,16 +370,29 @@ fn main() -> ExitCode {
             out_dir,
             uniform_foot,
             converged,
-        } => scale_cmd::run(&scale_cmd::ScaleFlags {
-            setup,
-            out_model,
-            out_dir,
-            uniform_foot,
-            converged,
-        }),
+        } => scale_cmd::run(
+            &scale_cmd::ScaleFlags {
+                setup,
+                out_model,
+                out_dir,
+                uniform_foot,
+                converged,
+            },
+            g,
+        )
+        .map(Some),
     };
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(summary) => {
+            if let Some(mut s) = summary {
+                if g.dry_run {
+                    report::print_dry_run(&mut s, g);
+                } else {
+                    s.print(g);
+                }
+            }
+            ExitCode::SUCCESS
+        }
         Err(e) => {
             // The context chain, without repeating a cause its parent message already contains.
             let mut msg = e.to_string();
@@ -358,7 +404,11 @@ fn main() -> ExitCode {
                 }
             }
             eprintln!("error: {msg}");
-            ExitCode::FAILURE
+            if e.chain().any(|c| c.is::<UsageError>()) {
+                ExitCode::from(2)
+            } else {
+                ExitCode::FAILURE
+            }
         }
     }
 }

@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result, anyhow, bail};
-use talus_io::{Table, read_trc, sto_to_string, write_all_atomic};
+use talus_io::{Table, read_trc};
 use talus_model::{Marker, Model, Vec3};
 use talus_tools::scale::{
     BodyScale, ManualScale, MarkerPair, Measurement, PlacerCoordinateTask, PlacerSettings,
@@ -25,8 +25,10 @@ use talus_osim::setup::{
 };
 
 use crate::ik_cmd::coordinate_value;
+use crate::plan::{FilePlan, Outputs};
+use crate::report::{Global, Summary, print_tool_warnings};
 use crate::setup::{SetupFile, resolve as resolve_path};
-use crate::warnings::{load_model, print_warnings};
+use crate::warnings::load_model;
 
 /// Flags of `talus scale`.
 #[derive(Debug, Clone, Default)]
@@ -47,6 +49,8 @@ pub struct ScaleFlags {
 /// A ScaleTool setup read into talus settings, with its file paths resolved.
 #[derive(Debug, Clone)]
 pub struct ScaleJob {
+    /// The setup files read (the setup, an IKTaskSet file its MarkerPlacer names).
+    pub setup_files: Vec<(String, PathBuf)>,
     /// The tool's name (the scaled model's name).
     pub name: String,
     /// Generic model.
@@ -120,7 +124,12 @@ pub fn resolve(flags: &ScaleFlags, setup: &SetupFile<ScaleSetup>) -> Result<Scal
         );
     }
     let out_motion = placer.and_then(|mp| setup.path_of(&mp.output_motion_file));
+    let mut setup_files = vec![("setup".to_string(), setup.path.clone())];
+    if let Some(f) = placer.and_then(|mp| mp.tasks.as_ref()).and_then(|t| t.file.clone()) {
+        setup_files.push(("IK task set".to_string(), f));
+    }
     let mut job = ScaleJob {
+        setup_files,
         name: doc.name.clone(),
         model_file: resolve_path(&setup.path, &gmm.model_file.value),
         marker_set_file: setup.path_of(&gmm.marker_set_file),
@@ -533,16 +542,58 @@ fn redirect(job: &mut ScaleJob, flags: &ScaleFlags) {
     }
 }
 
-/// Runs `talus scale`.
+/// The files a job reads (setup files, generic model, marker set, static trials) and writes
+/// (scaled model, scale set, placed model, static pose and its marker errors, as the job
+/// names them).
+pub fn files(job: &ScaleJob) -> FilePlan {
+    let mut p = FilePlan::new();
+    for (role, f) in &job.setup_files {
+        p.input(role, f);
+    }
+    p.input("generic model", &job.model_file);
+    if let Some(f) = &job.marker_set_file {
+        p.input("marker set", f);
+    }
+    if let Some(f) = &job.scaler_marker_file {
+        p.input("static trial", f);
+    }
+    if let Some(f) = job
+        .placer_marker_file
+        .as_ref()
+        .filter(|f| Some(*f) != job.scaler_marker_file.as_ref())
+    {
+        p.input("placer trial", f);
+    }
+    let placer = job.settings.placer.is_some();
+    for (role, f, on) in [
+        ("scaled model", &job.out_scaled_model, true),
+        ("scale set", &job.out_scale_set, true),
+        ("placed model", &job.out_placed_model, placer),
+        ("static pose", &job.out_motion, placer),
+        ("marker errors", &job.out_marker_errors, placer),
+    ] {
+        if let (Some(f), true) = (f, on) {
+            p.output(role, f);
+        }
+    }
+    p
+}
+
+/// Runs `talus scale`: returns the summary for the caller to print.
 ///
 /// # Errors
-/// Any input or computation error; nothing is written then.
-pub fn run(flags: &ScaleFlags) -> Result<()> {
-    let done = execute(flags)?;
-    let (out, files, elapsed) = (&done.output, &done.written, done.elapsed);
-    print_warnings(&done.warnings);
-    print_summary(out, files, elapsed);
-    Ok(())
+/// A refused plan (usage error), or any input or computation error; nothing is written then.
+pub fn run(flags: &ScaleFlags, g: Global) -> Result<Summary> {
+    let mut sum = Summary::new("scale");
+    let Some(done) = execute_in(flags, g, &mut sum)? else {
+        return Ok(sum);
+    };
+    sum.model_warnings(&crate::warnings::take_model_warnings());
+    print_tool_warnings(&done.output.diagnostics, g);
+    sum.tool_warnings(&done.output.diagnostics);
+    summarise(&done.output, done.elapsed, &mut sum);
+    sum.written = done.written;
+    Ok(sum)
 }
 
 /// What [`execute`] did.
@@ -559,17 +610,35 @@ pub struct ScaleRun {
     pub elapsed: std::time::Duration,
 }
 
-/// The whole `talus scale` job without the terminal: reads the setup, scales, places the
+/// The whole `talus scale` job without the terminal: reads the setup, checks its files
+/// ([`files`]; `force` allows replacing files talus did not write), scales, places the
 /// markers and writes every output (all or none). [`run`] prints around it.
 ///
 /// # Errors
 /// A message naming the setup element or file that failed; nothing written then.
-pub fn execute(flags: &ScaleFlags) -> Result<ScaleRun> {
+pub fn execute(flags: &ScaleFlags, force: bool) -> Result<ScaleRun> {
+    let g = Global {
+        force,
+        ..Global::default()
+    };
+    execute_in(flags, g, &mut Summary::new("scale"))?
+        .ok_or_else(|| anyhow!("internal error: a run without --dry-run computed nothing"))
+}
+
+/// [`execute`] recording into `sum`; `None` for a dry run.
+fn execute_in(flags: &ScaleFlags, g: Global, sum: &mut Summary) -> Result<Option<ScaleRun>> {
     let t_start = Instant::now();
     let job = job_from(flags)?;
+    sum.files = files(&job);
+    sum.files.check(g.force)?;
+    if g.dry_run {
+        return Ok(None);
+    }
+    sum.step("compute");
     let (out, warnings) = compute(&job, &flags.setup, flags.uniform_foot)?;
     let elapsed = t_start.elapsed();
-    // ---- render everything (the two models side by side), then write all or nothing ----
+    sum.step("write");
+    // ---- render the two models side by side, then write all or nothing ----
     let (scaled_text, placed_text) = std::thread::scope(|scope| {
         let placed = scope.spawn(|| {
             out.placement
@@ -583,57 +652,50 @@ pub fn execute(flags: &ScaleFlags) -> Result<ScaleRun> {
             .map(|_| talus_osim::model_to_osim_string(&out.scaled));
         (scaled, placed.join().ok().flatten())
     });
-    let mut files: Vec<(PathBuf, String)> = Vec::new();
+    let mut w = Outputs::new(&sum.files)?;
     if let (Some(p), Some(text)) = (&job.out_scaled_model, scaled_text) {
-        files.push((p.clone(), text));
+        w.bytes(p, text.as_bytes())?;
     }
     if let Some(p) = &job.out_scale_set {
-        files.push((p.clone(), scale_set_xml(&out.factors.factors)));
+        w.xml(p, &scale_set_xml(&out.factors.factors))?;
     }
     if let Some(pl) = &out.placement {
         if let (Some(p), Some(text)) = (&job.out_placed_model, placed_text) {
-            files.push((p.clone(), text));
+            w.bytes(p, text.as_bytes())?;
         }
         if let Some(p) = &job.out_motion {
-            files.push((
-                p.clone(),
-                sto_to_string(&static_pose_table(&pl.model, &pl.q, pl.time)),
-            ));
+            w.sto(p, &static_pose_table(&pl.model, &pl.q, pl.time), false)?;
         }
         if let Some(p) = &job.out_marker_errors {
-            files.push((
-                p.clone(),
-                sto_to_string(&marker_error_table(&pl.marker_errors, pl.time)),
-            ));
+            // A marker absent from the static trial has no error: NaN, as OpenSim writes it.
+            w.sto(p, &marker_error_table(&pl.marker_errors, pl.time), true)?;
         }
     }
-    for (p, _) in &files {
-        if let Some(d) = p.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(d).with_context(|| format!("cannot create {}", d.display()))?;
-        }
-    }
-    let refs: Vec<(&Path, &[u8])> = files
-        .iter()
-        .map(|(p, t)| (p.as_path(), t.as_bytes()))
-        .collect();
-    write_all_atomic(&refs).context("cannot write the outputs (none was written)")?;
-    Ok(ScaleRun {
+    let written = w.commit()?;
+    sum.end_step();
+    Ok(Some(ScaleRun {
         output: out,
         warnings,
-        written: files.into_iter().map(|(p, _)| p).collect(),
+        written,
         elapsed,
-    })
+    }))
 }
 
-fn print_summary(out: &ScaleOutput, files: &[PathBuf], elapsed: std::time::Duration) {
-    println!(
+/// The figures of a run into the summary (text lines and JSON).
+fn summarise(out: &ScaleOutput, elapsed: std::time::Duration, sum: &mut Summary) {
+    sum.figure("model", out.model().name.clone());
+    sum.figure("seconds", elapsed.as_secs_f64());
+    sum.line(format!(
         "scaled '{}' in {:.1} ms",
         out.model().name,
         elapsed.as_secs_f64() * 1e3
-    );
+    ));
+    let mut factors = serde_json::Map::new();
     for m in &out.factors.measurements {
-        println!("  measurement {:<16} factor {:.6}", m.name, m.factor);
+        sum.line(format!("  measurement {:<16} factor {:.6}", m.name, m.factor));
+        factors.insert(m.name.clone(), m.factor.into());
     }
+    sum.figure("measurement_factors", factors);
     if let Some(pl) = &out.placement {
         let e: Vec<f64> = pl
             .marker_errors
@@ -643,15 +705,16 @@ fn print_summary(out: &ScaleOutput, files: &[PathBuf], elapsed: std::time::Durat
             .collect();
         let rms = (e.iter().map(|x| x * x).sum::<f64>() / e.len().max(1) as f64).sqrt();
         let max = e.iter().copied().fold(0.0, f64::max);
-        println!(
+        sum.figure("static_pose_time_s", pl.time);
+        sum.figure("marker_rms_m", rms);
+        sum.figure("marker_error_max_m", max);
+        sum.figure("markers_moved", pl.moved.len());
+        sum.line(format!(
             "  static pose at t = {} s: marker RMS {:.2} mm, max {:.2} mm, {} markers moved",
             pl.time,
             rms * 1e3,
             max * 1e3,
             pl.moved.len()
-        );
-    }
-    for p in files {
-        println!("  wrote {}", p.display());
+        ));
     }
 }

@@ -1,7 +1,9 @@
 //! Warnings on the terminal: every command that loads a model shows talus-osim's load
 //! warnings, and every command shows its tool's warnings, on stderr (stdout carries results),
-//! each distinct warning once with a count.
+//! each distinct warning once with a count. `--quiet` silences them ([`set_quiet`]); the model
+//! warnings of a run are also kept for its JSON summary ([`take_model_warnings`]).
 
+use std::cell::RefCell;
 use std::path::Path;
 
 use talus_osim::{LoadedModel, OsimError, Warning};
@@ -9,16 +11,42 @@ use talus_osim::{LoadedModel, OsimError, Warning};
 /// How many names a grouped model warning lists before "and N more".
 const NAMES_SHOWN: usize = 3;
 
+thread_local! {
+    /// Whether warnings are silenced, and the model warnings shown so far (a command runs on
+    /// one thread: the state is the command's, not shared with other threads' runs).
+    static STATE: RefCell<(bool, Vec<String>)> = const { RefCell::new((false, Vec::new())) };
+}
+
+/// Silences (or not) the warnings this thread prints from now on (`--quiet`).
+pub fn set_quiet(quiet: bool) {
+    STATE.with(|s| s.borrow_mut().0 = quiet);
+}
+
+/// Whether warnings are silenced on this thread.
+pub fn quiet() -> bool {
+    STATE.with(|s| s.borrow().0)
+}
+
+/// The model warning lines shown on this thread since the last call (for a JSON summary).
+pub fn take_model_warnings() -> Vec<String> {
+    STATE.with(|s| std::mem::take(&mut s.borrow_mut().1))
+}
+
 /// Loads a model with [`talus_osim::load_model`] and prints its warnings (see
-/// [`model_warning_lines`]) on stderr.
+/// [`model_warning_lines`]) on stderr (unless silenced), keeping them for
+/// [`take_model_warnings`].
 ///
 /// # Errors
 /// The loader's error (file, line and element).
 pub fn load_model(path: &Path) -> Result<LoadedModel, OsimError> {
     let lm = talus_osim::load_model(path)?;
-    for line in model_warning_lines(path, &lm.warnings) {
-        eprintln!("{line}");
+    let lines = model_warning_lines(path, &lm.warnings);
+    if !quiet() {
+        for line in &lines {
+            eprintln!("{line}");
+        }
     }
+    STATE.with(|s| s.borrow_mut().1.extend(lines));
     Ok(lm)
 }
 
@@ -97,8 +125,11 @@ pub fn warning_lines<S: AsRef<str>>(warnings: &[S]) -> Vec<String> {
         .collect()
 }
 
-/// Prints [`warning_lines`] on stderr.
+/// Prints [`warning_lines`] on stderr (unless silenced).
 pub fn print_warnings<S: AsRef<str>>(warnings: &[S]) {
+    if quiet() {
+        return;
+    }
     for line in warning_lines(warnings) {
         eprintln!("{line}");
     }

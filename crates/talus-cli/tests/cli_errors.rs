@@ -176,9 +176,9 @@ fn scale_failures_name_the_element_and_write_nothing() {
         assert!(written.is_empty(), "{what}: wrote {written:?}");
         let _ = std::fs::remove_dir_all(&d);
     }
-    // The outputs are fine but one of them cannot be written (a read-only file of the same
-    // name is in the way): the error names it, it keeps its content, and none of the others
-    // appears.
+    // The outputs are fine but one of them cannot be written (a read-only earlier talus output
+    // of the same name is in the way): the error names it, it keeps its content, and none of
+    // the others appears.
     use std::os::unix::fs::PermissionsExt;
     let d = tmp("scale_ro");
     let Some(setup) = tutorial5_setup_copy(&d, |t| t) else {
@@ -187,7 +187,8 @@ fn scale_failures_name_the_element_and_write_nothing() {
     let out = d.join("out");
     std::fs::create_dir_all(&out).unwrap();
     let locked = out.join("subject01_scaleSet_applied.xml");
-    std::fs::write(&locked, "keep me").unwrap();
+    let keep = "<!-- written by talus 0.1.0 --> keep me";
+    std::fs::write(&locked, keep).unwrap();
     std::fs::set_permissions(&locked, std::fs::Permissions::from_mode(0o444)).unwrap();
     let (code, _, err) = talus(&[
         "scale",
@@ -210,7 +211,7 @@ fn scale_failures_name_the_element_and_write_nothing() {
         ["subject01_scaleSet_applied.xml"],
         "nothing else written"
     );
-    assert_eq!(std::fs::read_to_string(&locked).unwrap(), "keep me");
+    assert_eq!(std::fs::read_to_string(&locked).unwrap(), keep);
     std::fs::set_permissions(&locked, std::fs::Permissions::from_mode(0o644)).unwrap();
     let _ = std::fs::remove_dir_all(&d);
 }

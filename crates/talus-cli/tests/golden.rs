@@ -243,7 +243,7 @@ fn run_case(case: &Case, shared: &Path, root: &Path) -> BTreeMap<String, String>
             .to_string_lossy()
             .replace('\\', "/");
         let bytes = std::fs::read(&f).expect("readable output");
-        rec.insert(format!("file {rel}"), digest(&bytes));
+        rec.insert(format!("file {rel}"), digest(&unsigned(&bytes)));
     }
     if res.status.code() != Some(0) {
         eprintln!(
@@ -260,6 +260,22 @@ fn digest(bytes: &[u8]) -> String {
     let h = Sha256::digest(bytes);
     let hex: String = h.iter().map(|b| format!("{b:02x}")).collect();
     format!("{hex} {}", bytes.len())
+}
+
+/// A text output without talus' signature (`talus_text::signature`: a `written_by=talus X`
+/// header line, an XML or `#` comment line, a `.trc` first-line field), so that the record is
+/// of the numbers and layout, and a new version number does not change it. Binary files (PNG)
+/// are kept as they are.
+fn unsigned(bytes: &[u8]) -> Vec<u8> {
+    let Ok(text) = std::str::from_utf8(bytes) else {
+        return bytes.to_vec();
+    };
+    let sig = talus_text::signature::signature();
+    text.replace(&format!("written_by=talus {}\n", env!("CARGO_PKG_VERSION")), "")
+        .replace(&format!("<!-- {sig} -->\n"), "")
+        .replace(&format!("# {sig}\n"), "")
+        .replace(&format!("\t{sig}"), "")
+        .into_bytes()
 }
 
 /// Replaces the run-dependent parts of standard output: folders and timing figures.

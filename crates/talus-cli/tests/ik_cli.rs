@@ -91,7 +91,8 @@ fn setup_marker_weights(setup: &Path) -> Vec<(String, f64)> {
 /// `markers_used` of every diagnostics row.
 fn markers_used(diag: &Path) -> Vec<usize> {
     let text = std::fs::read_to_string(diag).expect("diagnostics");
-    let mut lines = text.lines();
+    // The first line is talus' signature comment (`# written by talus ...`).
+    let mut lines = text.lines().filter(|l| !l.starts_with('#'));
     let header: Vec<&str> = lines.next().expect("header").split('\t').collect();
     let k = header
         .iter()
@@ -104,7 +105,8 @@ fn markers_used(diag: &Path) -> Vec<usize> {
 
 fn worst_markers(diag: &Path) -> Vec<String> {
     let text = std::fs::read_to_string(diag).expect("diagnostics");
-    let mut lines = text.lines();
+    // The first line is talus' signature comment (`# written by talus ...`).
+    let mut lines = text.lines().filter(|l| !l.starts_with('#'));
     let header: Vec<&str> = lines.next().expect("header").split('\t').collect();
     let k = header
         .iter()
@@ -400,7 +402,9 @@ fn missing_marker_file_names_it() {
         "--out",
         s(&out),
     ]);
-    assert_eq!(code, 1, "{err}");
+    // A named input that does not exist: the command cannot run as given (exit 2), before
+    // anything is read.
+    assert_eq!(code, 2, "{err}");
     assert!(err.contains(s(&trc)), "names the marker file: {err}");
     assert!(names(&d).is_empty(), "nothing written");
 }

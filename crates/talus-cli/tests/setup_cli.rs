@@ -144,7 +144,10 @@ fn analyze_setup_writes_what_the_flags_write() {
     std::fs::write(&setup, &text).expect("write");
     let (code, out, err) = talus(&["analyze", "--setup", s(&setup)]);
     assert_eq!(code, 0, "{err}");
-    assert!(out.is_empty(), "nothing on stdout: {out}");
+    assert!(
+        !out.lines().any(|l| l.starts_with("warning")),
+        "warnings go to stderr, not stdout: {out}"
+    );
     let bk_line = line_of(&text, "<BodyKinematics name=");
     assert!(
         err.contains(&format!(
@@ -361,8 +364,8 @@ fn model_load_warnings_go_to_stderr_grouped_with_a_count() {
             lines[0]
         );
         assert!(
-            !out.contains("warning"),
-            "{}: stdout is for results",
+            !out.lines().any(|l| l.starts_with("warning")),
+            "{}: stdout is for results: {out}",
             args[0]
         );
     }

@@ -2,7 +2,7 @@
 
 use crate::IoError;
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Writes `contents` to `path` atomically: the bytes go to a hidden temporary file in the same
 /// folder, which is then renamed over `path`. On failure the temporary file is removed and
@@ -25,15 +25,15 @@ use std::path::Path;
 /// [`IoError::Io`] naming `path` when the folder is not writable, the target is read-only, the
 /// disk is full, etc.
 pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), IoError> {
-    let tmp = stage(path, contents)?;
+    let tmp = stage_with(path, &mut |w| w.write_all(contents))?;
     commit(&tmp, path)
 }
 
 /// Writes several files as one step: every file is first written to its temporary file (in
-/// parallel), and only when all of them are staged are they renamed into place. On any failure
-/// while staging, every temporary file is removed and no target is touched: a run leaves all
-/// its outputs or none (a failing rename, which only happens when the folder itself goes away,
-/// can leave the earlier ones renamed). Each file gets the checks of [`write_atomic`].
+/// parallel), and only when all of them are staged are they put in place ([`Staging::commit`]:
+/// a failure while putting them in place restores the files that were there). On any failure
+/// no target is changed: a run leaves all its outputs or none. Each file gets the checks of
+/// [`write_atomic`].
 ///
 /// # Errors
 /// [`IoError::Format`] if a path appears twice; otherwise the first [`IoError::Io`] in
@@ -47,10 +47,12 @@ pub fn write_all_atomic(files: &[(&Path, &[u8])]) -> Result<(), IoError> {
             ));
         }
     }
-    let staged: Vec<Result<std::path::PathBuf, IoError>> = std::thread::scope(|scope| {
+    let staged: Vec<Result<PathBuf, IoError>> = std::thread::scope(|scope| {
         let handles: Vec<_> = files
             .iter()
-            .map(|(path, contents)| scope.spawn(move || stage(path, contents)))
+            .map(|(path, contents)| {
+                scope.spawn(move || stage_with(path, &mut |w| w.write_all(contents)))
+            })
             .collect();
         handles
             .into_iter()
@@ -65,30 +67,220 @@ pub fn write_all_atomic(files: &[(&Path, &[u8])]) -> Result<(), IoError> {
             })
             .collect()
     });
-    if let Some(pos) = staged.iter().position(Result::is_err) {
-        for tmp in staged.iter().flatten() {
-            let _ = std::fs::remove_file(tmp);
-        }
-        let mut staged = staged;
-        return staged.swap_remove(pos).map(|_| ());
-    }
-    let mut result = Ok(());
-    for (tmp, (path, _)) in staged.into_iter().flatten().zip(files) {
-        if result.is_ok() {
-            result = commit(&tmp, path);
-        } else {
-            let _ = std::fs::remove_file(&tmp);
+    let mut staging = Staging::new();
+    let mut first_error = None;
+    for (r, (path, _)) in staged.into_iter().zip(files) {
+        match r {
+            Ok(tmp) => staging.staged.push(Staged {
+                target: path.to_path_buf(),
+                tmp,
+            }),
+            Err(e) => {
+                first_error.get_or_insert(e);
+            }
         }
     }
-    result
+    if let Some(e) = first_error {
+        return Err(e); // `staging` drops here and removes what was staged
+    }
+    staging
+        .commit()
+        .map(|_| ())
+        .map_err(|e| IoError::io(&e.failed, std::io::Error::other(e.to_string())))
 }
 
-/// Writes `contents` to the hidden temporary file beside `path` (checked) and returns its
-/// path.
-fn stage(path: &Path, contents: &[u8]) -> Result<std::path::PathBuf, IoError> {
+/// One staged output: its final path and the hidden temporary file holding its bytes.
+#[derive(Debug)]
+struct Staged {
+    target: PathBuf,
+    tmp: PathBuf,
+}
+
+/// The outputs of one run, written as one step: each [`Staging::write`] or
+/// [`Staging::write_with`] streams a file into a hidden temporary file beside its target (so a
+/// large output never needs to be held in memory), and [`Staging::commit`] puts them all in
+/// place. Dropping a `Staging` without committing removes its temporary files: an error or a
+/// panic between the first write and the commit leaves every target as it was.
+#[derive(Debug, Default)]
+pub struct Staging {
+    staged: Vec<Staged>,
+}
+
+/// [`Staging::commit`] could not put every output in place.
+#[derive(Debug, thiserror::Error)]
+#[error("{}", self.describe())]
+pub struct CommitError {
+    /// The output that could not be put in place.
+    pub failed: PathBuf,
+    /// Why.
+    #[source]
+    pub source: std::io::Error,
+    /// Outputs that are in place after the failure (empty when every earlier one was
+    /// restored, the normal case).
+    pub written: Vec<PathBuf>,
+    /// How many outputs the run had.
+    pub total: usize,
+}
+
+impl CommitError {
+    fn describe(&self) -> String {
+        let what = format!("cannot write {}: {}", self.failed.display(), self.source);
+        if self.written.is_empty() {
+            format!("{what}; none of the {} outputs was written", self.total)
+        } else {
+            let names: Vec<String> = self
+                .written
+                .iter()
+                .map(|p| p.display().to_string())
+                .collect();
+            format!(
+                "{what}; {} of the {} outputs could not be restored and are the new ones: {}",
+                self.written.len(),
+                self.total,
+                names.join(", ")
+            )
+        }
+    }
+}
+
+impl Staging {
+    /// No staged output yet.
+    pub fn new() -> Self {
+        Staging::default()
+    }
+
+    /// Stages `contents` as the next output `path` (see [`Staging::write_with`]).
+    ///
+    /// # Errors
+    /// As [`Staging::write_with`].
+    pub fn write(&mut self, path: &Path, contents: &[u8]) -> Result<(), IoError> {
+        self.write_with(path, |w| w.write_all(contents))
+    }
+
+    /// Stages the output `path`: `write` streams its bytes into a buffered temporary file in
+    /// `path`'s folder. Nothing is visible at `path` until [`Staging::commit`].
+    ///
+    /// # Errors
+    /// [`IoError::Format`] if `path` is already staged; [`IoError::Io`] naming `path` when the
+    /// folder or an existing target is read-only (as [`write_atomic`]), or writing fails.
+    pub fn write_with(
+        &mut self,
+        path: &Path,
+        mut write: impl FnMut(&mut dyn Write) -> std::io::Result<()>,
+    ) -> Result<(), IoError> {
+        if self.staged.iter().any(|s| s.target == path) {
+            return Err(IoError::format(
+                &path.display().to_string(),
+                "the same output path is given twice",
+            ));
+        }
+        let tmp = stage_with(path, &mut write)?;
+        self.staged.push(Staged {
+            target: path.to_path_buf(),
+            tmp,
+        });
+        Ok(())
+    }
+
+    /// The staged outputs' paths, in staging order.
+    pub fn paths(&self) -> Vec<PathBuf> {
+        self.staged.iter().map(|s| s.target.clone()).collect()
+    }
+
+    /// How many outputs are staged.
+    pub fn len(&self) -> usize {
+        self.staged.len()
+    }
+
+    /// Whether nothing is staged.
+    pub fn is_empty(&self) -> bool {
+        self.staged.is_empty()
+    }
+
+    /// Puts every staged output in place, in staging order, and returns their paths. Each
+    /// existing target is first moved aside to a hidden backup; if putting one output in place
+    /// fails (the folder went away, the disk is full), every earlier target is restored from
+    /// its backup (or removed when there was none), so the run leaves all its outputs or none.
+    /// The backups are removed after success.
+    ///
+    /// # Errors
+    /// [`CommitError`], naming the output that failed and (only when restoring also failed)
+    /// the outputs that are now the new ones.
+    pub fn commit(mut self) -> Result<Vec<PathBuf>, CommitError> {
+        let staged = std::mem::take(&mut self.staged);
+        let total = staged.len();
+        // (target, backup of what was there)
+        let mut done: Vec<(&Staged, Option<PathBuf>)> = Vec::with_capacity(total);
+        for (k, s) in staged.iter().enumerate() {
+            let backup = s.tmp.with_extension("bak");
+            let had = match std::fs::symlink_metadata(&s.target) {
+                Ok(_) => std::fs::rename(&s.target, &backup).map(|()| Some(backup)),
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+                Err(e) => Err(e),
+            };
+            let result = had.and_then(|had| {
+                std::fs::rename(&s.tmp, &s.target)
+                    .map(|()| had.clone())
+                    .map_err(|e| {
+                        // put this target's own backup back before undoing the earlier ones
+                        if let Some(b) = &had {
+                            let _ = std::fs::rename(b, &s.target);
+                        }
+                        e
+                    })
+            });
+            match result {
+                Ok(had) => done.push((s, had)),
+                Err(source) => {
+                    let mut written = Vec::new();
+                    for (d, had) in done.iter().rev() {
+                        let restored = match had {
+                            Some(b) => std::fs::rename(b, &d.target),
+                            None => std::fs::remove_file(&d.target),
+                        };
+                        if restored.is_err() {
+                            written.push(d.target.clone());
+                        }
+                    }
+                    for rest in &staged[k..] {
+                        let _ = std::fs::remove_file(&rest.tmp);
+                    }
+                    written.reverse();
+                    return Err(CommitError {
+                        failed: s.target.clone(),
+                        source,
+                        written,
+                        total,
+                    });
+                }
+            }
+        }
+        for (_, had) in &done {
+            if let Some(b) = had {
+                let _ = std::fs::remove_file(b);
+            }
+        }
+        Ok(staged.into_iter().map(|s| s.target).collect())
+    }
+}
+
+impl Drop for Staging {
+    fn drop(&mut self) {
+        for s in &self.staged {
+            let _ = std::fs::remove_file(&s.tmp);
+        }
+    }
+}
+
+/// Writes the bytes `write` produces to a buffered hidden temporary file beside `path`
+/// (checked as in [`write_atomic`]) and returns its path.
+fn stage_with(
+    path: &Path,
+    write: &mut dyn FnMut(&mut dyn Write) -> std::io::Result<()>,
+) -> Result<PathBuf, IoError> {
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => std::path::PathBuf::from("."),
+        _ => PathBuf::from("."),
     };
     let read_only = |p: &Path| {
         std::fs::metadata(p)
@@ -108,10 +300,12 @@ fn stage(path: &Path, contents: &[u8]) -> Result<std::path::PathBuf, IoError> {
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .ok_or_else(|| IoError::format(&path.display().to_string(), "path has no file name"))?;
-    let tmp = dir.join(format!(".{}.tmp{}", file_name, std::process::id()));
+    static COUNTER: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let n = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let tmp = dir.join(format!(".{}.{}-{n}.tmp", file_name, std::process::id()));
     let result = (|| -> std::io::Result<()> {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(contents)?;
+        let mut f = std::io::BufWriter::with_capacity(1 << 16, std::fs::File::create(&tmp)?);
+        write(&mut f)?;
         f.flush()
     })();
     match result {
@@ -129,6 +323,21 @@ fn commit(tmp: &Path, path: &Path) -> Result<(), IoError> {
         let _ = std::fs::remove_file(tmp);
         IoError::io(path, e)
     })
+}
+
+/// Whether the file at `path` is a previous output of talus: it carries talus' signature
+/// ([`talus_text::signature`]) in its first bytes. `Ok(false)` for any other file.
+///
+/// # Errors
+/// The file cannot be opened or read.
+pub fn written_by_talus(path: &Path) -> Result<bool, IoError> {
+    use std::io::Read as _;
+    let f = std::fs::File::open(path).map_err(|e| IoError::io(path, e))?;
+    let mut head = Vec::with_capacity(talus_text::signature::SIGNATURE_WINDOW);
+    f.take(talus_text::signature::SIGNATURE_WINDOW as u64)
+        .read_to_end(&mut head)
+        .map_err(|e| IoError::io(path, e))?;
+    Ok(talus_text::signature::is_signed(&head))
 }
 
 /// Reads a whole file to a string, mapping errors to [`IoError::Io`] naming the path.

@@ -21,7 +21,7 @@ pub mod sto;
 pub mod trc;
 pub mod validate;
 
-pub use atomic::{write_all_atomic, write_atomic};
+pub use atomic::{CommitError, Staging, write_all_atomic, write_atomic, written_by_talus};
 pub use c3d::{
     C3d, C3dAnalog, C3dParameter, C3dPoints, C3dValue, ForcePlate, GroundReaction, Processor,
     parse_c3d, read_c3d,

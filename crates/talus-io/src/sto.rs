@@ -43,6 +43,7 @@ const DERIVED_KEYS: &[&str] = &[
     "range",
     "otherdata",
     "endheader",
+    talus_text::signature::STO_SIGNATURE_KEY,
 ];
 
 /// Reads a `.sto`/`.mot` file. See [`parse_sto`] for the accepted format.
@@ -208,6 +209,8 @@ fn read_header(header: &[&str], path: &str) -> (TableMeta, Vec<HeaderCount>) {
                         meta.header.push((k.to_string(), v.to_string()));
                     }
                 },
+                // talus' own mark (see talus_text::signature) is the writer's, not data.
+                talus_text::signature::STO_SIGNATURE_KEY => {}
                 _ => meta.header.push((k.to_string(), v.to_string())),
             }
             (k, v)
@@ -443,7 +446,8 @@ pub fn push_number(out: &mut String, v: f64) {
 }
 
 /// Renders a table as OpenSim 4 `.sto`/`.mot` text: name line, `version=1`, `nRows`,
-/// `nColumns` (time included), `inDegrees` (if known), the other `meta.header` pairs as
+/// `nColumns` (time included), talus' signature `written_by=talus <version>` (see
+/// [`talus_text::signature`]; the reader drops it), `inDegrees` (if known), the other `meta.header` pairs as
 /// `key=value` (derived keys such as `nRows` or SIMM `datacolumns` are recomputed, not copied),
 /// free-text comments without `=`, `endheader`, the label line and tab-separated rows, numbers in
 /// shortest round-trip form (see [`format_number`]).
@@ -460,6 +464,12 @@ pub fn sto_to_string(table: &Table) -> String {
     let _ = writeln!(s, "version={}", m.version.unwrap_or(1));
     let _ = writeln!(s, "nRows={}", table.nrows());
     let _ = writeln!(s, "nColumns={}", table.ncols() + 1);
+    let _ = writeln!(
+        s,
+        "{}={}",
+        talus_text::signature::STO_SIGNATURE_KEY,
+        talus_text::signature::sto_signature_value()
+    );
     if let Some(d) = m.in_degrees {
         let _ = writeln!(s, "inDegrees={}", if d { "yes" } else { "no" });
     }

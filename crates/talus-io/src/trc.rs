@@ -656,7 +656,13 @@ pub fn trc_to_string(trc: &Trc) -> String {
     let nm = trc.nmarkers();
     let nf = trc.nframes();
     let mut s = String::new();
-    let _ = writeln!(s, "PathFileType\t4\t(X/Y/Z)\t{}", trc.file_name);
+    // The fifth field, free text in the format, carries talus' signature.
+    let _ = writeln!(
+        s,
+        "PathFileType\t4\t(X/Y/Z)\t{}\t{}",
+        trc.file_name,
+        talus_text::signature::signature()
+    );
     let _ = writeln!(
         s,
         "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\tOrigDataStartFrame\tOrigNumFrames"

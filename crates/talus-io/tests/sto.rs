@@ -144,7 +144,8 @@ fn nan_literal_read_then_refused_and_written() {
     let mut t = parse_sto(&text.replace("-nan(ind)", "3"), "ok.sto").unwrap();
     t.data[1] = f64::NAN;
     let s = sto_to_string(&t);
-    assert!(s.lines().nth(6).unwrap().ends_with("\tNaN"), "{s}");
+    // line 8: name, version, nRows, nColumns, written_by, endheader, labels, then the rows
+    assert!(s.lines().nth(7).unwrap().ends_with("\tNaN"), "{s}");
     let dir = temp_dir("sto-nan");
     let out = dir.join("nan.sto");
     write_sto(&out, &t).unwrap();

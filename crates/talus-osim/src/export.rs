@@ -55,6 +55,7 @@ use talus_model::{
 pub fn model_to_osim_string(model: &Model) -> String {
     let mut w = Xml::default();
     w.line("<?xml version=\"1.0\" encoding=\"UTF-8\" ?>");
+    w.line(&talus_text::signature::xml_signature());
     w.open("OpenSimDocument Version=\"40600\"");
     w.open(&format!("Model name=\"{}\"", esc(&model.name)));
     ground_and_units(&mut w, model);

@@ -168,8 +168,60 @@ where
     root.present().map_err(|e| e.to_string())
 }
 
+/// The pixel size of a grid of `n` panels, `cols` per row (each about 420 x 300).
+fn grid_size(n: usize, cols: usize) -> (u32, u32) {
+    let rows = n.div_ceil(cols).max(1);
+    ((420 * cols) as u32, (300 * rows) as u32)
+}
+
+/// Renders a grid of panels (`cols` per row) as SVG text and PNG bytes, both carrying talus'
+/// signature ([`talus_text::signature`]: an XML comment before the `<svg>` element, a PNG
+/// `tEXt` chunk `Software`), without writing anything. Each panel is about 420 x 300 pixels.
+///
+/// # Errors
+/// [`ReportError::Draw`] (with `what` as the path) when drawing or encoding fails.
+pub fn render_grid(
+    panels: &[Panel],
+    cols: usize,
+    what: &str,
+) -> Result<(String, Vec<u8>), ReportError> {
+    register_font();
+    let cols = cols.max(1);
+    let size = grid_size(panels.len(), cols);
+    let err = |message: String| ReportError::Draw {
+        path: what.to_string(),
+        message,
+    };
+    let mut svg = String::new();
+    {
+        let backend = SVGBackend::with_string(&mut svg, size);
+        draw(backend.into_drawing_area(), panels, cols).map_err(err)?;
+    }
+    let mut rgb = vec![0u8; size.0 as usize * size.1 as usize * 3];
+    {
+        let backend = BitMapBackend::with_buffer(&mut rgb, size);
+        draw(backend.into_drawing_area(), panels, cols).map_err(err)?;
+    }
+    let mut png = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut png, size.0, size.1);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        // Line plots on white compress well with adaptive filtering: about the size of the
+        // files plotters' own encoder writes.
+        enc.set_compression(png::Compression::Best);
+        enc.set_adaptive_filter(png::AdaptiveFilterType::Adaptive);
+        enc.add_text_chunk("Software".into(), talus_text::signature::signature())
+            .map_err(|e| err(e.to_string()))?;
+        let mut w = enc.write_header().map_err(|e| err(e.to_string()))?;
+        w.write_image_data(&rgb).map_err(|e| err(e.to_string()))?;
+        w.finish().map_err(|e| err(e.to_string()))?;
+    }
+    Ok((talus_text::signature::sign_xml(&svg), png))
+}
+
 /// Writes a grid of panels (`cols` per row) as SVG at `svg` and PNG at `png` (either may be
-/// None). Each panel is about 420 x 300 pixels.
+/// None), as [`render_grid`] renders them (each file written directly; the CLI stages outputs itself).
 ///
 /// # Errors
 /// [`ReportError::Draw`] naming the file when drawing or writing fails.
@@ -179,23 +231,19 @@ pub fn plot_grid(
     svg: Option<&Path>,
     png: Option<&Path>,
 ) -> Result<(), ReportError> {
-    register_font();
-    let cols = cols.max(1);
-    let rows = panels.len().div_ceil(cols).max(1);
-    let size = ((420 * cols) as u32, (300 * rows) as u32);
-    if let Some(p) = svg {
-        let backend = SVGBackend::new(p, size);
-        draw(backend.into_drawing_area(), panels, cols).map_err(|message| ReportError::Draw {
+    let what = svg.or(png).map(|p| p.display().to_string()).unwrap_or_default();
+    let (svg_text, png_bytes) = render_grid(panels, cols, &what)?;
+    let write = |p: &Path, bytes: &[u8]| {
+        std::fs::write(p, bytes).map_err(|e| ReportError::Draw {
             path: p.display().to_string(),
-            message,
-        })?;
+            message: e.to_string(),
+        })
+    };
+    if let Some(p) = svg {
+        write(p, svg_text.as_bytes())?;
     }
     if let Some(p) = png {
-        let backend = BitMapBackend::new(p, size);
-        draw(backend.into_drawing_area(), panels, cols).map_err(|message| ReportError::Draw {
-            path: p.display().to_string(),
-            message,
-        })?;
+        write(p, &png_bytes)?;
     }
     Ok(())
 }

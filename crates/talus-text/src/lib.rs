@@ -7,6 +7,8 @@
 //!   (shortest round-trip digits; exact ties broken to even), without the formatting
 //!   machinery's cost.
 //!
+//! * [`signature`]: the mark talus puts in every file it writes.
+//!
 //! Readers and writers of the talus-io and talus-osim crates go through these so that every
 //! number reads back bit for bit.
 
@@ -14,6 +16,7 @@
 
 mod format;
 mod parse;
+pub mod signature;
 
 pub use format::{push_exp, push_fixed};
 pub use parse::{parse_f64, parse_f64_prefix};
