@@ -23,6 +23,8 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use crate::plan::{FilePlan, Outputs};
+use crate::report::{Global, Summary};
 use anyhow::{Context, Result, bail};
 use talus_dynamics::{BodyLoad, Workspace, inverse_dynamics, ligament_tension, path_length};
 use talus_foot::{Dof, FootOptions, Sides};
@@ -34,8 +36,6 @@ use talus_tools::ik::{IkInput, IkOutput, IkSettings, KalmanSettings};
 use talus_tools::ligament_forces::LigamentKernel;
 use talus_tools::power::{PowerInput, PowerSettings};
 use talus_trial::{Markers, Series as TrialSeries, Trajectory};
-use crate::plan::{FilePlan, Outputs};
-use crate::report::{Global, Summary};
 
 /// Fewest frames the demo runs on (its IK and splines need a dozen).
 const MIN_FRAMES: usize = 12;

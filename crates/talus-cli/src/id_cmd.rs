@@ -254,10 +254,7 @@ fn run_tool(
 
 /// The files a job reads (setup, model, coordinates, external loads and the data file they
 /// name) and writes (the generalized forces).
-///
-/// # Errors
-/// The external loads file cannot be read (its data file is named inside it).
-pub fn files(job: &IdJob) -> Result<FilePlan> {
+pub fn files(job: &IdJob) -> FilePlan {
     let mut p = FilePlan::new();
     if let Some(s) = &job.setup {
         p.input("setup", s);
@@ -266,14 +263,16 @@ pub fn files(job: &IdJob) -> Result<FilePlan> {
         .input("coordinates", &job.coordinates);
     if let Some(x) = &job.external_loads {
         p.input("external loads", x);
-        if let Ok(loads) = talus_osim::setup::ExternalLoads::read(x) {
-            if let Some(df) = &loads.datafile {
-                p.input("load data", &resolve_path(x, df));
-            }
+        // The data file is named inside the loads file; an unreadable loads file is reported
+        // (with its line) when the job reads it.
+        if let Ok(loads) = talus_osim::setup::ExternalLoads::read(x)
+            && let Some(df) = &loads.datafile
+        {
+            p.input("load data", &resolve_path(x, df));
         }
     }
     p.output("generalized forces", &job.output);
-    Ok(p)
+    p
 }
 
 /// The command: resolves the job, checks its files ([`files`]), and unless `--dry-run`
@@ -285,7 +284,7 @@ pub fn files(job: &IdJob) -> Result<FilePlan> {
 pub fn run(flags: &IdFlags, g: Global) -> Result<Summary> {
     let job = job_from(flags)?;
     let mut sum = Summary::new("id");
-    sum.files = files(&job)?;
+    sum.files = files(&job);
     sum.files.check(g.force)?;
     if g.dry_run {
         return Ok(sum);

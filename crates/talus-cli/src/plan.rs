@@ -24,7 +24,7 @@
 
 use std::path::{Component, Path, PathBuf};
 
-use anyhow::{Context, Result, anyhow};
+use anyhow::{Result, anyhow};
 use serde::Serialize;
 use talus_io::{Staging, Table};
 
@@ -212,7 +212,12 @@ impl FilePlan {
     pub fn text(&self) -> String {
         let mut s = String::from("reads:\n");
         for f in &self.inputs {
-            s.push_str(&format!("  {:<18} {}{}\n", f.role, f.path.display(), also(f)));
+            s.push_str(&format!(
+                "  {:<18} {}{}\n",
+                f.role,
+                f.path.display(),
+                also(f)
+            ));
         }
         s.push_str("writes:\n");
         for f in &self.outputs {
@@ -430,7 +435,7 @@ impl<'a> Outputs<'a> {
         let p = self.declared(path)?;
         self.staging
             .write(&p, bytes)
-            .with_context(|| self.none_written())
+            .map_err(|e| anyhow!("{e}; {}", self.none_written()))
     }
 
     /// Stages text with a signature line `# written by talus <version>` first (for `.tsv`
@@ -446,7 +451,7 @@ impl<'a> Outputs<'a> {
                 writeln!(w, "# {sig}")?;
                 w.write_all(text.as_bytes())
             })
-            .with_context(|| self.none_written())
+            .map_err(|e| anyhow!("{e}; {}", self.none_written()))
     }
 
     /// Stages an XML document, signed after its declaration.
@@ -464,7 +469,7 @@ impl<'a> Outputs<'a> {
     /// # Errors
     /// A non-finite value (naming the file, column and time), or as [`Outputs::bytes`].
     pub fn sto(&mut self, path: &Path, table: &Table, nan_ok: bool) -> Result<()> {
-        check_finite(path, table, nan_ok).with_context(|| self.none_written())?;
+        check_finite(path, table, nan_ok).map_err(|e| anyhow!("{e}; {}", self.none_written()))?;
         let text = talus_io::sto_to_string(table);
         self.bytes(path, text.as_bytes())
     }
@@ -481,7 +486,7 @@ impl<'a> Outputs<'a> {
         let p = self.declared(path)?;
         self.staging
             .write_with(&p, write)
-            .with_context(|| self.none_written())
+            .map_err(|e| anyhow!("{e}; {}", self.none_written()))
     }
 
     /// "none of the outputs was written".

@@ -125,7 +125,10 @@ pub fn resolve(flags: &ScaleFlags, setup: &SetupFile<ScaleSetup>) -> Result<Scal
     }
     let out_motion = placer.and_then(|mp| setup.path_of(&mp.output_motion_file));
     let mut setup_files = vec![("setup".to_string(), setup.path.clone())];
-    if let Some(f) = placer.and_then(|mp| mp.tasks.as_ref()).and_then(|t| t.file.clone()) {
+    if let Some(f) = placer
+        .and_then(|mp| mp.tasks.as_ref())
+        .and_then(|t| t.file.clone())
+    {
         setup_files.push(("IK task set".to_string(), f));
     }
     let mut job = ScaleJob {
@@ -692,7 +695,10 @@ fn summarise(out: &ScaleOutput, elapsed: std::time::Duration, sum: &mut Summary)
     ));
     let mut factors = serde_json::Map::new();
     for m in &out.factors.measurements {
-        sum.line(format!("  measurement {:<16} factor {:.6}", m.name, m.factor));
+        sum.line(format!(
+            "  measurement {:<16} factor {:.6}",
+            m.name, m.factor
+        ));
         factors.insert(m.name.clone(), m.factor.into());
     }
     sum.figure("measurement_factors", factors);

@@ -59,7 +59,7 @@ pub fn path_in<T>(
 /// saying both ways to give it (`element` the setup's element, `flag` e.g. `--model MODEL.osim`).
 ///
 /// # Errors
-/// Neither the flag nor the setup gives the path.
+/// Neither the flag nor the setup gives the path (a [`crate::plan::UsageError`]).
 pub fn required_path<T>(
     flag: &Option<PathBuf>,
     setup: Option<&SetupFile<T>>,
@@ -69,7 +69,9 @@ pub fn required_path<T>(
     give: &str,
 ) -> anyhow::Result<PathBuf> {
     flag.clone().or_else(|| path_in(setup, get)).ok_or_else(|| {
-        anyhow::anyhow!("no {what}: give --setup SETUP.xml (with <{element}>) or {give}")
+        crate::plan::usage(format!(
+            "no {what}: give --setup SETUP.xml (with <{element}>) or {give}"
+        ))
     })
 }
 

@@ -271,11 +271,14 @@ fn unsigned(bytes: &[u8]) -> Vec<u8> {
         return bytes.to_vec();
     };
     let sig = talus_text::signature::signature();
-    text.replace(&format!("written_by=talus {}\n", env!("CARGO_PKG_VERSION")), "")
-        .replace(&format!("<!-- {sig} -->\n"), "")
-        .replace(&format!("# {sig}\n"), "")
-        .replace(&format!("\t{sig}"), "")
-        .into_bytes()
+    text.replace(
+        &format!("written_by=talus {}\n", env!("CARGO_PKG_VERSION")),
+        "",
+    )
+    .replace(&format!("<!-- {sig} -->\n"), "")
+    .replace(&format!("# {sig}\n"), "")
+    .replace(&format!("\t{sig}"), "")
+    .into_bytes()
 }
 
 /// Replaces the run-dependent parts of standard output: folders and timing figures.

@@ -221,12 +221,11 @@ impl Staging {
             let result = had.and_then(|had| {
                 std::fs::rename(&s.tmp, &s.target)
                     .map(|()| had.clone())
-                    .map_err(|e| {
+                    .inspect_err(|_| {
                         // put this target's own backup back before undoing the earlier ones
                         if let Some(b) = &had {
                             let _ = std::fs::rename(b, &s.target);
                         }
-                        e
                     })
             });
             match result {

@@ -231,7 +231,10 @@ pub fn plot_grid(
     svg: Option<&Path>,
     png: Option<&Path>,
 ) -> Result<(), ReportError> {
-    let what = svg.or(png).map(|p| p.display().to_string()).unwrap_or_default();
+    let what = svg
+        .or(png)
+        .map(|p| p.display().to_string())
+        .unwrap_or_default();
     let (svg_text, png_bytes) = render_grid(panels, cols, &what)?;
     let write = |p: &Path, bytes: &[u8]| {
         std::fs::write(p, bytes).map_err(|e| ReportError::Draw {

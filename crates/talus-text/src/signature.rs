@@ -41,12 +41,12 @@ pub fn xml_signature() -> String {
 pub fn sign_xml(xml: &str) -> String {
     let sig = xml_signature();
     let trimmed = xml.trim_start();
-    if trimmed.starts_with("<?xml") {
-        if let Some(end) = xml.find("?>") {
-            let (head, tail) = xml.split_at(end + 2);
-            let tail = tail.strip_prefix('\n').unwrap_or(tail);
-            return format!("{head}\n{sig}\n{tail}");
-        }
+    if trimmed.starts_with("<?xml")
+        && let Some(end) = xml.find("?>")
+    {
+        let (head, tail) = xml.split_at(end + 2);
+        let tail = tail.strip_prefix('\n').unwrap_or(tail);
+        return format!("{head}\n{sig}\n{tail}");
     }
     format!("{sig}\n{xml}")
 }
@@ -79,7 +79,9 @@ mod tests {
     #[test]
     fn unsigned_text_is_not_recognised() {
         assert!(!is_signed(b"Coordinates\nversion=1\nendheader\n"));
-        assert!(!is_signed(b"<?xml version=\"1.0\"?><!-- written by OpenSim -->"));
+        assert!(!is_signed(
+            b"<?xml version=\"1.0\"?><!-- written by OpenSim -->"
+        ));
         assert!(is_signed(b"x\nwritten_by=talus 9.9\nendheader"));
         // Beyond the window the mark does not count: a data row is not a header.
         let mut late = vec![b' '; SIGNATURE_WINDOW];
