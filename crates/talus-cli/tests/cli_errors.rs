@@ -84,7 +84,8 @@ fn garbled_coordinates_name_file_and_line_and_write_nothing() {
 #[test]
 fn id_without_inputs_says_what_is_missing() {
     let (code, _, err) = talus(&["id"]);
-    assert_eq!(code, 1);
+    // The command line cannot be run as given: a usage error.
+    assert_eq!(code, 2, "{err}");
     assert!(err.contains("--setup") && err.contains("--model"), "{err}");
 }
 
