@@ -263,10 +263,12 @@ pub fn files(job: &IdJob) -> FilePlan {
         .input("coordinates", &job.coordinates);
     if let Some(x) = &job.external_loads {
         p.input("external loads", x);
-        // The data file is named inside the loads file; an unreadable loads file is reported
-        // (with its line) when the job reads it.
+        // The data file is named inside the loads file: an unreadable loads file, or a data
+        // file it names that is not there, is an error of that input (exit 1, with its line)
+        // when the job reads it, not of the command line.
         if let Ok(loads) = talus_osim::setup::ExternalLoads::read(x)
             && let Some(df) = &loads.datafile
+            && resolve_path(x, df).is_file()
         {
             p.input("load data", &resolve_path(x, df));
         }

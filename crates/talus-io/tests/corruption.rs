@@ -16,6 +16,7 @@ use proptest::test_runner::{Config, TestRunner};
 use std::collections::BTreeMap;
 use std::sync::Mutex;
 use talus_io::*;
+use talus_testkit::corrupt::{TextEdit, apply_text, text_edit};
 
 const TRC: [&str; 2] = [
     "data/opensim/subject01_gait2354/subject01_walk1.trc",
@@ -27,47 +28,6 @@ const STO: [&str; 3] = [
     "data/opensim/subject01_gait2354/std_ik/std_subject01_walk1_ik.mot",
 ];
 const C3D: &str = "data/c3d/walking5.c3d";
-
-/// Fields a corruption may put in a text file: missing, non-finite, out of bounds, garbage.
-const TOKENS: &[&str] = &[
-    "",
-    "NaN",
-    "nan",
-    "-nan(ind)",
-    "inf",
-    "-inf",
-    "1.#INF",
-    "1e308",
-    "-1e308",
-    "1e-300",
-    "1e16",
-    "9e15",
-    "1e7",
-    "0",
-    "-0",
-    "abc",
-    "1e",
-    "\t",
-    " ",
-    "151",
-    "name",
-];
-
-/// One edit of a text file.
-#[derive(Debug, Clone)]
-enum TextEdit {
-    /// Keep the bytes before the index.
-    Truncate(Index),
-    /// XOR one byte with a non-zero mask.
-    Flip(Index, u8),
-    DuplicateLine(Index),
-    DropLine(Index),
-    SwapLines(Index, Index),
-    /// Swap two fields in every line that has both.
-    SwapColumns(Index, Index),
-    /// Replace one field of one line with a token.
-    Replace(Index, Index, &'static str),
-}
 
 /// One edit of a binary file.
 #[derive(Debug, Clone)]
@@ -83,20 +43,6 @@ enum ByteEdit {
     PutF32(Index, f32),
     /// Overwrite 2 aligned bytes of the head with a hostile 16-bit word.
     PutI16(Index, i16),
-}
-
-fn text_edit() -> impl Strategy<Value = TextEdit> {
-    let idx = any::<Index>;
-    prop_oneof![
-        idx().prop_map(TextEdit::Truncate),
-        (idx(), 1u8..=255).prop_map(|(i, m)| TextEdit::Flip(i, m)),
-        idx().prop_map(TextEdit::DuplicateLine),
-        idx().prop_map(TextEdit::DropLine),
-        (idx(), idx()).prop_map(|(a, b)| TextEdit::SwapLines(a, b)),
-        (idx(), idx()).prop_map(|(a, b)| TextEdit::SwapColumns(a, b)),
-        (idx(), idx(), prop::sample::select(TOKENS))
-            .prop_map(|(l, f, t)| TextEdit::Replace(l, f, t)),
-    ]
 }
 
 fn byte_edit() -> impl Strategy<Value = ByteEdit> {
@@ -123,67 +69,6 @@ fn byte_edit() -> impl Strategy<Value = ByteEdit> {
         (idx(), floats).prop_map(|(i, v)| ByteEdit::PutF32(i, v)),
         (idx(), words).prop_map(|(i, v)| ByteEdit::PutI16(i, v)),
     ]
-}
-
-/// Splits a line into fields (on tabs if it has one, else on spaces) and back.
-fn fields(line: &str) -> (Vec<&str>, &'static str) {
-    if line.contains('\t') {
-        (line.split('\t').collect(), "\t")
-    } else {
-        (line.split(' ').collect(), " ")
-    }
-}
-
-fn apply_text(text: &str, edit: &TextEdit) -> String {
-    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
-    let n = lines.len().max(1);
-    match edit {
-        TextEdit::Truncate(i) => {
-            let mut at = i.index(text.len() + 1);
-            while !text.is_char_boundary(at) {
-                at -= 1;
-            }
-            return text[..at].to_string();
-        }
-        TextEdit::Flip(i, m) => {
-            let mut b = text.as_bytes().to_vec();
-            if !b.is_empty() {
-                let at = i.index(b.len());
-                b[at] ^= m;
-            }
-            return String::from_utf8_lossy(&b).into_owned();
-        }
-        TextEdit::DuplicateLine(i) if !lines.is_empty() => {
-            let at = i.index(n);
-            lines.insert(at, lines[at].clone());
-        }
-        TextEdit::DropLine(i) if !lines.is_empty() => {
-            lines.remove(i.index(n));
-        }
-        TextEdit::SwapLines(a, b) if !lines.is_empty() => lines.swap(a.index(n), b.index(n)),
-        TextEdit::SwapColumns(a, b) => {
-            let width = lines.iter().map(|l| fields(l).0.len()).max().unwrap_or(1);
-            let (a, b) = (a.index(width), b.index(width));
-            for l in &mut lines {
-                let (mut f, sep) = fields(l);
-                if a < f.len() && b < f.len() {
-                    f.swap(a, b);
-                    *l = f.join(sep);
-                }
-            }
-        }
-        TextEdit::Replace(li, fi, token) if !lines.is_empty() => {
-            let l = li.index(n);
-            let (mut f, sep) = fields(&lines[l]);
-            let at = fi.index(f.len());
-            f[at] = token;
-            lines[l] = f.join(sep);
-        }
-        _ => {}
-    }
-    let mut out = lines.join("\n");
-    out.push('\n');
-    out
 }
 
 fn apply_bytes(bytes: &[u8], edit: &ByteEdit) -> Vec<u8> {

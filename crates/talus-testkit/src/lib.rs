@@ -3,7 +3,10 @@
 //! * [`shared_dir`] finds the read-only data folder through `TALUS_SHARED` (default
 //!   `../shared` from the workspace root). Tests that need it call [`shared_or_skip`], which
 //!   prints why it skips when the folder is missing.
+//! * [`corrupt`]: random corruptions of text data files for property tests.
 //! * [`peak_abs`] and [`max_rel_to_peak`] express the comparisons the parity tests use.
+
+pub mod corrupt;
 
 use std::path::{Path, PathBuf};
 
