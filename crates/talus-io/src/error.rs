@@ -1,6 +1,7 @@
 //! The error type shared by every reader and writer of this crate.
 
 use std::fmt;
+use talus_text::printable;
 use thiserror::Error;
 
 /// Where in a file an [`IoError::Invalid`] was found.
@@ -46,10 +47,13 @@ pub enum Rule {
 
 /// An error of a reader or writer. Every variant names the file (the display path given to the
 /// parser) and, where it applies, the line (1-based) or byte offset and what was expected.
+/// Displayed through [`talus_text::printable`]: what a message quotes from a file (a line, a
+/// label) never reaches the terminal as raw control characters, and a long message is shortened
+/// in the middle.
 #[derive(Debug, Error)]
 pub enum IoError {
     /// The operating system could not read or write the file.
-    #[error("{path}: {source}")]
+    #[error("{}: {source}", printable(.path))]
     Io {
         /// File that failed.
         path: String,
@@ -59,7 +63,7 @@ pub enum IoError {
     },
     /// A text file has a problem at a given line (1-based). `msg` says what was expected and,
     /// for a bad field, names its column (1-based) and label.
-    #[error("{path}:{line}: {msg}")]
+    #[error("{}:{line}: {}", printable(.path), printable(.msg))]
     Parse {
         /// File that failed.
         path: String,
@@ -69,7 +73,7 @@ pub enum IoError {
         msg: String,
     },
     /// A binary file (C3D) has a problem at a byte offset (0-based, from the start of the file).
-    #[error("{path}: byte {offset}: {msg}")]
+    #[error("{}: byte {offset}: {}", printable(.path), printable(.msg))]
     Binary {
         /// File that failed.
         path: String,
@@ -82,7 +86,7 @@ pub enum IoError {
     /// talus-io's README and the readers' module docs): a repeated label, a count the header
     /// gets wrong, a time out of order, a value that is not finite or out of bounds, an empty
     /// name. `label` is the column, marker or element concerned, when there is one.
-    #[error("{path}{at}: {msg}")]
+    #[error("{}{at}: {}", printable(.path), printable(.msg))]
     Invalid {
         /// File that failed.
         path: String,
@@ -97,7 +101,7 @@ pub enum IoError {
     },
     /// A whole-file problem without a line: empty file, unknown extension, or data given to a
     /// writer that cannot be written (e.g. mismatched lengths).
-    #[error("{path}: {msg}")]
+    #[error("{}: {}", printable(.path), printable(.msg))]
     Format {
         /// File concerned.
         path: String,

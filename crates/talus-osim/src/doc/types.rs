@@ -722,8 +722,10 @@ impl std::fmt::Display for Warning {
 
 /// Why a document could not be read: file, 1-based line and column, element and message.
 /// `line`/`column` are 0 when the error concerns the whole file (e.g. it cannot be opened).
+/// Displayed as `path:line:column: <element>: message`, leaving out what is unknown (the line
+/// and column of a whole-file error, an empty element), through [`talus_text::printable`] (what the message quotes
+/// from the file never reaches a terminal as raw control characters).
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("{path}:{line}:{column}: <{element}>: {message}")]
 pub struct OsimError {
     /// Display path of the file.
     pub path: String,
@@ -735,4 +737,18 @@ pub struct OsimError {
     pub element: String,
     /// What was wrong or expected.
     pub message: String,
+}
+
+impl std::fmt::Display for OsimError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        use talus_text::printable;
+        write!(f, "{}", printable(&self.path))?;
+        if self.line > 0 {
+            write!(f, ":{}:{}", self.line, self.column)?;
+        }
+        if !self.element.is_empty() {
+            write!(f, ": <{}>", printable(&self.element))?;
+        }
+        write!(f, ": {}", printable(&self.message))
+    }
 }
