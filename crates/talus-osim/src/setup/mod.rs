@@ -18,6 +18,9 @@
 //! * entries of a set (IK tasks, measurements, scales, markers, analyses) are kept in file
 //!   order with OpenSim's defaults for what they leave out, and their own line.
 //!
+//! [`tool_element`] says which tool a setup is for (its root element, or the first element of
+//! `<OpenSimDocument>`), for a caller that dispatches on it.
+//!
 //! Errors are [`OsimError`]s naming the file, line and element: a missing required element, a
 //! number or boolean that does not parse, an unknown entry type, or a document without the
 //! tool element asked for (the message lists the elements found instead).
@@ -119,6 +122,37 @@ fn find_element<'b, 'input>(
             }
         ),
     ))
+}
+
+/// The tool element of a setup document, with its line: the root element, or the first
+/// element child of `<OpenSimDocument>` (the object OpenSim's `run-tool` makes from the file),
+/// e.g. `InverseKinematicsTool`. Which tools a caller can run is the caller's business.
+///
+/// # Errors
+/// An unreadable or non-UTF-8 file, malformed XML, or an `<OpenSimDocument>` holding no element.
+pub fn tool_element(path: impl AsRef<Path>) -> Result<Located<String>, OsimError> {
+    let path = path.as_ref();
+    let text = read_text(path)?;
+    let display = path.display().to_string();
+    let (doc, line_starts) = xml::parse_tree(&text, &display)?;
+    let ctx = Ctx {
+        doc: &doc,
+        path: &display,
+        warnings: Vec::new(),
+        line_starts,
+    };
+    let root = doc.root_element();
+    let tool = if root.tag_name() == "OpenSimDocument" {
+        elements(root)
+            .next()
+            .ok_or_else(|| ctx.err(root, "no tool element in <OpenSimDocument>"))?
+    } else {
+        root
+    };
+    Ok(Located {
+        value: tool.tag_name().to_string(),
+        line: ctx.line(tool),
+    })
 }
 
 /// The text of a setup file; an unreadable or non-UTF-8 file is an error with line 0.
