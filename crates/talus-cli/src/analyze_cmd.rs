@@ -246,6 +246,17 @@ pub fn execute(job: &AnalyzeJob) -> Result<(AnalyzeOutput, Vec<PathBuf>)> {
         .with_context(|| format!("cannot load model {}", job.model.display()))?;
     let table = talus_io::read_sto(&job.coordinates)
         .with_context(|| format!("cannot read coordinates {}", job.coordinates.display()))?;
+    // Only rows within the data, never the filter's padding (see `data_range`).
+    let mut job = job.clone();
+    let (range, note) = crate::data_range::within_data(
+        &table,
+        job.settings.time_range,
+        job.settings.lowpass_cutoff_hz,
+        &job.coordinates.display().to_string(),
+    )?;
+    job.settings.time_range = range;
+    note.into_iter().for_each(|n| eprintln!("{n}"));
+    let job = &job;
     let out = run_tool(&lm.model, &table, job)?;
     print_warnings(&out.warning_lines());
     let written = write(job, &out)?;

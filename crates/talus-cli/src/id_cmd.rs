@@ -209,6 +209,17 @@ fn read_inputs(job: &IdJob) -> Result<IdInputs> {
 /// Unreadable inputs, or the tool's error naming the input.
 pub fn compute(job: &IdJob) -> Result<IdOutput> {
     let inputs = read_inputs(job)?;
+    // Only rows within the data, never the filter's padding (see `data_range`).
+    let mut job = job.clone();
+    let (range, note) = crate::data_range::within_data(
+        &inputs.coordinates,
+        job.settings.time_range,
+        job.settings.lowpass_cutoff_hz,
+        &job.coordinates.display().to_string(),
+    )?;
+    job.settings.time_range = range;
+    note.into_iter().for_each(|n| eprintln!("{n}"));
+    let job = &job;
     // A progress bar only for long trials on a terminal; short runs finish before it would show.
     let bar = (inputs.coordinates.nrows() > 5000
         && std::io::IsTerminal::is_terminal(&std::io::stderr()))
