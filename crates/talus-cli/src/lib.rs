@@ -11,4 +11,5 @@ pub mod info;
 pub mod inspect;
 pub mod scale_cmd;
 pub mod setup;
+pub mod values;
 pub mod warnings;

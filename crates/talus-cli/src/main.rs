@@ -3,6 +3,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 use talus_cli::analyze_cmd;
+use talus_cli::values::{cutoff_hz, dof, finite, positive};
 use talus_cli::{demo, foot_cmd, id_cmd, info, inspect, scale_cmd};
 
 /// talus: ankle-foot kinematics and kinetics from motion capture, force plates and plantar
@@ -37,11 +38,11 @@ enum Command {
         /// Coordinates (.mot/.sto, degrees or radians); overrides coordinates_file.
         #[arg(long)]
         coordinates: Option<PathBuf>,
-        /// Low-pass cut-off for the coordinates (Hz); negative = no filtering.
-        #[arg(long, allow_negative_numbers = true)]
+        /// Low-pass cut-off for the coordinates (Hz, not 0); negative = no filtering.
+        #[arg(long, allow_negative_numbers = true, value_parser = cutoff_hz)]
         lowpass: Option<f64>,
         /// Time range, two numbers in seconds; overrides initial_time/final_time.
-        #[arg(long, num_args = 2, value_names = ["START", "END"], allow_negative_numbers = true)]
+        #[arg(long, num_args = 2, value_names = ["START", "END"], allow_negative_numbers = true, value_parser = finite)]
         time_range: Option<Vec<f64>>,
         /// Output folder (created if missing); default: the setup's results_directory, else
         /// talus-analyze.
@@ -98,11 +99,11 @@ enum Command {
         /// Ignore the setup's external loads.
         #[arg(long)]
         no_external_loads: bool,
-        /// Low-pass cut-off for the coordinates (Hz); negative = no filtering.
-        #[arg(long, allow_negative_numbers = true)]
+        /// Low-pass cut-off for the coordinates (Hz, not 0); negative = no filtering.
+        #[arg(long, allow_negative_numbers = true, value_parser = cutoff_hz)]
         lowpass: Option<f64>,
         /// Time range, two numbers in seconds.
-        #[arg(long, num_args = 2, value_names = ["START", "END"], allow_negative_numbers = true)]
+        #[arg(long, num_args = 2, value_names = ["START", "END"], allow_negative_numbers = true, value_parser = finite)]
         time_range: Option<Vec<f64>>,
         /// Forces to exclude (names, or All, Actuators, Muscles, Ligaments).
         #[arg(long, num_args = 1..)]
@@ -141,7 +142,7 @@ enum Command {
         #[arg(long)]
         coordinates: Option<PathBuf>,
         /// Time range, two numbers in seconds.
-        #[arg(long, num_args = 2, value_names = ["START", "END"], allow_negative_numbers = true)]
+        #[arg(long, num_args = 2, value_names = ["START", "END"], allow_negative_numbers = true, value_parser = finite)]
         time_range: Option<Vec<f64>>,
         /// frame (per-frame least squares, OpenSim) or kalman (smoother over the trial).
         #[arg(long, default_value = "frame", value_parser = ["frame", "kalman"])]
@@ -149,11 +150,11 @@ enum Command {
         /// setup, auto (inter-marker-distance weights) or a FILE (IKTaskSet XML or `name weight` lines).
         #[arg(long, default_value = "setup")]
         weights: String,
-        /// Kalman: marker noise standard deviation at weight 1 (m).
-        #[arg(long)]
+        /// Kalman: marker noise standard deviation at weight 1 (m, > 0).
+        #[arg(long, allow_negative_numbers = true, value_parser = positive)]
         marker_noise: Option<f64>,
-        /// Kalman: white-jerk spectral density of rotations (rad^2/s^5); translations get 1/100 of it (m^2/s^5).
-        #[arg(long)]
+        /// Kalman: white-jerk spectral density of rotations (rad^2/s^5, > 0); translations get 1/100 of it (m^2/s^5).
+        #[arg(long, allow_negative_numbers = true, value_parser = positive)]
         jerk_noise: Option<f64>,
         /// Output .mot; the other outputs go beside it and nothing is written elsewhere.
         #[arg(long)]
@@ -189,13 +190,13 @@ enum Command {
 #[derive(clap::Args)]
 struct FootArgs {
     /// Foot degrees of freedom per side: 8 (Hicks axes) or 15 (three rotations per joint).
-    #[arg(long, default_value_t = 8)]
+    #[arg(long, default_value_t = 8, allow_negative_numbers = true, value_parser = dof)]
     dof: usize,
-    /// Body mass (kg); default 75.16 standalone, the leg model's total mass when grafting.
-    #[arg(long)]
+    /// Body mass (kg, > 0); default 75.16 standalone, the leg model's total mass when grafting.
+    #[arg(long, allow_negative_numbers = true, value_parser = finite)]
     body_mass: Option<f64>,
-    /// Foot mass as a fraction of body mass (default 0.0145, Dempster via Winter).
-    #[arg(long)]
+    /// Foot mass as a fraction of body mass (0 to 0.1; default 0.0145, Dempster via Winter).
+    #[arg(long, allow_negative_numbers = true, value_parser = finite)]
     foot_mass_fraction: Option<f64>,
     /// Ligament force beyond the nominal strain keeps rising linearly (default: the thesis plateau).
     #[arg(long)]
