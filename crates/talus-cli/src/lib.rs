@@ -9,6 +9,7 @@ pub mod id_cmd;
 pub mod ik_cmd;
 pub mod info;
 pub mod inspect;
+pub mod run_cmd;
 pub mod scale_cmd;
 pub mod setup;
 pub mod values;

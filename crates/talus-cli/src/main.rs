@@ -4,7 +4,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 use talus_cli::analyze_cmd;
 use talus_cli::values::{cutoff_hz, dof, finite, positive};
-use talus_cli::{demo, foot_cmd, id_cmd, info, inspect, scale_cmd};
+use talus_cli::{demo, foot_cmd, id_cmd, info, inspect, run_cmd, scale_cmd};
 
 /// talus: ankle-foot kinematics and kinetics from motion capture, force plates and plantar
 /// pressure, on OpenSim models. Reads and writes OpenSim's files.
@@ -160,6 +160,16 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Run an OpenSim tool setup as `opensim-cmd run-tool SETUP.xml` does: the ScaleTool,
+    /// InverseKinematicsTool, InverseDynamicsTool or AnalyzeTool (with a MuscleAnalysis) it
+    /// holds, by the talus command of that tool.
+    #[command(
+        after_help = "Examples:\n  talus run subject01_Setup_IK.xml\n  talus run gait2354_Setup_Scale.xml\n\n`talus run X.xml` is `talus scale|ik|id|analyze --setup X.xml`, chosen by the setup's tool\nelement (OpenSim 3 and 4 layouts, <OpenSimDocument><Tool> or the tool as root): same inputs,\nsame outputs, where the setup names them. See that command's --help for what it reads\nfrom the setup. Another tool (CMCTool, ForwardTool, an AnalyzeTool without a\nMuscleAnalysis, ...) is an error (exit 1) that lists what talus runs."
+    )]
+    Run {
+        /// An OpenSim tool setup file (.xml).
+        setup: PathBuf,
+    },
     /// Scale a generic model to a subject as OpenSim's ScaleTool: scale factors from marker
     /// pairs of a static trial, subject mass, static-pose IK and marker placement.
     #[command(
@@ -268,6 +278,7 @@ fn main() -> ExitCode {
             out,
         }),
         Command::Demo { out } => demo::run(&out),
+        Command::Run { setup } => run_cmd::run(&setup),
         Command::Ik {
             setup,
             model,
