@@ -2,6 +2,7 @@
 //! and terminals; everything it computes comes from the library crates.
 
 pub mod analyze_cmd;
+pub mod completions;
 pub mod data_range;
 pub mod demo;
 pub mod foot_cmd;

@@ -1,10 +1,10 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, Parser, Subcommand};
 use talus_cli::analyze_cmd;
 use talus_cli::values::{cutoff_hz, dof, finite, positive};
-use talus_cli::{demo, foot_cmd, id_cmd, info, inspect, run_cmd, scale_cmd};
+use talus_cli::{completions, demo, foot_cmd, id_cmd, info, inspect, run_cmd, scale_cmd};
 
 /// talus: ankle-foot kinematics and kinetics from motion capture, force plates and plantar
 /// pressure, on OpenSim models. Reads and writes OpenSim's files.
@@ -170,6 +170,12 @@ enum Command {
         /// An OpenSim tool setup file (.xml).
         setup: PathBuf,
     },
+    /// Print a shell completion script for talus (bash, zsh, fish, powershell, elvish).
+    #[command(after_help = completions::INSTALL)]
+    Completions {
+        /// The shell.
+        shell: completions::Shell,
+    },
     /// Scale a generic model to a subject as OpenSim's ScaleTool: scale factors from marker
     /// pairs of a static trial, subject mass, static-pose IK and marker placement.
     #[command(
@@ -279,6 +285,7 @@ fn main() -> ExitCode {
         }),
         Command::Demo { out } => demo::run(&out),
         Command::Run { setup } => run_cmd::run(&setup),
+        Command::Completions { shell } => completions::print(shell, &mut Cli::command()),
         Command::Ik {
             setup,
             model,

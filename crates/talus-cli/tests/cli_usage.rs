@@ -1,10 +1,11 @@
-//! The command line itself.
+//! The command line itself:
 //!
-//! Every numeric option takes a negative number as its value (`--lowpass -1`,
-//! `--time-range -0.5 1`, `--body-mass -70`), then a value outside the option's range is a
-//! clear message: exit 2 where the option alone decides (0 Hz, NaN, a noise that is not
-//! above 0, a DOF other than 8 or 15), exit 1 where the command does (a time range whose
-//! start is after its end or that holds none of the data, a body mass not above 0).
+//! * every numeric option takes a negative number as its value (`--lowpass -1`,
+//!   `--time-range -0.5 1`, `--body-mass -70`), then a value outside the option's range is a
+//!   clear message: exit 2 where the option alone decides (0 Hz, NaN, a noise that is not
+//!   above 0, a DOF other than 8 or 15), exit 1 where the command does (a time range whose
+//!   start is after its end or that holds none of the data, a body mass not above 0);
+//! * `talus completions SHELL` prints a completion script that knows every subcommand.
 //!
 //! No shared data needed.
 
@@ -169,4 +170,51 @@ fn numeric_options_take_negative_numbers_then_check_their_range() {
         );
         assert!(!out.exists(), "{args:?}: nothing written");
     }
+}
+
+#[test]
+fn completions_know_every_subcommand() {
+    let (code, script, err) = talus(&["completions", "bash"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        script.contains("_talus()") && script.contains("complete -F _talus"),
+        "a bash completion function"
+    );
+    for sub in [
+        "analyze",
+        "completions",
+        "demo",
+        "foot",
+        "id",
+        "ik",
+        "info",
+        "inspect",
+        "run",
+        "scale",
+    ] {
+        assert!(
+            script.contains(&format!("talus,{sub})")),
+            "bash script completes {sub}"
+        );
+    }
+    for opt in ["--time-range", "--lowpass", "--setup", "--out-model"] {
+        assert!(script.contains(opt), "bash script completes {opt}");
+    }
+    for shell in ["zsh", "fish", "powershell", "elvish"] {
+        let (code, script, err) = talus(&["completions", shell]);
+        assert_eq!(code, 0, "{shell}: {err}");
+        assert!(
+            script.contains("analyze") && script.contains("time-range"),
+            "{shell}"
+        );
+    }
+    let (code, _, err) = talus(&["completions", "tcsh"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("possible values"), "{err}");
+    let (code, help, _) = talus(&["completions", "--help"]);
+    assert_eq!(code, 0);
+    assert!(
+        help.contains("bash-completion/completions/talus"),
+        "--help says how to install: {help}"
+    );
 }
