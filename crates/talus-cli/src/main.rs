@@ -376,7 +376,8 @@ fn main() -> ExitCode {
                     msg.push_str(&c);
                 }
             }
-            eprintln!("error: {msg}");
+            // What the message quotes from files (paths, lines, labels) escaped for the terminal.
+            eprintln!("error: {}", talus_text::printable(&msg));
             ExitCode::FAILURE
         }
     }

@@ -17,7 +17,7 @@ const NAMES_SHOWN: usize = 3;
 pub fn load_model(path: &Path) -> Result<LoadedModel, OsimError> {
     let lm = talus_osim::load_model(path)?;
     for line in model_warning_lines(path, &lm.warnings) {
-        eprintln!("{line}");
+        eprintln!("{}", talus_text::printable(&line));
     }
     Ok(lm)
 }
@@ -100,7 +100,7 @@ pub fn warning_lines<S: AsRef<str>>(warnings: &[S]) -> Vec<String> {
 /// Prints [`warning_lines`] on stderr.
 pub fn print_warnings<S: AsRef<str>>(warnings: &[S]) {
     for line in warning_lines(warnings) {
-        eprintln!("{line}");
+        eprintln!("{}", talus_text::printable(&line));
     }
 }
 

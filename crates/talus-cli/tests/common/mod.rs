@@ -3,7 +3,9 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-/// Exit code, stdout and stderr of one run of the binary.
+/// Exit code, stdout and stderr of one run of the binary (stderr decoded lossily; a suite that
+/// checks the bytes runs the binary itself).
+#[allow(dead_code)]
 pub fn talus(args: &[&str]) -> (i32, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_talus"))
         .args(args)
