@@ -2,6 +2,8 @@
 //! and terminals; everything it computes comes from the library crates.
 
 pub mod analyze_cmd;
+pub mod completions;
+pub mod data_range;
 pub mod demo;
 pub mod foot_cmd;
 pub mod id_cmd;
@@ -10,6 +12,8 @@ pub mod info;
 pub mod inspect;
 pub mod plan;
 pub mod report;
+pub mod run_cmd;
 pub mod scale_cmd;
 pub mod setup;
+pub mod values;
 pub mod warnings;

@@ -1,11 +1,12 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, Parser, Subcommand};
 use talus_cli::analyze_cmd;
 use talus_cli::plan::UsageError;
 use talus_cli::report::{self, Global, Summary};
-use talus_cli::{demo, foot_cmd, id_cmd, info, inspect, scale_cmd};
+use talus_cli::values::{cutoff_hz, dof, finite, positive};
+use talus_cli::{completions, demo, foot_cmd, id_cmd, info, inspect, run_cmd, scale_cmd};
 
 /// talus: ankle-foot kinematics and kinetics from motion capture, force plates and plantar
 /// pressure, on OpenSim models. Reads and writes OpenSim's files.
@@ -50,7 +51,7 @@ enum Command {
     /// Lengths, lengthening speeds, tensions and moment arms of every ligament, path actuator
     /// and muscle over a motion (OpenSim's MuscleAnalysis), one .sto per quantity.
     #[command(
-        after_help = "Examples:\n  talus analyze --model foot.osim --coordinates walk1_ik.mot --lowpass 6 --out analyze\n  talus analyze --setup subject01_Setup_MuscleAnalysis.xml\n\nWrites <trial>_PathAnalysis_length.sto, _lengthening_speed.sto, _tension.sto and\n_MomentArm_<coordinate>.sto (coordinates with a non-zero moment arm); <trial> is the setup's\ntool name, else the coordinates file's name. Speeds come from the quintic GCV splines of the\ncoordinates, as OpenSim's tools compute them.\n\nFrom an AnalyzeTool setup (paths relative to its folder; flags override it) talus reads\nmodel_file, coordinates_file, initial_time, final_time, lowpass_cutoff_frequency_for_coordinates,\nresults_directory (the output folder without --out) and the first MuscleAnalysis that is on\n(start_time, end_time). Other analyses, and a muscle_list or moment_arm_coordinate_list other\nthan all, are ignored with a warning; external_loads_file, force_set_files, states_file, speeds_file and\noutput_precision are ignored."
+        after_help = "Examples:\n  talus analyze --model foot.osim --coordinates walk1_ik.mot --lowpass 6 --out analyze\n  talus analyze --setup subject01_Setup_MuscleAnalysis.xml\n\nWrites <trial>_PathAnalysis_length.sto, _lengthening_speed.sto, _tension.sto and\n_MomentArm_<coordinate>.sto (coordinates with a non-zero moment arm); <trial> is the setup's\ntool name, else the coordinates file's name. Speeds come from the quintic GCV splines of the\ncoordinates, as OpenSim's tools compute them.\n\nFrom an AnalyzeTool setup (paths relative to its folder; flags override it) talus reads\nmodel_file, coordinates_file, initial_time, final_time, lowpass_cutoff_frequency_for_coordinates,\nresults_directory (the output folder without --out) and the first MuscleAnalysis that is on\n(start_time, end_time). Other analyses, and a muscle_list or moment_arm_coordinate_list other\nthan all, are ignored with a warning; external_loads_file, force_set_files, states_file, speeds_file and\noutput_precision are ignored.\n\nRows: those of the data only. With a low-pass cut-off OpenSim pads the coordinates (by\nreflection) before filtering and also writes the padded rows in the time range (without\none, 313 rows for a 157-row trial); talus leaves them out and prints a note when OpenSim\nwould have written them."
     )]
     Analyze {
         /// An OpenSim AnalyzeTool setup file with a MuscleAnalysis.
@@ -62,11 +63,11 @@ enum Command {
         /// Coordinates (.mot/.sto, degrees or radians); overrides coordinates_file.
         #[arg(long)]
         coordinates: Option<PathBuf>,
-        /// Low-pass cut-off for the coordinates (Hz); negative = no filtering.
-        #[arg(long, allow_negative_numbers = true)]
+        /// Low-pass cut-off for the coordinates (Hz, not 0); negative = no filtering.
+        #[arg(long, allow_negative_numbers = true, value_parser = cutoff_hz)]
         lowpass: Option<f64>,
         /// Time range, two numbers in seconds; overrides initial_time/final_time.
-        #[arg(long, num_args = 2, value_names = ["START", "END"], allow_negative_numbers = true)]
+        #[arg(long, num_args = 2, value_names = ["START", "END"], allow_negative_numbers = true, value_parser = finite)]
         time_range: Option<Vec<f64>>,
         /// Output folder (created if missing); default: the setup's results_directory, else
         /// talus-analyze.
@@ -99,7 +100,7 @@ enum Command {
     /// Inverse dynamics: generalized forces from coordinates and external loads, as OpenSim's
     /// InverseDynamicsTool computes them.
     #[command(
-        after_help = "Examples:\n  talus id --setup subject01_Setup_InverseDynamics.xml --out walk1_id.sto\n  talus id --model m.osim --coordinates ik.mot --external-loads grf.xml --lowpass 6 --out id.sto\n\nPaths inside a setup are relative to the setup's folder. Without --out the result goes where\nthe setup says (results_directory/output_gen_force_file). Flags override the setup.\n\nFrom an InverseDynamicsTool setup talus reads model_file, coordinates_file,\nexternal_loads_file, lowpass_cutoff_frequency_for_coordinates, time_range, forces_to_exclude,\nresults_directory and output_gen_force_file; joints_to_report_body_forces and\noutput_body_forces_file are ignored."
+        after_help = "Examples:\n  talus id --setup subject01_Setup_InverseDynamics.xml --out walk1_id.sto\n  talus id --model m.osim --coordinates ik.mot --external-loads grf.xml --lowpass 6 --out id.sto\n\nPaths inside a setup are relative to the setup's folder. Without --out the result goes where\nthe setup says (results_directory/output_gen_force_file). Flags override the setup.\n\nFrom an InverseDynamicsTool setup talus reads model_file, coordinates_file,\nexternal_loads_file, lowpass_cutoff_frequency_for_coordinates, time_range, forces_to_exclude,\nresults_directory and output_gen_force_file; joints_to_report_body_forces and\noutput_body_forces_file are ignored.\n\nRows: those of the data only. With a low-pass cut-off OpenSim pads the coordinates (by\nreflection) before filtering and also writes the padded rows in the time range (without\none, 313 rows for a 157-row trial); talus leaves them out and prints a note when OpenSim\nwould have written them."
     )]
     Id {
         /// An OpenSim InverseDynamicsTool setup file.
@@ -117,11 +118,11 @@ enum Command {
         /// Ignore the setup's external loads.
         #[arg(long)]
         no_external_loads: bool,
-        /// Low-pass cut-off for the coordinates (Hz); negative = no filtering.
-        #[arg(long, allow_negative_numbers = true)]
+        /// Low-pass cut-off for the coordinates (Hz, not 0); negative = no filtering.
+        #[arg(long, allow_negative_numbers = true, value_parser = cutoff_hz)]
         lowpass: Option<f64>,
         /// Time range, two numbers in seconds.
-        #[arg(long, num_args = 2, value_names = ["START", "END"], allow_negative_numbers = true)]
+        #[arg(long, num_args = 2, value_names = ["START", "END"], allow_negative_numbers = true, value_parser = finite)]
         time_range: Option<Vec<f64>>,
         /// Forces to exclude (names, or All, Actuators, Muscles, Ligaments).
         #[arg(long, num_args = 1..)]
@@ -160,7 +161,7 @@ enum Command {
         #[arg(long)]
         coordinates: Option<PathBuf>,
         /// Time range, two numbers in seconds.
-        #[arg(long, num_args = 2, value_names = ["START", "END"], allow_negative_numbers = true)]
+        #[arg(long, num_args = 2, value_names = ["START", "END"], allow_negative_numbers = true, value_parser = finite)]
         time_range: Option<Vec<f64>>,
         /// frame (per-frame least squares, OpenSim) or kalman (smoother over the trial).
         #[arg(long, default_value = "frame", value_parser = ["frame", "kalman"])]
@@ -168,15 +169,31 @@ enum Command {
         /// setup, auto (inter-marker-distance weights) or a FILE (IKTaskSet XML or `name weight` lines).
         #[arg(long, default_value = "setup")]
         weights: String,
-        /// Kalman: marker noise standard deviation at weight 1 (m).
-        #[arg(long)]
+        /// Kalman: marker noise standard deviation at weight 1 (m, > 0).
+        #[arg(long, allow_negative_numbers = true, value_parser = positive)]
         marker_noise: Option<f64>,
-        /// Kalman: white-jerk spectral density of rotations (rad^2/s^5); translations get 1/100 of it (m^2/s^5).
-        #[arg(long)]
+        /// Kalman: white-jerk spectral density of rotations (rad^2/s^5, > 0); translations get 1/100 of it (m^2/s^5).
+        #[arg(long, allow_negative_numbers = true, value_parser = positive)]
         jerk_noise: Option<f64>,
         /// Output .mot; the other outputs go beside it and nothing is written elsewhere.
         #[arg(long)]
         out: Option<PathBuf>,
+    },
+    /// Run an OpenSim tool setup as `opensim-cmd run-tool SETUP.xml` does: the ScaleTool,
+    /// InverseKinematicsTool, InverseDynamicsTool or AnalyzeTool (with a MuscleAnalysis) it
+    /// holds, by the talus command of that tool.
+    #[command(
+        after_help = "Examples:\n  talus run subject01_Setup_IK.xml\n  talus run gait2354_Setup_Scale.xml\n\n`talus run X.xml` is `talus scale|ik|id|analyze --setup X.xml`, chosen by the setup's tool\nelement (OpenSim 3 and 4 layouts, <OpenSimDocument><Tool> or the tool as root): same inputs,\nsame outputs, where the setup names them. See that command's --help for what it reads\nfrom the setup. Another tool (CMCTool, ForwardTool, an AnalyzeTool without a\nMuscleAnalysis, ...) is an error (exit 1) that lists what talus runs."
+    )]
+    Run {
+        /// An OpenSim tool setup file (.xml).
+        setup: PathBuf,
+    },
+    /// Print a shell completion script for talus (bash, zsh, fish, powershell, elvish).
+    #[command(after_help = completions::INSTALL)]
+    Completions {
+        /// The shell.
+        shell: completions::Shell,
     },
     /// Scale a generic model to a subject as OpenSim's ScaleTool: scale factors from marker
     /// pairs of a static trial, subject mass, static-pose IK and marker placement.
@@ -208,13 +225,13 @@ enum Command {
 #[derive(clap::Args)]
 struct FootArgs {
     /// Foot degrees of freedom per side: 8 (Hicks axes) or 15 (three rotations per joint).
-    #[arg(long, default_value_t = 8)]
+    #[arg(long, default_value_t = 8, allow_negative_numbers = true, value_parser = dof)]
     dof: usize,
-    /// Body mass (kg); default 75.16 standalone, the leg model's total mass when grafting.
-    #[arg(long)]
+    /// Body mass (kg, > 0); default 75.16 standalone, the leg model's total mass when grafting.
+    #[arg(long, allow_negative_numbers = true, value_parser = finite)]
     body_mass: Option<f64>,
-    /// Foot mass as a fraction of body mass (default 0.0145, Dempster via Winter).
-    #[arg(long)]
+    /// Foot mass as a fraction of body mass (0 to 0.1; default 0.0145, Dempster via Winter).
+    #[arg(long, allow_negative_numbers = true, value_parser = finite)]
     foot_mass_fraction: Option<f64>,
     /// Ligament force beyond the nominal strain keeps rising linearly (default: the thesis plateau).
     #[arg(long)]
@@ -298,6 +315,10 @@ fn main() -> ExitCode {
         )
         .map(Some),
         Command::Demo { out } => demo::run(&out, g).map(Some),
+        Command::Run { setup } => run_cmd::run(&setup, g).map(Some),
+        Command::Completions { shell } => {
+            completions::print(shell, &mut Cli::command()).map(|()| None)
+        }
         Command::Ik {
             setup,
             model,
@@ -403,7 +424,8 @@ fn main() -> ExitCode {
                     msg.push_str(&c);
                 }
             }
-            eprintln!("error: {msg}");
+            // What the message quotes from files (paths, lines, labels) escaped for the terminal.
+            eprintln!("error: {}", talus_text::printable(&msg));
             if e.chain().any(|c| c.is::<UsageError>()) {
                 ExitCode::from(2)
             } else {

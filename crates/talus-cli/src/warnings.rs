@@ -43,7 +43,7 @@ pub fn load_model(path: &Path) -> Result<LoadedModel, OsimError> {
     let lines = model_warning_lines(path, &lm.warnings);
     if !quiet() {
         for line in &lines {
-            eprintln!("{line}");
+            eprintln!("{}", talus_text::printable(line));
         }
     }
     STATE.with(|s| s.borrow_mut().1.extend(lines));
@@ -131,7 +131,7 @@ pub fn print_warnings<S: AsRef<str>>(warnings: &[S]) {
         return;
     }
     for line in warning_lines(warnings) {
-        eprintln!("{line}");
+        eprintln!("{}", talus_text::printable(&line));
     }
 }
 
