@@ -162,13 +162,14 @@ impl Summary {
         if g.quiet {
             return;
         }
+        // Paths and names come from files and setups: escaped for the terminal.
         for l in &self.lines {
-            println!("{l}");
+            println!("{}", talus_text::printable(l));
         }
         if !self.written.is_empty() {
             println!("wrote {} file(s):", self.written.len());
             for p in &self.written {
-                println!("  {}", p.display());
+                println!("  {}", talus_text::printable(&p.display().to_string()));
             }
         }
         if g.verbose {
@@ -260,7 +261,7 @@ pub fn print_tool_warnings(d: &Diagnostics, g: Global) {
         return;
     }
     for l in warning_lines(d, g.verbose) {
-        eprintln!("{l}");
+        eprintln!("{}", talus_text::printable(&l));
     }
 }
 
@@ -269,7 +270,9 @@ pub fn print_dry_run(summary: &mut Summary, g: Global) {
     if g.json {
         summary.print(g);
     } else {
-        print!("{}", summary.files.text());
+        for l in summary.files.text().lines() {
+            println!("{}", talus_text::printable(l));
+        }
         println!("(dry run: nothing was computed or written)");
     }
 }
