@@ -453,8 +453,12 @@ fn run_tool(
     let ik = talus_tools::ik::run_with_progress(&inputs.model, &input, &settings, report)
         .with_context(|| {
             format!(
-                "tasks for {} on {}",
+                "tasks for {}{} on {}",
                 job.markers.display(),
+                job.coordinates.as_ref().map_or(String::new(), |c| format!(
+                    " with the coordinates {}",
+                    c.display()
+                )),
                 job.model.display()
             )
         })?;

@@ -47,7 +47,7 @@ fn tight_setup_matches_opensim_tight_reference() {
     let lm = talus_osim::load_model(&job.model).expect("model");
     let model = &lm.model;
     let reference = talus_io::read_sto(&ref_mot).expect("reference");
-    let rq = coordinates_from_table(model, &reference);
+    let rq = coordinates_from_table(model, &reference).expect("the reference matches the model");
     assert!(rq.missing.is_empty(), "reference has every coordinate");
     assert_eq!(rq.q.len(), res.ik.nframes(), "same frames");
     let mut worst_rot = (0.0f64, String::new());
@@ -140,7 +140,7 @@ fn default_setup_objective_never_worse_than_opensim() {
         .expect("markers");
     let tasks = IkTasks::new(model, trc.labels(), &job.tasks).expect("tasks");
     let reference = talus_io::read_sto(&ref_mot).expect("reference");
-    let rq = coordinates_from_table(model, &reference);
+    let rq = coordinates_from_table(model, &reference).expect("the reference matches the model");
     let mut ws = Workspace::new(model);
     let mut worse = 0;
     let mut best_gain = 0.0f64;

@@ -143,6 +143,41 @@ pub enum ToolError {
         /// What the signal pipeline found.
         source: SignalError,
     },
+    /// A coordinate table that is not a motion of this model: it matches none of the model's
+    /// free coordinates, or fewer than half of them with fewer than half of its own columns
+    /// (the rule of [`crate::motion`]).
+    #[error(
+        "coordinates: the table gives {matched_free} of the model's {free} free coordinates, and {matched_columns} of its {columns} columns are coordinates of the model: not a motion of this model (at least one, and half of the coordinates or half of the columns, must match). Columns that match no coordinate: {unmatched_columns}; model coordinates it lacks: {model_coordinates}"
+    )]
+    CoordinatesUnmatched {
+        /// Free coordinates of the model that have a column.
+        matched_free: usize,
+        /// Free coordinates of the model (not locked, prescribed or coupled).
+        free: usize,
+        /// Columns that are coordinates of the model.
+        matched_columns: usize,
+        /// Data columns of the table.
+        columns: usize,
+        /// The first few columns that match no coordinate, quoted.
+        unmatched_columns: String,
+        /// The first few free coordinates without a column, quoted.
+        model_coordinates: String,
+    },
+    /// A coordinate value that is not finite, or a rotation beyond
+    /// [`crate::motion::MAX_ROTATION_RAD`].
+    #[error("coordinates: column '{column}', data row {row} (t = {time} s): {value} is {problem}")]
+    CoordinateValue {
+        /// The column.
+        column: String,
+        /// 1-based data row.
+        row: usize,
+        /// The row's time (s).
+        time: f64,
+        /// The value as the table has it (degrees when the table is in degrees).
+        value: f64,
+        /// What is wrong with it.
+        problem: String,
+    },
     /// A trajectory lacks a coordinate of the model.
     #[error("coordinate '{coordinate}' of the model is not in the trajectory")]
     TrajectoryMissingCoordinate {

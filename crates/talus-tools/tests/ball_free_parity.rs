@@ -416,7 +416,9 @@ fn ik_recovers_the_poses_of_exact_markers() {
     use talus_tools::ik::{FrameSettings, IkInput, IkMethod, IkSettings, KalmanSettings};
     let m = model();
     let motion = talus_io::read_sto(fixture("ball_free_motion.mot")).expect("motion");
-    let truth = talus_tools::coordinates_from_table(&m, &motion).q;
+    let truth = talus_tools::coordinates_from_table(&m, &motion)
+        .expect("the motion matches the model")
+        .q;
     let trial = synthetic_trial(&m, &truth);
     let input = IkInput {
         markers: &trial,

@@ -104,7 +104,8 @@ fn kalman_smoother_beats_per_frame_ik_on_synthetic_walk() {
         return;
     };
     let model = talus_osim::load_model(&mp).expect("model").model;
-    let reference = coordinates_from_table(&model, &talus_io::read_sto(&rp).expect("mot"));
+    let reference = coordinates_from_table(&model, &talus_io::read_sto(&rp).expect("mot"))
+        .expect("the reference matches the model");
     let rate = 60.0;
     let nfr = 150;
     let time: Vec<f64> = (0..nfr).map(|i| i as f64 / rate).collect();

@@ -18,7 +18,7 @@ fn model_marker_positions_equal_opensim_at_the_ik_solution() {
     let ik = talus_io::read_sto(dir.join("subject01_walk1_ik.mot")).expect("ik");
     let reference = talus_io::read_sto(dir.join("subject01_ik_model_marker_locations.sto"))
         .expect("marker locations");
-    let traj = coordinates_from_table(&model, &ik);
+    let traj = coordinates_from_table(&model, &ik).expect("the motion matches the model");
     assert!(traj.missing.is_empty(), "missing {:?}", traj.missing);
     let mut ws = Workspace::new(&model);
     let mut worst = 0.0f64;
@@ -61,7 +61,7 @@ fn kul_foot_lengths_tensions_and_moment_arms_equal_opensim() {
     let poses = talus_io::read_sto(refdir.join("poses.mot")).expect("poses");
     let lf = talus_io::read_sto(refdir.join("lengths_forces.sto")).expect("lengths");
     let ma = talus_io::read_sto(refdir.join("moment_arms_r.sto")).expect("moment arms");
-    let traj = coordinates_from_table(&model, &poses);
+    let traj = coordinates_from_table(&model, &poses).expect("the poses match the model");
     assert!(traj.missing.is_empty(), "missing {:?}", traj.missing);
     assert_eq!(traj.q.len(), 20);
     let mut ws = Workspace::new(&model);

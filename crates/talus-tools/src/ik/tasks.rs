@@ -387,6 +387,8 @@ impl IkTasks {
 ///
 /// # Errors
 /// [`ToolError::MissingCoordinateColumn`] if the column is absent;
+/// [`ToolError::CoordinateValue`] for a value that is not finite or a rotation beyond
+/// [`crate::motion::MAX_ROTATION_RAD`] (the rule of [`crate::motion`]);
 /// [`ToolError::CoordinateSpline`] if the spline cannot be fitted (too few rows,
 /// non-increasing time).
 pub fn coordinate_targets_from_table(
@@ -407,16 +409,30 @@ pub fn coordinate_targets_from_table(
         .ok_or_else(|| ToolError::MissingCoordinateColumn {
             coordinate: name.to_string(),
         })?;
-    let scale = match (model.find_coordinate(name), table.meta.in_degrees) {
-        (Some(id), Some(true)) if model.coordinate(id).motion_type == MotionType::Rotational => {
-            std::f64::consts::PI / 180.0
-        }
-        _ => 1.0,
+    let rotational = model
+        .find_coordinate(name)
+        .is_some_and(|id| model.coordinate(id).motion_type == MotionType::Rotational);
+    let in_degrees = table.meta.in_degrees == Some(true);
+    let scale = if rotational && in_degrees {
+        std::f64::consts::PI / 180.0
+    } else {
+        1.0
     };
     let nc = table.ncols();
-    let y: Vec<f64> = (0..table.nrows())
-        .map(|r| table.data[r * nc + col] * scale)
-        .collect();
+    let mut y = Vec::with_capacity(table.nrows());
+    for r in 0..table.nrows() {
+        let raw = table.data[r * nc + col];
+        crate::motion::check_value(
+            &table.labels[col],
+            rotational,
+            raw,
+            raw * scale,
+            in_degrees,
+            r,
+            table.time[r],
+        )?;
+        y.push(raw * scale);
+    }
     let spline = talus_signal::GcvSpline::opensim(&table.time, &y, 5).map_err(|source| {
         ToolError::CoordinateSpline {
             coordinate: name.to_string(),
