@@ -259,7 +259,7 @@ pub fn run(
             (c.name.clone(), t)
         })
         .collect();
-    Ok(AnalyzeOutput {
+    let out = AnalyzeOutput {
         length: result_table("Length", names.clone(), time, length),
         lengthening_speed: result_table("LengtheningSpeed", names.clone(), time, speed),
         tension: result_table("Tension", names.clone(), time, tension),
@@ -268,5 +268,13 @@ pub fn run(
         kinds,
         trajectory: traj,
         diagnostics: warnings,
-    })
+    };
+    crate::finite::trajectory("analysis coordinates", &out.trajectory)?;
+    crate::finite::table("path length", &out.length)?;
+    crate::finite::table("path lengthening speed", &out.lengthening_speed)?;
+    crate::finite::table("path tension", &out.tension)?;
+    for (c, t) in &out.moment_arms {
+        crate::finite::table(&format!("moment arm about '{c}'"), t)?;
+    }
+    Ok(out)
 }

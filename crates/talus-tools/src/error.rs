@@ -178,6 +178,23 @@ pub enum ToolError {
         /// What is wrong with it.
         problem: String,
     },
+    /// A tool computed a value that is not a finite number (inputs that pass every check but
+    /// overflow the computation); nothing is returned.
+    #[error(
+        "{quantity}: column '{column}' is {value} at t = {time} s (frame {frame}, 0-based): the computation did not give a finite number, so no result is returned"
+    )]
+    NonFinite {
+        /// The quantity (output table or series).
+        quantity: String,
+        /// The column (coordinate, element, marker).
+        column: String,
+        /// The frame's time (s).
+        time: f64,
+        /// 0-based output frame.
+        frame: usize,
+        /// The value (NaN or an infinity).
+        value: f64,
+    },
     /// A trajectory lacks a coordinate of the model.
     #[error("coordinate '{coordinate}' of the model is not in the trajectory")]
     TrajectoryMissingCoordinate {

@@ -351,8 +351,14 @@ pub fn run_with_progress(
     let time = traj.time();
     let ligament_forces =
         kernel.map(|_| result_table("ligament generalized forces", labels.clone(), time, tau_lig));
+    let generalized_forces = result_table("Inverse Dynamics Generalized Forces", labels, time, tau);
+    crate::finite::trajectory("ID coordinates", &traj)?;
+    crate::finite::table("ID generalized forces", &generalized_forces)?;
+    if let Some(t) = &ligament_forces {
+        crate::finite::table("ID ligament generalized forces", t)?;
+    }
     Ok(IdOutput {
-        generalized_forces: result_table("Inverse Dynamics Generalized Forces", labels, time, tau),
+        generalized_forces,
         ligament_forces,
         trajectory: traj,
         diagnostics: warnings,

@@ -15,11 +15,15 @@
 //! * [`power`]: joint powers `tau * qd`;
 //! * [`ligament_forces`]: ligament tensions and their generalized forces over a trajectory.
 //!
-//! [`motion`] matches coordinate tables to a model. What this crate does not do: read or write
+//! [`motion`] matches coordinate tables to a model (and refuses tables that are not a motion
+//! of it, or hold values that are no coordinate). No tool returns a number that is not
+//! finite: each checks its results last and returns [`ToolError::NonFinite`] naming the
+//! quantity, column and time instead. What this crate does not do: read or write
 //! files (talus-cli does), or know about paths and working directories.
 
 pub mod analyze;
 mod error;
+mod finite;
 pub mod id;
 pub mod ik;
 pub mod ligament_forces;

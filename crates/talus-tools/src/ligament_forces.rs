@@ -252,10 +252,16 @@ pub fn run(
     } else {
         Vec::new()
     };
-    Ok(LigamentForcesOutput {
+    let out = LigamentForcesOutput {
         tension: result_table("ligament tensions", names, time, tension),
         generalized_forces: result_table("ligament generalized forces", labels, time, total),
         per_ligament,
         diagnostics,
-    })
+    };
+    crate::finite::table("ligament tension", &out.tension)?;
+    crate::finite::table("ligament generalized forces", &out.generalized_forces)?;
+    for t in &out.per_ligament {
+        crate::finite::table(&t.meta.name, t)?;
+    }
+    Ok(out)
 }

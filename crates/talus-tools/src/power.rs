@@ -121,10 +121,9 @@ pub fn run(
         .iter()
         .map(|(_, _, n)| format!("{n}_power"))
         .collect();
-    Ok(PowerOutput {
-        power: result_table("joint powers", labels, tr.time(), data),
-        diagnostics,
-    })
+    let power = result_table("joint powers", labels, tr.time(), data);
+    crate::finite::table("joint power", &power)?;
+    Ok(PowerOutput { power, diagnostics })
 }
 
 /// The moments' rows must be the trajectory's frames.

@@ -403,6 +403,23 @@ pub fn run_with_progress(
             residual_max: d.max,
         })
         .collect();
+    crate::finite::trajectory("IK coordinates", &out.trajectory)?;
+    let figures: Vec<f64> = out
+        .per_frame
+        .iter()
+        .flat_map(|d| [d.objective, d.total_squared_error, d.rms, d.max])
+        .collect();
+    crate::finite::values(
+        "IK marker errors",
+        &[
+            "objective".into(),
+            "total_squared_error".into(),
+            "marker_error_RMS".into(),
+            "marker_error_max".into(),
+        ],
+        out.trajectory.time(),
+        &figures,
+    )?;
     Ok(out)
 }
 

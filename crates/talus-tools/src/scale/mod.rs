@@ -643,10 +643,36 @@ pub fn run(
         }
         None => None,
     };
+    if let Some(pl) = &placement {
+        check_placement(pl)?;
+    }
     Ok(ScaleOutput {
         factors,
         scaled,
         placement,
         diagnostics: warnings,
     })
+}
+
+/// The marker placer's results are finite (the static pose, its marker errors and objective,
+/// the moved markers); the factors are checked by [`scale_model`].
+fn check_placement(pl: &MarkerPlacement) -> Result<(), ToolError> {
+    let t = [pl.time];
+    let (names, _) = crate::motion::model_coordinates(&pl.model);
+    crate::finite::values("static pose", &names, &t, &pl.q)?;
+    let (names, errors): (Vec<String>, Vec<f64>) = pl.marker_errors.iter().cloned().unzip();
+    // A marker absent from the static trial has no error (NaN): not a result.
+    let present: Vec<f64> = errors
+        .iter()
+        .map(|e| if e.is_nan() { 0.0 } else { *e })
+        .collect();
+    crate::finite::values("static pose marker errors", &names, &t, &present)?;
+    crate::finite::values("static pose", &["objective".into()], &t, &[pl.objective])?;
+    let markers = pl.model.markers();
+    let names: Vec<String> = markers.iter().map(|m| m.name.clone()).collect();
+    for axis in 0..3 {
+        let v: Vec<f64> = markers.iter().map(|m| m.location[axis]).collect();
+        crate::finite::values("placed marker locations", &names, &t, &v)?;
+    }
+    Ok(())
 }
