@@ -1,13 +1,15 @@
 //! Bad trials and setups give clear reports, never a panic or a silent wrong answer:
-//! frames with no marker at all (NaN rows), a marker never seen, one wild marker in one frame,
-//! unknown names in the tasks. Per-frame IK and the Kalman smoother on subject01 walk1
+//! frames with no marker at all (NaN rows), a marker never seen, one wild marker in one frame
+//! (rejected by per-frame IK's robust rule, gated by the smoother), unknown names in the tasks. Per-frame IK and the Kalman smoother on subject01 walk1
 //! (gait2354, every model marker with weight 1).
 
 use talus_io::Trc;
 use talus_model::{Model, MotionType};
 use talus_tools::ToolError;
-use talus_tools::ik::{IkInput, IkMethod, IkOutput, IkSettings, KalmanSettings, TaskSpec};
-use talus_trial::Series;
+use talus_tools::ik::{
+    FrameSettings, IkInput, IkMethod, IkOutput, IkSettings, KalmanSettings, OutlierRule, TaskSpec,
+};
+use talus_trial::{Series, WarningCode};
 
 /// IK of `trc` by `settings` (its method).
 fn ik(model: &Model, trc: &Trc, settings: &IkSettings) -> Result<IkOutput, ToolError> {
@@ -191,7 +193,7 @@ fn marker_never_seen_is_named_and_does_not_contribute() {
 }
 
 #[test]
-fn wild_marker_is_the_worst_per_frame_and_gated_by_the_smoother() {
+fn wild_marker_is_rejected_per_frame_and_gated_by_the_smoother() {
     let Some((model, trc)) = load() else {
         return;
     };
@@ -201,21 +203,79 @@ fn wild_marker_is_the_worst_per_frame_and_gated_by_the_smoother() {
     let mut wild = trc.clone();
     wild.positions[wf * nm + m][0] += 0.5;
 
-    let out = run_frame_ik(&model, &wild, TaskSpec::default()).expect("frame ik");
-    let task = out
+    // Without the robust rule (OpenSim's IK): least squares spreads the 0.5 m outlier, its
+    // error stays well above 0.25 m and it is the frame's worst marker.
+    let plain = ik(
+        &model,
+        &wild,
+        &IkSettings {
+            frame: FrameSettings {
+                outliers: OutlierRule::off(),
+                ..FrameSettings::default()
+            },
+            ..IkSettings::default()
+        },
+    )
+    .expect("frame ik without the rule");
+    let task = plain
         .marker_names
         .iter()
         .position(|n| n == "R.Shank.Front")
         .expect("task");
-    let d = &out.per_frame[wf];
+    let d = &plain.per_frame[wf];
     assert_eq!(d.worst, Some(task), "the wild marker is the worst");
-    // Least squares spreads a 0.5 m outlier: its error stays well above 0.25 m.
     assert!(d.max > 0.25, "its error is reported: {} m", d.max);
+    assert!(d.rejections.is_empty(), "nothing rejected without the rule");
+
+    // With the rule (the default): rejected at that frame only, named in the diagnostics and
+    // a warning, and the pose is the one without the marker.
+    let clean = run_frame_ik(&model, &trc, TaskSpec::default()).expect("clean");
+    let out = run_frame_ik(&model, &wild, TaskSpec::default()).expect("frame ik");
+    let d = &out.per_frame[wf];
+    assert_eq!(
+        d.rejections.iter().map(|r| r.marker).collect::<Vec<_>>(),
+        vec![task],
+        "the wild marker is rejected"
+    );
+    let r = &d.rejections[0];
+    // 0.5 m off: spread by least squares it keeps more than half; solved without it, it is
+    // about 0.5 m from its model marker.
+    assert!(r.residual > 0.25 && r.residual > r.threshold, "{r:?}");
+    assert!((r.distance - 0.5).abs() < 0.05, "{r:?}");
+    assert_eq!(
+        d.markers_used,
+        out.marker_names.len() - 1,
+        "one marker left out"
+    );
+    assert_ne!(d.worst, Some(task), "a rejected marker is not the worst");
+    let rejected_elsewhere: usize = out
+        .per_frame
+        .iter()
+        .enumerate()
+        .filter(|(f, _)| *f != wf)
+        .map(|(_, d)| d.rejections.len())
+        .sum();
+    assert_eq!(rejected_elsewhere, 0, "no other frame has a rejection");
     let text = out.diagnostics_text();
     let line = text.lines().nth(wf + 1).expect("diagnostics line");
     assert!(
-        line.contains("R.Shank.Front"),
+        line.ends_with("\tR.Shank.Front"),
         "named in the diagnostics: {line}"
+    );
+    let warned: Vec<_> = out.diagnostics.with_code(WarningCode::Rejected).collect();
+    assert_eq!(warned.len(), 1, "one rejection warning: {warned:?}");
+    assert_eq!(warned[0].subject.as_deref(), Some("R.Shank.Front"));
+    assert_eq!(warned[0].frames, vec![wf]);
+    // Dropping one of 31 markers in one frame: the pose is within 0.5 degree of the clean
+    // one (without R.Heel for the whole trial it moves < 5 degrees, see above), where the
+    // plain solve is bent by degrees.
+    let dev = max_rot_diff(&model, out.q(wf), clean.q(wf));
+    let dev_plain = max_rot_diff(&model, plain.q(wf), clean.q(wf));
+    eprintln!("wild marker, frame {wf}: robust {dev:.3} deg, plain {dev_plain:.3} deg from clean");
+    assert!(dev < 0.5, "robust pose near the clean one: {dev} deg");
+    assert!(
+        dev_plain > 1.0,
+        "the outlier bends the plain solve: {dev_plain} deg"
     );
 
     let s = KalmanSettings::default();

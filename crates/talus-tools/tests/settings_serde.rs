@@ -8,7 +8,7 @@ use talus_tools::analyze::AnalyzeSettings;
 use talus_tools::id::IdSettings;
 use talus_tools::ik::{
     CoordinateTaskSpec, CoordinateValue, IkMethod, IkSettings, ImdWeightSettings, MarkerWeights,
-    TaskSpec,
+    OutlierRule, TaskSpec,
 };
 use talus_tools::ligament_forces::LigamentForcesSettings;
 use talus_tools::power::PowerSettings;
@@ -74,10 +74,28 @@ fn ik_settings_round_trip_and_refuse_unknown_keys() {
     refuses_unknown::<IkSettings>(r#"{"methd": "kalman"}"#, "methd");
     refuses_unknown::<IkSettings>(r#"{"kalman": {"marker_nois": 1}}"#, "marker_nois");
     refuses_unknown::<IkSettings>(r#"{"frame": {"tolerance": 1}}"#, "tolerance");
+    refuses_unknown::<IkSettings>(r#"{"frame": {"outliers": {"floor": 0.1}}}"#, "floor");
+    // The robust rule, off or retuned, from a partial settings file.
+    let mut off = IkSettings::default();
+    off.frame.outliers = OutlierRule::off();
+    round_trip(&off);
+    let partial: IkSettings =
+        serde_json::from_str(r#"{"frame": {"outliers": {"enabled": false}}}"#).unwrap();
+    assert_eq!(partial, off);
     // Today's defaults.
     let d = IkSettings::default();
     assert_eq!(d.method, IkMethod::Frame);
     assert_eq!(d.frame.max_iterations, 200);
+    assert_eq!(
+        d.frame.outliers,
+        OutlierRule {
+            enabled: true,
+            jump_m: 0.05,
+            floor_m: 0.10,
+            median_factor: 5.0,
+            max_rejections: 3,
+        }
+    );
     assert_eq!(d.kalman.marker_noise, 0.005);
     assert_eq!(d.kalman.gate_threshold, 21.1);
     assert_eq!(d.time_range, (f64::NEG_INFINITY, f64::INFINITY));

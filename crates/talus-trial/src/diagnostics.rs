@@ -48,6 +48,9 @@ pub enum WarningCode {
     MarkerNeverSeen,
     /// A measurement was rejected as an outlier (gate, robust rule).
     Rejected,
+    /// A measurement looks like an outlier but was kept (rejecting it would leave the
+    /// estimate under-determined, or too many were rejected already): the result follows it.
+    OutlierKept,
     /// A frame's solve did not converge.
     NotConverged,
     /// A coordinate the model has is absent from the data; held at its default.

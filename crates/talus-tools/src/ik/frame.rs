@@ -12,6 +12,50 @@
 //! 4. Converged when, after an accepted step, the relative decrease of `F` is below
 //!    `objective_tolerance` **and** the largest step component is below `step_tolerance`, or
 //!    when the projected gradient is below `gradient_tolerance`.
+//!
+//! # Outliers: the robust rule of per-frame IK ([`OutlierRule`], on by default)
+//! Least squares follows a wild sample: one marker 0.3 to 5 m off bends the whole chain
+//! towards it, and the next frames, warm-started from the bent pose, may never come back.
+//! After a frame is solved, let `e_i` be the distance (m) between each present marker and its
+//! model marker, `m` their median, and `b_i` marker i's distance in the last earlier frame
+//! where it was used (its usual misfit: soft tissue, placement). Marker i's threshold is
+//!
+//! * `T_i = max(b_i + jump_m, median_factor * m)` when it has such a frame,
+//! * `T_i = max(floor_m, median_factor * m)` otherwise (the first frame it is seen in),
+//!
+//! by default `jump_m = 0.05 m`, `floor_m = 0.10 m`, `median_factor = 5`. The marker furthest
+//! beyond its threshold (largest `e_i - T_i > 0`) is an outlier: it is dropped for this frame
+//! (as a missing marker: out of the sum and of `W`) and the frame is solved again **from the
+//! same starting pose** as the first solve (the warm start, not the pose the outlier bent).
+//! This repeats, one marker at a time, at most `max_rejections` (3) times per frame, so that a
+//! swap of two markers drops both. A marker is never dropped when the pose would become
+//! under-determined without it: when the rank of the Gauss-Newton matrix `H = J^T J` (plus
+//! the coordinate tasks) over the free coordinates, at the starting pose, would fall (pivots of
+//! its Cholesky factorisation below 1e-8 of their diagonal count as zero). Every rejection is
+//! in the frame's diagnostics ([`super::FrameDiagnostics::rejections`]) and is a warning
+//! ([`WarningCode::Rejected`]: marker, residual, threshold); an outlier kept (the pose would be
+//! under-determined, or `max_rejections` reached) is a warning too
+//! ([`WarningCode::OutlierKept`]): that frame's pose follows it, so it does not warm-start the
+//! next frames (they start from the frames before it). Neither a rejected marker nor a kept
+//! outlier updates its baseline.
+//!
+//! Why these numbers. A marker's misfit changes slowly from frame to frame but differs much
+//! between markers: in OpenSim's own tutorial trial (gait2354 subject01 walk1, 60 Hz)
+//! R.Acromium sits 7.2 to 8.5 cm from its model marker in every frame (scaling and soft
+//! tissue) while the frame's median residual is 0.4 to 2.3 cm, so no threshold common to all
+//! markers below 8.5 cm (nor any multiple of the median below 18) leaves that clean trial
+//! alone. Hence the per-marker baseline `b_i`: the largest rise of any marker's residual from
+//! one frame to the next in walk1 is 1.3 cm, and `jump_m` = 5 cm leaves a margin of almost 4
+//! for faster motions; 10 cm, above every clean residual of walk1, covers a marker without
+//! history. The factor 5 raises the thresholds only where the whole frame fits poorly (a
+//! median above 1 cm for a marker that usually fits well, above 2 cm for one without
+//! history), so that such a frame is not stripped of its worst markers one by one. On clean data nothing is rejected and the results are the first
+//! solve's, bit for bit. What the rule cannot see: a sample that, once least squares has
+//! spread it, rises less than 5 cm above its marker's usual residual (on the synthetic trials
+//! of `tests/ik_outliers.rs` offsets of 8 cm and more are caught, 5 cm are not), or stays below
+//! 10 cm where the marker has no history; and a marker that drifts away by less than 5 cm per
+//! frame. The Kalman smoother's innovation gate, which compares each marker with its
+//! prediction, is the tool for those.
 
 use serde::{Deserialize, Serialize};
 use talus_dynamics::{Workspace, point_jacobian_dq_into};
@@ -37,6 +81,9 @@ pub struct FrameSettings {
     pub gradient_tolerance: f64,
     /// Starting pose of the first frame (length nq); `None`: the model's default pose.
     pub initial_q: Option<Vec<f64>>,
+    /// The robust rule against marker outliers (module doc); per-frame IK (`method = frame`)
+    /// only.
+    pub outliers: OutlierRule,
 }
 
 impl Default for FrameSettings {
@@ -47,8 +94,85 @@ impl Default for FrameSettings {
             step_tolerance: 1e-6,
             gradient_tolerance: 1e-14,
             initial_q: None,
+            outliers: OutlierRule::default(),
         }
     }
+}
+
+/// The robust rule of per-frame IK (module doc): after a frame's solve, the marker furthest
+/// beyond its threshold (its last residual plus `jump_m`, or `floor_m` without one; at least
+/// `median_factor` times the frame's median residual) is dropped and the frame solved again.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct OutlierRule {
+    /// Apply the rule. Default `true`.
+    pub enabled: bool,
+    /// How far (m, > 0) a marker's residual may rise above its residual in the last earlier
+    /// frame where it was used. Default 0.05.
+    pub jump_m: f64,
+    /// The threshold of a marker without such a frame (m, > 0). Default 0.10.
+    pub floor_m: f64,
+    /// The threshold as a multiple of the frame's median marker residual (> 0). Default 5.
+    pub median_factor: f64,
+    /// Most markers dropped in one frame. Default 3.
+    pub max_rejections: usize,
+}
+
+impl Default for OutlierRule {
+    fn default() -> Self {
+        OutlierRule {
+            enabled: true,
+            jump_m: 0.05,
+            floor_m: 0.10,
+            median_factor: 5.0,
+            max_rejections: 3,
+        }
+    }
+}
+
+impl OutlierRule {
+    /// No rule: every present marker is used (OpenSim's IK).
+    pub fn off() -> OutlierRule {
+        OutlierRule {
+            enabled: false,
+            ..OutlierRule::default()
+        }
+    }
+
+    /// Checks the settings.
+    ///
+    /// # Errors
+    /// [`ToolError::NotPositive`] for a jump, floor or factor that is not a positive number.
+    pub fn validate(&self) -> Result<(), ToolError> {
+        for (setting, value) in [
+            ("frame.outliers.jump_m", self.jump_m),
+            ("frame.outliers.floor_m", self.floor_m),
+            ("frame.outliers.median_factor", self.median_factor),
+        ] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(ToolError::NotPositive { setting, value });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A marker dropped from one frame by the robust rule.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rejection {
+    /// Marker task index.
+    pub marker: usize,
+    /// Its residual in the solve that rejected it (m).
+    pub residual: f64,
+    /// The rule's threshold in that solve (m).
+    pub threshold: f64,
+    /// The median residual of that solve (m).
+    pub median: f64,
+    /// Its residual in the last earlier frame where it was used (m), the baseline of its
+    /// threshold; `None` when it had none (the threshold's floor was `floor_m`).
+    pub previous: Option<f64>,
+    /// Its distance from the model marker at the frame's final pose (m).
+    pub distance: f64,
 }
 
 /// The solution of one frame.
@@ -140,6 +264,89 @@ fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64]) {
     }
 }
 
+/// Rank of the symmetric positive semi-definite leading `n x n` block of the row-major `a`
+/// (stride `n`, destroyed): the pivots of its Cholesky factorisation that stay above
+/// `1e-8` times their diagonal entry (a pivot below that is taken as zero and its column
+/// dropped).
+fn semidefinite_rank(a: &mut [f64], n: usize) -> usize {
+    let mut rank = 0;
+    for j in 0..n {
+        let diag = a[j * n + j];
+        let mut d = diag;
+        for k in 0..j {
+            d -= a[j * n + k] * a[j * n + k];
+        }
+        // (A NaN pivot counts as zero too.)
+        if d.is_nan() || d <= 1e-8 * diag {
+            for i in j..n {
+                a[i * n + j] = 0.0;
+            }
+            continue;
+        }
+        rank += 1;
+        let d = d.sqrt();
+        a[j * n + j] = d;
+        for i in j + 1..n {
+            let mut v = a[i * n + j];
+            for k in 0..j {
+                v -= a[i * n + k] * a[j * n + k];
+            }
+            a[i * n + j] = v / d;
+        }
+    }
+    rank
+}
+
+/// The median of the finite values of `v` (NaN if none); `buf` is scratch.
+fn median_of(v: &[f64], buf: &mut Vec<f64>) -> f64 {
+    buf.clear();
+    buf.extend(v.iter().copied().filter(|x| x.is_finite()));
+    if buf.is_empty() {
+        return f64::NAN;
+    }
+    buf.sort_by(f64::total_cmp);
+    let n = buf.len();
+    if n % 2 == 1 {
+        buf[n / 2]
+    } else {
+        0.5 * (buf[n / 2 - 1] + buf[n / 2])
+    }
+}
+
+/// Why the robust rule kept an outlier.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum KeptBecause {
+    /// Without it the pose is under-determined.
+    Undetermined,
+    /// `max_rejections` markers were already dropped in the frame.
+    TooMany,
+}
+
+/// An outlier the robust rule found but kept.
+#[derive(Debug, Clone, PartialEq)]
+pub struct KeptOutlier {
+    /// Marker task index.
+    pub marker: usize,
+    /// Its residual (m).
+    pub residual: f64,
+    /// The rule's threshold for it (m).
+    pub threshold: f64,
+    /// Why it was kept.
+    pub because: KeptBecause,
+}
+
+/// A frame solved with the robust rule: the result of the last solve, the markers it dropped
+/// and an outlier it had to keep.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobustResult {
+    /// The solution (without the rejected markers; their errors are NaN in it).
+    pub result: FrameResult,
+    /// The markers dropped, in the order dropped.
+    pub rejections: Vec<Rejection>,
+    /// An outlier left in the solve.
+    pub kept: Option<KeptOutlier>,
+}
+
 /// Buffers of per-frame IK for one model and task set, reused across iterations and frames
 /// (no allocation inside the solver loop).
 #[derive(Debug, Clone)]
@@ -160,6 +367,8 @@ pub struct FrameSolver {
     x_try: Vec<f64>,
     q_try: Vec<f64>,
     scale: Vec<f64>,
+    /// The robust rule's sorted residuals.
+    sorted: Vec<f64>,
 }
 
 impl FrameSolver {
@@ -199,6 +408,7 @@ impl FrameSolver {
             x_try: vec![0.0; nf],
             q_try: vec![0.0; nq],
             scale: vec![0.0; tasks.markers.len()],
+            sorted: Vec::with_capacity(tasks.markers.len()),
         }
     }
 
@@ -379,6 +589,140 @@ impl FrameSolver {
             objective: f,
         }
     }
+
+    /// The rank of `H` over the free coordinates at `q` with the markers present in `obs`
+    /// (and the coordinate tasks), for the robust rule's determinacy test.
+    fn rank_at(
+        &mut self,
+        model: &Model,
+        ws: &mut Workspace,
+        tasks: &IkTasks,
+        obs: &[Vec3],
+        targets: &[f64],
+        q: &[f64],
+    ) -> usize {
+        marker_scales_into(tasks, obs, &mut self.scale);
+        ws.update_positions(model, q);
+        self.normal_equations(model, ws, tasks, obs, targets, q);
+        let n = self.nf;
+        self.a[..n * n].copy_from_slice(&self.h);
+        semidefinite_rank(&mut self.a, n)
+    }
+
+    /// Solves one frame with the robust rule of `settings.outliers` (module doc):
+    /// [`FrameSolver::solve`], then while a marker is beyond its threshold and may be dropped,
+    /// drops the one furthest beyond and solves again from `q_init`. `previous[i]`: marker
+    /// task i's residual in the last earlier frame where it was used (m), the baseline of its
+    /// threshold. With the rule off, or no outlier, the result is the first solve's.
+    ///
+    /// # Panics
+    /// As [`FrameSolver::solve`], and if `previous` does not have one entry per marker task.
+    #[track_caller]
+    #[allow(clippy::too_many_arguments)]
+    pub fn solve_robust(
+        &mut self,
+        model: &Model,
+        ws: &mut Workspace,
+        tasks: &IkTasks,
+        obs: &[Vec3],
+        targets: &[f64],
+        q_init: &[f64],
+        t: f64,
+        settings: &FrameSettings,
+        previous: &[Option<f64>],
+    ) -> RobustResult {
+        assert_eq!(
+            previous.len(),
+            tasks.markers.len(),
+            "one previous residual per marker task"
+        );
+        let mut result = self.solve(model, ws, tasks, obs, targets, q_init, t, settings);
+        let rule = &settings.outliers;
+        let mut rejections = Vec::new();
+        let mut kept = None;
+        if !rule.enabled {
+            return RobustResult {
+                result,
+                rejections,
+                kept,
+            };
+        }
+        let mut used: Option<Vec<Vec3>> = None;
+        let mut start: Option<Vec<f64>> = None;
+        loop {
+            let e = &result.marker_errors;
+            let median = median_of(e, &mut self.sorted);
+            let relative = rule.median_factor * median;
+            let threshold_of = |i: usize| match previous[i] {
+                Some(b) => (b + rule.jump_m).max(relative),
+                None => rule.floor_m.max(relative),
+            };
+            let Some((worst, beyond)) = e
+                .iter()
+                .enumerate()
+                .filter(|(_, v)| v.is_finite())
+                .map(|(i, v)| (i, v - threshold_of(i)))
+                .max_by(|a, b| a.1.total_cmp(&b.1))
+            else {
+                break;
+            };
+            // (NaN, from a rule with a NaN setting: no outlier.)
+            if beyond.is_nan() || beyond <= 0.0 {
+                break;
+            }
+            let (residual, threshold) = (e[worst], threshold_of(worst));
+            let outlier = |because| KeptOutlier {
+                marker: worst,
+                residual,
+                threshold,
+                because,
+            };
+            if rejections.len() >= rule.max_rejections {
+                kept = Some(outlier(KeptBecause::TooMany));
+                break;
+            }
+            // The starting pose, completed (locked, prescribed, coupled), for the rank test.
+            let start = start.get_or_insert_with(|| {
+                let mut q = q_init.to_vec();
+                for (&k, b) in tasks.free.iter().zip(&tasks.bounds) {
+                    let v = if q[k].is_finite() { q[k] } else { 0.0 };
+                    q[k] = v.clamp(b[0], b[1]);
+                }
+                tasks.complete_q(model, &mut q, t);
+                q
+            });
+            let current = used.get_or_insert_with(|| obs.to_vec());
+            let rank_with = self.rank_at(model, ws, tasks, current, targets, start);
+            let y = current[worst];
+            current[worst] = Vec3::new(f64::NAN, f64::NAN, f64::NAN);
+            let rank_without = self.rank_at(model, ws, tasks, current, targets, start);
+            if rank_without < rank_with {
+                current[worst] = y;
+                kept = Some(outlier(KeptBecause::Undetermined));
+                break;
+            }
+            rejections.push(Rejection {
+                marker: worst,
+                residual,
+                threshold,
+                median,
+                previous: previous[worst],
+                distance: f64::NAN,
+            });
+            result = self.solve(model, ws, tasks, current, targets, q_init, t, settings);
+        }
+        if !rejections.is_empty() {
+            let full = marker_errors(model, ws, tasks, obs, &result.q);
+            for r in &mut rejections {
+                r.distance = full[r.marker];
+            }
+        }
+        RobustResult {
+            result,
+            rejections,
+            kept,
+        }
+    }
 }
 
 /// Adds the columns of coupled (dependent) coordinates into their independent coordinates:
@@ -477,6 +821,7 @@ pub fn marker_errors(
 /// * `t`: time (s) for prescribed coordinates.
 ///
 /// A frame with no marker present returns `q_init` (completed) with `converged = false`.
+/// Every present marker is used: the robust rule is [`FrameSolver::solve_robust`]'s.
 ///
 /// # Panics
 /// On length mismatches (contract violation), like the dynamics kernels.
@@ -532,13 +877,15 @@ pub(crate) fn diagnostics(
         worst,
         markers_used: n,
         gated,
+        rejections: Vec::new(),
     }
 }
 
 /// Per-frame IK of the frames `range` of `trial` with matched tasks; each frame starts from
 /// the previous solution (the first from `settings.frame.initial_q`, checked by the caller,
-/// or the default pose). `progress(done, total)` is called after each frame. Frames that do
-/// not converge are warned about.
+/// or the default pose) and is solved with the robust rule of `settings.frame.outliers`
+/// (module doc). `progress(done, total)` is called after each frame. Frames that do not
+/// converge, rejected markers and outliers kept are warned about.
 ///
 /// # Errors
 /// [`ToolError::Trial`] if the output trajectory cannot be formed (it always can from a valid
@@ -565,6 +912,9 @@ pub(crate) fn run_frames(
     let mut prev: Option<Vec<f64>> = None;
     let mut prev2: Option<Vec<f64>> = None;
     let mut guess = q.clone();
+    // Each marker task's residual in the last frame where it was used (the robust rule's
+    // baselines).
+    let mut previous: Vec<Option<f64>> = vec![None; tasks.markers.len()];
     for (done, fi) in range.enumerate() {
         let obs = tasks.observations(trial, fi);
         let targets = tasks.coordinate_targets(model, fi);
@@ -580,10 +930,67 @@ pub(crate) fn run_frames(
             }
             _ => &q,
         };
-        let res = solver.solve(model, &mut ws, tasks, &obs, &targets, init, t, fs);
+        let RobustResult {
+            result: res,
+            rejections,
+            kept,
+        } = solver.solve_robust(
+            model, &mut ws, tasks, &obs, &targets, init, t, fs, &previous,
+        );
+        for r in &rejections {
+            let name = &tasks.markers[r.marker].name;
+            let base = match r.previous {
+                Some(b) => format!("its previous residual {b:.3} m + {} m", fs.outliers.jump_m),
+                None => format!("{} m, no previous residual", fs.outliers.floor_m),
+            };
+            warnings.warn(
+                WarningCode::Rejected,
+                Some(name),
+                Some(done),
+                format!(
+                    "marker '{name}' rejected as an outlier: residual {:.3} m > threshold {:.3} m (the larger of {base} and {} x the median residual {:.3} m); solved without it, it is {:.3} m from the model's marker",
+                    r.residual,
+                    r.threshold,
+                    fs.outliers.median_factor,
+                    r.median,
+                    r.distance
+                ),
+            );
+        }
+        // Baselines: the residuals of the markers used, except an outlier kept (its residual
+        // is no usual misfit).
+        for (i, (p, e)) in previous.iter_mut().zip(&res.marker_errors).enumerate() {
+            if e.is_finite() && kept.as_ref().is_none_or(|k| k.marker != i) {
+                *p = Some(*e);
+            }
+        }
+        if let Some(k) = &kept {
+            let name = &tasks.markers[k.marker].name;
+            let why = match k.because {
+                KeptBecause::Undetermined => "without it the pose is under-determined".to_string(),
+                KeptBecause::TooMany => format!(
+                    "{} markers were already rejected in this frame (frame.outliers.max_rejections)",
+                    fs.outliers.max_rejections
+                ),
+            };
+            warnings.warn(
+                WarningCode::OutlierKept,
+                Some(name),
+                Some(done),
+                format!(
+                    "marker '{name}' looks like an outlier (residual {:.3} m > {:.3} m) but is kept: {why}; this frame's pose follows it",
+                    k.residual, k.threshold
+                ),
+            );
+        }
+        // A pose that follows a kept outlier starts no later frame: they start from the
+        // frames before it.
+        let trusted = kept.is_none();
         if res.converged {
-            prev2 = prev.take();
-            prev = Some(res.q.clone());
+            if trusted {
+                prev2 = prev.take();
+                prev = Some(res.q.clone());
+            }
         } else {
             prev = None;
             prev2 = None;
@@ -603,15 +1010,19 @@ pub(crate) fn run_frames(
                 );
             }
         }
-        per_frame.push(diagnostics(
+        let mut d = diagnostics(
             t,
             res.iterations,
             res.converged,
             res.objective,
             &res.marker_errors,
             Vec::new(),
-        ));
-        q.clone_from(&res.q);
+        );
+        d.rejections = rejections;
+        per_frame.push(d);
+        if trusted {
+            q.clone_from(&res.q);
+        }
         time.push(t);
         frames.push(fi);
         qs.extend_from_slice(&res.q);

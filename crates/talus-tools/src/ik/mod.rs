@@ -28,6 +28,14 @@
 //! The [`IkOutput`] holds a [`Trajectory`] (q; the smoother adds qd, qdd and their standard
 //! deviations), the per-frame marker errors and a [`Diagnostics`].
 //!
+//! # Outliers
+//! Per-frame IK drops, frame by frame, a marker sample far beyond its usual residual and
+//! solves the frame again without it (the robust rule of [`frame`], on by default,
+//! [`FrameSettings::outliers`]; [`frame::OutlierRule::off`] gives OpenSim's IK); the smoother
+//! gates markers whose innovation fails a chi-square test ([`kalman`]). Either way the marker is
+//! named in the frame's diagnostics and in a [`WarningCode::Rejected`] warning, and left out of
+//! the frame's marker errors. Every result is finite ([`ToolError::NonFinite`] otherwise).
+//!
 //! Units: SI inside (m, rad); the tables made by [`IkOutput::motion_table`] are in degrees for
 //! rotational coordinates (`inDegrees=yes`), like OpenSim's `.mot`.
 
@@ -36,7 +44,10 @@ pub mod kalman;
 mod tasks;
 pub mod weights;
 
-pub use frame::{FrameResult, FrameSettings, FrameSolver, marker_errors, objective, solve_frame};
+pub use frame::{
+    FrameResult, FrameSettings, FrameSolver, KeptBecause, KeptOutlier, OutlierRule, Rejection,
+    RobustResult, marker_errors, objective, solve_frame,
+};
 pub use kalman::KalmanSettings;
 pub use tasks::{
     CoordinateRole, CoordinateTask, CoordinateTaskSpec, CoordinateValue, IkTasks, MarkerTask,
@@ -141,6 +152,10 @@ pub struct FrameDiagnostics {
     pub markers_used: usize,
     /// Markers rejected by the innovation gate (Kalman only), task indices.
     pub gated: Vec<usize>,
+    /// Markers dropped by the robust rule (per-frame IK only, [`frame::OutlierRule`]), in the
+    /// order dropped, with their residuals. Like gated markers they are not in
+    /// `total_squared_error`, `rms`, `max`, `worst` or `markers_used`.
+    pub rejections: Vec<frame::Rejection>,
 }
 
 /// Result of an IK run over a trial.
@@ -278,7 +293,9 @@ impl IkOutput {
 
     /// Per-frame diagnostics as tab-separated text with a header line: time, iterations,
     /// converged, objective, total_squared_error (m^2), rms_m, max_m, worst_marker,
-    /// markers_used, gated (comma-separated names).
+    /// markers_used, gated: the markers left out of the frame as outliers, comma-separated
+    /// names (the smoother's innovation gate, or per-frame IK's robust rule in the order it
+    /// dropped them; `-` for none).
     pub fn diagnostics_text(&self) -> String {
         let mut s = String::from(
             "time\titerations\tconverged\tobjective\ttotal_squared_error\trms_m\tmax_m\tworst_marker\tmarkers_used\tgated\n",
@@ -291,6 +308,7 @@ impl IkOutput {
             let gated: Vec<&str> = d
                 .gated
                 .iter()
+                .chain(d.rejections.iter().map(|r| &r.marker))
                 .filter_map(|&i| self.marker_names.get(i).map(|s| s.as_str()))
                 .collect();
             s.push_str(&format!(
@@ -385,7 +403,10 @@ pub fn run_with_progress(
         }
     };
     let mut out = match settings.method {
-        IkMethod::Frame => frame::run_frames(model, markers, &tasks, range, settings, progress)?,
+        IkMethod::Frame => {
+            settings.frame.outliers.validate()?;
+            frame::run_frames(model, markers, &tasks, range, settings, progress)?
+        }
         IkMethod::Kalman => {
             kalman::run_smoother(model, markers, &tasks, range, settings, progress)?
         }
