@@ -214,3 +214,55 @@ fn scale_failures_name_the_element_and_write_nothing() {
     std::fs::set_permissions(&locked, std::fs::Permissions::from_mode(0o644)).unwrap();
     let _ = std::fs::remove_dir_all(&d);
 }
+
+#[test]
+fn a_motion_of_another_model_is_refused_naming_the_file_and_writes_nothing() {
+    let (Some(model), Some(motion)) = (
+        talus_testkit::shared_or_skip(
+            "foreign_motion",
+            "data/opensim/reference/subject01_gait2354/subject01_simbody.osim",
+        ),
+        talus_testkit::shared_or_skip(
+            "foreign_motion",
+            "data/opensim/arm26/arm26_InverseKinematics.mot",
+        ),
+    ) else {
+        return;
+    };
+    let d = tmp("foreign_motion");
+    let out = d.join("id.sto");
+    let (m, q) = (model.to_str().unwrap(), motion.to_str().unwrap());
+    for args in [
+        vec![
+            "id",
+            "--model",
+            m,
+            "--coordinates",
+            q,
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        vec![
+            "analyze",
+            "--model",
+            m,
+            "--coordinates",
+            q,
+            "--out",
+            d.to_str().unwrap(),
+        ],
+    ] {
+        let (code, _, err) = talus(&args);
+        assert_eq!(code, 1, "{err}");
+        assert!(
+            err.contains("arm26_InverseKinematics.mot"),
+            "names the file: {err}"
+        );
+        assert!(err.contains("not a motion of this model"), "{err}");
+        assert!(err.contains("'r_shoulder_elev'"), "names a column: {err}");
+        assert!(err.contains("'pelvis_tilt'"), "names a coordinate: {err}");
+    }
+    assert!(!out.exists(), "nothing written");
+    let written: Vec<_> = std::fs::read_dir(&d).unwrap().collect();
+    assert!(written.is_empty(), "analyze wrote nothing: {written:?}");
+}
