@@ -30,10 +30,22 @@
 //!   Rauch-Tung-Striebel covariances the previous version computed with a Cholesky of `P-`
 //!   per frame, to the 4 printed decimals of the ground-truth test).
 //!   q, qd and qdd and their standard deviations come out of the smoother directly.
+//! * Memory: the backward pass needs, per frame, the predicted mean and covariance (`3nf x
+//!   3nf`) and the update's `Z` and `m`; kept for every frame they grew as frames x n^2 (4.7 GB
+//!   for 100 000 frames of gait2354, n = 69). The forward pass instead keeps a checkpoint of its
+//!   state (filtered mean and covariance, pose vector, the gate's residuals: all that a step
+//!   reads besides the trial) at the start of every block of `B = ceil(sqrt(frames))` frames,
+//!   and the steps of the last block. The backward pass goes block by block from the last: it
+//!   recomputes the block's forward steps from its checkpoint, then runs the recursion over
+//!   them. The recomputation performs the same operations on the same state, so the results
+//!   are bit-identical to keeping every step (a unit test compares several block lengths with
+//!   one block of all the frames); memory is `O(sqrt(frames) n^2 + frames n)`, and the time
+//!   that of about two forward passes plus the backward one.
 //!
 //! The stages: `SmootherModel` (noise per coordinate and marker), the starting pose (per-frame
 //! IK of the first frame), the forward pass (`Forward`: predict, linearise and gate, iterated
-//! update, covariance), the backward pass, and the output (q, qd, qdd and standard deviations,
+//! update, covariance; `Checkpoint`), the backward pass (`Backward`, fed block by block by
+//! `run_smoother_in_blocks`), and the output (q, qd, qdd and standard deviations,
 //! completed for locked, prescribed and coupled coordinates; marker errors at the smoothed q).
 //!
 //! Not enforced by the smoother: coordinate clamping ranges (estimates outside a clamped
@@ -304,8 +316,8 @@ impl SmootherModel {
 
 /// Kalman-smoother IK of the frames `range` of `trial` with matched tasks (module doc).
 /// `progress(done, total)` counts the forward frames then the backward frames (total = 2 x
-/// frames). `settings.frame.initial_q` (checked by the caller) starts the first frame's
-/// per-frame IK.
+/// frames; a backward frame includes its recomputed forward step). `settings.frame.initial_q`
+/// (checked by the caller) starts the first frame's per-frame IK.
 ///
 /// # Errors
 /// [`ToolError::NotPositive`] for non-positive noise settings.
@@ -317,8 +329,39 @@ pub(crate) fn run_smoother(
     settings: &IkSettings,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<IkOutput, ToolError> {
+    let block = block_length(range.len());
+    run_smoother_in_blocks(model, trial, tasks, range, settings, block, progress)
+}
+
+/// Frames per block of the backward pass for a trial of `frames` frames: `ceil(sqrt(frames))`,
+/// which minimises the `frames / block` checkpoints plus the `block` stored steps (module doc).
+fn block_length(frames: usize) -> usize {
+    let mut b = (frames as f64).sqrt().ceil() as usize;
+    // The float square root can be one off for large counts; settle on the exact ceiling.
+    while b > 1 && (b - 1) * (b - 1) >= frames {
+        b -= 1;
+    }
+    while b * b < frames {
+        b += 1;
+    }
+    b.max(1)
+}
+
+/// [`run_smoother`] with the forward state checkpointed every `block` frames (module doc).
+/// The results do not depend on `block`, bit for bit; only memory does.
+fn run_smoother_in_blocks(
+    model: &Model,
+    trial: &Markers,
+    tasks: &IkTasks,
+    range: std::ops::Range<usize>,
+    settings: &IkSettings,
+    block: usize,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<IkOutput, ToolError> {
+    let block = block.max(1);
     let sm = SmootherModel::new(model, tasks, &settings.kalman)?;
     let frames: Vec<usize> = range.clone().collect();
+    let nfr = frames.len();
     let mut warnings = tasks.diagnostics.clone();
     tasks.check_trial(trial, range, &mut warnings);
     if !tasks.coordinates.is_empty() {
@@ -334,18 +377,63 @@ pub(crate) fn run_smoother(
     }
     let mut ws = Workspace::new(model);
     let q_start = starting_pose(model, &mut ws, tasks, trial, frames[0], settings);
-    let total = 2 * frames.len();
-    let mut fwd = Forward::new(model, tasks, &settings.kalman, &sm, &q_start);
-    for (step_i, &fi) in frames.iter().enumerate() {
-        let dt = if step_i == 0 {
+    let total = 2 * nfr;
+    let dt_of = |step_i: usize| {
+        if step_i == 0 {
             0.0
         } else {
-            trial.time()[fi] - trial.time()[frames[step_i - 1]]
-        };
-        fwd.step(&mut ws, trial, fi, step_i, dt, &mut warnings);
+            trial.time()[frames[step_i]] - trial.time()[frames[step_i - 1]]
+        }
+    };
+    let mut fwd = Forward::new(model, tasks, &settings.kalman, &sm, &q_start);
+    // Forward pass: a checkpoint at the start of every block; the steps of the block in
+    // progress are kept (after the loop, those of the last block, which the backward pass
+    // then needs first and does not recompute).
+    let mut checkpoints = Vec::with_capacity(nfr.div_ceil(block));
+    let mut steps: Vec<Step> = Vec::with_capacity(block.min(nfr));
+    let mut iterations = Vec::with_capacity(nfr);
+    let mut gated = Vec::with_capacity(nfr);
+    for (step_i, &fi) in frames.iter().enumerate() {
+        if step_i % block == 0 {
+            checkpoints.push(fwd.checkpoint());
+            steps.clear();
+        }
+        let (st, it, g) = fwd.step(&mut ws, trial, fi, step_i, dt_of(step_i), &mut warnings);
+        steps.push(st);
+        iterations.push(it);
+        gated.push(g);
         progress(step_i + 1, total);
     }
-    let (xs_all, var_all) = backward_pass(&fwd.steps, sm.nf, frames.len(), total, progress);
+    // Backward pass, block by block from the last: the block's forward steps recomputed from
+    // its checkpoint (the same operations on the same state, so the same bits; the warnings
+    // were raised by the first pass and are not raised again), then the recursion over them.
+    let mut bw = Backward::new(sm.nf, nfr);
+    let mut recomputed = Diagnostics::default();
+    let mut first = true;
+    while let Some(cp) = checkpoints.pop() {
+        let start = checkpoints.len() * block;
+        let end = (start + block).min(nfr);
+        if !first {
+            fwd.restore(&cp);
+            steps.clear();
+            for step_i in start..end {
+                let (st, _, _) = fwd.step(
+                    &mut ws,
+                    trial,
+                    frames[step_i],
+                    step_i,
+                    dt_of(step_i),
+                    &mut recomputed,
+                );
+                steps.push(st);
+            }
+        }
+        for k in (start..end).rev() {
+            bw.step(k, &steps[k - start]);
+            progress(nfr + (nfr - k), total);
+        }
+        first = false;
+    }
     assemble(
         model,
         &mut ws,
@@ -353,10 +441,10 @@ pub(crate) fn run_smoother(
         trial,
         &frames,
         &Smoothed {
-            xs: xs_all,
-            var: var_all,
-            iterations: fwd.iterations,
-            gated: fwd.gated,
+            xs: bw.xs,
+            var: bw.var,
+            iterations,
+            gated,
         },
         warnings,
     )
@@ -384,8 +472,9 @@ fn starting_pose(
     super::solve_frame(model, ws, &tk, &obs, &[], &q0, t0, &settings.frame).q
 }
 
-/// The forward pass (iterated extended Kalman filter): its state, its buffers (allocated once)
-/// and what it keeps of each frame for the backward pass.
+/// The forward pass (iterated extended Kalman filter): its state and its buffers (allocated
+/// once). A step's results depend on the state alone ([`Checkpoint`]): every buffer is
+/// written before it is read within a step.
 struct Forward<'a> {
     model: &'a Model,
     tasks: &'a IkTasks,
@@ -410,9 +499,16 @@ struct Forward<'a> {
     lam: DMatrix<f64>,
     resid_pred: Vec<[f64; 3]>,
     resid_it: Vec<[f64; 3]>,
-    steps: Vec<Step>,
-    iterations: Vec<usize>,
-    gated: Vec<Vec<usize>>,
+}
+
+/// The state of the forward pass between two steps, all that a step reads besides the
+/// trial: filtered mean and covariance, the pose vector (its coordinates that are neither
+/// free nor completed keep their starting values) and the gate's residuals.
+struct Checkpoint {
+    x: DVector<f64>,
+    p: DMatrix<f64>,
+    q: Vec<f64>,
+    last_resid: Vec<Option<[f64; 3]>>,
 }
 
 impl<'a> Forward<'a> {
@@ -454,10 +550,25 @@ impl<'a> Forward<'a> {
             lam: DMatrix::<f64>::zeros(nf, nf),
             resid_pred: vec![[0.0; 3]; nm],
             resid_it: vec![[0.0; 3]; nm],
-            steps: Vec::new(),
-            iterations: Vec::new(),
-            gated: Vec::new(),
         }
+    }
+
+    /// The state before the next step.
+    fn checkpoint(&self) -> Checkpoint {
+        Checkpoint {
+            x: self.x.clone(),
+            p: self.p.clone(),
+            q: self.q.clone(),
+            last_resid: self.last_resid.clone(),
+        }
+    }
+
+    /// Returns to a state saved by [`Forward::checkpoint`].
+    fn restore(&mut self, c: &Checkpoint) {
+        self.x.copy_from(&c.x);
+        self.p.copy_from(&c.p);
+        self.q.copy_from_slice(&c.q);
+        self.last_resid.copy_from_slice(&c.last_resid);
     }
 
     /// Sets the free coordinates of `q` from the first `nf` entries of `x`, completes the
@@ -471,7 +582,8 @@ impl<'a> Forward<'a> {
     }
 
     /// One frame `fi` (forward step `step_i`, `dt` after the previous one): predict,
-    /// linearise and gate, iterated update, filtered covariance.
+    /// linearise and gate, iterated update, filtered covariance. Returns what the backward
+    /// pass needs, the IEKF iterations and the markers rejected by the gate.
     fn step(
         &mut self,
         ws: &mut Workspace,
@@ -480,7 +592,7 @@ impl<'a> Forward<'a> {
         step_i: usize,
         dt: f64,
         warnings: &mut Diagnostics,
-    ) {
+    ) -> (Step, usize, Vec<usize>) {
         let (nf, n) = (self.sm.nf, self.sm.n);
         let t = trial.time()[fi];
         if step_i > 0 {
@@ -530,15 +642,14 @@ impl<'a> Forward<'a> {
                 self.last_resid[i] = Some([e.x, e.y, e.z]);
             }
         }
-        self.steps.push(Step {
+        let step = Step {
             x_pred,
             p_pred,
             z: zs,
             m: mvec,
             dt,
-        });
-        self.iterations.push(iterations);
-        self.gated.push(gated);
+        };
+        (step, iterations, gated)
     }
 
     /// The constant-acceleration prediction over `dt`: `x = F x`, `P = F P F^T + Q`.
@@ -743,34 +854,47 @@ impl<'a> Forward<'a> {
     }
 }
 
-/// The backward pass (modified Bryson-Frazier) over the forward steps: smoothed means and
-/// the diagonals of the smoothed covariances, per frame. Calls `progress(nfr + done, total)`.
-fn backward_pass(
-    steps: &[Step],
+/// The backward pass (modified Bryson-Frazier), fed the forward steps from the last frame to
+/// the first: the adjoint state carried between frames, its buffers, and the smoothed means
+/// and the diagonals of the smoothed covariances per frame.
+struct Backward {
     nf: usize,
-    nfr: usize,
-    total: usize,
-    progress: &mut dyn FnMut(usize, usize),
-) -> (Vec<DVector<f64>>, Vec<DVector<f64>>) {
-    let n = 3 * nf;
-    let mut lam_hat = DMatrix::<f64>::zeros(n, n);
-    let mut l_hat = DVector::<f64>::zeros(n);
-    let mut xs_all = vec![DVector::zeros(0); nfr];
-    let mut var_all = vec![DVector::zeros(0); nfr];
-    let mut t_mat = DMatrix::<f64>::zeros(n, nf);
-    let mut w_mat = DMatrix::<f64>::zeros(n, n);
-    for k in (0..nfr).rev() {
-        let st = &steps[k];
+    lam_hat: DMatrix<f64>,
+    l_hat: DVector<f64>,
+    t_mat: DMatrix<f64>,
+    w_mat: DMatrix<f64>,
+    xs: Vec<DVector<f64>>,
+    var: Vec<DVector<f64>>,
+}
+
+impl Backward {
+    fn new(nf: usize, nfr: usize) -> Self {
+        let n = 3 * nf;
+        Self {
+            nf,
+            lam_hat: DMatrix::<f64>::zeros(n, n),
+            l_hat: DVector::<f64>::zeros(n),
+            t_mat: DMatrix::<f64>::zeros(n, nf),
+            w_mat: DMatrix::<f64>::zeros(n, n),
+            xs: vec![DVector::zeros(0); nfr],
+            var: vec![DVector::zeros(0); nfr],
+        }
+    }
+
+    /// Frame `k` from its forward step `st` (frames `k + 1..` done).
+    fn step(&mut self, k: usize, st: &Step) {
+        let nf = self.nf;
+        let n = 3 * nf;
         let c = st.p_pred.view((0, 0), (n, nf));
         let d = c * &st.z; // K H restricted to q columns (n x nf)
         // Lambda~ = H^T S^-1 H + E^T Lambda^ E, E = I - [D 0 0]
-        t_mat.gemm(1.0, &lam_hat, &d, 0.0); // Lambda^ D
-        let dtt = d.transpose() * &t_mat; // D^T Lambda^ D
-        let mut lt = lam_hat.clone();
+        self.t_mat.gemm(1.0, &self.lam_hat, &d, 0.0); // Lambda^ D
+        let dtt = d.transpose() * &self.t_mat; // D^T Lambda^ D
+        let mut lt = self.lam_hat.clone();
         for col in 0..nf {
             for row in 0..n {
-                lt[(row, col)] -= t_mat[(row, col)];
-                lt[(col, row)] -= t_mat[(row, col)];
+                lt[(row, col)] -= self.t_mat[(row, col)];
+                lt[(col, row)] -= self.t_mat[(row, col)];
             }
         }
         for a in 0..nf {
@@ -788,28 +912,26 @@ fn backward_pass(
             }
         }
         // lambda~ = -H^T S^-1 nu + E^T lambda^
-        let mut ltv = l_hat.clone();
-        let dl = d.transpose() * &l_hat;
+        let mut ltv = self.l_hat.clone();
+        let dl = d.transpose() * &self.l_hat;
         for a in 0..nf {
             ltv[a] -= dl[a] + st.m[a];
         }
         let xs = &st.x_pred - &st.p_pred * &ltv;
         // Covariance by the same recursion: P_s = P- - P- Lambda~ P-; only its diagonal is
         // needed (the symmetric block form in `smoothed_variances`).
-        let var = smoothed_variances(&st.p_pred, &lt, &mut w_mat, nf);
-        xs_all[k] = xs;
-        var_all[k] = var;
+        let var = smoothed_variances(&st.p_pred, &lt, &mut self.w_mat, nf);
+        self.xs[k] = xs;
+        self.var[k] = var;
         // to the previous frame
         if k > 0 {
             ft_left(&mut lt, nf, st.dt);
             f_right(&mut lt, nf, st.dt);
-            lam_hat = lt;
+            self.lam_hat = lt;
             ft_vec(&mut ltv, nf, st.dt);
-            l_hat = ltv;
+            self.l_hat = ltv;
         }
-        progress(nfr + (nfr - k), total);
     }
-    (xs_all, var_all)
 }
 
 /// What the passes found per frame.
@@ -979,6 +1101,118 @@ fn frame_figures(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::ik::TaskSpec;
+
+    /// Every number of an output as bits, the iterations and gated markers per frame, and the
+    /// warning lines.
+    type Fingerprint = (Vec<u64>, Vec<(usize, Vec<usize>)>, Vec<String>);
+
+    fn fingerprint(out: &IkOutput) -> Fingerprint {
+        let mut bits: Vec<u64> = out.trajectory.time().iter().map(|v| v.to_bits()).collect();
+        for s in [
+            Series::Q,
+            Series::Qd,
+            Series::Qdd,
+            Series::QStd,
+            Series::QdStd,
+            Series::QddStd,
+        ] {
+            let v = out.trajectory.series(s).expect("every series");
+            bits.extend(v.iter().map(|v| v.to_bits()));
+        }
+        for d in &out.per_frame {
+            for v in [d.objective, d.total_squared_error, d.rms, d.max] {
+                bits.push(v.to_bits());
+            }
+        }
+        let frames = out
+            .per_frame
+            .iter()
+            .map(|d| (d.iterations, d.gated.clone()))
+            .collect();
+        (bits, frames, out.diagnostics.lines(|f| format!("{f}: ")))
+    }
+
+    /// The checkpointed backward pass against the former one, which kept every forward step
+    /// (one block of all the frames: nothing recomputed): bit for bit the same numbers,
+    /// iterations, gated markers and warnings for blocks of 1, 2, 7 (not dividing the 61
+    /// frames) and the default `ceil(sqrt(61)) = 8` frames. The trial (talus-synth's stance
+    /// on the 8-DOF right foot) has a marker 5 cm off for 4 frames (gated), one drifting by
+    /// 3 mm per frame (passed by the gate only because it subtracts the residual of the
+    /// previous frame, so a checkpoint that lost those residuals would show), a 15-frame gap of
+    /// another and a frame without markers.
+    #[test]
+    fn checkpointed_backward_pass_is_bit_identical_to_storing_every_step() {
+        let model = talus_foot::build_foot(&talus_foot::FootOptions {
+            sides: talus_foot::Sides::Right,
+            body_mass: Some(75.0),
+            ..talus_foot::FootOptions::with_dof(talus_foot::Dof::Eight)
+        })
+        .expect("foot model");
+        let stance = talus_synth::synthesise(&model, &talus_synth::StanceSettings::default())
+            .expect("stance");
+        let m = &stance.markers;
+        let nm = m.labels().len();
+        let mut pos = m.positions().to_vec();
+        for f in 20..24 {
+            pos[f * nm + 2][0] += 0.05;
+        }
+        for (f, p) in pos.chunks_mut(nm).enumerate() {
+            p[7][1] += 3e-3 * f as f64;
+        }
+        for f in 30..45 {
+            pos[f * nm + 5] = [f64::NAN; 3];
+        }
+        for p in &mut pos[50 * nm..51 * nm] {
+            *p = [f64::NAN; 3];
+        }
+        let trial = Markers::new(m.labels().to_vec(), m.time().to_vec(), pos).expect("trial");
+        let tasks = IkTasks::new(&model, trial.labels(), &TaskSpec::default()).expect("tasks");
+        let settings = IkSettings {
+            method: super::super::IkMethod::Kalman,
+            ..IkSettings::default()
+        };
+        let nfr = trial.nframes();
+        assert_eq!(nfr, 61);
+        assert_eq!(block_length(nfr), 8);
+        let run = |block: usize| {
+            run_smoother_in_blocks(
+                &model,
+                &trial,
+                &tasks,
+                0..nfr,
+                &settings,
+                block,
+                &mut |_, _| {},
+            )
+            .expect("smoother")
+        };
+        let whole = fingerprint(&run(nfr));
+        assert!(
+            whole.1[20..24].iter().any(|(_, g)| g.contains(&2)),
+            "the displaced marker is gated"
+        );
+        for block in [1, 2, 7, block_length(nfr)] {
+            let f = fingerprint(&run(block));
+            assert!(f.0 == whole.0, "block {block}: numbers differ");
+            assert_eq!(f.1, whole.1, "block {block}: iterations or gated markers");
+            assert_eq!(f.2, whole.2, "block {block}: warnings");
+        }
+    }
+
+    #[test]
+    fn block_length_is_the_ceiling_of_the_square_root() {
+        for (frames, b) in [(1, 1), (2, 2), (4, 2), (5, 3), (151, 13), (100_000, 317)] {
+            assert_eq!(block_length(frames), b, "{frames} frames");
+        }
+        for frames in [9_999_999_999usize, 10_000_000_000, 10_000_000_001] {
+            let b = block_length(frames);
+            assert!(
+                b * b >= frames && (b - 1) * (b - 1) < frames,
+                "{frames}: {b}"
+            );
+        }
+    }
 
     /// A deterministic symmetric 3nf x 3nf matrix with entries in about [-1, 1] (plus `diag`
     /// on the diagonal).
