@@ -2,7 +2,7 @@
 
 use crate::IoError;
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Writes `contents` to `path` atomically: the bytes go to a hidden temporary file in the same
 /// folder, which is then renamed over `path`. On failure the temporary file is removed and
@@ -86,41 +86,156 @@ pub fn write_all_atomic(files: &[(&Path, &[u8])]) -> Result<(), IoError> {
 /// Writes `contents` to the hidden temporary file beside `path` (checked) and returns its
 /// path.
 fn stage(path: &Path, contents: &[u8]) -> Result<std::path::PathBuf, IoError> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => std::path::PathBuf::from("."),
-    };
-    let read_only = |p: &Path| {
-        std::fs::metadata(p)
-            .map(|m| m.permissions().readonly())
-            .unwrap_or(false)
-    };
-    if read_only(path) || read_only(&dir) {
-        return Err(IoError::io(
-            path,
-            std::io::Error::new(
-                std::io::ErrorKind::PermissionDenied,
-                "refusing to write: the file or its folder is read-only (give another output path, e.g. --out)",
-            ),
-        ));
-    }
-    let file_name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .ok_or_else(|| IoError::format(&path.display().to_string(), "path has no file name"))?;
-    let tmp = dir.join(format!(".{}.tmp{}", file_name, std::process::id()));
-    let result = (|| -> std::io::Result<()> {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(contents)?;
-        f.flush()
-    })();
-    match result {
-        Ok(()) => Ok(tmp),
-        Err(e) => {
+    let mut f = StagedFile::create(path)?;
+    f.write_all(contents)?;
+    f.finish()?;
+    Ok(f.keep())
+}
+
+/// A file written piece by piece into the hidden temporary file beside its path, renamed over
+/// the path only by [`StagedFile::commit`] (or [`commit_all`], for a run's outputs all or
+/// none); dropped before that, it removes its temporary file and leaves the path as it was.
+/// For outputs too large to hold in memory as a whole: each piece goes to the file as it is
+/// written (buffered). The checks of [`write_atomic`] apply.
+#[derive(Debug)]
+pub struct StagedFile {
+    path: PathBuf,
+    tmp: PathBuf,
+    /// `None` once finished (flushed and closed) or kept.
+    file: Option<std::io::BufWriter<std::fs::File>>,
+    /// False once renamed or handed on: the temporary file is then not removed on drop.
+    owns_tmp: bool,
+}
+
+impl StagedFile {
+    /// Creates the temporary file of `path`.
+    ///
+    /// # Errors
+    /// [`IoError::Io`] naming `path` when its folder or the file itself is read-only or the
+    /// temporary file cannot be created; [`IoError::Format`] for a path without a file name.
+    pub fn create(path: &Path) -> Result<Self, IoError> {
+        let dir = match path.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        let read_only = |p: &Path| {
+            std::fs::metadata(p)
+                .map(|m| m.permissions().readonly())
+                .unwrap_or(false)
+        };
+        if read_only(path) || read_only(&dir) {
+            return Err(IoError::io(
+                path,
+                std::io::Error::new(
+                    std::io::ErrorKind::PermissionDenied,
+                    "refusing to write: the file or its folder is read-only (give another output path, e.g. --out)",
+                ),
+            ));
+        }
+        let file_name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .ok_or_else(|| IoError::format(&path.display().to_string(), "path has no file name"))?;
+        let tmp = dir.join(format!(".{}.tmp{}", file_name, std::process::id()));
+        let file = std::fs::File::create(&tmp).map_err(|e| {
             let _ = std::fs::remove_file(&tmp);
-            Err(IoError::io(path, e))
+            IoError::io(path, e)
+        })?;
+        Ok(Self {
+            path: path.to_path_buf(),
+            tmp,
+            file: Some(std::io::BufWriter::with_capacity(1 << 16, file)),
+            owns_tmp: true,
+        })
+    }
+
+    /// The path the file is renamed to by [`StagedFile::commit`].
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Appends `bytes`.
+    ///
+    /// # Errors
+    /// [`IoError::Io`] naming the path (disk full, ...), or writing after [`StagedFile::finish`].
+    pub fn write_all(&mut self, bytes: &[u8]) -> Result<(), IoError> {
+        match &mut self.file {
+            Some(f) => f.write_all(bytes).map_err(|e| IoError::io(&self.path, e)),
+            None => Err(IoError::io(
+                &self.path,
+                std::io::Error::other("written after it was finished"),
+            )),
         }
     }
+
+    /// Flushes and closes the temporary file (done by [`StagedFile::commit`] if not before).
+    ///
+    /// # Errors
+    /// [`IoError::Io`] naming the path.
+    pub fn finish(&mut self) -> Result<(), IoError> {
+        if let Some(f) = self.file.take() {
+            f.into_inner()
+                .map_err(|e| IoError::io(&self.path, e.into_error()))?;
+        }
+        Ok(())
+    }
+
+    /// Finishes the file and renames it over its path.
+    ///
+    /// # Errors
+    /// As [`StagedFile::finish`]; [`IoError::Io`] naming the path when the rename fails (the
+    /// temporary file is then removed).
+    pub fn commit(mut self) -> Result<(), IoError> {
+        self.finish()?;
+        let tmp = self.keep();
+        commit(&tmp, &self.path)
+    }
+
+    /// The temporary file's path, no longer removed on drop.
+    fn keep(&mut self) -> PathBuf {
+        self.owns_tmp = false;
+        self.tmp.clone()
+    }
+}
+
+impl Drop for StagedFile {
+    fn drop(&mut self) {
+        if self.owns_tmp {
+            self.file = None;
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
+}
+
+/// Commits staged files as one step: every file is finished first, and only when all are
+/// are they renamed into place, in order. On a failure while finishing, every temporary file
+/// is removed and no path is touched; a failing rename (which only happens when the folder
+/// itself goes away) can leave the earlier ones renamed, as in [`write_all_atomic`].
+///
+/// # Errors
+/// [`IoError::Format`] if a path appears twice; otherwise the first [`IoError::Io`] in order,
+/// naming its path.
+pub fn commit_all(files: Vec<StagedFile>) -> Result<(), IoError> {
+    let mut files = files;
+    for (i, f) in files.iter().enumerate() {
+        if files[..i].iter().any(|g| g.path == f.path) {
+            return Err(IoError::format(
+                &f.path.display().to_string(),
+                "the same output path is given twice",
+            ));
+        }
+    }
+    for f in &mut files {
+        f.finish()?;
+    }
+    let mut result = Ok(());
+    for mut f in files {
+        if result.is_ok() {
+            let tmp = f.keep();
+            result = commit(&tmp, &f.path);
+        }
+    }
+    result
 }
 
 /// Renames a staged temporary file over `path` (removing it on failure).

@@ -21,7 +21,7 @@ pub mod sto;
 pub mod trc;
 pub mod validate;
 
-pub use atomic::{write_all_atomic, write_atomic};
+pub use atomic::{StagedFile, commit_all, write_all_atomic, write_atomic};
 pub use c3d::{
     C3d, C3dAnalog, C3dParameter, C3dPoints, C3dValue, ForcePlate, GroundReaction, Processor,
     parse_c3d, read_c3d,
@@ -30,7 +30,8 @@ pub use csv::{csv_to_string, write_csv};
 pub use error::{IoError, Location, Rule};
 pub use info::{DataFileInfo, DataKind, ForcePlateInfo, data_file_info};
 pub use sto::{
-    format_number, parse_sto, parse_sto_bytes, push_number, read_sto, sto_to_string, write_sto,
+    StoWriter, format_number, parse_sto, parse_sto_bytes, push_number, read_sto, sto_to_string,
+    write_sto,
 };
 pub use talus_trial::{ShapeError, Table, TableMeta};
 pub use trc::{

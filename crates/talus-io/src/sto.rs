@@ -8,7 +8,7 @@
 //! every format is in the crate README. The writer writes what it is given, NaN included (as
 //! `NaN`, which OpenSim reads).
 
-use crate::atomic::{display_name, read_to_string, write_atomic};
+use crate::atomic::{StagedFile, display_name, read_to_string};
 use crate::error::{Location, Rule};
 use crate::validate::{Field, TimeColumn, check_field, first_duplicate};
 use crate::{IoError, Table, TableMeta};
@@ -448,6 +448,21 @@ pub fn push_number(out: &mut String, v: f64) {
 /// free-text comments without `=`, `endheader`, the label line and tab-separated rows, numbers in
 /// shortest round-trip form (see [`format_number`]).
 pub fn sto_to_string(table: &Table) -> String {
+    let mut s = sto_header(table, table.nrows());
+    let nc = table.ncols();
+    for (r, t) in table.time.iter().enumerate() {
+        push_row(
+            &mut s,
+            *t,
+            (0..nc).map(|c| table.data.get(r * nc + c).copied()),
+        );
+    }
+    s
+}
+
+/// The header of [`sto_to_string`] for a table of `nrows` rows with the labels and metadata of
+/// `table` (its data and times are not read), label line included.
+fn sto_header(table: &Table, nrows: usize) -> String {
     use std::fmt::Write as _;
     let m = &table.meta;
     let mut s = String::new();
@@ -458,7 +473,7 @@ pub fn sto_to_string(table: &Table) -> String {
     };
     let _ = writeln!(s, "{}", name.replace(['\n', '\r'], " "));
     let _ = writeln!(s, "version={}", m.version.unwrap_or(1));
-    let _ = writeln!(s, "nRows={}", table.nrows());
+    let _ = writeln!(s, "nRows={nrows}");
     let _ = writeln!(s, "nColumns={}", table.ncols() + 1);
     if let Some(d) = m.in_degrees {
         let _ = writeln!(s, "inDegrees={}", if d { "yes" } else { "no" });
@@ -491,22 +506,37 @@ pub fn sto_to_string(table: &Table) -> String {
         s.push_str(l);
     }
     s.push('\n');
-    let nc = table.ncols();
-    for (r, t) in table.time.iter().enumerate() {
-        push_number(&mut s, *t);
-        for c in 0..nc {
-            s.push('\t');
-            push_number(
-                &mut s,
-                table.data.get(r * nc + c).copied().unwrap_or(f64::NAN),
-            );
-        }
-        s.push('\n');
-    }
     s
 }
 
-/// Writes a table atomically as an OpenSim 4 `.sto`/`.mot` file (see [`sto_to_string`]).
+/// Appends one row of [`sto_to_string`]: the time, then each value (a missing one as `NaN`).
+fn push_row(s: &mut String, time: f64, values: impl Iterator<Item = Option<f64>>) {
+    push_number(s, time);
+    for v in values {
+        s.push('\t');
+        push_number(s, v.unwrap_or(f64::NAN));
+    }
+    s.push('\n');
+}
+
+/// The checks of [`write_sto`] on the labels of `table`.
+fn check_labels(p: &str, table: &Table) -> Result<(), IoError> {
+    if let Some(l) = table
+        .labels
+        .iter()
+        .chain(std::iter::once(&table.meta.time_label))
+        .find(|l| l.contains(['\t', '\n', '\r']))
+    {
+        return Err(IoError::format(
+            p,
+            format!("label {l:?} contains a tab or newline"),
+        ));
+    }
+    Ok(())
+}
+
+/// Writes a table atomically as an OpenSim 4 `.sto`/`.mot` file (see [`sto_to_string`]), row
+/// by row into its temporary file (the text is never held whole).
 ///
 /// # Errors
 /// [`IoError::Format`] if `data.len() != nrows() * ncols()` or a label contains a tab or newline;
@@ -525,16 +555,90 @@ pub fn write_sto(path: impl AsRef<Path>, table: &Table) -> Result<(), IoError> {
             ),
         ));
     }
-    if let Some(l) = table
-        .labels
-        .iter()
-        .chain(std::iter::once(&table.meta.time_label))
-        .find(|l| l.contains(['\t', '\n', '\r']))
-    {
-        return Err(IoError::format(
-            &p,
-            format!("label {l:?} contains a tab or newline"),
-        ));
+    let mut w = StoWriter::create(path, table, table.nrows())?;
+    let nc = table.ncols();
+    for (r, t) in table.time.iter().enumerate() {
+        w.push_row(*t, &table.data[r * nc..(r + 1) * nc])?;
     }
-    write_atomic(path, sto_to_string(table).as_bytes())
+    w.finish()?.commit()
+}
+
+/// A `.sto`/`.mot` file written row by row, for tables too large to hold: the header (of a
+/// table with the labels and metadata given and the number of rows announced) goes into the
+/// file's [`StagedFile`] at once, each row as it is pushed. The bytes are those
+/// [`write_sto`] writes for the whole table. Nothing is at the path until the staged file that
+/// [`StoWriter::finish`] returns is committed.
+#[derive(Debug)]
+pub struct StoWriter {
+    file: StagedFile,
+    ncols: usize,
+    nrows: usize,
+    rows: usize,
+    line: String,
+}
+
+impl StoWriter {
+    /// Starts the file at `path` with the header of `header` (its labels and metadata; its
+    /// data and times are not read) for `nrows` rows.
+    ///
+    /// # Errors
+    /// [`IoError::Format`] if a label contains a tab or newline; [`IoError::Io`] as
+    /// [`StagedFile::create`].
+    pub fn create(path: &Path, header: &Table, nrows: usize) -> Result<Self, IoError> {
+        check_labels(&display_name(path), header)?;
+        let mut file = StagedFile::create(path)?;
+        file.write_all(sto_header(header, nrows).as_bytes())?;
+        Ok(Self {
+            file,
+            ncols: header.ncols(),
+            nrows,
+            rows: 0,
+            line: String::new(),
+        })
+    }
+
+    /// Appends the row of `values` (one per label) at `time`.
+    ///
+    /// # Errors
+    /// [`IoError::Format`] for a row of another length or beyond the rows announced;
+    /// [`IoError::Io`] as [`StagedFile::write_all`].
+    pub fn push_row(&mut self, time: f64, values: &[f64]) -> Result<(), IoError> {
+        if values.len() != self.ncols || self.rows == self.nrows {
+            return Err(IoError::format(
+                &display_name(self.file.path()),
+                format!(
+                    "row {} has {} values; the table has {} rows x {} columns",
+                    self.rows,
+                    values.len(),
+                    self.nrows,
+                    self.ncols
+                ),
+            ));
+        }
+        self.line.clear();
+        push_row(&mut self.line, time, values.iter().copied().map(Some));
+        self.rows += 1;
+        self.file.write_all(self.line.as_bytes())
+    }
+
+    /// The rows pushed so far.
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+
+    /// Finishes the file after the last row.
+    ///
+    /// # Errors
+    /// [`IoError::Format`] when fewer rows were pushed than announced; [`IoError::Io`] as
+    /// [`StagedFile::finish`].
+    pub fn finish(mut self) -> Result<StagedFile, IoError> {
+        if self.rows != self.nrows {
+            return Err(IoError::format(
+                &display_name(self.file.path()),
+                format!("{} rows written of {} announced", self.rows, self.nrows),
+            ));
+        }
+        self.file.finish()?;
+        Ok(self.file)
+    }
 }

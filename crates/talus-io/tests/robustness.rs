@@ -230,3 +230,98 @@ fn write_all_atomic_writes_every_file_or_none() {
     std::fs::set_permissions(&ro, std::fs::Permissions::from_mode(0o755)).unwrap();
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The names in `dir`, sorted.
+fn names_in(dir: &std::path::Path) -> Vec<String> {
+    let mut names: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    names.sort();
+    names
+}
+
+/// `StoWriter` rows are the bytes `sto_to_string` renders for the whole table (the rendering
+/// `write_sto` also streams); nothing is at the path before the commit; a writer that is
+/// dropped, short of rows or given a row of the wrong width leaves nothing behind.
+#[test]
+fn sto_writer_streams_the_bytes_of_the_whole_table_or_nothing() {
+    let dir = std::env::temp_dir().join(format!("talus_sto_writer_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut t = talus_io::Table::new(vec!["a".into(), "b".into(), "c".into()]);
+    t.meta.name = "Streamed".into();
+    t.meta.in_degrees = Some(false);
+    t.meta.header.push(("units".into(), "m".into()));
+    t.meta.comments.push("a comment".into());
+    for r in 0..1000 {
+        let x = r as f64 * 0.001;
+        t.push_row(
+            x,
+            &[x.sin(), -1.5e-7 * x, if r == 7 { f64::NAN } else { 0.0 }],
+        )
+        .unwrap();
+    }
+    let want = talus_io::sto_to_string(&t);
+    // write_sto streams the same bytes.
+    let whole = dir.join("whole.sto");
+    talus_io::write_sto(&whole, &t).unwrap();
+    assert_eq!(std::fs::read_to_string(&whole).unwrap(), want);
+    // Row by row, from a header table without rows.
+    let mut header = t.clone();
+    header.time.clear();
+    header.data.clear();
+    let path = dir.join("rows.sto");
+    let mut w = talus_io::StoWriter::create(&path, &header, t.nrows()).unwrap();
+    for r in 0..t.nrows() {
+        w.push_row(t.time[r], t.row(r)).unwrap();
+    }
+    assert_eq!(w.rows(), 1000);
+    let staged = w.finish().unwrap();
+    assert!(!path.exists(), "nothing at the path before the commit");
+    staged.commit().unwrap();
+    assert_eq!(std::fs::read_to_string(&path).unwrap(), want);
+    assert_eq!(names_in(&dir), ["rows.sto", "whole.sto"]);
+    // Dropped half way, short of rows, or a row of the wrong width: no file, no temporary.
+    let other = dir.join("other.sto");
+    let mut w = talus_io::StoWriter::create(&other, &header, 3).unwrap();
+    w.push_row(0.0, &[1.0, 2.0, 3.0]).unwrap();
+    drop(w);
+    let mut w = talus_io::StoWriter::create(&other, &header, 3).unwrap();
+    w.push_row(0.0, &[1.0, 2.0, 3.0]).unwrap();
+    let err = w.finish().unwrap_err();
+    assert!(err.to_string().contains("1 rows written of 3"), "{err}");
+    let mut w = talus_io::StoWriter::create(&other, &header, 3).unwrap();
+    let err = w.push_row(0.0, &[1.0, 2.0]).unwrap_err();
+    assert!(err.to_string().contains("has 2 values"), "{err}");
+    drop(w);
+    assert_eq!(names_in(&dir), ["rows.sto", "whole.sto"]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `commit_all` renames every staged file or none: a path given twice is refused and every
+/// temporary file removed; files dropped uncommitted leave nothing.
+#[test]
+fn commit_all_renames_every_staged_file_or_none() {
+    let dir = std::env::temp_dir().join(format!("talus_commit_all_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let (a, b) = (dir.join("a.txt"), dir.join("b.txt"));
+    std::fs::write(&a, "old a").unwrap();
+    let stage = |p: &std::path::Path, text: &str| {
+        let mut f = talus_io::StagedFile::create(p).unwrap();
+        f.write_all(text.as_bytes()).unwrap();
+        f
+    };
+    talus_io::commit_all(vec![stage(&a, "new a"), stage(&b, "new b")]).unwrap();
+    assert_eq!(std::fs::read_to_string(&a).unwrap(), "new a");
+    assert_eq!(std::fs::read_to_string(&b).unwrap(), "new b");
+    let err =
+        talus_io::commit_all(vec![stage(&a, "x"), stage(&b, "y"), stage(&a, "z")]).unwrap_err();
+    assert!(err.to_string().contains("twice"), "{err}");
+    assert_eq!(std::fs::read_to_string(&a).unwrap(), "new a");
+    assert_eq!(std::fs::read_to_string(&b).unwrap(), "new b");
+    drop(stage(&dir.join("c.txt"), "c"));
+    assert_eq!(names_in(&dir), ["a.txt", "b.txt"]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
