@@ -6,8 +6,9 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
+use talus_io::StoWriter;
 use talus_osim::setup::{Analysis, AnalysisKind, AnalyzeSetup};
-use talus_tools::analyze::{AnalyzeInput, AnalyzeOutput, AnalyzeSettings};
+use talus_tools::analyze::{AnalyzeInput, AnalyzeSettings, Quantity};
 
 use crate::setup::{SetupFile, required_path};
 use crate::warnings::{load_model, print_warnings};
@@ -225,43 +226,120 @@ fn setup_notes(s: &SetupFile<AnalyzeSetup>, ma: &Analysis) -> Vec<String> {
     notes
 }
 
-/// The tool: the analysis over the motion.
-fn run_tool(
-    model: &talus_model::Model,
+/// Step 1 of the tool: the coordinates splined, the elements listed, the warnings raised.
+fn prepare<'m>(
+    model: &'m talus_model::Model,
     table: &talus_io::Table,
     job: &AnalyzeJob,
-) -> Result<AnalyzeOutput> {
-    talus_tools::analyze::run(model, &AnalyzeInput { coordinates: table }, &job.settings)
+) -> Result<talus_tools::analyze::Analysis<'m>> {
+    talus_tools::analyze::Analysis::new(model, &AnalyzeInput { coordinates: table }, &job.settings)
         .with_context(|| format!("analysis of {}", job.coordinates.display()))
+}
+
+/// What a run did, for the terminal.
+#[derive(Debug, Clone)]
+pub struct AnalyzeSummary {
+    /// Output frames.
+    pub frames: usize,
+    /// Elements analysed.
+    pub elements: usize,
 }
 
 /// Runs a job and writes one `.sto` per quantity into the job's folder (created if missing):
 /// `<prefix>_PathAnalysis_length.sto`, `_lengthening_speed`, `_tension`,
-/// `_MomentArm_<coordinate>`.
+/// `_MomentArm_<coordinate>`. `show_progress` draws a progress bar on a terminal.
 ///
 /// # Errors
 /// Unreadable inputs, the tool's error, or an output that cannot be written.
-pub fn execute(job: &AnalyzeJob) -> Result<(AnalyzeOutput, Vec<PathBuf>)> {
+pub fn execute(job: &AnalyzeJob, show_progress: bool) -> Result<(AnalyzeSummary, Vec<PathBuf>)> {
     let lm = load_model(&job.model)
         .with_context(|| format!("cannot load model {}", job.model.display()))?;
     let table = talus_io::read_sto(&job.coordinates)
         .with_context(|| format!("cannot read coordinates {}", job.coordinates.display()))?;
-    let out = run_tool(&lm.model, &table, job)?;
-    print_warnings(&out.warning_lines());
-    let written = write(job, &out)?;
-    Ok((out, written))
+    let analysis = prepare(&lm.model, &table, job)?;
+    drop(table);
+    print_warnings(&analysis.warning_lines());
+    let bar = (show_progress && std::io::IsTerminal::is_terminal(&std::io::stderr())).then(|| {
+        let pb = indicatif::ProgressBar::new(analysis.nframes() as u64);
+        pb.set_style(
+            indicatif::ProgressStyle::with_template("analyze {bar:40} {pos}/{len}")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        pb
+    });
+    let written = write(job, &lm.model, &analysis, &mut |done| {
+        if let Some(pb) = &bar {
+            pb.set_position(done as u64);
+        }
+    });
+    if let Some(pb) = bar {
+        pb.finish_and_clear();
+    }
+    let summary = AnalyzeSummary {
+        frames: analysis.nframes(),
+        elements: analysis.names().len(),
+    };
+    Ok((summary, written?))
 }
 
-/// Writes the tables of `out` into the job's folder.
-fn write(job: &AnalyzeJob, out: &AnalyzeOutput) -> Result<Vec<PathBuf>> {
+/// Computes the frames and writes them into the job's folder as they come, each file into its
+/// hidden temporary file, all renamed at the end (a failure leaves none): a moment-arm file is
+/// started at its coordinate's first non-zero moment arm, with the all-zero rows before it,
+/// and a coordinate with none has no file. Calls `progress(done)` after each frame.
+fn write(
+    job: &AnalyzeJob,
+    model: &talus_model::Model,
+    analysis: &talus_tools::analyze::Analysis,
+    progress: &mut dyn FnMut(usize),
+) -> Result<Vec<PathBuf>> {
     std::fs::create_dir_all(&job.out_dir)
         .with_context(|| format!("cannot create {}", job.out_dir.display()))?;
-    let mut written = Vec::new();
-    for (suffix, t) in &out.tables() {
-        let p = job.out_dir.join(format!("{}_{suffix}.sto", job.prefix));
-        talus_io::write_sto(&p, t).with_context(|| format!("cannot write {}", p.display()))?;
-        written.push(p);
+    let nframes = analysis.nframes();
+    let path = |q: Quantity| {
+        job.out_dir
+            .join(format!("{}_{}.sto", job.prefix, q.file_suffix(model)))
+    };
+    let start = |q: Quantity| {
+        let p = path(q);
+        StoWriter::create(&p, &analysis.table_header(q), nframes)
+            .with_context(|| format!("cannot write {}", p.display()))
+    };
+    let mut writers: Vec<(Quantity, Option<StoWriter>)> = Vec::new();
+    for q in Quantity::all(model) {
+        let w = match q {
+            Quantity::MomentArm(_) => None,
+            _ => Some(start(q)?),
+        };
+        writers.push((q, w));
     }
+    let zeros = vec![0.0; analysis.names().len()];
+    let time = analysis.time();
+    analysis.for_each_frame(|fr| -> Result<()> {
+        for (q, w) in &mut writers {
+            let values = fr.values(*q);
+            if w.is_none() && values.iter().any(|v| *v != 0.0) {
+                let mut s = start(*q)?;
+                for &t in &time[..fr.index] {
+                    s.push_row(t, &zeros)?;
+                }
+                *w = Some(s);
+            }
+            if let Some(w) = w {
+                w.push_row(fr.time, values)?;
+            }
+        }
+        progress(fr.index + 1);
+        Ok(())
+    })?;
+    let mut staged = Vec::new();
+    let mut written = Vec::new();
+    for (q, w) in writers {
+        if let Some(w) = w {
+            staged.push(w.finish()?);
+            written.push(path(q));
+        }
+    }
+    talus_io::commit_all(staged)?;
     Ok(written)
 }
 
@@ -273,11 +351,11 @@ pub fn run(flags: &AnalyzeFlags) -> Result<()> {
     let start = Instant::now();
     let job = job_from(flags)?;
     print_warnings(&job.notes);
-    let (out, written) = execute(&job)?;
+    let (out, written) = execute(&job, true)?;
     eprintln!(
         "analyze: {} frames x {} elements, {} files in {:.1} ms -> {}",
-        out.time().len(),
-        out.names.len(),
+        out.frames,
+        out.elements,
         written.len(),
         start.elapsed().as_secs_f64() * 1e3,
         job.out_dir.display()

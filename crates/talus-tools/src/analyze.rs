@@ -18,9 +18,16 @@
 //! [`run`] takes the coordinates as read from a `.mot` ([`AnalyzeInput`]); the [`AnalyzeOutput`]
 //! holds the q and qd used and one labelled table per quantity. Output columns are the
 //! elements in this order: ligaments, path actuators, muscles.
+//!
+//! Memory: the outputs are elements x frames per quantity, and there are 3 + (coordinates)
+//! quantities (1.1 GB of numbers for 100 000 frames of gait2354's 54 muscles and 23
+//! coordinates). [`run`] holds them once. [`Analysis`] is the same computation in two steps
+//! for a caller that writes the frames as they come ([`Analysis::new`]: step 1 and the
+//! warnings; [`Analysis::for_each_frame`]: step 2 and 3, one frame at a time), so that only
+//! the splined coordinates are held; `talus analyze` writes its files so.
 
 use serde::{Deserialize, Serialize};
-use talus_dynamics::{Workspace, ligament_tension, path_kinematics};
+use talus_dynamics::{Workspace, ligament_tension, path_kinematics_into};
 use talus_model::{GeometryPath, Model};
 use talus_trial::{Diagnostics, Series, Table, Trajectory, WarningCode};
 
@@ -100,22 +107,22 @@ impl AnalyzeOutput {
     }
 
     /// The results as `(file suffix, table)` pairs, named like OpenSim's MuscleAnalysis
-    /// outputs: `PathAnalysis_length`, `PathAnalysis_lengthening_speed`,
-    /// `PathAnalysis_tension`, and `PathAnalysis_MomentArm_<coordinate>` for every coordinate
-    /// with a non-zero moment arm of some element at some frame. A trial's files are
-    /// `<trial>_<suffix>.sto`.
-    pub fn tables(&self) -> Vec<(String, Table)> {
+    /// outputs ([`Quantity::file_suffix`]): `PathAnalysis_length`,
+    /// `PathAnalysis_lengthening_speed`, `PathAnalysis_tension`, and
+    /// `PathAnalysis_MomentArm_<coordinate>` for every coordinate with a non-zero moment arm
+    /// of some element at some frame. A trial's files are `<trial>_<suffix>.sto`.
+    pub fn tables(&self) -> Vec<(String, &Table)> {
         let mut out = vec![
-            ("PathAnalysis_length".to_string(), self.length.clone()),
+            ("PathAnalysis_length".to_string(), &self.length),
             (
                 "PathAnalysis_lengthening_speed".to_string(),
-                self.lengthening_speed.clone(),
+                &self.lengthening_speed,
             ),
-            ("PathAnalysis_tension".to_string(), self.tension.clone()),
+            ("PathAnalysis_tension".to_string(), &self.tension),
         ];
         for (c, arms) in &self.moment_arms {
             if arms.data.iter().any(|v| *v != 0.0) {
-                out.push((format!("PathAnalysis_MomentArm_{c}"), arms.clone()));
+                out.push((format!("PathAnalysis_MomentArm_{c}"), arms));
             }
         }
         out
@@ -178,6 +185,249 @@ fn elements(model: &Model) -> (Vec<String>, Vec<ElementKind>, Vec<&GeometryPath>
     (names, kinds, paths)
 }
 
+/// The quantities of an analysis, one table (and one file) each.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Quantity {
+    /// Path length (m).
+    Length,
+    /// Lengthening speed dL/dt (m/s).
+    LengtheningSpeed,
+    /// Tension (N).
+    Tension,
+    /// Moment arms about the coordinate with this index (q order).
+    MomentArm(usize),
+}
+
+impl Quantity {
+    /// The quantities in output order: length, lengthening speed, tension, then the moment
+    /// arms of every coordinate of `model` in q order.
+    pub fn all(model: &Model) -> impl Iterator<Item = Quantity> {
+        [
+            Quantity::Length,
+            Quantity::LengtheningSpeed,
+            Quantity::Tension,
+        ]
+        .into_iter()
+        .chain((0..model.nq()).map(Quantity::MomentArm))
+    }
+
+    /// The table's name: `Length`, `LengtheningSpeed`, `Tension`, `MomentArm_<coordinate>`.
+    pub fn table_name(self, model: &Model) -> String {
+        match self {
+            Quantity::Length => "Length".into(),
+            Quantity::LengtheningSpeed => "LengtheningSpeed".into(),
+            Quantity::Tension => "Tension".into(),
+            Quantity::MomentArm(k) => format!("MomentArm_{}", model.coordinates()[k].name),
+        }
+    }
+
+    /// The file suffix, as OpenSim's MuscleAnalysis names its outputs:
+    /// `PathAnalysis_length`, `PathAnalysis_lengthening_speed`, `PathAnalysis_tension`,
+    /// `PathAnalysis_MomentArm_<coordinate>` (see [`AnalyzeOutput::tables`]).
+    pub fn file_suffix(self, model: &Model) -> String {
+        match self {
+            Quantity::Length => "PathAnalysis_length".into(),
+            Quantity::LengtheningSpeed => "PathAnalysis_lengthening_speed".into(),
+            Quantity::Tension => "PathAnalysis_tension".into(),
+            Quantity::MomentArm(k) => {
+                format!("PathAnalysis_MomentArm_{}", model.coordinates()[k].name)
+            }
+        }
+    }
+}
+
+/// One frame of an analysis, every slice in element order (`names`).
+#[derive(Debug, Clone, Copy)]
+pub struct AnalyzeFrame<'a> {
+    /// Output frame.
+    pub index: usize,
+    /// Time (s).
+    pub time: f64,
+    /// Path lengths (m).
+    pub length: &'a [f64],
+    /// Lengthening speeds (m/s).
+    pub lengthening_speed: &'a [f64],
+    /// Tensions (N).
+    pub tension: &'a [f64],
+    /// Moment arms, coordinate-major (`[k * elements + e]`).
+    moment_arms: &'a [f64],
+}
+
+impl<'a> AnalyzeFrame<'a> {
+    /// The moment arms `-dL/dq_k` of every element about coordinate `k`.
+    pub fn moment_arms(&self, k: usize) -> &'a [f64] {
+        let ne = self.length.len();
+        &self.moment_arms[k * ne..(k + 1) * ne]
+    }
+
+    /// The values of `quantity` in this frame, one per element.
+    pub fn values(&self, quantity: Quantity) -> &'a [f64] {
+        match quantity {
+            Quantity::Length => self.length,
+            Quantity::LengtheningSpeed => self.lengthening_speed,
+            Quantity::Tension => self.tension,
+            Quantity::MomentArm(k) => self.moment_arms(k),
+        }
+    }
+}
+
+/// An analysis prepared over a motion (module doc): the coordinates splined, the elements
+/// listed and the warnings raised; its frames come from [`Analysis::for_each_frame`].
+#[derive(Debug, Clone)]
+pub struct Analysis<'m> {
+    model: &'m Model,
+    trajectory: Trajectory,
+    names: Vec<String>,
+    kinds: Vec<ElementKind>,
+    paths: Vec<&'m GeometryPath>,
+    diagnostics: Diagnostics,
+}
+
+impl<'m> Analysis<'m> {
+    /// Step 1 of the module doc, the elements, and the warnings (missing coordinates,
+    /// tensions not computed, unsupported wrap objects).
+    ///
+    /// # Errors
+    /// [`ToolError::CoordinateProcessing`] when the coordinates cannot be splined,
+    /// [`ToolError::EmptyCoordinateRange`] when the time range is empty.
+    pub fn new(
+        model: &'m Model,
+        input: &AnalyzeInput,
+        settings: &AnalyzeSettings,
+    ) -> Result<Self, ToolError> {
+        let mut warnings = Diagnostics::default();
+        let sc = crate::motion::splined_coordinates(
+            model,
+            input.coordinates,
+            settings.lowpass_cutoff_hz,
+            settings.time_range,
+            settings.spline_fit,
+        )?;
+        for m in &sc.missing {
+            warnings.warn(
+                WarningCode::CoordinateMissing,
+                Some(m),
+                None,
+                format!("coordinate '{m}' is not in the coordinates file; held at its default"),
+            );
+        }
+        let trajectory = sc.trajectory;
+        if trajectory.nframes() == 0 {
+            return Err(ToolError::EmptyCoordinateRange {
+                start: settings.time_range.0,
+                end: settings.time_range.1,
+            });
+        }
+        let (names, kinds, paths) = elements(model);
+        if !model.actuators().is_empty() || !model.muscles().is_empty() {
+            warnings.warn(
+                WarningCode::Unsupported,
+                None,
+                None,
+                "path actuator and muscle tensions need controls/activations: written as 0",
+            );
+        }
+        for (name, p) in names.iter().zip(&paths) {
+            warn_unsupported_wraps(model, name, p, &mut warnings);
+        }
+        Ok(Self {
+            model,
+            trajectory,
+            names,
+            kinds,
+            paths,
+            diagnostics: warnings,
+        })
+    }
+
+    /// Output frames.
+    pub fn nframes(&self) -> usize {
+        self.trajectory.nframes()
+    }
+
+    /// Output times (s).
+    pub fn time(&self) -> &[f64] {
+        self.trajectory.time()
+    }
+
+    /// Element names (ligaments, then path actuators, then muscles).
+    pub fn names(&self) -> &[String] {
+        &self.names
+    }
+
+    /// The coordinates and speeds used.
+    pub fn trajectory(&self) -> &Trajectory {
+        &self.trajectory
+    }
+
+    /// The warnings of step 1.
+    pub fn diagnostics(&self) -> &Diagnostics {
+        &self.diagnostics
+    }
+
+    /// The warnings as text lines, in the order raised.
+    pub fn warning_lines(&self) -> Vec<String> {
+        self.diagnostics.lines(|f| format!("frame {f}: "))
+    }
+
+    /// The table of `quantity` without rows: its name, labels (the elements) and metadata,
+    /// those of the tables of [`run`] (for a writer that adds the rows as they come).
+    pub fn table_header(&self, quantity: Quantity) -> Table {
+        result_table(
+            &quantity.table_name(self.model),
+            self.names.clone(),
+            &[],
+            Vec::new(),
+        )
+    }
+
+    /// Steps 2 and 3 of the module doc, frame by frame in time order: `f` gets each frame (its
+    /// slices live until `f` returns); the first error of `f` stops the loop and is returned.
+    ///
+    /// # Errors
+    /// The first error of `f`.
+    pub fn for_each_frame<E>(
+        &self,
+        mut f: impl FnMut(&AnalyzeFrame) -> Result<(), E>,
+    ) -> Result<(), E> {
+        let model = self.model;
+        let (nq, ne) = (model.nq(), self.names.len());
+        let nlig = model.ligaments().len();
+        let mut ws = Workspace::new(model);
+        let mut length = vec![0.0; ne];
+        let mut speed = vec![0.0; ne];
+        let mut tension = vec![0.0; ne];
+        let mut arms = vec![0.0; nq * ne];
+        let mut ma = vec![0.0; nq];
+        let traj = &self.trajectory;
+        let qd_all = traj.series(Series::Qd).unwrap_or(&[]);
+        for fi in 0..traj.nframes() {
+            let (q, qd) = (traj.q(fi), &qd_all[fi * nq..(fi + 1) * nq]);
+            ws.update_positions(model, q);
+            for (e, p) in self.paths.iter().enumerate() {
+                let (l, v) = path_kinematics_into(model, &ws, p, q, qd, &mut ma);
+                length[e] = l;
+                speed[e] = v;
+                if e < nlig {
+                    tension[e] = ligament_tension(&model.ligaments()[e], l);
+                }
+                for (k, r) in ma.iter().enumerate() {
+                    arms[k * ne + e] = *r;
+                }
+            }
+            f(&AnalyzeFrame {
+                index: fi,
+                time: traj.time()[fi],
+                length: &length,
+                lengthening_speed: &speed,
+                tension: &tension,
+                moment_arms: &arms,
+            })?;
+        }
+        Ok(())
+    }
+}
+
 /// Analyses every ligament, path actuator and muscle of `model` over the motion in
 /// `input.coordinates` (module doc).
 ///
@@ -189,84 +439,64 @@ pub fn run(
     input: &AnalyzeInput,
     settings: &AnalyzeSettings,
 ) -> Result<AnalyzeOutput, ToolError> {
-    let nq = model.nq();
-    let mut warnings = Diagnostics::default();
-    let sc = crate::motion::splined_coordinates(
-        model,
-        input.coordinates,
-        settings.lowpass_cutoff_hz,
-        settings.time_range,
-        settings.spline_fit,
-    )?;
-    for m in &sc.missing {
-        warnings.warn(
-            WarningCode::CoordinateMissing,
-            Some(m),
-            None,
-            format!("coordinate '{m}' is not in the coordinates file; held at its default"),
-        );
-    }
-    let traj = sc.trajectory;
-    if traj.nframes() == 0 {
-        return Err(ToolError::EmptyCoordinateRange {
-            start: settings.time_range.0,
-            end: settings.time_range.1,
-        });
-    }
-    let nf = traj.nframes();
-    let (names, kinds, paths) = elements(model);
-    if !model.actuators().is_empty() || !model.muscles().is_empty() {
-        warnings.warn(
-            WarningCode::Unsupported,
-            None,
-            None,
-            "path actuator and muscle tensions need controls/activations: written as 0",
-        );
-    }
-    for (name, p) in names.iter().zip(&paths) {
-        warn_unsupported_wraps(model, name, p, &mut warnings);
-    }
-    let ne = names.len();
-    let mut ws = Workspace::new(model);
-    let mut length = vec![0.0; nf * ne];
-    let mut speed = vec![0.0; nf * ne];
-    let mut tension = vec![0.0; nf * ne];
-    let mut arms = vec![vec![0.0; nf * ne]; nq];
-    let nlig = model.ligaments().len();
-    let qd_all = traj.series(Series::Qd).unwrap_or(&[]);
-    for f in 0..nf {
-        let (q, qd) = (traj.q(f), &qd_all[f * nq..(f + 1) * nq]);
-        ws.update_positions(model, q);
-        for (e, p) in paths.iter().enumerate() {
-            let pk = path_kinematics(model, &ws, p, q, qd);
-            length[f * ne + e] = pk.length;
-            speed[f * ne + e] = pk.speed;
-            if e < nlig {
-                tension[f * ne + e] = ligament_tension(&model.ligaments()[e], pk.length);
-            }
-            for k in 0..nq {
-                arms[k][f * ne + e] = pk.moment_arms[k];
-            }
+    run_with_progress(model, input, settings, &mut |_, _| {})
+}
+
+/// [`run`], calling `progress(done, total)` after each frame.
+///
+/// # Errors
+/// As [`run`].
+pub fn run_with_progress(
+    model: &Model,
+    input: &AnalyzeInput,
+    settings: &AnalyzeSettings,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<AnalyzeOutput, ToolError> {
+    let an = Analysis::new(model, input, settings)?;
+    let (nq, ne, nf) = (model.nq(), an.names.len(), an.nframes());
+    let mut length = Vec::with_capacity(nf * ne);
+    let mut speed = Vec::with_capacity(nf * ne);
+    let mut tension = Vec::with_capacity(nf * ne);
+    let mut arms: Vec<Vec<f64>> = (0..nq).map(|_| Vec::with_capacity(nf * ne)).collect();
+    an.for_each_frame(|fr| -> Result<(), std::convert::Infallible> {
+        length.extend_from_slice(fr.length);
+        speed.extend_from_slice(fr.lengthening_speed);
+        tension.extend_from_slice(fr.tension);
+        for (k, a) in arms.iter_mut().enumerate() {
+            a.extend_from_slice(fr.moment_arms(k));
         }
-    }
-    let time = traj.time();
-    let moment_arms = model
-        .coordinates()
-        .iter()
-        .zip(arms)
-        .map(|(c, a)| {
-            let t = result_table(&format!("MomentArm_{}", c.name), names.clone(), time, a);
-            (c.name.clone(), t)
+        progress(fr.index + 1, nf);
+        Ok(())
+    })
+    .unwrap_or_else(|e| match e {});
+    let Analysis {
+        trajectory,
+        names,
+        kinds,
+        diagnostics,
+        ..
+    } = an;
+    let time = trajectory.time();
+    let table =
+        |q: Quantity, data: Vec<f64>| result_table(&q.table_name(model), names.clone(), time, data);
+    let moment_arms = arms
+        .into_iter()
+        .enumerate()
+        .map(|(k, a)| {
+            (
+                model.coordinates()[k].name.clone(),
+                table(Quantity::MomentArm(k), a),
+            )
         })
         .collect();
     Ok(AnalyzeOutput {
-        length: result_table("Length", names.clone(), time, length),
-        lengthening_speed: result_table("LengtheningSpeed", names.clone(), time, speed),
-        tension: result_table("Tension", names.clone(), time, tension),
+        length: table(Quantity::Length, length),
+        lengthening_speed: table(Quantity::LengtheningSpeed, speed),
+        tension: table(Quantity::Tension, tension),
         moment_arms,
         names,
         kinds,
-        trajectory: traj,
-        diagnostics: warnings,
+        trajectory,
+        diagnostics,
     })
 }
