@@ -259,10 +259,14 @@ pub fn execute(job: &AnalyzeJob, show_progress: bool) -> Result<(AnalyzeSummary,
     let analysis = prepare(&lm.model, &table, job)?;
     drop(table);
     print_warnings(&analysis.warning_lines());
-    let bar = (show_progress && std::io::IsTerminal::is_terminal(&std::io::stderr())).then(|| {
+    // A progress bar only for long trials on a terminal; short runs finish before it would show.
+    let bar = (show_progress
+        && analysis.nframes() > 5000
+        && std::io::IsTerminal::is_terminal(&std::io::stderr()))
+    .then(|| {
         let pb = indicatif::ProgressBar::new(analysis.nframes() as u64);
         pb.set_style(
-            indicatif::ProgressStyle::with_template("analyze {bar:40} {pos}/{len}")
+            indicatif::ProgressStyle::with_template("analyze {bar:40} {pos}/{len} frames")
                 .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
         );
         pb
