@@ -6,8 +6,9 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
+use talus_io::StoWriter;
 use talus_osim::setup::{Analysis, AnalysisKind, AnalyzeSetup};
-use talus_tools::analyze::{AnalyzeInput, AnalyzeOutput, AnalyzeSettings};
+use talus_tools::analyze::{AnalyzeInput, AnalyzeSettings, Quantity};
 
 use crate::plan::{FilePlan, Outputs};
 use crate::report::{Global, Summary, print_tool_warnings};
@@ -230,19 +231,20 @@ fn setup_notes(s: &SetupFile<AnalyzeSetup>, ma: &Analysis) -> Vec<String> {
     notes
 }
 
-/// The tool: the analysis over the motion.
-fn run_tool(
-    model: &talus_model::Model,
+/// Step 1 of the tool: the coordinates splined, the elements listed, the warnings raised.
+fn prepare<'m>(
+    model: &'m talus_model::Model,
     table: &talus_io::Table,
     job: &AnalyzeJob,
-) -> Result<AnalyzeOutput> {
-    talus_tools::analyze::run(model, &AnalyzeInput { coordinates: table }, &job.settings)
+) -> Result<talus_tools::analyze::Analysis<'m>> {
+    talus_tools::analyze::Analysis::new(model, &AnalyzeInput { coordinates: table }, &job.settings)
         .with_context(|| format!("analysis of {}", job.coordinates.display()))
 }
 
-/// The output file of one quantity (`suffix`, e.g. `PathAnalysis_length`).
-fn output_path(job: &AnalyzeJob, suffix: &str) -> PathBuf {
-    job.out_dir.join(format!("{}_{suffix}.sto", job.prefix))
+/// The output file of one quantity.
+fn output_path(job: &AnalyzeJob, model: &talus_model::Model, q: Quantity) -> PathBuf {
+    job.out_dir
+        .join(format!("{}_{}.sto", job.prefix, q.file_suffix(model)))
 }
 
 /// The files a job reads (setup, model, coordinates) and writes: the length, lengthening
@@ -255,35 +257,44 @@ pub fn files(job: &AnalyzeJob, model: &talus_model::Model) -> FilePlan {
     }
     p.input("model", &job.model)
         .input("coordinates", &job.coordinates);
-    for (role, suffix) in [
-        ("lengths", "PathAnalysis_length"),
-        ("lengthening speeds", "PathAnalysis_lengthening_speed"),
-        ("tensions", "PathAnalysis_tension"),
-    ] {
-        p.output(role, &output_path(job, suffix));
-    }
-    for c in model.coordinates() {
-        p.optional_output(
-            &format!("moment arms {}", c.name),
-            &output_path(job, &format!("PathAnalysis_MomentArm_{}", c.name)),
-        );
+    for q in Quantity::all(model) {
+        let path = output_path(job, model, q);
+        match q {
+            Quantity::Length => p.output("lengths", &path),
+            Quantity::LengtheningSpeed => p.output("lengthening speeds", &path),
+            Quantity::Tension => p.output("tensions", &path),
+            Quantity::MomentArm(k) => p.optional_output(
+                &format!("moment arms {}", model.coordinates()[k].name),
+                &path,
+            ),
+        };
     }
     p
+}
+
+/// What a run did, for the terminal.
+#[derive(Debug, Clone)]
+pub struct AnalyzeSummary {
+    /// Output frames.
+    pub frames: usize,
+    /// Elements analysed.
+    pub elements: usize,
 }
 
 /// Runs a job and writes one `.sto` per quantity into the job's folder (created if missing):
 /// `<prefix>_PathAnalysis_length.sto`, `_lengthening_speed`, `_tension`,
 /// `_MomentArm_<coordinate>`, all or none, after checking the job's [`files`]; records the
-/// steps into `sum`. `None` for a dry run (nothing computed or written).
+/// steps into `sum`. `None` for a dry run (nothing computed or written). A progress bar on a
+/// terminal for long trials (unless `--quiet`).
 ///
 /// # Errors
-/// A refused plan (usage error), unreadable inputs, the tool's error, or an output that
-/// cannot be written.
+/// A refused plan (usage error), unreadable inputs, the tool's error, a non-finite result, or
+/// an output that cannot be written.
 pub fn execute(
     job: &AnalyzeJob,
     g: Global,
     sum: &mut Summary,
-) -> Result<Option<(AnalyzeOutput, Vec<PathBuf>)>> {
+) -> Result<Option<(AnalyzeSummary, Vec<PathBuf>)>> {
     sum.step("read model");
     let lm = load_model(&job.model)
         .with_context(|| format!("cannot load model {}", job.model.display()))?;
@@ -304,25 +315,109 @@ pub fn execute(
         &job.coordinates.display().to_string(),
     )?;
     job.settings.time_range = range;
-    note.into_iter().for_each(|n| eprintln!("{n}"));
+    if !g.quiet {
+        note.into_iter().for_each(|n| eprintln!("{n}"));
+    }
     let job = &job;
-    sum.step("compute");
-    let out = run_tool(&lm.model, &table, job)?;
-    print_tool_warnings(&out.diagnostics, g);
-    sum.tool_warnings(&out.diagnostics);
-    sum.step("write");
-    let written = write(job, &out, &sum.files)?;
+    sum.step("compute and write");
+    let analysis = prepare(&lm.model, &table, job)?;
+    drop(table);
+    print_tool_warnings(analysis.diagnostics(), g);
+    sum.tool_warnings(analysis.diagnostics());
+    // A progress bar only for long trials on a terminal; short runs finish before it would show.
+    let bar = (!g.quiet
+        && analysis.nframes() > 5000
+        && std::io::IsTerminal::is_terminal(&std::io::stderr()))
+    .then(|| {
+        let pb = indicatif::ProgressBar::new(analysis.nframes() as u64);
+        pb.set_style(
+            indicatif::ProgressStyle::with_template("analyze {bar:40} {pos}/{len} frames")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        pb
+    });
+    let written = write(job, &lm.model, &analysis, &sum.files, &mut |done| {
+        if let Some(pb) = &bar {
+            pb.set_position(done as u64);
+        }
+    });
+    if let Some(pb) = bar {
+        pb.finish_and_clear();
+    }
     sum.end_step();
-    Ok(Some((out, written)))
+    let summary = AnalyzeSummary {
+        frames: analysis.nframes(),
+        elements: analysis.names().len(),
+    };
+    Ok(Some((summary, written?)))
 }
 
-/// Writes the tables of `out` into the job's folder, all or none.
-fn write(job: &AnalyzeJob, out: &AnalyzeOutput, plan: &FilePlan) -> Result<Vec<PathBuf>> {
-    let mut w = Outputs::new(plan)?;
-    for (suffix, t) in &out.tables() {
-        w.sto(&output_path(job, suffix), t, false)?;
+/// Computes the frames and writes them into the job's folder as they come, each file into its
+/// hidden temporary file, all put in place at the end through the plan's [`Outputs`] (a
+/// failure leaves none): a moment-arm file is started at its coordinate's first non-zero
+/// moment arm, with the all-zero rows before it, and a coordinate with none has no file. Every
+/// value is checked to be finite before it is written. Calls `progress(done)` after each
+/// frame.
+fn write(
+    job: &AnalyzeJob,
+    model: &talus_model::Model,
+    analysis: &talus_tools::analyze::Analysis,
+    plan: &FilePlan,
+    progress: &mut dyn FnMut(usize),
+) -> Result<Vec<PathBuf>> {
+    let mut outputs = Outputs::new(plan)?;
+    let none = outputs.none_written();
+    let nframes = analysis.nframes();
+    let path = |q: Quantity| output_path(job, model, q);
+    // (the writer's errors name the file)
+    let start = |q: Quantity| StoWriter::create(&path(q), &analysis.table_header(q), nframes);
+    let names = analysis.names();
+    let zeros = vec![0.0; names.len()];
+    let time = analysis.time();
+    let streamed = (|| -> Result<Vec<(Quantity, Option<StoWriter>)>> {
+        let mut writers: Vec<(Quantity, Option<StoWriter>)> = Vec::new();
+        for q in Quantity::all(model) {
+            let w = match q {
+                Quantity::MomentArm(_) => None,
+                _ => Some(start(q)?),
+            };
+            writers.push((q, w));
+        }
+        analysis.for_each_frame(|fr| -> Result<()> {
+            for (q, w) in &mut writers {
+                let values = fr.values(*q);
+                if let Some(c) = values.iter().position(|v| !v.is_finite()) {
+                    anyhow::bail!(
+                        "{}: refusing to write a non-finite value ({}) in column '{}' at t = {} s; the computation broke down there",
+                        path(*q).display(),
+                        values[c],
+                        names[c],
+                        fr.time
+                    );
+                }
+                if w.is_none() && values.iter().any(|v| *v != 0.0) {
+                    let mut s = start(*q)?;
+                    for &t in &time[..fr.index] {
+                        s.push_row(t, &zeros)?;
+                    }
+                    *w = Some(s);
+                }
+                if let Some(w) = w {
+                    w.push_row(fr.time, values)?;
+                }
+            }
+            progress(fr.index + 1);
+            Ok(())
+        })?;
+        Ok(writers)
+    })();
+    let writers = streamed.map_err(|e| anyhow::anyhow!("{e:#}; {none}"))?;
+    for (_, w) in writers {
+        if let Some(w) = w {
+            outputs.adopt(w.finish()?)?;
+        }
     }
-    w.commit()
+    outputs.commit()
 }
 
 /// The command: returns the summary for the caller to print.
@@ -340,13 +435,13 @@ pub fn run(flags: &AnalyzeFlags, g: Global) -> Result<Summary> {
     sum.model_warnings(&crate::warnings::take_model_warnings());
     sum.written = written;
     let secs = start.elapsed().as_secs_f64();
-    sum.figure("frames", out.time().len());
-    sum.figure("elements", out.names.len());
+    sum.figure("frames", out.frames);
+    sum.figure("elements", out.elements);
     sum.figure("seconds", secs);
     sum.line(format!(
         "analyze: {} frames x {} elements, {} files in {:.1} ms -> {}",
-        out.time().len(),
-        out.names.len(),
+        out.frames,
+        out.elements,
         sum.written.len(),
         secs * 1e3,
         job.out_dir.display()

@@ -489,8 +489,20 @@ impl<'a> Outputs<'a> {
             .map_err(|e| anyhow!("{e}; {}", self.none_written()))
     }
 
+    /// Takes an output written piece by piece into its [`talus_io::StagedFile`] (e.g. by a
+    /// [`talus_io::StoWriter`]); it is put in place with the others by [`Outputs::commit`].
+    ///
+    /// # Errors
+    /// Its path is not declared, or it cannot be finished.
+    pub fn adopt(&mut self, file: talus_io::StagedFile) -> Result<()> {
+        self.declared(file.path())?;
+        self.staging
+            .adopt(file)
+            .map_err(|e| anyhow!("{e}; {}", self.none_written()))
+    }
+
     /// "none of the outputs was written".
-    fn none_written(&self) -> String {
+    pub fn none_written(&self) -> String {
         let n = self.plan.outputs.iter().filter(|o| !o.optional).count();
         if n == 1 {
             "the output was not written".into()

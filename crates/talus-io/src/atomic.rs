@@ -182,6 +182,28 @@ impl Staging {
         Ok(())
     }
 
+    /// Takes a [`StagedFile`] written piece by piece (e.g. by a streaming writer) as the next
+    /// output: it is finished and put in place with the others by [`Staging::commit`].
+    ///
+    /// # Errors
+    /// [`IoError::Format`] if its path is already staged; [`IoError::Io`] when finishing it
+    /// fails (its temporary file is then removed).
+    pub fn adopt(&mut self, mut file: StagedFile) -> Result<(), IoError> {
+        if self.staged.iter().any(|s| s.target == file.path) {
+            return Err(IoError::format(
+                &file.path.display().to_string(),
+                "the same output path is given twice",
+            ));
+        }
+        file.finish()?;
+        let tmp = file.keep();
+        self.staged.push(Staged {
+            target: file.path.clone(),
+            tmp,
+        });
+        Ok(())
+    }
+
     /// The staged outputs' paths, in staging order.
     pub fn paths(&self) -> Vec<PathBuf> {
         self.staged.iter().map(|s| s.target.clone()).collect()
@@ -272,48 +294,152 @@ impl Drop for Staging {
 }
 
 /// Writes the bytes `write` produces to a buffered hidden temporary file beside `path`
-/// (checked as in [`write_atomic`]) and returns its path.
+/// (a [`StagedFile`], checked as in [`write_atomic`]) and returns its path.
 fn stage_with(
     path: &Path,
     write: &mut dyn FnMut(&mut dyn Write) -> std::io::Result<()>,
 ) -> Result<PathBuf, IoError> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let read_only = |p: &Path| {
-        std::fs::metadata(p)
-            .map(|m| m.permissions().readonly())
-            .unwrap_or(false)
-    };
-    if read_only(path) || read_only(&dir) {
-        return Err(IoError::io(
-            path,
-            std::io::Error::new(
-                std::io::ErrorKind::PermissionDenied,
-                "refusing to write: the file or its folder is read-only (give another output path, e.g. --out)",
-            ),
-        ));
+    let mut f = StagedFile::create(path)?;
+    if let Some(w) = f.file.as_mut() {
+        write(w).map_err(|e| IoError::io(path, e))?;
     }
-    let file_name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .ok_or_else(|| IoError::format(&path.display().to_string(), "path has no file name"))?;
-    static COUNTER: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
-    let n = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let tmp = dir.join(format!(".{}.{}-{n}.tmp", file_name, std::process::id()));
-    let result = (|| -> std::io::Result<()> {
-        let mut f = std::io::BufWriter::with_capacity(1 << 16, std::fs::File::create(&tmp)?);
-        write(&mut f)?;
-        f.flush()
-    })();
-    match result {
-        Ok(()) => Ok(tmp),
-        Err(e) => {
+    f.finish()?;
+    Ok(f.keep())
+}
+
+/// A file written piece by piece into the hidden temporary file beside its path, renamed over
+/// the path only by [`StagedFile::commit`] (or [`Staging::adopt`] and [`Staging::commit`], for a run's
+/// outputs all or none); dropped before that, it removes its temporary file and leaves the path as it was.
+/// For outputs too large to hold in memory as a whole: each piece goes to the file as it is
+/// written (buffered). The checks of [`write_atomic`] apply.
+#[derive(Debug)]
+pub struct StagedFile {
+    path: PathBuf,
+    tmp: PathBuf,
+    /// `None` once finished (flushed and closed) or kept.
+    file: Option<std::io::BufWriter<std::fs::File>>,
+    /// False once renamed or handed on: the temporary file is then not removed on drop.
+    owns_tmp: bool,
+}
+
+impl StagedFile {
+    /// Creates the temporary file of `path`.
+    ///
+    /// # Errors
+    /// [`IoError::Io`] naming `path` when its folder or the file itself is read-only or the
+    /// temporary file cannot be created; [`IoError::Format`] for a path without a file name.
+    pub fn create(path: &Path) -> Result<Self, IoError> {
+        let dir = match path.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        let read_only = |p: &Path| {
+            std::fs::metadata(p)
+                .map(|m| m.permissions().readonly())
+                .unwrap_or(false)
+        };
+        if read_only(path) || read_only(&dir) {
+            return Err(IoError::io(
+                path,
+                std::io::Error::new(
+                    std::io::ErrorKind::PermissionDenied,
+                    "refusing to write: the file or its folder is read-only (give another output path, e.g. --out)",
+                ),
+            ));
+        }
+        let file_name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .ok_or_else(|| IoError::format(&path.display().to_string(), "path has no file name"))?;
+        static COUNTER: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+        let n = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let tmp = dir.join(format!(".{}.{}-{n}.tmp", file_name, std::process::id()));
+        let file = std::fs::File::create(&tmp).map_err(|e| {
             let _ = std::fs::remove_file(&tmp);
-            Err(IoError::io(path, e))
+            IoError::io(path, e)
+        })?;
+        Ok(Self {
+            path: path.to_path_buf(),
+            tmp,
+            file: Some(std::io::BufWriter::with_capacity(1 << 16, file)),
+            owns_tmp: true,
+        })
+    }
+
+    /// The path the file is renamed to by [`StagedFile::commit`].
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Appends `bytes`.
+    ///
+    /// # Errors
+    /// [`IoError::Io`] naming the path (disk full, ...), or writing after [`StagedFile::finish`].
+    pub fn write_all(&mut self, bytes: &[u8]) -> Result<(), IoError> {
+        match &mut self.file {
+            Some(f) => f.write_all(bytes).map_err(|e| IoError::io(&self.path, e)),
+            None => Err(IoError::io(
+                &self.path,
+                std::io::Error::other("written after it was finished"),
+            )),
         }
     }
+
+    /// Flushes and closes the temporary file (done by [`StagedFile::commit`] if not before).
+    ///
+    /// # Errors
+    /// [`IoError::Io`] naming the path.
+    pub fn finish(&mut self) -> Result<(), IoError> {
+        if let Some(f) = self.file.take() {
+            f.into_inner()
+                .map_err(|e| IoError::io(&self.path, e.into_error()))?;
+        }
+        Ok(())
+    }
+
+    /// Finishes the file and renames it over its path.
+    ///
+    /// # Errors
+    /// As [`StagedFile::finish`]; [`IoError::Io`] naming the path when the rename fails (the
+    /// temporary file is then removed).
+    pub fn commit(mut self) -> Result<(), IoError> {
+        self.finish()?;
+        let tmp = self.keep();
+        commit(&tmp, &self.path)
+    }
+
+    /// The temporary file's path, no longer removed on drop.
+    fn keep(&mut self) -> PathBuf {
+        self.owns_tmp = false;
+        self.tmp.clone()
+    }
+}
+
+impl Drop for StagedFile {
+    fn drop(&mut self) {
+        if self.owns_tmp {
+            self.file = None;
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
+}
+
+/// Commits staged files as one step ([`Staging::adopt`] each, then [`Staging::commit`]): every
+/// file is finished first, and only when all are are they put in place; if one cannot be, the
+/// earlier ones are restored. On any failure no path is changed.
+///
+/// # Errors
+/// [`IoError::Format`] if a path appears twice; otherwise the first [`IoError::Io`], naming its
+/// path (the message of a failed commit says what was and was not written).
+pub fn commit_all(files: Vec<StagedFile>) -> Result<(), IoError> {
+    let mut staging = Staging::new();
+    for f in files {
+        staging.adopt(f)?;
+    }
+    staging
+        .commit()
+        .map(|_| ())
+        .map_err(|e| IoError::io(&e.failed, std::io::Error::other(e.to_string())))
 }
 
 /// Renames a staged temporary file over `path` (removing it on failure).

@@ -21,7 +21,9 @@ pub mod sto;
 pub mod trc;
 pub mod validate;
 
-pub use atomic::{CommitError, Staging, write_all_atomic, write_atomic, written_by_talus};
+pub use atomic::{
+    CommitError, StagedFile, Staging, commit_all, write_all_atomic, write_atomic, written_by_talus,
+};
 pub use c3d::{
     C3d, C3dAnalog, C3dParameter, C3dPoints, C3dValue, ForcePlate, GroundReaction, Processor,
     parse_c3d, read_c3d,
@@ -30,7 +32,8 @@ pub use csv::{csv_to_string, write_csv};
 pub use error::{IoError, Location, Rule};
 pub use info::{DataFileInfo, DataKind, ForcePlateInfo, data_file_info};
 pub use sto::{
-    format_number, parse_sto, parse_sto_bytes, push_number, read_sto, sto_to_string, write_sto,
+    StoWriter, format_number, parse_sto, parse_sto_bytes, push_number, read_sto, sto_to_string,
+    write_sto,
 };
 pub use talus_trial::{ShapeError, Table, TableMeta};
 pub use trc::{
