@@ -408,7 +408,6 @@ fn run_smoother_in_blocks(
     // its checkpoint (the same operations on the same state, so the same bits; the warnings
     // were raised by the first pass and are not raised again), then the recursion over them.
     let mut bw = Backward::new(sm.nf, nfr);
-    let mut recomputed = Diagnostics::default();
     let mut first = true;
     while let Some(cp) = checkpoints.pop() {
         let start = checkpoints.len() * block;
@@ -416,6 +415,7 @@ fn run_smoother_in_blocks(
         if !first {
             fwd.restore(&cp);
             steps.clear();
+            let mut recomputed = Diagnostics::default();
             for step_i in start..end {
                 let (st, _, _) = fwd.step(
                     &mut ws,
