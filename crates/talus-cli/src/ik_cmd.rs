@@ -74,6 +74,9 @@ pub struct IkFlags {
     pub jerk_noise: Option<f64>,
     /// `--out`: the output .mot; the other outputs go beside it.
     pub out: Option<PathBuf>,
+    /// `--keep-outliers`: per-frame IK uses every present marker (OpenSim's IK), without the
+    /// robust rejection of a marker far beyond its usual residual.
+    pub keep_outliers: bool,
 }
 
 /// Everything a run needs, after merging setup and flags.
@@ -109,6 +112,8 @@ pub struct IkJob {
     pub out_diagnostics: PathBuf,
     /// Output of the Kalman states (q, qd, qdd, std) .sto.
     pub out_states: PathBuf,
+    /// Per-frame IK without outlier rejection.
+    pub keep_outliers: bool,
 }
 
 /// The tasks of an IKTaskSet with `apply` true, as talus-tools takes them, and the names of
@@ -341,6 +346,7 @@ pub fn resolve(flags: &IkFlags, setup: Option<&SetupFile<IkSetup>>) -> Result<Ik
         out_errors,
         out_diagnostics,
         out_states,
+        keep_outliers: flags.keep_outliers,
     })
 }
 
@@ -439,6 +445,9 @@ fn settings(job: &IkJob, spec: TaskSpec) -> IkSettings {
         time_range: job.time_range,
         ..IkSettings::default()
     };
+    if job.keep_outliers {
+        settings.frame.outliers = talus_tools::ik::OutlierRule::off();
+    }
     if let Some(v) = job.marker_noise {
         settings.kalman.marker_noise = v;
     }

@@ -178,6 +178,12 @@ enum Command {
         /// Output .mot; the other outputs go beside it and nothing is written elsewhere.
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Per-frame IK: use every present marker, as OpenSim does. By default a marker whose
+        /// residual is far beyond its usual one (more than 5 cm above its residual in the last
+        /// frame it was used, and 5 x the frame's median) is dropped for that frame and the frame
+        /// re-solved; each rejection is reported (warning code `rejected`).
+        #[arg(long)]
+        keep_outliers: bool,
     },
     /// Run an OpenSim tool setup as `opensim-cmd run-tool SETUP.xml` does: the ScaleTool,
     /// InverseKinematicsTool, InverseDynamicsTool or AnalyzeTool (with a MuscleAnalysis) it
@@ -330,6 +336,7 @@ fn main() -> ExitCode {
             marker_noise,
             jerk_noise,
             out,
+            keep_outliers,
         } => {
             let flags = talus_cli::ik_cmd::IkFlags {
                 setup,
@@ -346,6 +353,7 @@ fn main() -> ExitCode {
                 marker_noise,
                 jerk_noise,
                 out,
+                keep_outliers,
             };
             talus_cli::ik_cmd::run(&flags, g).map(Some)
         }

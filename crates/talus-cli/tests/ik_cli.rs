@@ -448,3 +448,80 @@ fn garbled_trc_names_file_and_line() {
     assert!(err.contains("'abc'"), "quotes the bad field: {err}");
     assert_eq!(names(&d), ["garbled.trc"], "nothing written");
 }
+
+/// One marker sample 1 m off (frame 40 of walk1, R.ASIS x): per-frame IK drops it for that
+/// frame and says so (warning code `rejected`, naming the marker); with `--keep-outliers` it is
+/// used, as OpenSim uses it. Against the solution of the clean trial, the frame's rotations
+/// are off by 7.2 degrees RMS (15.7 max, hip flexion) when the sample is rejected and by 28.5
+/// (56.8, knee) when it is kept: walk1's pelvis has three markers, and without R.ASIS its
+/// orientation rests on the thigh markers through the hips, as at a frame where the marker is
+/// missing. Every other frame stays the clean trial's solution.
+#[test]
+fn an_outlier_is_rejected_unless_kept() {
+    let Some(setup) = talus_testkit::shared_or_skip("ik_cli", SETUP) else {
+        return;
+    };
+    let d = tmp("outlier");
+    let clean_trc = setup.parent().unwrap().join("subject01_walk1.trc");
+    let trc_text = std::fs::read_to_string(&clean_trc).expect("trc");
+    let mut lines: Vec<String> = trc_text.lines().map(str::to_string).collect();
+    let row = lines
+        .iter()
+        .position(|l| l.starts_with("40\t"))
+        .expect("frame 40");
+    let mut f: Vec<String> = lines[row].split('\t').map(str::to_string).collect();
+    let x: f64 = f[2].trim().parse().expect("R.ASIS x");
+    f[2] = format!("{}", x + 1000.0);
+    lines[row] = f.join("\t");
+    let trc = d.join("walk_outlier.trc");
+    std::fs::write(&trc, lines.join("\n") + "\n").unwrap();
+    let run = |name: &str, markers: &Path, extra: &[&str]| {
+        let out = d.join(name);
+        let mut args = vec![
+            "ik",
+            "--setup",
+            s(&setup),
+            "--markers",
+            s(markers),
+            "--out",
+            s(&out),
+        ];
+        args.extend_from_slice(extra);
+        let (code, err) = talus(&args);
+        assert_eq!(code, 0, "{err}");
+        (talus_io::read_sto(&out).expect("motion"), err)
+    };
+    let (clean, _) = run("clean.mot", &clean_trc, &[]);
+    let (robust, err) = run("robust.mot", &trc, &[]);
+    assert!(
+        err.lines()
+            .any(|l| l.starts_with("warning[rejected]") && l.contains("R.ASIS")),
+        "the rejection is reported: {err}"
+    );
+    let (kept, err_kept) = run("kept.mot", &trc, &["--keep-outliers"]);
+    assert!(!err_kept.contains("warning[rejected]"), "{err_kept}");
+    // RMS over the rotational coordinates (degrees) of a row against the clean solution.
+    let rot: Vec<usize> = (0..clean.ncols())
+        .filter(|&c| !clean.labels[c].starts_with("pelvis_t"))
+        .collect();
+    let off = |t: &talus_io::Table, r: usize| {
+        let e2: f64 = rot
+            .iter()
+            .map(|&c| (t.row(r)[c] - clean.row(r)[c]).powi(2))
+            .sum();
+        (e2 / rot.len() as f64).sqrt()
+    };
+    let (r, k) = (off(&robust, 39), off(&kept, 39));
+    // measured 7.2 and 28.5 degrees: robust must stay at least 3 times closer
+    assert!(r * 3.0 < k, "robust {r:.2} deg vs kept {k:.2} deg");
+    for row in (0..clean.nrows()).filter(|&r| r != 39) {
+        // other frames: the clean solution to the solver's convergence (the next frame starts
+        // from a different pose; the next frame differs by about 1e-6 degree)
+        assert!(
+            off(&robust, row) < 1e-3,
+            "frame {}: {}",
+            row + 1,
+            off(&robust, row)
+        );
+    }
+}
