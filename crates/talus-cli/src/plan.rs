@@ -470,8 +470,18 @@ impl<'a> Outputs<'a> {
     /// A non-finite value (naming the file, column and time), or as [`Outputs::bytes`].
     pub fn sto(&mut self, path: &Path, table: &Table, nan_ok: bool) -> Result<()> {
         check_finite(path, table, nan_ok).map_err(|e| anyhow!("{e}; {}", self.none_written()))?;
-        let text = talus_io::sto_to_string(table);
-        self.bytes(path, text.as_bytes())
+        let p = self.declared(path)?;
+        // Row by row into the staged file (a large table is never rendered as one text).
+        let streamed = (|| -> Result<talus_io::StagedFile, talus_io::IoError> {
+            let mut w = talus_io::StoWriter::create(&p, table, table.nrows())?;
+            let nc = table.ncols();
+            for (r, t) in table.time.iter().enumerate() {
+                w.push_row(*t, &table.data[r * nc..(r + 1) * nc])?;
+            }
+            w.finish()
+        })();
+        let file = streamed.map_err(|e| anyhow!("{e}; {}", self.none_written()))?;
+        self.adopt(file)
     }
 
     /// Stages the output `path`, streaming its bytes from `write`.
