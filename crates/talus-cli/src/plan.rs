@@ -62,6 +62,19 @@ pub struct PlannedFile {
     pub optional: bool,
 }
 
+impl PlannedFile {
+    /// `path` in `role`, not resolved yet.
+    fn new(role: &str, path: &Path) -> Self {
+        PlannedFile {
+            role: role.into(),
+            path: path.to_path_buf(),
+            resolved: PathBuf::new(),
+            replaces: false,
+            optional: false,
+        }
+    }
+}
+
 /// The inputs and outputs of one run of a command (module doc).
 #[derive(Debug, Clone, Default, Serialize)]
 pub struct FilePlan {
@@ -81,25 +94,13 @@ impl FilePlan {
 
     /// Adds an input.
     pub fn input(&mut self, role: &str, path: &Path) -> &mut Self {
-        self.inputs.push(PlannedFile {
-            role: role.into(),
-            path: path.to_path_buf(),
-            resolved: PathBuf::new(),
-            replaces: false,
-            optional: false,
-        });
+        self.inputs.push(PlannedFile::new(role, path));
         self
     }
 
     /// Adds an output.
     pub fn output(&mut self, role: &str, path: &Path) -> &mut Self {
-        self.outputs.push(PlannedFile {
-            role: role.into(),
-            path: path.to_path_buf(),
-            resolved: PathBuf::new(),
-            replaces: false,
-            optional: false,
-        });
+        self.outputs.push(PlannedFile::new(role, path));
         self
     }
 

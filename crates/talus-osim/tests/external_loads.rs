@@ -14,6 +14,7 @@ use proptest::sample::Index;
 use proptest::test_runner::{Config, TestRunner};
 use talus_osim::OsimError;
 use talus_osim::setup::ExternalLoads;
+use talus_testkit::corrupt::{TextEdit, apply_text, text_edit};
 
 const WALK1: &str = "data/opensim/subject01_gait2354/subject01_walk1_grf.xml";
 
@@ -219,61 +220,33 @@ fn truncated_file() {
     assert!(e.to_string().contains("truncated"), "{e}");
 }
 
-/// One edit of the text.
+/// One edit of the file: one of the text corruptions shared with the readers' tests, or a
+/// replaced element text.
 #[derive(Debug, Clone)]
 enum Edit {
-    /// Keep the bytes before the index.
-    Truncate(Index),
-    /// XOR one byte with a non-zero mask.
-    Flip(Index, u8),
-    DuplicateLine(Index),
-    DropLine(Index),
-    SwapLines(Index, Index),
+    /// Cut, flipped byte, line duplicated, dropped or swapped, columns swapped, a field replaced
+    /// (`talus_testkit::corrupt`).
+    Text(TextEdit),
     /// Replace the text of one line's element (between its first `>` and the next `<`).
-    Replace(Index, &'static str),
+    Element(Index, &'static str),
 }
 
 fn edit() -> impl Strategy<Value = Edit> {
-    let idx = any::<Index>;
     let tokens = prop::sample::select(&["", " ", "NaN", "1e400", "true", "x", "Unassigned"][..]);
     prop_oneof![
-        idx().prop_map(Edit::Truncate),
-        (idx(), 1u8..=255).prop_map(|(i, m)| Edit::Flip(i, m)),
-        idx().prop_map(Edit::DuplicateLine),
-        idx().prop_map(Edit::DropLine),
-        (idx(), idx()).prop_map(|(a, b)| Edit::SwapLines(a, b)),
-        (idx(), tokens).prop_map(|(l, t)| Edit::Replace(l, t)),
+        text_edit().prop_map(Edit::Text),
+        (any::<Index>(), tokens).prop_map(|(l, t)| Edit::Element(l, t)),
     ]
 }
 
 fn apply(text: &str, edit: &Edit) -> String {
+    if let Edit::Text(e) = edit {
+        return apply_text(text, e);
+    }
     let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
     let n = lines.len().max(1);
     match edit {
-        Edit::Truncate(i) => {
-            let mut at = i.index(text.len() + 1);
-            while !text.is_char_boundary(at) {
-                at -= 1;
-            }
-            return text[..at].to_string();
-        }
-        Edit::Flip(i, m) => {
-            let mut b = text.as_bytes().to_vec();
-            if !b.is_empty() {
-                let at = i.index(b.len());
-                b[at] ^= m;
-            }
-            return String::from_utf8_lossy(&b).into_owned();
-        }
-        Edit::DuplicateLine(i) if !lines.is_empty() => {
-            let at = i.index(n);
-            lines.insert(at, lines[at].clone());
-        }
-        Edit::DropLine(i) if !lines.is_empty() => {
-            lines.remove(i.index(n));
-        }
-        Edit::SwapLines(a, b) if !lines.is_empty() => lines.swap(a.index(n), b.index(n)),
-        Edit::Replace(i, token) if !lines.is_empty() => {
+        Edit::Element(i, token) if !lines.is_empty() => {
             let l = &mut lines[i.index(n)];
             if let Some(open) = l.find('>')
                 && let Some(close) = l[open..].find('<')
