@@ -105,6 +105,32 @@ fn trial(name: &str) -> Option<Trial> {
     })
 }
 
+/// `talus id --model MODEL --coordinates Q --out OUT` on the trial's model.
+fn id_args<'a>(t: &'a Trial, coordinates: &'a Path, out: &'a Path) -> Vec<&'a str> {
+    vec![
+        "id",
+        "--model",
+        s(&t.model),
+        "--coordinates",
+        s(coordinates),
+        "--out",
+        s(out),
+    ]
+}
+
+/// `talus ik --model MODEL --markers TRC --out OUT` on the trial's model.
+fn ik_args<'a>(t: &'a Trial, markers: &'a Path, out: &'a Path) -> Vec<&'a str> {
+    vec![
+        "ik",
+        "--model",
+        s(&t.model),
+        "--markers",
+        s(markers),
+        "--out",
+        s(out),
+    ]
+}
+
 /// The same file reached three other ways: a symlink, a path through `..`, a hard link.
 fn aliases(t: &Trial, target: &Path, stem: &str) -> Vec<(String, PathBuf)> {
     let ext = target.extension().unwrap().to_str().unwrap();
@@ -135,15 +161,7 @@ fn no_command_writes_over_its_input() {
         refused(
             &format!("id onto its coordinates ({how})"),
             &t.dir,
-            &[
-                "id",
-                "--model",
-                s(&t.model),
-                "--coordinates",
-                s(&t.mot),
-                "--out",
-                s(&out),
-            ],
+            &id_args(&t, &t.mot, &out),
             2,
             &[
                 "refusing to write",
@@ -156,15 +174,7 @@ fn no_command_writes_over_its_input() {
         refused(
             &format!("ik onto its markers ({how})"),
             &t.dir,
-            &[
-                "ik",
-                "--model",
-                s(&t.model),
-                "--markers",
-                s(&t.trc),
-                "--out",
-                s(&out),
-            ],
+            &ik_args(&t, &t.trc, &out),
             2,
             &["refusing to write", "markers"],
         );
@@ -309,15 +319,7 @@ fn a_file_talus_did_not_write_needs_force() {
     refused(
         "id onto a folder",
         &t.dir,
-        &[
-            "id",
-            "--model",
-            s(&t.model),
-            "--coordinates",
-            s(&t.mot),
-            "--out",
-            s(&demo),
-        ],
+        &id_args(&t, &t.mot, &demo),
         2,
         &["is a folder"],
     );
