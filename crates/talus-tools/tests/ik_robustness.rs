@@ -399,3 +399,66 @@ fn unknown_names_in_the_tasks_are_reported() {
         .expect_err("unknown coordinate");
     assert!(err.to_string().contains("'knee_angle_x'"), "{err}");
 }
+
+/// A marker moved 10 cm for good from frame 60 on (a marker knocked off and re-stuck): the
+/// smoother's gate rejects it frame after frame, and a warning says so once, naming the marker,
+/// the run of frames and that the estimate may be what is wrong.
+#[test]
+fn a_marker_rejected_for_many_frames_is_warned_about() {
+    let Some((model, trc)) = load() else {
+        return;
+    };
+    let m = col(&trc, "R.Shank.Front");
+    let nm = trc.nmarkers();
+    let mut moved = trc.clone();
+    for f in 60..trc.nframes() {
+        moved.positions[f * nm + m][0] += 0.1;
+    }
+    let k = run_kalman_ik(
+        &model,
+        &moved,
+        TaskSpec::default(),
+        KalmanSettings::default(),
+    )
+    .expect("smoother");
+    let task = k
+        .marker_names
+        .iter()
+        .position(|n| n == "R.Shank.Front")
+        .expect("task");
+    let run = k.per_frame[60..]
+        .iter()
+        .take_while(|d| d.gated.contains(&task))
+        .count();
+    let lost: Vec<_> = k
+        .diagnostics
+        .with_code(WarningCode::Rejected)
+        .filter(|w| w.message.contains("consecutive frames"))
+        .collect();
+    eprintln!("moved marker gated in {run} consecutive frames from frame 60");
+    // Measured: rejected in all 91 frames to the end. The gate compares each frame with the
+    // prediction and never re-admits the moved marker (a lock-out the smoother's redesign is
+    // to remove; the warning is what a user gets until then).
+    assert!(
+        run >= talus_tools::ik::kalman::LOST_MARKER_FRAMES,
+        "the moved marker is gated for {run} frames"
+    );
+    assert_eq!(lost.len(), 1, "one warning for the run: {lost:?}");
+    assert_eq!(lost[0].subject.as_deref(), Some("R.Shank.Front"));
+    assert_eq!(lost[0].frames, vec![60]);
+    assert!(
+        lost[0].message.contains(&format!("{run} consecutive")),
+        "{lost:?}"
+    );
+    // The clean trial has no such run.
+    let clean =
+        run_kalman_ik(&model, &trc, TaskSpec::default(), KalmanSettings::default()).expect("clean");
+    assert_eq!(
+        clean
+            .diagnostics
+            .with_code(WarningCode::Rejected)
+            .filter(|w| w.message.contains("consecutive frames"))
+            .count(),
+        0
+    );
+}

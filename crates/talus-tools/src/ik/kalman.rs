@@ -21,6 +21,9 @@
 //!   (3 degrees of freedom) rejects the marker for that frame (reported in the diagnostics).
 //!   If more than half the present markers fail, none is rejected (the prediction, not the
 //!   markers, is then the suspect) and a warning says so.
+//!   A marker rejected in [`LOST_MARKER_FRAMES`] (10) consecutive frames or more is warned
+//!   about once per run: the gate is not re-checked against anything but the prediction, so a
+//!   marker the estimate has drifted away from can stay rejected (a known lock-out).
 //! * Backward pass: the modified Bryson-Frazier recursion (no inversion of the predicted
 //!   covariance): `Lambda~_k = H^T S^-1 H + E^T Lambda^_k E` (`E = I - K H`, symmetrised each
 //!   step), `Lambda^_k-1 = F^T Lambda~_k F`; means `x_s = x- - P- lambda~`, variances the
@@ -949,6 +952,45 @@ struct Smoothed {
 /// The output: every coordinate's q, qd, qdd and standard deviations (locked, prescribed and
 /// coupled ones completed), marker errors and objective at the smoothed q, clamp-range and
 /// gate warnings.
+/// A marker rejected by the gate in this many consecutive frames or more is warned about as
+/// possibly lost (the gate compares each frame with the prediction, so once the estimate has
+/// drifted away from a marker it can keep rejecting it: the estimate, not the marker, may be at
+/// fault).
+pub const LOST_MARKER_FRAMES: usize = 10;
+
+/// Warns (code `rejected`, subject the marker) for every run of at least
+/// [`LOST_MARKER_FRAMES`] consecutive frames in which a marker was rejected by the gate.
+fn warn_long_rejections(tasks: &IkTasks, time: &[f64], sm: &Smoothed, warnings: &mut Diagnostics) {
+    let nfr = sm.gated.len().min(time.len());
+    for (i, task) in tasks.markers.iter().enumerate() {
+        let mut k = 0;
+        while k < nfr {
+            if !sm.gated[k].contains(&i) {
+                k += 1;
+                continue;
+            }
+            let first = k;
+            while k < nfr && sm.gated[k].contains(&i) {
+                k += 1;
+            }
+            let run = k - first;
+            if run >= LOST_MARKER_FRAMES {
+                warnings.warn(
+                    WarningCode::Rejected,
+                    Some(&task.name),
+                    Some(first),
+                    format!(
+                        "marker '{}' was rejected by the innovation gate in {run} consecutive frames (t = {} to {} s): the smoother may have lost it (the estimate, not the marker, may be wrong); check the marker, or compare with per-frame IK",
+                        task.name,
+                        time[first],
+                        time[k - 1]
+                    ),
+                );
+            }
+        }
+    }
+}
+
 fn assemble(
     model: &Model,
     ws: &mut Workspace,
@@ -1017,6 +1059,7 @@ fn assemble(
             dst.extend(src);
         }
     }
+    warn_long_rejections(tasks, &time, sm, &mut warnings);
     let [q, qd, qdd, q_std, qd_std, qdd_std] = series;
     let trajectory = (|| -> Result<_, TrialError> {
         Ok(crate::motion::trajectory_of(model, time, q)?
