@@ -12,7 +12,7 @@ use talus_tools::analyze::{AnalyzeInput, AnalyzeSettings, Quantity};
 
 use crate::plan::{FilePlan, Outputs};
 use crate::report::{Global, Summary, print_tool_warnings};
-use crate::setup::{SetupFile, required_path};
+use crate::setup::{SetupFile, required_model, required_path};
 use crate::warnings::{load_model, print_warnings};
 
 /// Flags of `talus analyze`.
@@ -85,14 +85,7 @@ pub fn resolve(
     flags: &AnalyzeFlags,
     setup: Option<&SetupFile<AnalyzeSetup>>,
 ) -> Result<AnalyzeJob> {
-    let model = required_path(
-        &flags.model,
-        setup,
-        |d| &d.model_file,
-        "model",
-        "model_file",
-        "--model MODEL.osim",
-    )?;
+    let model = required_model(&flags.model, setup, |d| &d.model_file)?;
     let coordinates = required_path(
         &flags.coordinates,
         setup,

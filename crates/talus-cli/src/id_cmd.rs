@@ -9,7 +9,7 @@ use talus_tools::id::{IdInput, IdOutput, IdSettings};
 
 use crate::plan::{FilePlan, Outputs};
 use crate::report::{Global, Summary, print_tool_warnings};
-use crate::setup::{SetupFile, path_in, required_path, resolve as resolve_path};
+use crate::setup::{SetupFile, path_in, required_model, required_path, resolve as resolve_path};
 use crate::warnings::load_model;
 
 /// Everything `talus id` needs, after merging the setup file and the flags.
@@ -84,14 +84,7 @@ pub fn job_from(flags: &IdFlags) -> Result<IdJob> {
 /// # Errors
 /// No model or no coordinates from either the flags or the setup.
 pub fn resolve(flags: &IdFlags, setup: Option<&SetupFile<IdSetup>>) -> Result<IdJob> {
-    let model = required_path(
-        &flags.model,
-        setup,
-        |d| &d.model_file,
-        "model",
-        "model_file",
-        "--model MODEL.osim",
-    )?;
+    let model = required_model(&flags.model, setup, |d| &d.model_file)?;
     let coordinates = required_path(
         &flags.coordinates,
         setup,

@@ -15,7 +15,7 @@ use talus_osim::setup::{CoordinateTaskValue, IkSetup, IkTaskSet};
 
 use crate::plan::{FilePlan, Outputs};
 use crate::report::{Global, Summary, print_tool_warnings};
-use crate::setup::{SetupFile, path_in, required_path};
+use crate::setup::{SetupFile, path_in, required_model, required_path};
 use crate::warnings::load_model;
 
 /// IK method.
@@ -281,14 +281,7 @@ fn setup_outputs(s: &SetupFile<IkSetup>) -> OutputPaths {
 /// No model or no marker file, a setup without an `IKTaskSet`, or `from_file` coordinate
 /// tasks without a coordinate file.
 pub fn resolve(flags: &IkFlags, setup: Option<&SetupFile<IkSetup>>) -> Result<IkJob> {
-    let model = required_path(
-        &flags.model,
-        setup,
-        |d| &d.model_file,
-        "model",
-        "model_file",
-        "--model MODEL.osim",
-    )?;
+    let model = required_model(&flags.model, setup, |d| &d.model_file)?;
     let markers = required_path(
         &flags.markers,
         setup,

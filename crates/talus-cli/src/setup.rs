@@ -75,6 +75,25 @@ pub fn required_path<T>(
     })
 }
 
+/// The model file: `--model`, else the setup's `model_file` ([`required_path`]).
+///
+/// # Errors
+/// Neither gives one (a [`crate::plan::UsageError`]).
+pub fn required_model<T>(
+    flag: &Option<PathBuf>,
+    setup: Option<&SetupFile<T>>,
+    get: impl Fn(&T) -> &Option<Located<String>>,
+) -> anyhow::Result<PathBuf> {
+    required_path(
+        flag,
+        setup,
+        get,
+        "model",
+        "model_file",
+        "--model MODEL.osim",
+    )
+}
+
 /// `rel` resolved against the folder of `file` (absolute paths are kept).
 pub fn resolve(file: &Path, rel: &str) -> PathBuf {
     let p = Path::new(rel.trim());
