@@ -41,6 +41,7 @@
 
 pub mod frame;
 pub mod kalman;
+pub mod observe;
 mod tasks;
 pub mod weights;
 

@@ -1,0 +1,93 @@
+//! Which free coordinates the markers present in a frame determine.
+//!
+//! With the present markers `P` (task weights ignored: the question is geometric), the
+//! information matrix of the free coordinates is `L = sum_{i in P} J_i^T J_i` (`J_i` the 3 x nf
+//! Jacobian of marker `i`, coupled columns chained into their independent coordinates, units
+//! m per rad or m per m). The *conditional* information of coordinate `c`, what the markers
+//! say about it when every other free coordinate is also unknown, is `1 / [L^-1]_cc`
+//! (computed as `1 / [(L + eps I)^-1]_cc`, `eps = 1e-12 max(diag L, 1)`, so that a singular `L`
+//! gives a finite, tiny value). Coordinate `c` is *unobservable* in the frame when
+//! `1 / [L^-1]_cc < UNOBSERVABLE_INFORMATION`, 4e-4 m^2 per rad^2 (per m^2 for a translation):
+//! a marker noise of 1 cm would then leave it an uncertainty above 0.5 rad (29 degrees) or
+//! 0.5 m. A lone marker 3 cm from a joint axis gives 9e-4 (observable, poorly); all markers of
+//! a segment missing give 0 for the coordinates that only that segment's markers see.
+
+use nalgebra::DMatrix;
+use talus_dynamics::{Workspace, point_jacobian_dq_into};
+use talus_model::Model;
+
+use super::IkTasks;
+use super::frame::chain_couplers;
+
+/// Conditional information below which a coordinate counts as unobservable (module doc).
+pub const UNOBSERVABLE_INFORMATION: f64 = 4e-4;
+
+/// Per free coordinate (in `tasks.free` order): true where the markers flagged in `present`
+/// (one entry per marker task) leave it unobservable at the pose `q` (module doc). `ws` must
+/// hold the positions stage of `q`.
+pub fn unobservable_coordinates(
+    model: &Model,
+    ws: &Workspace,
+    tasks: &IkTasks,
+    present: &[bool],
+    q: &[f64],
+) -> Vec<bool> {
+    let nf = tasks.free.len();
+    let mut info = DMatrix::<f64>::zeros(nf, nf);
+    let mut jfull = nalgebra::Matrix3xX::<f64>::zeros(model.nq());
+    let mut j = nalgebra::Matrix3xX::<f64>::zeros(nf);
+    for (m, _) in tasks.markers.iter().zip(present).filter(|(_, p)| **p) {
+        point_jacobian_dq_into(model, ws, m.body, &m.location, &mut jfull);
+        chain_couplers(model, tasks, q, &mut jfull);
+        for (c, &k) in tasks.free.iter().enumerate() {
+            j.set_column(c, &jfull.column(k));
+        }
+        info.gemm_tr(1.0, &j, &j, 1.0);
+    }
+    conditional_unobservable(&info)
+}
+
+/// The rule of the module doc on an information matrix `info` (nf x nf, symmetric positive
+/// semi-definite).
+pub(crate) fn conditional_unobservable(info: &DMatrix<f64>) -> Vec<bool> {
+    let nf = info.nrows();
+    let scale = (0..nf).map(|c| info[(c, c)]).fold(1.0_f64, f64::max);
+    let mut reg = info.clone();
+    for c in 0..nf {
+        reg[(c, c)] += 1e-12 * scale;
+    }
+    match reg.cholesky() {
+        Some(ch) => {
+            let inv = ch.inverse();
+            (0..nf)
+                .map(|c| 1.0 / inv[(c, c)] < UNOBSERVABLE_INFORMATION)
+                .collect()
+        }
+        // Not positive definite even regularised (non-finite entries): trust nothing.
+        None => vec![true; nf],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two coordinates seen only together (a rank-one information) are both unobservable; a
+    /// third seen on its own is not, whatever the scale of the others.
+    #[test]
+    fn conditional_information_finds_the_unseen_directions() {
+        let mut info = DMatrix::<f64>::zeros(3, 3);
+        // coordinates 0 and 1 only through their sum, strongly (a marker that sees q0 + q1).
+        for a in 0..2 {
+            for b in 0..2 {
+                info[(a, b)] = 1.0;
+            }
+        }
+        info[(2, 2)] = 1e-3; // seen alone, weakly: above 4e-4
+        assert_eq!(conditional_unobservable(&info), vec![true, true, false]);
+        info[(2, 2)] = 1e-4; // below the limit
+        assert_eq!(conditional_unobservable(&info), vec![true, true, true]);
+        info[(1, 1)] = 2.0; // q1 now also seen alone: both determined (1 / [L^-1]_cc = 0.5, 1)
+        assert_eq!(conditional_unobservable(&info), vec![false, false, true]);
+    }
+}
