@@ -60,8 +60,9 @@ pub struct DemoOptions {
     /// IK method.
     pub ik: IkMethod,
     /// Kalman smoother: white-jerk spectral density of the rotations (rad^2/s^5; the
-    /// translations get 1/100 of it in m^2/s^5, as `talus ik --jerk-noise`).
-    pub jerk_noise: f64,
+    /// translations get 1/100 of it in m^2/s^5, as `talus ik --jerk-noise`); `None`: the
+    /// smoother estimates every noise parameter from the markers, as `talus ik` does.
+    pub jerk_noise: Option<f64>,
     /// Write the SVG and PNG plots.
     pub plots: bool,
     /// Staged progress messages on stderr.
@@ -73,7 +74,7 @@ impl Default for DemoOptions {
         Self {
             stance: StanceSettings::default(),
             ik: IkMethod::Kalman,
-            jerk_noise: 3e3,
+            jerk_noise: None,
             plots: true,
             progress: true,
         }
@@ -273,9 +274,8 @@ fn solve_ik(model: &Model, markers: &Markers, opts: &DemoOptions) -> Result<IkSt
             let settings = IkSettings {
                 method: talus_tools::ik::IkMethod::Kalman,
                 kalman: KalmanSettings {
-                    marker_noise: opts.stance.marker_noise_m.max(1e-4),
                     jerk_noise_rotational: opts.jerk_noise,
-                    jerk_noise_translational: opts.jerk_noise / 100.0,
+                    jerk_noise_translational: opts.jerk_noise.map(|v| v / 100.0),
                     ..KalmanSettings::default()
                 },
                 ..IkSettings::default()

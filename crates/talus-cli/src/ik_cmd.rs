@@ -442,11 +442,11 @@ fn settings(job: &IkJob, spec: TaskSpec) -> IkSettings {
         settings.frame.outliers = talus_tools::ik::OutlierRule::off();
     }
     if let Some(v) = job.marker_noise {
-        settings.kalman.marker_noise = v;
+        settings.kalman.marker_noise = Some(v);
     }
     if let Some(v) = job.jerk_noise {
-        settings.kalman.jerk_noise_rotational = v;
-        settings.kalman.jerk_noise_translational = v * 1e-2;
+        settings.kalman.jerk_noise_rotational = Some(v);
+        settings.kalman.jerk_noise_translational = Some(v * 1e-2);
     }
     settings
 }

@@ -439,7 +439,7 @@ fn ik_recovers_the_poses_of_exact_markers() {
     let kalman = IkSettings {
         method: IkMethod::Kalman,
         kalman: KalmanSettings {
-            marker_noise: 1e-4,
+            marker_noise: Some(1e-4),
             ..KalmanSettings::default()
         },
         ..start.clone()

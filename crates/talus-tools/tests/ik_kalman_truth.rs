@@ -136,6 +136,14 @@ fn kalman_smoother_beats_per_frame_ik_on_synthetic_walk() {
         }
     }
     assert!(dropped_frames >= 8, "about 10 % of 150 frames lose markers");
+    // The same trial with R.Heel present in the gap (the random drops skip the gap frames, so
+    // the heel is the only difference).
+    let mut with_heel_positions = positions.clone();
+    for &f in &gap {
+        with_heel_positions[f * nm + heel] = markers.positions()[f * nm + heel];
+    }
+    let with_heel =
+        Markers::new(names.clone(), time.clone(), with_heel_positions).expect("markers");
     let trial = Markers::new(names.clone(), time.clone(), positions).expect("markers");
     let input = IkInput {
         markers: &trial,
@@ -150,12 +158,10 @@ fn kalman_smoother_beats_per_frame_ik_on_synthetic_walk() {
         ..IkSettings::default()
     };
     let frame = talus_tools::ik::run(&model, &input, &settings).expect("frame ik");
+    // The smoother's noise estimated from the trial (the defaults), not told the truth.
     let ks = IkSettings {
         method: IkMethod::Kalman,
-        kalman: KalmanSettings {
-            marker_noise: 1e-3,
-            ..KalmanSettings::default()
-        },
+        kalman: KalmanSettings::default(),
         ..settings
     };
     let kal = talus_tools::ik::run(&model, &input, &ks).expect("kalman");
@@ -227,23 +233,33 @@ fn kalman_smoother_beats_per_frame_ik_on_synthetic_walk() {
         e_qdd_k < e_qdd_fd,
         "Kalman qdd closer to truth than filtered finite differences"
     );
-    // The standard deviations are meaningful: inside the gap q is less certain than outside.
-    let sd = |frames: &[usize]| -> f64 {
+    // The standard deviations are meaningful: in the gap frames q is less certain without the
+    // heel marker than with it (the same frames and poses: across different frames the
+    // geometry of the foot changes the uncertainty as much as one marker does).
+    let heel_run = talus_tools::ik::run(
+        &model,
+        &IkInput {
+            markers: &with_heel,
+            coordinates: None,
+        },
+        &ks,
+    )
+    .expect("kalman with the heel");
+    let heel_q_std = rows(&heel_run.trajectory, Series::QStd);
+    let sd = |std: &[Vec<f64>], frames: &[usize]| -> f64 {
         let k = model
             .find_coordinate("subtalar_angle_r")
             .expect("subtalar")
             .index();
-        frames.iter().map(|&f| kal_q_std[f][k]).sum::<f64>() / frames.len() as f64
+        frames.iter().map(|&f| std[f][k]).sum::<f64>() / frames.len() as f64
     };
-    // Away from the trial's ends (where the smoother has data on one side only).
-    let interior: Vec<usize> = (10..nfr - 10).filter(|f| !gap.contains(f)).collect();
     eprintln!(
-        "subtalar_angle_r std: gap {:.4} deg, interior {:.4} deg",
-        sd(&gap).to_degrees(),
-        sd(&interior).to_degrees()
+        "subtalar_angle_r std in the gap frames: without R.Heel {:.4} deg, with it {:.4} deg",
+        sd(&kal_q_std, &gap).to_degrees(),
+        sd(&heel_q_std, &gap).to_degrees()
     );
     assert!(
-        sd(&gap) > sd(&interior),
+        sd(&kal_q_std, &gap) > sd(&heel_q_std, &gap),
         "subtalar_angle_r std larger without the heel marker"
     );
 }

@@ -310,13 +310,14 @@ fn wild_marker_is_rejected_per_frame_and_gated_by_the_smoother() {
     for f in wf - 2..=wf + 2 {
         dev = dev.max(max_rot_diff(&model, k.q(f), clean.q(f)));
     }
-    // Without the gate the same outlier pulls the pose (shows the check can fail).
+    // With a Gaussian likelihood (no outlier handling) the same outlier pulls the pose
+    // (shows the check can fail).
     let ungated = run_kalman_ik(
         &model,
         &wild,
         TaskSpec::default(),
         KalmanSettings {
-            gate_threshold: f64::INFINITY,
+            outlier_dof: f64::INFINITY,
             ..s.clone()
         },
     )
@@ -400,11 +401,13 @@ fn unknown_names_in_the_tasks_are_reported() {
     assert!(err.to_string().contains("'knee_angle_x'"), "{err}");
 }
 
-/// A marker moved 10 cm for good from frame 60 on (a marker knocked off and re-stuck): the
-/// smoother's gate rejects it frame after frame, and a warning says so once, naming the marker,
-/// the run of frames and that the estimate may be what is wrong.
+/// A marker moved 10 cm for good from frame 60 on (a marker knocked off and re-stuck, 91 of
+/// the 151 frames): the smoother's noise estimate for that marker (the median of its own
+/// residuals) makes it a noisy marker for the whole trial, a warning names it once, and the
+/// pose follows the other markers: that of the trial without the marker, to a fraction of a
+/// degree.
 #[test]
-fn a_marker_rejected_for_many_frames_is_warned_about() {
+fn a_marker_moved_for_good_is_warned_about_and_does_not_derail() {
     let Some((model, trc)) = load() else {
         return;
     };
@@ -421,44 +424,40 @@ fn a_marker_rejected_for_many_frames_is_warned_about() {
         KalmanSettings::default(),
     )
     .expect("smoother");
-    let task = k
-        .marker_names
-        .iter()
-        .position(|n| n == "R.Shank.Front")
-        .expect("task");
-    let run = k.per_frame[60..]
-        .iter()
-        .take_while(|d| d.gated.contains(&task))
-        .count();
-    let lost: Vec<_> = k
-        .diagnostics
-        .with_code(WarningCode::Rejected)
-        .filter(|w| w.message.contains("consecutive frames"))
-        .collect();
-    eprintln!("moved marker gated in {run} consecutive frames from frame 60");
-    // Measured: rejected in all 91 frames to the end. The gate compares each frame with the
-    // prediction and never re-admits the moved marker (a lock-out the smoother's redesign is
-    // to remove; the warning is what a user gets until then).
-    assert!(
-        run >= talus_tools::ik::kalman::LOST_MARKER_FRAMES,
-        "the moved marker is gated for {run} frames"
-    );
-    assert_eq!(lost.len(), 1, "one warning for the run: {lost:?}");
-    assert_eq!(lost[0].subject.as_deref(), Some("R.Shank.Front"));
-    assert_eq!(lost[0].frames, vec![60]);
-    assert!(
-        lost[0].message.contains(&format!("{run} consecutive")),
-        "{lost:?}"
-    );
-    // The clean trial has no such run.
     let clean =
         run_kalman_ik(&model, &trc, TaskSpec::default(), KalmanSettings::default()).expect("clean");
-    assert_eq!(
-        clean
-            .diagnostics
-            .with_code(WarningCode::Rejected)
-            .filter(|w| w.message.contains("consecutive frames"))
-            .count(),
-        0
+    let about = |out: &IkOutput| -> Vec<String> {
+        out.diagnostics
+            .warnings
+            .iter()
+            .filter(|w| w.subject.as_deref() == Some("R.Shank.Front"))
+            .map(|w| w.message.clone())
+            .collect()
+    };
+    let warned = about(&k);
+    eprintln!("moved marker: {warned:?}");
+    assert_eq!(warned.len(), 1, "one warning names the moved marker: {warned:?}");
+    assert!(warned[0].contains("fits the model much worse"), "{warned:?}");
+    assert!(about(&clean).is_empty(), "the clean trial has none: {:?}", about(&clean));
+    // What it should equal: the trial without the marker. Its noise is one figure for the
+    // whole trial, so the frames before it moved lose it too (the price of a per-marker noise
+    // estimate).
+    let mut dropped = trc.clone();
+    for f in 0..trc.nframes() {
+        dropped.positions[f * nm + m] = [f64::NAN; 3];
+    }
+    let without =
+        run_kalman_ik(&model, &dropped, TaskSpec::default(), KalmanSettings::default())
+            .expect("dropped");
+    let (mut dev, mut dev_clean) = (0.0f64, 0.0f64);
+    for f in 0..trc.nframes() {
+        dev = dev.max(max_rot_diff(&model, k.q(f), without.q(f)));
+        dev_clean = dev_clean.max(max_rot_diff(&model, without.q(f), clean.q(f)));
+    }
+    eprintln!(
+        "moved marker: largest rotation difference from the run without it {dev:.3} deg (without it vs clean: {dev_clean:.3} deg)"
     );
+    // 0.5 degree: the moved marker keeps a weight divided by several hundred, a pull of
+    // 10 cm / 333 = 0.3 mm-equivalent on the shank.
+    assert!(dev < 0.5, "the pose follows the other markers: {dev} deg");
 }

@@ -55,7 +55,8 @@ fn ik_settings_round_trip_and_refuse_unknown_keys() {
         ..IkSettings::default()
     };
     let mut k = s.clone();
-    k.kalman.gate_threshold = f64::INFINITY;
+    k.kalman.outlier_dof = f64::INFINITY;
+    k.kalman.marker_noise = Some(0.002);
     k.frame.initial_q = Some(vec![0.1, -0.2]);
     round_trip(&s);
     round_trip(&k);
@@ -96,8 +97,11 @@ fn ik_settings_round_trip_and_refuse_unknown_keys() {
             max_rejections: 3,
         }
     );
-    assert_eq!(d.kalman.marker_noise, 0.005);
-    assert_eq!(d.kalman.gate_threshold, 21.1);
+    // The smoother estimates its noise unless told; Student-t markers with 4 dof.
+    assert_eq!(d.kalman.marker_noise, None);
+    assert_eq!(d.kalman.jerk_noise_rotational, None);
+    assert_eq!(d.kalman.outlier_dof, 4.0);
+    assert_eq!(d.kalman.outlier_report, 50.0);
     assert_eq!(d.time_range, (f64::NEG_INFINITY, f64::INFINITY));
 }
 

@@ -1,60 +1,74 @@
-//! Kalman-smoother inverse kinematics (De Groote et al. 2008, thesis 3.4.1): a forward
-//! iterated extended Kalman filter over the whole marker trial, then a backward pass.
+//! Kalman-smoother inverse kinematics (De Groote et al. 2008, thesis 3.4.1): a robust
+//! per-frame pass that estimates the noise, a forward iterated extended Kalman filter over the
+//! whole marker trial, then a backward pass.
 //!
+//! * Noise from the data ([`super::noise`]): a first pass solves every frame on its own
+//!   (Gauss-Newton with a Student-t marker likelihood, started from the previous frame, a
+//!   coordinate the present markers do not determine held where it was); the marker noise is
+//!   the median of its residuals (one common figure and one per marker, the larger used), and
+//!   each free coordinate's jerk density is the maximum-likelihood value of a one-dimensional
+//!   white-jerk model of its per-frame series. Settings given override the estimates
+//!   ([`KalmanSettings`]); the values used are in [`NoiseReport`] (`IkOutput::noise`).
 //! * State: per free coordinate `[q, qd, qdd]`, stacked as `x = [q (nf); qd (nf); qdd (nf)]`.
-//! * Process model: constant acceleration driven by white jerk of spectral density `s_c`
-//!   (`jerk_noise_rotational`, `jerk_noise_translational`): over a step `dt`,
-//!   `F = [[1, dt, dt^2/2], [0, 1, dt], [0, 0, 1]]` per coordinate and
-//!   `Q = s_c [[dt^5/20, dt^4/8, dt^3/6], [dt^4/8, dt^3/3, dt^2/2], [dt^3/6, dt^2/2, dt]]`.
+//! * Process model: constant acceleration driven by white jerk of spectral density `s_c`: over
+//!   a step `dt`, `F = [[1, dt, dt^2/2], [0, 1, dt], [0, 0, 1]]` per coordinate and
+//!   `Q = s_c [[dt^5/20, dt^4/8, dt^3/6], [dt^4/8, dt^3/3, dt^2/2], [dt^3/6, dt^2/2, dt]]`
+//!   (its smoothed estimate is a quintic smoothing spline's, the derivatives included).
+//! * Gaps. A coordinate the present markers do not determine ([`super::observe`]'s rule, in
+//!   the per-frame pass) has no measurement; inside the trial the process model bridges it
+//!   from both sides (its variance grows through the gap and the smoother pulls it to the
+//!   frames after), and the first frame after the gap starts its iterations from the per-frame
+//!   solution, which held the coordinate through the gap: the prediction, which may have
+//!   spun on through the gap, does not decide which turn the estimate lands on. A gap at the
+//!   start or end of the trial (or a coordinate no marker ever determines) is *held*: in those
+//!   steps the coordinate's `F` keeps q and zeroes qd and qdd, its q variance grows by
+//!   `qd_rms^2 HOLD_TIME dt` (`qd_rms` the RMS speed of its per-frame series, [`HOLD_TIME`]
+//!   0.2 s) and qd and qdd restart from their prior variances, so that the estimate stays at
+//!   the value of the nearest frame that determines it with a standard deviation that grows
+//!   with the distance. Either way a warning names the coordinate, the frames and the largest
+//!   standard deviation (code `unobservable`).
 //! * Measurement: the positions of the present marker tasks, `y_i = x_i(q) + v_i`,
-//!   `v_i ~ N(0, sigma_i^2 I3)`, `sigma_i = marker_noise / sqrt(w_i)` (a task weight acts as an
-//!   inverse variance, so weights mean what they mean in per-frame IK); a missing marker
-//!   drops its three rows. The update is iterated (IEKF, Gauss-Newton on the MAP of one frame)
-//!   until the change of q is below `iteration_tolerance`.
-//!   Because the measurement depends on q only, the update is done in the nf-dimensional
-//!   form `K nu = C (I + Lambda A)^-1 J^T R^-1 nu`, `P+ = P- - C (I + Lambda A)^-1 Lambda C^T`
-//!   with `A = P-_qq`, `C = P-_{x q}`, `Lambda = J^T R^-1 J` (no m x m matrix is formed).
-//! * Innovation gating: before the update, each present marker's innovation, less the residual
-//!   it had at the previous filtered estimate (so a marker that fits the model with a constant
-//!   offset, e.g. a misplaced marker, is not punished for it), is tested against its predicted
-//!   covariance `S_i = J_i A J_i^T + sigma_i^2 I3`: a chi-square value above `gate_threshold`
-//!   (3 degrees of freedom) rejects the marker for that frame (reported in the diagnostics).
-//!   If more than half the present markers fail, none is rejected (the prediction, not the
-//!   markers, is then the suspect) and a warning says so.
-//!   A marker rejected in [`LOST_MARKER_FRAMES`] (10) consecutive frames or more is warned
-//!   about once per run: the gate is not re-checked against anything but the prediction, so a
-//!   marker the estimate has drifted away from can stay rejected (a known lock-out).
+//!   `v_i ~ N(0, sigma_i^2 / (w_i u_i) I3)` with a Student-t likelihood for outliers: the
+//!   iteration re-weights each marker by `u_i = min(1, (nu + 3) / (nu + d_i^2))`,
+//!   `d_i^2 = w_i |r_i|^2 / sigma_i^2` at the current iterate ([`KalmanSettings::outlier_dof`]
+//!   `nu` = 4). A marker far off gets a small weight (30 mm at 2 mm noise: 0.03), never a
+//!   lock-out: its weight is computed afresh at every iteration of every frame, from the
+//!   iterate, not from the prediction. Markers with `d^2` above
+//!   [`KalmanSettings::outlier_report`] are reported per frame (`gated` in the diagnostics).
+//!   Coordinate tasks are measurements `q_c = target` of variance `sigma^2 / w_c` (the
+//!   weights of OpenSim's objective as inverse variances); a clamped coordinate that crosses
+//!   a bound in the iterations gets a measurement at the bound (standard deviation 1e-4) for
+//!   the rest of the frame's iterations, and the smoothed q is projected into the range.
+//!   The update is iterated (IEKF, Gauss-Newton on the MAP of one frame) until the change of q
+//!   is below `iteration_tolerance`. Because the measurement depends on q only, the update is
+//!   done in the nf-dimensional form `K nu = C (I + Lambda A)^-1 J^T R^-1 nu`,
+//!   `P+ = P- - C (I + Lambda A)^-1 Lambda C^T` with `A = P-_qq`, `C = P-_{x q}`,
+//!   `Lambda = J^T R^-1 J` (no m x m matrix is formed).
 //! * Backward pass: the modified Bryson-Frazier recursion (no inversion of the predicted
 //!   covariance): `Lambda~_k = H^T S^-1 H + E^T Lambda^_k E` (`E = I - K H`, symmetrised each
 //!   step), `Lambda^_k-1 = F^T Lambda~_k F`; means `x_s = x- - P- lambda~`, variances the
 //!   diagonal of `P_s = P- - P- Lambda~ P-` (two thirds of an n x n x n product per frame,
 //!   using the symmetry of `Lambda~`; the filtered `P+` likewise computes only its blocks on
-//!   and below the block diagonal; these equal the
-//!   Rauch-Tung-Striebel covariances the previous version computed with a Cholesky of `P-`
-//!   per frame, to the 4 printed decimals of the ground-truth test).
-//!   q, qd and qdd and their standard deviations come out of the smoother directly.
+//!   and below the block diagonal). q, qd and qdd and their standard deviations come out of
+//!   the smoother directly.
 //! * Memory: the backward pass needs, per frame, the predicted mean and covariance (`3nf x
 //!   3nf`) and the update's `Z` and `m`; kept for every frame they grew as frames x n^2 (4.7 GB
 //!   for 100 000 frames of gait2354, n = 69). The forward pass instead keeps a checkpoint of its
-//!   state (filtered mean and covariance, pose vector, the gate's residuals: all that a step
-//!   reads besides the trial) at the start of every block of `B = ceil(sqrt(frames))` frames,
+//!   state (filtered mean and covariance, pose vector: all that a step reads besides the trial
+//!   and the per-frame pass) at the start of every block of `B = ceil(sqrt(frames))` frames,
 //!   and the steps of the last block. The backward pass goes block by block from the last: it
 //!   recomputes the block's forward steps from its checkpoint, then runs the recursion over
 //!   them. The recomputation performs the same operations on the same state, so the results
 //!   are bit-identical to keeping every step (a unit test compares several block lengths with
 //!   one block of all the frames); memory is `O(sqrt(frames) n^2 + frames n)`, and the time
-//!   that of about two forward passes plus the backward one.
+//!   that of about two forward passes plus the backward one and the per-frame pass.
 //!
-//! The stages: `SmootherModel` (noise per coordinate and marker), the starting pose (per-frame
-//! IK of the first frame), the forward pass (`Forward`: predict, linearise and gate, iterated
+//! The stages: the starting pose (per-frame IK of the first frame), the per-frame pass and
+//! the noise (`super::noise`, `SmootherModel`), the forward pass (`Forward`: predict, iterated
 //! update, covariance; `Checkpoint`), the backward pass (`Backward`, fed block by block by
-//! `run_smoother_in_blocks`), and the output (q, qd, qdd and standard deviations,
-//! completed for locked, prescribed and coupled coordinates; marker errors at the smoothed q).
-//!
-//! Not enforced by the smoother: coordinate clamping ranges (estimates outside a clamped
-//! range are reported as warnings) and coordinate tasks (the thesis' smoother has none; they
-//! are ignored with a warning). Locked, prescribed and coupled coordinates are handled as in
-//! per-frame IK.
+//! `run_smoother_in_blocks`), and the output (q, qd, qdd and standard deviations, completed
+//! for locked, prescribed and coupled coordinates; marker errors at the smoothed q; warnings).
+//! Locked, prescribed and coupled coordinates are handled as in per-frame IK.
 
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
@@ -63,32 +77,42 @@ use talus_model::{Model, MotionType};
 use talus_trial::{Diagnostics, Markers, Series, TrialError, WarningCode};
 
 use super::frame::{chain_couplers, diagnostics, marker_errors};
+use super::noise::PerFrame;
 use super::{CoordinateRole, FrameDiagnostics, IkOutput, IkSettings, IkTasks};
 use crate::ToolError;
 
-/// Settings of the Kalman smoother.
+/// Settings of the Kalman smoother. The noise parameters left `None` are estimated from the
+/// trial ([`super::noise`]); a value given overrides the estimate.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct KalmanSettings {
-    /// Marker measurement noise standard deviation at weight 1 (m).
-    pub marker_noise: f64,
-    /// White-jerk spectral density of rotational coordinates (rad^2 / s^5).
-    pub jerk_noise_rotational: f64,
-    /// White-jerk spectral density of translational coordinates (m^2 / s^5).
-    pub jerk_noise_translational: f64,
+    /// Marker measurement noise standard deviation at weight 1 (m); `None`: estimated.
+    pub marker_noise: Option<f64>,
+    /// White-jerk spectral density of every rotational coordinate (rad^2 / s^5); `None`:
+    /// estimated per coordinate.
+    pub jerk_noise_rotational: Option<f64>,
+    /// White-jerk spectral density of every translational coordinate (m^2 / s^5); `None`:
+    /// estimated per coordinate.
+    pub jerk_noise_translational: Option<f64>,
     /// Largest number of IEKF iterations per frame.
     pub max_iterations: usize,
     /// IEKF stops when the largest change of q is below this (rad or m). The default 1e-5
     /// (0.0006 degree, 0.01 mm) is far below the marker noise and the posterior standard
-    /// deviations (0.1 degree and more in the ground-truth test, whose errors are the same
-    /// to their 4 printed decimals at 1e-9 and 1e-5, and move by 1 in the 4th at 1e-4); the
-    /// iterations converge linearly (about one decade each on the KUL foot model), so each
-    /// decade costs an iteration.
+    /// deviations; the iterations converge linearly, so each decade costs an iteration.
     pub iteration_tolerance: f64,
-    /// Chi-square threshold (3 dof) of the innovation gate; infinity (`"inf"` in a settings
-    /// file) disables gating. The default 21.1 is the 99.99 % quantile.
+    /// Degrees of freedom `nu` of the Student-t likelihood of a marker (module doc); infinity
+    /// (`"inf"` in a settings file) gives the Gaussian likelihood (no outlier handling).
     #[serde(with = "crate::serde_f64")]
-    pub gate_threshold: f64,
+    pub outlier_dof: f64,
+    /// A marker whose squared normalised residual `w |r|^2 / sigma^2` exceeds this is
+    /// reported as an outlier (its Student-t weight is then below `(nu + 3) / (nu + this)`,
+    /// 0.13 by default). The default 50 (a residual 7 times the marker noise) is far beyond
+    /// what Gaussian noise gives (a chi-square with 3 degrees of freedom exceeds it with
+    /// probability 1e-10) and above the bursts of soft-tissue motion of a real trial
+    /// (subject01 walk1: at 21.1, the 99.99 % quantile, 8 markers were reported in runs of 5 to
+    /// 10 frames in a clean trial).
+    #[serde(with = "crate::serde_f64")]
+    pub outlier_report: f64,
     /// Initial standard deviations of q (rad or m), qd (per s) and qdd (per s^2).
     pub initial_std: [f64; 3],
 }
@@ -96,24 +120,91 @@ pub struct KalmanSettings {
 impl Default for KalmanSettings {
     fn default() -> Self {
         Self {
-            marker_noise: 0.005,
-            jerk_noise_rotational: 1e3,
-            jerk_noise_translational: 10.0,
+            marker_noise: None,
+            jerk_noise_rotational: None,
+            jerk_noise_translational: None,
             max_iterations: 10,
             iteration_tolerance: 1e-5,
-            gate_threshold: 21.1,
+            outlier_dof: 4.0,
+            outlier_report: 50.0,
             initial_std: [0.1, 10.0, 500.0],
         }
     }
 }
 
+/// The noise parameters a smoother run used, and where each came from.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct NoiseReport {
+    /// Marker noise standard deviation at weight 1 (m).
+    pub marker_noise: f64,
+    /// True if estimated from the trial, false if given.
+    pub marker_noise_estimated: bool,
+    /// Per marker task, the noise it was given (m, at weight 1): `max(marker_noise, its
+    /// own estimate)` when estimated ([`super::noise`]), else `marker_noise`.
+    pub markers: Vec<(String, f64)>,
+    /// Per free coordinate, in q order.
+    pub coordinates: Vec<CoordinateNoise>,
+}
+
+/// The process noise of one free coordinate.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CoordinateNoise {
+    /// Coordinate name.
+    pub name: String,
+    /// White-jerk spectral density (rad^2 / s^5 or m^2 / s^5).
+    pub jerk_density: f64,
+    /// Where it came from.
+    pub source: NoiseSource,
+}
+
+/// Where a noise parameter came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NoiseSource {
+    /// Maximum likelihood on the trial ([`super::noise`]).
+    Estimated,
+    /// The settings.
+    Given,
+    /// Too few frames determine the coordinate to estimate it: the fallback density
+    /// ([`FALLBACK_JERK_ROTATIONAL`], [`FALLBACK_JERK_TRANSLATIONAL`]).
+    Fallback,
+}
+
+/// Jerk density of a rotational coordinate that cannot be estimated (rad^2 / s^5).
+pub const FALLBACK_JERK_ROTATIONAL: f64 = 1e3;
+/// Jerk density of a translational coordinate that cannot be estimated (m^2 / s^5).
+pub const FALLBACK_JERK_TRANSLATIONAL: f64 = 10.0;
+
+/// A held coordinate's variance grows as `qd_rms^2 x HOLD_TIME` per second (module doc).
+pub const HOLD_TIME: f64 = 0.2;
+
+/// Standard deviation of the pseudo-observation that keeps a clamped coordinate at the bound
+/// it crossed (rad or m).
+const CLAMP_SD: f64 = 1e-4;
+
+/// The transition of one step: `dt` and the coordinates held (module doc: `F` keeps a held
+/// coordinate's q and zeroes its qd and qdd; every other coordinate follows the
+/// constant-acceleration `F`).
+#[derive(Clone, Copy)]
+struct Transition<'h> {
+    dt: f64,
+    hold: &'h [bool],
+}
+
 /// Multiplies the block matrix by F from the left in place: rows of block 0 += dt rows of 1
-/// + dt^2/2 rows of 2; rows of block 1 += dt rows of 2.
-fn f_left(p: &mut DMatrix<f64>, nf: usize, dt: f64) {
+/// + dt^2/2 rows of 2; rows of block 1 += dt rows of 2 (held coordinates: rows of blocks 1 and
+/// 2 zeroed).
+fn f_left(p: &mut DMatrix<f64>, nf: usize, tr: Transition) {
+    let dt = tr.dt;
     let h = 0.5 * dt * dt;
     let nc = p.ncols();
     for c in 0..nc {
         for r in 0..nf {
+            if tr.hold[r] {
+                p[(nf + r, c)] = 0.0;
+                p[(2 * nf + r, c)] = 0.0;
+                continue;
+            }
             let v1 = p[(nf + r, c)];
             let v2 = p[(2 * nf + r, c)];
             p[(r, c)] += dt * v1 + h * v2;
@@ -123,10 +214,16 @@ fn f_left(p: &mut DMatrix<f64>, nf: usize, dt: f64) {
 }
 
 /// `p F^T` in place (column operations, the transpose of [`f_left`]).
-fn f_right_t(p: &mut DMatrix<f64>, nf: usize, dt: f64) {
+fn f_right_t(p: &mut DMatrix<f64>, nf: usize, tr: Transition) {
+    let dt = tr.dt;
     let h = 0.5 * dt * dt;
     let nr = p.nrows();
     for r in 0..nf {
+        if tr.hold[r] {
+            p.column_mut(nf + r).fill(0.0);
+            p.column_mut(2 * nf + r).fill(0.0);
+            continue;
+        }
         // Column blocks: c0 += dt c1 + h c2; c1 += dt c2.
         for row in 0..nr {
             let v1 = p[(row, nf + r)];
@@ -138,9 +235,15 @@ fn f_right_t(p: &mut DMatrix<f64>, nf: usize, dt: f64) {
 }
 
 /// `F^T v` for a vector.
-fn ft_vec(v: &mut DVector<f64>, nf: usize, dt: f64) {
+fn ft_vec(v: &mut DVector<f64>, nf: usize, tr: Transition) {
+    let dt = tr.dt;
     let h = 0.5 * dt * dt;
     for r in 0..nf {
+        if tr.hold[r] {
+            v[nf + r] = 0.0;
+            v[2 * nf + r] = 0.0;
+            continue;
+        }
         let v0 = v[r];
         let v1 = v[nf + r];
         v[nf + r] = v1 + dt * v0;
@@ -149,11 +252,17 @@ fn ft_vec(v: &mut DVector<f64>, nf: usize, dt: f64) {
 }
 
 /// `F^T M F` in place: `F^T` on the left is the transpose of the column operation.
-fn ft_left(p: &mut DMatrix<f64>, nf: usize, dt: f64) {
+fn ft_left(p: &mut DMatrix<f64>, nf: usize, tr: Transition) {
+    let dt = tr.dt;
     let h = 0.5 * dt * dt;
     let nc = p.ncols();
     for c in 0..nc {
         for r in 0..nf {
+            if tr.hold[r] {
+                p[(nf + r, c)] = 0.0;
+                p[(2 * nf + r, c)] = 0.0;
+                continue;
+            }
             let v0 = p[(r, c)];
             let v1 = p[(nf + r, c)];
             p[(nf + r, c)] = v1 + dt * v0;
@@ -162,10 +271,16 @@ fn ft_left(p: &mut DMatrix<f64>, nf: usize, dt: f64) {
     }
 }
 
-fn f_right(p: &mut DMatrix<f64>, nf: usize, dt: f64) {
+fn f_right(p: &mut DMatrix<f64>, nf: usize, tr: Transition) {
+    let dt = tr.dt;
     let h = 0.5 * dt * dt;
     let nr = p.nrows();
     for r in 0..nf {
+        if tr.hold[r] {
+            p.column_mut(nf + r).fill(0.0);
+            p.column_mut(2 * nf + r).fill(0.0);
+            continue;
+        }
         for row in 0..nr {
             let v0 = p[(row, r)];
             let v1 = p[(row, nf + r)];
@@ -175,15 +290,20 @@ fn f_right(p: &mut DMatrix<f64>, nf: usize, dt: f64) {
     }
 }
 
-fn add_q(p: &mut DMatrix<f64>, nf: usize, dt: f64, s: &[f64]) {
-    let (d2, d3, d4, d5) = (dt * dt, dt.powi(3), dt.powi(4), dt.powi(5));
+/// Adds the process noise of one step: white jerk of density `s[i]` per coordinate; a held
+/// coordinate's q variance grows by `hold_rate[i] dt` and its qd and qdd restart from their
+/// prior variances `hold_prior[i]`.
+fn add_q(p: &mut DMatrix<f64>, nf: usize, tr: Transition, sm: &SmootherModel) {
+    let dt = tr.dt;
+    let blk = super::noise::white_jerk_q(dt);
     for i in 0..nf {
-        let si = s[i];
-        let blk = [
-            [d5 / 20.0, d4 / 8.0, d3 / 6.0],
-            [d4 / 8.0, d3 / 3.0, d2 / 2.0],
-            [d3 / 6.0, d2 / 2.0, dt],
-        ];
+        if tr.hold[i] {
+            p[(i, i)] += sm.hold_rate[i] * dt;
+            p[(nf + i, nf + i)] += sm.hold_prior[i][0];
+            p[(2 * nf + i, 2 * nf + i)] += sm.hold_prior[i][1];
+            continue;
+        }
+        let si = sm.s_jerk[i];
         for a in 0..3 {
             for b in 0..3 {
                 p[(a * nf + i, b * nf + i)] += si * blk[a][b];
@@ -270,7 +390,8 @@ struct Step {
 }
 
 /// The noise model of the smoother for one task set: jerk spectral density per free
-/// coordinate and inverse measurement variance per marker task.
+/// coordinate, inverse measurement variance per marker task, and what a held coordinate's
+/// variance does.
 struct SmootherModel {
     /// Free coordinates.
     nf: usize,
@@ -279,48 +400,162 @@ struct SmootherModel {
     /// Marker tasks.
     nm: usize,
     s_jerk: Vec<f64>,
+    /// `w_i / sigma^2` per marker task.
     inv_var: Vec<f64>,
+    /// `1 / sigma^2`: a coordinate task of weight `w` is an observation of variance
+    /// `sigma^2 / w`.
+    inv_var0: f64,
+    /// Growth of a held coordinate's q variance per second.
+    hold_rate: Vec<f64>,
+    /// Prior variances of a held coordinate's qd and qdd.
+    hold_prior: Vec<[f64; 2]>,
+    report: NoiseReport,
 }
 
 impl SmootherModel {
+    /// The noise of the settings where given, else estimated from the per-frame pass.
+    ///
     /// # Errors
     /// [`ToolError::NotPositive`] for a noise setting that is not > 0.
-    fn new(model: &Model, tasks: &IkTasks, s: &KalmanSettings) -> Result<Self, ToolError> {
+    fn new(
+        model: &Model,
+        tasks: &IkTasks,
+        s: &KalmanSettings,
+        pass: &mut PerFrame,
+        time: &[f64],
+    ) -> Result<Self, ToolError> {
         for (setting, value) in [
             ("marker_noise", s.marker_noise),
             ("jerk_noise_rotational", s.jerk_noise_rotational),
             ("jerk_noise_translational", s.jerk_noise_translational),
         ] {
-            if value.is_nan() || value <= 0.0 {
-                return Err(ToolError::NotPositive { setting, value });
+            if let Some(v) = value
+                && (v.is_nan() || v <= 0.0)
+            {
+                return Err(ToolError::NotPositive { setting, value: v });
             }
         }
         let nf = tasks.free.len();
+        let (sigma, per_marker) = match s.marker_noise {
+            Some(v) => (v, vec![v; tasks.markers.len()]),
+            None => pass.marker_noise(),
+        };
+        let mut coordinates = Vec::with_capacity(nf);
+        let mut s_jerk = Vec::with_capacity(nf);
+        let mut hold_rate = Vec::with_capacity(nf);
+        let mut hold_prior = Vec::with_capacity(nf);
+        let (mut zi, mut ri) = (Vec::new(), Vec::new());
+        for (i, &k) in tasks.free.iter().enumerate() {
+            let c = &model.coordinates()[k];
+            let translational = c.motion_type == MotionType::Translational;
+            let given = if translational {
+                s.jerk_noise_translational
+            } else {
+                s.jerk_noise_rotational
+            };
+            zi.clear();
+            ri.clear();
+            for f in 0..time.len() {
+                zi.push(pass.z[f * nf + i]);
+                ri.push(sigma * sigma * pass.zvar[f * nf + i]);
+            }
+            let ml = super::noise::ml_jerk_density(time, &zi, &ri);
+            let (density, source) = match (given, ml) {
+                (Some(v), _) => (v, NoiseSource::Given),
+                (None, Some((v, _))) => (v, NoiseSource::Estimated),
+                (None, None) if translational => {
+                    (FALLBACK_JERK_TRANSLATIONAL, NoiseSource::Fallback)
+                }
+                (None, None) => (FALLBACK_JERK_ROTATIONAL, NoiseSource::Fallback),
+            };
+            let qd_rms = ml.map_or(s.initial_std[1], |(_, v)| v.max(1e-3));
+            s_jerk.push(density);
+            hold_rate.push(qd_rms * qd_rms * HOLD_TIME);
+            hold_prior.push([qd_rms * qd_rms, s.initial_std[2].powi(2)]);
+            coordinates.push(CoordinateNoise {
+                name: c.name.clone(),
+                jerk_density: density,
+                source,
+            });
+        }
         Ok(Self {
             nf,
             n: 3 * nf,
             nm: tasks.markers.len(),
-            s_jerk: tasks
-                .free
-                .iter()
-                .map(|&k| match model.coordinates()[k].motion_type {
-                    MotionType::Translational => s.jerk_noise_translational,
-                    _ => s.jerk_noise_rotational,
-                })
-                .collect(),
+            s_jerk,
             inv_var: tasks
                 .markers
                 .iter()
-                .map(|m| m.weight / (s.marker_noise * s.marker_noise))
+                .zip(&per_marker)
+                .map(|(m, si)| m.weight / (si * si))
                 .collect(),
+            inv_var0: 1.0 / (sigma * sigma),
+            hold_rate,
+            hold_prior,
+            report: NoiseReport {
+                marker_noise: sigma,
+                marker_noise_estimated: s.marker_noise.is_none(),
+                markers: tasks
+                    .markers
+                    .iter()
+                    .zip(per_marker)
+                    .map(|(m, v)| (m.name.clone(), v))
+                    .collect(),
+                coordinates,
+            },
         })
     }
 }
 
+/// Which coordinates are held at each step (module doc): those unobservable from the first
+/// frame up to the step's frame (a leading gap), or from before the step's frame to the last
+/// (a trailing gap); an interior gap is bridged by the motion model, not held.
+struct Holds {
+    /// Per free coordinate, the first frame that determines it (`frames` if none).
+    first_seen: Vec<usize>,
+    /// Per free coordinate, one past the last frame that determines it (0 if none).
+    end_seen: Vec<usize>,
+    buf: Vec<bool>,
+}
+
+impl Holds {
+    fn new(pass: &PerFrame, frames: usize) -> Self {
+        let nf = pass.nf;
+        let mut first_seen = vec![frames; nf];
+        let mut end_seen = vec![0; nf];
+        for f in 0..frames {
+            for (i, &u) in pass.unobservable(f).iter().enumerate() {
+                if !u {
+                    first_seen[i] = first_seen[i].min(f);
+                    end_seen[i] = f + 1;
+                }
+            }
+        }
+        Self {
+            first_seen,
+            end_seen,
+            buf: vec![false; nf],
+        }
+    }
+
+    /// The held coordinates of the prediction into step `k` (k >= 1).
+    fn at(&mut self, k: usize) -> &[bool] {
+        for (i, h) in self.buf.iter_mut().enumerate() {
+            *h = k <= self.first_seen[i] || k >= self.end_seen[i];
+        }
+        &self.buf
+    }
+
+    /// True if coordinate `i` is never determined by the trial's markers.
+    fn never_seen(&self, i: usize) -> bool {
+        self.end_seen[i] == 0
+    }
+}
+
 /// Kalman-smoother IK of the frames `range` of `trial` with matched tasks (module doc).
-/// `progress(done, total)` counts the forward frames then the backward frames (total = 2 x
-/// frames; a backward frame includes its recomputed forward step). `settings.frame.initial_q`
-/// (checked by the caller) starts the first frame's per-frame IK.
+/// `progress(done, total)` counts the per-frame pass, the forward frames then the backward
+/// frames (total = 3 x frames; a backward frame includes its recomputed forward step).
+/// `settings.frame.initial_q` (checked by the caller) starts the first frame's per-frame IK.
 ///
 /// # Errors
 /// [`ToolError::NotPositive`] for non-positive noise settings.
@@ -362,33 +597,35 @@ fn run_smoother_in_blocks(
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<IkOutput, ToolError> {
     let block = block.max(1);
-    let sm = SmootherModel::new(model, tasks, &settings.kalman)?;
     let frames: Vec<usize> = range.clone().collect();
     let nfr = frames.len();
+    let total = 3 * nfr;
     let mut warnings = tasks.diagnostics.clone();
     tasks.check_trial(trial, range, &mut warnings);
-    if !tasks.coordinates.is_empty() {
-        warnings.warn(
-            WarningCode::Unsupported,
-            None,
-            None,
-            format!(
-                "{} coordinate task(s) ignored by the Kalman smoother",
-                tasks.coordinates.len()
-            ),
-        );
-    }
     let mut ws = Workspace::new(model);
     let q_start = starting_pose(model, &mut ws, tasks, trial, frames[0], settings);
-    let total = 2 * nfr;
+    let mut pass = super::noise::per_frame_pass(
+        model,
+        &mut ws,
+        tasks,
+        trial,
+        &frames,
+        &q_start,
+        settings.kalman.outlier_dof,
+        &mut |k| progress(k, total),
+    );
+    let time: Vec<f64> = frames.iter().map(|&f| trial.time()[f]).collect();
+    let sm = SmootherModel::new(model, tasks, &settings.kalman, &mut pass, &time)?;
+    warn_noisy_markers(&sm.report, &mut warnings);
+    let mut holds = Holds::new(&pass, nfr);
     let dt_of = |step_i: usize| {
         if step_i == 0 {
             0.0
         } else {
-            trial.time()[frames[step_i]] - trial.time()[frames[step_i - 1]]
+            time[step_i] - time[step_i - 1]
         }
     };
-    let mut fwd = Forward::new(model, tasks, &settings.kalman, &sm, &q_start);
+    let mut fwd = Forward::new(model, tasks, &settings.kalman, &sm, &q_start, &pass);
     // Forward pass: a checkpoint at the start of every block; the steps of the block in
     // progress are kept (after the loop, those of the last block, which the backward pass
     // then needs first and does not recompute).
@@ -401,11 +638,15 @@ fn run_smoother_in_blocks(
             checkpoints.push(fwd.checkpoint());
             steps.clear();
         }
-        let (st, it, g) = fwd.step(&mut ws, trial, fi, step_i, dt_of(step_i), &mut warnings);
+        let tr = Transition {
+            dt: dt_of(step_i),
+            hold: if step_i > 0 { holds.at(step_i) } else { &[] },
+        };
+        let (st, it, g) = fwd.step(&mut ws, trial, fi, step_i, tr, &mut warnings);
         steps.push(st);
         iterations.push(it);
         gated.push(g);
-        progress(step_i + 1, total);
+        progress(nfr + step_i + 1, total);
     }
     // Backward pass, block by block from the last: the block's forward steps recomputed from
     // its checkpoint (the same operations on the same state, so the same bits; the warnings
@@ -420,41 +661,37 @@ fn run_smoother_in_blocks(
             steps.clear();
             let mut recomputed = Diagnostics::default();
             for step_i in start..end {
-                let (st, _, _) = fwd.step(
-                    &mut ws,
-                    trial,
-                    frames[step_i],
-                    step_i,
-                    dt_of(step_i),
-                    &mut recomputed,
-                );
+                let tr = Transition {
+                    dt: dt_of(step_i),
+                    hold: if step_i > 0 { holds.at(step_i) } else { &[] },
+                };
+                let (st, _, _) =
+                    fwd.step(&mut ws, trial, frames[step_i], step_i, tr, &mut recomputed);
                 steps.push(st);
             }
         }
         for k in (start..end).rev() {
-            bw.step(k, &steps[k - start]);
-            progress(nfr + (nfr - k), total);
+            // The transition from frame k - 1 into frame k, for the recursion to k - 1.
+            let hold = if k > 0 { holds.at(k).to_vec() } else { Vec::new() };
+            bw.step(k, &steps[k - start], &hold);
+            progress(2 * nfr + (nfr - k), total);
         }
         first = false;
     }
-    assemble(
-        model,
-        &mut ws,
-        tasks,
-        trial,
-        &frames,
-        &Smoothed {
-            xs: bw.xs,
-            var: bw.var,
-            iterations,
-            gated,
-        },
-        warnings,
-    )
+    let sm_out = Smoothed {
+        xs: bw.xs,
+        var: bw.var,
+        iterations,
+        gated,
+    };
+    warn_unobservable(model, tasks, &time, &pass, &holds, &sm_out, &mut warnings);
+    let mut out = assemble(model, &mut ws, tasks, trial, &frames, &sm_out, warnings)?;
+    out.noise = Some(sm.report);
+    Ok(out)
 }
 
 /// Per-frame IK of the first frame (without coordinate tasks) from `initial_q` or the default
-/// pose: the smoother's starting mean.
+/// pose: where the per-frame pass starts.
 fn starting_pose(
     model: &Model,
     ws: &mut Workspace,
@@ -476,42 +713,42 @@ fn starting_pose(
 }
 
 /// The forward pass (iterated extended Kalman filter): its state and its buffers (allocated
-/// once). A step's results depend on the state alone ([`Checkpoint`]): every buffer is
-/// written before it is read within a step.
+/// once). A step's results depend on the state alone ([`Checkpoint`]) and the per-frame pass:
+/// every buffer is written before it is read within a step.
 struct Forward<'a> {
     model: &'a Model,
     tasks: &'a IkTasks,
     settings: &'a KalmanSettings,
     sm: &'a SmootherModel,
+    pass: &'a PerFrame,
     /// Filtered mean and covariance.
     x: DVector<f64>,
     p: DMatrix<f64>,
     /// Full pose (all coordinates) used for the kinematics.
     q: Vec<f64>,
-    /// Residual of each marker at its last filtered estimate (for the gate).
-    last_resid: Vec<Option<[f64; 3]>>,
     jfull: nalgebra::Matrix3xX<f64>,
     /// Jacobian rows of every marker task (3 per marker, free columns).
     jstack: DMatrix<f64>,
-    ja: DMatrix<f64>,
     jw: DMatrix<f64>,
     jwt: DMatrix<f64>,
     nuw: DVector<f64>,
     wrow: DVector<f64>,
     jd: DVector<f64>,
     lam: DMatrix<f64>,
-    resid_pred: Vec<[f64; 3]>,
     resid_it: Vec<[f64; 3]>,
+    /// Student-t weight of each marker at the last iterate.
+    robust: Vec<f64>,
+    /// Free index of each coordinate task's coordinate.
+    task_free: Vec<Option<usize>>,
 }
 
 /// The state of the forward pass between two steps, all that a step reads besides the
-/// trial: filtered mean and covariance, the pose vector (its coordinates that are neither
-/// free nor completed keep their starting values) and the gate's residuals.
+/// trial and the per-frame pass: filtered mean and covariance, and the pose vector (its
+/// coordinates that are neither free nor completed keep their starting values).
 struct Checkpoint {
     x: DVector<f64>,
     p: DMatrix<f64>,
     q: Vec<f64>,
-    last_resid: Vec<Option<[f64; 3]>>,
 }
 
 impl<'a> Forward<'a> {
@@ -521,16 +758,21 @@ impl<'a> Forward<'a> {
         settings: &'a KalmanSettings,
         sm: &'a SmootherModel,
         q_start: &[f64],
+        pass: &'a PerFrame,
     ) -> Self {
         let (nf, n, nm) = (sm.nf, sm.n, sm.nm);
         let mut x = DVector::zeros(n);
-        for (i, &k) in tasks.free.iter().enumerate() {
-            x[i] = q_start[k];
-        }
         let mut p = DMatrix::zeros(n, n);
-        for i in 0..nf {
+        let unobs0 = pass.unobservable(0);
+        for (i, &k) in tasks.free.iter().enumerate() {
+            x[i] = if unobs0[i] { q_start[k] } else { pass.z(0)[i] };
             for b in 0..3 {
                 p[(b * nf + i, b * nf + i)] = settings.initial_std[b].powi(2);
+            }
+            if unobs0[i] {
+                // Nothing known at the start: a diffuse prior, so that a leading gap takes
+                // the value of the first frame that determines the coordinate.
+                p[(i, i)] = UNSEEN_VARIANCE;
             }
         }
         Self {
@@ -538,21 +780,28 @@ impl<'a> Forward<'a> {
             tasks,
             settings,
             sm,
+            pass,
             x,
             p,
             q: q_start.to_vec(),
-            last_resid: vec![None; nm],
             jfull: nalgebra::Matrix3xX::<f64>::zeros(model.nq()),
             jstack: DMatrix::<f64>::zeros(3 * nm, nf),
-            ja: DMatrix::<f64>::zeros(3 * nm, nf),
             jw: DMatrix::<f64>::zeros(3 * nm, nf),
             jwt: DMatrix::<f64>::zeros(nf, 3 * nm),
             nuw: DVector::<f64>::zeros(3 * nm),
             wrow: DVector::<f64>::zeros(3 * nm),
             jd: DVector::<f64>::zeros(3 * nm),
             lam: DMatrix::<f64>::zeros(nf, nf),
-            resid_pred: vec![[0.0; 3]; nm],
             resid_it: vec![[0.0; 3]; nm],
+            robust: vec![1.0; nm],
+            task_free: tasks
+                .coordinates
+                .iter()
+                .map(|c| match tasks.roles[c.coord.index()] {
+                    CoordinateRole::Free(i) => Some(i),
+                    _ => None,
+                })
+                .collect(),
         }
     }
 
@@ -562,7 +811,6 @@ impl<'a> Forward<'a> {
             x: self.x.clone(),
             p: self.p.clone(),
             q: self.q.clone(),
-            last_resid: self.last_resid.clone(),
         }
     }
 
@@ -571,7 +819,6 @@ impl<'a> Forward<'a> {
         self.x.copy_from(&c.x);
         self.p.copy_from(&c.p);
         self.q.copy_from_slice(&c.q);
-        self.last_resid.copy_from_slice(&c.last_resid);
     }
 
     /// Sets the free coordinates of `q` from the first `nf` entries of `x`, completes the
@@ -584,22 +831,22 @@ impl<'a> Forward<'a> {
         ws.update_positions(self.model, &self.q);
     }
 
-    /// One frame `fi` (forward step `step_i`, `dt` after the previous one): predict,
-    /// linearise and gate, iterated update, filtered covariance. Returns what the backward
-    /// pass needs, the IEKF iterations and the markers rejected by the gate.
+    /// One frame `fi` (forward step `step_i`, transition `tr` from the previous one):
+    /// predict, iterated update from the per-frame solution, filtered covariance. Returns what
+    /// the backward pass needs, the IEKF iterations and the markers reported as outliers.
     fn step(
         &mut self,
         ws: &mut Workspace,
         trial: &Markers,
         fi: usize,
         step_i: usize,
-        dt: f64,
+        tr: Transition,
         warnings: &mut Diagnostics,
     ) -> (Step, usize, Vec<usize>) {
         let (nf, n) = (self.sm.nf, self.sm.n);
         let t = trial.time()[fi];
         if step_i > 0 {
-            self.predict(dt);
+            self.predict(tr);
         }
         let x_pred = self.x.clone();
         let p_pred = self.p.clone();
@@ -608,7 +855,6 @@ impl<'a> Forward<'a> {
             .iter()
             .map(|o| o.iter().all(|v| v.is_finite()))
             .collect();
-        let a_qq = p_pred.view((0, 0), (nf, nf)).into_owned();
         if !present.iter().any(|&b| b) {
             warnings.warn(
                 WarningCode::MarkerMissing,
@@ -617,16 +863,27 @@ impl<'a> Forward<'a> {
                 "no marker present; the estimate comes from the process model and the neighbouring frames",
             );
         }
-        self.linearise(ws, &x_pred, &obs, t);
-        let mut use_m = present.clone();
-        let mut gated = Vec::new();
-        if self.settings.gate_threshold.is_finite() && step_i > 0 {
-            gated = self.gate(&a_qq, &present, step_i, warnings);
-            for &g in &gated {
-                use_m[g] = false;
+        // The iterations start from the per-frame solution where it determines a coordinate
+        // (after a gap the prediction may be far off, or a full turn away), else from the
+        // prediction.
+        let mut q0: DVector<f64> = x_pred.rows(0, nf).into_owned();
+        for (i, (&u, &z)) in self
+            .pass
+            .unobservable(step_i)
+            .iter()
+            .zip(self.pass.z(step_i))
+            .enumerate()
+        {
+            if !u && z.is_finite() {
+                q0[i] = z;
             }
         }
-        let (z, mvec, iterations) = self.update(ws, &x_pred, &p_pred, &a_qq, &obs, &use_m, t);
+        let targets = self.tasks.coordinate_targets(self.model, fi);
+        let (z, mvec, iterations) =
+            self.update(ws, &x_pred, &p_pred, &obs, &present, &targets, q0, t);
+        let outliers = (0..self.sm.nm)
+            .filter(|&i| present[i] && self.normalised_residual(i) > self.settings.outlier_report)
+            .collect();
         // Symmetrise Z, P+ = P- - C Z C^T. P+ is symmetric: only the 6 nf x nf blocks on and
         // below the block diagonal are computed, the 3 above are mirrored.
         let zs = (&z + z.transpose()) * 0.5;
@@ -636,146 +893,99 @@ impl<'a> Forward<'a> {
             self.p.copy_from(&p_pred);
             sub_sym_product(&mut self.p, &cz, &c, nf);
         }
-        // Residuals at the filtered estimate (for the next gate).
-        let x = self.x.clone();
-        self.pose_at(ws, &x, t);
-        for (i, m) in self.tasks.markers.iter().enumerate() {
-            if use_m[i] {
-                let e = obs[i] - ws.point_position(m.body, &m.location);
-                self.last_resid[i] = Some([e.x, e.y, e.z]);
-            }
-        }
         let step = Step {
             x_pred,
             p_pred,
             z: zs,
             m: mvec,
-            dt,
+            dt: tr.dt,
         };
-        (step, iterations, gated)
+        (step, iterations, outliers)
     }
 
-    /// The constant-acceleration prediction over `dt`: `x = F x`, `P = F P F^T + Q`.
-    fn predict(&mut self, dt: f64) {
+    /// `w |r|^2 / sigma^2` of marker `i` at the last iterate.
+    fn normalised_residual(&self, i: usize) -> f64 {
+        let r = self.resid_it[i];
+        self.sm.inv_var[i] * (r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
+    }
+
+    /// The prediction over `tr`: `x = F x`, `P = F P F^T + Q`.
+    fn predict(&mut self, tr: Transition) {
         let nf = self.sm.nf;
+        let dt = tr.dt;
         let h = 0.5 * dt * dt;
         for i in 0..nf {
+            if tr.hold[i] {
+                self.x[nf + i] = 0.0;
+                self.x[2 * nf + i] = 0.0;
+                continue;
+            }
             let (v, a) = (self.x[nf + i], self.x[2 * nf + i]);
             self.x[i] += dt * v + h * a;
             self.x[nf + i] += dt * a;
         }
-        f_left(&mut self.p, nf, dt);
-        f_right_t(&mut self.p, nf, dt);
-        add_q(&mut self.p, nf, dt, &self.sm.s_jerk);
+        f_left(&mut self.p, nf, tr);
+        f_right_t(&mut self.p, nf, tr);
+        add_q(&mut self.p, nf, tr, self.sm);
     }
 
-    /// Jacobian rows and residuals of every marker task at the prediction.
-    fn linearise(
-        &mut self,
-        ws: &mut Workspace,
-        x_pred: &DVector<f64>,
-        obs: &[talus_model::Vec3],
-        t: f64,
-    ) {
-        self.pose_at(ws, x_pred, t);
+    /// Jacobian rows, residuals and Student-t weights of the present markers at the pose of
+    /// `ws` (module doc).
+    fn linearise(&mut self, ws: &Workspace, obs: &[talus_model::Vec3], present: &[bool]) {
+        let nu = self.settings.outlier_dof;
         for (i, m) in self.tasks.markers.iter().enumerate() {
+            if !present[i] {
+                self.robust[i] = 0.0;
+                continue;
+            }
             point_jacobian_dq_into(self.model, ws, m.body, &m.location, &mut self.jfull);
             chain_couplers(self.model, self.tasks, &self.q, &mut self.jfull);
-            for a in 0..3 {
-                for (c, &k) in self.tasks.free.iter().enumerate() {
+            for (c, &k) in self.tasks.free.iter().enumerate() {
+                for a in 0..3 {
                     self.jstack[(3 * i + a, c)] = self.jfull[(a, k)];
                 }
             }
             let e = obs[i] - ws.point_position(m.body, &m.location);
-            self.resid_pred[i] = [e.x, e.y, e.z];
+            self.resid_it[i] = [e.x, e.y, e.z];
+            self.robust[i] = if nu.is_finite() {
+                ((nu + 3.0) / (nu + self.normalised_residual(i))).min(1.0)
+            } else {
+                1.0
+            };
         }
     }
 
-    /// The innovation gate (module doc): the present markers whose chi-square value exceeds
-    /// the threshold, or none (with a warning) when more than half of them do.
-    fn gate(
-        &mut self,
-        a_qq: &DMatrix<f64>,
-        present: &[bool],
-        step_i: usize,
-        warnings: &mut Diagnostics,
-    ) -> Vec<usize> {
-        let nf = self.sm.nf;
-        let mut gated = Vec::new();
-        // S_i = J_i A J_i^T + sigma_i^2 I: one product J A for all markers.
-        self.ja.gemm(1.0, &self.jstack, a_qq, 0.0);
-        for i in 0..self.sm.nm {
-            if !present[i] {
-                continue;
-            }
-            let mut s3 = nalgebra::Matrix3::<f64>::zeros();
-            for a in 0..3 {
-                for b in 0..3 {
-                    let mut v = 0.0;
-                    for c in 0..nf {
-                        v += self.ja[(3 * i + a, c)] * self.jstack[(3 * i + b, c)];
-                    }
-                    s3[(a, b)] = v;
-                }
-                s3[(a, a)] += 1.0 / self.sm.inv_var[i];
-            }
-            let r = self.resid_pred[i];
-            let mut nu = nalgebra::Vector3::new(r[0], r[1], r[2]);
-            if let Some(prev) = self.last_resid[i] {
-                nu -= nalgebra::Vector3::new(prev[0], prev[1], prev[2]);
-            }
-            let d2 = s3
-                .cholesky()
-                .map(|c| nu.dot(&c.solve(&nu)))
-                .unwrap_or(f64::INFINITY);
-            if d2 > self.settings.gate_threshold {
-                gated.push(i);
-            }
-        }
-        let npresent = present.iter().filter(|&&b| b).count();
-        if 2 * gated.len() > npresent {
-            warnings.warn(
-                WarningCode::Rejected,
-                None,
-                Some(step_i),
-                format!(
-                    "{} of {} markers failed the innovation gate; none rejected",
-                    gated.len(),
-                    npresent
-                ),
-            );
-            gated.clear();
-        }
-        gated
-    }
-
-    /// The iterated update (IEKF) from the prediction with the markers `use_m`; sets the
+    /// The iterated update (IEKF) from the prediction, linearised first at `q0`; sets the
     /// filtered mean and returns `Z = (I + Lambda A)^-1 Lambda` at the last linearisation,
-    /// `m` and the iterations done.
+    /// `m` and the iterations done. Each iteration re-linearises and re-weights the markers
+    /// (Student-t, module doc), adds the coordinate tasks and, for a clamped coordinate that
+    /// has crossed a bound in this frame, an observation at the bound.
     #[allow(clippy::too_many_arguments)]
     fn update(
         &mut self,
         ws: &mut Workspace,
         x_pred: &DVector<f64>,
         p_pred: &DMatrix<f64>,
-        a_qq: &DMatrix<f64>,
         obs: &[talus_model::Vec3],
-        use_m: &[bool],
+        present: &[bool],
+        targets: &[f64],
+        q0: DVector<f64>,
         t: f64,
     ) -> (DMatrix<f64>, DVector<f64>, usize) {
         let (nf, n) = (self.sm.nf, self.sm.n);
-        let mut qi: DVector<f64> = x_pred.rows(0, nf).into_owned();
+        let a_qq = p_pred.view((0, 0), (nf, nf));
+        let mut qi = q0;
         let mut last_lu = None;
         let mut mvec = DVector::zeros(nf);
         let mut iterations = 0;
+        let mut at_bound: Vec<Option<f64>> = vec![None; nf];
         for it in 0..self.settings.max_iterations.max(1) {
             iterations = it + 1;
-            if it > 0 {
-                let qv = qi.clone();
-                self.pose_at(ws, &qv, t);
-            }
+            let qv = qi.clone();
+            self.pose_at(ws, &qv, t);
+            self.linearise(ws, obs, present);
             let dq: DVector<f64> = x_pred.rows(0, nf) - &qi;
-            self.weighted_rows(ws, obs, use_m, it);
+            self.weighted_rows(present);
             // nu_s -= W J dq; Js = W J (column by column, the storage order).
             self.jd.gemv(1.0, &self.jstack, &dq, 0.0);
             for ((v, w), j) in self
@@ -792,7 +1002,8 @@ impl<'a> Forward<'a> {
             }
             self.jw.transpose_to(&mut self.jwt);
             self.lam.gemm(1.0, &self.jwt, &self.jw, 0.0);
-            let b = &self.jwt * &self.nuw;
+            let mut b = &self.jwt * &self.nuw;
+            self.add_linear_observations(&mut b, x_pred, targets, &at_bound);
             let ila = DMatrix::<f64>::identity(nf, nf) + &self.lam * a_qq;
             let lu = ila.lu();
             let mv = lu.solve(&b).unwrap_or_else(|| DVector::zeros(nf));
@@ -800,12 +1011,20 @@ impl<'a> Forward<'a> {
             let c = p_pred.view((0, 0), (n, nf));
             let x_new = x_pred + c * &mv;
             let q_new: DVector<f64> = x_new.rows(0, nf).into_owned();
+            let mut crossed = false;
+            for (i, ab) in at_bound.iter_mut().enumerate() {
+                let [lo, hi] = self.tasks.bounds[i];
+                if ab.is_none() && (q_new[i] < lo || q_new[i] > hi) {
+                    *ab = Some(q_new[i].clamp(lo, hi));
+                    crossed = true;
+                }
+            }
             let change = (&q_new - &qi).amax();
             qi = q_new;
             self.x = x_new;
             last_lu = Some(lu);
             mvec = mv;
-            if change <= self.settings.iteration_tolerance {
+            if change <= self.settings.iteration_tolerance && !crossed {
                 break;
             }
         }
@@ -816,38 +1035,47 @@ impl<'a> Forward<'a> {
         (z, mvec, iterations)
     }
 
-    /// Weighted rows `sqrt(1/sigma^2) J` (into `wrow` and, re-linearised after the first
-    /// iteration, `jstack`) and weighted innovations `nu = y - h(q_i)` of the markers in use
-    /// (others zero), at the pose of `ws`.
-    fn weighted_rows(
+    /// Adds to `lam` and `b` the observations that are linear in q: each coordinate task
+    /// (`q_c = target`, variance `sigma^2 / w_c`) and each bound a clamped coordinate crossed
+    /// (`q_c = bound`, standard deviation [`CLAMP_SD`]). For an observation `q_c = y` of
+    /// information `a`: `Lambda_cc += a`, `b_c += a (y - x-_c)`.
+    fn add_linear_observations(
         &mut self,
-        ws: &Workspace,
-        obs: &[talus_model::Vec3],
-        use_m: &[bool],
-        it: usize,
+        b: &mut DVector<f64>,
+        x_pred: &DVector<f64>,
+        targets: &[f64],
+        at_bound: &[Option<f64>],
     ) {
-        for (i, m) in self.tasks.markers.iter().enumerate() {
-            let w = if use_m[i] {
-                self.sm.inv_var[i].sqrt()
+        for ((c, fi), &y) in self.tasks.coordinates.iter().zip(&self.task_free).zip(targets) {
+            if let Some(i) = *fi
+                && y.is_finite()
+            {
+                let a = c.weight * self.sm.inv_var0;
+                self.lam[(i, i)] += a;
+                b[i] += a * (y - x_pred[i]);
+            }
+        }
+        for (i, bound) in at_bound.iter().enumerate() {
+            if let Some(y) = *bound {
+                let a = 1.0 / (CLAMP_SD * CLAMP_SD);
+                self.lam[(i, i)] += a;
+                b[i] += a * (y - x_pred[i]);
+            }
+        }
+    }
+
+    /// Weighted rows `sqrt(u w / sigma^2)` (into `wrow`) and weighted innovations
+    /// `nu = y - h(q_i)` of the present markers (others zero), from [`Forward::linearise`].
+    fn weighted_rows(&mut self, present: &[bool]) {
+        for i in 0..self.sm.nm {
+            let w = if present[i] {
+                (self.sm.inv_var[i] * self.robust[i]).sqrt()
             } else {
                 0.0
             };
-            if it > 0 && use_m[i] {
-                point_jacobian_dq_into(self.model, ws, m.body, &m.location, &mut self.jfull);
-                chain_couplers(self.model, self.tasks, &self.q, &mut self.jfull);
-                for (c, &k) in self.tasks.free.iter().enumerate() {
-                    for a in 0..3 {
-                        self.jstack[(3 * i + a, c)] = self.jfull[(a, k)];
-                    }
-                }
-                let e = obs[i] - ws.point_position(m.body, &m.location);
-                self.resid_it[i] = [e.x, e.y, e.z];
-            } else if it == 0 {
-                self.resid_it[i] = self.resid_pred[i];
-            }
             for a in 0..3 {
                 self.wrow[3 * i + a] = w;
-                self.nuw[3 * i + a] = if use_m[i] {
+                self.nuw[3 * i + a] = if present[i] {
                     w * self.resid_it[i][a]
                 } else {
                     0.0
@@ -856,6 +1084,9 @@ impl<'a> Forward<'a> {
         }
     }
 }
+
+/// Prior variance of q of a coordinate the first frame does not determine (rad^2 or m^2).
+const UNSEEN_VARIANCE: f64 = 1.0;
 
 /// The backward pass (modified Bryson-Frazier), fed the forward steps from the last frame to
 /// the first: the adjoint state carried between frames, its buffers, and the smoothed means
@@ -884,8 +1115,9 @@ impl Backward {
         }
     }
 
-    /// Frame `k` from its forward step `st` (frames `k + 1..` done).
-    fn step(&mut self, k: usize, st: &Step) {
+    /// Frame `k` from its forward step `st` (frames `k + 1..` done); `hold`: the coordinates
+    /// held in the transition from frame `k - 1` into `k`.
+    fn step(&mut self, k: usize, st: &Step, hold: &[bool]) {
         let nf = self.nf;
         let n = 3 * nf;
         let c = st.p_pred.view((0, 0), (n, nf));
@@ -928,10 +1160,11 @@ impl Backward {
         self.var[k] = var;
         // to the previous frame
         if k > 0 {
-            ft_left(&mut lt, nf, st.dt);
-            f_right(&mut lt, nf, st.dt);
+            let tr = Transition { dt: st.dt, hold };
+            ft_left(&mut lt, nf, tr);
+            f_right(&mut lt, nf, tr);
             self.lam_hat = lt;
-            ft_vec(&mut ltv, nf, st.dt);
+            ft_vec(&mut ltv, nf, tr);
             self.l_hat = ltv;
         }
     }
@@ -945,45 +1178,32 @@ struct Smoothed {
     var: Vec<DVector<f64>>,
     /// IEKF iterations of the forward pass.
     iterations: Vec<usize>,
-    /// Markers rejected by the gate.
+    /// Markers reported as outliers (normalised residual above `outlier_report`).
     gated: Vec<Vec<usize>>,
 }
 
-/// The output: every coordinate's q, qd, qdd and standard deviations (locked, prescribed and
-/// coupled ones completed), marker errors and objective at the smoothed q, clamp-range and
-/// gate warnings.
-/// A marker rejected by the gate in this many consecutive frames or more is warned about as
-/// possibly lost (the gate compares each frame with the prediction, so once the estimate has
-/// drifted away from a marker it can keep rejecting it: the estimate, not the marker, may be at
-/// fault).
+/// A marker reported as an outlier in this many consecutive frames or more is warned about
+/// once for the run: the marker has probably moved on the skin or been swapped (its weight is
+/// small, so the estimate follows the other markers).
 pub const LOST_MARKER_FRAMES: usize = 10;
 
 /// Warns (code `rejected`, subject the marker) for every run of at least
-/// [`LOST_MARKER_FRAMES`] consecutive frames in which a marker was rejected by the gate.
+/// [`LOST_MARKER_FRAMES`] consecutive frames in which a marker was reported as an outlier.
 fn warn_long_rejections(tasks: &IkTasks, time: &[f64], sm: &Smoothed, warnings: &mut Diagnostics) {
     let nfr = sm.gated.len().min(time.len());
     for (i, task) in tasks.markers.iter().enumerate() {
-        let mut k = 0;
-        while k < nfr {
-            if !sm.gated[k].contains(&i) {
-                k += 1;
-                continue;
-            }
-            let first = k;
-            while k < nfr && sm.gated[k].contains(&i) {
-                k += 1;
-            }
-            let run = k - first;
+        for (first, end) in runs(nfr, |k| sm.gated[k].contains(&i)) {
+            let run = end - first;
             if run >= LOST_MARKER_FRAMES {
                 warnings.warn(
                     WarningCode::Rejected,
                     Some(&task.name),
                     Some(first),
                     format!(
-                        "marker '{}' was rejected by the innovation gate in {run} consecutive frames (t = {} to {} s): the smoother may have lost it (the estimate, not the marker, may be wrong); check the marker, or compare with per-frame IK",
+                        "marker '{}' was an outlier in {run} consecutive frames (t = {} to {} s) and was down-weighted there: it may have moved on the skin, been swapped or mislabelled; check the marker",
                         task.name,
                         time[first],
-                        time[k - 1]
+                        time[end - 1]
                     ),
                 );
             }
@@ -991,6 +1211,117 @@ fn warn_long_rejections(tasks: &IkTasks, time: &[f64], sm: &Smoothed, warnings: 
     }
 }
 
+/// A marker whose own noise estimate exceeds the common one by this factor is warned about.
+pub const NOISY_MARKER_FACTOR: f64 = 3.0;
+
+/// Warns (code `other`, subject the marker) about every marker whose noise, estimated from
+/// its own residuals, is above [`NOISY_MARKER_FACTOR`] times the common marker noise: the
+/// model fits it much worse than the others all through the trial, so the smoother counts it
+/// as a noisy marker (its weight divided by the square of the ratio).
+fn warn_noisy_markers(report: &NoiseReport, warnings: &mut Diagnostics) {
+    if !report.marker_noise_estimated {
+        return;
+    }
+    let sigma = report.marker_noise;
+    for (name, si) in &report.markers {
+        let ratio = si / sigma;
+        if ratio > NOISY_MARKER_FACTOR {
+            warnings.warn(
+                WarningCode::Other,
+                Some(name),
+                None,
+                format!(
+                    "marker '{name}' fits the model much worse than the others through the trial (its noise {:.1} mm, the markers' {:.1} mm): counted as a noisy marker, its weight divided by {:.0}; check its placement and label, or whether it moved",
+                    si * 1e3,
+                    sigma * 1e3,
+                    ratio * ratio
+                ),
+            );
+        }
+    }
+}
+
+/// The runs `[first, end)` of consecutive frames among `0..n` where `flag` holds.
+fn runs(n: usize, flag: impl Fn(usize) -> bool) -> Vec<(usize, usize)> {
+    let mut out = Vec::new();
+    let mut k = 0;
+    while k < n {
+        if !flag(k) {
+            k += 1;
+            continue;
+        }
+        let first = k;
+        while k < n && flag(k) {
+            k += 1;
+        }
+        out.push((first, k));
+    }
+    out
+}
+
+/// Warns (code `unobservable`, subject the coordinate) once per run of frames in which the
+/// present markers do not determine a free coordinate, saying how the smoother filled it and
+/// its largest standard deviation there.
+fn warn_unobservable(
+    model: &Model,
+    tasks: &IkTasks,
+    time: &[f64],
+    pass: &PerFrame,
+    holds: &Holds,
+    sm: &Smoothed,
+    warnings: &mut Diagnostics,
+) {
+    let nfr = time.len();
+    for (i, &k) in tasks.free.iter().enumerate() {
+        let c = &model.coordinates()[k];
+        let (scale, unit) = if c.motion_type == MotionType::Translational {
+            (1e3, "mm")
+        } else {
+            (180.0 / std::f64::consts::PI, "deg")
+        };
+        if holds.never_seen(i) {
+            warnings.warn(
+                WarningCode::Unobservable,
+                Some(&c.name),
+                None,
+                format!(
+                    "coordinate '{}' is determined by no marker in any frame: held at its starting value",
+                    c.name
+                ),
+            );
+            continue;
+        }
+        for (first, end) in runs(nfr, |f| pass.unobservable(f)[i]) {
+            let sd = (first..end)
+                .map(|f| sm.var[f][i].sqrt())
+                .fold(0.0_f64, f64::max);
+            let how = if first == 0 {
+                format!("held at its value of frame {end}, where markers first determine it")
+            } else if end == nfr {
+                format!("held at its value of frame {}, the last that determines it", first - 1)
+            } else {
+                "bridged by the motion model from the frames on both sides".to_string()
+            };
+            warnings.warn(
+                WarningCode::Unobservable,
+                Some(&c.name),
+                Some(first),
+                format!(
+                    "coordinate '{}' is determined by no marker present in frames {first}-{} (t = {} to {} s): {how}; its standard deviation there reaches {:.3} {unit}",
+                    c.name,
+                    end - 1,
+                    time[first],
+                    time[end - 1],
+                    sd * scale
+                ),
+            );
+        }
+    }
+}
+
+/// The output: every coordinate's q, qd, qdd and standard deviations (locked, prescribed and
+/// coupled ones completed; a clamped coordinate projected into its range), marker errors and
+/// objective at the smoothed q, outlier warnings.
 fn assemble(
     model: &Model,
     ws: &mut Workspace,
@@ -1006,7 +1337,6 @@ fn assemble(
     let mut series: [Vec<f64>; 6] = std::array::from_fn(|_| Vec::with_capacity(nfr * nq));
     let mut time = Vec::with_capacity(nfr);
     let mut per_frame = Vec::with_capacity(nfr);
-    let mut clamp_warned = vec![false; nf];
     for (k, &fi) in frames.iter().enumerate() {
         let t = trial.time()[fi];
         let xs = &sm.xs[k];
@@ -1016,25 +1346,15 @@ fn assemble(
         let mut qddv = vec![0.0; nq];
         let mut sd = [vec![0.0; nq], vec![0.0; nq], vec![0.0; nq]];
         for (i, &kq) in tasks.free.iter().enumerate() {
-            qv[kq] = xs[i];
             qdv[kq] = xs[nf + i];
             qddv[kq] = xs[2 * nf + i];
             for b in 0..3 {
                 sd[b][kq] = var[b * nf + i].sqrt();
             }
+            // A clamped coordinate is kept in its range by observations at the bound in the
+            // forward pass; the backward pass can still carry it a little beyond: projected.
             let [lo, hi] = tasks.bounds[i];
-            if (xs[i] < lo || xs[i] > hi) && !clamp_warned[i] {
-                clamp_warned[i] = true;
-                let name = &model.coordinates()[kq].name;
-                warnings.warn(
-                    WarningCode::OutOfRange,
-                    Some(name),
-                    None,
-                    format!(
-                        "coordinate '{name}' leaves its clamped range at t = {t} s (the smoother does not enforce ranges)"
-                    ),
-                );
-            }
+            qv[kq] = xs[i].clamp(lo, hi);
         }
         complete_derivatives(model, tasks, t, &mut qv, &mut qdv, &mut qddv, &mut sd);
         per_frame.push(frame_figures(model, ws, tasks, trial, fi, &qv, sm, k));
@@ -1048,7 +1368,7 @@ fn assemble(
                 None,
                 Some(k),
                 format!(
-                    "marker(s) rejected by the innovation gate: {}",
+                    "marker(s) down-weighted as outliers (normalised residual above outlier_report): {}",
                     names.join(", ")
                 ),
             );
@@ -1146,8 +1466,8 @@ mod tests {
     use super::*;
     use crate::ik::TaskSpec;
 
-    /// Every number of an output as bits, the iterations and gated markers per frame, and the
-    /// warning lines.
+    /// Every number of an output as bits, the iterations and reported outliers per frame, and
+    /// the warning lines.
     type Fingerprint = (Vec<u64>, Vec<(usize, Vec<usize>)>, Vec<String>);
 
     fn fingerprint(out: &IkOutput) -> Fingerprint {
@@ -1180,10 +1500,8 @@ mod tests {
     /// (one block of all the frames: nothing recomputed): bit for bit the same numbers,
     /// iterations, gated markers and warnings for blocks of 1, 2, 7 (not dividing the 61
     /// frames) and the default `ceil(sqrt(61)) = 8` frames. The trial (talus-synth's stance
-    /// on the 8-DOF right foot) has a marker 5 cm off for 4 frames (gated), one drifting by
-    /// 3 mm per frame (passed by the gate only because it subtracts the residual of the
-    /// previous frame, so a checkpoint that lost those residuals would show), a 15-frame gap of
-    /// another and a frame without markers.
+    /// on the 8-DOF right foot) has a marker 5 cm off for 4 frames (reported as an outlier),
+    /// one drifting by 3 mm per frame, a 15-frame gap of another and a frame without markers.
     #[test]
     fn checkpointed_backward_pass_is_bit_identical_to_storing_every_step() {
         let model = talus_foot::build_foot(&talus_foot::FootOptions {
@@ -1233,7 +1551,7 @@ mod tests {
         let whole = fingerprint(&run(nfr));
         assert!(
             whole.1[20..24].iter().any(|(_, g)| g.contains(&2)),
-            "the displaced marker is gated"
+            "the displaced marker is reported as an outlier"
         );
         for block in [1, 2, 7, block_length(nfr)] {
             let f = fingerprint(&run(block));

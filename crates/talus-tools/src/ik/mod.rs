@@ -41,6 +41,7 @@
 
 pub mod frame;
 pub mod kalman;
+mod noise;
 pub mod observe;
 mod tasks;
 pub mod weights;
@@ -49,7 +50,7 @@ pub use frame::{
     FrameResult, FrameSettings, FrameSolver, KeptBecause, KeptOutlier, OutlierRule, Rejection,
     RobustResult, marker_errors, objective, solve_frame,
 };
-pub use kalman::KalmanSettings;
+pub use kalman::{CoordinateNoise, KalmanSettings, NoiseReport, NoiseSource};
 pub use tasks::{
     CoordinateRole, CoordinateTask, CoordinateTaskSpec, CoordinateValue, IkTasks, MarkerTask,
     TaskSpec, coordinate_targets_from_table, frame_range,
@@ -175,6 +176,8 @@ pub struct IkOutput {
     pub marker_weights: Vec<f64>,
     /// The IMD of each weighted marker task (empty unless `weights` is `Imd`).
     pub imd: Vec<MarkerImd>,
+    /// The smoother's noise parameters, estimated or given (`None` for per-frame IK).
+    pub noise: Option<kalman::NoiseReport>,
     /// Per-frame status (residuals: marker errors, m) and warnings (tasks ignored, markers
     /// never seen, frames not converged, gated markers).
     pub diagnostics: Diagnostics,
@@ -461,6 +464,7 @@ pub(crate) fn output(
         marker_names: tasks.markers.iter().map(|m| m.name.clone()).collect(),
         marker_weights: tasks.markers.iter().map(|m| m.weight).collect(),
         imd: Vec::new(),
+        noise: None,
         diagnostics,
     }
 }
