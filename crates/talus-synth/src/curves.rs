@@ -127,7 +127,7 @@ const FOOT_FLAT: f64 = 0.15;
 /// Quintic Hermite on `u` in [0, 1] from `(p0, v0)` to `(p1, v1)` (value, slope per unit `u`)
 /// with zero second derivative at both ends, so pieces join with continuous acceleration.
 /// Returns the value and its first and second derivatives with respect to `u`.
-fn hermite5(u: f64, p0: f64, v0: f64, p1: f64, v1: f64) -> [f64; 3] {
+pub(crate) fn hermite5(u: f64, p0: f64, v0: f64, p1: f64, v1: f64) -> [f64; 3] {
     let (u2, u3, u4, u5) = (u * u, u.powi(3), u.powi(4), u.powi(5));
     let h00 = 1.0 - 10.0 * u3 + 15.0 * u4 - 6.0 * u5;
     let h10 = u - 6.0 * u3 + 8.0 * u4 - 3.0 * u5;

@@ -3,7 +3,8 @@
 use talus_trial::TrialError;
 use thiserror::Error;
 
-/// An error of [`crate::synthesise`] or [`crate::markers_from_trajectory`].
+/// An error of [`crate::synthesise`], [`crate::markers_from_trajectory`], the gait cycle
+/// ([`crate::GaitCycle`]) or the faults ([`crate::faulty_markers`]).
 #[derive(Debug, Error)]
 pub enum SynthError {
     /// A setting is out of its range (the message names it and its value).
@@ -37,6 +38,20 @@ pub enum SynthError {
         frame: usize,
         /// What failed, with the figure.
         what: String,
+    },
+    /// A clamped coordinate's truth leaves its range (a truth the model's limits forbid would
+    /// bias the IK that enforces them).
+    #[error(
+        "coordinate '{coordinate}' goes from {:.4} to {:.4}, outside its clamped range [{:.4}, {:.4}]",
+        extremes[0], extremes[1], range[0], range[1]
+    )]
+    OutOfRange {
+        /// The coordinate.
+        coordinate: String,
+        /// Smallest and largest value of its curve (rad or m).
+        extremes: [f64; 2],
+        /// Its range (rad or m).
+        range: [f64; 2],
     },
     /// A trial type rejected the data: times not finite and increasing, or lengths that do not
     /// agree (from [`crate::model_trajectory`]'s inputs).

@@ -13,6 +13,14 @@
 //!   [`Loads`] and their total ([`GroundReaction`]).
 //! * [`markers_from_trajectory`]: noisy markers of any model along any trajectory of its
 //!   coordinates ([`model_trajectory`] makes one from q).
+//! * [`GaitCycle`]: a smooth periodic walking truth for *any* model, every coordinate a
+//!   truncated Fourier series over a gait cycle ([`Periodic`], analytic qd and qdd) fitted to a
+//!   real walk's IK (a coordinate table), to [`FOOT_CURVES`] made periodic for foot
+//!   coordinates the walk lacks, or to another coordinate (arm swing); [`CycleSpec`] says
+//!   which, [`CycleSpec::subject01_walk1`] is OpenSim's example walk with its gait events.
+//! * [`faulty_markers`]: a truth's markers with seeded noise, outliers and gaps of single
+//!   markers or whole segments ([`FaultSettings`], [`Gap`]), the faults kept as masks
+//!   ([`FaultyMarkers`], with the coordinates each gap leaves unseen).
 //! * [`Rng`]: the one seeded generator of every synthetic trial's noise.
 //!
 //! What it does not hold: inverse kinematics or dynamics (talus-tools), files (talus-io), the
@@ -35,11 +43,13 @@
 
 mod curves;
 mod error;
+mod faults;
 mod markers;
 mod motion;
 mod rng;
 mod settings;
 mod sole;
+mod walk;
 
 use serde::{Deserialize, Serialize};
 use talus_model::{BodyId, Model};
@@ -47,10 +57,12 @@ use talus_trial::{Loads, Markers, Trajectory};
 
 pub use curves::{FOOT_CURVES, FootCurve, HEEL_RISE};
 pub use error::SynthError;
+pub use faults::{FaultSettings, FaultyMarkers, Gap, GapTarget, faulty_markers};
 pub use markers::{markers_from_trajectory, model_trajectory};
 pub use rng::Rng;
 pub use settings::StanceSettings;
 pub use sole::{GroundReaction, REGIONS, Region, region_weights};
+pub use walk::{CurveSource, CycleSpec, GaitCycle, Periodic};
 
 /// A synthetic stance phase (see the crate doc): its truth, the markers measured on it and
 /// the ground reaction, all at the same `settings.frames()` times from 0 to `stance_s`.
