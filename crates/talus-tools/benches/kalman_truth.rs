@@ -103,6 +103,28 @@ fn report(subject: &Subject, seconds: f64, seeds: usize) {
     );
     println!("{}", markdown(&title, &summary));
     println!("{}", worst_q(subject, &case, &summary));
+    println!("Per seed (q, all regions: RMS / max, deg; the seed's segment gaps):");
+    for (i, (t, seed)) in summary.trials.iter().zip(&case.seeds).enumerate() {
+        let segments: Vec<String> = case
+            .gaps(i, *seed)
+            .iter()
+            .filter(|g| matches!(g.target, talus_synth::GapTarget::Body(_)))
+            .map(|g| match &g.target {
+                talus_synth::GapTarget::Body(b) | talus_synth::GapTarget::Marker(b) => {
+                    format!("{b} {:.2}-{:.2} s", g.start_s, g.start_s + g.length_s)
+                }
+            })
+            .collect();
+        let (f, k) = (t.errors[1][0][3], t.errors[2][0][3]);
+        println!(
+            "* seed {seed}: filtered per-frame IK {:.2} / {:.2}, smoother {:.2} / {:.2}; {}",
+            f.rms(),
+            f.max,
+            k.rms(),
+            k.max,
+            segments.join(", ")
+        );
+    }
     let failures = requirements(&summary);
     if failures.is_empty() {
         println!("Requirements of issue 11: all met.");
