@@ -37,8 +37,9 @@
 //!   [`KalmanSettings::outlier_report`] are reported per frame (`gated` in the diagnostics).
 //!   Coordinate tasks are measurements `q_c = target` of variance `sigma^2 / w_c` (the
 //!   weights of OpenSim's objective as inverse variances); a clamped coordinate that crosses
-//!   a bound in the iterations gets a measurement at the bound (standard deviation 1e-4) for
-//!   the rest of the frame's iterations, and the smoothed q is projected into the range.
+//!   a bound in the iterations of a frame whose markers determine it gets a measurement at
+//!   the bound (standard deviation 1e-4) for the rest of the frame's iterations, and the
+//!   smoothed q is projected into the range.
 //!   The update is iterated (IEKF, Gauss-Newton on the MAP of one frame) until the change of q
 //!   is below `iteration_tolerance`. Because the measurement depends on q only, the update is
 //!   done in the nf-dimensional form `K nu = C (I + Lambda A)^-1 J^T R^-1 nu`,
@@ -880,7 +881,7 @@ impl<'a> Forward<'a> {
         }
         let targets = self.tasks.coordinate_targets(self.model, fi);
         let (z, mvec, iterations) =
-            self.update(ws, &x_pred, &p_pred, &obs, &present, &targets, q0, t);
+            self.update(ws, &x_pred, &p_pred, &obs, &present, &targets, q0, (t, step_i));
         let outliers = (0..self.sm.nm)
             .filter(|&i| present[i] && self.normalised_residual(i) > self.settings.outlier_report)
             .collect();
@@ -959,7 +960,9 @@ impl<'a> Forward<'a> {
     /// filtered mean and returns `Z = (I + Lambda A)^-1 Lambda` at the last linearisation,
     /// `m` and the iterations done. Each iteration re-linearises and re-weights the markers
     /// (Student-t, module doc), adds the coordinate tasks and, for a clamped coordinate that
-    /// has crossed a bound in this frame, an observation at the bound.
+    /// the frame's markers determine and that has crossed a bound in this frame, an
+    /// observation at the bound (not in a gap: the bound says where the coordinate is not,
+    /// not where it is, and as an observation it would pin an unseen coordinate there).
     #[allow(clippy::too_many_arguments)]
     fn update(
         &mut self,
@@ -970,10 +973,11 @@ impl<'a> Forward<'a> {
         present: &[bool],
         targets: &[f64],
         q0: DVector<f64>,
-        t: f64,
+        (t, step): (f64, usize),
     ) -> (DMatrix<f64>, DVector<f64>, usize) {
         let (nf, n) = (self.sm.nf, self.sm.n);
         let a_qq = p_pred.view((0, 0), (nf, nf));
+        let observed: Vec<bool> = self.pass.unobservable(step).iter().map(|u| !u).collect();
         let mut qi = q0;
         let mut last_lu = None;
         let mut mvec = DVector::zeros(nf);
@@ -1014,7 +1018,7 @@ impl<'a> Forward<'a> {
             let mut crossed = false;
             for (i, ab) in at_bound.iter_mut().enumerate() {
                 let [lo, hi] = self.tasks.bounds[i];
-                if ab.is_none() && (q_new[i] < lo || q_new[i] > hi) {
+                if ab.is_none() && observed[i] && (q_new[i] < lo || q_new[i] > hi) {
                     *ab = Some(q_new[i].clamp(lo, hi));
                     crossed = true;
                 }
