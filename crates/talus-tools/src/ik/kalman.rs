@@ -79,6 +79,7 @@ use talus_trial::{Diagnostics, Markers, Series, TrialError, WarningCode};
 
 use super::frame::{chain_couplers, diagnostics, marker_errors};
 use super::noise::PerFrame;
+use super::observe::add_normal_equations;
 use super::{CoordinateRole, FrameDiagnostics, IkOutput, IkSettings, IkTasks};
 use crate::ToolError;
 
@@ -176,6 +177,10 @@ pub const FALLBACK_JERK_ROTATIONAL: f64 = 1e3;
 /// Jerk density of a translational coordinate that cannot be estimated (m^2 / s^5).
 pub const FALLBACK_JERK_TRANSLATIONAL: f64 = 10.0;
 
+/// In an interior gap a coordinate's jerk density is this many times its estimate (module
+/// doc).
+pub const GAP_JERK_FACTOR: f64 = 10.0;
+
 /// A held coordinate's variance grows as `qd_rms^2 x HOLD_TIME` per second (module doc).
 pub const HOLD_TIME: f64 = 0.2;
 
@@ -190,6 +195,9 @@ const CLAMP_SD: f64 = 1e-4;
 struct Transition<'h> {
     dt: f64,
     hold: &'h [bool],
+    /// Coordinates in an interior gap in the step's frame (process noise raised by
+    /// [`GAP_JERK_FACTOR`]); empty in the backward pass, which does not use `Q`.
+    gap: &'h [bool],
 }
 
 /// Multiplies the block matrix by F from the left in place: rows of block 0 += dt rows of 1
@@ -304,7 +312,11 @@ fn add_q(p: &mut DMatrix<f64>, nf: usize, tr: Transition, sm: &SmootherModel) {
             p[(2 * nf + i, 2 * nf + i)] += sm.hold_prior[i][1];
             continue;
         }
-        let si = sm.s_jerk[i];
+        let si = if tr.gap.get(i).copied().unwrap_or(false) {
+            GAP_JERK_FACTOR * sm.s_jerk[i]
+        } else {
+            sm.s_jerk[i]
+        };
         for a in 0..3 {
             for b in 0..3 {
                 p[(a * nf + i, b * nf + i)] += si * blk[a][b];
@@ -517,6 +529,7 @@ struct Holds {
     /// Per free coordinate, one past the last frame that determines it (0 if none).
     end_seen: Vec<usize>,
     buf: Vec<bool>,
+    gap: Vec<bool>,
 }
 
 impl Holds {
@@ -536,6 +549,7 @@ impl Holds {
             first_seen,
             end_seen,
             buf: vec![false; nf],
+            gap: vec![false; nf],
         }
     }
 
@@ -545,6 +559,27 @@ impl Holds {
             *h = k <= self.first_seen[i] || k >= self.end_seen[i];
         }
         &self.buf
+    }
+
+    /// The transition into step `k` of the forward pass: held coordinates, and those in an
+    /// interior gap at `k` (unobservable there, not held).
+    fn forward(&mut self, k: usize, dt: f64, pass: &PerFrame) -> Transition<'_> {
+        if k == 0 {
+            return Transition {
+                dt,
+                hold: &[],
+                gap: &[],
+            };
+        }
+        self.at(k);
+        for (i, g) in self.gap.iter_mut().enumerate() {
+            *g = pass.unobservable(k)[i] && !self.buf[i];
+        }
+        Transition {
+            dt,
+            hold: &self.buf,
+            gap: &self.gap,
+        }
     }
 
     /// True if coordinate `i` is never determined by the trial's markers.
@@ -568,8 +603,20 @@ pub(crate) fn run_smoother(
     settings: &IkSettings,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<IkOutput, ToolError> {
-    let block = block_length(range.len());
+    let n = 3 * tasks.free.len();
+    let block = block_length(range.len()).max(STEP_MEMORY / step_bytes(n)).min(range.len());
     run_smoother_in_blocks(model, trial, tasks, range, settings, block, progress)
+}
+
+/// Memory for the forward steps the backward pass reads (bytes): as many frames as fit are
+/// kept in one block (a trial of 1000 frames of the KUL model, n = 141: all of them), so
+/// that only longer trials pay for recomputing blocks.
+const STEP_MEMORY: usize = 256 << 20;
+
+/// Bytes of one stored forward step for a state of size `n` (mean, covariance, `Z`, `m`).
+fn step_bytes(n: usize) -> usize {
+    let nf = n / 3;
+    8 * (n + n * n + nf * nf + nf) + 64
 }
 
 /// Frames per block of the backward pass for a trial of `frames` frames: `ceil(sqrt(frames))`,
@@ -604,6 +651,7 @@ fn run_smoother_in_blocks(
     let mut warnings = tasks.diagnostics.clone();
     tasks.check_trial(trial, range, &mut warnings);
     let mut ws = Workspace::new(model);
+    let t_0 = std::time::Instant::now(); // TIMING
     let q_start = starting_pose(model, &mut ws, tasks, trial, frames[0], settings);
     let mut pass = super::noise::per_frame_pass(
         model,
@@ -616,7 +664,9 @@ fn run_smoother_in_blocks(
         &mut |k| progress(k, total),
     );
     let time: Vec<f64> = frames.iter().map(|&f| trial.time()[f]).collect();
+    let t_1 = std::time::Instant::now(); // TIMING
     let sm = SmootherModel::new(model, tasks, &settings.kalman, &mut pass, &time)?;
+    let t_2 = std::time::Instant::now(); // TIMING
     warn_noisy_markers(&sm.report, &mut warnings);
     let mut holds = Holds::new(&pass, nfr);
     let dt_of = |step_i: usize| {
@@ -639,16 +689,14 @@ fn run_smoother_in_blocks(
             checkpoints.push(fwd.checkpoint());
             steps.clear();
         }
-        let tr = Transition {
-            dt: dt_of(step_i),
-            hold: if step_i > 0 { holds.at(step_i) } else { &[] },
-        };
+        let tr = holds.forward(step_i, dt_of(step_i), &pass);
         let (st, it, g) = fwd.step(&mut ws, trial, fi, step_i, tr, &mut warnings);
         steps.push(st);
         iterations.push(it);
         gated.push(g);
         progress(nfr + step_i + 1, total);
     }
+    let t_3 = std::time::Instant::now(); // TIMING
     // Backward pass, block by block from the last: the block's forward steps recomputed from
     // its checkpoint (the same operations on the same state, so the same bits; the warnings
     // were raised by the first pass and are not raised again), then the recursion over them.
@@ -662,10 +710,7 @@ fn run_smoother_in_blocks(
             steps.clear();
             let mut recomputed = Diagnostics::default();
             for step_i in start..end {
-                let tr = Transition {
-                    dt: dt_of(step_i),
-                    hold: if step_i > 0 { holds.at(step_i) } else { &[] },
-                };
+                let tr = holds.forward(step_i, dt_of(step_i), &pass);
                 let (st, _, _) =
                     fwd.step(&mut ws, trial, frames[step_i], step_i, tr, &mut recomputed);
                 steps.push(st);
@@ -679,6 +724,10 @@ fn run_smoother_in_blocks(
         }
         first = false;
     }
+    if std::env::var_os("TALUS_KALMAN_TIMING").is_some() { // TIMING
+        let t_4 = std::time::Instant::now(); // TIMING
+        eprintln!("TIMING pass {:?} noise {:?} forward {:?} backward {:?} iters {:.2}", t_1 - t_0, t_2 - t_1, t_3 - t_2, t_4 - t_3, iterations.iter().sum::<usize>() as f64 / nfr as f64); // TIMING
+    } // TIMING
     let sm_out = Smoothed {
         xs: bw.xs,
         var: bw.var,
@@ -728,13 +777,13 @@ struct Forward<'a> {
     /// Full pose (all coordinates) used for the kinematics.
     q: Vec<f64>,
     jfull: nalgebra::Matrix3xX<f64>,
-    /// Jacobian rows of every marker task (3 per marker, free columns).
+    /// Jacobian rows of every marker task (3 per marker, free columns; zero outside the
+    /// marker's columns).
     jstack: DMatrix<f64>,
-    jw: DMatrix<f64>,
-    jwt: DMatrix<f64>,
+    /// Free columns each marker task's Jacobian can be non-zero in.
+    cols: Vec<Vec<usize>>,
     nuw: DVector<f64>,
     wrow: DVector<f64>,
-    jd: DVector<f64>,
     lam: DMatrix<f64>,
     resid_it: Vec<[f64; 3]>,
     /// Student-t weight of each marker at the last iterate.
@@ -787,11 +836,9 @@ impl<'a> Forward<'a> {
             q: q_start.to_vec(),
             jfull: nalgebra::Matrix3xX::<f64>::zeros(model.nq()),
             jstack: DMatrix::<f64>::zeros(3 * nm, nf),
-            jw: DMatrix::<f64>::zeros(3 * nm, nf),
-            jwt: DMatrix::<f64>::zeros(nf, 3 * nm),
+            cols: super::observe::marker_columns(model, tasks),
             nuw: DVector::<f64>::zeros(3 * nm),
             wrow: DVector::<f64>::zeros(3 * nm),
-            jd: DVector::<f64>::zeros(3 * nm),
             lam: DMatrix::<f64>::zeros(nf, nf),
             resid_it: vec![[0.0; 3]; nm],
             robust: vec![1.0; nm],
@@ -941,7 +988,8 @@ impl<'a> Forward<'a> {
             }
             point_jacobian_dq_into(self.model, ws, m.body, &m.location, &mut self.jfull);
             chain_couplers(self.model, self.tasks, &self.q, &mut self.jfull);
-            for (c, &k) in self.tasks.free.iter().enumerate() {
+            for &c in &self.cols[i] {
+                let k = self.tasks.free[c];
                 for a in 0..3 {
                     self.jstack[(3 * i + a, c)] = self.jfull[(a, k)];
                 }
@@ -990,23 +1038,28 @@ impl<'a> Forward<'a> {
             self.linearise(ws, obs, present);
             let dq: DVector<f64> = x_pred.rows(0, nf) - &qi;
             self.weighted_rows(present);
-            // nu_s -= W J dq; Js = W J (column by column, the storage order).
-            self.jd.gemv(1.0, &self.jstack, &dq, 0.0);
-            for ((v, w), j) in self
-                .nuw
-                .iter_mut()
-                .zip(self.wrow.iter())
-                .zip(self.jd.iter())
-            {
-                *v -= w * j;
+            // nu_s -= W J dq over each marker's columns; Lambda = (W J)^T (W J) and
+            // b = (W J)^T nu_s likewise (the Jacobian is zero outside them).
+            for (i, ci) in self.cols.iter().enumerate() {
+                let w = self.wrow[3 * i];
+                if w == 0.0 {
+                    continue;
+                }
+                for a in 0..3 {
+                    let jd: f64 = ci.iter().map(|&c| self.jstack[(3 * i + a, c)] * dq[c]).sum();
+                    self.nuw[3 * i + a] -= w * jd;
+                }
             }
-            self.jw.copy_from(&self.jstack);
-            for mut col in self.jw.column_iter_mut() {
-                col.component_mul_assign(&self.wrow);
-            }
-            self.jw.transpose_to(&mut self.jwt);
-            self.lam.gemm(1.0, &self.jwt, &self.jw, 0.0);
-            let mut b = &self.jwt * &self.nuw;
+            self.lam.fill(0.0);
+            let mut b = DVector::zeros(nf);
+            add_normal_equations(
+                &mut self.lam,
+                &mut b,
+                &self.jstack,
+                self.wrow.as_slice(),
+                self.nuw.as_slice(),
+                &self.cols,
+            );
             self.add_linear_observations(&mut b, x_pred, targets, &at_bound);
             let ila = DMatrix::<f64>::identity(nf, nf) + &self.lam * a_qq;
             let lu = ila.lu();
@@ -1164,7 +1217,11 @@ impl Backward {
         self.var[k] = var;
         // to the previous frame
         if k > 0 {
-            let tr = Transition { dt: st.dt, hold };
+            let tr = Transition {
+                dt: st.dt,
+                hold,
+                gap: &[],
+            };
             ft_left(&mut lt, nf, tr);
             f_right(&mut lt, nf, tr);
             self.lam_hat = lt;

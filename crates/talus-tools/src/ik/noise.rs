@@ -50,11 +50,17 @@ use talus_model::{Model, Vec3};
 use talus_trial::Markers;
 
 use super::frame::chain_couplers;
-use super::observe::conditional_unobservable;
+use super::observe::{add_normal_equations, conditional_unobservable, marker_columns};
 use super::{CoordinateRole, IkTasks};
 
 /// Median of a chi-square variable with 3 degrees of freedom.
 const CHI2_3_MEDIAN: f64 = 2.365_973_884;
+
+/// Largest number of Gauss-Newton iterations per frame of the per-frame pass, and the step
+/// (rad or m) below which it stops: each frame starts from the previous one's solution, a
+/// step or two away; 1e-5 rad is far below the per-frame noise (0.1 degree and more).
+const GN_ITERATIONS: usize = 3;
+const GN_TOLERANCE: f64 = 1e-5;
 
 /// Lowest estimated marker noise (m): 0.1 mm.
 pub const MARKER_NOISE_FLOOR: f64 = 1e-4;
@@ -112,8 +118,11 @@ struct Solver<'a> {
     tasks: &'a IkTasks,
     nu: f64,
     jfull: nalgebra::Matrix3xX<f64>,
+    /// Jacobian rows of the markers (3 per marker task; zero outside `cols`).
     jw: DMatrix<f64>,
+    wrow: Vec<f64>,
     rw: DVector<f64>,
+    cols: Vec<Vec<usize>>,
     resid: Vec<[f64; 3]>,
     norms: Vec<f64>,
     buf: Vec<f64>,
@@ -147,7 +156,9 @@ impl<'a> Solver<'a> {
             nu,
             jfull: nalgebra::Matrix3xX::zeros(model.nq()),
             jw: DMatrix::zeros(3 * nm, nf),
+            wrow: vec![0.0; 3 * nm],
             rw: DVector::zeros(3 * nm),
+            cols: marker_columns(model, tasks),
             resid: vec![[0.0; 3]; nm],
             norms: Vec::with_capacity(nm),
             buf: Vec::with_capacity(nm),
@@ -173,8 +184,9 @@ impl<'a> Solver<'a> {
             self.norms.push(e.norm());
             point_jacobian_dq_into(self.model, ws, m.body, &m.location, &mut self.jfull);
             chain_couplers(self.model, self.tasks, q, &mut self.jfull);
-            for a in 0..3 {
-                for (c, &k) in self.tasks.free.iter().enumerate() {
+            for &c in &self.cols[i] {
+                let k = self.tasks.free[c];
+                for a in 0..3 {
                     self.jw[(3 * i + a, c)] = self.jfull[(a, k)];
                 }
             }
@@ -213,16 +225,20 @@ impl<'a> Solver<'a> {
                 0.0
             };
             for a in 0..3 {
-                let row = 3 * i + a;
-                self.rw[row] = w * if present[i] { self.resid[i][a] } else { 0.0 };
-                for c in 0..nf {
-                    self.jw[(row, c)] *= w;
-                }
+                self.wrow[3 * i + a] = w;
+                self.rw[3 * i + a] = if present[i] { w * self.resid[i][a] } else { 0.0 };
             }
         }
         let mut l = DMatrix::zeros(nf, nf);
-        l.gemm_tr(1.0, &self.jw, &self.jw, 0.0);
-        let mut g = self.jw.tr_mul(&self.rw);
+        let mut g = DVector::zeros(nf);
+        add_normal_equations(
+            &mut l,
+            &mut g,
+            &self.jw,
+            &self.wrow,
+            self.rw.as_slice(),
+            &self.cols,
+        );
         for ((c, fi), &target) in self.tasks.coordinates.iter().zip(&self.task_free).zip(targets) {
             if let Some(i) = *fi
                 && target.is_finite()
@@ -282,7 +298,7 @@ pub(crate) fn per_frame_pass(
             .map(|o| o.iter().all(|v| v.is_finite()))
             .collect();
         let mut l = DMatrix::zeros(nf, nf);
-        for _ in 0..8 {
+        for _ in 0..GN_ITERATIONS {
             tasks.complete_q(model, &mut q, t);
             sv.linearise(ws, &obs, &present, &q);
             sv.weights(&present, &mut u);
@@ -299,7 +315,7 @@ pub(crate) fn per_frame_pass(
                 step = step.max((v - q[k]).abs());
                 q[k] = v;
             }
-            if step.is_nan() || step < 1e-7 {
+            if step.is_nan() || step < GN_TOLERANCE {
                 break;
             }
         }

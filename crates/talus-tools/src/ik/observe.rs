@@ -47,6 +47,78 @@ pub fn unobservable_coordinates(
     conditional_unobservable(&info)
 }
 
+/// Per marker task, the free coordinates (indices into `tasks.free`) its position can depend
+/// on: those of its body's support (the joints from the body to ground), a coupled
+/// coordinate replaced by its independent one (through chains of couplers). Every other
+/// column of the marker's Jacobian is zero at every pose, so sums over markers of `J^T J` and
+/// `J^T r` need only these (a foot marker of the KUL model: 15 of 47 columns).
+pub(crate) fn marker_columns(model: &Model, tasks: &IkTasks) -> Vec<Vec<usize>> {
+    let free_of = |mut k: usize| -> Option<usize> {
+        for _ in 0..=model.couplers().len() {
+            match tasks.roles[k] {
+                super::CoordinateRole::Free(i) => return Some(i),
+                super::CoordinateRole::Coupled(c) => k = model.couplers()[c].independent.index(),
+                _ => return None,
+            }
+        }
+        None
+    };
+    tasks
+        .markers
+        .iter()
+        .map(|m| {
+            let mut cols: Vec<usize> = model
+                .support(m.body)
+                .iter()
+                .filter_map(|c| free_of(c.index()))
+                .collect();
+            cols.sort_unstable();
+            cols.dedup();
+            cols
+        })
+        .collect()
+}
+
+/// `lam += sum_i (W J)_i^T (W J)_i` and `b += sum_i (W J)_i^T (W nu)_i` over the markers `i` with
+/// a non-zero weight `wrow[3 i]`, each on its columns `cols[i]` only ([`marker_columns`]);
+/// `jac` holds the unweighted rows (3 per marker), `nuw` the weighted residuals.
+pub(crate) fn add_normal_equations(
+    lam: &mut DMatrix<f64>,
+    b: &mut nalgebra::DVector<f64>,
+    jac: &DMatrix<f64>,
+    wrow: &[f64],
+    nuw: &[f64],
+    cols: &[Vec<usize>],
+) {
+    let nr = jac.nrows();
+    let nf = lam.nrows();
+    let js = jac.as_slice();
+    let ls = lam.as_mut_slice();
+    let bs = b.as_mut_slice();
+    // The marker's three rows on its columns, weighted, gathered contiguously.
+    let mut blk: Vec<[f64; 3]> = Vec::with_capacity(nf);
+    for (i, ci) in cols.iter().enumerate() {
+        let w = wrow[3 * i];
+        if w == 0.0 {
+            continue;
+        }
+        blk.clear();
+        blk.extend(ci.iter().map(|&c| {
+            let o = c * nr + 3 * i;
+            [w * js[o], w * js[o + 1], w * js[o + 2]]
+        }));
+        let r = [nuw[3 * i], nuw[3 * i + 1], nuw[3 * i + 2]];
+        for (ka, &a) in ci.iter().enumerate() {
+            let ja = blk[ka];
+            bs[a] += ja[0] * r[0] + ja[1] * r[1] + ja[2] * r[2];
+            for (kc, &c) in ci.iter().enumerate() {
+                let jc = blk[kc];
+                ls[a + c * nf] += ja[0] * jc[0] + ja[1] * jc[1] + ja[2] * jc[2];
+            }
+        }
+    }
+}
+
 /// The rule of the module doc on an information matrix `info` (nf x nf, symmetric positive
 /// semi-definite).
 pub(crate) fn conditional_unobservable(info: &DMatrix<f64>) -> Vec<bool> {
