@@ -113,6 +113,24 @@ pub enum ToolError {
         /// Coordinates of the model.
         expected: usize,
     },
+    /// A setting is outside the values it may take.
+    #[error("setting '{setting}' is {value}; it must be {range}")]
+    SettingOutOfRange {
+        /// The setting's name.
+        setting: &'static str,
+        /// The value given.
+        value: f64,
+        /// The values allowed.
+        range: &'static str,
+    },
+    /// A body named in a setting is not in the model.
+    #[error("{setting}: the model has no body '{body}'")]
+    UnknownBody {
+        /// The setting's name.
+        setting: &'static str,
+        /// The name given.
+        body: String,
+    },
     /// A ligament named in a setting is not in the model.
     #[error("ligament '{ligament}' is not in the model")]
     UnknownLigament {

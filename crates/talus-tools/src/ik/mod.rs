@@ -54,13 +54,15 @@ pub use tasks::{
     CoordinateRole, CoordinateTask, CoordinateTaskSpec, CoordinateValue, IkTasks, MarkerTask,
     TaskSpec, coordinate_targets_from_table, frame_range,
 };
-pub use weights::{ImdCase, ImdWeightSettings, MarkerImd, apply_weights, imd_weight, imd_weights};
+pub use weights::{
+    ImdCase, ImdWeightSettings, MarkerImd, apply_weights, foot_segments, imd_weight, imd_weights,
+    weights_text,
+};
 
 use serde::{Deserialize, Serialize};
 use talus_model::Model;
 use talus_trial::{
     CoordinateUnit, Diagnostics, FrameDiagnostic, FrameStatus, Markers, Series, Table, Trajectory,
-    WarningCode,
 };
 
 use crate::ToolError;
@@ -354,7 +356,8 @@ fn frame_status(d: &FrameDiagnostics, tasks: usize) -> FrameStatus {
 /// # Errors
 /// As [`IkTasks::new`], [`IkTasks::resolve_from_file`] and [`frame_range`];
 /// [`ToolError::PoseLength`] for an `initial_q` of the wrong length;
-/// [`ToolError::NotPositive`] for a smoother noise setting that is not positive.
+/// [`ToolError::NotPositive`] for a smoother noise setting that is not positive; as
+/// [`imd_weights`] for IMD weights.
 pub fn run(model: &Model, input: &IkInput, settings: &IkSettings) -> Result<IkOutput, ToolError> {
     run_with_progress(model, input, settings, &mut |_, _| {})
 }
@@ -387,18 +390,7 @@ pub fn run_with_progress(
     let imd = match &settings.weights {
         MarkerWeights::Tasks => Vec::new(),
         MarkerWeights::Imd(s) => {
-            let w = imd_weights(model, &tasks, markers, range.clone(), s);
-            for m in w.iter().filter(|m| m.case.is_none()) {
-                late.warn(
-                    WarningCode::Other,
-                    Some(&m.name),
-                    None,
-                    format!(
-                        "auto weights: marker '{}' has no partner seen with it on its body; weight kept",
-                        m.name
-                    ),
-                );
-            }
+            let w = imd_weights(model, &tasks, markers, range.clone(), s, &mut late)?;
             apply_weights(&mut tasks, &w);
             w
         }
