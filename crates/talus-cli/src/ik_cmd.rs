@@ -34,7 +34,9 @@ pub enum Weights {
     /// The setup's IKMarkerTask weights (1 for every marker without a setup).
     #[default]
     Setup,
-    /// Inter-marker-distance weights (thesis 3.4.1) on every body with two or more markers.
+    /// Inter-marker-distance weights (thesis 3.4.1) on the foot segments (or the bodies
+    /// `--weight-bodies` names; see `talus_tools::ik::weights`); other markers keep the
+    /// setup's weights.
     Auto,
     /// A file: an IKTaskSet XML, or lines `marker weight`.
     File(PathBuf),
@@ -77,6 +79,8 @@ pub struct IkFlags {
     /// `--keep-outliers`: per-frame IK uses every present marker (OpenSim's IK), without the
     /// robust rejection of a marker far beyond its usual residual.
     pub keep_outliers: bool,
+    /// `--weight-bodies`: the bodies `--weights auto` weights (default: the foot segments).
+    pub weight_bodies: Option<Vec<String>>,
 }
 
 /// Everything a run needs, after merging setup and flags.
@@ -112,8 +116,12 @@ pub struct IkJob {
     pub out_diagnostics: PathBuf,
     /// Output of the Kalman states (q, qd, qdd, std) .sto.
     pub out_states: PathBuf,
+    /// Output of the IMD weights table (`--weights auto`).
+    pub out_weights: PathBuf,
     /// Per-frame IK without outlier rejection.
     pub keep_outliers: bool,
+    /// The bodies IMD weights are computed on (`None`: the foot segments).
+    pub weight_bodies: Option<Vec<String>>,
 }
 
 /// The tasks of an IKTaskSet with `apply` true, as talus-tools takes them, and the names of
@@ -233,20 +241,30 @@ pub fn job_from(flags: &IkFlags) -> Result<IkJob> {
     resolve(flags, setup.as_ref())
 }
 
-/// The four outputs of a run: motion, marker errors, diagnostics, Kalman states.
-type OutputPaths = (PathBuf, PathBuf, PathBuf, PathBuf);
+/// The outputs of a run: motion, marker errors, diagnostics, Kalman states, IMD weights.
+struct OutputPaths {
+    motion: PathBuf,
+    errors: PathBuf,
+    diagnostics: PathBuf,
+    states: PathBuf,
+    weights: PathBuf,
+}
 
-/// The outputs beside `motion`: `<stem>_marker_errors.sto`, `_diagnostics.tsv`, `_states.sto`.
+/// The outputs beside `motion`: `<stem>_marker_errors.sto`, `_diagnostics.tsv`, `_states.sto`,
+/// `_marker_weights.tsv`.
 fn beside(motion: PathBuf) -> OutputPaths {
-    let errors = sibling(&motion, "_marker_errors.sto");
-    let diagnostics = sibling(&motion, "_diagnostics.tsv");
-    let states = sibling(&motion, "_states.sto");
-    (motion, errors, diagnostics, states)
+    OutputPaths {
+        errors: sibling(&motion, "_marker_errors.sto"),
+        diagnostics: sibling(&motion, "_diagnostics.tsv"),
+        states: sibling(&motion, "_states.sto"),
+        weights: sibling(&motion, "_marker_weights.tsv"),
+        motion,
+    }
 }
 
 /// The outputs a setup names: `output_motion_file` (or `<results_directory>/<name>_ik.mot`)
 /// and `<results_directory>/<name>_ik_marker_errors.sto`, `_ik_diagnostics.tsv`,
-/// `_ik_states.sto` (`<name>` is the tool's name, `ik` without one).
+/// `_ik_states.sto`, `_ik_marker_weights.tsv` (`<name>` is the tool's name, `ik` without one).
 fn setup_outputs(s: &SetupFile<IkSetup>) -> OutputPaths {
     let dir = s.results_dir(&s.doc.results_directory);
     let name = if s.doc.name.is_empty() {
@@ -257,20 +275,21 @@ fn setup_outputs(s: &SetupFile<IkSetup>) -> OutputPaths {
     let motion = s
         .path_of(&s.doc.output_motion_file)
         .unwrap_or_else(|| dir.join(format!("{name}_ik.mot")));
-    (
+    OutputPaths {
         motion,
-        dir.join(format!("{name}_ik_marker_errors.sto")),
-        dir.join(format!("{name}_ik_diagnostics.tsv")),
-        dir.join(format!("{name}_ik_states.sto")),
-    )
+        errors: dir.join(format!("{name}_ik_marker_errors.sto")),
+        diagnostics: dir.join(format!("{name}_ik_diagnostics.tsv")),
+        states: dir.join(format!("{name}_ik_states.sto")),
+        weights: dir.join(format!("{name}_ik_marker_weights.tsv")),
+    }
 }
 
 /// Resolves every input, output and setting once: flags over the setup over the defaults
 /// (every model marker found in the trial at weight 1, the whole trial), setup paths relative
 /// to the setup's folder. Outputs: with `--out`, beside it; else where the setup names them
 /// (`output_motion_file` or `<results_directory>/<name>_ik.mot`, then
-/// `<results_directory>/<name>_ik_marker_errors.sto`, `_ik_diagnostics.tsv`, `_ik_states.sto`);
-/// else beside the marker file (`<trial>_ik.mot`, ...).
+/// `<results_directory>/<name>_ik_marker_errors.sto`, `_ik_diagnostics.tsv`, `_ik_states.sto`,
+/// `_ik_marker_weights.tsv`); else beside the marker file (`<trial>_ik.mot`, ...).
 ///
 /// Read: `model_file`, `marker_file`, `coordinate_file`, `time_range`, `results_directory`,
 /// `output_motion_file`, the `IKTaskSet` (inline or by file). Ignored: `accuracy`,
@@ -278,9 +297,15 @@ fn setup_outputs(s: &SetupFile<IkSetup>) -> OutputPaths {
 /// always written), `report_marker_locations`.
 ///
 /// # Errors
-/// No model or no marker file, a setup without an `IKTaskSet`, or `from_file` coordinate
-/// tasks without a coordinate file.
+/// No model or no marker file, a setup without an `IKTaskSet`, `from_file` coordinate
+/// tasks without a coordinate file, or `--weight-bodies` without `--weights auto` (a usage
+/// error).
 pub fn resolve(flags: &IkFlags, setup: Option<&SetupFile<IkSetup>>) -> Result<IkJob> {
+    if flags.weight_bodies.is_some() && flags.weights != Weights::Auto {
+        return Err(crate::plan::usage(
+            "--weight-bodies chooses the bodies of --weights auto; give --weights auto with it",
+        ));
+    }
     let model = required_model(&flags.model, setup, |d| &d.model_file)?;
     let markers = required_path(
         &flags.markers,
@@ -318,7 +343,7 @@ pub fn resolve(flags: &IkFlags, setup: Option<&SetupFile<IkSetup>>) -> Result<Ik
         .time_range
         .or_else(|| setup.and_then(|s| s.doc.time_range.as_ref().map(|t| t.value)))
         .unwrap_or((f64::NEG_INFINITY, f64::INFINITY));
-    let (out_motion, out_errors, out_diagnostics, out_states) = match (&flags.out, setup) {
+    let outputs = match (&flags.out, setup) {
         (Some(o), _) => beside(o.clone()),
         (None, Some(s)) => setup_outputs(s),
         (None, None) => beside(sibling(&markers, "_ik.mot")),
@@ -335,11 +360,13 @@ pub fn resolve(flags: &IkFlags, setup: Option<&SetupFile<IkSetup>>) -> Result<Ik
         weights: flags.weights.clone(),
         marker_noise: flags.marker_noise,
         jerk_noise: flags.jerk_noise,
-        out_motion,
-        out_errors,
-        out_diagnostics,
-        out_states,
+        out_motion: outputs.motion,
+        out_errors: outputs.errors,
+        out_diagnostics: outputs.diagnostics,
+        out_states: outputs.states,
+        out_weights: outputs.weights,
         keep_outliers: flags.keep_outliers,
+        weight_bodies: flags.weight_bodies.clone(),
     })
 }
 
@@ -431,7 +458,10 @@ fn settings(job: &IkJob, spec: TaskSpec) -> IkSettings {
         },
         tasks: spec,
         weights: if job.weights == Weights::Auto {
-            MarkerWeights::Imd(ImdWeightSettings::default())
+            MarkerWeights::Imd(ImdWeightSettings {
+                bodies: job.weight_bodies.clone(),
+                ..ImdWeightSettings::default()
+            })
         } else {
             MarkerWeights::Tasks
         },
@@ -484,8 +514,8 @@ fn run_tool(
 }
 
 /// The files a job reads and writes: the setup files, model, markers, the coordinates of
-/// `from_file` tasks and a weights file; the motion, marker errors, diagnostics and (Kalman)
-/// the states.
+/// `from_file` tasks and a weights file; the motion, marker errors, diagnostics, (Kalman)
+/// the states and (`--weights auto`) the IMD weights.
 pub fn files(job: &IkJob) -> FilePlan {
     let mut p = FilePlan::new();
     for (role, f) in &job.setup_files {
@@ -503,6 +533,9 @@ pub fn files(job: &IkJob) -> FilePlan {
         .output("diagnostics", &job.out_diagnostics);
     if job.method == Method::Kalman {
         p.output("states", &job.out_states);
+    }
+    if job.weights == Weights::Auto {
+        p.output("marker weights", &job.out_weights);
     }
     p
 }
@@ -525,7 +558,74 @@ pub fn write(job: &IkJob, res: &IkResult, plan: &FilePlan) -> Result<Vec<PathBuf
             .ok_or_else(|| anyhow!("internal error: the Kalman smoother gave no states"))?;
         out.sto(&job.out_states, &states, false)?;
     }
+    if job.weights == Weights::Auto {
+        let text = format!(
+            "# IMD marker weights (thesis 3.4.1, fig. 3.12): pair IMD = {}; markers of other bodies keep their weights\n{}",
+            imd_measure(),
+            talus_tools::ik::weights_text(&res.ik.imd)
+        );
+        out.commented_text(&job.out_weights, &text)?;
+    }
     out.commit()
+}
+
+/// How `--weights auto` measures a pair's IMD, for the table and the summary.
+fn imd_measure() -> String {
+    let p = ImdWeightSettings::default().spread_percentile;
+    format!("{}th minus {}th percentile of the distance", 100.0 - p, p)
+}
+
+/// The summary lines of IMD weights: per body its markers and the range of their weights
+/// and IMDs; also as the figure `imd_weights`.
+fn summarise_weights(sum: &mut Summary, job: &IkJob, imd: &[talus_tools::ik::MarkerImd]) {
+    let mut bodies: Vec<&str> = Vec::new();
+    for m in imd {
+        if !bodies.contains(&m.body_name.as_str()) {
+            bodies.push(&m.body_name);
+        }
+    }
+    sum.line(format!(
+        "IMD marker weights on {} bod{} ({}; {}):",
+        bodies.len(),
+        if bodies.len() == 1 { "y" } else { "ies" },
+        imd_measure(),
+        job.out_weights.display()
+    ));
+    let mut figures = Vec::new();
+    for b in bodies {
+        let ms: Vec<_> = imd.iter().filter(|m| m.body_name == b).collect();
+        let range = |f: &dyn Fn(&talus_tools::ik::MarkerImd) -> f64| {
+            ms.iter()
+                .map(|m| f(m))
+                .filter(|v| v.is_finite())
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                    (lo.min(v), hi.max(v))
+                })
+        };
+        let (wlo, whi) = range(&|m| m.weight);
+        let (ilo, ihi) = range(&|m| m.imd);
+        let kept = ms.iter().filter(|m| m.case.is_none()).count();
+        sum.line(format!(
+            "  {b}: {} markers, weights {wlo:.3} to {whi:.3}, IMD {:.1} to {:.1} mm{}",
+            ms.len(),
+            ilo * 1e3,
+            ihi * 1e3,
+            if kept > 0 {
+                format!(" ({kept} without a partner, weight kept)")
+            } else {
+                String::new()
+            }
+        ));
+        figures.push(serde_json::json!({
+            "body": b,
+            "markers": ms.len(),
+            "weight_min": wlo,
+            "weight_max": whi,
+            "imd_min_m": ilo,
+            "imd_max_m": ihi,
+        }));
+    }
+    sum.figure("imd_weights", figures);
 }
 
 /// The command: resolves the job, checks its files ([`files`]), and unless `--dry-run`
@@ -587,5 +687,8 @@ pub fn run(flags: &IkFlags, g: Global) -> Result<Summary> {
             ))
             .unwrap_or_default()
     ));
+    if job.weights == Weights::Auto {
+        summarise_weights(&mut sum, &job, &res.ik.imd);
+    }
     Ok(sum)
 }

@@ -145,7 +145,7 @@ enum Command {
     /// Inverse kinematics: per-frame (OpenSim's IK objective) or a Kalman smoother over the
     /// whole trial; marker weights from the setup, automatic (inter-marker distance) or a file.
     #[command(
-        after_help = "Examples:\n  talus ik --setup subject01_Setup_IK.xml\n  talus ik --setup subject01_Setup_IK.xml --method kalman --weights auto --out walk1_kalman.mot\n  talus ik --model m.osim --markers walk.trc --out walk_ik.mot\n\nPaths inside a setup are relative to its folder; without --out the outputs go where the setup\nsays (output_motion_file, results_directory/<name>_ik_marker_errors.sto, _ik_diagnostics.tsv).\nWith --out everything is written beside that file. Flags override the setup.\n\nFrom an InverseKinematicsTool setup talus reads model_file, marker_file, coordinate_file,\ntime_range, results_directory, output_motion_file and the IKTaskSet (inline or by file);\naccuracy and constraint_weight are ignored (each frame is solved to convergence), marker errors\nare always written (report_errors) and report_marker_locations is ignored."
+        after_help = "Examples:\n  talus ik --setup subject01_Setup_IK.xml\n  talus ik --setup subject01_Setup_IK.xml --method kalman --weights auto --out walk1_kalman.mot\n  talus ik --model m.osim --markers walk.trc --out walk_ik.mot\n\nPaths inside a setup are relative to its folder; without --out the outputs go where the setup\nsays (output_motion_file, results_directory/<name>_ik_marker_errors.sto, _ik_diagnostics.tsv).\nWith --out everything is written beside that file. Flags override the setup.\n\nFrom an InverseKinematicsTool setup talus reads model_file, marker_file, coordinate_file,\ntime_range, results_directory, output_motion_file and the IKTaskSet (inline or by file);\naccuracy and constraint_weight are ignored (each frame is solved to convergence), marker errors\nare always written (report_errors) and report_marker_locations is ignored.\n\n--weights auto: the thesis' inter-marker-distance weights (3.4.1, fig. 3.12, 0.25 to 2) on the\nmarkers of the foot segments (or the --weight-bodies); a pair's IMD is the 97.5th minus the\n2.5th percentile of its distance over the trial, so that one wild sample does not change it.\nThe weights are written to <out>_marker_weights.tsv (with a setup:\nresults_directory/<name>_ik_marker_weights.tsv) and summarised per body.\n\nPer-frame IK: a coordinate that the markers present in a frame do not determine (all markers\nof its segment missing) is held at its last determined value, with one warning per run of\nsuch frames."
     )]
     Ik {
         /// An OpenSim InverseKinematicsTool setup file.
@@ -166,9 +166,15 @@ enum Command {
         /// frame (per-frame least squares, OpenSim) or kalman (smoother over the trial).
         #[arg(long, default_value = "frame", value_parser = ["frame", "kalman"])]
         method: String,
-        /// setup, auto (inter-marker-distance weights) or a FILE (IKTaskSet XML or `name weight` lines).
+        /// setup, auto (inter-marker-distance weights of the thesis on the foot segments) or a
+        /// FILE (IKTaskSet XML or `name weight` lines).
         #[arg(long, default_value = "setup")]
         weights: String,
+        /// With --weights auto: the bodies whose markers get IMD weights, comma-separated
+        /// (default: the foot segments, bodies named talus, calcn, midfoot, forefoot, toes, ...
+        /// and those distal to them; every body on a model without any).
+        #[arg(long, value_delimiter = ',', value_name = "BODY,...")]
+        weight_bodies: Option<Vec<String>>,
         /// Kalman: marker noise standard deviation at weight 1 (m, > 0).
         #[arg(long, allow_negative_numbers = true, value_parser = positive)]
         marker_noise: Option<f64>,
@@ -337,6 +343,7 @@ fn main() -> ExitCode {
             jerk_noise,
             out,
             keep_outliers,
+            weight_bodies,
         } => {
             let flags = talus_cli::ik_cmd::IkFlags {
                 setup,
@@ -354,6 +361,7 @@ fn main() -> ExitCode {
                 jerk_noise,
                 out,
                 keep_outliers,
+                weight_bodies,
             };
             talus_cli::ik_cmd::run(&flags, g).map(Some)
         }
