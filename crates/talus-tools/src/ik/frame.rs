@@ -13,6 +13,12 @@
 //!    `objective_tolerance` **and** the largest step component is below `step_tolerance`, or
 //!    when the projected gradient is below `gradient_tolerance`.
 //!
+//! # Gaps
+//! A free coordinate that the markers present in a frame do not determine (every marker of
+//! its segment missing) is held at its last determined value and left out of the frame's
+//! solve, with one [`WarningCode::Unobservable`] warning per run of such frames (the rule and
+//! its reasons: `ik/hold.rs`).
+//!
 //! # Outliers: the robust rule of per-frame IK ([`OutlierRule`], on by default)
 //! Least squares follows a wild sample: one marker 0.3 to 5 m off bends the whole chain
 //! towards it, and the next frames, warm-started from the bent pose, may never come back.
@@ -60,8 +66,9 @@
 use serde::{Deserialize, Serialize};
 use talus_dynamics::{Workspace, point_jacobian_dq_into};
 use talus_model::{Model, Vec3};
-use talus_trial::{Markers, WarningCode};
+use talus_trial::{Diagnostics, Markers, WarningCode};
 
+use super::hold::GapHold;
 use super::{CoordinateRole, FrameDiagnostics, IkOutput, IkSettings, IkTasks};
 use crate::ToolError;
 
@@ -369,6 +376,8 @@ pub struct FrameSolver {
     scale: Vec<f64>,
     /// The robust rule's sorted residuals.
     sorted: Vec<f64>,
+    /// Per free coordinate: held at its starting value ([`FrameSolver::set_held`]).
+    held: Vec<bool>,
 }
 
 impl FrameSolver {
@@ -409,7 +418,21 @@ impl FrameSolver {
             q_try: vec![0.0; nq],
             scale: vec![0.0; tasks.markers.len()],
             sorted: Vec::with_capacity(tasks.markers.len()),
+            held: vec![false; nf],
         }
+    }
+
+    /// Holds the free coordinates flagged in `held` (one entry per free coordinate, `tasks.free`
+    /// order) at their starting value in the next solves: they are left out of every step, as
+    /// a coordinate at an active bound is. All false (the default) solves for every free
+    /// coordinate.
+    ///
+    /// # Panics
+    /// If `held` does not have one entry per free coordinate.
+    #[track_caller]
+    pub fn set_held(&mut self, held: &[bool]) {
+        assert_eq!(held.len(), self.nf, "one flag per free coordinate");
+        self.held.copy_from_slice(held);
     }
 
     /// Gradient `g = J^T r` and Gauss-Newton matrix `H = J^T J` at `q` (positions stage must
@@ -512,12 +535,12 @@ impl FrameSolver {
             // The positions stage is at q: the last objective evaluation was at the accepted
             // step (or at the start).
             self.normal_equations(model, ws, tasks, obs, targets, &q);
-            // Active set: bound reached and the descent direction points outward.
+            // Active set: bound reached and the descent direction points outward, or held.
             self.idx.clear();
             for i in 0..nf {
                 let [lo, hi] = tasks.bounds[i];
                 let g = self.g[i];
-                if !((self.x[i] <= lo && g > 0.0) || (self.x[i] >= hi && g < 0.0)) {
+                if !((self.x[i] <= lo && g > 0.0) || (self.x[i] >= hi && g < 0.0) || self.held[i]) {
                     self.idx.push(i);
                 }
             }
@@ -881,11 +904,64 @@ pub(crate) fn diagnostics(
     }
 }
 
+/// Warns about the markers the robust rule dropped in output frame `done` and an outlier it
+/// kept.
+fn warn_outliers(
+    tasks: &IkTasks,
+    fs: &FrameSettings,
+    done: usize,
+    rejections: &[Rejection],
+    kept: Option<&KeptOutlier>,
+    warnings: &mut Diagnostics,
+) {
+    for r in rejections {
+        let name = &tasks.markers[r.marker].name;
+        let base = match r.previous {
+            Some(b) => format!("its previous residual {b:.3} m + {} m", fs.outliers.jump_m),
+            None => format!("{} m, no previous residual", fs.outliers.floor_m),
+        };
+        warnings.warn(
+            WarningCode::Rejected,
+            Some(name),
+            Some(done),
+            format!(
+                "marker '{name}' rejected as an outlier: residual {:.3} m > threshold {:.3} m (the larger of {base} and {} x the median residual {:.3} m); solved without it, it is {:.3} m from the model's marker",
+                r.residual,
+                r.threshold,
+                fs.outliers.median_factor,
+                r.median,
+                r.distance
+            ),
+        );
+    }
+    if let Some(k) = kept {
+        let name = &tasks.markers[k.marker].name;
+        let why = match k.because {
+            KeptBecause::Undetermined => "without it the pose is under-determined".to_string(),
+            KeptBecause::TooMany => format!(
+                "{} markers were already rejected in this frame (frame.outliers.max_rejections)",
+                fs.outliers.max_rejections
+            ),
+        };
+        warnings.warn(
+            WarningCode::OutlierKept,
+            Some(name),
+            Some(done),
+            format!(
+                "marker '{name}' looks like an outlier (residual {:.3} m > {:.3} m) but is kept: {why}; this frame's pose follows it",
+                k.residual, k.threshold
+            ),
+        );
+    }
+}
+
 /// Per-frame IK of the frames `range` of `trial` with matched tasks; each frame starts from
 /// the previous solution (the first from `settings.frame.initial_q`, checked by the caller,
 /// or the default pose) and is solved with the robust rule of `settings.frame.outliers`
-/// (module doc). `progress(done, total)` is called after each frame. Frames that do not
-/// converge, rejected markers and outliers kept are warned about.
+/// (module doc). A coordinate the markers present do not determine is held at its last
+/// determined value ([`super::hold`]). `progress(done, total)` is called after each frame.
+/// Frames that do not converge, rejected markers, outliers kept and held coordinates are
+/// warned about.
 ///
 /// # Errors
 /// [`ToolError::Trial`] if the output trajectory cannot be formed (it always can from a valid
@@ -909,9 +985,11 @@ pub(crate) fn run_frames(
     let mut qs = Vec::with_capacity(total * model.nq());
     let mut per_frame = Vec::with_capacity(total);
     let mut solver = FrameSolver::new(model, tasks);
+    let mut gaps = GapHold::new(model, tasks, &q);
     let mut prev: Option<Vec<f64>> = None;
     let mut prev2: Option<Vec<f64>> = None;
-    let mut guess = q.clone();
+    // A frame has been solved: `q` is a solution, not the starting pose.
+    let mut posed = false;
     // Each marker task's residual in the last frame where it was used (the robust rule's
     // baselines).
     let mut previous: Vec<Option<f64>> = vec![None; tasks.markers.len()];
@@ -919,44 +997,47 @@ pub(crate) fn run_frames(
         let obs = tasks.observations(trial, fi);
         let targets = tasks.coordinate_targets(model, fi);
         let t = trial.time()[fi];
+        let present: Vec<bool> = obs
+            .iter()
+            .map(|p| p.iter().all(|v| v.is_finite()))
+            .collect();
+        let any_present = present.iter().any(|&p| p);
         // Warm start: linear extrapolation of the last two converged solutions (same step).
-        let any_present = obs.iter().any(|p| p.iter().all(|v| v.is_finite()));
-        let init = match (&prev, &prev2) {
+        let mut init = match (&prev, &prev2) {
             (Some(a), Some(b)) if any_present => {
-                for (k, g) in guess.iter_mut().enumerate() {
-                    *g = 2.0 * a[k] - b[k];
-                }
-                &guess
+                a.iter().zip(b).map(|(a, b)| 2.0 * a - b).collect()
             }
-            _ => &q,
+            _ => q.clone(),
         };
+        // The coordinates the present markers leave undetermined: at the warm start once a
+        // frame is solved, else after an unconstrained solve of this frame (module doc of
+        // `hold`).
+        let held = if posed {
+            gaps.find(model, &mut ws, &present, &init)
+        } else {
+            gaps.clear()
+        };
+        solver.set_held(held);
+        gaps.hold_in(&mut init);
+        let mut robust = solver.solve_robust(
+            model, &mut ws, tasks, &obs, &targets, &init, t, fs, &previous,
+        );
+        if !posed && any_present {
+            let held = gaps.find(model, &mut ws, &present, &robust.result.q);
+            solver.set_held(held);
+            if gaps.any_held() {
+                gaps.hold_in(&mut init);
+                robust = solver.solve_robust(
+                    model, &mut ws, tasks, &obs, &targets, &init, t, fs, &previous,
+                );
+            }
+        }
         let RobustResult {
             result: res,
             rejections,
             kept,
-        } = solver.solve_robust(
-            model, &mut ws, tasks, &obs, &targets, init, t, fs, &previous,
-        );
-        for r in &rejections {
-            let name = &tasks.markers[r.marker].name;
-            let base = match r.previous {
-                Some(b) => format!("its previous residual {b:.3} m + {} m", fs.outliers.jump_m),
-                None => format!("{} m, no previous residual", fs.outliers.floor_m),
-            };
-            warnings.warn(
-                WarningCode::Rejected,
-                Some(name),
-                Some(done),
-                format!(
-                    "marker '{name}' rejected as an outlier: residual {:.3} m > threshold {:.3} m (the larger of {base} and {} x the median residual {:.3} m); solved without it, it is {:.3} m from the model's marker",
-                    r.residual,
-                    r.threshold,
-                    fs.outliers.median_factor,
-                    r.median,
-                    r.distance
-                ),
-            );
-        }
+        } = robust;
+        warn_outliers(tasks, fs, done, &rejections, kept.as_ref(), &mut warnings);
         // Baselines: the residuals of the markers used, except an outlier kept (its residual
         // is no usual misfit).
         for (i, (p, e)) in previous.iter_mut().zip(&res.marker_errors).enumerate() {
@@ -964,28 +1045,17 @@ pub(crate) fn run_frames(
                 *p = Some(*e);
             }
         }
-        if let Some(k) = &kept {
-            let name = &tasks.markers[k.marker].name;
-            let why = match k.because {
-                KeptBecause::Undetermined => "without it the pose is under-determined".to_string(),
-                KeptBecause::TooMany => format!(
-                    "{} markers were already rejected in this frame (frame.outliers.max_rejections)",
-                    fs.outliers.max_rejections
-                ),
-            };
-            warnings.warn(
-                WarningCode::OutlierKept,
-                Some(name),
-                Some(done),
-                format!(
-                    "marker '{name}' looks like an outlier (residual {:.3} m > {:.3} m) but is kept: {why}; this frame's pose follows it",
-                    k.residual, k.threshold
-                ),
-            );
-        }
         // A pose that follows a kept outlier starts no later frame: they start from the
         // frames before it.
         let trusted = kept.is_none();
+        gaps.record(
+            fi,
+            t,
+            &res.q,
+            trusted && res.converged,
+            any_present,
+            &mut warnings,
+        );
         if res.converged {
             if trusted {
                 prev2 = prev.take();
@@ -1022,12 +1092,14 @@ pub(crate) fn run_frames(
         per_frame.push(d);
         if trusted {
             q.clone_from(&res.q);
+            posed |= any_present;
         }
         time.push(t);
         frames.push(fi);
         qs.extend_from_slice(&res.q);
         progress(done + 1, total);
     }
+    gaps.finish(&mut warnings);
     let trajectory = crate::motion::trajectory_of(model, time, qs)?;
     Ok(super::output(
         tasks, trajectory, frames, per_frame, warnings,

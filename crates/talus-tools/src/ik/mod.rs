@@ -40,6 +40,7 @@
 //! rotational coordinates (`inDegrees=yes`), like OpenSim's `.mot`.
 
 pub mod frame;
+mod hold;
 pub mod kalman;
 pub mod observe;
 mod tasks;
