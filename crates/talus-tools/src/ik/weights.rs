@@ -61,6 +61,14 @@
 //! * a marker with no partner on its segment (alone, or never seen together with another)
 //!   keeps its weight, and is reported with `case = None` and a warning.
 //!
+//! Limits (measured on the KU Leuven model by `tests/ik_imd_kul.rs`): with skin-motion
+//! artefact on one marker per foot segment the weights lower the foot joints' RMS error by 9 to
+//! 33 % (per-frame IK) and 25 to 60 % (smoother); with marker noise alone they raise it by 9 to
+//! 17 %. Every IMD is then the noise floor (about 5.5 mm for 1 mm noise), and the green line
+//! stretches the tenths of a millimetre between a segment's average and maximum over the
+//! whole range from `w_mid` to `w_min`. A marker moving across the lines to its segment's other
+//! markers changes their distances little and is not found.
+//!
 //! [`weights_text`] gives the table `talus ik --weights auto` writes (marker, body, IMD,
 //! segment average and maximum in mm, case, weight).
 
