@@ -6,6 +6,10 @@
 //!   unchanged).
 //! * `--method kalman --weights auto` (0.5 s of the trial) writes the q/qd/qdd states, and qd
 //!   agrees with a finite difference of q.
+//! * `--weights auto` writes the IMD weights table (signed; the 12 calcaneus markers of
+//!   gait2354's foot segments, weights in [0.25, 2], the same weights the tool used) and
+//!   summarises them per body; `--weight-bodies` restricts them, names no unknown body and
+//!   needs `--weights auto`; a foreign file where the table goes is refused.
 //! * `--weights FILE` in the `marker weight` text format: a file equal to the setup weights
 //!   gives the setup's result; a file leaving one marker out uses one marker fewer; a bad line
 //!   is an error naming file and line.
@@ -215,9 +219,10 @@ fn kalman_auto_weights_writes_states() {
             "walk1_kalman.mot",
             "walk1_kalman_diagnostics.tsv",
             "walk1_kalman_marker_errors.sto",
+            "walk1_kalman_marker_weights.tsv",
             "walk1_kalman_states.sto"
         ],
-        "motion, errors, diagnostics and states beside --out"
+        "motion, errors, diagnostics, IMD weights and states beside --out"
     );
     let mot = talus_io::read_sto(&out).expect("mot");
     let st = talus_io::read_sto(d.join("walk1_kalman_states.sto")).expect("states");
@@ -524,4 +529,188 @@ fn an_outlier_is_rejected_unless_kept() {
             off(&robust, row)
         );
     }
+}
+
+/// The rows of a weights table: (marker, body, imd_mm, case, weight), after the comment and
+/// header lines.
+fn weight_rows(path: &Path) -> Vec<(String, String, f64, String, f64)> {
+    let text = std::fs::read_to_string(path).expect("weights table");
+    let mut lines = text.lines().filter(|l| !l.starts_with('#'));
+    assert_eq!(
+        lines.next(),
+        Some("marker\tbody\timd_mm\tsegment_mean_mm\tsegment_max_mm\tcase\tweight")
+    );
+    lines
+        .map(|l| {
+            let f: Vec<&str> = l.split('\t').collect();
+            assert_eq!(f.len(), 7, "{l}");
+            (
+                f[0].to_string(),
+                f[1].to_string(),
+                f[2].parse().expect("imd"),
+                f[5].to_string(),
+                f[6].parse().expect("weight"),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn auto_weights_are_written_and_summarised() {
+    let Some(setup) = talus_testkit::shared_or_skip("ik_cli", SETUP) else {
+        return;
+    };
+    let d = tmp("auto_weights");
+    let out = d.join("walk1.mot");
+    let (code, stdout, err) = common::talus(&[
+        "ik",
+        "--setup",
+        s(&setup),
+        "--weights",
+        "auto",
+        "--out",
+        s(&out),
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let table = d.join("walk1_marker_weights.tsv");
+    assert!(
+        talus_io::written_by_talus(&table).expect("readable"),
+        "signed like every output"
+    );
+    let rows = weight_rows(&table);
+    // gait2354's foot segments carry the six calcaneus markers of each side.
+    assert_eq!(rows.len(), 12, "{rows:?}");
+    for (m, body, imd, case, w) in &rows {
+        assert!(body == "calcn_r" || body == "calcn_l", "{m} on {body}");
+        assert!(*imd > 0.0 && *imd < 100.0, "{m}: IMD {imd} mm");
+        assert!(
+            ["blue", "red", "green"].contains(&case.as_str()),
+            "{m}: {case}"
+        );
+        assert!((0.25..=2.0).contains(w), "{m}: weight {w}");
+    }
+    // The summary: per body its markers and weight range, and the figure imd_weights.
+    let json: serde_json::Value = serde_json::from_str(&stdout).expect("json summary");
+    let figures = json["result"]["imd_weights"]
+        .as_array()
+        .expect("imd_weights");
+    assert_eq!(figures.len(), 2, "{figures:?}");
+    for f in figures {
+        let body = f["body"].as_str().expect("body");
+        let ws: Vec<f64> = rows.iter().filter(|r| r.1 == body).map(|r| r.4).collect();
+        assert_eq!(f["markers"], 6);
+        let lo = ws.iter().copied().fold(f64::INFINITY, f64::min);
+        // 1e-6: the table prints six decimals.
+        assert!((f["weight_min"].as_f64().unwrap() - lo).abs() < 1e-6, "{f}");
+    }
+    let (code, text, err) = common::talus(&[
+        "ik",
+        "--setup",
+        s(&setup),
+        "--weights",
+        "auto",
+        "--out",
+        s(&out),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        text.contains("IMD marker weights on 2 bodies")
+            && text.contains("calcn_r: 6 markers, weights")
+            && text.contains("calcn_l: 6 markers, weights"),
+        "{text}"
+    );
+    // The weights in the table are those the tool used: the same run with them as a
+    // `marker weight` file (the other markers at the setup's weights) gives the same motion.
+    let mut file = String::new();
+    for (n, w) in setup_marker_weights(&setup) {
+        let w = rows.iter().find(|r| r.0 == n).map_or(w, |r| r.4);
+        file.push_str(&format!("{n} {w}\n"));
+    }
+    let wfile = d.join("weights.txt");
+    std::fs::write(&wfile, file).unwrap();
+    let out2 = d.join("from_file.mot");
+    let (code, err) = talus(&[
+        "ik",
+        "--setup",
+        s(&setup),
+        "--weights",
+        s(&wfile),
+        "--out",
+        s(&out2),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let (a, b) = (
+        talus_io::read_sto(&out).expect("auto"),
+        talus_io::read_sto(&out2).expect("file"),
+    );
+    let worst = a
+        .data
+        .iter()
+        .zip(&b.data)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    // The table rounds the weights to 1e-6; the solution moves by far less than 1e-4 deg.
+    assert!(worst < 1e-4, "auto vs its table as a file: {worst} deg");
+
+    // --weight-bodies: only the named body.
+    let out3 = d.join("right.mot");
+    let (code, err) = talus(&[
+        "ik",
+        "--setup",
+        s(&setup),
+        "--weights",
+        "auto",
+        "--weight-bodies",
+        "calcn_r",
+        "--out",
+        s(&out3),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let right = weight_rows(&d.join("right_marker_weights.tsv"));
+    assert_eq!(right.len(), 6);
+    assert!(right.iter().all(|r| r.1 == "calcn_r"));
+    // An unknown body is an error naming it; nothing is written.
+    let before = names(&d);
+    let (code, err) = talus(&[
+        "ik",
+        "--setup",
+        s(&setup),
+        "--weights",
+        "auto",
+        "--weight-bodies",
+        "calcn_r,calcnl",
+        "--out",
+        s(&d.join("typo.mot")),
+    ]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("'calcnl'"), "{err}");
+    // Without --weights auto it is a usage error.
+    let (code, err) = talus(&[
+        "ik",
+        "--setup",
+        s(&setup),
+        "--weight-bodies",
+        "calcn_r",
+        "--out",
+        s(&d.join("nouse.mot")),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--weights auto"), "{err}");
+    assert_eq!(names(&d), before, "nothing written by the refused runs");
+    // A file talus did not write where the table goes is refused before any work.
+    let foreign = d.join("guarded_marker_weights.tsv");
+    std::fs::write(&foreign, "my notes\n").unwrap();
+    let (code, err) = talus(&[
+        "ik",
+        "--setup",
+        s(&setup),
+        "--weights",
+        "auto",
+        "--out",
+        s(&d.join("guarded.mot")),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("marker weights"), "{err}");
+    assert_eq!(std::fs::read_to_string(&foreign).unwrap(), "my notes\n");
 }
