@@ -652,7 +652,14 @@ fn auto_weights_are_written_and_summarised() {
         .fold(0.0, f64::max);
     // The table rounds the weights to 1e-6; the solution moves by far less than 1e-4 deg.
     assert!(worst < 1e-4, "auto vs its table as a file: {worst} deg");
+}
 
+#[test]
+fn weight_bodies_restrict_and_are_checked() {
+    let Some(setup) = talus_testkit::shared_or_skip("ik_cli", SETUP) else {
+        return;
+    };
+    let d = tmp("weight_bodies");
     // --weight-bodies: only the named body.
     let out3 = d.join("right.mot");
     let (code, err) = talus(&[
