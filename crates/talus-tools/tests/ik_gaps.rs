@@ -13,7 +13,11 @@
 //!
 //! Before this rule per-frame IK carried an undetermined coordinate on at its last speed (the
 //! warm start extrapolates the last two solutions and nothing corrects it); the tests print
-//! what that extrapolation gives for comparison.
+//! what that extrapolation gives for comparison. Measured 2025-12-21 (largest error in the
+//! gap, held / extrapolated): walk1 ankle 14.48 / 18.21 deg, subtalar 12.25 / 9.20 deg (the
+//! extrapolated figures are what the per-frame IK of commit 08c0d2c writes for this gap);
+//! synthetic stance MTP flexion 39.99 / 309.74 deg, MTP abduction 1.82 / 160.48 deg. Held, the
+//! error is at most the joint's motion during the gap; extrapolated, it has no bound.
 
 use talus_io::Trc;
 use talus_model::Model;
