@@ -690,5 +690,56 @@ pub fn run(flags: &IkFlags, g: Global) -> Result<Summary> {
     if job.weights == Weights::Auto {
         summarise_weights(&mut sum, &job, &res.ik.imd);
     }
+    if let Some(noise) = &res.ik.noise {
+        summarise_noise(&mut sum, noise);
+    }
     Ok(sum)
+}
+
+/// The smoother's noise in the summary: the marker noise, the noisiest markers and the range
+/// of the jerk densities (every value is in the diagnostics file).
+fn summarise_noise(sum: &mut Summary, n: &talus_tools::ik::NoiseReport) {
+    let how = if n.marker_noise_estimated {
+        "estimated from the trial"
+    } else {
+        "given"
+    };
+    sum.figure("marker_noise_m", n.marker_noise);
+    let noisy: Vec<String> = n
+        .markers
+        .iter()
+        .filter(|(_, v)| *v > 1.5 * n.marker_noise)
+        .map(|(m, v)| format!("{m} {:.1} mm", v * 1e3))
+        .collect();
+    sum.line(format!(
+        "smoother noise: markers {:.2} mm ({how}){}",
+        n.marker_noise * 1e3,
+        if noisy.is_empty() {
+            String::new()
+        } else {
+            format!("; noisier markers: {}", noisy.join(", "))
+        }
+    ));
+    for unit in ["rad^2/s^5", "m^2/s^5"] {
+        let v: Vec<f64> = n
+            .coordinates
+            .iter()
+            .filter(|c| c.unit == unit)
+            .map(|c| c.jerk_density)
+            .collect();
+        if v.is_empty() {
+            continue;
+        }
+        let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let estimated = n
+            .coordinates
+            .iter()
+            .filter(|c| c.unit == unit && c.source == talus_tools::ik::NoiseSource::Estimated)
+            .count();
+        sum.line(format!(
+            "smoother jerk density of {} coordinates: {lo:.3e} to {hi:.3e} {unit} ({estimated} estimated; each in the diagnostics file)",
+            v.len()
+        ));
+    }
 }

@@ -251,7 +251,7 @@ fn imd_weights_improve_the_foot_angles_under_skin_motion() {
         );
         // The smoother estimates each marker's noise from its own residuals, which finds the
         // moving markers by itself: with equal weights it is at least 5 % better than the
-        // thesis' per-frame IK with IMD weights (measured 4 and 7 times better); IMD weights on
+        // thesis' per-frame IK with IMD weights (measured 4.0 and 2.6 times better); IMD weights on
         // top of it are printed, not asserted (module doc).
         let (ke, _) = results[1];
         assert!(

@@ -436,9 +436,20 @@ fn a_marker_moved_for_good_is_warned_about_and_does_not_derail() {
     };
     let warned = about(&k);
     eprintln!("moved marker: {warned:?}");
-    assert_eq!(warned.len(), 1, "one warning names the moved marker: {warned:?}");
-    assert!(warned[0].contains("fits the model much worse"), "{warned:?}");
-    assert!(about(&clean).is_empty(), "the clean trial has none: {:?}", about(&clean));
+    assert_eq!(
+        warned.len(),
+        1,
+        "one warning names the moved marker: {warned:?}"
+    );
+    assert!(
+        warned[0].contains("fits the model much worse"),
+        "{warned:?}"
+    );
+    assert!(
+        about(&clean).is_empty(),
+        "the clean trial has none: {:?}",
+        about(&clean)
+    );
     // What it should equal: the trial without the marker. Its noise is one figure for the
     // whole trial, so the frames before it moved lose it too (the price of a per-marker noise
     // estimate).
@@ -446,9 +457,13 @@ fn a_marker_moved_for_good_is_warned_about_and_does_not_derail() {
     for f in 0..trc.nframes() {
         dropped.positions[f * nm + m] = [f64::NAN; 3];
     }
-    let without =
-        run_kalman_ik(&model, &dropped, TaskSpec::default(), KalmanSettings::default())
-            .expect("dropped");
+    let without = run_kalman_ik(
+        &model,
+        &dropped,
+        TaskSpec::default(),
+        KalmanSettings::default(),
+    )
+    .expect("dropped");
     let (mut dev, mut dev_clean) = (0.0f64, 0.0f64);
     for f in 0..trc.nframes() {
         dev = dev.max(max_rot_diff(&model, k.q(f), without.q(f)));

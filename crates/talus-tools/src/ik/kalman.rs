@@ -28,12 +28,14 @@
 //!   with the distance. Either way a warning names the coordinate, the frames and the largest
 //!   standard deviation (code `unobservable`).
 //! * Measurement: the positions of the present marker tasks, `y_i = x_i(q) + v_i`,
-//!   `v_i ~ N(0, sigma_i^2 / (w_i u_i) I3)` with a Student-t likelihood for outliers: the
-//!   iteration re-weights each marker by `u_i = min(1, (nu + 3) / (nu + d_i^2))`,
-//!   `d_i^2 = w_i |r_i|^2 / sigma_i^2` at the current iterate ([`KalmanSettings::outlier_dof`]
-//!   `nu` = 4). A marker far off gets a small weight (30 mm at 2 mm noise: 0.03), never a
-//!   lock-out: its weight is computed afresh at every iteration of every frame, from the
-//!   iterate, not from the prediction. Markers with `d^2` above
+//!   `v_i ~ N(0, sigma_i^2 / (w_i u_i) I3)` with a heavy-tailed likelihood for outliers: the
+//!   first two iterations of each frame re-weight each marker by
+//!   `u_i = min(1, (nu + 7.815) / (nu + d_i^2))`, `d_i^2 = w_i |r_i|^2 / sigma_i^2` at the
+//!   current iterate ([`KalmanSettings::outlier_dof`] `nu` = 4; a Student-t weight with its
+//!   plateau at 1 up to the 95 % quantile of the Gaussian `d^2`, 7.815, so that ordinary
+//!   noise keeps its full weight). A marker far off gets a small weight (30 mm at 2 mm noise:
+//!   0.05), never a lock-out: its weight is computed afresh in every frame, from the iterate,
+//!   not from the prediction. Markers with `d^2` above
 //!   [`KalmanSettings::outlier_report`] are reported per frame (`gated` in the diagnostics).
 //!   Coordinate tasks are measurements `q_c = target` of variance `sigma^2 / w_c` (the
 //!   weights of OpenSim's objective as inverse variances); a clamped coordinate that crosses
@@ -98,9 +100,10 @@ pub struct KalmanSettings {
     pub jerk_noise_translational: Option<f64>,
     /// Largest number of IEKF iterations per frame.
     pub max_iterations: usize,
-    /// IEKF stops when the largest change of q is below this (rad or m). The default 1e-5
-    /// (0.0006 degree, 0.01 mm) is far below the marker noise and the posterior standard
-    /// deviations; the iterations converge linearly, so each decade costs an iteration.
+    /// IEKF stops when the largest change of q is below this (rad or m). The default 1e-4
+    /// (0.006 degree, 0.1 mm) is far below the posterior standard deviations (0.2 degree and
+    /// more on the KUL benchmark trial, whose RMS error is the same to 1e-4 degree at 1e-4 and
+    /// 1e-6); each decade costs about 0.8 iteration a frame.
     pub iteration_tolerance: f64,
     /// Degrees of freedom `nu` of the Student-t likelihood of a marker (module doc); infinity
     /// (`"inf"` in a settings file) gives the Gaussian likelihood (no outlier handling).
@@ -126,7 +129,7 @@ impl Default for KalmanSettings {
             jerk_noise_rotational: None,
             jerk_noise_translational: None,
             max_iterations: 10,
-            iteration_tolerance: 1e-5,
+            iteration_tolerance: 1e-4,
             outlier_dof: 4.0,
             outlier_report: 50.0,
             initial_std: [0.1, 10.0, 500.0],
@@ -153,8 +156,10 @@ pub struct NoiseReport {
 pub struct CoordinateNoise {
     /// Coordinate name.
     pub name: String,
-    /// White-jerk spectral density (rad^2 / s^5 or m^2 / s^5).
+    /// White-jerk spectral density (in `unit`).
     pub jerk_density: f64,
+    /// `rad^2/s^5` or `m^2/s^5`.
+    pub unit: &'static str,
     /// Where it came from.
     pub source: NoiseSource,
 }
@@ -201,8 +206,8 @@ struct Transition<'h> {
 }
 
 /// Multiplies the block matrix by F from the left in place: rows of block 0 += dt rows of 1
-/// + dt^2/2 rows of 2; rows of block 1 += dt rows of 2 (held coordinates: rows of blocks 1 and
-/// 2 zeroed).
+/// plus dt^2/2 rows of 2; rows of block 1 += dt rows of 2 (held coordinates: rows of blocks 1
+/// and 2 zeroed).
 fn f_left(p: &mut DMatrix<f64>, nf: usize, tr: Transition) {
     let dt = tr.dt;
     let h = 0.5 * dt * dt;
@@ -488,6 +493,11 @@ impl SmootherModel {
             coordinates.push(CoordinateNoise {
                 name: c.name.clone(),
                 jerk_density: density,
+                unit: if translational {
+                    "m^2/s^5"
+                } else {
+                    "rad^2/s^5"
+                },
                 source,
             });
         }
@@ -604,7 +614,9 @@ pub(crate) fn run_smoother(
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<IkOutput, ToolError> {
     let n = 3 * tasks.free.len();
-    let block = block_length(range.len()).max(STEP_MEMORY / step_bytes(n)).min(range.len());
+    let block = block_length(range.len())
+        .max(STEP_MEMORY / step_bytes(n))
+        .min(range.len());
     run_smoother_in_blocks(model, trial, tasks, range, settings, block, progress)
 }
 
@@ -651,7 +663,6 @@ fn run_smoother_in_blocks(
     let mut warnings = tasks.diagnostics.clone();
     tasks.check_trial(trial, range, &mut warnings);
     let mut ws = Workspace::new(model);
-    let t_0 = std::time::Instant::now(); // TIMING
     let q_start = starting_pose(model, &mut ws, tasks, trial, frames[0], settings);
     let mut pass = super::noise::per_frame_pass(
         model,
@@ -664,9 +675,7 @@ fn run_smoother_in_blocks(
         &mut |k| progress(k, total),
     );
     let time: Vec<f64> = frames.iter().map(|&f| trial.time()[f]).collect();
-    let t_1 = std::time::Instant::now(); // TIMING
     let sm = SmootherModel::new(model, tasks, &settings.kalman, &mut pass, &time)?;
-    let t_2 = std::time::Instant::now(); // TIMING
     warn_noisy_markers(&sm.report, &mut warnings);
     let mut holds = Holds::new(&pass, nfr);
     let dt_of = |step_i: usize| {
@@ -696,7 +705,6 @@ fn run_smoother_in_blocks(
         gated.push(g);
         progress(nfr + step_i + 1, total);
     }
-    let t_3 = std::time::Instant::now(); // TIMING
     // Backward pass, block by block from the last: the block's forward steps recomputed from
     // its checkpoint (the same operations on the same state, so the same bits; the warnings
     // were raised by the first pass and are not raised again), then the recursion over them.
@@ -718,16 +726,16 @@ fn run_smoother_in_blocks(
         }
         for k in (start..end).rev() {
             // The transition from frame k - 1 into frame k, for the recursion to k - 1.
-            let hold = if k > 0 { holds.at(k).to_vec() } else { Vec::new() };
+            let hold = if k > 0 {
+                holds.at(k).to_vec()
+            } else {
+                Vec::new()
+            };
             bw.step(k, &steps[k - start], &hold);
             progress(2 * nfr + (nfr - k), total);
         }
         first = false;
     }
-    if std::env::var_os("TALUS_KALMAN_TIMING").is_some() { // TIMING
-        let t_4 = std::time::Instant::now(); // TIMING
-        eprintln!("TIMING pass {:?} noise {:?} forward {:?} backward {:?} iters {:.2}", t_1 - t_0, t_2 - t_1, t_3 - t_2, t_4 - t_3, iterations.iter().sum::<usize>() as f64 / nfr as f64); // TIMING
-    } // TIMING
     let sm_out = Smoothed {
         xs: bw.xs,
         var: bw.var,
@@ -911,24 +919,28 @@ impl<'a> Forward<'a> {
                 "no marker present; the estimate comes from the process model and the neighbouring frames",
             );
         }
-        // The iterations start from the per-frame solution where it determines a coordinate
-        // (after a gap the prediction may be far off, or a full turn away), else from the
-        // prediction.
+        // The iterations start from the prediction, except for a coordinate that the previous
+        // frame did not determine: after a gap the prediction may be far off, or a full turn
+        // away, and the per-frame solution (which held it through the gap) decides the turn.
         let mut q0: DVector<f64> = x_pred.rows(0, nf).into_owned();
-        for (i, (&u, &z)) in self
-            .pass
-            .unobservable(step_i)
-            .iter()
-            .zip(self.pass.z(step_i))
-            .enumerate()
-        {
-            if !u && z.is_finite() {
+        let now = self.pass.unobservable(step_i);
+        let before = self.pass.unobservable(step_i.saturating_sub(1));
+        for (i, &z) in self.pass.z(step_i).iter().enumerate() {
+            if !now[i] && (before[i] || step_i == 0) && z.is_finite() {
                 q0[i] = z;
             }
         }
         let targets = self.tasks.coordinate_targets(self.model, fi);
-        let (z, mvec, iterations) =
-            self.update(ws, &x_pred, &p_pred, &obs, &present, &targets, q0, (t, step_i));
+        let (z, mvec, iterations) = self.update(
+            ws,
+            &x_pred,
+            &p_pred,
+            &obs,
+            &present,
+            &targets,
+            q0,
+            (t, step_i),
+        );
         let outliers = (0..self.sm.nm)
             .filter(|&i| present[i] && self.normalised_residual(i) > self.settings.outlier_report)
             .collect();
@@ -936,9 +948,9 @@ impl<'a> Forward<'a> {
         // below the block diagonal are computed, the 3 above are mirrored.
         let zs = (&z + z.transpose()) * 0.5;
         {
+            // `self.p` still holds the prediction (the update changes only the mean).
             let c = p_pred.view((0, 0), (n, nf));
             let cz = c * &zs;
-            self.p.copy_from(&p_pred);
             sub_sym_product(&mut self.p, &cz, &c, nf);
         }
         let step = Step {
@@ -979,7 +991,16 @@ impl<'a> Forward<'a> {
 
     /// Jacobian rows, residuals and Student-t weights of the present markers at the pose of
     /// `ws` (module doc).
-    fn linearise(&mut self, ws: &Workspace, obs: &[talus_model::Vec3], present: &[bool]) {
+    /// The weights are recomputed only when `reweight` (the first [`REWEIGHT_ITERATIONS`]
+    /// iterations of a frame); later iterations keep them, so that Gauss-Newton converges at
+    /// its own rate instead of the slower one of the weights' feedback.
+    fn linearise(
+        &mut self,
+        ws: &Workspace,
+        obs: &[talus_model::Vec3],
+        present: &[bool],
+        reweight: bool,
+    ) {
         let nu = self.settings.outlier_dof;
         for (i, m) in self.tasks.markers.iter().enumerate() {
             if !present[i] {
@@ -996,11 +1017,13 @@ impl<'a> Forward<'a> {
             }
             let e = obs[i] - ws.point_position(m.body, &m.location);
             self.resid_it[i] = [e.x, e.y, e.z];
-            self.robust[i] = if nu.is_finite() {
-                ((nu + 3.0) / (nu + self.normalised_residual(i))).min(1.0)
-            } else {
-                1.0
-            };
+            if reweight {
+                self.robust[i] = if nu.is_finite() {
+                    super::noise::robust_weight(nu, self.normalised_residual(i))
+                } else {
+                    1.0
+                };
+            }
         }
     }
 
@@ -1035,7 +1058,7 @@ impl<'a> Forward<'a> {
             iterations = it + 1;
             let qv = qi.clone();
             self.pose_at(ws, &qv, t);
-            self.linearise(ws, obs, present);
+            self.linearise(ws, obs, present, it < REWEIGHT_ITERATIONS);
             let dq: DVector<f64> = x_pred.rows(0, nf) - &qi;
             self.weighted_rows(present);
             // nu_s -= W J dq over each marker's columns; Lambda = (W J)^T (W J) and
@@ -1046,7 +1069,10 @@ impl<'a> Forward<'a> {
                     continue;
                 }
                 for a in 0..3 {
-                    let jd: f64 = ci.iter().map(|&c| self.jstack[(3 * i + a, c)] * dq[c]).sum();
+                    let jd: f64 = ci
+                        .iter()
+                        .map(|&c| self.jstack[(3 * i + a, c)] * dq[c])
+                        .sum();
                     self.nuw[3 * i + a] -= w * jd;
                 }
             }
@@ -1103,7 +1129,13 @@ impl<'a> Forward<'a> {
         targets: &[f64],
         at_bound: &[Option<f64>],
     ) {
-        for ((c, fi), &y) in self.tasks.coordinates.iter().zip(&self.task_free).zip(targets) {
+        for ((c, fi), &y) in self
+            .tasks
+            .coordinates
+            .iter()
+            .zip(&self.task_free)
+            .zip(targets)
+        {
             if let Some(i) = *fi
                 && y.is_finite()
             {
@@ -1141,6 +1173,12 @@ impl<'a> Forward<'a> {
         }
     }
 }
+
+/// Iterations of a frame in which the markers' Student-t weights are recomputed (then held):
+/// on the KUL benchmark trial holding them from the third iteration on changes the RMS error
+/// by 0.001 degree (0.365 degree), and recomputing them every iteration took 6.5 iterations a
+/// frame instead of 4.3 (at a tolerance of 1e-5).
+const REWEIGHT_ITERATIONS: usize = 2;
 
 /// Prior variance of q of a coordinate the first frame does not determine (rad^2 or m^2).
 const UNSEEN_VARIANCE: f64 = 1.0;
@@ -1359,7 +1397,10 @@ fn warn_unobservable(
             let how = if first == 0 {
                 format!("held at its value of frame {end}, where markers first determine it")
             } else if end == nfr {
-                format!("held at its value of frame {}, the last that determines it", first - 1)
+                format!(
+                    "held at its value of frame {}, the last that determines it",
+                    first - 1
+                )
             } else {
                 "bridged by the motion model from the frames on both sides".to_string()
             };

@@ -301,10 +301,19 @@ impl IkOutput {
     /// Per-frame diagnostics as tab-separated text with a header line: time, iterations,
     /// converged, objective, total_squared_error (m^2), rms_m, max_m, worst_marker,
     /// markers_used, gated: the markers left out of the frame as outliers, comma-separated
-    /// names (the smoother's innovation gate, or per-frame IK's robust rule in the order it
-    /// dropped them; `-` for none).
+    /// names (the smoother's outliers, down-weighted, or per-frame IK's robust rule in the
+    /// order it dropped them; `-` for none). The smoother's noise parameters come first, as
+    /// `#` comment lines (`pandas.read_csv(..., sep="\t", comment="#")` skips them):
+    /// `# marker_noise_m <value> <estimated|given>`, then one `# marker_noise_m <marker>
+    /// <value>` per marker task and one `# jerk_density <coordinate> <value> <unit> <source>`
+    /// per free coordinate.
     pub fn diagnostics_text(&self) -> String {
-        let mut s = String::from(
+        let mut s = self
+            .noise
+            .as_ref()
+            .map(noise_comment_lines)
+            .unwrap_or_default();
+        s.push_str(
             "time\titerations\tconverged\tobjective\ttotal_squared_error\trms_m\tmax_m\tworst_marker\tmarkers_used\tgated\n",
         );
         for d in &self.per_frame {
@@ -338,6 +347,33 @@ impl IkOutput {
         }
         s
     }
+}
+
+/// The noise parameters of a smoother run as `#` lines (see [`IkOutput::diagnostics_text`]).
+fn noise_comment_lines(n: &kalman::NoiseReport) -> String {
+    let src = |e: bool| if e { "estimated" } else { "given" };
+    let mut s = format!(
+        "# marker_noise_m\t{:e}\t{}\n",
+        n.marker_noise,
+        src(n.marker_noise_estimated)
+    );
+    for (m, v) in &n.markers {
+        s.push_str(&format!("# marker_noise_m\t{m}\t{v:e}\n"));
+    }
+    for c in &n.coordinates {
+        s.push_str(&format!(
+            "# jerk_density\t{}\t{:e}\t{}\t{}\n",
+            c.name,
+            c.jerk_density,
+            c.unit,
+            match c.source {
+                kalman::NoiseSource::Estimated => "estimated",
+                kalman::NoiseSource::Given => "given",
+                kalman::NoiseSource::Fallback => "fallback",
+            }
+        ));
+    }
+    s
 }
 
 /// The status of an output frame for [`Diagnostics::frames`].

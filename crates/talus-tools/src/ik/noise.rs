@@ -6,9 +6,11 @@
 //! coordinate tasks of weight `w_c`, [`super`]), started from the previous frame's solution
 //! (the first frame from the per-frame IK of [`super::frame`]), with a Student-t likelihood for
 //! the markers: iteratively reweighted least squares with weights
-//! `u_i = min(1, (nu + 3) / (nu + |r_i|^2 / s^2))` (`nu` =
-//! [`super::KalmanSettings::outlier_dof`], 4; capped at 1 so that a marker that fits better
-//! than usual does not count as more precise than the noise says),
+//! `u_i = min(1, (nu + 7.815) / (nu + |r_i|^2 / s^2))` (`nu` =
+//! [`super::KalmanSettings::outlier_dof`], 4; [`robust_weight`]: capped at 1, so that a marker
+//! that fits better than usual does not count as more precise than the noise says, up to the
+//! 95 % quantile of a chi-square with 3 degrees of freedom, so that ordinary noise keeps its
+//! full weight),
 //! `s` the frame's robust scale `median_i |r_i| / 1.538` (the median of a chi-square with 3
 //! degrees of freedom is 2.366 = 1.538^2). The normal equations carry a ridge of `1e-9 x`
 //! their largest diagonal entry, so that a coordinate the present markers do not determine
@@ -39,9 +41,9 @@
 //! (the prediction-error decomposition; the first three measurements, which only initialise
 //! the state, are left out; an innovation beyond 4 of its standard deviations counts
 //! `ln S + 16` and does not update the state, so that a stray per-frame solution cannot inflate
-//! `s_c`): a grid of half decades from 1e-3 to 1e9 refined by golden-section search to 0.01
-//! decade. This treats each coordinate's per-frame errors as independent of the others' (the
-//! off-diagonal terms of `L^-1` are ignored); it costs about 40 one-dimensional filter passes
+//! `s_c`): a grid of decades from 1e-3 to 1e9 refined by golden-section search over the two
+//! decades around its best point to 0.01 decade. This treats each coordinate's per-frame errors as independent of the others' (the
+//! off-diagonal terms of `L^-1` are ignored); it costs about 26 one-dimensional filter passes
 //! per coordinate, far less than the smoother itself.
 
 use nalgebra::{DMatrix, DVector};
@@ -50,8 +52,23 @@ use talus_model::{Model, Vec3};
 use talus_trial::Markers;
 
 use super::frame::chain_couplers;
-use super::observe::{add_normal_equations, conditional_unobservable, marker_columns};
+use super::observe::{add_normal_equations, marker_columns};
 use super::{CoordinateRole, IkTasks};
+
+/// The 95 % quantile of a chi-square variable with 3 degrees of freedom.
+const CHI2_3_Q95: f64 = 7.815;
+
+/// The weight of a marker whose squared normalised residual is `d2`, for a Student-t
+/// likelihood of `nu` degrees of freedom whose weights are capped at 1 up to the 95 %
+/// quantile of the Gaussian case: `min(1, (nu + 7.815) / (nu + d2))` (module doc); 1 for an
+/// infinite `nu`.
+pub(crate) fn robust_weight(nu: f64, d2: f64) -> f64 {
+    if nu.is_finite() {
+        ((nu + CHI2_3_Q95) / (nu + d2)).min(1.0)
+    } else {
+        1.0
+    }
+}
 
 /// Median of a chi-square variable with 3 degrees of freedom.
 const CHI2_3_MEDIAN: f64 = 2.365_973_884;
@@ -59,7 +76,7 @@ const CHI2_3_MEDIAN: f64 = 2.365_973_884;
 /// Largest number of Gauss-Newton iterations per frame of the per-frame pass, and the step
 /// (rad or m) below which it stops: each frame starts from the previous one's solution, a
 /// step or two away; 1e-5 rad is far below the per-frame noise (0.1 degree and more).
-const GN_ITERATIONS: usize = 3;
+const GN_ITERATIONS: usize = 2;
 const GN_TOLERANCE: f64 = 1e-5;
 
 /// Lowest estimated marker noise (m): 0.1 mm.
@@ -173,6 +190,18 @@ impl<'a> Solver<'a> {
     /// Residuals and Jacobian rows (free columns) of the present markers at `q` (positions
     /// updated here).
     fn linearise(&mut self, ws: &mut Workspace, obs: &[Vec3], present: &[bool], q: &[f64]) {
+        self.residuals(ws, obs, present, q, true);
+    }
+
+    /// Residuals (and, with `jacobian`, Jacobian rows) of the present markers at `q`.
+    fn residuals(
+        &mut self,
+        ws: &mut Workspace,
+        obs: &[Vec3],
+        present: &[bool],
+        q: &[f64],
+        jacobian: bool,
+    ) {
         ws.update_positions(self.model, q);
         self.norms.clear();
         for (i, m) in self.tasks.markers.iter().enumerate() {
@@ -182,6 +211,9 @@ impl<'a> Solver<'a> {
             let e = obs[i] - ws.point_position(m.body, &m.location);
             self.resid[i] = [e.x, e.y, e.z];
             self.norms.push(e.norm());
+            if !jacobian {
+                continue;
+            }
             point_jacobian_dq_into(self.model, ws, m.body, &m.location, &mut self.jfull);
             chain_couplers(self.model, self.tasks, q, &mut self.jfull);
             for &c in &self.cols[i] {
@@ -202,7 +234,7 @@ impl<'a> Solver<'a> {
             *ui = if present[i] {
                 let r = self.resid[i];
                 let d2 = (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]) / (s * s);
-                ((self.nu + 3.0) / (self.nu + d2)).min(1.0)
+                robust_weight(self.nu, d2)
             } else {
                 0.0
             };
@@ -226,7 +258,11 @@ impl<'a> Solver<'a> {
             };
             for a in 0..3 {
                 self.wrow[3 * i + a] = w;
-                self.rw[3 * i + a] = if present[i] { w * self.resid[i][a] } else { 0.0 };
+                self.rw[3 * i + a] = if present[i] {
+                    w * self.resid[i][a]
+                } else {
+                    0.0
+                };
             }
         }
         let mut l = DMatrix::zeros(nf, nf);
@@ -239,7 +275,13 @@ impl<'a> Solver<'a> {
             self.rw.as_slice(),
             &self.cols,
         );
-        for ((c, fi), &target) in self.tasks.coordinates.iter().zip(&self.task_free).zip(targets) {
+        for ((c, fi), &target) in self
+            .tasks
+            .coordinates
+            .iter()
+            .zip(&self.task_free)
+            .zip(targets)
+        {
             if let Some(i) = *fi
                 && target.is_finite()
             {
@@ -320,7 +362,7 @@ pub(crate) fn per_frame_pass(
             }
         }
         tasks.complete_q(model, &mut q, t);
-        sv.linearise(ws, &obs, &present, &q);
+        sv.residuals(ws, &obs, &present, &q, false);
         let p = record_frame(&mut out, &l, tasks, &present, &q);
         let npresent = present.iter().filter(|&&b| b).count();
         let leverage = 1.0 - (p as f64 / (3.0 * npresent as f64)).min(0.9);
@@ -360,11 +402,20 @@ fn record_frame(
     } else {
         1.0
     };
-    let unobs = conditional_unobservable(&(l / wmean));
+    // One inverse for both: the variances, and the conditional information of the rule of
+    // `observe` on `l / wmean` (`1 / [(l / wmean)^-1]_cc = 1 / (wmean [l^-1]_cc)`).
     let var = ridged(l)
         .cholesky()
         .map(|c| c.inverse().diagonal())
         .unwrap_or_else(|| DVector::from_element(nf, f64::INFINITY));
+    let unobs: Vec<bool> = var
+        .iter()
+        .map(|&v| {
+            // NaN (a failed factorisation) counts as unobservable.
+            let info = 1.0 / (wmean * v);
+            info.is_nan() || info < super::observe::UNOBSERVABLE_INFORMATION
+        })
+        .collect();
     for (i, &k) in tasks.free.iter().enumerate() {
         out.z.push(q[k]);
         out.zvar.push(if unobs[i] { f64::INFINITY } else { var[i] });
@@ -384,12 +435,12 @@ pub(crate) fn ml_jerk_density(time: &[f64], z: &[f64], r: &[f64]) -> Option<(f64
         return None;
     }
     let nll = |log_s: f64| filter_1d(time, z, r, 10f64.powf(log_s)).0;
-    let grid: Vec<f64> = (0..=24).map(|k| -3.0 + 0.5 * k as f64).collect();
+    let grid: Vec<f64> = (0..=12).map(|k| -3.0 + k as f64).collect();
     let values: Vec<f64> = grid.iter().map(|&g| nll(g)).collect();
     let best = (0..grid.len())
         .min_by(|&a, &b| values[a].total_cmp(&values[b]))
         .unwrap_or(0);
-    let (mut a, mut b) = (grid[best] - 0.5, grid[best] + 0.5);
+    let (mut a, mut b) = (grid[best] - 1.0, grid[best] + 1.0);
     let phi = 0.5 * (5f64.sqrt() - 1.0);
     let mut c = b - phi * (b - a);
     let mut d = a + phi * (b - a);
@@ -477,11 +528,7 @@ fn filter_1d(time: &[f64], z: &[f64], r: &[f64], s: f64) -> (f64, f64) {
 fn predict_1d(x: &mut [f64; 3], p: &mut [[f64; 3]; 3], dt: f64, s: f64) {
     let h = 0.5 * dt * dt;
     let f = [[1.0, dt, h], [0.0, 1.0, dt], [0.0, 0.0, 1.0]];
-    let fx = [
-        x[0] + dt * x[1] + h * x[2],
-        x[1] + dt * x[2],
-        x[2],
-    ];
+    let fx = [x[0] + dt * x[1] + h * x[2], x[1] + dt * x[2], x[2]];
     *x = fx;
     let mut fp = [[0.0; 3]; 3];
     for a in 0..3 {

@@ -108,13 +108,20 @@ pub(crate) fn add_normal_equations(
             [w * js[o], w * js[o + 1], w * js[o + 2]]
         }));
         let r = [nuw[3 * i], nuw[3 * i + 1], nuw[3 * i + 2]];
+        // Columns are sorted: the entries with c >= a (the lower triangle, row c, column a).
         for (ka, &a) in ci.iter().enumerate() {
             let ja = blk[ka];
             bs[a] += ja[0] * r[0] + ja[1] * r[1] + ja[2] * r[2];
-            for (kc, &c) in ci.iter().enumerate() {
+            for (kc, &c) in ci.iter().enumerate().skip(ka) {
                 let jc = blk[kc];
-                ls[a + c * nf] += ja[0] * jc[0] + ja[1] * jc[1] + ja[2] * jc[2];
+                ls[c + a * nf] += ja[0] * jc[0] + ja[1] * jc[1] + ja[2] * jc[2];
             }
+        }
+    }
+    // The upper triangle from the lower (what was in `lam` before was symmetric).
+    for a in 0..nf {
+        for c in a + 1..nf {
+            ls[a + c * nf] = ls[c + a * nf];
         }
     }
 }
