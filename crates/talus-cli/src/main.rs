@@ -175,10 +175,10 @@ enum Command {
         /// and those distal to them; every body on a model without any).
         #[arg(long, value_delimiter = ',', value_name = "BODY,...")]
         weight_bodies: Option<Vec<String>>,
-        /// Kalman: marker noise standard deviation at weight 1 (m, > 0).
+        /// Kalman: marker noise standard deviation at weight 1 (m, > 0). Without it the smoother estimates it from the trial (the median residual of a robust per-frame pass; each marker also gets its own, if larger); the value used is in the diagnostics file and the summary.
         #[arg(long, allow_negative_numbers = true, value_parser = positive)]
         marker_noise: Option<f64>,
-        /// Kalman: white-jerk spectral density of rotations (rad^2/s^5, > 0); translations get 1/100 of it (m^2/s^5).
+        /// Kalman: white-jerk spectral density of every rotation (rad^2/s^5, > 0); translations get 1/100 of it (m^2/s^5). Without it each coordinate's is estimated from the trial by maximum likelihood (listed in the diagnostics file).
         #[arg(long, allow_negative_numbers = true, value_parser = positive)]
         jerk_noise: Option<f64>,
         /// Output .mot; the other outputs go beside it and nothing is written elsewhere.
