@@ -1,7 +1,7 @@
 //! IK benches for BENCHMARKS.md: per-frame IK on subject01 walk1 with the tasks of OpenSim's
 //! `subject01_Setup_IK.xml` (151 frames; compare with `tools/bench_opensim_ik.py`), and the
 //! Kalman smoother on a synthetic 1000-frame trial of the KUL foot model (47 coordinates,
-//! 90 markers, 100 Hz). Model and trial loading are outside the timed region. Skips (prints
+//! 90 markers, 100 Hz), with its noise estimated (the default) and given. Model and trial loading are outside the timed region. Skips (prints
 //! why) when the shared data folder is missing.
 
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -132,6 +132,20 @@ fn benches(c: &mut Criterion) {
     };
     g.bench_function("kalman_kul_foot_1000_frames", |b| {
         b.iter(|| talus_tools::ik::run(&foot, &kinput, &ks).expect("kalman"))
+    });
+    // The same with every noise parameter given: no maximum-likelihood search (the per-frame
+    // pass still runs: it finds the gaps and the starting points after them).
+    let given = IkSettings {
+        kalman: talus_tools::ik::KalmanSettings {
+            marker_noise: Some(0.002),
+            jerk_noise_rotational: Some(1e3),
+            jerk_noise_translational: Some(10.0),
+            ..talus_tools::ik::KalmanSettings::default()
+        },
+        ..ks.clone()
+    };
+    g.bench_function("kalman_kul_foot_1000_frames_noise_given", |b| {
+        b.iter(|| talus_tools::ik::run(&foot, &kinput, &given).expect("kalman"))
     });
     g.finish();
 }
