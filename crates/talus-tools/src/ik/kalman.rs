@@ -850,14 +850,7 @@ impl<'a> Forward<'a> {
             lam: DMatrix::<f64>::zeros(nf, nf),
             resid_it: vec![[0.0; 3]; nm],
             robust: vec![1.0; nm],
-            task_free: tasks
-                .coordinates
-                .iter()
-                .map(|c| match tasks.roles[c.coord.index()] {
-                    CoordinateRole::Free(i) => Some(i),
-                    _ => None,
-                })
-                .collect(),
+            task_free: super::observe::task_columns(tasks),
         }
     }
 
@@ -1129,21 +1122,15 @@ impl<'a> Forward<'a> {
         targets: &[f64],
         at_bound: &[Option<f64>],
     ) {
-        for ((c, fi), &y) in self
-            .tasks
-            .coordinates
-            .iter()
-            .zip(&self.task_free)
-            .zip(targets)
-        {
-            if let Some(i) = *fi
-                && y.is_finite()
-            {
-                let a = c.weight * self.sm.inv_var0;
-                self.lam[(i, i)] += a;
-                b[i] += a * (y - x_pred[i]);
-            }
-        }
+        super::observe::add_coordinate_tasks(
+            &mut self.lam,
+            b,
+            self.tasks,
+            &self.task_free,
+            targets,
+            self.sm.inv_var0,
+            |i| x_pred[i],
+        );
         for (i, bound) in at_bound.iter().enumerate() {
             if let Some(y) = *bound {
                 let a = 1.0 / (CLAMP_SD * CLAMP_SD);

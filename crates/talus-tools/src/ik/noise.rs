@@ -51,9 +51,9 @@ use talus_dynamics::{Workspace, point_jacobian_dq_into};
 use talus_model::{Model, Vec3};
 use talus_trial::Markers;
 
+use super::IkTasks;
 use super::frame::chain_couplers;
-use super::observe::{add_normal_equations, marker_columns};
-use super::{CoordinateRole, IkTasks};
+use super::observe::{add_coordinate_tasks, add_normal_equations, marker_columns, task_columns};
 
 /// The 95 % quantile of a chi-square variable with 3 degrees of freedom.
 const CHI2_3_Q95: f64 = 7.815;
@@ -147,14 +147,6 @@ struct Solver<'a> {
     task_free: Vec<Option<usize>>,
 }
 
-/// Free index of coordinate `k`, if free.
-fn free_index(tasks: &IkTasks, k: usize) -> Option<usize> {
-    match tasks.roles[k] {
-        CoordinateRole::Free(i) => Some(i),
-        _ => None,
-    }
-}
-
 /// Median of `v` (reordered; the upper middle of an even count); 0 for none.
 fn median(v: &mut [f64]) -> f64 {
     if v.is_empty() {
@@ -179,11 +171,7 @@ impl<'a> Solver<'a> {
             resid: vec![[0.0; 3]; nm],
             norms: Vec::with_capacity(nm),
             buf: Vec::with_capacity(nm),
-            task_free: tasks
-                .coordinates
-                .iter()
-                .map(|c| free_index(tasks, c.coord.index()))
-                .collect(),
+            task_free: task_columns(tasks),
         }
     }
 
@@ -275,20 +263,16 @@ impl<'a> Solver<'a> {
             self.rw.as_slice(),
             &self.cols,
         );
-        for ((c, fi), &target) in self
-            .tasks
-            .coordinates
-            .iter()
-            .zip(&self.task_free)
-            .zip(targets)
-        {
-            if let Some(i) = *fi
-                && target.is_finite()
-            {
-                l[(i, i)] += c.weight;
-                g[i] += c.weight * (target - q[self.tasks.free[i]]);
-            }
-        }
+        let free = &self.tasks.free;
+        add_coordinate_tasks(
+            &mut l,
+            &mut g,
+            self.tasks,
+            &self.task_free,
+            targets,
+            1.0,
+            |i| q[free[i]],
+        );
         (l, g)
     }
 }

@@ -79,6 +79,42 @@ pub(crate) fn marker_columns(model: &Model, tasks: &IkTasks) -> Vec<Vec<usize>> 
         .collect()
 }
 
+/// Per coordinate task, the free index of its coordinate (`None`: the coordinate is not free).
+pub(crate) fn task_columns(tasks: &IkTasks) -> Vec<Option<usize>> {
+    tasks
+        .coordinates
+        .iter()
+        .map(|c| match tasks.roles[c.coord.index()] {
+            super::CoordinateRole::Free(i) => Some(i),
+            _ => None,
+        })
+        .collect()
+}
+
+/// Adds each coordinate task, a measurement `q_c = target` of information `scale w_c`, to
+/// `lam` and `b`: `lam_cc += scale w_c`, `b_c += scale w_c (target - at(c))`, `at(c)` the
+/// value the measurement is linearised about (per-frame IK: the iterate; the smoother: the
+/// prediction). Targets that are not finite (a `from_file` task without data) are skipped.
+pub(crate) fn add_coordinate_tasks(
+    lam: &mut DMatrix<f64>,
+    b: &mut nalgebra::DVector<f64>,
+    tasks: &IkTasks,
+    columns: &[Option<usize>],
+    targets: &[f64],
+    scale: f64,
+    at: impl Fn(usize) -> f64,
+) {
+    for ((c, col), &y) in tasks.coordinates.iter().zip(columns).zip(targets) {
+        if let Some(i) = *col
+            && y.is_finite()
+        {
+            let a = scale * c.weight;
+            lam[(i, i)] += a;
+            b[i] += a * (y - at(i));
+        }
+    }
+}
+
 /// `lam += sum_i (W J)_i^T (W J)_i` and `b += sum_i (W J)_i^T (W nu)_i` over the markers `i` with
 /// a non-zero weight `wrow[3 i]`, each on its columns `cols[i]` only ([`marker_columns`]);
 /// `jac` holds the unweighted rows (3 per marker), `nuw` the weighted residuals.
