@@ -476,3 +476,105 @@ fn a_marker_moved_for_good_is_warned_about_and_does_not_derail() {
     // 10 cm / 333 = 0.3 mm-equivalent on the shank.
     assert!(dev < 0.5, "the pose follows the other markers: {dev} deg");
 }
+
+/// The whole right foot unseen for 0.5 s (all its markers missing, frames 60-89 of walk1 at
+/// 60 Hz): the smoother bridges the ankle and subtalar from both sides, takes the markers back
+/// when they return (none reported as an outlier there: the iterations start from the
+/// per-frame solution, which held the foot through the gap, so the estimate cannot land a turn
+/// off), warns which coordinates were unseen, and its standard deviation grows in the gap
+/// and covers the error there.
+/// Before, the foot spun on through such a gap (-327 degrees in 0.5 s) and the gate locked the
+/// returning markers out.
+#[test]
+fn the_smoother_bridges_a_whole_foot_gap() {
+    let Some((model, trc)) = load() else {
+        return;
+    };
+    let foot = [
+        "R.Heel",
+        "R.Midfoot.Sup",
+        "R.Midfoot.Lat",
+        "R.Toe.Tip",
+        "R.Toe.Lat",
+        "R.Toe.Med",
+    ];
+    let nm = trc.nmarkers();
+    let mut gap = trc.clone();
+    let cols: Vec<usize> = foot
+        .iter()
+        .filter(|n| trc.marker_names.iter().any(|l| l == *n))
+        .map(|n| col(&trc, n))
+        .collect();
+    assert!(cols.len() >= 4, "the right foot's markers are in walk1");
+    for f in 60..90 {
+        for &m in &cols {
+            gap.positions[f * nm + m] = [f64::NAN; 3];
+        }
+    }
+    let clean =
+        run_kalman_ik(&model, &trc, TaskSpec::default(), KalmanSettings::default()).expect("clean");
+    let k =
+        run_kalman_ik(&model, &gap, TaskSpec::default(), KalmanSettings::default()).expect("gap");
+    let ankle = model
+        .find_coordinate("ankle_angle_r")
+        .expect("ankle")
+        .index();
+    let nq = model.nq();
+    let q = k.trajectory.series(Series::Q).expect("q");
+    let qc = clean.trajectory.series(Series::Q).expect("q");
+    let sd = k.trajectory.series(Series::QStd).expect("sd");
+    let dev = (60..90)
+        .map(|f| (q[f * nq + ankle] - qc[f * nq + ankle]).abs().to_degrees())
+        .fold(0.0, f64::max);
+    // The error in units of the reported SD, at its worst in the gap.
+    let in_sd = (60..90)
+        .map(|f| (q[f * nq + ankle] - qc[f * nq + ankle]).abs() / sd[f * nq + ankle])
+        .fold(0.0, f64::max);
+    let after = (92..k.nframes())
+        .map(|f| (q[f * nq + ankle] - qc[f * nq + ankle]).abs().to_degrees())
+        .fold(0.0, f64::max);
+    let (sd_gap, sd_out) = (sd[75 * nq + ankle], sd[30 * nq + ankle]);
+    eprintln!(
+        "whole-foot gap: ankle within {dev:.2} deg ({in_sd:.2} SD) of the clean run in the gap, {after:.3} deg from 2 frames after it; SD mid-gap {:.2} deg, outside {:.3} deg",
+        sd_gap.to_degrees(),
+        sd_out.to_degrees()
+    );
+    // Measured 24 degrees at worst (the clean ankle rises to +10 then falls to -10 degrees in
+    // the gap, and the bridge follows the fast dorsiflexion after it back into the gap): the
+    // smoother does not know the motion it cannot see, but it says so, the error staying
+    // within 2 of its standard deviations (before: a full turn with an SD under 6 degrees).
+    assert!(
+        in_sd < 2.0,
+        "the error in the gap within 2 SD: {dev} deg, {in_sd} SD"
+    );
+    // 1 degree from 2 frames after the gap on: the returning markers are taken back at once
+    // (the first frames still share the bridge's uncertainty).
+    assert!(
+        after < 1.0,
+        "after the gap the estimate is the clean one: {after} deg"
+    );
+    let returned: usize = k.per_frame[90..]
+        .iter()
+        .map(|d| {
+            d.gated
+                .iter()
+                .filter(|&&i| foot.contains(&k.marker_names[i].as_str()))
+                .count()
+        })
+        .sum();
+    assert_eq!(
+        returned, 0,
+        "no returning foot marker reported as an outlier"
+    );
+    assert!(sd_gap > 5.0 * sd_out, "the SD grows in the gap");
+    let unseen: Vec<_> = k
+        .diagnostics
+        .with_code(WarningCode::Unobservable)
+        .filter(|w| w.frames == vec![60])
+        .map(|w| w.subject.clone().unwrap_or_default())
+        .collect();
+    assert!(
+        unseen.iter().any(|s| s == "ankle_angle_r"),
+        "the unseen ankle is warned about: {unseen:?}"
+    );
+}
