@@ -34,6 +34,18 @@ pub fn model_trajectory(
     )?)
 }
 
+/// [`model_trajectory`] with its speeds and accelerations (frame-major, like `q`).
+pub(crate) fn model_trajectory_with_rates(
+    model: &Model,
+    time: Vec<f64>,
+    [q, qd, qdd]: [Vec<f64>; 3],
+) -> Result<Trajectory, SynthError> {
+    model_trajectory(model, time, q)?
+        .with(talus_trial::Series::Qd, qd)
+        .and_then(|t| t.with(talus_trial::Series::Qdd, qdd))
+        .map_err(|e| SynthError::Trial(talus_trial::TrialError::from(e)))
+}
+
 /// The positions of every marker of `model` at each frame of `truth` (its q), by forward
 /// kinematics, plus independent Gaussian noise of standard deviation `noise_m` (m, >= 0) on
 /// each coordinate. Labels are the model's marker names, times those of `truth`; positions in

@@ -5,11 +5,11 @@
 use nalgebra::{Matrix6, Vector6};
 use talus_dynamics::{Workspace, frame_jacobian, point_jacobian};
 use talus_model::{BodyId, CubicSpline, Function, Mat3, Model, SplineKind, Transform, Vec3};
-use talus_trial::{Series, Trajectory, TrialError};
+use talus_trial::Trajectory;
 
 use crate::curves::{FOOT_CURVES, HEEL_RISE, foot_pitch_deg};
 use crate::sole::Sole;
-use crate::{StanceSettings, SynthError, model_trajectory};
+use crate::{StanceSettings, SynthError};
 
 /// The shank's six-DOF joint coordinates of talus-foot's right foot, in the order of
 /// [`zxy_angles`] and then the translations.
@@ -268,10 +268,7 @@ pub(crate) fn truth(
         qd.extend(st.qd);
         qdd.extend(st.qdd);
     }
-    model_trajectory(model, time, q)?
-        .with(Series::Qd, qd)
-        .and_then(|t| t.with(Series::Qdd, qdd))
-        .map_err(|e| SynthError::Trial(TrialError::from(e)))
+    crate::markers::model_trajectory_with_rates(model, time, [q, qd, qdd])
 }
 
 #[cfg(test)]

@@ -21,10 +21,10 @@
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 use talus_model::{CubicSpline, Function, Model, MotionType, SplineKind};
-use talus_trial::{Series, Table, Trajectory, TrialError};
+use talus_trial::{Table, Trajectory};
 
 use crate::curves::hermite5;
-use crate::{FOOT_CURVES, FootCurve, SynthError, model_trajectory};
+use crate::{FOOT_CURVES, FootCurve, SynthError};
 
 /// A truncated Fourier series of period `period` (s):
 /// `x(t) = mean + sum_k (cos[k-1] cos(k w t) + sin[k-1] sin(k w t))`, `w = 2 pi / period`,
@@ -592,10 +592,7 @@ impl GaitCycle {
                 qdd.push(s[2]);
             }
         }
-        model_trajectory(model, time, q)?
-            .with(Series::Qd, qd)
-            .and_then(|t| t.with(Series::Qdd, qdd))
-            .map_err(|e| SynthError::Trial(TrialError::from(e)))
+        crate::markers::model_trajectory_with_rates(model, time, [q, qd, qdd])
     }
 }
 

@@ -72,18 +72,21 @@ use talus_synth::markers_from_trajectory;
 use talus_tools::ik::{IkInput, IkSettings};
 use talus_trial::Series;
 
+/// The KUL foot subject of the benchmark, or `None` (a printed skip) without the shared data.
+fn kul() -> Option<kalman_bench::Subject> {
+    let walk_path = talus_testkit::shared_or_skip("kalman_benchmark", WALK)?;
+    let kul_path = talus_testkit::shared_or_skip("kalman_benchmark", KUL)?;
+    Some(kul_subject(&kul_path, &walk(&walk_path)))
+}
+
 /// The right foot's marked segments of the KUL model, one unseen per seed.
 const RIGHT_FOOT: [&str; 4] = ["calcn_r", "midfoot_r", "forefoot_r", "toes_r"];
 
 #[test]
 fn kalman_smoother_beats_filtered_per_frame_ik_on_the_kul_foot() {
-    let (Some(walk_path), Some(kul_path)) = (
-        talus_testkit::shared_or_skip("kalman_benchmark", WALK),
-        talus_testkit::shared_or_skip("kalman_benchmark", KUL),
-    ) else {
+    let Some(subject) = kul() else {
         return;
     };
-    let subject = kul_subject(&kul_path, &walk(&walk_path));
     let model = &subject.model;
     let foot_markers: Vec<String> = model
         .markers()
@@ -160,13 +163,9 @@ fn kalman_smoother_beats_filtered_per_frame_ik_on_the_kul_foot() {
 
 #[test]
 fn per_frame_ik_recovers_the_truth_from_exact_markers() {
-    let (Some(walk_path), Some(kul_path)) = (
-        talus_testkit::shared_or_skip("kalman_benchmark", WALK),
-        talus_testkit::shared_or_skip("kalman_benchmark", KUL),
-    ) else {
+    let Some(subject) = kul() else {
         return;
     };
-    let subject = kul_subject(&kul_path, &walk(&walk_path));
     let model = &subject.model;
     let (rate, nq) = (100.0, model.nq());
     let time: Vec<f64> = (0..120).map(|i| i as f64 / rate).collect();
