@@ -804,7 +804,7 @@ fn write_ik(out: &Path, ik: &IkStates, w: &mut Written, o: &mut Outputs) -> Resu
         text.push('\n');
         o.commented_text(&p, &text)?;
         w.notes.push(format!(
-            "IK reported {} warning(s) (e.g. markers rejected by the innovation gate): {}",
+            "IK reported {} warning(s) (e.g. markers down-weighted as outliers, coordinates no marker determines): {}",
             warnings.len(),
             p.display()
         ));

@@ -290,7 +290,7 @@ fn wild_marker_is_rejected_per_frame_and_gated_by_the_smoother() {
         k.warning_lines()
             .iter()
             .any(|w| w.contains(&format!("frame {wf} ")) && w.contains("R.Shank.Front")),
-        "the gate is reported"
+        "the outlier is reported"
     );
     let other_gated: usize = k
         .per_frame
@@ -483,8 +483,8 @@ fn a_marker_moved_for_good_is_warned_about_and_does_not_derail() {
 /// per-frame solution, which held the foot through the gap, so the estimate cannot land a turn
 /// off), warns which coordinates were unseen, and its standard deviation grows in the gap
 /// and covers the error there.
-/// Before, the foot spun on through such a gap (-327 degrees in 0.5 s) and the gate locked the
-/// returning markers out.
+/// Before, the foot spun on through such a gap (-327 degrees in 0.5 s) and the innovation
+/// gate then used locked the returning markers out.
 #[test]
 fn the_smoother_bridges_a_whole_foot_gap() {
     let Some((model, trc)) = load() else {

@@ -60,8 +60,8 @@
 //! spread it, rises less than 5 cm above its marker's usual residual (on the synthetic trials
 //! of `tests/ik_outliers.rs` offsets of 8 cm and more are caught, 5 cm are not), or stays below
 //! 10 cm where the marker has no history; and a marker that drifts away by less than 5 cm per
-//! frame. The Kalman smoother's innovation gate, which compares each marker with its
-//! prediction, is the tool for those.
+//! frame. The Kalman smoother's heavy-tailed marker likelihood, which weighs each marker's
+//! residual against its estimated noise in every frame, is the tool for those.
 
 use serde::{Deserialize, Serialize};
 use talus_dynamics::{Workspace, point_jacobian_dq_into};

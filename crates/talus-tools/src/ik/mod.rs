@@ -32,9 +32,10 @@
 //! Per-frame IK drops, frame by frame, a marker sample far beyond its usual residual and
 //! solves the frame again without it (the robust rule of [`frame`], on by default,
 //! [`FrameSettings::outliers`]; [`frame::OutlierRule::off`] gives OpenSim's IK); the smoother
-//! gates markers whose innovation fails a chi-square test ([`kalman`]). Either way the marker is
-//! named in the frame's diagnostics and in a [`WarningCode::Rejected`] warning, and left out of
-//! the frame's marker errors. Every result is finite ([`ToolError::NonFinite`] otherwise).
+//! down-weights markers by a Student-t likelihood and reports those whose normalised residual
+//! exceeds `outlier_report` ([`kalman`]). Either way the marker is named in the frame's
+//! diagnostics and in a [`WarningCode::Rejected`] warning, and left out of the frame's marker
+//! errors. Every result is finite ([`ToolError::NonFinite`] otherwise).
 //!
 //! Units: SI inside (m, rad); the tables made by [`IkOutput::motion_table`] are in degrees for
 //! rotational coordinates (`inDegrees=yes`), like OpenSim's `.mot`.
@@ -155,7 +156,9 @@ pub struct FrameDiagnostics {
     pub worst: Option<usize>,
     /// Markers present in the frame.
     pub markers_used: usize,
-    /// Markers rejected by the innovation gate (Kalman only), task indices.
+    /// Markers reported as outliers by the smoother (normalised residual above
+    /// `KalmanSettings::outlier_report`, down-weighted by its Student-t likelihood), task
+    /// indices; empty for per-frame IK.
     pub gated: Vec<usize>,
     /// Markers dropped by the robust rule (per-frame IK only, [`frame::OutlierRule`]), in the
     /// order dropped, with their residuals. Like gated markers they are not in
