@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use anyhow::{Context, Result};
-use talus_foot::{Dof, FootOptions, LawChoice, YieldRegion};
+use talus_foot::{Dof, FootOptions, GraftMass, LawChoice, YieldRegion};
 
 use crate::plan::{FilePlan, Outputs};
 use crate::report::{Global, Summary};
@@ -35,6 +35,10 @@ impl FootFlags {
         o.body_mass = self.body_mass;
         if let Some(f) = self.foot_mass_fraction {
             o.foot_mass_fraction = f;
+        }
+        // A graft keeps the host's foot mass unless a mass flag asks for the fraction rule.
+        if self.body_mass.is_some() || self.foot_mass_fraction.is_some() {
+            o.graft_mass = GraftMass::Fraction;
         }
         if self.linear_yield {
             o.yield_region = YieldRegion::Linear;
@@ -87,7 +91,8 @@ pub fn export(flags: &FootFlags, out: &Path, g: Global) -> Result<Summary> {
 }
 
 /// `talus foot graft --model LEG.osim --dof 8|15 --out OUT.osim`: replaces the leg model's
-/// talus/calcn/toes with the five-segment foot on both sides.
+/// talus/calcn/toes with the five-segment foot on both sides, keeping the host's total mass
+/// (with `--body-mass` or `--foot-mass-fraction`: the feet weigh that fraction instead).
 ///
 /// # Errors
 /// A refused output (usage error), the leg cannot be read or grafted, or the output cannot
@@ -129,6 +134,10 @@ pub fn graft(flags: &FootFlags, model: &Path, out: &Path, g: Global) -> Result<S
     sum.line(format!(
         "foot mass {:.3} kg replaced by {:.3} kg",
         report.old_foot_mass, report.new_foot_mass
+    ));
+    sum.line(format!(
+        "total mass: host {:.6} kg, grafted {:.6} kg",
+        report.host_mass, report.grafted_mass
     ));
     sum.line(summary(&gm));
     Ok(sum)

@@ -239,10 +239,13 @@ struct FootArgs {
     /// Foot degrees of freedom per side: 8 (Hicks axes) or 15 (three rotations per joint).
     #[arg(long, default_value_t = 8, allow_negative_numbers = true, value_parser = dof)]
     dof: usize,
-    /// Body mass (kg, > 0); default 75.16 standalone, the leg model's total mass when grafting.
+    /// Body mass (kg, > 0); default 75.16 standalone. Grafting keeps the host's foot mass
+    /// (total mass unchanged) unless this or --foot-mass-fraction is given; then the feet weigh
+    /// the fraction of this mass (default: the leg model's total mass).
     #[arg(long, allow_negative_numbers = true, value_parser = finite)]
     body_mass: Option<f64>,
-    /// Foot mass as a fraction of body mass (0 to 0.1; default 0.0145, Dempster via Winter).
+    /// Foot mass as a fraction of body mass (0 to 0.1; default 0.0145, Dempster via Winter);
+    /// when grafting, replaces the host's foot mass (see --body-mass).
     #[arg(long, allow_negative_numbers = true, value_parser = finite)]
     foot_mass_fraction: Option<f64>,
     /// Ligament force beyond the nominal strain keeps rising linearly (default: the thesis plateau).

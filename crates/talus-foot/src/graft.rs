@@ -3,7 +3,8 @@
 //! The leg's `talus_<s>`, `calcn_<s>` and `toes_<s>` are removed with their joints; the new
 //! foot hangs from the leg's ankle frame F in the shank. Every path point and marker that was
 //! on a removed body is moved onto a new segment with its position in the default pose
-//! unchanged (README "Grafting" gives the rule per muscle).
+//! unchanged (README "Grafting" gives the rule per muscle). The new feet take the removed
+//! bodies' mass, so the host's total mass is kept (README "Masses").
 
 use std::collections::{HashMap, HashSet};
 
@@ -14,8 +15,8 @@ use talus_model::{
 };
 
 use crate::data::Definition;
-use crate::foot::{Mount, add_foot, check_options};
-use crate::{FootError, FootOptions, Side};
+use crate::foot::{FOOT_SEGMENTS, Mount, add_foot, check_options};
+use crate::{FootError, FootOptions, GraftMass, Side};
 
 /// What [`graft_with_report`] did.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -29,10 +30,16 @@ pub struct GraftReport {
     pub skipped_markers: Vec<String>,
     /// Muscles with foot points that have no insertion rule (region rule used for all points).
     pub unruled_muscles: Vec<String>,
-    /// Mass of the removed bodies (kg).
+    /// Mass of the removed bodies, both sides (kg).
     pub old_foot_mass: f64,
-    /// Mass of the new foot segments (kg).
+    /// Mass of the new foot segments, both sides (kg).
     pub new_foot_mass: f64,
+    /// Total mass of the host model (kg).
+    pub host_mass: f64,
+    /// Total mass of the grafted model (kg): `host_mass` with [`GraftMass::Host`].
+    pub grafted_mass: f64,
+    /// `(body, mass kg)` of every new foot segment, per side proximal to distal.
+    pub segment_masses: Vec<(String, f64)>,
 }
 
 /// [`graft_with_report`] without the report.
@@ -76,8 +83,13 @@ fn seg_rank(seg: &str) -> usize {
 ///
 /// The leg must have, per side `s`, a body `calcn_<s>` (and optionally `talus_<s>` and
 /// `toes_<s>`) whose only descendants are those bodies; the joint into the most proximal of
-/// them is the ankle, and its parent body and frame F carry the new ankle. The foot's mass is
-/// `opts.foot_mass_fraction` of `opts.body_mass` (default: the leg model's total mass).
+/// them is the ankle, and its parent body and frame F carry the new ankle.
+///
+/// Masses (README "Masses"): with [`GraftMass::Host`] (the default) each new foot weighs what
+/// the removed bodies of its side weighed, so the total mass is the host's; with
+/// [`GraftMass::Fraction`] it weighs `opts.foot_mass_fraction` of `opts.body_mass` (default:
+/// the leg model's total mass). Either way the five segments share it in the KUL proportions,
+/// their centres of mass are the KUL ones and their inertias the per-kg table times the mass.
 ///
 /// # Errors
 /// [`FootError::Graft`] when a foot body is missing or carries something talus cannot move
@@ -92,21 +104,36 @@ pub fn graft_with_report(
     let def = Definition::load()?;
     let mut report = GraftReport::default();
     let feet = find_old_feet(leg, opts)?;
-    report.old_foot_mass = weigh_old_feet(leg, &feet.removed)?;
+    let host_feet = weigh_old_feet(leg, &feet)?;
+    report.old_foot_mass = host_feet.iter().sum();
     let removed_coords = removed_coordinates(leg, &feet.removed);
     let mut mb = leg_without_feet(leg, opts, &feet.removed);
-    let foot_mass = opts.foot_mass_fraction * body_mass;
+    let foot_masses: Vec<f64> = match opts.graft_mass {
+        GraftMass::Host => host_feet,
+        GraftMass::Fraction => vec![opts.foot_mass_fraction * body_mass; feet.mounts.len()],
+    };
     add_new_feet(
         &mut mb,
         &def,
         opts,
         leg,
         &feet.mounts,
-        foot_mass,
+        &foot_masses,
         &mut report,
     )?;
-    report.new_foot_mass = foot_mass * feet.mounts.len() as f64;
+    report.new_foot_mass = foot_masses.iter().sum();
     let skeleton = mb.build()?;
+    report.host_mass = leg.total_mass();
+    report.grafted_mass = skeleton.total_mass();
+    for (side, _) in &feet.mounts {
+        for seg in FOOT_SEGMENTS {
+            let name = format!("{seg}_{}", side.suffix());
+            let b = skeleton
+                .find_body(&name)
+                .ok_or_else(|| graft_error(leg, format!("internal: no new body '{name}'")))?;
+            report.segment_masses.push((name, skeleton.body(b).mass));
+        }
+    }
     let mover = Relocator::new(leg, &skeleton, &feet, &removed_coords)?;
     let rules = insertion_rules(&def)?;
     let dropped_wraps = copy_wrap_objects(&mut mb, leg, &feet.removed, &mut report);
@@ -171,16 +198,20 @@ fn find_old_feet(leg: &Model, opts: &FootOptions) -> Result<OldFeet, FootError> 
     Ok(OldFeet { removed, mounts })
 }
 
-/// The mass of the removed bodies, checking that no other body hangs from them.
-fn weigh_old_feet(
-    leg: &Model,
-    removed: &HashMap<BodyId, (Side, &'static str)>,
-) -> Result<f64, FootError> {
-    let mut mass = 0.0;
+/// The mass of the removed bodies per mount (in `feet.mounts`' order), checking that no
+/// other body hangs from them.
+fn weigh_old_feet(leg: &Model, feet: &OldFeet) -> Result<Vec<f64>, FootError> {
+    let removed = &feet.removed;
+    let mut mass = vec![0.0; feet.mounts.len()];
     for (b, body) in leg.bodies().iter().enumerate().skip(1) {
         let id = BodyId(b as u32);
-        if removed.contains_key(&id) {
-            mass += body.mass;
+        if let Some((side, _)) = removed.get(&id) {
+            let k = feet
+                .mounts
+                .iter()
+                .position(|(s, _)| s == side)
+                .ok_or_else(|| graft_error(leg, "internal: removed body without mount".into()))?;
+            mass[k] += body.mass;
         } else if let Some(p) = body.parent
             && removed.contains_key(&p)
         {
@@ -262,7 +293,7 @@ fn joint_spec(leg: &Model, j: &talus_model::Joint) -> JointSpec {
     }
 }
 
-/// The new foot on every mount, without the foot markers whose names the leg already uses
+/// The new foot on every mount with its mass (kg, split by [`add_foot`]), without the foot markers whose names the leg already uses
 /// (reported as skipped).
 fn add_new_feet(
     mb: &mut ModelBuilder,
@@ -270,11 +301,11 @@ fn add_new_feet(
     opts: &FootOptions,
     leg: &Model,
     mounts: &[(Side, Mount)],
-    foot_mass: f64,
+    foot_masses: &[f64],
     report: &mut GraftReport,
 ) -> Result<(), FootError> {
     let leg_markers: HashSet<String> = leg.markers().iter().map(|m| m.name.clone()).collect();
-    for (side, mount) in mounts {
+    for ((side, mount), &foot_mass) in mounts.iter().zip(foot_masses) {
         let skip = |n: &str| leg_markers.contains(n);
         add_foot(mb, def, opts, *side, mount, foot_mass, &skip)?;
         for r in def.markers.iter() {

@@ -130,6 +130,17 @@ pub enum LawChoice {
     },
 }
 
+/// The mass of each grafted foot (README "Masses").
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GraftMass {
+    /// The mass of the host's removed foot bodies on that side (talus, calcn, toes), split
+    /// over the five segments in the KUL proportions: the host's total mass is unchanged.
+    Host,
+    /// [`FootOptions::foot_mass_fraction`] of the body mass per side, split the same way:
+    /// the total mass changes by the difference with the removed bodies.
+    Fraction,
+}
+
 /// Options of [`build_foot`] and [`graft`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct FootOptions {
@@ -138,10 +149,13 @@ pub struct FootOptions {
     /// Sides that get a foot.
     pub sides: Sides,
     /// Body mass (kg). `None`: [`DEFAULT_BODY_MASS`] standalone, the leg model's total mass
-    /// when grafting.
+    /// when grafting (used by the graft with [`GraftMass::Fraction`] only).
     pub body_mass: Option<f64>,
-    /// Foot mass (five segments) as a fraction of body mass.
+    /// Foot mass (five segments) as a fraction of body mass: the standalone model, and the
+    /// graft with [`GraftMass::Fraction`].
     pub foot_mass_fraction: f64,
+    /// Where the grafted foot's mass comes from (ignored standalone).
+    pub graft_mass: GraftMass,
     /// Ligament law.
     pub law: LawChoice,
     /// Polynomial law beyond the nominal strain: the thesis' plateau or a linear continuation.
@@ -155,6 +169,7 @@ impl Default for FootOptions {
             sides: Sides::Both,
             body_mass: None,
             foot_mass_fraction: FOOT_MASS_FRACTION,
+            graft_mass: GraftMass::Host,
             law: LawChoice::Polynomial,
             yield_region: YieldRegion::Plateau,
         }

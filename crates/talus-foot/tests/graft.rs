@@ -50,11 +50,12 @@ fn grafted_gait2354_structure_and_masses() {
         // Every other leg coordinate is kept; nq = 23 - 6 + 2n.
         assert_eq!(g.nq(), leg.nq() - 6 + 2 * n);
         assert_eq!(g.muscles().len(), leg.muscles().len());
-        // Mass: the leg's feet (3.1332 kg) replaced by 1.45 % of its total mass per side.
-        let want = leg.total_mass() - rep.old_foot_mass
-            + 2.0 * talus_foot::FOOT_MASS_FRACTION * leg.total_mass();
-        assert!((g.total_mass() - want).abs() < 1e-12 * want);
+        // Mass: the leg's feet (talus 0.1, calcn 1.25, toes 0.2166 kg per side in the file)
+        // go to the new segments, so the total is kept (round-off: 1e-12 relative);
+        // tests/graft_mass.rs checks the split.
         assert!((rep.old_foot_mass - 2.0 * (0.1 + 1.25 + 0.2166)).abs() < 1e-12);
+        assert!((rep.new_foot_mass - rep.old_foot_mass).abs() < 1e-12);
+        assert!((g.total_mass() - leg.total_mass()).abs() < 1e-12 * leg.total_mass());
     }
 }
 
