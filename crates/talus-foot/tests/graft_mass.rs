@@ -72,9 +72,10 @@ fn kul_shares() -> Vec<(&'static str, f64, Vec3)> {
 /// Largest distance (m) between the host foot's and the new foot's centre of mass in the
 /// default pose. Both feet hang from the same ankle frame and their mass lies in the hindfoot
 /// and midfoot below the ankle; the KUL foot's centre is 1.2-1.4 cm more posterior and 2.3-2.7
-/// cm lower than gait2354's (3.0 cm generic, 2.6 cm scaled subject01). 4 cm, a fifth of a
-/// foot length, allows for a host foot of other shape but fails for a misplaced segment (a
-/// centre on the wrong side is 17 cm off, one in the forefoot's place about 6 cm).
+/// cm lower than gait2354's (3.0 cm generic, 2.6 cm scaled subject01; Rajagopal 2015, not in
+/// the shared data, gives a whole-body shift of 1.24 mm by OpenSim 4.6). 4 cm, a fifth of a
+/// foot length, allows for a host foot of other shape but fails for a misplaced foot (its
+/// centre mirrored to the wrong side is 17 cm off).
 const FOOT_COM_BOUND: f64 = 0.04;
 
 #[test]
