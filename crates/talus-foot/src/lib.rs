@@ -16,10 +16,14 @@
 //! is the mirror image of the right (points `z -> -z`, axes `[-ax, -ay, az]`), so a coordinate
 //! of the same sign means the same anatomical motion on both sides (README "Signs").
 
+mod conditioning;
 pub mod data;
 mod foot;
 mod graft;
 
+pub use conditioning::{
+    Conditioning, FOOT_JOINTS, conditioning, foot_conditioning, foot_coordinates, joint_coordinates,
+};
 pub use foot::{build_foot, foot_elements, ligament_law};
 pub use graft::{GraftReport, graft, graft_with_report};
 pub use talus_model::YieldRegion;
