@@ -142,3 +142,127 @@ pub fn graft(flags: &FootFlags, model: &Path, out: &Path, g: Global) -> Result<S
     sum.line(summary(&gm));
     Ok(sum)
 }
+
+/// `v` to 6 significant digits (the JSON figures of `talus foot conditioning`).
+fn sig6(v: f64) -> f64 {
+    format!("{v:.5e}").parse().unwrap_or(v)
+}
+
+/// `talus foot conditioning [--dof 8|15 | --model M] [--side r|l]`: the IK conditioning of one
+/// side's foot coordinates from the model's markers at its default pose
+/// (`talus_foot::conditioning`): singular values and condition number of the marker Jacobian,
+/// and per pair of Chopart coordinates the angle between their axes and the correlation of
+/// their per-frame IK errors. Reads at most the model; writes nothing.
+///
+/// # Errors
+/// A DOF other than 8 or 15, an unreadable model, or a model whose markers do not determine
+/// the foot coordinates.
+pub fn conditioning(
+    dof: usize,
+    model: Option<&Path>,
+    side: talus_foot::Side,
+    g: Global,
+) -> Result<Summary> {
+    let mut sum = Summary::new("foot conditioning");
+    sum.files = FilePlan::new();
+    if let Some(m) = model {
+        sum.files.input("model", m);
+    }
+    sum.files.check(g.force)?;
+    if g.dry_run {
+        return Ok(sum);
+    }
+    sum.step("model");
+    let model = match model {
+        Some(p) => {
+            let lm = load_model(p).with_context(|| format!("reading {}", p.display()))?;
+            sum.model_warnings(&crate::warnings::take_model_warnings());
+            lm.model
+        }
+        None => talus_foot::build_foot(&FootOptions {
+            sides: match side {
+                talus_foot::Side::Right => talus_foot::Sides::Right,
+                talus_foot::Side::Left => talus_foot::Sides::Left,
+            },
+            ..FootOptions::with_dof(Dof::from_count(dof)?)
+        })
+        .context("building the foot model")?,
+    };
+    sum.step("conditioning");
+    let c = talus_foot::foot_conditioning(&model, side)
+        .with_context(|| format!("the foot coordinates of {}", model.name))?;
+    conditioning_report(&mut sum, &model, side, &c);
+    Ok(sum)
+}
+
+/// The lines and JSON figures of [`conditioning`].
+fn conditioning_report(
+    sum: &mut Summary,
+    model: &talus_model::Model,
+    side: talus_foot::Side,
+    c: &talus_foot::Conditioning,
+) {
+    let list = |v: &[f64]| {
+        v.iter()
+            .map(|x| format!("{x:.4}"))
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    let rounded = |v: &[f64]| v.iter().map(|x| sig6(*x)).collect::<Vec<_>>();
+    sum.line(format!(
+        "{}: {} foot coordinates ({}), {} markers, default pose; other coordinates held",
+        model.name,
+        c.coordinates.len(),
+        c.coordinates.join(", "),
+        c.markers.len()
+    ));
+    sum.line(format!(
+        "singular values of dx/dq (m/rad): {}",
+        list(&c.singular_values)
+    ));
+    sum.line(format!(
+        "condition number {:.2} (columns scaled to unit norm: {:.2})",
+        c.condition_number, c.scaled_condition_number
+    ));
+    sum.figure("model", model.name.clone());
+    sum.figure("coordinates", c.coordinates.clone());
+    sum.figure("markers", c.markers.len());
+    sum.figure("singular_values", rounded(&c.singular_values));
+    sum.figure("condition_number", sig6(c.condition_number));
+    sum.figure("scaled_singular_values", rounded(&c.scaled_singular_values));
+    sum.figure("scaled_condition_number", sig6(c.scaled_condition_number));
+    let chopart: Vec<usize> = talus_foot::joint_coordinates(model, "chopart", side)
+        .iter()
+        .filter_map(|k| c.index(&model.coordinate(*k).name))
+        .collect();
+    let mut pairs = Vec::new();
+    for (i, &a) in chopart.iter().enumerate() {
+        for &b in &chopart[i + 1..] {
+            let (angle, held, with) = (
+                c.axis_angle_deg(a, b),
+                c.correlation_held(a, b),
+                c.correlation(a, b),
+            );
+            let with_text = with.map_or_else(|| "not determined".into(), |r| format!("{r:.3}"));
+            sum.line(format!(
+                "{} / {}: axes {angle:.2} deg apart; IK error correlation {held:.3} \
+                 (with {} estimated too: {with_text})",
+                c.coordinates[a],
+                c.coordinates[b],
+                if c.support.is_empty() {
+                    "nothing".to_string()
+                } else {
+                    c.support.join(", ")
+                },
+            ));
+            pairs.push(serde_json::json!({
+                "coordinates": [c.coordinates[a], c.coordinates[b]],
+                "axis_angle_deg": sig6(angle),
+                "correlation_held": sig6(held),
+                "correlation": with.map(sig6),
+            }));
+        }
+    }
+    sum.figure("support", c.support.clone());
+    sum.figure("chopart", pairs);
+}

@@ -281,6 +281,23 @@ enum FootAction {
         #[command(flatten)]
         foot: FootArgs,
     },
+    /// The IK conditioning of one side's foot coordinates from the model's markers at the
+    /// default pose: singular values and condition number of the marker Jacobian, the angle
+    /// between the Chopart axes and the correlation of their IK errors. Writes nothing.
+    #[command(
+        after_help = "Examples:\n  talus foot conditioning --dof 8\n  talus foot conditioning --model DetailedFootModel_MTparam.osim --side l\n\nThe Jacobian dx/dq of every model marker over the foot coordinates (ankle, subtalar,\nchopart, tarsometatarsal, metatarsophalangeal of the side), the other coordinates held; its\ncondition number is the largest over the smallest singular value, unscaled (all columns are\nrotations, m/rad) and with unit-norm columns. The correlation of two coordinates' per-frame IK\nerrors is that of (J^T J)^-1 for equal, independent marker noise, with the other coordinates\nheld and with those between the foot and ground estimated too (as IK does)."
+    )]
+    Conditioning {
+        /// Foot degrees of freedom of the standalone model: 8 or 15.
+        #[arg(long, default_value_t = 8, allow_negative_numbers = true, value_parser = dof, conflicts_with = "model")]
+        dof: usize,
+        /// A model (.osim) with the foot's coordinate names instead of the standalone foot.
+        #[arg(long)]
+        model: Option<PathBuf>,
+        /// The side: r or l.
+        #[arg(long, default_value = "r", value_parser = ["r", "l"])]
+        side: String,
+    },
     /// Write the standalone model: both shanks on six-DOF joints to ground, with their feet.
     Export {
         /// The model (.osim).
@@ -370,6 +387,14 @@ fn main() -> ExitCode {
         }
         Command::Foot(FootAction::Graft { model, out, foot }) => {
             foot_cmd::graft(&foot.flags(), &model, &out, g).map(Some)
+        }
+        Command::Foot(FootAction::Conditioning { dof, model, side }) => {
+            let side = if side == "l" {
+                talus_foot::Side::Left
+            } else {
+                talus_foot::Side::Right
+            };
+            foot_cmd::conditioning(dof, model.as_deref(), side, g).map(Some)
         }
         Command::Foot(FootAction::Export { out, foot }) => {
             foot_cmd::export(&foot.flags(), &out, g).map(Some)
