@@ -240,17 +240,23 @@ fn cholesky_in_place(a: &mut [f64], n: usize) -> bool {
         if d.is_nan() || d <= 0.0 {
             return false;
         }
-        let d = d.sqrt();
-        a[j * n + j] = d;
-        for i in j + 1..n {
-            let mut v = a[i * n + j];
-            for k in 0..j {
-                v -= a[i * n + k] * a[j * n + k];
-            }
-            a[i * n + j] = v / d;
-        }
+        cholesky_column(a, n, j, d);
     }
     true
+}
+
+/// Column `j` of the Cholesky factor in the row-major `a` (stride `n`) from its pivot `d`
+/// (positive; the columns before `j` done): the diagonal `sqrt(d)` and the entries below.
+fn cholesky_column(a: &mut [f64], n: usize, j: usize, d: f64) {
+    let d = d.sqrt();
+    a[j * n + j] = d;
+    for i in j + 1..n {
+        let mut v = a[i * n + j];
+        for k in 0..j {
+            v -= a[i * n + k] * a[j * n + k];
+        }
+        a[i * n + j] = v / d;
+    }
 }
 
 /// Solves `L L^T x = b` in place with the factor of [`cholesky_in_place`].
@@ -291,15 +297,7 @@ fn semidefinite_rank(a: &mut [f64], n: usize) -> usize {
             continue;
         }
         rank += 1;
-        let d = d.sqrt();
-        a[j * n + j] = d;
-        for i in j + 1..n {
-            let mut v = a[i * n + j];
-            for k in 0..j {
-                v -= a[i * n + k] * a[j * n + k];
-            }
-            a[i * n + j] = v / d;
-        }
+        cholesky_column(a, n, j, d);
     }
     rank
 }
