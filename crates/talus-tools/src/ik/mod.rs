@@ -406,7 +406,7 @@ pub fn run(model: &Model, input: &IkInput, settings: &IkSettings) -> Result<IkOu
 }
 
 /// [`run`], calling `progress(done, total)` as it goes: after each frame (per-frame IK), or
-/// over the forward then the backward pass (smoother, total = 2 x frames).
+/// over the per-frame pass, the forward and the backward pass (smoother, total = 3 x frames).
 ///
 /// # Errors
 /// As [`run`].
