@@ -235,7 +235,7 @@ fn parse_body(ctx: &mut Ctx, node: Node, legacy: bool) -> Res<Body> {
     let wrap_objects = parse_wrap_objects(ctx, node, &name)?;
     Ok(Body {
         mass,
-        mass_center: ctx.arr_or::<3>(node, "mass_center", [0.0; 3])?,
+        mass_center: ctx.geometry_or(node, "mass_center", [0.0; 3])?,
         inertia,
         wrap_objects,
         line: ctx.line(node),
@@ -254,7 +254,7 @@ fn parse_document<'a, 'input>(ctx: &mut Ctx<'a, 'input>) -> Res<OsimDocument> {
             format!("development document version {version}; read with OpenSim 4.0 rules"),
         );
     }
-    let gravity = ctx.arr_or::<3>(model, "gravity", [0.0, -9.80665, 0.0])?;
+    let gravity = ctx.geometry_or(model, "gravity", [0.0, -9.80665, 0.0])?;
 
     let mut refs = Refs::default();
     let comps = model_components(model, legacy);
@@ -718,8 +718,8 @@ fn add_offset_frame<'a, 'input>(
         name,
         own_path,
         parent_socket,
-        translation: ctx.arr_or::<3>(f, "translation", [0.0; 3])?,
-        orientation: ctx.arr_or::<3>(f, "orientation", [0.0; 3])?,
+        translation: ctx.geometry_or(f, "translation", [0.0; 3])?,
+        orientation: ctx.geometry_or(f, "orientation", [0.0; 3])?,
         node: f,
     };
     if refs.frames.insert(key.clone(), entry).is_some() {

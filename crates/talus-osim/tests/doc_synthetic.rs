@@ -400,6 +400,39 @@ fn non_number_mass_is_an_error_at_its_line() {
     assert!(e.message.contains("'one'"), "{e}");
 }
 
+/// Numbers that parse but mean nothing: NaN anywhere, and geometry beyond 1e7 (a corrupt
+/// 1e308, a misplaced exponent) are refused at their element and line.
+#[test]
+fn nan_and_absurd_geometry_are_errors_at_their_line() {
+    let base = v3(&PIN_B.replace("REV", "false"), "");
+    for (from, to, says) in [
+        ("<mass>1</mass>", "<mass>NaN</mass>", "NaN"),
+        ("<mass_center>0 0.1 0<", "<mass_center>0 NaN 0<", "NaN"),
+        (
+            "<location_in_parent>1 2 3<",
+            "<location_in_parent>1 2 1e308<",
+            "1e308",
+        ),
+        (
+            "<location_in_parent>1 2 3<",
+            "<location_in_parent>1 2 inf<",
+            "inf",
+        ),
+    ] {
+        assert!(base.contains(from), "{from}");
+        let text = base.replacen(from, to, 1);
+        let e = OsimDocument::from_str(&text, "t.osim").expect_err(to);
+        assert_eq!(e.line, line_of(&text, to), "{to}: {e}");
+        assert!(e.message.contains(says), "{to}: {e}");
+    }
+    // The limit is not a round-off trap: 1 000 km still reads (the rounding test above).
+    parse(&base.replacen(
+        "<location_in_parent>1 2 3<",
+        "<location_in_parent>1 2 1e6<",
+        1,
+    ));
+}
+
 fn v3_force(force: &str) -> String {
     v3(
         &PIN_B.replace("REV", "false"),

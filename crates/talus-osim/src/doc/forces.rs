@@ -22,7 +22,7 @@ pub(crate) fn parse_wrap_objects(ctx: &mut Ctx, owner: Node, body: &str) -> Res<
                 length: ctx.f64_or(w, "length", 1.0)?,
             },
             "WrapEllipsoid" => WrapShape::Ellipsoid {
-                dimensions: ctx.arr_or::<3>(w, "dimensions", [0.05; 3])?,
+                dimensions: ctx.geometry_or(w, "dimensions", [0.05; 3])?,
             },
             "WrapSphere" => WrapShape::Sphere {
                 radius: ctx.f64_or(w, "radius", 0.05)?,
@@ -45,8 +45,8 @@ pub(crate) fn parse_wrap_objects(ctx: &mut Ctx, owner: Node, body: &str) -> Res<
             name,
             body: body.to_string(),
             shape,
-            translation: ctx.arr_or::<3>(w, "translation", [0.0; 3])?,
-            xyz_body_rotation: ctx.arr_or::<3>(w, "xyz_body_rotation", [0.0; 3])?,
+            translation: ctx.geometry_or(w, "translation", [0.0; 3])?,
+            xyz_body_rotation: ctx.geometry_or(w, "xyz_body_rotation", [0.0; 3])?,
             quadrant: child(w, "quadrant")
                 .map(text)
                 .unwrap_or_else(|| "Unassigned".to_string()),
@@ -166,7 +166,7 @@ pub(crate) fn parse_marker(
     let name = comp_name(node);
     let owner = vec![set_name.to_string(), name.clone()];
     let frame = links.frame(ctx, node, &owner)?;
-    let loc = ctx.arr_or::<3>(node, "location", [0.0; 3])?;
+    let loc = ctx.geometry_or(node, "location", [0.0; 3])?;
     Ok(Marker {
         location: to_body(&frame, loc),
         body: frame.body,
@@ -516,7 +516,7 @@ fn parse_path_point(ctx: &mut Ctx, links: &Links, node: Node, owner: &[String]) 
     let frame = links.frame(ctx, node, &own)?;
     let kind = match tag {
         "PathPoint" => PathPointKind::Fixed {
-            location: to_body(&frame, ctx.arr_or::<3>(node, "location", [0.0; 3])?),
+            location: to_body(&frame, ctx.geometry_or(node, "location", [0.0; 3])?),
         },
         "ConditionalPathPoint" => {
             let coordinate = links
@@ -529,7 +529,7 @@ fn parse_path_point(ctx: &mut Ctx, links: &Links, node: Node, owner: &[String]) 
                 )?
                 .ok_or_else(|| ctx.err(node, "ConditionalPathPoint without a coordinate"))?;
             PathPointKind::Conditional {
-                location: to_body(&frame, ctx.arr_or::<3>(node, "location", [0.0; 3])?),
+                location: to_body(&frame, ctx.geometry_or(node, "location", [0.0; 3])?),
                 coordinate,
                 range: ctx.arr_or::<2>(node, "range", [0.0, 0.0])?,
             }

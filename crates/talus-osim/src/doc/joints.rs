@@ -111,7 +111,7 @@ pub(crate) fn parse_spatial_transform(ctx: &mut Ctx, joint: Node) -> Res<Spatial
                 Some(c) => text(c).split_whitespace().map(str::to_string).collect(),
                 None => Vec::new(),
             };
-            let axis = ctx.arr_or::<3>(ax, "axis", SLOT_AXES[k])?;
+            let axis = ctx.geometry_or(ax, "axis", SLOT_AXES[k])?;
             if axis.iter().all(|v| *v == 0.0) || axis.iter().any(|v| !v.is_finite()) {
                 let at = child(ax, "axis").unwrap_or(ax);
                 return Err(ctx.err(
@@ -375,14 +375,14 @@ pub(crate) fn parse_joint_v3(
     let parent = JointFrame {
         frame_name: format!("{parent_body}_offset"),
         body: parent_body.clone(),
-        translation: r6(ctx.arr_or::<3>(node, "location_in_parent", [0.0; 3])?),
-        orientation: r6(ctx.arr_or::<3>(node, "orientation_in_parent", [0.0; 3])?),
+        translation: r6(ctx.geometry_or(node, "location_in_parent", [0.0; 3])?),
+        orientation: r6(ctx.geometry_or(node, "orientation_in_parent", [0.0; 3])?),
     };
     let child = JointFrame {
         frame_name: format!("{child_body}_offset"),
         body: child_body.to_string(),
-        translation: r6(ctx.arr_or::<3>(node, "location", [0.0; 3])?),
-        orientation: r6(ctx.arr_or::<3>(node, "orientation", [0.0; 3])?),
+        translation: r6(ctx.geometry_or(node, "location", [0.0; 3])?),
+        orientation: r6(ctx.geometry_or(node, "orientation", [0.0; 3])?),
     };
     let reverse = ctx.bool_or(node, "reverse", false)?;
     let (parent, child) = if reverse {

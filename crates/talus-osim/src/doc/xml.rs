@@ -153,7 +153,34 @@ impl<'a, 'input> Ctx<'a, 'input> {
                 format!("expected exactly one number, found {} values", v.len()),
             ));
         }
+        self.not_nan(node, &v)?;
         Ok(v[0])
+    }
+
+    /// NaN means nothing in a model or a setup (OpenSim would carry it into every result):
+    /// refused, naming the element.
+    fn not_nan(&self, node: Node, v: &[f64]) -> Res<()> {
+        if v.iter().any(|x| x.is_nan()) {
+            return Err(self.err(node, "NaN is not a value here"));
+        }
+        Ok(())
+    }
+
+    /// Optional 3-vector child `tag` of geometry (a location, translation, orientation, axis,
+    /// centre of mass, size or gravity), else `default`: finite and within [`GEOMETRY_LIMIT`]
+    /// (m, rad or m/s^2).
+    pub fn geometry_or(&self, node: Node, tag: &str, default: [f64; 3]) -> Res<[f64; 3]> {
+        let v = self.arr_or::<3>(node, tag, default)?;
+        if let Some(bad) = v.iter().find(|x| !(x.abs() <= GEOMETRY_LIMIT)) {
+            let c = child(node, tag).unwrap_or(node);
+            return Err(self.err(
+                c,
+                format!(
+                    "<{tag}> value {bad:e} is beyond {GEOMETRY_LIMIT:e} (no model's geometry is): a corrupt number?"
+                ),
+            ));
+        }
+        Ok(v)
     }
 
     /// Parse the text of `node` as a list of numbers (possibly empty).
@@ -165,6 +192,7 @@ impl<'a, 'input> Ctx<'a, 'input> {
     /// Parse the text of `node` as exactly `N` numbers.
     pub fn arr_of<const N: usize>(&self, node: Node) -> Res<[f64; N]> {
         let v = self.f64s_of(node)?;
+        self.not_nan(node, &v)?;
         v.as_slice().try_into().map_err(|_| {
             self.err(
                 node,
@@ -307,6 +335,11 @@ fn shorten(s: &str) -> String {
     }
     out
 }
+
+/// Largest magnitude of a geometry value of a model (m, rad, m/s^2): 10 000 km (beyond the
+/// earth's radius; the synthetic documents of the tests use offsets of 1 000 km to check the
+/// reader's rounding), far below what a corrupt number (1e308, a misplaced exponent) gives.
+pub(crate) const GEOMETRY_LIMIT: f64 = 1e7;
 
 /// Round to 6 significant digits, as a C++ `std::ostream` with default precision prints a
 /// double (OpenSim's XML updater writes converted 3.x values that way).
