@@ -171,7 +171,7 @@ impl<'a, 'input> Ctx<'a, 'input> {
     /// (m, rad or m/s^2).
     pub fn geometry_or(&self, node: Node, tag: &str, default: [f64; 3]) -> Res<[f64; 3]> {
         let v = self.arr_or::<3>(node, tag, default)?;
-        if let Some(bad) = v.iter().find(|x| !(x.abs() <= GEOMETRY_LIMIT)) {
+        if let Some(bad) = v.iter().find(|x| x.is_nan() || x.abs() > GEOMETRY_LIMIT) {
             let c = child(node, tag).unwrap_or(node);
             return Err(self.err(
                 c,
