@@ -62,7 +62,7 @@ pub use markers::{markers_from_trajectory, model_trajectory};
 pub use rng::Rng;
 pub use settings::StanceSettings;
 pub use sole::{GroundReaction, REGIONS, Region, region_weights};
-pub use walk::{CurveSource, CycleSpec, GaitCycle, Periodic};
+pub use walk::{CurveSource, CycleSpec, GaitCycle, Periodic, SLOW_TERMS, StrideVariation};
 
 /// A synthetic stance phase (see the crate doc): its truth, the markers measured on it and
 /// the ground reaction, all at the same `settings.frames()` times from 0 to `stance_s`.

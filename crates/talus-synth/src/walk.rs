@@ -270,6 +270,135 @@ impl CycleSpec {
     }
 }
 
+/// Stride-to-stride variation of a walk: the truth of [`GaitCycle::trajectory_varied`]. Each
+/// of the three is a slow random function of time, the sum of [`SLOW_TERMS`] sinusoids of
+/// frequencies drawn uniformly in 0.08-0.4 Hz (slower than a stride: it changes from one
+/// cycle to the next, not within one) with random phases, scaled to the SD given:
+/// * timing: the cycle runs on a warped clock `t + W(t)`, `W'` of SD `period_sd` (a stride
+///   lasts about `T / (1 + W')`);
+/// * each coordinate's excursion about its mean scaled by `1 + g_c(t)`, `g_c` of SD `gain_sd`;
+/// * each coordinate offset by `o_c(t)` of SD `offset_sd` (rad; translations: `offset_sd_m`).
+///
+/// q, qd and qdd stay exact (chain rule).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StrideVariation {
+    /// SD of the relative rate of the cycle's clock.
+    pub period_sd: f64,
+    /// SD of the relative excursion of each coordinate.
+    pub gain_sd: f64,
+    /// SD of the offset of each rotational coordinate (rad).
+    pub offset_sd: f64,
+    /// SD of the offset of each translational coordinate (m).
+    pub offset_sd_m: f64,
+    /// Seed of the draws.
+    pub seed: u64,
+}
+
+/// Sinusoids in each slow random function of [`StrideVariation`].
+pub const SLOW_TERMS: usize = 3;
+
+impl StrideVariation {
+    /// The variation of a healthy adult's walk at a comfortable speed: stride time CV 2 %
+    /// (Hausdorff et al. 1995, J Appl Physiol 78:349, report 1.5-3 %), excursions 5 % and
+    /// offsets 1 degree (5 mm) SD, which give the 1-3 degree cycle-to-cycle SD of sagittal
+    /// joint angles reported within a session (e.g. Schwartz et al. 2004, Gait Posture
+    /// 20:196: 1-2 degrees at hip, knee and ankle).
+    pub fn healthy(seed: u64) -> StrideVariation {
+        StrideVariation {
+            period_sd: 0.02,
+            gain_sd: 0.05,
+            offset_sd: 1f64.to_radians(),
+            offset_sd_m: 0.005,
+            seed,
+        }
+    }
+
+    fn draw(&self, coordinates: usize) -> Drawn {
+        let mut rng = crate::Rng::new(self.seed ^ 0x57_81DE);
+        let mut slow = |sd: f64| Slow::draw(&mut rng, sd);
+        Drawn {
+            clock: slow(self.period_sd),
+            gain: (0..coordinates).map(|_| slow(self.gain_sd)).collect(),
+            offset: (0..coordinates)
+                .map(|_| [slow(self.offset_sd), slow(self.offset_sd_m)])
+                .collect(),
+        }
+    }
+}
+
+/// `sum_j a_j cos(w_j t + p_j)`: one slow random function of [`StrideVariation`].
+#[derive(Debug, Clone)]
+struct Slow(Vec<[f64; 3]>);
+
+impl Slow {
+    fn draw(rng: &mut crate::Rng, sd: f64) -> Slow {
+        // A sum of K unit cosines with independent uniform phases has variance K / 2.
+        let a = sd * (2.0 / SLOW_TERMS as f64).sqrt();
+        Slow(
+            (0..SLOW_TERMS)
+                .map(|_| {
+                    let w = 2.0 * std::f64::consts::PI * (0.08 + 0.32 * rng.uniform());
+                    [a, w, 2.0 * std::f64::consts::PI * rng.uniform()]
+                })
+                .collect(),
+        )
+    }
+
+    /// Value and first two derivatives.
+    fn eval(&self, t: f64) -> [f64; 3] {
+        let mut out = [0.0; 3];
+        for &[a, w, p] in &self.0 {
+            let (s, c) = (w * t + p).sin_cos();
+            out[0] += a * c;
+            out[1] -= a * w * s;
+            out[2] -= a * w * w * c;
+        }
+        out
+    }
+
+    /// The integral from 0 that starts at 0, and the function and its derivative: the warped
+    /// clock's shift `W`, `W'`, `W''`.
+    fn integral(&self, t: f64) -> [f64; 3] {
+        let mut out = [0.0; 3];
+        for &[a, w, p] in &self.0 {
+            out[0] += a / w * ((w * t + p).sin() - p.sin());
+        }
+        let [v, d, _] = self.eval(t);
+        [out[0], v, d]
+    }
+}
+
+/// The draws of a [`StrideVariation`] for one trial.
+#[derive(Debug, Clone)]
+struct Drawn {
+    clock: Slow,
+    gain: Vec<Slow>,
+    /// Rotational and translational offset function per coordinate.
+    offset: Vec<[Slow; 2]>,
+}
+
+impl Drawn {
+    /// Curve `c` of coordinate `k` (a translation if `translational`) at `t` with the
+    /// variation: q, qd, qdd.
+    fn eval(&self, c: &Periodic, k: usize, translational: bool, t: f64) -> [f64; 3] {
+        if c.cos.is_empty() {
+            return c.eval(t);
+        }
+        let [w, w1, w2] = self.clock.integral(t);
+        let [f, f1, f2] = c.eval(t + w);
+        // u = f(t + W(t)) - mean and its time derivatives.
+        let rate = 1.0 + w1;
+        let (u, u1, u2) = (f - c.mean, f1 * rate, f2 * rate * rate + f1 * w2);
+        let [g, g1, g2] = self.gain[k].eval(t);
+        let [o, o1, o2] = self.offset[k][usize::from(translational)].eval(t);
+        [
+            c.mean + (1.0 + g) * u + o,
+            g1 * u + (1.0 + g) * u1 + o1,
+            g2 * u + 2.0 * g1 * u1 + (1.0 + g) * u2 + o2,
+        ]
+    }
+}
+
 /// A model's coordinates over a gait cycle: one [`Periodic`] per coordinate (model order)
 /// and where it came from.
 #[derive(Debug, Clone, PartialEq)]
@@ -549,6 +678,31 @@ impl GaitCycle {
     /// [`SynthError::Trial`] when `time` is not finite and increasing;
     /// [`SynthError::Coordinates`] when `model` is not the model the cycle was made for.
     pub fn trajectory(&self, model: &Model, time: Vec<f64>) -> Result<Trajectory, SynthError> {
+        self.trajectory_with(model, time, None)
+    }
+
+    /// [`GaitCycle::trajectory`] with stride-to-stride variation ([`StrideVariation`]): no
+    /// two cycles the same, as in a real walk. The coordinates that follow a function
+    /// (locked, prescribed, coupled) and the constant curves are as in
+    /// [`GaitCycle::trajectory`].
+    ///
+    /// # Errors
+    /// As [`GaitCycle::trajectory`].
+    pub fn trajectory_varied(
+        &self,
+        model: &Model,
+        time: Vec<f64>,
+        variation: &StrideVariation,
+    ) -> Result<Trajectory, SynthError> {
+        self.trajectory_with(model, time, Some(&variation.draw(self.curves.len())))
+    }
+
+    fn trajectory_with(
+        &self,
+        model: &Model,
+        time: Vec<f64>,
+        varied: Option<&Drawn>,
+    ) -> Result<Trajectory, SynthError> {
         let n = model.nq();
         if model
             .coordinates()
@@ -568,7 +722,18 @@ impl GaitCycle {
             Vec::with_capacity(time.len() * n),
         );
         for &t in &time {
-            let mut st: Vec<[f64; 3]> = self.curves.iter().map(|c| c.eval(t)).collect();
+            let mut st: Vec<[f64; 3]> = match varied {
+                None => self.curves.iter().map(|c| c.eval(t)).collect(),
+                Some(d) => self
+                    .curves
+                    .iter()
+                    .enumerate()
+                    .map(|(k, c)| {
+                        let tr = model.coordinates()[k].motion_type == MotionType::Translational;
+                        d.eval(c, k, tr, t)
+                    })
+                    .collect(),
+            };
             for (k, c) in model.coordinates().iter().enumerate() {
                 if c.locked {
                     continue;
@@ -634,6 +799,65 @@ mod tests {
                 "qdd at {t}"
             );
         }
+    }
+
+    #[test]
+    fn a_varied_cycle_has_exact_derivatives_and_varies_as_asked() {
+        let c = Periodic {
+            period: 1.2,
+            mean: 0.3,
+            cos: vec![0.5, -0.1, 0.02],
+            sin: vec![0.2, 0.05, -0.03],
+        };
+        let v = StrideVariation::healthy(7);
+        let d = v.draw(1);
+        // Derivatives against central differences (h = 1e-4 s: truncation ~ h^2 x 5th
+        // derivative, below 1e-4 here, relative to values of order 10 and 100).
+        let h = 1e-4;
+        for &t in &[0.0, 0.37, 3.81, 9.5] {
+            let [x, dx, ddx] = d.eval(&c, 0, false, t);
+            let (p, m) = (
+                d.eval(&c, 0, false, t + h)[0],
+                d.eval(&c, 0, false, t - h)[0],
+            );
+            assert!((dx - (p - m) / (2.0 * h)).abs() < 1e-6, "qd at {t}");
+            assert!(
+                (ddx - (p - 2.0 * x + m) / (h * h)).abs() < 1e-3,
+                "qdd at {t}"
+            );
+        }
+        // No variation: the cycle itself, to rounding.
+        let none = StrideVariation {
+            period_sd: 0.0,
+            gain_sd: 0.0,
+            offset_sd: 0.0,
+            offset_sd_m: 0.0,
+            seed: 7,
+        }
+        .draw(1);
+        for &t in &[0.0, 0.37, 3.81] {
+            let (a, b) = (none.eval(&c, 0, false, t), c.eval(t));
+            assert!(a.iter().zip(&b).all(|(x, y)| (x - y).abs() < 1e-12));
+        }
+        // The clock's rate has the SD asked for: sampled over 2000 s (many periods of the
+        // slowest term, 12.5 s), within 15 % (three sinusoids: the sample SD of a fixed draw
+        // is sqrt(K / 2) a exactly in the long run; 15 % allows the finite window).
+        let rates: Vec<f64> = (0..20_000)
+            .map(|i| d.clock.integral(i as f64 * 0.1)[1])
+            .collect();
+        let sd = (rates.iter().map(|r| r * r).sum::<f64>() / rates.len() as f64).sqrt();
+        assert!((sd / v.period_sd - 1.0).abs() < 0.15, "clock rate SD {sd}");
+        // The warp integrates the rate: W(t) against the trapezoidal sum of W'.
+        let dt = 1e-3;
+        let mut w = 0.0;
+        for i in 0..5000 {
+            let (a, b) = (
+                d.clock.integral(i as f64 * dt)[1],
+                d.clock.integral((i + 1) as f64 * dt)[1],
+            );
+            w += 0.5 * (a + b) * dt;
+        }
+        assert!((w - d.clock.integral(5.0)[0]).abs() < 1e-8, "warp {w}");
     }
 
     #[test]

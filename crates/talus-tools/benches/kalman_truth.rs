@@ -28,9 +28,10 @@ use kalman_bench::{
     requirements, run_case, walk, worst_q,
 };
 
-/// `--seconds S` and `--seeds N` from the command line (defaults 10 and 5); other arguments
+/// `--seconds S`, `--seeds N` and `--variation X` from the command line (defaults 10, 5 and
+/// 1: X times the stride-to-stride variation of `StrideVariation::healthy`); other arguments
 /// (cargo's `--bench`) are ignored.
-fn options() -> (f64, usize) {
+fn options() -> (f64, usize, f64) {
     let args: Vec<String> = std::env::args().collect();
     let value = |flag: &str| {
         args.iter()
@@ -41,10 +42,11 @@ fn options() -> (f64, usize) {
     (
         value("--seconds").unwrap_or(10.0),
         value("--seeds").map_or(5, |n| n as usize),
+        value("--variation").unwrap_or(1.0),
     )
 }
 
-fn long_case(subject: &Subject, seconds: f64, seeds: usize) -> Case {
+fn long_case(subject: &Subject, seconds: f64, seeds: usize, variation: f64) -> Case {
     let model = &subject.model;
     let mut bodies: Vec<String> = Vec::new();
     for m in model.markers() {
@@ -66,6 +68,16 @@ fn long_case(subject: &Subject, seconds: f64, seeds: usize) -> Case {
             (0.1, 0.5),
         ),
         segment_gaps: (3, bodies, (0.1, 0.5)),
+        variation: Some({
+            let h = talus_synth::StrideVariation::healthy(0);
+            talus_synth::StrideVariation {
+                period_sd: variation * h.period_sd,
+                gain_sd: variation * h.gain_sd,
+                offset_sd: variation * h.offset_sd,
+                offset_sd_m: variation * h.offset_sd_m,
+                seed: 0,
+            }
+        }),
     }
 }
 
@@ -93,9 +105,9 @@ fn truth_list(subject: &Subject) -> String {
     out
 }
 
-fn report(subject: &Subject, seconds: f64, seeds: usize) {
+fn report(subject: &Subject, seconds: f64, seeds: usize, variation: f64) {
     println!("{}", truth_list(subject));
-    let case = long_case(subject, seconds, seeds);
+    let case = long_case(subject, seconds, seeds, variation);
     let summary = run_case(subject, &case);
     let title = format!(
         "### {}: {seconds} s at 100 Hz, {seeds} seeds, 2 mm noise, 1 % outliers at 30 mm, per trial 4 single-marker and 3 whole-segment gaps of 0.1-0.5 s",
@@ -152,7 +164,7 @@ fn report(subject: &Subject, seconds: f64, seeds: usize) {
 }
 
 fn main() {
-    let (seconds, seeds) = options();
+    let (seconds, seeds, variation) = options();
     let (Some(walk_path), Some(kul_path)) = (
         talus_testkit::shared_or_skip("kalman_truth bench", WALK),
         talus_testkit::shared_or_skip("kalman_truth bench", KUL),
@@ -161,9 +173,14 @@ fn main() {
     };
     let walk = walk(&walk_path);
     let kul = kul_subject(&kul_path, &walk);
-    report(&kul, seconds, seeds);
+    report(&kul, seconds, seeds, variation);
     match std::env::var_os(RAJAGOPAL_ENV) {
-        Some(p) => report(&rajagopal_subject(p.as_ref(), &walk), seconds, seeds),
+        Some(p) => report(
+            &rajagopal_subject(p.as_ref(), &walk),
+            seconds,
+            seeds,
+            variation,
+        ),
         None => println!(
             "SKIP Rajagopal model: set {RAJAGOPAL_ENV} to a Rajagopal-type .osim (e.g. opensim-models' Models/Rajagopal/Rajagopal2016.osim)"
         ),

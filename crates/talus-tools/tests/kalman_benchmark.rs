@@ -26,7 +26,12 @@
 //!   right-foot segment (0.4 s; issue: up to 0.5 s), the segments calcaneus, midfoot,
 //!   forefoot and toes taken in turn by the four seeds (so each is unseen once), the marker
 //!   drawn by the seed; gaps placed at random inside the trial less its ends.
-//! * Trial: 1.2 s at 100 Hz (120 frames), 4 seeds.
+//! * Stride-to-stride variation (talus-synth `StrideVariation::healthy`: stride time CV 2 %,
+//!   excursions 5 % and offsets 1 degree SD, slow random functions), so that no two cycles of
+//!   a long trial are alike.
+//! * Trial: 1.2 s at 100 Hz (120 frames), 4 seeds. Shorter than two cycles, so the smoother's
+//!   cycle fill has no donor here: its gaps test the motion model's bridge alone (the long
+//!   trials of the bench test the fill).
 //!
 //! # The methods
 //! * per-frame IK, `IkMethod::Frame`, default settings (every marker weight 1, its robust
@@ -49,9 +54,10 @@
 //!
 //! # The requirements asserted (issue 11, "Show")
 //! In each region the smoother's RMS error of q, qd and qdd below the filtered per-frame
-//! IK's; its largest q error below 10 degrees in every region (not met inside gaps on
-//! 2026-12-21: printed as such, and asserted below the filtered per-frame IK's largest error
-//! there); its q coverage within 90-97 %
+//! IK's; its largest q error below 10 degrees in every region (inside gaps of this short
+//! trial, where only the bridge works, not met on 2026-12-21: printed as such, and asserted
+//! below the filtered per-frame IK's largest error there; met in the long trials of the
+//! bench, where the cycle fill works); its q coverage within 90-97 %
 //! (95.4 % for an exact Gaussian posterior; the band allows for a finite sample and a
 //! slightly non-Gaussian one, and fails a smoother that is over- or under-confident).
 //!
@@ -107,6 +113,7 @@ fn kalman_smoother_beats_filtered_per_frame_ik_on_the_kul_foot() {
             RIGHT_FOOT.iter().map(|s| s.to_string()).collect(),
             (0.4, 0.4),
         ),
+        variation: Some(talus_synth::StrideVariation::healthy(0)),
     };
     let summary = run_case(&subject, &case);
     eprintln!(

@@ -25,8 +25,12 @@
 //!   `qd_rms^2 HOLD_TIME dt` (`qd_rms` the RMS speed of its per-frame series, [`HOLD_TIME`]
 //!   0.2 s) and qd and qdd restart from their prior variances, so that the estimate stays at
 //!   the value of the nearest frame that determines it with a standard deviation that grows
-//!   with the distance. Either way a warning names the coordinate, the frames and the largest
-//!   standard deviation (code `unobservable`).
+//!   with the distance. In a cyclic trial (walking, running) every such gap is then filled
+//!   from the same coordinate one cycle earlier or later, fused with the bridge or hold by
+//!   inverse variances, with the prediction's variance measured on gaps of the same length
+//!   placed in the trial where the coordinate is seen ([`super::cycle`];
+//!   [`KalmanSettings::cycle_fill`]). Either way a warning names the coordinate, the frames
+//!   and the largest standard deviation (code `unobservable`).
 //! * Measurement: the positions of the present marker tasks, `y_i = x_i(q) + v_i`,
 //!   `v_i ~ N(0, sigma_i^2 / (w_i u_i) I3)` with a heavy-tailed likelihood for outliers: the
 //!   first two iterations of each frame re-weight each marker by
@@ -120,6 +124,10 @@ pub struct KalmanSettings {
     pub outlier_report: f64,
     /// Initial standard deviations of q (rad or m), qd (per s) and qdd (per s^2).
     pub initial_std: [f64; 3],
+    /// Fill the gaps of a cyclic trial (walking, running) from the same coordinate one cycle
+    /// earlier or later, fused with the motion model's bridge ([`super::cycle`]); `false`
+    /// keeps the bridge alone.
+    pub cycle_fill: bool,
 }
 
 impl Default for KalmanSettings {
@@ -133,6 +141,7 @@ impl Default for KalmanSettings {
             outlier_dof: 4.0,
             outlier_report: 50.0,
             initial_std: [0.1, 10.0, 500.0],
+            cycle_fill: true,
         }
     }
 }
@@ -736,13 +745,34 @@ fn run_smoother_in_blocks(
         }
         first = false;
     }
-    let sm_out = Smoothed {
+    let mut sm_out = Smoothed {
         xs: bw.xs,
         var: bw.var,
         iterations,
         gated,
     };
-    warn_unobservable(model, tasks, &time, &pass, &holds, &sm_out, &mut warnings);
+    let filled = if settings.kalman.cycle_fill {
+        let rotational: Vec<bool> = tasks
+            .free
+            .iter()
+            .map(|&k| model.coordinates()[k].motion_type != MotionType::Translational)
+            .collect();
+        let mut est = super::cycle::Estimates {
+            nf: sm.nf,
+            xs: &mut sm_out.xs,
+            var: &mut sm_out.var,
+            unobs: &pass.unobs,
+        };
+        super::cycle::fill_gaps(&mut est, &time, &rotational)
+    } else {
+        Vec::new()
+    };
+    let gaps = Gaps {
+        pass: &pass,
+        holds: &holds,
+        filled: &filled,
+    };
+    warn_unobservable(model, tasks, &time, &gaps, &sm_out, &mut warnings);
     let mut out = assemble(model, &mut ws, tasks, trial, &frames, &sm_out, warnings)?;
     out.noise = Some(sm.report);
     Ok(out)
@@ -897,6 +927,9 @@ impl<'a> Forward<'a> {
         if step_i > 0 {
             self.predict(tr);
         }
+        if step_i > 0 {
+            self.reenter(step_i);
+        }
         let x_pred = self.x.clone();
         let p_pred = self.p.clone();
         let obs = self.tasks.observations(trial, fi);
@@ -954,6 +987,49 @@ impl<'a> Forward<'a> {
             dt: tr.dt,
         };
         (step, iterations, outliers)
+    }
+
+    /// The prediction of a coordinate that markers determine again at step `k` after a gap
+    /// (unobservable at `k - 1`): an angle is moved by whole turns to the turn nearest the
+    /// per-frame solution `z`, and where it is still more than 3 SD from `z` (the bridge
+    /// spun on, or left with the entry velocity) the coordinate restarts at `z`: q variance
+    /// `P_qq + (q- - z)^2`, qd and qdd zero with the prior variances of a held coordinate,
+    /// no covariance with the rest (a larger process noise into this step; the backward pass
+    /// reads this prediction as it reads any other). Without it the returning markers sit
+    /// far out in the Student-t tail, are down-weighted as outliers, and the estimate stays
+    /// off (seen on a Rajagopal-model trial: an ankle a turn away after a 0.3 s gap of the
+    /// tibia and calcaneus, then swinging between its range limits).
+    fn reenter(&mut self, k: usize) {
+        let (nf, n) = (self.sm.nf, self.sm.n);
+        let (now, before) = (self.pass.unobservable(k), self.pass.unobservable(k - 1));
+        for (i, &z) in self.pass.z(k).iter().enumerate() {
+            if now[i] || !before[i] || !z.is_finite() {
+                continue;
+            }
+            let kq = self.tasks.free[i];
+            if self.model.coordinates()[kq].motion_type != MotionType::Translational {
+                let turn = 2.0 * std::f64::consts::PI;
+                self.x[i] -= turn * ((self.x[i] - z) / turn).round();
+            }
+            let d = self.x[i] - z;
+            if d * d <= 9.0 * self.p[(i, i)] {
+                continue;
+            }
+            let q_var = self.p[(i, i)] + d * d;
+            for b in 0..3 {
+                let r = b * nf + i;
+                for c in 0..n {
+                    self.p[(r, c)] = 0.0;
+                    self.p[(c, r)] = 0.0;
+                }
+            }
+            self.x[i] = z;
+            self.x[nf + i] = 0.0;
+            self.x[2 * nf + i] = 0.0;
+            self.p[(i, i)] = q_var;
+            self.p[(nf + i, nf + i)] = self.sm.hold_prior[i][0];
+            self.p[(2 * nf + i, 2 * nf + i)] = self.sm.hold_prior[i][1];
+        }
     }
 
     /// `w |r|^2 / sigma^2` of marker `i` at the last iterate.
@@ -1348,15 +1424,22 @@ fn runs(n: usize, flag: impl Fn(usize) -> bool) -> Vec<(usize, usize)> {
 /// Warns (code `unobservable`, subject the coordinate) once per run of frames in which the
 /// present markers do not determine a free coordinate, saying how the smoother filled it and
 /// its largest standard deviation there.
+/// Where the coordinates were unobservable and what filled them.
+struct Gaps<'a> {
+    pass: &'a PerFrame,
+    holds: &'a Holds,
+    filled: &'a [super::cycle::Filled],
+}
+
 fn warn_unobservable(
     model: &Model,
     tasks: &IkTasks,
     time: &[f64],
-    pass: &PerFrame,
-    holds: &Holds,
+    gaps: &Gaps,
     sm: &Smoothed,
     warnings: &mut Diagnostics,
 ) {
+    let (pass, holds) = (gaps.pass, gaps.holds);
     let nfr = time.len();
     for (i, &k) in tasks.free.iter().enumerate() {
         let c = &model.coordinates()[k];
@@ -1381,7 +1464,18 @@ fn warn_unobservable(
             let sd = (first..end)
                 .map(|f| sm.var[f][i].sqrt())
                 .fold(0.0_f64, f64::max);
-            let how = if first == 0 {
+            let cyclic = gaps
+                .filled
+                .iter()
+                .find(|g| g.first == first && g.end == end && g.coordinates.contains(&i));
+            let how = if let Some(g) = cyclic {
+                let lags: Vec<String> = g.lags_s.iter().map(|l| format!("{l:+.3}")).collect();
+                format!(
+                    "filled from the same coordinate in the trial's other cycles (donors {} s away; uncertainty from {} trial gaps of the same length) fused with the motion model's estimate",
+                    lags.join(", "),
+                    g.validations
+                )
+            } else if first == 0 {
                 format!("held at its value of frame {end}, where markers first determine it")
             } else if end == nfr {
                 format!(

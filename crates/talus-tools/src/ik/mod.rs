@@ -40,6 +40,7 @@
 //! Units: SI inside (m, rad); the tables made by [`IkOutput::motion_table`] are in degrees for
 //! rotational coordinates (`inDegrees=yes`), like OpenSim's `.mot`.
 
+mod cycle;
 pub mod frame;
 mod hold;
 pub mod kalman;

@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 use talus_model::{Model, MotionType};
 use talus_synth::{
     CurveSource, CycleSpec, FaultSettings, FaultyMarkers, GaitCycle, Gap, GapTarget, Rng,
-    faulty_markers,
+    StrideVariation, faulty_markers,
 };
 use talus_tools::ik::{IkInput, IkMethod, IkSettings};
 use talus_trial::{Series, Table, Trajectory};
@@ -115,6 +115,9 @@ pub struct Case {
     /// Whole-segment gaps per trial: candidates (body names), taken in turn across seeds and
     /// gaps, and lengths range (s).
     pub segment_gaps: (usize, Vec<String>, (f64, f64)),
+    /// Stride-to-stride variation of the truth (seeded by the trial's seed); `None`: every
+    /// cycle the same.
+    pub variation: Option<StrideVariation>,
 }
 
 impl Case {
@@ -330,10 +333,15 @@ pub fn run_trial(subject: &Subject, case: &Case, i: usize, seed: u64) -> TrialRe
     let model = &subject.model;
     let nq = model.nq();
     let time = case.time();
-    let truth = subject
-        .cycle
-        .trajectory(model, time.clone())
-        .expect("truth");
+    let truth = match &case.variation {
+        Some(v) => subject.cycle.trajectory_varied(
+            model,
+            time.clone(),
+            &StrideVariation { seed, ..v.clone() },
+        ),
+        None => subject.cycle.trajectory(model, time.clone()),
+    }
+    .expect("truth");
     let settings = FaultSettings {
         noise_m: case.noise_m,
         outlier_fraction: case.outlier_fraction,
