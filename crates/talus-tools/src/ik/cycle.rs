@@ -108,14 +108,51 @@ impl Span {
     }
 }
 
+/// Prefix sums of the mismatch terms at one lag (see [`Reader::row`]).
+struct Row {
+    sum: Vec<f64>,
+    count: Vec<usize>,
+}
+
+/// The rows of one group of gap coordinates, by lag (shared by the gaps of that group).
+type Rows = std::collections::HashMap<isize, Row>;
+
 struct Reader<'s, 'a> {
     s: &'s Estimates<'a>,
     frames: usize,
     /// Moving rotational coordinates and their variances.
     moving: Vec<(usize, f64)>,
+    /// Per moving coordinate, its q over the frames divided by `sqrt(2 var)`, NaN where
+    /// markers do not determine it (so that a difference with such a frame is NaN).
+    scaled: Vec<Vec<f64>>,
 }
 
-impl Reader<'_, '_> {
+impl<'s, 'a> Reader<'s, 'a> {
+    fn new(s: &'s Estimates<'a>, frames: usize, rotational: &[bool]) -> Self {
+        let moving = moving(s, frames, rotational);
+        let scaled = moving
+            .iter()
+            .map(|&(c, v)| {
+                let f = 1.0 / (2.0 * v).sqrt();
+                (0..frames)
+                    .map(|k| {
+                        if s.unobs[k * s.nf + c] {
+                            f64::NAN
+                        } else {
+                            s.xs[k][c] * f
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
+        Reader {
+            s,
+            frames,
+            moving,
+            scaled,
+        }
+    }
+
     fn seen(&self, k: usize, i: usize) -> bool {
         !self.s.unobs[k * self.s.nf + i]
     }
@@ -128,20 +165,29 @@ impl Reader<'_, '_> {
     /// coordinates not in `skip`, where both samples are determined.
     fn mismatch(&self, window: std::ops::Range<usize>, lag: isize, skip: &[usize]) -> (f64, usize) {
         let (mut sum, mut count) = (0.0, 0);
-        for k in window {
-            let Some(j) = k.checked_add_signed(-lag).filter(|&j| j < self.frames) else {
+        let window = self.lagged(window, lag);
+        for (&(c, _), a) in self.moving.iter().zip(&self.scaled) {
+            if skip.contains(&c) {
                 continue;
-            };
-            for &(c, v) in &self.moving {
-                if skip.contains(&c) || !self.seen(k, c) || !self.seen(j, c) {
-                    continue;
+            }
+            for k in window.clone() {
+                let d = a[k] - a[k.wrapping_add_signed(-lag)];
+                if d.is_finite() {
+                    sum += d * d;
+                    count += 1;
                 }
-                let d = self.q(k, c) - self.q(j, c);
-                sum += d * d / (2.0 * v);
-                count += 1;
             }
         }
         (sum, count)
+    }
+
+    /// The frames `k` of `window` whose `k - lag` is a frame of the trial.
+    fn lagged(&self, window: std::ops::Range<usize>, lag: isize) -> std::ops::Range<usize> {
+        let lo = window.start.max(lag.max(0) as usize);
+        let hi = window
+            .end
+            .min((self.frames as isize + lag.min(0)).max(0) as usize);
+        lo..hi.max(lo)
     }
 
     /// The cycle in frames (module doc, step 1), or `None` for a trial that is not cyclic.
@@ -174,17 +220,59 @@ impl Reader<'_, '_> {
         (at(best) < CYCLIC_MISMATCH).then_some(best)
     }
 
+    /// Prefix sums over the frames of the [`Reader::mismatch`] terms at `lag`, without the
+    /// coordinates `skip`: the mismatch of any window is then two lookups.
+    fn row(&self, lag: isize, skip: &[usize]) -> Row {
+        let mut sum = vec![0.0; self.frames + 1];
+        let mut count = vec![0; self.frames + 1];
+        let window = self.lagged(0..self.frames, lag);
+        for (&(c, _), a) in self.moving.iter().zip(&self.scaled) {
+            if skip.contains(&c) {
+                continue;
+            }
+            for k in window.clone() {
+                let d = a[k] - a[k.wrapping_add_signed(-lag)];
+                if d.is_finite() {
+                    sum[k + 1] += d * d;
+                    count[k + 1] += 1;
+                }
+            }
+        }
+        for k in 0..self.frames {
+            sum[k + 1] += sum[k];
+            count[k + 1] += count[k];
+        }
+        Row { sum, count }
+    }
+
+    /// The mean mismatch of `window` at `lag` without the coordinates `skip` (0 if nothing
+    /// is compared), from the prefix sums of `rows` (computed on first use).
+    fn window_cost(
+        &self,
+        rows: &mut Rows,
+        window: &std::ops::Range<usize>,
+        lag: isize,
+        skip: &[usize],
+    ) -> f64 {
+        let row = rows.entry(lag).or_insert_with(|| self.row(lag, skip));
+        let n = row.count[window.end] - row.count[window.start];
+        if n == 0 {
+            0.0
+        } else {
+            (row.sum[window.end] - row.sum[window.start]) / n as f64
+        }
+    }
+
     /// The donor lag near `base` for `span` of `group` (module doc, step 2): the lag of least
     /// mismatch within the search, or `None` when the group is not determined over the frames
     /// the prediction reads at that lag (a worse lag is not taken instead: the validation gaps
     /// would then score donors the real gap does not use).
     fn align(
         &self,
+        rows: &mut Rows,
         span: Span,
         group: &[usize],
-        base: isize,
-        search: isize,
-        w: usize,
+        (base, search, w): (isize, isize, usize),
     ) -> Option<isize> {
         let reads = span.reads();
         let window = span.first.saturating_sub(w)..(span.end + w).min(self.frames);
@@ -207,8 +295,7 @@ impl Reader<'_, '_> {
             if lag == 0 {
                 continue;
             }
-            let (s, n) = self.mismatch(window.clone(), lag, group);
-            let cost = if n == 0 { 0.0 } else { s / n as f64 };
+            let cost = self.window_cost(rows, &window, lag, group);
             if best.is_none_or(|(_, b)| cost < b) {
                 best = Some((lag, cost));
             }
@@ -219,15 +306,15 @@ impl Reader<'_, '_> {
     /// Donor lags of `span` for the multiples `ms` of `period` (all of them or `None`).
     fn donors(
         &self,
+        rows: &mut Rows,
         span: Span,
         group: &[usize],
-        period: usize,
+        (period, w): (usize, usize),
         ms: &[isize],
-        w: usize,
     ) -> Option<Vec<isize>> {
         let search = ((LAG_SEARCH * period as f64).round() as isize).max(1);
         ms.iter()
-            .map(|&m| self.align(span, group, m * period as isize, search, w))
+            .map(|&m| self.align(rows, span, group, (m * period as isize, search, w)))
             .collect()
     }
 
@@ -340,18 +427,16 @@ pub(crate) fn fill_gaps(s: &mut Estimates, time: &[f64], rotational: &[bool]) ->
     if gap_list.is_empty() {
         return Vec::new();
     }
-    let reader = Reader {
-        moving: moving(s, frames, rotational),
-        s: &*s,
-        frames,
-    };
+    let reader = Reader::new(s, frames, rotational);
     let Some(period) = reader.period(dt) else {
         return Vec::new();
     };
     let w = (ALIGN_WINDOW_S / dt).round() as usize;
     let mut fills = Vec::new();
+    let mut rows: std::collections::HashMap<Vec<usize>, Rows> = std::collections::HashMap::new();
     for (span, group) in gap_list {
-        if let Some(f) = gap_fill(&reader, span, &group, period, w, time, dt) {
+        let cache = rows.entry(group.clone()).or_default();
+        if let Some(f) = gap_fill(&reader, cache, span, &group, (period, w), time) {
             fills.push(f);
         }
     }
@@ -394,24 +479,24 @@ type PerFrame3 = Vec<Vec<[f64; 3]>>;
 /// 2-4), or `None` without donors or enough validation gaps.
 fn gap_fill(
     r: &Reader,
+    rows: &mut Rows,
     span: Span,
     group: &[usize],
-    period: usize,
-    w: usize,
+    (period, w): (usize, usize),
     time: &[f64],
-    dt: f64,
 ) -> Option<(Filled, PerFrame3, PerFrame3)> {
+    let dt = time[1] - time[0];
     let len = span.end - span.first;
     let mut ms = Vec::new();
     for m in [1, -1, 2, -2] {
-        if ms.len() < 2 && r.donors(span, group, period, &[m], w).is_some() {
+        if ms.len() < 2 && r.donors(rows, span, group, (period, w), &[m]).is_some() {
             ms.push(m);
         }
     }
     if ms.is_empty() {
         return None;
     }
-    let lags = r.donors(span, group, period, &ms, w)?;
+    let lags = r.donors(rows, span, group, (period, w), &ms)?;
     let predictions: PerFrame3 = group
         .iter()
         .map(|&c| r.predict(span, c, &lags, time))
@@ -428,7 +513,7 @@ fn gap_fill(
         if !sim.reads().all(|k| group.iter().all(|&c| r.seen(k, c))) {
             continue;
         }
-        let Some(sim_lags) = r.donors(sim, group, period, &ms, w) else {
+        let Some(sim_lags) = r.donors(rows, sim, group, (period, w), &ms) else {
             continue;
         };
         for (gi, &c) in group.iter().enumerate() {
@@ -594,11 +679,7 @@ mod tests {
             var: &mut var,
             unobs: &unobs,
         };
-        let r = Reader {
-            moving: moving(&s, 1200, &[true, true]),
-            s: &s,
-            frames: 1200,
-        };
+        let r = Reader::new(&s, 1200, &[true, true]);
         assert_eq!(r.period(uniform_step(&time).unwrap()), Some(90));
     }
 }

@@ -390,7 +390,7 @@ fn record_frame(
     // `observe` on `l / wmean` (`1 / [(l / wmean)^-1]_cc = 1 / (wmean [l^-1]_cc)`).
     let var = ridged(l)
         .cholesky()
-        .map(|c| c.inverse().diagonal())
+        .map(|c| super::observe::inverse_diagonal(c.l_dirty()))
         .unwrap_or_else(|| DVector::from_element(nf, f64::INFINITY));
     let unobs: Vec<bool> = var
         .iter()

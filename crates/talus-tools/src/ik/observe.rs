@@ -12,7 +12,7 @@
 //! 0.5 m. A lone marker 3 cm from a joint axis gives 9e-4 (observable, poorly); all markers of
 //! a segment missing give 0 for the coordinates that only that segment's markers see.
 
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, DVector};
 use talus_dynamics::{Workspace, point_jacobian_dq_into};
 use talus_model::Model;
 
@@ -172,20 +172,74 @@ pub(crate) fn conditional_unobservable(info: &DMatrix<f64>) -> Vec<bool> {
         reg[(c, c)] += 1e-12 * scale;
     }
     match reg.cholesky() {
-        Some(ch) => {
-            let inv = ch.inverse();
-            (0..nf)
-                .map(|c| 1.0 / inv[(c, c)] < UNOBSERVABLE_INFORMATION)
-                .collect()
-        }
+        Some(ch) => inverse_diagonal(ch.l_dirty())
+            .iter()
+            .map(|&v| 1.0 / v < UNOBSERVABLE_INFORMATION)
+            .collect(),
         // Not positive definite even regularised (non-finite entries): trust nothing.
         None => vec![true; nf],
     }
 }
 
+/// The diagonal of `A^-1` from the Cholesky factor `L` of `A = L L^T` (its lower triangle
+/// read, the upper ignored): the squared column norms of `L^-1`, each column by forward
+/// substitution on a column of the identity (`n^3 / 6` multiplications, where
+/// `Cholesky::inverse` forms the whole inverse with two full triangular solves, `2 n^3`).
+pub(crate) fn inverse_diagonal(l: &DMatrix<f64>) -> DVector<f64> {
+    let n = l.nrows();
+    let mut x = vec![0.0; n];
+    DVector::from_fn(n, |j, _| {
+        // Column j of L^-1: zero above row j.
+        x[j..].iter_mut().for_each(|v| *v = 0.0);
+        x[j] = 1.0;
+        let mut norm = 0.0;
+        for m in j..n {
+            let xm = x[m] / l[(m, m)];
+            x[m] = xm;
+            norm += xm * xm;
+            if xm != 0.0 {
+                let col = l.column(m);
+                for k in m + 1..n {
+                    x[k] -= col[k] * xm;
+                }
+            }
+        }
+        norm
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The diagonal of the inverse against nalgebra's whole inverse, on a symmetric positive
+    /// definite matrix with a spread of scales (1e-3 to 1e3: as an information matrix of
+    /// angles and translations), to 1e-12 relative (both are backward stable; the condition
+    /// number here is about 1e7, so 1e-16 x 1e7 bounds the difference of the two results).
+    #[test]
+    fn the_inverse_diagonal_is_the_inverse_s() {
+        let n = 30;
+        let b = DMatrix::<f64>::from_fn(n, n, |i, j| ((i * 7 + j * 13) % 17) as f64 / 17.0 - 0.4);
+        let s = DMatrix::<f64>::from_fn(n, n, |i, j| {
+            if i == j {
+                10f64.powf(-3.0 + 6.0 * i as f64 / (n - 1) as f64).sqrt()
+            } else {
+                0.0
+            }
+        });
+        let a = &s * (&b * b.transpose() + DMatrix::identity(n, n)) * &s;
+        let ch = a.clone().cholesky().expect("positive definite");
+        let want = ch.inverse().diagonal();
+        let got = inverse_diagonal(ch.l_dirty());
+        for i in 0..n {
+            assert!(
+                (got[i] - want[i]).abs() <= 1e-12 * want[i].abs(),
+                "{i}: {} vs {}",
+                got[i],
+                want[i]
+            );
+        }
+    }
 
     /// Two coordinates seen only together (a rank-one information) are both unobservable; a
     /// third seen on its own is not, whatever the scale of the others.
