@@ -172,6 +172,12 @@ pub const MUSCLES: &str = include_str!("../data/muscles.csv");
 pub const MARKERS: &str = include_str!("../data/markers.csv");
 /// `data/extrinsic_muscles.csv`.
 pub const EXTRINSIC: &str = include_str!("../data/extrinsic_muscles.csv");
+/// `data/rerouted_paths.csv` (paths rebuilt at the metatarsal heads; issue 12).
+pub const REROUTED: &str = include_str!("../data/rerouted_paths.csv");
+/// `data/muscle_actions.csv` (expected muscle actions; issue 12).
+pub const MUSCLE_ACTIONS: &str = include_str!("../data/muscle_actions.csv");
+/// `data/muscle_action_deviations.csv` (documented disagreements with the action table).
+pub const ACTION_DEVIATIONS: &str = include_str!("../data/muscle_action_deviations.csv");
 
 /// All definition tables, parsed.
 #[derive(Debug, Clone)]
@@ -188,6 +194,8 @@ pub struct Definition {
     pub markers: Table,
     /// Extrinsic-muscle insertion rules for grafting.
     pub extrinsic: Table,
+    /// Paths rebuilt at the metatarsal heads.
+    pub rerouted: Table,
 }
 
 impl Definition {
@@ -203,6 +211,7 @@ impl Definition {
             muscles: Table::parse("muscles.csv", MUSCLES)?,
             markers: Table::parse("markers.csv", MARKERS)?,
             extrinsic: Table::parse("extrinsic_muscles.csv", EXTRINSIC)?,
+            rerouted: Table::parse("rerouted_paths.csv", REROUTED)?,
         })
     }
 }

@@ -8,6 +8,7 @@ use talus_model::{
 };
 
 use crate::data::Definition;
+use crate::reroute::{self, Heads, Rerouted, Rule};
 use crate::{DEFAULT_BODY_MASS, Dof, FootError, FootOptions, LawChoice, SHANK_MASS_FRACTION, Side};
 
 /// The five foot segments, proximal to distal (definition-file names).
@@ -343,15 +344,19 @@ fn add_joints(
     Ok(kul_ankle.unwrap_or_default())
 }
 
-/// The ligaments `<name>_<side>` with their law under `opts` and resting length.
+/// The ligaments `<name>_<side>` with their law under `opts` and resting length (a windlass
+/// band's is set after the build, [`finish_model`]).
 fn add_ligaments(
     mb: &mut ModelBuilder,
     def: &Definition,
     opts: &FootOptions,
     placement: &Placement,
 ) -> Result<(), FootError> {
+    let (heads, rules) = (Heads::new(def)?, reroute::rules(def)?);
+    let side = placement.bodies.side;
     for r in def.ligaments.iter() {
-        let name = format!("{}_{}", r.str("name")?, placement.bodies.side.suffix());
+        let base = r.str("name")?;
+        let name = format!("{base}_{}", side.suffix());
         let law = ligament_law(
             r.num("nominal_force_N")?,
             r.num("nominal_strain")?,
@@ -359,10 +364,48 @@ fn add_ligaments(
             r.num("a1")?,
             opts,
         );
-        let p = placement.path(&name, r.path("path")?);
+        let Rerouted {
+            points: pts,
+            cylinder_at,
+        } = rerouted(&heads, &rules, base, r.path("path")?)?;
+        let origin = match cylinder_at {
+            Some(_) => {
+                reroute::neutral_origin(def, &pts[0].0)? + pts[0].1
+                    - reroute::neutral_origin(def, "forefoot")?
+            }
+            None => Vec3::zeros(),
+        };
+        let mut p = placement.path(&name, pts);
+        if let Some(head) = cylinder_at {
+            let (w, pw) = reroute::head_cylinder(
+                &heads,
+                format!("MetatarsalHead_{name}"),
+                placement.bodies.body("forefoot"),
+                (head, heads.band_axis(origin, head)),
+                side,
+            );
+            mb.add_wrap_object(w);
+            p.wraps.push(pw);
+        }
         mb.add_ligament(name, p, r.num("resting_length_m")?, law);
     }
     Ok(())
+}
+
+/// `pts` rebuilt by `name`'s rule in `rules`, if it has one (unchanged otherwise).
+fn rerouted(
+    heads: &Heads,
+    rules: &[(String, Rule)],
+    name: &str,
+    pts: Vec<(String, Vec3)>,
+) -> Result<Rerouted, FootError> {
+    match rules.iter().find(|(n, _)| n == name) {
+        Some((_, rule)) => reroute::reroute(heads, name, *rule, pts),
+        None => Ok(Rerouted {
+            points: pts,
+            cylinder_at: None,
+        }),
+    }
 }
 
 /// The intrinsic muscles as path actuators `<name>_<side>`, controls in [0, 1].
@@ -371,11 +414,41 @@ fn add_intrinsic_muscles(
     def: &Definition,
     placement: &Placement,
 ) -> Result<(), FootError> {
+    let (heads, rules) = (Heads::new(def)?, reroute::rules(def)?);
     for r in def.muscles.iter() {
-        let name = format!("{}_{}", r.str("name")?, placement.bodies.side.suffix());
-        let p = placement.path(&name, r.path("path")?);
+        let base = r.str("name")?;
+        let name = format!("{base}_{}", placement.bodies.side.suffix());
+        let pts = rerouted(&heads, &rules, base, r.path("path")?)?.points;
+        let p = placement.path(&name, pts);
         mb.add_actuator(name, p, r.num("optimal_force_N")?, [0.0, 1.0]);
     }
+    Ok(())
+}
+
+/// After the build: each windlass band's resting length keeps the KUL band's default-pose
+/// strain (README "Rerouted paths").
+pub(crate) fn finish_model(
+    model: &mut Model,
+    def: &Definition,
+    sides: &[Side],
+) -> Result<(), FootError> {
+    let rules = reroute::rules(def)?;
+    let mut strains = Vec::new();
+    for r in def.ligaments.iter() {
+        let base = r.str("name")?;
+        if rules
+            .iter()
+            .any(|(n, rule)| n == base && *rule == Rule::Windlass)
+        {
+            let eps = reroute::neutral_polyline_length(def, &r.path("path")?)?
+                / r.num("resting_length_m")?
+                - 1.0;
+            for s in sides {
+                strains.push((format!("{base}_{}", s.suffix()), eps));
+            }
+        }
+    }
+    reroute::windlass_resting_lengths(model, &strains);
     Ok(())
 }
 
@@ -522,7 +595,9 @@ pub fn build_foot(opts: &FootOptions) -> Result<Model, FootError> {
             &|_| false,
         )?;
     }
-    Ok(mb.build()?)
+    let mut model = mb.build()?;
+    finish_model(&mut model, &def, opts.sides.list())?;
+    Ok(model)
 }
 
 /// Counts of what one foot adds: (segments, coordinates, path actuators, ligaments, markers)

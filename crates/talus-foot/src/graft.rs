@@ -140,7 +140,10 @@ pub fn graft_with_report(
     add_forces(&mut mb, &mover, &rules, &dropped_wraps, &mut report)?;
     add_leg_markers(&mut mb, &mover, &mut report)?;
     add_couplers(&mut mb, leg, &removed_coords, &mut report);
-    Ok((mb.build()?, report))
+    let mut model = mb.build()?;
+    let sides: Vec<Side> = feet.mounts.iter().map(|(s, _)| *s).collect();
+    crate::foot::finish_model(&mut model, &def, &sides)?;
+    Ok((model, report))
 }
 
 /// A [`FootError::Graft`] on `leg`.

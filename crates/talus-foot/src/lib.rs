@@ -16,16 +16,23 @@
 //! is the mirror image of the right (points `z -> -z`, axes `[-ax, -ay, az]`), so a coordinate
 //! of the same sign means the same anatomical motion on both sides (README "Signs").
 
+mod actions;
 mod conditioning;
 pub mod data;
 mod foot;
 mod graft;
+mod reroute;
 
+pub use actions::{
+    ActionCheck, ActionDeviation, ActionReport, Expected, action_column, check_actions,
+    documented_deviations, expected_of, moment_arm_curve, side_muscles, sweep_angles,
+};
 pub use conditioning::{
     Conditioning, FOOT_JOINTS, conditioning, foot_conditioning, foot_coordinates, joint_coordinates,
 };
 pub use foot::{build_foot, foot_elements, ligament_law};
 pub use graft::{GraftReport, graft, graft_with_report};
+pub use reroute::{EXTENSOR_DISTAL, FLEXOR_DISTAL, HEAD_CYLINDER_LENGTH, HEAD_RADIUS};
 pub use talus_model::YieldRegion;
 
 /// Default foot mass as a fraction of body mass: 1.45 % (Dempster via Winter 2009,

@@ -100,6 +100,15 @@ fn counts_per_side() {
     }
 }
 
+/// The elements whose KUL path is rebuilt at the metatarsal heads (`data/rerouted_paths.csv`).
+fn rerouted_names() -> Vec<String> {
+    let def = talus_foot::data::Definition::load().unwrap();
+    def.rerouted
+        .iter()
+        .map(|r| r.str("name").unwrap().to_string())
+        .collect()
+}
+
 #[test]
 fn parameters_tied_to_thesis_tables() {
     let Some(lp) = talus_testkit::shared_or_skip(
@@ -111,6 +120,7 @@ fn parameters_tied_to_thesis_tables() {
     let ligs = read_csv(&lp);
     let muscles = read_csv(&lp.with_file_name("intrinsic_muscles.csv"));
     let def = talus_foot::data::Definition::load().unwrap();
+    let rerouted = rerouted_names();
     let m = model(Dof::Eight);
     assert_eq!(def.ligaments.rows.len(), ligs.len());
     for r in def.ligaments.iter() {
@@ -142,6 +152,9 @@ fn parameters_tied_to_thesis_tables() {
         // Resting length: the KUL generic value, ~0.87 x the thesis (scaled-subject) value. The
         // thesis prints L0 to 1 mm, so an 8 mm ligament's ratio scatters by +-6 %: band 0.80-0.95
         // (a thesis L0 would give 1.0).
+        if rerouted.iter().any(|n| format!("{n}_r") == lig.name) {
+            continue; // windlass band: L0 keeps the KUL neutral strain (geometry test)
+        }
         let ratio = lig.resting_length / num("resting_length_m");
         assert!(
             (0.80..=0.95).contains(&ratio),
@@ -316,6 +329,7 @@ fn geometry_matches_kul_generic_model() {
     };
     let kul = talus_osim::load_model(&p).unwrap().model;
     let m = model(Dof::Eight);
+    let rerouted = rerouted_names();
     let mut wk = Workspace::new(&kul);
     let mut wm = Workspace::new(&m);
     for k in 0..10 {
@@ -359,6 +373,21 @@ fn geometry_matches_kul_generic_model() {
                 let kl = kl.unwrap_or_else(|| panic!("{}", l.name));
                 let a = path_length(&m, &wm, &l.path, &q);
                 let b = path_length(&kul, &wk, &kl.path, &qk);
+                if rerouted.iter().any(|n| n == base) {
+                    // A windlass band (README "Rerouted paths"): its default-pose strain is
+                    // KUL's (1e-12), its path is not.
+                    if k == 0 {
+                        let (d, dk) = (m.default_q(), kul.default_q());
+                        let (mut w0, mut wk0) = (Workspace::new(&m), Workspace::new(&kul));
+                        w0.update_positions(&m, &d);
+                        wk0.update_positions(&kul, &dk);
+                        let e = path_length(&m, &w0, &l.path, &d) / l.resting_length;
+                        let ek = path_length(&kul, &wk0, &kl.path, &dk) / kl.resting_length;
+                        assert!((e - ek).abs() <= 1e-12, "{}: {e} vs KUL {ek}", l.name);
+                    }
+                    n += 1;
+                    continue;
+                }
                 // Same points, same joints: round-off only (1e-12 m).
                 assert!(
                     (a - b).abs() <= 1e-12,
@@ -374,6 +403,11 @@ fn geometry_matches_kul_generic_model() {
                 .filter(|l| l.name.ends_with(&format!("_{s}")))
             {
                 let ka = kul.actuators().iter().find(|x| x.name == a.name).unwrap();
+                if rerouted.iter().any(|n| format!("{n}_{s}") == a.name) {
+                    // Rebuilt at the metatarsal heads; tests/muscle_actions.rs checks it.
+                    n += 1;
+                    continue;
+                }
                 let (la, lb) = (
                     path_length(&m, &wm, &a.path, &q),
                     path_length(&kul, &wk, &ka.path, &qk),
@@ -410,8 +444,14 @@ fn geometry_matches_kul_generic_model() {
     }
 }
 
+/// Bound on |r + dL/dq| (m) for the windlass bands: measured 7.8e-4 m at the test poses (up to
+/// 1 rad from neutral on every coordinate at once), where a band leaves the plane normal to its
+/// cylinder (0 in the default pose, where the plane is normal by construction).
+const WRAPPED_FD: f64 = 1e-3;
+
 #[test]
 fn moment_arms_are_minus_dl_dq() {
+    let mut worst_wrapped = 0.0f64;
     for dof in [Dof::Eight, Dof::Fifteen] {
         let m = model(dof);
         let mut ws = Workspace::new(&m);
@@ -443,15 +483,29 @@ fn moment_arms_are_minus_dl_dq() {
                     let fd =
                         -(path_length(&m, &wp, p, &qp) - path_length(&m, &wmn, p, &qm)) / (2.0 * h);
                     // Central differences, h = 1e-6: truncation ~h^2 L''' and round-off ~1e-16/h.
+                    // A path over a windlass cylinder crosses it obliquely: OpenSim's 3D
+                    // cylinder tangent points (an axial-slide heuristic, talus-dynamics path.rs)
+                    // are not exact tangents, so its moment arms, which talus reproduces, differ
+                    // from -dL/dq (bound WRAPPED_FD; the worst is printed).
+                    let e = (fd - pk.moment_arms[c]).abs();
+                    let tol = if p.wraps.is_empty() {
+                        1e-8
+                    } else {
+                        worst_wrapped = worst_wrapped.max(e);
+                        WRAPPED_FD
+                    };
                     assert!(
-                        (fd - pk.moment_arms[c]).abs() <= 1e-8,
-                        "{dof:?} coord {c}: {fd} vs {}",
-                        pk.moment_arms[c]
+                        e <= tol,
+                        "{dof:?} coord {} pose {k}: {fd} vs {} ({} wraps)",
+                        m.coordinates()[c].name,
+                        pk.moment_arms[c],
+                        p.wraps.len()
                     );
                 }
             }
         }
     }
+    eprintln!("wrapped paths: moment arm vs -dL/dq up to {worst_wrapped:.2e} m");
 }
 
 #[test]
