@@ -259,3 +259,38 @@ pub fn documented_deviations(model_label: &str) -> Result<Vec<ActionDeviation>, 
     }
     Ok(out)
 }
+
+/// The plantar-fascia bands of `side` (`PlantarFascia*`) over MTP dorsiflexion: for each band
+/// its name and `(angle rad, strain L/L0 - 1)` at `angles` of `metatarsophalangeal_pfdf_<s>`,
+/// every other coordinate at its default (README "Windlass").
+///
+/// # Errors
+/// [`FootError::InvalidOption`] if the model has no such coordinate.
+pub fn fascia_strain_curves(
+    model: &Model,
+    side: Side,
+    angles: &[f64],
+) -> Result<Vec<(String, Vec<(f64, f64)>)>, FootError> {
+    let cname = format!("metatarsophalangeal_pfdf_{}", side.suffix());
+    let c = model
+        .find_coordinate(&cname)
+        .ok_or_else(|| FootError::InvalidOption(format!("the model has no coordinate {cname}")))?;
+    let mut q = model.default_q();
+    let mut ws = Workspace::new(model);
+    let bands: Vec<_> = model
+        .ligaments()
+        .iter()
+        .filter(|l| l.name.starts_with("PlantarFascia") && base_name(&l.name, side).is_some())
+        .collect();
+    let mut out: Vec<(String, Vec<(f64, f64)>)> =
+        bands.iter().map(|l| (l.name.clone(), Vec::new())).collect();
+    for &a in angles {
+        q[c.index()] = a;
+        ws.update_positions(model, &q);
+        for (l, (_, curve)) in bands.iter().zip(out.iter_mut()) {
+            let len = talus_dynamics::path_length(model, &ws, &l.path, &q);
+            curve.push((a, len / l.resting_length - 1.0));
+        }
+    }
+    Ok(out)
+}

@@ -25,7 +25,8 @@ mod reroute;
 
 pub use actions::{
     ActionCheck, ActionDeviation, ActionReport, Expected, action_column, check_actions,
-    documented_deviations, expected_of, moment_arm_curve, side_muscles, sweep_angles,
+    documented_deviations, expected_of, fascia_strain_curves, moment_arm_curve, side_muscles,
+    sweep_angles,
 };
 pub use conditioning::{
     Conditioning, FOOT_JOINTS, conditioning, foot_conditioning, foot_coordinates, joint_coordinates,
