@@ -80,7 +80,7 @@ pub struct ActionCheck {
     /// Moment arm at the default pose (m).
     pub neutral: f64,
     /// `(angle rad, moment arm m)` over the coordinate's range, the neutral pose included.
-    pub samples: Vec<(f64, f64)>,
+    pub samples: Curve,
 }
 
 impl ActionCheck {
@@ -137,7 +137,7 @@ pub fn moment_arm_curve(
     c: CoordId,
     q0: &[f64],
     angles: &[f64],
-) -> Vec<(f64, f64)> {
+) -> Curve {
     let mut ws = Workspace::new(model);
     let zero = vec![0.0; model.nq()];
     let mut q = q0.to_vec();
@@ -260,6 +260,9 @@ pub fn documented_deviations(model_label: &str) -> Result<Vec<ActionDeviation>, 
     Ok(out)
 }
 
+/// `(angle rad, value)` samples of one quantity over a coordinate.
+pub type Curve = Vec<(f64, f64)>;
+
 /// The plantar-fascia bands of `side` (`PlantarFascia*`) over MTP dorsiflexion: for each band
 /// its name and `(angle rad, strain L/L0 - 1)` at `angles` of `metatarsophalangeal_pfdf_<s>`,
 /// every other coordinate at its default (README "Windlass").
@@ -270,7 +273,7 @@ pub fn fascia_strain_curves(
     model: &Model,
     side: Side,
     angles: &[f64],
-) -> Result<Vec<(String, Vec<(f64, f64)>)>, FootError> {
+) -> Result<Vec<(String, Curve)>, FootError> {
     let cname = format!("metatarsophalangeal_pfdf_{}", side.suffix());
     let c = model
         .find_coordinate(&cname)
@@ -282,7 +285,7 @@ pub fn fascia_strain_curves(
         .iter()
         .filter(|l| l.name.starts_with("PlantarFascia") && base_name(&l.name, side).is_some())
         .collect();
-    let mut out: Vec<(String, Vec<(f64, f64)>)> =
+    let mut out: Vec<(String, Curve)> =
         bands.iter().map(|l| (l.name.clone(), Vec::new())).collect();
     for &a in angles {
         q[c.index()] = a;

@@ -24,7 +24,7 @@ mod graft;
 mod reroute;
 
 pub use actions::{
-    ActionCheck, ActionDeviation, ActionReport, Expected, action_column, check_actions,
+    ActionCheck, ActionDeviation, ActionReport, Curve, Expected, action_column, check_actions,
     documented_deviations, expected_of, fascia_strain_curves, moment_arm_curve, side_muscles,
     sweep_angles,
 };
