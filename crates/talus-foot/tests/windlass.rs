@@ -1,7 +1,7 @@
 //! The windlass (README "Windlass"): the plantar-fascia bands wrap a cylinder under their
 //! metatarsal head, so each band lengthens with MTP dorsiflexion.
 
-use talus_foot::{Dof, FootOptions, HEAD_RADIUS, Side, fascia_strain_curves};
+use talus_foot::{Dof, FootOptions, Side, fascia_strain_curves};
 
 fn degrees(n: usize, hi: f64) -> Vec<f64> {
     (0..=n)
