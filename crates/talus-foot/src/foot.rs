@@ -8,7 +8,7 @@ use talus_model::{
 };
 
 use crate::data::Definition;
-use crate::reroute::{self, Heads, Rerouted, Rule};
+use crate::reroute::{self, Heads, RerouteRule, Rerouted, Rule};
 use crate::{DEFAULT_BODY_MASS, Dof, FootError, FootOptions, LawChoice, SHANK_MASS_FRACTION, Side};
 
 /// The five foot segments, proximal to distal (definition-file names).
@@ -395,12 +395,12 @@ fn add_ligaments(
 /// `pts` rebuilt by `name`'s rule in `rules`, if it has one (unchanged otherwise).
 fn rerouted(
     heads: &Heads,
-    rules: &[(String, Rule)],
+    rules: &[RerouteRule],
     name: &str,
     pts: Vec<(String, Vec3)>,
 ) -> Result<Rerouted, FootError> {
-    match rules.iter().find(|(n, _)| n == name) {
-        Some((_, rule)) => reroute::reroute(heads, name, *rule, pts),
+    match rules.iter().find(|r| r.name == name) {
+        Some(rule) => reroute::reroute(heads, rule, pts),
         None => Ok(Rerouted {
             points: pts,
             cylinder_at: None,
@@ -438,7 +438,7 @@ pub(crate) fn finish_model(
         let base = r.str("name")?;
         if rules
             .iter()
-            .any(|(n, rule)| n == base && *rule == Rule::Windlass)
+            .any(|r| r.name == base && r.rule == Rule::Windlass)
         {
             let eps = reroute::neutral_polyline_length(def, &r.path("path")?)?
                 / r.num("resting_length_m")?

@@ -114,12 +114,24 @@ impl Heads {
     }
 }
 
-/// The rerouting rules by element name (`data/rerouted_paths.csv`).
-pub(crate) fn rules(def: &Definition) -> Result<Vec<(String, Rule)>, FootError> {
+/// One row of `data/rerouted_paths.csv`.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct RerouteRule {
+    /// Element name (right side, no suffix).
+    pub name: String,
+    /// How the path crosses the MTP joint.
+    pub rule: Rule,
+    /// If given: the origin (first point) is moved to this height `y` (m, its segment frame),
+    /// keeping `x` and `z` (README "Rerouted paths").
+    pub origin_y: Option<f64>,
+}
+
+/// The rerouting rules (`data/rerouted_paths.csv`).
+pub(crate) fn rules(def: &Definition) -> Result<Vec<RerouteRule>, FootError> {
     reroute_rules(&def.rerouted)
 }
 
-fn reroute_rules(t: &Table) -> Result<Vec<(String, Rule)>, FootError> {
+fn reroute_rules(t: &Table) -> Result<Vec<RerouteRule>, FootError> {
     let mut out = Vec::new();
     for r in t.iter() {
         let rule = match r.str("rule")? {
@@ -136,7 +148,15 @@ fn reroute_rules(t: &Table) -> Result<Vec<(String, Rule)>, FootError> {
                 });
             }
         };
-        out.push((r.str("name")?.to_string(), rule));
+        let origin_y = match r.str("origin_y")? {
+            "-" => None,
+            _ => Some(r.num("origin_y")?),
+        };
+        out.push(RerouteRule {
+            name: r.str("name")?.to_string(),
+            rule,
+            origin_y,
+        });
     }
     Ok(out)
 }
@@ -151,10 +171,13 @@ pub(crate) struct Rerouted {
 /// Applies `rule` to the KUL path `pts` of element `name`.
 pub(crate) fn reroute(
     heads: &Heads,
-    name: &str,
-    rule: Rule,
-    pts: Vec<(String, Vec3)>,
+    rr: &RerouteRule,
+    mut pts: Vec<(String, Vec3)>,
 ) -> Result<Rerouted, FootError> {
+    let (name, rule) = (rr.name.as_str(), rr.rule);
+    if let (Some(y), Some(first)) = (rr.origin_y, pts.first_mut()) {
+        first.1.y = y;
+    }
     let bad = |m: &str| FootError::Data {
         file: "rerouted_paths.csv".into(),
         line: 0,
