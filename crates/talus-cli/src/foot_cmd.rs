@@ -173,7 +173,23 @@ pub fn conditioning(
         return Ok(sum);
     }
     sum.step("model");
-    let model = match model {
+    let model = foot_model(dof, model, side, &mut sum)?;
+    sum.step("conditioning");
+    let c = talus_foot::foot_conditioning(&model, side)
+        .with_context(|| format!("the foot coordinates of {}", model.name))?;
+    conditioning_report(&mut sum, &model, side, &c);
+    Ok(sum)
+}
+
+/// The model of `talus foot conditioning` and `talus foot atlas`: the file at `model`, or the
+/// standalone `dof` foot of `side`.
+fn foot_model(
+    dof: usize,
+    model: Option<&Path>,
+    side: talus_foot::Side,
+    sum: &mut Summary,
+) -> Result<talus_model::Model> {
+    Ok(match model {
         Some(p) => {
             let lm = load_model(p).with_context(|| format!("reading {}", p.display()))?;
             sum.model_warnings(&crate::warnings::take_model_warnings());
@@ -187,12 +203,191 @@ pub fn conditioning(
             ..FootOptions::with_dof(Dof::from_count(dof)?)
         })
         .context("building the foot model")?,
+    })
+}
+
+/// Samples per coordinate of `talus foot atlas` (plus the neutral pose): 2-degree steps on
+/// the MTP's 90 degrees.
+const ATLAS_SAMPLES: usize = 46;
+
+/// `talus foot atlas [--dof 8|15 | --model M] [--side r|l] --out DIR`: per foot joint of the
+/// side, `DIR/<joint>.svg` with one panel per muscle crossing it (moment arm in mm over each
+/// of the joint's coordinates, the others at their defaults), each curve labelled with the
+/// action table's expected sign and whether it agrees over the whole range
+/// (`talus_foot::check_actions`); and `DIR/windlass.svg`, the plantar-fascia bands' strain
+/// over 0-60 degrees of MTP dorsiflexion, when the model has them.
+///
+/// # Errors
+/// A DOF other than 8 or 15, an unreadable model, a refused output, or a plot that cannot be
+/// drawn.
+pub fn atlas(
+    dof: usize,
+    model: Option<&Path>,
+    side: talus_foot::Side,
+    out: &Path,
+    g: Global,
+) -> Result<Summary> {
+    let mut sum = Summary::new("foot atlas");
+    sum.files = FilePlan::new();
+    if let Some(m) = model {
+        sum.files.input("model", m);
+    }
+    let page = |j: &str, ext: &str| out.join(format!("{j}.{ext}"));
+    for j in talus_foot::FOOT_JOINTS {
+        for ext in ["svg", "png"] {
+            sum.files.output("moment-arm page", &page(j, ext));
+        }
+    }
+    for ext in ["svg", "png"] {
+        sum.files
+            .optional_output("windlass plot", &page("windlass", ext));
+    }
+    sum.files.check(g.force)?;
+    if g.dry_run {
+        return Ok(sum);
+    }
+    sum.step("model");
+    let model = foot_model(dof, model, side, &mut sum)?;
+    sum.step("moment arms");
+    let report = talus_foot::check_actions(&model, side, ATLAS_SAMPLES)
+        .with_context(|| format!("the muscle actions of {}", model.name))?;
+    sum.step("plots");
+    let mut lines = Vec::new();
+    let mut w = Outputs::new(&sum.files)?;
+    let mut plot = |name: &str, panels: &[talus_report::Panel], cols: usize| -> Result<()> {
+        let (svg, png) =
+            talus_report::render_grid(panels, cols, &page(name, "svg").display().to_string())?;
+        w.bytes(&page(name, "svg"), svg.as_bytes())?;
+        w.bytes(&page(name, "png"), &png)
     };
-    sum.step("conditioning");
-    let c = talus_foot::foot_conditioning(&model, side)
-        .with_context(|| format!("the foot coordinates of {}", model.name))?;
-    conditioning_report(&mut sum, &model, side, &c);
+    for j in talus_foot::FOOT_JOINTS {
+        let panels = atlas_panels(&model, &report, j, side);
+        lines.push(format!("{j}: {} muscles cross it", panels.len()));
+        if panels.is_empty() {
+            let none = talus_report::Panel {
+                title: format!("{j}: no muscle of {} crosses it", model.name),
+                x_label: "angle (deg)".into(),
+                y_label: "moment arm (mm)".into(),
+                series: vec![talus_report::Series {
+                    label: "none".into(),
+                    x: vec![-1.0, 1.0],
+                    y: vec![0.0, 0.0],
+                    band: None,
+                }],
+            };
+            plot(j, &[none], 1)?;
+        } else {
+            plot(j, &panels, 4)?;
+        }
+    }
+    let curves = talus_foot::fascia_strain_curves(
+        &model,
+        side,
+        &(0..=60)
+            .map(|d| f64::from(d).to_radians())
+            .collect::<Vec<_>>(),
+    );
+    if let Ok(curves) = curves
+        && !curves.is_empty()
+    {
+        let series = curves
+            .iter()
+            .map(|(name, c)| talus_report::Series {
+                label: name.clone(),
+                x: c.iter().map(|(a, _)| a.to_degrees()).collect(),
+                y: c.iter().map(|(_, e)| 100.0 * e).collect(),
+                band: None,
+            })
+            .collect();
+        let panel = talus_report::Panel {
+            title: format!("windlass: plantar fascia strain ({})", model.name),
+            x_label: "MTP dorsiflexion (deg)".into(),
+            y_label: "strain L/L0 - 1 (%)".into(),
+            series,
+        };
+        plot("windlass", &[panel], 1)?;
+        for (name, c) in curves.iter() {
+            lines.push(format!(
+                "{name}: strain {:+.2} % at 0 deg, {:+.2} % at 60 deg MTP dorsiflexion",
+                100.0 * c[0].1,
+                100.0 * c[c.len() - 1].1
+            ));
+        }
+    }
+    sum.written = w.commit()?;
+    for l in lines {
+        sum.line(l);
+    }
+    let bad = report.disagreements();
+    sum.line(format!(
+        "{} muscle-coordinate pairs, {} disagree with the action table somewhere in the range{}",
+        report.checks.len(),
+        bad.len(),
+        if report.unlisted.is_empty() {
+            String::new()
+        } else {
+            format!("; not in the table: {}", report.unlisted.join(", "))
+        }
+    ));
+    for c in &bad {
+        sum.line(format!(
+            "  {} {} (expected {}): moment arm {:+.2} mm at neutral",
+            c.muscle,
+            c.coordinate,
+            c.code,
+            1e3 * c.neutral
+        ));
+    }
+    sum.figure("checks", report.checks.len());
+    sum.figure("disagreements", bad.len());
+    sum.figure("unlisted", report.unlisted.clone());
     Ok(sum)
+}
+
+/// One panel per muscle crossing `joint` (a non-zero moment arm on one of its coordinates).
+fn atlas_panels(
+    model: &talus_model::Model,
+    report: &talus_foot::ActionReport,
+    joint: &str,
+    side: talus_foot::Side,
+) -> Vec<talus_report::Panel> {
+    let coords: Vec<String> = talus_foot::joint_coordinates(model, joint, side)
+        .iter()
+        .map(|k| model.coordinate(*k).name.clone())
+        .collect();
+    let mut panels: Vec<talus_report::Panel> = Vec::new();
+    for c in report
+        .checks
+        .iter()
+        .filter(|c| coords.contains(&c.coordinate))
+    {
+        if c.samples.iter().all(|(_, r)| *r == 0.0) && c.code == "0" {
+            continue;
+        }
+        let expected = match c.expected {
+            talus_foot::Expected::Positive => "r > 0",
+            talus_foot::Expected::Negative => "r < 0",
+            talus_foot::Expected::NotCrossing => "r = 0",
+            talus_foot::Expected::Indeterminate => "not checked",
+        };
+        let verdict = if c.disagrees() { "DISAGREES" } else { "ok" };
+        let series = talus_report::Series {
+            label: format!("{} ({} {expected}): {verdict}", c.coordinate, c.code),
+            x: c.samples.iter().map(|(a, _)| a.to_degrees()).collect(),
+            y: c.samples.iter().map(|(_, r)| 1e3 * r).collect(),
+            band: None,
+        };
+        match panels.iter_mut().find(|p| p.title == c.muscle) {
+            Some(p) => p.series.push(series),
+            None => panels.push(talus_report::Panel {
+                title: c.muscle.clone(),
+                x_label: "angle (deg)".into(),
+                y_label: "moment arm (mm)".into(),
+                series: vec![series],
+            }),
+        }
+    }
+    panels
 }
 
 /// The lines and JSON figures of [`conditioning`].

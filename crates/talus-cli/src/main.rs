@@ -298,6 +298,26 @@ enum FootAction {
         #[arg(long, default_value = "r", value_parser = ["r", "l"])]
         side: String,
     },
+    /// Moment-arm atlas: per foot joint one SVG page of every muscle's moment arm over the
+    /// joint's range with the action table's expected sign, and the windlass (plantar-fascia
+    /// strain over MTP dorsiflexion).
+    #[command(
+        after_help = "Examples:\n  talus foot atlas --dof 8 --out atlas8\n  talus foot atlas --model gait2354_foot8.osim --side l --out atlas\n\nWrites DIR/ankle.svg, subtalar.svg, chopart.svg, tarsometatarsal.svg,\nmetatarsophalangeal.svg and windlass.svg. Each curve is one coordinate swept over its\nrange with the others at their defaults; its label gives the expected sign of the moment\narm r = -dL/dq (talus-foot data/muscle_actions.csv) and whether it holds over the range."
+    )]
+    Atlas {
+        /// Foot degrees of freedom of the standalone model: 8 or 15.
+        #[arg(long, default_value_t = 8, allow_negative_numbers = true, value_parser = dof, conflicts_with = "model")]
+        dof: usize,
+        /// A model (.osim) with the foot's coordinate names instead of the standalone foot.
+        #[arg(long)]
+        model: Option<PathBuf>,
+        /// The side: r or l.
+        #[arg(long, default_value = "r", value_parser = ["r", "l"])]
+        side: String,
+        /// Folder for the pages (created if missing).
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Write the standalone model: both shanks on six-DOF joints to ground, with their feet.
     Export {
         /// The model (.osim).
@@ -306,6 +326,15 @@ enum FootAction {
         #[command(flatten)]
         foot: FootArgs,
     },
+}
+
+/// `r` or `l` as a side (clap allows nothing else).
+fn side_of(s: &str) -> talus_foot::Side {
+    if s == "l" {
+        talus_foot::Side::Left
+    } else {
+        talus_foot::Side::Right
+    }
 }
 
 fn main() -> ExitCode {
@@ -389,13 +418,14 @@ fn main() -> ExitCode {
             foot_cmd::graft(&foot.flags(), &model, &out, g).map(Some)
         }
         Command::Foot(FootAction::Conditioning { dof, model, side }) => {
-            let side = if side == "l" {
-                talus_foot::Side::Left
-            } else {
-                talus_foot::Side::Right
-            };
-            foot_cmd::conditioning(dof, model.as_deref(), side, g).map(Some)
+            foot_cmd::conditioning(dof, model.as_deref(), side_of(&side), g).map(Some)
         }
+        Command::Foot(FootAction::Atlas {
+            dof,
+            model,
+            side,
+            out,
+        }) => foot_cmd::atlas(dof, model.as_deref(), side_of(&side), &out, g).map(Some),
         Command::Foot(FootAction::Export { out, foot }) => {
             foot_cmd::export(&foot.flags(), &out, g).map(Some)
         }
