@@ -126,6 +126,8 @@ pub struct DemoSummary {
     /// Largest ligament force at the true poses (same fields), for comparison: the stiff
     /// ligaments make tensions sensitive to small IK errors.
     pub largest_ligament_true: (String, f64, f64),
+    /// The plantar fascia (sum of its bands) over the IK stance.
+    pub fascia: FasciaSummary,
     /// Vertical GRF peaks (body weights): first and second hump.
     pub grf_peaks_bw: (f64, f64),
     /// Stage timings (name, s).
@@ -193,6 +195,19 @@ impl DemoSummary {
         let _ = writeln!(
             s,
             "  largest ligament force: {ln} {lf:.1} N at {lt:.0} % stance (at the true poses: {tn} {tf:.1} N at {tt:.0} %)"
+        );
+        let fa = &self.fascia;
+        let _ = writeln!(
+            s,
+            "  plantar fascia (sum of its bands): peak {:.1} N ({:.2} BW) at {:.0} % stance; late stance ({:.0}-{:.0} %) peak {:.1} N ({:.2} BW) at {:.0} %\n   (literature: about 1 BW in late stance, Erdemir et al. 2004; the thesis band law saturates at F_nom, 251 N in all)",
+            fa.peak.0,
+            fa.peak.0 / fa.body_weight_n,
+            fa.peak.1,
+            LATE_STANCE[0],
+            LATE_STANCE[1],
+            fa.late_peak.0,
+            fa.late_peak.0 / fa.body_weight_n,
+            fa.late_peak.1
         );
         let total: f64 = self.timings.iter().map(|(_, t)| t).sum();
         let parts: Vec<String> = self
@@ -504,6 +519,46 @@ fn percent(time: &[f64], stance_s: f64) -> Vec<f64> {
     time.iter().map(|t| 100.0 * t / stance_s).collect()
 }
 
+/// The plantar fascia's force (the sum of its `PlantarFascia*` bands) over the stance.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FasciaSummary {
+    /// Peak force (N) and its % stance.
+    pub peak: (f64, f64),
+    /// Peak force (N) in late stance ([`LATE_STANCE`] % of stance) and its % stance.
+    pub late_peak: (f64, f64),
+    /// Body weight (N).
+    pub body_weight_n: f64,
+}
+
+/// The late-stance window (% of stance) of [`FasciaSummary::late_peak`]: from heel-off to just
+/// before toe-off, where the windlass loads the fascia.
+pub const LATE_STANCE: [f64; 2] = [75.0, 95.0];
+
+/// The plantar fascia's summary from per-frame tensions `rows` at `pct` % stance.
+fn fascia_summary(model: &Model, rows: &[Vec<f64>], pct: &[f64], bw: f64) -> FasciaSummary {
+    let bands: Vec<usize> = model
+        .ligaments()
+        .iter()
+        .enumerate()
+        .filter(|(_, l)| l.name.starts_with("PlantarFascia"))
+        .map(|(k, _)| k)
+        .collect();
+    let mut out = FasciaSummary {
+        body_weight_n: bw,
+        ..FasciaSummary::default()
+    };
+    for (row, &p) in rows.iter().zip(pct) {
+        let f: f64 = bands.iter().map(|&k| row[k]).sum();
+        if f > out.peak.0 {
+            out.peak = (f, p);
+        }
+        if (LATE_STANCE[0]..=LATE_STANCE[1]).contains(&p) && f > out.late_peak.0 {
+            out.late_peak = (f, p);
+        }
+    }
+    out
+}
+
 /// What the summary reports about the results.
 struct Findings {
     dofs: Vec<DofSummary>,
@@ -511,6 +566,7 @@ struct Findings {
     marker_rms_m: f64,
     largest_ligament: (String, f64, f64),
     largest_ligament_true: (String, f64, f64),
+    fascia: FasciaSummary,
     grf_peaks_bw: (f64, f64),
 }
 
@@ -601,6 +657,7 @@ fn findings(
         marker_rms_m,
         largest_ligament: largest_ligament(model, &id.tensions, &pct),
         largest_ligament_true: largest_ligament(model, &true_tensions(model, stance), &true_pct),
+        fascia: fascia_summary(model, &id.tensions, &pct, bw),
         grf_peaks_bw: (peak_y(&grf[..half]), peak_y(&grf[half..])),
     }
 }
@@ -1219,6 +1276,7 @@ fn run_planned(out: &Path, opts: &DemoOptions, plan: &FilePlan) -> Result<DemoSu
         marker_rms_m: found.marker_rms_m,
         largest_ligament: found.largest_ligament,
         largest_ligament_true: found.largest_ligament_true,
+        fascia: found.fascia,
         grf_peaks_bw: found.grf_peaks_bw,
         timings: st.timings,
         rerun_command: rerun_command(out, &written, &ik_path),
