@@ -7,7 +7,10 @@
 //! and a multi-segment foot marker set — either standalone ([`build_foot`]: the shank on a
 //! six-DOF joint to ground) or grafted onto a gait2354/gait2392-style leg model ([`graft`]).
 //! The definition lives in `data/*.csv` in this crate, every number with a citation; the
-//! crate README lists every deviation from the KU Leuven generic model.
+//! crate README lists every deviation from the KU Leuven generic model. Toe muscles and the
+//! plantar-fascia bands are rebuilt at the metatarsal heads (the bands wrap one cylinder per
+//! head: the windlass), and [`check_actions`] compares every muscle's moment-arm sign with the
+//! cited action table `data/muscle_actions.csv`.
 //!
 //! What it does not do: file I/O (the CLI reads and writes `.osim`), kinematics or dynamics
 //! (talus-dynamics), scaling to a subject.

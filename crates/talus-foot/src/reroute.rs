@@ -2,22 +2,24 @@
 //!
 //! The KUL paths of several toe muscles cross the MTP joint on the wrong side of its axis, and
 //! the plantar-fascia bands do not wrap the metatarsal heads (issue 12). Each listed path is
-//! rebuilt by a rule relative to the MTP joint: the **head point** `H` of a path is the point of
-//! the MTP flexion axis (8-DOF `metatarsophalangeal_pfdf`, the KUL axis through the joint centre,
-//! which runs along the metatarsal heads) at the mediolateral position `z` of the path's toe
-//! insertion. With `up` the superior direction and `fwd` the anterior direction perpendicular
-//! to that axis, and `R` = [`HEAD_RADIUS`]:
-//! * `plantar` (flexors): forefoot points anterior of `H` are dropped, a forefoot via point is
-//!   placed at `H - R up` (under the head and sesamoids) and the toe insertion at
-//!   `H - R up + 2R fwd` (plantar base of the proximal phalanx, [`FLEXOR_DISTAL`]);
+//! rebuilt by a rule relative to the MTP joint: the **head point** `p_head` of a path is the
+//! point of the MTP flexion axis (8-DOF `metatarsophalangeal_pfdf`, the KUL axis through the
+//! joint centre, which runs along the metatarsal heads) at the mediolateral position `z` of the
+//! path's toe insertion. With `up` the superior direction and `fwd` the anterior direction
+//! perpendicular to that axis, and `R_head` = [`HEAD_RADIUS`] (`R` below):
+//! * `plantar` (flexors): forefoot points anterior of `p_head` are dropped, a forefoot via point
+//!   is placed at `p_head - R up` (under the head and sesamoids) and the toe insertion at
+//!   `p_head - R up + 2R fwd` (plantar base of the proximal phalanx, [`FLEXOR_DISTAL`]);
 //! * `dorsal` (extensors): the same with `+R up` and `3R fwd` ([`EXTENSOR_DISTAL`]); a path ending on the forefoot (EDB) gets its
 //!   insertion on the toes;
 //! * `transverse` (adductor hallucis, transverse head): the forefoot via points between origin
 //!   and insertion are dropped (the head runs across the forefoot), then `plantar`;
 //! * `windlass` (plantar fascia bands): the forefoot via point is replaced by a wrap over a
-//!   cylinder of radius `R` about the MTP axis at `H` on the forefoot (quadrant `-y`: the
-//!   plantar side), the insertion as `plantar`; the resting length keeps the KUL neutral-pose
-//!   strain (set by [`windlass_resting_lengths`] once the model is built).
+//!   cylinder of radius `R` at `p_head` on the forefoot (quadrant `-y`: the plantar side), its
+//!   axis normal to the plane of the band and the superior direction (2.5 to 25 degrees from the
+//!   MTP axis, band 5 to band 1; [`Heads::band_axis`]), the insertion as `plantar`; the resting length keeps the
+//!   KUL neutral-pose strain (set by [`windlass_resting_lengths`] once the model is built);
+//! * `origin_y` (a column, any rule): the origin is moved to that height, `x` and `z` kept.
 
 use talus_dynamics::{Workspace, path_length};
 use talus_model::{
@@ -107,7 +109,7 @@ impl Heads {
     /// A windlass cylinder's axis: normal to the plane of the band (its origin `o` and head
     /// point `head`, forefoot frame) and the superior direction, so that the band lies in a
     /// plane normal to the axis in the default pose (OpenSim's cylinder tangents are exact
-    /// there); on the medial bands it is within 11 degrees of the MTP axis.
+    /// there); it is 2.5 (band 5) to 25 (band 1) degrees from the MTP axis.
     pub(crate) fn band_axis(&self, o: Vec3, head: Vec3) -> Vec3 {
         let a = (head - o).cross(&Vec3::y()).normalize();
         if a.dot(&self.axis) < 0.0 { -a } else { a }
