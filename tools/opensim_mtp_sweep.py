@@ -7,13 +7,15 @@ Usage:
 Loads MODEL.osim (initSystem() raises on failure) and, with every coordinate at its default and
 metatarsophalangeal_pfdf_<side> at -30, -15, 0, 10, 20, ..., 60 degrees, records
   * the length of every ligament whose name starts with PlantarFascia (m),
-  * the moment arm (Muscle/PathActuator path: GeometryPath.computeMomentArm, OpenSim's
-    MomentArmSolver) of every PathActuator and every PlantarFascia ligament of that side about
+  * the moment arm (GeometryPath.computeMomentArm, OpenSim's MomentArmSolver) of every
+    PathActuator, every muscle and every PlantarFascia ligament of that side about
     every coordinate of that side's foot joints (ankle, subtalar, chopart, tarsometatarsal,
     metatarsophalangeal).
 talus compares its values with this file in crates/talus-foot/tests/windlass.rs; fixtures:
   cargo run --release -p talus-foot --example foot_osim -- export 8 /tmp/foot8.osim   (and 15)
   python tools/opensim_mtp_sweep.py /tmp/foot8.osim --out crates/talus-foot/tests/fixtures/opensim_mtp_sweep_foot8.json
+  cargo run --release -p talus-foot --example foot_osim -- graft 8 <shared>/data/opensim/subject01_gait2354/gait2354_simbody.osim /tmp/gait2354_foot8.osim
+  python tools/opensim_mtp_sweep.py /tmp/gait2354_foot8.osim --out crates/talus-foot/tests/fixtures/opensim_mtp_sweep_gait2354_foot8.json
 """
 import argparse
 import json
@@ -44,6 +46,8 @@ for i in range(fs.getSize()):
         continue
     if f.getConcreteClassName() == "PathActuator":
         paths[n] = osim.GeometryPath.safeDownCast(osim.PathActuator.safeDownCast(f).getGeometryPath())
+    elif osim.Muscle.safeDownCast(f) is not None:
+        paths[n] = osim.GeometryPath.safeDownCast(osim.Muscle.safeDownCast(f).getGeometryPath())
     elif f.getConcreteClassName() == "Ligament" and n.startswith("PlantarFascia"):
         lig = osim.Ligament.safeDownCast(f)
         paths[n] = osim.GeometryPath.safeDownCast(lig.getGeometryPath())

@@ -38,64 +38,88 @@ fn fixture(name: &str) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(&p).unwrap()).unwrap()
 }
 
+/// `m` against an OpenSim sweep fixture: the bands' lengths and every path's moment arm about
+/// every foot coordinate of the side; returns the number of moment arms compared.
+fn compare_sweep(m: &talus_model::Model, fx: &serde_json::Value, label: &str) -> usize {
+    use talus_dynamics::{Workspace, path_kinematics};
+    let c = m
+        .find_coordinate(fx["coordinate"].as_str().unwrap())
+        .unwrap();
+    let zero = vec![0.0; m.nq()];
+    let (mut worst_len, mut worst_arm) = (0.0f64, 0.0f64);
+    let mut n = 0;
+    for pose in fx["poses"].as_array().unwrap() {
+        let mut q = m.default_q();
+        q[c.index()] = pose["angle_deg"].as_f64().unwrap().to_radians();
+        let mut ws = Workspace::new(m);
+        ws.update_positions(m, &q);
+        let paths = m
+            .ligaments()
+            .iter()
+            .map(|l| (&l.name, &l.path))
+            .chain(m.actuators().iter().map(|a| (&a.name, &a.path)))
+            .chain(m.muscles().iter().map(|a| (&a.name, &a.path)));
+        for (name, path) in paths {
+            let Some(arms) = pose["moment_arms"].get(name.as_str()) else {
+                continue;
+            };
+            let pk = path_kinematics(m, &ws, path, &q, &zero);
+            if let Some(l) = pose["fascia_length"].get(name.as_str()) {
+                // Same geometry and wrap algorithm: round-off (1e-9 m, as opensim_parity.rs).
+                let e = (pk.length - l.as_f64().unwrap()).abs();
+                assert!(e <= 1e-9, "{label} {name} at {}: {e}", pose["angle_deg"]);
+                worst_len = worst_len.max(e);
+            }
+            for (cn, want) in arms.as_object().unwrap() {
+                let k = m.find_coordinate(cn).unwrap().index();
+                let e = (pk.moment_arms[k] - want.as_f64().unwrap()).abs();
+                // OpenSim's MomentArmSolver on the same tangent points: 1e-9 m.
+                assert!(
+                    e <= 1e-9,
+                    "{label} {name} {cn} at {}: {e}",
+                    pose["angle_deg"]
+                );
+                worst_arm = worst_arm.max(e);
+                n += 1;
+            }
+        }
+    }
+    eprintln!(
+        "{label}: {n} moment arms, worst length {worst_len:.1e} m, worst moment arm {worst_arm:.1e} m"
+    );
+    n
+}
+
 /// OpenSim 4.6 on the exported feet (fixtures from `tools/opensim_mtp_sweep.py`, see there):
 /// the bands' lengths and every path actuator's and band's moment arm about every right-foot
 /// coordinate, at MTP angles -30 ... 60 degrees.
 #[test]
 fn windlass_and_moment_arms_match_opensim() {
-    use talus_dynamics::{Workspace, path_kinematics};
-    for (dof, file) in [
-        (Dof::Eight, "opensim_mtp_sweep_foot8.json"),
-        (Dof::Fifteen, "opensim_mtp_sweep_foot15.json"),
+    for (dof, file, nc) in [
+        (Dof::Eight, "opensim_mtp_sweep_foot8.json", 8),
+        (Dof::Fifteen, "opensim_mtp_sweep_foot15.json", 15),
     ] {
         let m = talus_foot::build_foot(&FootOptions::with_dof(dof)).unwrap();
-        let fx = fixture(file);
-        let c = m
-            .find_coordinate(fx["coordinate"].as_str().unwrap())
-            .unwrap();
-        let zero = vec![0.0; m.nq()];
-        let (mut worst_len, mut worst_arm) = (0.0f64, 0.0f64);
-        let mut n = 0;
-        for pose in fx["poses"].as_array().unwrap() {
-            let mut q = m.default_q();
-            q[c.index()] = pose["angle_deg"].as_f64().unwrap().to_radians();
-            let mut ws = Workspace::new(&m);
-            ws.update_positions(&m, &q);
-            let paths = m
-                .ligaments()
-                .iter()
-                .map(|l| (&l.name, &l.path))
-                .chain(m.actuators().iter().map(|a| (&a.name, &a.path)));
-            for (name, path) in paths {
-                let Some(arms) = pose["moment_arms"].get(name.as_str()) else {
-                    continue;
-                };
-                let pk = path_kinematics(&m, &ws, path, &q, &zero);
-                if let Some(l) = pose["fascia_length"].get(name.as_str()) {
-                    // Same geometry and wrap algorithm: round-off (1e-9 m, as opensim_parity.rs).
-                    let e = (pk.length - l.as_f64().unwrap()).abs();
-                    assert!(e <= 1e-9, "{dof:?} {name} at {}: {e}", pose["angle_deg"]);
-                    worst_len = worst_len.max(e);
-                }
-                for (cn, want) in arms.as_object().unwrap() {
-                    let k = m.find_coordinate(cn).unwrap().index();
-                    let e = (pk.moment_arms[k] - want.as_f64().unwrap()).abs();
-                    // OpenSim's MomentArmSolver on the same tangent points: 1e-9 m.
-                    assert!(
-                        e <= 1e-9,
-                        "{dof:?} {name} {cn} at {}: {e}",
-                        pose["angle_deg"]
-                    );
-                    worst_arm = worst_arm.max(e);
-                    n += 1;
-                }
-            }
-        }
-        assert!(n > 0);
-        eprintln!(
-            "{dof:?}: {n} moment arms, worst length {worst_len:.1e} m, worst moment arm {worst_arm:.1e} m"
-        );
+        // 9 poses x (30 path actuators + 5 bands) x the side's foot coordinates.
+        assert_eq!(compare_sweep(&m, &fixture(file), file), 9 * 35 * nc);
     }
+}
+
+/// The same on gait2354 grafted with the 8-DOF foot: also the host's muscles (med_gas, soleus,
+/// tib_post, tib_ant and those that do not reach the foot, zero).
+#[test]
+fn grafted_moment_arms_match_opensim() {
+    let Some(p) = talus_testkit::shared_or_skip(
+        "grafted_moment_arms_match_opensim",
+        "data/opensim/subject01_gait2354/gait2354_simbody.osim",
+    ) else {
+        return;
+    };
+    let leg = talus_osim::load_model(&p).unwrap().model;
+    let m = talus_foot::graft(&leg, &FootOptions::with_dof(Dof::Eight)).unwrap();
+    let file = "opensim_mtp_sweep_gait2354_foot8.json";
+    // 9 poses x (30 + 5 + gait2354's 27 right-side muscles) x 8 coordinates.
+    assert_eq!(compare_sweep(&m, &fixture(file), file), 9 * 62 * 8);
 }
 
 /// The KUL generic model (no wrap) has no windlass: issue 12's finding that the medial bands do
