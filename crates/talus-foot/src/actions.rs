@@ -177,7 +177,8 @@ fn table() -> Result<Table, FootError> {
 /// sampling each coordinate at its default and `samples` points over its range.
 ///
 /// # Errors
-/// [`FootError::Data`] for a malformed table or a coordinate with no column.
+/// [`FootError::InvalidOption`] for a foot coordinate (a name starting with a foot joint's) that
+/// has no column (not a talus-foot model); [`FootError::Data`] for a malformed table.
 pub fn check_actions(model: &Model, side: Side, samples: usize) -> Result<ActionReport, FootError> {
     let tab = table()?;
     let q0: Vec<f64> = model
@@ -186,6 +187,21 @@ pub fn check_actions(model: &Model, side: Side, samples: usize) -> Result<Action
         .map(|c| c.default_value)
         .collect();
     let coords = foot_coordinates(model, side);
+    if let Some(first) = tab.iter().next() {
+        for &c in &coords {
+            let cname = &model.coordinates()[c.index()].name;
+            if first
+                .str(action_column(base_name(cname, side).unwrap_or(cname)))
+                .is_err()
+            {
+                return Err(FootError::InvalidOption(format!(
+                    "coordinate {cname} of {} is not a talus-foot coordinate (the action table has \
+                     columns for ankle_pfdf, subtalar_inev, ..., metatarsophalangeal_abad)",
+                    model.name
+                )));
+            }
+        }
+    }
     let sweeps: Vec<Vec<f64>> = coords
         .iter()
         .map(|&c| sweep_angles(model, c, samples))

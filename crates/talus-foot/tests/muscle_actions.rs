@@ -143,3 +143,18 @@ fn kul_model_shows_the_reported_defects() {
         );
     }
 }
+
+/// A model whose foot coordinates are not talus-foot's (gait2354's `ankle_angle_r`) is refused
+/// with a message naming the coordinate, not checked against the wrong columns.
+#[test]
+fn foreign_foot_coordinates_are_refused() {
+    let Some(p) = talus_testkit::shared_or_skip(
+        "foreign_foot_coordinates_are_refused",
+        "data/opensim/subject01_gait2354/gait2354_simbody.osim",
+    ) else {
+        return;
+    };
+    let leg = talus_osim::load_model(&p).unwrap().model;
+    let e = check_actions(&leg, Side::Right, SAMPLES).unwrap_err();
+    assert!(e.to_string().contains("ankle_angle_r"), "{e}");
+}
