@@ -7,7 +7,10 @@
 //! and a multi-segment foot marker set — either standalone ([`build_foot`]: the shank on a
 //! six-DOF joint to ground) or grafted onto a gait2354/gait2392-style leg model ([`graft`]).
 //! The definition lives in `data/*.csv` in this crate, every number with a citation; the
-//! crate README lists every deviation from the KU Leuven generic model.
+//! crate README lists every deviation from the KU Leuven generic model. Toe muscles and the
+//! plantar-fascia bands are rebuilt at the metatarsal heads (the bands wrap one cylinder per
+//! head: the windlass), and [`check_actions`] compares every muscle's moment-arm sign with the
+//! cited action table `data/muscle_actions.csv`.
 //!
 //! What it does not do: file I/O (the CLI reads and writes `.osim`), kinematics or dynamics
 //! (talus-dynamics), scaling to a subject.
@@ -16,16 +19,24 @@
 //! is the mirror image of the right (points `z -> -z`, axes `[-ax, -ay, az]`), so a coordinate
 //! of the same sign means the same anatomical motion on both sides (README "Signs").
 
+mod actions;
 mod conditioning;
 pub mod data;
 mod foot;
 mod graft;
+mod reroute;
 
+pub use actions::{
+    ActionCheck, ActionDeviation, ActionReport, Curve, Expected, action_column, check_actions,
+    documented_deviations, expected_of, fascia_strain_curves, moment_arm_curve, side_muscles,
+    sweep_angles,
+};
 pub use conditioning::{
     Conditioning, FOOT_JOINTS, conditioning, foot_conditioning, foot_coordinates, joint_coordinates,
 };
 pub use foot::{build_foot, foot_elements, ligament_law};
 pub use graft::{GraftReport, graft, graft_with_report};
+pub use reroute::{EXTENSOR_DISTAL, FLEXOR_DISTAL, HEAD_CYLINDER_LENGTH, HEAD_RADIUS};
 pub use talus_model::YieldRegion;
 
 /// Default foot mass as a fraction of body mass: 1.45 % (Dempster via Winter 2009,
