@@ -168,6 +168,51 @@ fn kalman_smoother_beats_filtered_per_frame_ik_on_the_kul_foot() {
     );
 }
 
+/// The same on a trial of three cycles (4 s; 2 seeds, both right-foot segments of each seed's
+/// gaps unseen 0.4 s, two of them): long enough for the cycle fill to have donors and
+/// same-length validation gaps, so every requirement is asserted, the 10 degrees inside gaps
+/// included.
+#[test]
+fn on_a_cyclic_trial_every_requirement_is_met() {
+    let Some(subject) = kul() else {
+        return;
+    };
+    let model = &subject.model;
+    let case = Case {
+        duration_s: 4.0,
+        rate_hz: 100.0,
+        seeds: vec![5, 6],
+        noise_m: 0.002,
+        outlier_fraction: 0.01,
+        outlier_m: 0.03,
+        marker_gaps: (0, Vec::new(), (0.3, 0.3)),
+        segment_gaps: (
+            2,
+            RIGHT_FOOT.iter().map(|s| s.to_string()).collect(),
+            (0.4, 0.4),
+        ),
+        variation: Some(talus_synth::StrideVariation::healthy(0)),
+    };
+    let summary = run_case(&subject, &case);
+    eprintln!(
+        "{}",
+        markdown(
+            &format!(
+                "{}: 4 s at 100 Hz, 2 seeds, 2 mm noise, 1 % outliers at 30 mm, two 0.4 s gaps of right-foot segments per seed",
+                subject.name
+            ),
+            &summary
+        )
+    );
+    eprintln!("{}", worst_q(&subject, &case, &summary));
+    let failures = requirements(&summary);
+    assert!(
+        failures.is_empty(),
+        "requirements not met:\n  {}",
+        failures.join("\n  ")
+    );
+}
+
 #[test]
 fn per_frame_ik_recovers_the_truth_from_exact_markers() {
     let Some(subject) = kul() else {

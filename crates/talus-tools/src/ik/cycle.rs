@@ -22,7 +22,8 @@
 //!    that makes it meet the smoothed estimate at the frames just before and after the gap
 //!    (linear in time between the two, so qd gets its slope; constant at a trial end).
 //! 4. **Its uncertainty, from the trial.** The same prediction is made for gaps of the same
-//!    length and kind placed every 50 ms wherever the coordinates are determined, and
+//!    length and kind placed every 50 ms at the same phase of the cycle (within
+//!    [`PHASE_WINDOW`] of a period) wherever the coordinates are determined, and
 //!    compared with the smoothed estimate there: at each position in the gap, for q, qd and
 //!    qdd, the prediction's variance is the mean squared difference plus the mean smoothed
 //!    variance there (the smoothed estimate is itself off the truth by about that much).
@@ -52,6 +53,11 @@ pub const CYCLIC_MISMATCH: f64 = 0.5;
 pub const LAG_SEARCH: f64 = 0.1;
 /// Frames on each side of a gap that align its donors (s).
 pub const ALIGN_WINDOW_S: f64 = 0.1;
+/// Validation gaps start within this fraction of a period of the gap's phase in the cycle
+/// (either way): a gap across toe-off is scored on gaps across toe-off, not on mid-stance,
+/// where the cycles differ less (on a 4 s trial of the KUL model, gaps of all phases gave
+/// 84 % 2-SD coverage inside the gaps).
+pub const PHASE_WINDOW: f64 = 0.25;
 /// Fewest validation gaps for a prediction to be used.
 pub const MIN_VALIDATIONS: usize = 10;
 /// Spacing of the validation gaps (s).
@@ -510,6 +516,11 @@ fn gap_fill(
     while p + len + usize::from(span.after) <= r.frames {
         let sim = Span::at(p, len, span);
         p += step;
+        // Same phase of the cycle as the gap, within PHASE_WINDOW of a period.
+        let phase = (sim.first as isize - span.first as isize).rem_euclid(period as isize) as f64;
+        if phase.min(period as f64 - phase) > PHASE_WINDOW * period as f64 {
+            continue;
+        }
         if !sim.reads().all(|k| group.iter().all(|&c| r.seen(k, c))) {
             continue;
         }
