@@ -177,7 +177,6 @@ fn on_a_cyclic_trial_every_requirement_is_met() {
     let Some(subject) = kul() else {
         return;
     };
-    let model = &subject.model;
     let case = Case {
         duration_s: 4.0,
         rate_hz: 100.0,
