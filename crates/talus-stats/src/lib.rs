@@ -1,10 +1,13 @@
 //! Statistics on curves for talus studies (issue "Studies"): statistical parametric mapping
 //! of 1-D curves ([`spm`]: one-sample, paired and two-sample t tests with random-field-theory
-//! thresholds and cluster p values, spm1d's conventions and numbers).
+//! thresholds and cluster p values, spm1d's conventions and numbers) and [`curves`] (a signal
+//! cut between two events and resampled to % of the interval, mean and SD over curves, RMS
+//! difference, correlation, the fraction inside a literature band).
 //!
 //! Curves are `J` rows of `Q` nodes (`&[Vec<f64>]`), e.g. a joint angle of each subject at
 //! 101 points of stance; every row the same length, every value finite ([`StatsError`]).
 
+pub mod curves;
 pub mod spm;
 
 pub use spm::{Cluster, Inference, SpmT, ttest, ttest_paired, ttest2};
@@ -37,6 +40,9 @@ pub enum StatsError {
         curve: usize,
         node: usize,
     },
+    /// A signal that cannot be cut and resampled as asked (the reason).
+    #[error("cannot normalise: {0}")]
+    Normalise(String),
     /// Paired groups of different sizes.
     #[error("paired groups differ: a has {} curves of {} nodes, b {} of {}", a.0, a.1, b.0, b.1)]
     Unpaired {

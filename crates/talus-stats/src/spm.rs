@@ -98,7 +98,11 @@ impl Inference {
 
 /// The curves as `J` rows of `Q` nodes, checked: at least `min_rows` rows, every row `Q >= 2`
 /// nodes long, every value finite.
-fn check(name: &'static str, y: &[Vec<f64>], min_rows: usize) -> Result<usize, StatsError> {
+pub(crate) fn check_rows(
+    name: &'static str,
+    y: &[Vec<f64>],
+    min_rows: usize,
+) -> Result<usize, StatsError> {
     if y.len() < min_rows {
         return Err(StatsError::TooFewCurves {
             group: name,
@@ -166,10 +170,10 @@ fn t_field(effect: &[f64], r: &[Vec<f64>], df: f64, cxxc: f64) -> SpmT {
 /// Fewer than 2 curves, fewer than 2 nodes, ragged rows or `mu` of another length, a
 /// non-finite value.
 pub fn ttest(y: &[Vec<f64>], mu: Option<&[f64]>) -> Result<SpmT, StatsError> {
-    let q = check("y", y, 2)?;
+    let q = check_rows("y", y, 2)?;
     let shifted: Vec<Vec<f64>> = match mu {
         Some(m) => {
-            check("mu", std::slice::from_ref(&m.to_vec()), 1)?;
+            check_rows("mu", std::slice::from_ref(&m.to_vec()), 1)?;
             if m.len() != q {
                 return Err(StatsError::Ragged {
                     group: "mu",
@@ -199,8 +203,8 @@ pub fn ttest(y: &[Vec<f64>], mu: Option<&[f64]>) -> Result<SpmT, StatsError> {
 /// # Errors
 /// As [`ttest`]; `a` and `b` of different sizes.
 pub fn ttest_paired(a: &[Vec<f64>], b: &[Vec<f64>]) -> Result<SpmT, StatsError> {
-    let q = check("a", a, 2)?;
-    let qb = check("b", b, 2)?;
+    let q = check_rows("a", a, 2)?;
+    let qb = check_rows("b", b, 2)?;
     if a.len() != b.len() || q != qb {
         return Err(StatsError::Unpaired {
             a: (a.len(), q),
@@ -221,8 +225,8 @@ pub fn ttest_paired(a: &[Vec<f64>], b: &[Vec<f64>]) -> Result<SpmT, StatsError> 
 /// # Errors
 /// As [`ttest`] (each group at least 1 curve, 3 in all); groups of different node counts.
 pub fn ttest2(a: &[Vec<f64>], b: &[Vec<f64>]) -> Result<SpmT, StatsError> {
-    let q = check("a", a, 1)?;
-    let qb = check("b", b, 1)?;
+    let q = check_rows("a", a, 1)?;
+    let qb = check_rows("b", b, 1)?;
     if q != qb {
         return Err(StatsError::Ragged {
             group: "b",
