@@ -88,6 +88,32 @@ fn kul() -> Option<kalman_bench::Subject> {
 /// The right foot's marked segments of the KUL model, one unseen per seed.
 const RIGHT_FOOT: [&str; 4] = ["calcn_r", "midfoot_r", "forefoot_r", "toes_r"];
 
+/// A trial of the module doc's truth and faults: `seconds` at 100 Hz, one trial per seed,
+/// `marker_gaps` 0.3 s gaps of markers drawn from the list and `segments` 0.4 s gaps of
+/// right-foot segments per trial, healthy stride-to-stride variation.
+fn foot_case(
+    seconds: f64,
+    seeds: Vec<u64>,
+    marker_gaps: (usize, Vec<String>),
+    segments: usize,
+) -> Case {
+    Case {
+        duration_s: seconds,
+        rate_hz: 100.0,
+        seeds,
+        noise_m: 0.002,
+        outlier_fraction: 0.01,
+        outlier_m: 0.03,
+        marker_gaps: (marker_gaps.0, marker_gaps.1, (0.3, 0.3)),
+        segment_gaps: (
+            segments,
+            RIGHT_FOOT.iter().map(|s| s.to_string()).collect(),
+            (0.4, 0.4),
+        ),
+        variation: Some(talus_synth::StrideVariation::healthy(0)),
+    }
+}
+
 #[test]
 fn kalman_smoother_beats_filtered_per_frame_ik_on_the_kul_foot() {
     let Some(subject) = kul() else {
@@ -100,21 +126,7 @@ fn kalman_smoother_beats_filtered_per_frame_ik_on_the_kul_foot() {
         .filter(|m| RIGHT_FOOT.contains(&model.body(m.body).name.as_str()))
         .map(|m| m.name.clone())
         .collect();
-    let case = Case {
-        duration_s: 1.2,
-        rate_hz: 100.0,
-        seeds: vec![1, 2, 3, 4],
-        noise_m: 0.002,
-        outlier_fraction: 0.01,
-        outlier_m: 0.03,
-        marker_gaps: (1, foot_markers, (0.3, 0.3)),
-        segment_gaps: (
-            1,
-            RIGHT_FOOT.iter().map(|s| s.to_string()).collect(),
-            (0.4, 0.4),
-        ),
-        variation: Some(talus_synth::StrideVariation::healthy(0)),
-    };
+    let case = foot_case(1.2, vec![1, 2, 3, 4], (1, foot_markers), 1);
     let summary = run_case(&subject, &case);
     eprintln!(
         "{}",
@@ -177,21 +189,7 @@ fn on_a_cyclic_trial_every_requirement_is_met() {
     let Some(subject) = kul() else {
         return;
     };
-    let case = Case {
-        duration_s: 4.0,
-        rate_hz: 100.0,
-        seeds: vec![5, 6],
-        noise_m: 0.002,
-        outlier_fraction: 0.01,
-        outlier_m: 0.03,
-        marker_gaps: (0, Vec::new(), (0.3, 0.3)),
-        segment_gaps: (
-            2,
-            RIGHT_FOOT.iter().map(|s| s.to_string()).collect(),
-            (0.4, 0.4),
-        ),
-        variation: Some(talus_synth::StrideVariation::healthy(0)),
-    };
+    let case = foot_case(4.0, vec![5, 6], (0, Vec::new()), 2);
     let summary = run_case(&subject, &case);
     eprintln!(
         "{}",

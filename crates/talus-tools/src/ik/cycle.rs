@@ -167,10 +167,15 @@ impl<'s, 'a> Reader<'s, 'a> {
         self.s.xs[k][i]
     }
 
-    /// Sum and count of `(q_c(k) - q_c(k - lag))^2 / (2 var_c)` over `window` and the moving
-    /// coordinates not in `skip`, where both samples are determined.
-    fn mismatch(&self, window: std::ops::Range<usize>, lag: isize, skip: &[usize]) -> (f64, usize) {
-        let (mut sum, mut count) = (0.0, 0);
+    /// Calls `f(k, d^2)` for every term `d^2 = (q_c(k) - q_c(k - lag))^2 / (2 var_c)` over
+    /// `window` and the moving coordinates not in `skip` where both samples are determined.
+    fn for_each_term(
+        &self,
+        window: std::ops::Range<usize>,
+        lag: isize,
+        skip: &[usize],
+        mut f: impl FnMut(usize, f64),
+    ) {
         let window = self.lagged(window, lag);
         for (&(c, _), a) in self.moving.iter().zip(&self.scaled) {
             if skip.contains(&c) {
@@ -179,11 +184,19 @@ impl<'s, 'a> Reader<'s, 'a> {
             for k in window.clone() {
                 let d = a[k] - a[k.wrapping_add_signed(-lag)];
                 if d.is_finite() {
-                    sum += d * d;
-                    count += 1;
+                    f(k, d * d);
                 }
             }
         }
+    }
+
+    /// Sum and count of the terms of [`Reader::for_each_term`].
+    fn mismatch(&self, window: std::ops::Range<usize>, lag: isize, skip: &[usize]) -> (f64, usize) {
+        let (mut sum, mut count) = (0.0, 0);
+        self.for_each_term(window, lag, skip, |_, d2| {
+            sum += d2;
+            count += 1;
+        });
         (sum, count)
     }
 
@@ -231,19 +244,10 @@ impl<'s, 'a> Reader<'s, 'a> {
     fn row(&self, lag: isize, skip: &[usize]) -> Row {
         let mut sum = vec![0.0; self.frames + 1];
         let mut count = vec![0; self.frames + 1];
-        let window = self.lagged(0..self.frames, lag);
-        for (&(c, _), a) in self.moving.iter().zip(&self.scaled) {
-            if skip.contains(&c) {
-                continue;
-            }
-            for k in window.clone() {
-                let d = a[k] - a[k.wrapping_add_signed(-lag)];
-                if d.is_finite() {
-                    sum[k + 1] += d * d;
-                    count[k + 1] += 1;
-                }
-            }
-        }
+        self.for_each_term(0..self.frames, lag, skip, |k, d2| {
+            sum[k + 1] += d2;
+            count[k + 1] += 1;
+        });
         for k in 0..self.frames {
             sum[k + 1] += sum[k];
             count[k + 1] += count[k];
