@@ -4,7 +4,9 @@
 //! forces one per speed (NOTATION.md, "Joints").
 
 use nalgebra::{Cholesky, DMatrix, DVector};
-use talus_model::{BodyId, Mobilizer, Model, Vec3};
+use talus_model::{BodyId, Model, Vec3};
+
+use crate::coupling::Coupling;
 
 use crate::kinematics::{SVec, Stage, Workspace, ang, lin, svec};
 
@@ -150,25 +152,10 @@ impl std::fmt::Display for ForwardDynamicsError {
 
 impl std::error::Error for ForwardDynamicsError {}
 
-/// The enforced couplers of a model arranged for the reduced system.
-#[derive(Debug, Clone)]
-struct CouplerPlan {
-    /// Indices into `model.couplers()` of the enforced couplers, each after the one (if any)
-    /// whose dependent is its independent coordinate.
-    order: Vec<usize>,
-    /// Per coordinate, its column in the reduced system: its own if it is independent, its
-    /// chain's independent root's if it is dependent.
-    column: Vec<usize>,
-    /// Number of independent coordinates.
-    ni: usize,
-}
-
-/// Forward dynamics' coupler plan and buffers (sized by [`Workspace::new`]).
+/// Forward dynamics' couplings and buffers (sized by [`Workspace::new`]).
 #[derive(Debug, Clone)]
 pub(crate) struct ForwardBuffers {
-    plan: Result<CouplerPlan, String>,
-    /// `du_k / du_root(k)` per coordinate.
-    fac: Vec<f64>,
+    coupling: Coupling,
     /// The velocity-product part of each coordinate's acceleration (0 if independent).
     cacc: Vec<f64>,
     /// Reduced mass matrix `C^T M C` (ni x ni), then its Cholesky factor.
@@ -182,91 +169,16 @@ pub(crate) struct ForwardBuffers {
 impl ForwardBuffers {
     pub(crate) fn new(model: &Model) -> Self {
         let nq = model.nq();
-        let plan = coupler_plan(model);
-        let ni = plan.as_ref().map_or(0, |p| p.ni);
+        let coupling = Coupling::new(model);
+        let ni = coupling.plan().as_ref().map_or(0, |p| p.ni);
         Self {
-            plan,
-            fac: vec![1.0; nq],
+            coupling,
             cacc: vec![0.0; nq],
             reduced: DMatrix::zeros(ni, ni),
             rhs: DVector::zeros(ni),
             out: vec![0.0; nq],
         }
     }
-}
-
-/// Orders the enforced couplers along their chains (independent before dependent) and numbers
-/// the independent coordinates.
-fn coupler_plan(model: &Model) -> Result<CouplerPlan, String> {
-    let nq = model.nq();
-    let couplers = model.couplers();
-    let enforced: Vec<usize> = (0..couplers.len())
-        .filter(|&i| couplers[i].enforced)
-        .collect();
-    let name = |c: talus_model::CoordId| &model.coordinate(c).name;
-    let mut dep_of: Vec<Option<usize>> = vec![None; nq];
-    for &ci in &enforced {
-        let cp = &couplers[ci];
-        for c in [cp.independent, cp.dependent] {
-            let joint = &model.joints()[model.coordinate(c).joint.index()];
-            if joint.mobilizer != Mobilizer::FunctionBased {
-                return Err(format!(
-                    "coupler '{}': coordinate '{}' belongs to {:?} joint '{}', whose speeds are \
-                     not coordinate rates",
-                    cp.name,
-                    name(c),
-                    joint.joint_type,
-                    joint.name
-                ));
-            }
-        }
-        if cp.dependent == cp.independent {
-            return Err(format!(
-                "coupler '{}' couples '{}' to itself",
-                cp.name,
-                name(cp.dependent)
-            ));
-        }
-        if let Some(prev) = dep_of[cp.dependent.index()].replace(ci) {
-            return Err(format!(
-                "coordinate '{}' is the dependent of couplers '{}' and '{}'",
-                name(cp.dependent),
-                couplers[prev].name,
-                cp.name
-            ));
-        }
-    }
-    let mut by_depth = Vec::with_capacity(enforced.len());
-    for &ci in &enforced {
-        let mut depth = 0usize;
-        let mut c = couplers[ci].independent;
-        while let Some(up) = dep_of[c.index()] {
-            depth += 1;
-            if depth > enforced.len() {
-                return Err(format!(
-                    "couplers form a loop through '{}'",
-                    couplers[ci].name
-                ));
-            }
-            c = couplers[up].independent;
-        }
-        by_depth.push((depth, ci));
-    }
-    by_depth.sort_unstable();
-    let order: Vec<usize> = by_depth.into_iter().map(|(_, ci)| ci).collect();
-    let mut column = vec![usize::MAX; nq];
-    let mut ni = 0;
-    for (k, d) in dep_of.iter().enumerate() {
-        if d.is_none() {
-            column[k] = ni;
-            ni += 1;
-        }
-    }
-    for &ci in &order {
-        let cp = &couplers[ci];
-        column[cp.dependent.index()] = column[cp.independent.index()];
-    }
-    Ok(CouplerPlan { order, column, ni })
 }
 
 /// Forward dynamics honouring the model's enforced coordinate couplers (`q_dep = f(q_indep)`),
@@ -299,8 +211,8 @@ pub fn forward_dynamics<'w>(
 ) -> Result<&'w [f64], ForwardDynamicsError> {
     ws.check_model(model);
     assert_eq!(tau.len(), ws.nq, "tau must have one entry per coordinate");
-    if let Err(m) = &ws.fd.plan {
-        return Err(ForwardDynamicsError::Couplers(m.clone()));
+    if let Some(m) = ws.fd.coupling.error() {
+        return Err(ForwardDynamicsError::Couplers(m.to_string()));
     }
     let mut zero = std::mem::take(&mut ws.fd.out);
     zero.fill(0.0);
@@ -323,18 +235,12 @@ fn solve_reduced(
 ) -> Result<(), ForwardDynamicsError> {
     let nq = ws.nq;
     let (bias, mass, fd) = (&ws.tau, &ws.mass, &mut ws.fd);
-    let Ok(plan) = &fd.plan else {
+    fd.coupling
+        .update_with(model, q, Some((u, fd.cacc.as_mut_slice())));
+    let Ok(plan) = fd.coupling.plan() else {
         unreachable!("forward_dynamics checked the plan")
     };
-    fd.fac.fill(1.0);
-    fd.cacc.fill(0.0);
-    for &ci in &plan.order {
-        let cp = &model.couplers()[ci];
-        let (i, d) = (cp.independent.index(), cp.dependent.index());
-        let (_, d1, d2) = cp.function.eval(q[i]);
-        fd.fac[d] = d1 * fd.fac[i];
-        fd.cacc[d] = d1 * fd.cacc[i] + d2 * u[i] * u[i];
-    }
+    let fac = fd.coupling.factors();
     fd.reduced.fill(0.0);
     fd.rhs.fill(0.0);
     for k in 0..nq {
@@ -342,9 +248,9 @@ fn solve_reduced(
         let mut r = tau[k] - bias[k];
         for l in 0..nq {
             r -= mass[(k, l)] * fd.cacc[l];
-            fd.reduced[(a, plan.column[l])] += fd.fac[k] * mass[(k, l)] * fd.fac[l];
+            fd.reduced[(a, plan.column[l])] += fac[k] * mass[(k, l)] * fac[l];
         }
-        fd.rhs[a] += fd.fac[k] * r;
+        fd.rhs[a] += fac[k] * r;
     }
     let ni = plan.ni;
     let reduced = std::mem::replace(&mut fd.reduced, DMatrix::zeros(0, 0));
@@ -355,7 +261,7 @@ fn solve_reduced(
     chol.solve_mut(&mut fd.rhs);
     fd.reduced = chol.unpack();
     for k in 0..nq {
-        out[k] = fd.fac[k] * fd.rhs[plan.column[k]] + fd.cacc[k];
+        out[k] = fac[k] * fd.rhs[plan.column[k]] + fd.cacc[k];
     }
     Ok(())
 }

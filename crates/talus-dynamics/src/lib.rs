@@ -24,12 +24,14 @@
 //! allocate after the workspace is made. A kernel that reads a kinematic stage checks that it
 //! was computed (a panic names the missing `Workspace::update_*` call).
 
+mod coupling;
 pub mod dynamics;
 mod joint;
 pub mod kinematics;
 pub mod path;
 mod wrap;
 
+pub use coupling::Coupling;
 pub use dynamics::{
     BodyLoad, ForwardDynamicsError, forward_dynamics, inverse_dynamics, mass_matrix,
 };

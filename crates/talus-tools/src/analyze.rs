@@ -8,9 +8,13 @@
 //!    spline and its derivative at the output times. Coordinates the table lacks are held at
 //!    their default (speed 0).
 //! 2. At each frame: positions stage, then for each element its path length `L`, speed
-//!    `dL/dt = sum_k (dL/dq_k) qd_k` and moment arms `r_k = -dL/dq_k`
-//!    ([`talus_dynamics::path_kinematics`], wrapped over cylinders, spheres and ellipsoids as
-//!    OpenSim does; other wrap types are ignored with a warning).
+//!    `dL/dt = sum_k (dL/dq_k) qd_k` and moment arms as OpenSim's `computeMomentArm`: the
+//!    partial derivatives `g_k = -dL/dq_k` ([`talus_dynamics::path_kinematics`], wrapped over
+//!    cylinders, spheres and ellipsoids as OpenSim does; other wrap types are ignored with a
+//!    warning), then along the model's enforced coordinate couplers
+//!    ([`talus_dynamics::Coupling`]): about a coordinate of a coupler chain, the derivative
+//!    of `-L` with the chain moved on its constraint (`r_k = sum_j c_j g_j / c_k`), about
+//!    independent and dependent (coupled) coordinates alike; `r_k = g_k` elsewhere.
 //! 3. Tension: ligaments by their law at the current length (rate-independent, as OpenSim's
 //!    `Ligament`); path actuators and muscles need controls or activations talus does not have
 //!    here, so their tension columns are 0 and a warning says so.
@@ -27,7 +31,7 @@
 //! the splined coordinates are held; `talus analyze` writes its files so.
 
 use serde::{Deserialize, Serialize};
-use talus_dynamics::{Workspace, ligament_tension, path_kinematics_into};
+use talus_dynamics::{Coupling, Workspace, ligament_tension, path_kinematics_into};
 use talus_model::{GeometryPath, Model};
 use talus_trial::{Diagnostics, Series, Table, Trajectory, WarningCode};
 
@@ -93,10 +97,12 @@ pub struct AnalyzeOutput {
     pub lengthening_speed: Table,
     /// Tension (N): ligaments by their law, 0 for actuators and muscles; name `Tension`.
     pub tension: Table,
-    /// Per coordinate of the model (q order): its name and the moment arms `-dL/dq` of every
-    /// element (m for rotations, m/m for translations); table name `MomentArm_<coordinate>`.
+    /// Per coordinate of the model (q order): its name and the moment arms of every element
+    /// (`-dL/dq` along the couplers, module doc; m for rotations, m/m for translations); table
+    /// name `MomentArm_<coordinate>`.
     pub moment_arms: Vec<(String, Table)>,
-    /// Warnings: missing coordinates, tensions not computed, unsupported wrap objects.
+    /// Warnings: missing coordinates, tensions not computed, unsupported wrap objects,
+    /// couplers that cannot be honoured.
     pub diagnostics: Diagnostics,
 }
 
@@ -254,7 +260,7 @@ pub struct AnalyzeFrame<'a> {
 }
 
 impl<'a> AnalyzeFrame<'a> {
-    /// The moment arms `-dL/dq_k` of every element about coordinate `k`.
+    /// The moment arms (module doc) of every element about coordinate `k`.
     pub fn moment_arms(&self, k: usize) -> &'a [f64] {
         let ne = self.length.len();
         &self.moment_arms[k * ne..(k + 1) * ne]
@@ -330,6 +336,16 @@ impl<'m> Analysis<'m> {
         for (name, p) in names.iter().zip(&paths) {
             warn_unsupported_wraps(model, name, p, &mut warnings);
         }
+        if let Some(why) = Coupling::new(model).error() {
+            warnings.warn(
+                WarningCode::Unsupported,
+                None,
+                None,
+                format!(
+                    "moment arms are the partial derivatives -dL/dq, without the couplers: {why}"
+                ),
+            );
+        }
         Ok(Self {
             model,
             trajectory,
@@ -394,6 +410,7 @@ impl<'m> Analysis<'m> {
         let (nq, ne) = (model.nq(), self.names.len());
         let nlig = model.ligaments().len();
         let mut ws = Workspace::new(model);
+        let mut coupling = Coupling::new(model);
         let mut length = vec![0.0; ne];
         let mut speed = vec![0.0; ne];
         let mut tension = vec![0.0; ne];
@@ -404,8 +421,10 @@ impl<'m> Analysis<'m> {
         for fi in 0..traj.nframes() {
             let (q, qd) = (traj.q(fi), &qd_all[fi * nq..(fi + 1) * nq]);
             ws.update_positions(model, q);
+            coupling.update(model, q);
             for (e, p) in self.paths.iter().enumerate() {
                 let (l, v) = path_kinematics_into(model, &ws, p, q, qd, &mut ma);
+                coupling.moment_arms_along(&mut ma);
                 length[e] = l;
                 speed[e] = v;
                 if e < nlig {

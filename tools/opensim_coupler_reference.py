@@ -1,0 +1,218 @@
+"""Moment arms about coupled coordinates, from OpenSim 4.6's ``Muscle.computeMomentArm``.
+
+OpenSim's ``MomentArmSolver`` lights up the speed of the coordinate of interest, projects the
+speeds onto the constraint manifold (``projectU``: a CoordinateCouplerConstraint ties the
+dependent's speed to the independent's), divides by the coordinate's projected speed (the
+coupling vector C), and returns ``C^T J^T F`` for a unit tension: the derivative of ``-L``
+along the constraint, about independent and dependent coordinates alike.
+
+Writes, into crates/talus-tools/tests/fixtures/couplers/:
+
+* ``coupler_knee.osim``: the model built here: a pin ``hip`` (ground -> thigh), a CustomJoint
+  ``knee`` (thigh -> shank: a rotation ``knee_angle`` and two translations that follow it by
+  SimmSplines, as in Rajagopal 2015), a CustomJoint ``patfem`` (thigh -> patella: a rotation
+  ``pat_beta`` and a translation ``pat_ty``), and two couplers, a chain: ``pat_beta =
+  spline(knee_angle)`` and ``pat_ty = poly(pat_beta)``. Muscles: ``vas`` (thigh -> patella),
+  ``rf`` (ground -> thigh -> patella), ``ptend`` (patella -> shank), ``ham`` (thigh ->
+  shank), ``glut`` (ground -> thigh).
+* ``<model>_arms.json``, one per model (the synthetic one and, when the files are given, the
+  Rajagopal-family models that have muscles; Rajagopal_2015_opensense_core has none):
+  ``coordinates`` (names, OpenSim's order), ``dependent``
+  (dependent -> independent of each enforced coupler), ``poses``: at random poses (independent
+  coordinates uniform within their ranges, locked ones at their default, dependents from the
+  couplers' functions), ``q``
+  (rad or m, per coordinate), and per muscle its ``length`` and ``arms``: ``computeMomentArm``
+  about every coordinate where it is not zero (|r| > 1e-13 m; the others are zero).
+
+Run from any folder (OpenSim writes opensim.log into the current folder, so use a temporary one):
+    cd $(mktemp -d) && /work/main/.venv-osim/bin/python /path/to/tools/opensim_coupler_reference.py \
+        [/work/rajagopal/Rajagopal2016.osim /work/rajagopal/Rajagopal_2015_opensense_core.osim]
+"""
+
+import json
+import math
+import os
+import sys
+
+import numpy as np
+import opensim as osim
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+FIXTURES = os.path.join(HERE, "..", "crates", "talus-tools", "tests", "fixtures", "couplers")
+NPOSES = 6
+ZERO = 1e-13
+KEEP = []
+
+
+def v3(x, y, z):
+    return osim.Vec3(x, y, z)
+
+
+def spline(xs, ys):
+    s = osim.SimmSpline()
+    for x, y in zip(xs, ys):
+        s.addPoint(x, y)
+    return s
+
+
+def custom_joint(name, parent, ploc, child, cloc, axes):
+    """``axes``: (TransformAxis index, axis, coordinate name, function) for the moving axes."""
+    st = osim.SpatialTransform()
+    for i, axis, coord, fun in axes:
+        ta = st.updTransformAxis(i)
+        ta.setAxis(v3(*axis))
+        ta.setCoordinateNames(osim.ArrayStr(coord, 1))
+        ta.setFunction(fun)
+        KEEP.append(fun)  # the axis adopts the function: Python must not free it
+    # The remaining rotation axes must stay independent of the used ones.
+    return osim.CustomJoint(name, parent, v3(*ploc), v3(0, 0, 0), child, v3(*cloc),
+                            v3(0, 0, 0), st)
+
+
+def build_model():
+    m = osim.Model()
+    m.setName("coupler_knee")
+    g = m.getGround()
+    thigh = osim.Body("thigh", 8.0, v3(0, -0.2, 0), osim.Inertia(0.12, 0.03, 0.12))
+    shank = osim.Body("shank", 3.5, v3(0, -0.19, 0), osim.Inertia(0.05, 0.005, 0.05))
+    patella = osim.Body("patella", 0.1, v3(0, 0, 0), osim.Inertia(1e-4, 1e-4, 1e-4))
+    for b in (thigh, shank, patella):
+        m.addBody(b)
+    hip = osim.PinJoint("hip", g, v3(0, 0.9, 0), v3(0, 0, 0), thigh, v3(0, 0.02, 0),
+                        v3(0, 0, 0))
+    hip.updCoordinate().setName("hip_flex")
+    hip.updCoordinate().setRangeMin(-0.5)
+    hip.updCoordinate().setRangeMax(1.8)
+    kx = [-2.0, -1.5, -1.0, -0.5, 0.0]
+    knee = custom_joint("knee", thigh, (0, -0.4, 0), shank, (0, 0, 0), [
+        (2, (0, 0, 1), "knee_angle", osim.LinearFunction(1, 0)),
+        (3, (1, 0, 0), "knee_angle", spline(kx, [-0.003, 0.0018, 0.0041, 0.0034, -0.0002])),
+        (4, (0, 1, 0), "knee_angle", spline(kx, [-0.4226, -0.4082, -0.399, -0.3976, -0.394])),
+    ])
+    pat = custom_joint("patfem", thigh, (0.03, -0.38, 0), patella, (0, 0, 0), [
+        (2, (0, 0, 1), "pat_beta", osim.LinearFunction(1, 0)),
+        (4, (0, 1, 0), "pat_ty", osim.LinearFunction(1, 0)),
+    ])
+    for j in (hip, knee, pat):
+        m.addJoint(j)
+    m.finalizeFromProperties()
+    for name, lo, hi in [("knee_angle", -2.0, 0.0), ("pat_beta", -2.5, 0.5),
+                         ("pat_ty", -0.1, 0.1)]:
+        c = m.updCoordinateSet().get(name)
+        c.setRangeMin(lo)
+        c.setRangeMax(hi)
+
+    # A chain of couplers with slopes other than 1 (Rajagopal's are the identity).
+    beta = osim.CoordinateCouplerConstraint()
+    beta.setName("patella_beta_con")
+    beta.setIndependentCoordinateNames(osim.ArrayStr("knee_angle", 1))
+    beta.setDependentCoordinateName("pat_beta")
+    KEEP.append(spline(kx, [-1.35, -1.08, -0.76, -0.41, -0.05]))
+    beta.setFunction(KEEP[-1])
+    ty = osim.CoordinateCouplerConstraint()
+    ty.setName("patella_ty_con")
+    ty.setIndependentCoordinateNames(osim.ArrayStr("pat_beta", 1))
+    ty.setDependentCoordinateName("pat_ty")
+    KEEP.append(osim.PolynomialFunction(osim.Vector([0.004, 0.018, 0.002])))
+    ty.setFunction(KEEP[-1])
+    for c in (beta, ty):
+        m.addConstraint(c)
+
+    muscles = [
+        ("vas", [(thigh, (0.03, -0.2, 0.0)), (patella, (0.01, 0.02, 0.0))]),
+        ("rf", [(g, (0.05, 0.95, 0.02)), (thigh, (0.045, -0.3, 0.0)),
+                (patella, (0.012, 0.025, 0.0))]),
+        ("ptend", [(patella, (0.005, -0.03, 0.0)), (shank, (0.04, -0.08, 0.0))]),
+        ("ham", [(thigh, (-0.03, -0.25, 0.01)), (shank, (-0.03, -0.06, 0.0))]),
+        ("glut", [(g, (-0.08, 0.95, 0.03)), (thigh, (-0.02, -0.05, 0.03))]),
+    ]
+    for name, points in muscles:
+        mus = osim.Thelen2003Muscle(name, 1000.0, 0.1, 0.2, 0.0)
+        for i, (body, loc) in enumerate(points):
+            mus.addNewPathPoint(f"{name}-P{i + 1}", body, v3(*loc))
+        m.addForce(mus)
+    m.finalizeConnections()
+    return m
+
+
+def couplers(model):
+    """(dependent, independent, function) of every enforced coupler, independent first."""
+    out = []
+    cs = model.getConstraintSet()
+    for i in range(cs.getSize()):
+        cc = osim.CoordinateCouplerConstraint.safeDownCast(cs.get(i))
+        if cc is None or not cc.get_isEnforced():
+            continue
+        ind = cc.getIndependentCoordinateNames()
+        assert ind.getSize() == 1, cc.getName()
+        out.append((cc.getDependentCoordinateName(), ind.get(0), cc.getFunction()))
+    # Chains: a coupler whose independent is another's dependent comes after it.
+    deps = {d for d, _, _ in out}
+    out.sort(key=lambda c: c[1] in deps)
+    return out
+
+
+def reference(model, rng):
+    s = model.initSystem()
+    cset = model.getCoordinateSet()
+    names = [cset.get(i).getName() for i in range(cset.getSize())]
+    cps = couplers(model)
+    dependent = {d: i for d, i, _ in cps}
+    muscles = model.getMuscles()
+    poses = []
+    for _ in range(NPOSES):
+        q = {}
+        for n in names:
+            c = cset.get(n)
+            held = n in dependent or c.getLocked(s)
+            q[n] = c.getDefaultValue() if held else rng.uniform(c.getRangeMin(),
+                                                                 c.getRangeMax())
+        for d, i, f in cps:
+            q[d] = f.calcValue(osim.Vector(1, q[i]))
+        for n in names:
+            cset.get(n).setValue(s, q[n], False)
+        model.realizePosition(s)
+        for n in names:
+            assert cset.get(n).getValue(s) == q[n], n
+        per = {}
+        for k in range(muscles.getSize()):
+            mus = muscles.get(k)
+            arms = {}
+            for n in names:
+                r = mus.computeMomentArm(s, cset.get(n))
+                assert math.isfinite(r), (mus.getName(), n, r)
+                if abs(r) > ZERO:
+                    arms[n] = r
+            per[mus.getName()] = {"length": mus.getLength(s), "arms": arms}
+        poses.append({"q": [q[n] for n in names], "muscles": per})
+    return {"coordinates": names, "dependent": dependent, "zero": ZERO, "poses": poses}
+
+
+def write(name, source, data):
+    data = {"model": source, **data}
+    with open(os.path.join(FIXTURES, name + "_arms.json"), "w") as f:
+        json.dump(data, f, indent=0)
+        f.write("\n")
+
+
+def main():
+    os.makedirs(FIXTURES, exist_ok=True)
+    rng = np.random.default_rng(20261221)
+    m = build_model()
+    m.printToXML(os.path.join(FIXTURES, "coupler_knee.osim"))
+    synth = osim.Model(os.path.join(FIXTURES, "coupler_knee.osim"))
+    write("coupler_knee", "coupler_knee.osim", reference(synth, rng))
+    for path in sys.argv[1:]:
+        base = os.path.splitext(os.path.basename(path))[0]
+        model = osim.Model(path)
+        if model.getMuscles().getSize() == 0:
+            print(f"{base}: no muscles, no moment arms to write")
+            continue
+        write(base, os.path.basename(path), reference(model, rng))
+
+
+if __name__ == "__main__":
+    main()
+    # The functions in KEEP belong to the model's axes and couplers too: skip Python's
+    # clean-up, which would free them twice.
+    os._exit(0)
