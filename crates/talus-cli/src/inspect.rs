@@ -4,7 +4,7 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 use serde_json::{Value, json};
-use talus_model::{BodyId, Model};
+use talus_model::{BodyId, CoordinateCoupler, Model};
 use talus_osim::LoadedModel;
 
 fn children(model: &Model, b: BodyId) -> Vec<BodyId> {
@@ -85,6 +85,24 @@ fn law_text(law: &talus_model::LigamentLaw) -> String {
     }
 }
 
+/// The coupler whose dependent is coordinate `k` (the first, if several).
+fn coupler_of(model: &Model, k: usize) -> Option<&CoordinateCoupler> {
+    model.couplers().iter().find(|c| c.dependent.index() == k)
+}
+
+/// `  dependent on X (coupler 'c')` for a coupled coordinate (`not enforced` when the coupler
+/// is off), empty otherwise.
+fn dependence_text(model: &Model, k: usize) -> String {
+    coupler_of(model, k).map_or_else(String::new, |c| {
+        format!(
+            "  dependent on {} (coupler '{}'{})",
+            model.coordinate(c.independent).name,
+            c.name,
+            if c.enforced { "" } else { ", not enforced" }
+        )
+    })
+}
+
 /// Text report.
 pub fn text(path: &Path, lm: &LoadedModel) -> String {
     let m = &lm.model;
@@ -117,14 +135,15 @@ pub fn text(path: &Path, lm: &LoadedModel) -> String {
             (1.0, "m")
         };
         out.push_str(&format!(
-            "  {i:>3} {:<28} {:?}  default {:.4} {unit}  range [{:.4}, {:.4}]{}{}\n",
+            "  {i:>3} {:<28} {:?}  default {:.4} {unit}  range [{:.4}, {:.4}]{}{}{}\n",
             c.name,
             c.motion_type,
             c.default_value * f,
             c.range[0] * f,
             c.range[1] * f,
             if c.locked { "  locked" } else { "" },
-            if c.clamped { "  clamped" } else { "" }
+            if c.clamped { "  clamped" } else { "" },
+            dependence_text(m, i)
         ));
     }
     if !m.ligaments().is_empty() || !m.actuators().is_empty() || !m.muscles().is_empty() {
@@ -160,10 +179,11 @@ pub fn text(path: &Path, lm: &LoadedModel) -> String {
         out.push_str("\nCoordinate couplers:\n");
         for c in m.couplers() {
             out.push_str(&format!(
-                "  {}: {} = f({})\n",
+                "  {}: {} = f({}){}\n",
                 c.name,
                 m.coordinate(c.dependent).name,
-                m.coordinate(c.independent).name
+                m.coordinate(c.independent).name,
+                if c.enforced { "" } else { "  (not enforced)" }
             ));
         }
     }
@@ -198,8 +218,13 @@ pub fn json(path: &Path, lm: &LoadedModel) -> Value {
             "child": m.body(j.child).name,
             "coordinates": j.coordinates.iter().map(|c| m.coordinate(*c).name.clone()).collect::<Vec<_>>(),
         })).collect::<Vec<_>>(),
-        "coordinates": m.coordinates().iter().map(|c| json!({
+        "coordinates": m.coordinates().iter().enumerate().map(|(k, c)| json!({
             "name": c.name,
+            "dependent_on": coupler_of(m, k).map(|cp| json!({
+                "coordinate": m.coordinate(cp.independent).name,
+                "coupler": cp.name,
+                "enforced": cp.enforced,
+            })),
             "motion_type": format!("{:?}", c.motion_type),
             "default_value": c.default_value,
             "range": c.range,

@@ -55,11 +55,12 @@ fn reference(name: &str) -> Reference {
     serde_json::from_str(&text).expect("fixture JSON")
 }
 
-/// The largest differences to OpenSim: (partial derivatives, along the constraint, lengths).
+/// The largest differences to OpenSim, each `[about independent, about dependent
+/// coordinates]`: the partial derivatives, along the constraint; and of lengths.
 #[derive(Debug, Default)]
 struct Worst {
-    partial: f64,
-    along: f64,
+    partial: [f64; 2],
+    along: [f64; 2],
     length: f64,
     compared: usize,
 }
@@ -92,6 +93,11 @@ fn kernels(model: &Model, r: &Reference) -> Worst {
     assert!(coupling.error().is_none(), "{:?}", coupling.error());
     let zero = vec![0.0; model.nq()];
     let mut arms = vec![0.0; model.nq()];
+    let dependent: Vec<bool> = model
+        .coordinates()
+        .iter()
+        .map(|c| r.dependent.contains_key(&c.name))
+        .collect();
     let mut w = Worst::default();
     for pose in &r.poses {
         let q = pose_q(model, r, pose);
@@ -102,11 +108,13 @@ fn kernels(model: &Model, r: &Reference) -> Worst {
             let (length, _) = path_kinematics_into(model, &ws, &mu.path, &q, &zero, &mut arms);
             w.length = w.length.max((length - m.length).abs());
             for (k, a) in arms.iter().enumerate() {
-                w.partial = w.partial.max((a - theirs(model, m, k)).abs());
+                let d = &mut w.partial[usize::from(dependent[k])];
+                *d = d.max((a - theirs(model, m, k)).abs());
             }
             coupling.moment_arms_along(&mut arms);
             for (k, a) in arms.iter().enumerate() {
-                w.along = w.along.max((a - theirs(model, m, k)).abs());
+                let d = &mut w.along[usize::from(dependent[k])];
+                *d = d.max((a - theirs(model, m, k)).abs());
                 w.compared += 1;
             }
         }
@@ -159,16 +167,20 @@ fn check(path: &Path, r: &Reference) {
     let w = kernels(&model, r);
     let analyzed = through_analyze(&model, r);
     eprintln!(
-        "{}: {} moment arms at {} poses; max |talus - OpenSim|: partial derivatives {:.3e} m, \
-         along the constraint {:.3e} m (through analyze {:.3e} m); lengths {:.3e} m",
+        "{}: {} moment arms at {} poses; max |talus - OpenSim| about independent / dependent \
+         coordinates: partial derivatives {:.3e} / {:.3e}, along the constraint {:.3e} / \
+         {:.3e} (through analyze, all: {:.3e}) m or m/m; lengths {:.3e} m",
         r.model,
         w.compared,
         r.poses.len(),
-        w.partial,
-        w.along,
+        w.partial[0],
+        w.partial[1],
+        w.along[0],
+        w.along[1],
         analyzed,
         w.length
     );
+    let along = w.along[0].max(w.along[1]);
     assert!(w.compared > 0, "nothing compared");
     // Straight segments and OpenSim's own wrapping: lengths agree to rounding (1e-14 m in the
     // opensim-core sweep); 1e-12 m leaves room for long paths.
@@ -180,7 +192,7 @@ fn check(path: &Path, r: &Reference) {
     // are off from its own arms about `knee_angle` times 1/c by the same ~1e-11 relative,
     // while talus's arms about `knee_angle` equal OpenSim's to 1e-15 m.
     assert!(r.zero < 1e-9);
-    assert!(w.along < 1e-9, "moment arms differ by {:e} m", w.along);
+    assert!(along < 1e-9, "moment arms differ by {along:e} m");
     // Through the splines of analyze: the interpolating quintic passes through the rows to
     // rounding (~1e-15 rad), moment arms move by less than 1e-12 m for that.
     assert!(
