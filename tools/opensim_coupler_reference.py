@@ -15,6 +15,11 @@ Writes, into crates/talus-tools/tests/fixtures/couplers/:
   spline(knee_angle)`` and ``pat_ty = poly(pat_beta)``. Muscles: ``vas`` (thigh -> patella),
   ``rf`` (ground -> thigh -> patella), ``ptend`` (patella -> shank), ``ham`` (thigh ->
   shank), ``glut`` (ground -> thigh).
+* ``coupler_knee_motion.mot``: a smooth motion of ``hip_flex`` and ``knee_angle`` (sums of
+  sines, 101 rows at 100 Hz, degrees), the dependents from the couplers;
+  ``coupler_knee_motion_independent.mot``: the same without the dependents' columns;
+  ``coupler_knee_id.sto``, ``coupler_knee_id_independent.sto``: ``InverseDynamicsTool`` on
+  each (no filter, muscles excluded).
 * ``<model>_arms.json``, one per model (the synthetic one and, when the files are given, the
   Rajagopal-family models that have muscles; Rajagopal_2015_opensense_core has none):
   ``coordinates`` (names, OpenSim's order), ``dependent``
@@ -195,6 +200,53 @@ def write(name, source, data):
         f.write("\n")
 
 
+DT = 0.01
+NROWS = 101
+# The independent coordinates' motion: q(t) = a + b sin(2 pi f t + phi) (rad).
+MOTION = {"hip_flex": (0.6, 0.5, 1.1, 0.3), "knee_angle": (-1.0, 0.6, 1.4, -0.5)}
+
+
+def write_motion(model, path, with_dependents):
+    """A smooth motion of the independent coordinates, the dependents from the couplers
+    (omitted when ``with_dependents`` is false); rotations in degrees."""
+    cset = model.getCoordinateSet()
+    cps = couplers(model)
+    names = [cset.get(i).getName() for i in range(cset.getSize())]
+    cols = names if with_dependents else [n for n in names if n not in {d for d, _, _ in cps}]
+    with open(path, "w") as f:
+        f.write("coupler_knee_motion\nversion=1\nnRows=%d\nnColumns=%d\ninDegrees=yes\n"
+                "endheader\n" % (NROWS, len(cols) + 1))
+        f.write("time\t" + "\t".join(cols) + "\n")
+        for r in range(NROWS):
+            t = r * DT
+            q = {n: a + b * math.sin(2 * math.pi * fr * t + ph)
+                 for n, (a, b, fr, ph) in MOTION.items()}
+            for d, i, fun in cps:
+                q[d] = fun.calcValue(osim.Vector(1, q[i]))
+            row = [math.degrees(q[n]) if cset.get(n).getMotionType() == 1 else q[n]
+                   for n in cols]
+            f.write("%.17g\t" % t + "\t".join("%.17g" % v for v in row) + "\n")
+
+
+def inverse_dynamics(model_path, motion, out_name):
+    """OpenSim's InverseDynamicsTool on ``motion`` (no filter, muscles excluded)."""
+    tool = osim.InverseDynamicsTool()
+    tool.setName(out_name)
+    model = osim.Model(model_path)  # the tool keeps a pointer: keep the model alive
+    tool.setModel(model)
+    tool.setCoordinatesFileName(motion)
+    tool.setLowpassCutoffFrequency(-1)
+    tool.setStartTime(0.0)
+    tool.setEndTime((NROWS - 1) * DT)
+    excluded = osim.ArrayStr()
+    excluded.append("Muscles")
+    tool.setExcludedForces(excluded)
+    tool.setResultsDir(FIXTURES)
+    tool.setOutputGenForceFileName(out_name)
+    if not tool.run():
+        raise RuntimeError("InverseDynamicsTool failed for " + out_name)
+
+
 def main():
     os.makedirs(FIXTURES, exist_ok=True)
     rng = np.random.default_rng(20261221)
@@ -202,6 +254,11 @@ def main():
     m.printToXML(os.path.join(FIXTURES, "coupler_knee.osim"))
     synth = osim.Model(os.path.join(FIXTURES, "coupler_knee.osim"))
     write("coupler_knee", "coupler_knee.osim", reference(synth, rng))
+    for full, suffix in [(True, ""), (False, "_independent")]:
+        motion = os.path.join(FIXTURES, f"coupler_knee_motion{suffix}.mot")
+        write_motion(synth, motion, full)
+        inverse_dynamics(os.path.join(FIXTURES, "coupler_knee.osim"), motion,
+                         f"coupler_knee_id{suffix}.sto")
     for path in sys.argv[1:]:
         base = os.path.splitext(os.path.basename(path))[0]
         model = osim.Model(path)
