@@ -20,6 +20,9 @@ Writes, into crates/talus-tools/tests/fixtures/couplers/:
   ``coupler_knee_motion_independent.mot``: the same without the dependents' columns;
   ``coupler_knee_id.sto``, ``coupler_knee_id_independent.sto``: ``InverseDynamicsTool`` on
   each (no filter, muscles excluded).
+* ``coupler_knee_forward.json``: at 10 random states on the constraint manifold (dependents'
+  q and u from the couplers), half with a random generalized force ``tau`` on every
+  coordinate, Simbody's accelerations with the couplers enforced (muscles not applying force).
 * ``<model>_arms.json``, one per model (the synthetic one and, when the files are given, the
   Rajagopal-family models that have muscles; Rajagopal_2015_opensense_core has none):
   ``coordinates`` (names, OpenSim's order), ``dependent``
@@ -247,6 +250,58 @@ def inverse_dynamics(model_path, motion, out_name):
         raise RuntimeError("InverseDynamicsTool failed for " + out_name)
 
 
+def forward_reference(model, rng):
+    """Simbody's constrained accelerations (the couplers enforced) at random states on the
+    constraint manifold, gravity the only force (the muscles do not apply force), and with a
+    random generalized force on every speed (a ``MobilityForce`` set through the system's
+    discrete variables is not reachable from Python, so each ``tau`` is applied by a
+    ``CoordinateActuator`` per coordinate with its control overridden)."""
+    forces = model.updForceSet()
+    for i in range(forces.getSize()):
+        forces.get(i).set_appliesForce(False)
+    cset = model.getCoordinateSet()
+    names = [cset.get(i).getName() for i in range(cset.getSize())]
+    acts = {}
+    for n in names:
+        a = osim.CoordinateActuator(n)
+        a.setName("tau_" + n)
+        a.setOptimalForce(1.0)
+        a.setMinControl(-1e6)
+        a.setMaxControl(1e6)
+        model.addForce(a)
+        acts[n] = a
+    s = model.initSystem()
+    for a in acts.values():
+        a.overrideActuation(s, True)
+    cps = couplers(model)
+    dependent = {d for d, _, _ in cps}
+    states = []
+    for k in range(10):
+        q, u = {}, {}
+        for n in names:
+            c = cset.get(n)
+            q[n] = rng.uniform(c.getRangeMin(), c.getRangeMax())
+            u[n] = rng.uniform(-3.0, 3.0)
+        for d, i, fun in cps:
+            x = osim.Vector(1, q[i])
+            q[d] = fun.calcValue(x)
+            u[d] = fun.calcDerivative(osim.StdVectorInt([0]), x) * u[i]
+        tau = {n: (rng.uniform(-20.0, 20.0) if k % 2 else 0.0) for n in names}
+        for n in names:
+            cset.get(n).setValue(s, q[n], False)
+            cset.get(n).setSpeedValue(s, u[n])
+            acts[n].setOverrideActuation(s, tau[n])
+        model.realizeAcceleration(s)
+        states.append({
+            "q": [q[n] for n in names],
+            "u": [u[n] for n in names],
+            "tau": [tau[n] for n in names],
+            "udot": [cset.get(n).getAccelerationValue(s) for n in names],
+        })
+    assert not (dependent - set(names))
+    return {"coordinates": names, "states": states}
+
+
 def main():
     os.makedirs(FIXTURES, exist_ok=True)
     rng = np.random.default_rng(20261221)
@@ -259,6 +314,10 @@ def main():
         write_motion(synth, motion, full)
         inverse_dynamics(os.path.join(FIXTURES, "coupler_knee.osim"), motion,
                          f"coupler_knee_id{suffix}.sto")
+    with open(os.path.join(FIXTURES, "coupler_knee_forward.json"), "w") as f:
+        json.dump(forward_reference(osim.Model(os.path.join(FIXTURES, "coupler_knee.osim")),
+                                    np.random.default_rng(20261222)), f, indent=0)
+        f.write("\n")
     for path in sys.argv[1:]:
         base = os.path.splitext(os.path.basename(path))[0]
         model = osim.Model(path)

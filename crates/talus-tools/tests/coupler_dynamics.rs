@@ -1,6 +1,11 @@
-//! Inverse dynamics of a model with coordinate couplers against OpenSim 4.6's
-//! InverseDynamicsTool (fixtures from `tools/opensim_coupler_reference.py` in
-//! `tests/fixtures/couplers/`): OpenSim's tool computes the residual forces ignoring the
+//! Dynamics of a model with coordinate couplers (`coupler_knee.osim`) against OpenSim 4.6
+//! (fixtures from `tools/opensim_coupler_reference.py` in `tests/fixtures/couplers/`).
+//!
+//! Forward dynamics: `talus_dynamics::forward_dynamics` against Simbody's accelerations with
+//! the couplers enforced, at random states on the constraint manifold, with and without
+//! generalized forces on every coordinate (`coupler_knee_forward.json`).
+//!
+//! Inverse dynamics, against the InverseDynamicsTool: OpenSim's tool computes the residual forces ignoring the
 //! constraints (`calcResidualForceIgnoringConstraints`), one per coordinate, the dependent
 //! (coupled) ones included, and holds coordinates the motion lacks at their defaults, dependent
 //! ones too (the couplers are not applied to the motion). talus's ID does the same; checked on
@@ -9,6 +14,8 @@
 
 use std::path::PathBuf;
 
+use serde::Deserialize;
+use talus_dynamics::{Workspace, forward_dynamics};
 use talus_model::Model;
 use talus_tools::IdSettings;
 use talus_tools::id::IdInput;
@@ -84,4 +91,58 @@ fn id_without_the_dependents_equals_opensim() {
         "coupler_knee_motion_independent.mot",
         "coupler_knee_id_independent.sto",
     );
+}
+
+#[derive(Deserialize)]
+struct ForwardReference {
+    coordinates: Vec<String>,
+    states: Vec<ForwardState>,
+}
+
+/// One state, every vector in the order of `coordinates`.
+#[derive(Deserialize)]
+struct ForwardState {
+    q: Vec<f64>,
+    u: Vec<f64>,
+    tau: Vec<f64>,
+    udot: Vec<f64>,
+}
+
+#[test]
+fn forward_dynamics_equals_simbody_with_the_couplers_enforced() {
+    let m = model();
+    let text = std::fs::read_to_string(fixture("coupler_knee_forward.json")).expect("fixture");
+    let r: ForwardReference = serde_json::from_str(&text).expect("JSON");
+    let order: Vec<usize> = r
+        .coordinates
+        .iter()
+        .map(|n| m.find_coordinate(n).expect("coordinate").index())
+        .collect();
+    let in_q_order = |v: &[f64]| {
+        let mut out = vec![0.0; m.nq()];
+        for (k, x) in order.iter().zip(v) {
+            out[*k] = *x;
+        }
+        out
+    };
+    let mut ws = Workspace::new(&m);
+    let (mut worst, mut peak) = (0.0f64, 0.0f64);
+    for s in &r.states {
+        let (q, u, tau) = (in_q_order(&s.q), in_q_order(&s.u), in_q_order(&s.tau));
+        let udot = forward_dynamics(&m, &mut ws, &q, &u, &tau, &[]).expect("forward dynamics");
+        for (k, want) in order.iter().zip(&s.udot) {
+            worst = worst.max((udot[*k] - want).abs());
+            peak = peak.max(want.abs());
+        }
+    }
+    eprintln!(
+        "forward dynamics vs Simbody: max |talus - OpenSim| {worst:.2e} rad/s^2 or m/s^2 \
+         (peak {peak:.3e})"
+    );
+    // Both solve the same constrained equations (Simbody with constraint multipliers, talus
+    // on the reduced C^T M C) to rounding: 2e-13 of the peak measured; 1e-9 of the peak
+    // leaves room for the conditioning (a 0.1 kg patella beside an 8 kg thigh), far below
+    // any modelling difference (a coupler ignored moves the knee's acceleration by tens of
+    // percent).
+    assert!(worst < 1e-9 * peak, "accelerations differ by {worst:e}");
 }
