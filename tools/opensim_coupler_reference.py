@@ -30,10 +30,16 @@ Writes, into crates/talus-tools/tests/fixtures/couplers/:
   coordinates uniform within their ranges, locked ones at their default, dependents from the
   couplers' functions), ``q``
   (rad or m, per coordinate), and per muscle its ``length`` and ``arms``: ``computeMomentArm``
-  about every coordinate where it is not zero (|r| > 1e-13 m; the others are zero).
+  about every coordinate where it is not zero (|r| > 1e-13 m; the others are zero), and
+  ``nan``: the coordinates about which it is not a number (a dependent whose coupler's slope
+  is 0 at the pose: OpenSim divides its projected speed, 0, by itself).
+
+With ``OPENSIM_CORE`` set to a checkout of opensim-core, also ``opensim-core_<model>_arms.json``
+for the models of ``OPENSIM_CORE_MODELS`` (``model``: the path in that repository).
 
 Run from any folder (OpenSim writes opensim.log into the current folder, so use a temporary one):
-    cd $(mktemp -d) && /work/main/.venv-osim/bin/python /path/to/tools/opensim_coupler_reference.py \
+    cd $(mktemp -d) && OPENSIM_CORE=/path/to/opensim-core /work/main/.venv-osim/bin/python \
+        /path/to/tools/opensim_coupler_reference.py \
         [/work/rajagopal/Rajagopal2016.osim /work/rajagopal/Rajagopal_2015_opensense_core.osim]
 """
 
@@ -160,6 +166,13 @@ def couplers(model):
     return out
 
 
+def sampled_range(c):
+    """The coordinate's range, within [-pi, pi] for rotations and [-1, 1] m otherwise (some
+    models give +-99999 as 'no limit')."""
+    b = math.pi if c.getMotionType() == 1 else 1.0
+    return max(c.getRangeMin(), -b), min(c.getRangeMax(), b)
+
+
 def reference(model, rng):
     s = model.initSystem()
     cset = model.getCoordinateSet()
@@ -173,8 +186,7 @@ def reference(model, rng):
         for n in names:
             c = cset.get(n)
             held = n in dependent or c.getLocked(s)
-            q[n] = c.getDefaultValue() if held else rng.uniform(c.getRangeMin(),
-                                                                 c.getRangeMax())
+            q[n] = c.getDefaultValue() if held else rng.uniform(*sampled_range(c))
         for d, i, f in cps:
             q[d] = f.calcValue(osim.Vector(1, q[i]))
         for n in names:
@@ -185,13 +197,14 @@ def reference(model, rng):
         per = {}
         for k in range(muscles.getSize()):
             mus = muscles.get(k)
-            arms = {}
+            arms, nan = {}, []
             for n in names:
                 r = mus.computeMomentArm(s, cset.get(n))
-                assert math.isfinite(r), (mus.getName(), n, r)
-                if abs(r) > ZERO:
+                if math.isnan(r):
+                    nan.append(n)  # a dependent whose coupler's slope is 0: C = 0/0
+                elif abs(r) > ZERO:
                     arms[n] = r
-            per[mus.getName()] = {"length": mus.getLength(s), "arms": arms}
+            per[mus.getName()] = {"length": mus.getLength(s), "arms": arms, "nan": nan}
         poses.append({"q": [q[n] for n in names], "muscles": per})
     return {"coordinates": names, "dependent": dependent, "zero": ZERO, "poses": poses}
 
@@ -199,9 +212,27 @@ def reference(model, rng):
 def write(name, source, data):
     data = {"model": source, **data}
     with open(os.path.join(FIXTURES, name + "_arms.json"), "w") as f:
-        json.dump(data, f, indent=0)
+        json.dump(data, f, separators=(",", ":"))
         f.write("\n")
 
+
+# Models of the public opensim-core repository (Apache-2.0) with couplers and muscles, read
+# from a checkout at $OPENSIM_CORE (not copied into talus): the Rajagopal family, gait models
+# whose knee translations and patella are coupled, and OpenSim's own moment-arm tests with
+# constraints (paths on constrained bodies, a coupler with a constant function).
+# Not here: CoupledCoordinatesMPPsMomentArmTest.osim, whose WeldConstraint OpenSim's
+# MomentArmSolver projects onto too (its arms about foot_x, foot_y through the weld), and
+# talus ignores (issue 13: constraints other than couplers).
+OPENSIM_CORE_MODELS = [
+    "OpenSim/Simulation/Test/PathOnConstrainedBodyMomentArmTest.osim",
+    "OpenSim/Simulation/Test/testMomentArmsConstraintA.osim",
+    "OpenSim/Simulation/Test/testMomentArmsConstraintB.osim",
+    "OpenSim/Simulation/Test/BothLegs22.osim",
+    "Applications/CMC/tests/resources/leg6dof9musc.osim",
+    "OpenSim/Sandbox/Moco/sandboxOneLegCouplerKnee/Rajagopal2015_right_leg_9musc.osim",
+    "OpenSim/Moco/Test/subject_walk_armless_18musc.osim",
+    "OpenSim/Examples/Moco/example3DWalking/subject_walk_scaled.osim",
+]
 
 DT = 0.01
 NROWS = 101
@@ -318,13 +349,19 @@ def main():
         json.dump(forward_reference(osim.Model(os.path.join(FIXTURES, "coupler_knee.osim")),
                                     np.random.default_rng(20261222)), f, indent=0)
         f.write("\n")
-    for path in sys.argv[1:]:
-        base = os.path.splitext(os.path.basename(path))[0]
+    models = [(p, os.path.basename(p), os.path.splitext(os.path.basename(p))[0])
+              for p in sys.argv[1:]]
+    root = os.environ.get("OPENSIM_CORE")
+    if root:
+        models += [(os.path.join(root, rel), rel,
+                    "opensim-core_" + os.path.splitext(os.path.basename(rel))[0])
+                   for rel in OPENSIM_CORE_MODELS]
+    for path, source, name in models:
         model = osim.Model(path)
         if model.getMuscles().getSize() == 0:
-            print(f"{base}: no muscles, no moment arms to write")
+            print(f"{name}: no muscles, no moment arms to write")
             continue
-        write(base, os.path.basename(path), reference(model, rng))
+        write(name, source, reference(model, rng))
 
 
 if __name__ == "__main__":

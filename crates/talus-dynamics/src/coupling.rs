@@ -188,6 +188,13 @@ impl Coupling {
         }
     }
 
+    /// Per coordinate, its chain's number (the coordinates that move together on the
+    /// couplers share it; a coordinate in no coupler has its own), or `None` when the couplers
+    /// cannot be honoured.
+    pub fn chains(&self) -> Option<&[usize]> {
+        self.plan.as_ref().ok().map(|p| p.column.as_slice())
+    }
+
     /// The plan (for forward dynamics).
     pub(crate) fn plan(&self) -> &Result<CouplerPlan, String> {
         &self.plan

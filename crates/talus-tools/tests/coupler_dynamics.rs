@@ -141,8 +141,6 @@ fn forward_dynamics_equals_simbody_with_the_couplers_enforced() {
     );
     // Both solve the same constrained equations (Simbody with constraint multipliers, talus
     // on the reduced C^T M C) to rounding: 2e-13 of the peak measured; 1e-9 of the peak
-    // leaves room for the conditioning (a 0.1 kg patella beside an 8 kg thigh), far below
-    // any modelling difference (a coupler ignored moves the knee's acceleration by tens of
-    // percent).
+    // leaves room for the conditioning (a 0.1 kg patella beside an 8 kg thigh).
     assert!(worst < 1e-9 * peak, "accelerations differ by {worst:e}");
 }

@@ -5,7 +5,11 @@
 //! - `coupler_knee.osim`, built by that script: a chain of two couplers with slopes other than
 //!   1 (a spline and a polynomial), a knee whose translations follow its angle;
 //! - the Rajagopal-family models, read from the folder of `TALUS_RAJAGOPAL` (a Rajagopal
-//!   `.osim` or its folder; not in the repository), skipped with a printed reason without it.
+//!   `.osim` or its folder; not in the repository), skipped with a printed reason without it;
+//! - eight models of opensim-core with couplers and muscles (gait models with coupled knee
+//!   translations and patellae, OpenSim's own moment-arm tests with constraints), read from a
+//!   checkout of opensim-core at `TALUS_OPENSIM_CORE` (measured at commit 0435b081), skipped
+//!   likewise.
 //!
 //! Each check goes through `talus analyze` (the poses as the rows of a motion) and through the
 //! dynamics kernels directly, and prints the largest difference before the couplers are
@@ -42,6 +46,9 @@ struct Pose {
 struct MuscleRef {
     length: f64,
     arms: HashMap<String, f64>,
+    /// Coordinates about which OpenSim's moment arm is not a number (a dependent whose
+    /// coupler's slope is 0 at the pose).
+    nan: Vec<String>,
 }
 
 fn fixture(name: &str) -> PathBuf {
@@ -63,6 +70,32 @@ struct Worst {
     along: [f64; 2],
     length: f64,
     compared: usize,
+    /// Moment arms not a number (OpenSim's too: `diff`).
+    nan: usize,
+    /// Moment arms about a dependent coordinate whose factor is 0, where OpenSim's is a
+    /// number made of rounding (not compared).
+    undetermined: usize,
+    /// The largest difference over its [`tolerance`].
+    excess: f64,
+    /// talus's moment arms, `[(pose * muscles + muscle) * nq + k]`.
+    ours: Vec<f64>,
+}
+
+/// The tolerance of a moment arm `r` about a coordinate with coupling factor `c` on a chain
+/// whose factors have squared norm `t2` (`sum c_j^2`, the root's 1 included), the path's
+/// partial moment arms summing to `g1` (`sum_j |g_j|`, every coordinate): 1e-9 m (the
+/// requirement), plus OpenSim's rounding about a dependent coordinate. OpenSim lights up that
+/// coordinate's speed, projects it onto the chain's tangent (Simbody's `projectU`, unit
+/// weights in these models), which leaves it `u_k = c^2 / t2`, and divides every speed by
+/// it: the speeds' rounding (~eps, on every coordinate, the chain's and the others') becomes
+/// `t2 eps / c^2` in the coupling vector, `t2 eps / c^2 (|r| + g1)` in the moment arm.
+/// Measured: OpenSim's arms about PathOnConstrainedBodyMomentArmTest's `pat_ty_r` (c =
+/// 1.6e-7, |r| ~ 3e5 m/m) differ from its arms about the knee divided by c by 2.2e-2 relative
+/// (predicted 1.8e-2), about BothLegs22's `tp_r3` (c = 1.5e-5) by 2.4e-7, about the synthetic
+/// `pat_ty` (c ~ 0.005) by 1e-11; talus's arms about the independent coordinates equal
+/// OpenSim's to 1e-14 m. Ten times the prediction for the accumulation of rounding.
+fn tolerance(r: f64, c: f64, t2: f64, g1: f64) -> f64 {
+    1e-9 + (r.abs() + g1) * 10.0 * f64::EPSILON * t2 / (c * c)
 }
 
 /// `q` of a pose in the model's q order.
@@ -80,10 +113,20 @@ fn pose_q(model: &Model, r: &Reference, pose: &Pose) -> Vec<f64> {
 
 /// OpenSim's moment arm of `muscle` about coordinate `k` at a pose (0 where not written).
 fn theirs(model: &Model, m: &MuscleRef, k: usize) -> f64 {
-    m.arms
-        .get(&model.coordinates()[k].name)
-        .copied()
-        .unwrap_or(0.0)
+    let name = &model.coordinates()[k].name;
+    if m.nan.contains(name) {
+        return f64::NAN;
+    }
+    m.arms.get(name).copied().unwrap_or(0.0)
+}
+
+/// `|a - b|`, 0 where both are not a number (infinite where one is).
+fn diff(a: f64, b: f64) -> f64 {
+    match (a.is_nan(), b.is_nan()) {
+        (true, true) => 0.0,
+        (false, false) => (a - b).abs(),
+        _ => f64::INFINITY,
+    }
 }
 
 /// The dynamics kernels at every pose: partial moment arms, then along the constraint.
@@ -109,22 +152,49 @@ fn kernels(model: &Model, r: &Reference) -> Worst {
             w.length = w.length.max((length - m.length).abs());
             for (k, a) in arms.iter().enumerate() {
                 let d = &mut w.partial[usize::from(dependent[k])];
-                *d = d.max((a - theirs(model, m, k)).abs());
+                let b = theirs(model, m, k);
+                if !b.is_nan() {
+                    *d = d.max((a - b).abs());
+                }
             }
+            let g1: f64 = arms.iter().map(|g| g.abs()).sum();
             coupling.moment_arms_along(&mut arms);
-            for (k, a) in arms.iter().enumerate() {
-                let d = &mut w.along[usize::from(dependent[k])];
-                *d = d.max((a - theirs(model, m, k)).abs());
-                w.compared += 1;
+            let chains = coupling.chains().expect("couplers honoured");
+            let mut t2 = vec![0.0; model.nq()];
+            for (k, c) in coupling.factors().iter().enumerate() {
+                t2[chains[k]] += c * c;
             }
+            for (k, a) in arms.iter().enumerate() {
+                let b = theirs(model, m, k);
+                if a.is_nan() && !b.is_nan() {
+                    // c = 0: OpenSim's projected speed is 0 up to rounding, and its quotient
+                    // rounding over rounding (NaN only where the rounding is exactly 0).
+                    assert_eq!(coupling.factors()[k], 0.0, "{} about {k}", mu.name);
+                    w.undetermined += 1;
+                    continue;
+                }
+                let e = diff(*a, b);
+                let d = &mut w.along[usize::from(dependent[k])];
+                *d = d.max(e);
+                let tol = tolerance(*a, coupling.factors()[k], t2[chains[k]], g1);
+                // Both NaN: e = 0 (and the tolerance NaN).
+                let ratio = if e == 0.0 { 0.0 } else { e / tol };
+                assert!(!ratio.is_nan(), "{} about {k}: {a} vs {b}", mu.name);
+                w.excess = w.excess.max(ratio);
+                w.compared += 1;
+                w.nan += usize::from(a.is_nan());
+            }
+            w.ours.extend_from_slice(&arms);
         }
     }
     w
 }
 
 /// `talus analyze` on the poses as the rows of a motion (1 s apart; the interpolating
-/// splines pass through the rows): its moment-arm tables against OpenSim.
-fn through_analyze(model: &Model, r: &Reference) -> f64 {
+/// splines pass through the rows): the largest difference of its moment-arm tables to the
+/// kernels' (`ours`, as in [`Worst`]), relative to `max(1, |r|)`. Where a moment arm is not
+/// a number, analyze refuses to write it (`None`, the error checked).
+fn through_analyze(model: &Model, r: &Reference, ours: &[f64]) -> Option<f64> {
     let labels = r.coordinates.clone();
     let time: Vec<f64> = (0..r.poses.len()).map(|i| i as f64).collect();
     let data: Vec<f64> = r.poses.iter().flat_map(|p| p.q.iter().copied()).collect();
@@ -138,19 +208,34 @@ fn through_analyze(model: &Model, r: &Reference) -> f64 {
             coordinates: &table,
         },
         &AnalyzeSettings::default(),
-    )
-    .expect("analyze");
+    );
+    let any_nan = r
+        .poses
+        .iter()
+        .any(|p| p.muscles.values().any(|m| !m.nan.is_empty()));
+    if any_nan {
+        let e = out.expect_err("a moment arm that is not a number");
+        assert!(e.to_string().contains("moment arm about"), "{e}");
+        return None;
+    }
+    let out = out.expect("analyze");
+    let (nq, nm) = (model.nq(), model.muscles().len());
     let mut worst = 0.0f64;
     for (k, (name, t)) in out.moment_arms.iter().enumerate() {
         assert_eq!(name, &model.coordinates()[k].name);
-        for (i, pose) in r.poses.iter().enumerate() {
+        for i in 0..r.poses.len() {
             for (e, mname) in out.names.iter().enumerate() {
-                let ours = t.row(i)[e];
-                worst = worst.max((ours - theirs(model, &pose.muscles[mname], k)).abs());
+                let mi = model
+                    .muscles()
+                    .iter()
+                    .position(|m| &m.name == mname)
+                    .expect("a muscle");
+                let b = ours[(i * nm + mi) * nq + k];
+                worst = worst.max(diff(t.row(i)[e], b) / b.abs().max(1.0));
             }
         }
     }
-    worst
+    Some(worst)
 }
 
 fn check(path: &Path, r: &Reference) {
@@ -165,13 +250,17 @@ fn check(path: &Path, r: &Reference) {
         assert_eq!(&model.coordinate(cp.independent).name, ind, "{dep}");
     }
     let w = kernels(&model, r);
-    let analyzed = through_analyze(&model, r);
+    let analyzed = through_analyze(&model, r, &w.ours);
     eprintln!(
-        "{}: {} moment arms at {} poses; max |talus - OpenSim| about independent / dependent \
-         coordinates: partial derivatives {:.3e} / {:.3e}, along the constraint {:.3e} / \
-         {:.3e} (through analyze, all: {:.3e}) m or m/m; lengths {:.3e} m",
+        "{}: {} moment arms ({} NaN as OpenSim's, {} NaN where OpenSim's is rounding) at {} \
+         poses; max |talus - OpenSim| about \
+         independent / dependent coordinates: partial derivatives {:.3e} / {:.3e}, along the \
+         constraint {:.3e} / {:.3e} m or m/m (analyze vs the kernels: {:?} relative); lengths \
+         {:.3e} m",
         r.model,
         w.compared,
+        w.nan,
+        w.undetermined,
         r.poses.len(),
         w.partial[0],
         w.partial[1],
@@ -180,25 +269,24 @@ fn check(path: &Path, r: &Reference) {
         analyzed,
         w.length
     );
-    let along = w.along[0].max(w.along[1]);
+
     assert!(w.compared > 0, "nothing compared");
     // Straight segments and OpenSim's own wrapping: lengths agree to rounding (1e-14 m in the
     // opensim-core sweep); 1e-12 m leaves room for long paths.
     assert!(w.length < 1e-12, "lengths differ by {:e} m", w.length);
-    // The requirement: 1e-9 m. OpenSim's values below `zero` (1e-13 m) are written as 0,
-    // within that. The largest difference, 2.2e-10 m/m on the synthetic model, is about
-    // `pat_ty`, the end of a two-coupler chain whose factor c is ~0.005: OpenSim divides by
-    // its projected speed (`projectU` to a tolerance of 1e-10), and its arms about `pat_ty`
-    // are off from its own arms about `knee_angle` times 1/c by the same ~1e-11 relative,
-    // while talus's arms about `knee_angle` equal OpenSim's to 1e-15 m.
+    // `tolerance`: 1e-9 m, and OpenSim's projection error about dependent coordinates.
+    // OpenSim's values below `zero` (1e-13 m) are written as 0, within that.
     assert!(r.zero < 1e-9);
-    assert!(along < 1e-9, "moment arms differ by {along:e} m");
-    // Through the splines of analyze: the interpolating quintic passes through the rows to
-    // rounding (~1e-15 rad), moment arms move by less than 1e-12 m for that.
     assert!(
-        analyzed < 1e-9,
-        "analyze's moment arms differ by {analyzed:e} m"
+        w.excess < 1.0,
+        "moment arms differ by {:.2} of the tolerance",
+        w.excess
     );
+    // Through the splines of analyze: the interpolating quintic passes through the rows to
+    // rounding (~1e-15 rad); moment arms move by far less than 1e-9 of themselves for that.
+    if let Some(a) = analyzed {
+        assert!(a < 1e-9, "analyze's moment arms differ by {a:e} relative");
+    }
 }
 
 #[test]
@@ -228,6 +316,41 @@ fn rajagopal_models_equal_compute_moment_arm() {
         let path = dir.join(&r.model);
         if !path.is_file() {
             eprintln!("SKIP {}: not in {}", r.model, dir.display());
+            continue;
+        }
+        check(&path, &r);
+    }
+}
+
+/// The fixtures of opensim-core's models (`opensim-core_*_arms.json`).
+fn opensim_core_fixtures() -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(fixture(""))
+        .expect("fixtures")
+        .map(|e| e.expect("entry").file_name().into_string().expect("UTF-8"))
+        .filter(|n| n.starts_with("opensim-core_") && n.ends_with("_arms.json"))
+        .collect();
+    names.sort();
+    names
+}
+
+/// opensim-core's models with couplers and muscles (the list in the script), read from a
+/// checkout of opensim-core at `TALUS_OPENSIM_CORE`: the Rajagopal family, gait models whose
+/// knee translations and patella are coupled, and OpenSim's own moment-arm tests with
+/// constraints (moving path points on coupled coordinates; a dependent whose coupler's slope
+/// is 0, not a number as OpenSim's).
+#[test]
+fn opensim_core_models_equal_compute_moment_arm() {
+    let Some(root) = std::env::var_os("TALUS_OPENSIM_CORE").map(PathBuf::from) else {
+        eprintln!("SKIP opensim-core models: set TALUS_OPENSIM_CORE to a checkout of opensim-core");
+        return;
+    };
+    let names = opensim_core_fixtures();
+    assert!(!names.is_empty(), "no opensim-core fixtures");
+    for name in names {
+        let r = reference(&name);
+        let path = root.join(&r.model);
+        if !path.is_file() {
+            eprintln!("SKIP {}: not in {}", r.model, root.display());
             continue;
         }
         check(&path, &r);
