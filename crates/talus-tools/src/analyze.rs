@@ -14,7 +14,11 @@
 //!    warning), then along the model's enforced coordinate couplers
 //!    ([`talus_dynamics::Coupling`]): about a coordinate of a coupler chain, the derivative
 //!    of `-L` with the chain moved on its constraint (`r_k = sum_j c_j g_j / c_k`), about
-//!    independent and dependent (coupled) coordinates alike; `r_k = g_k` elsewhere.
+//!    independent and dependent (coupled) coordinates alike; `r_k = g_k` elsewhere. About a
+//!    dependent coordinate whose factor `c_k` is 0 at some frame of the motion (a constant
+//!    coupler, a spline's turning point) the moment arm is not defined (OpenSim writes NaN):
+//!    its moment arms are 0 at every frame, so no file is written for it, and a warning
+//!    names it.
 //! 3. Tension: ligaments by their law at the current length (rate-independent, as OpenSim's
 //!    `Ligament`); path actuators and muscles need controls or activations talus does not have
 //!    here, so their tension columns are 0 and a warning says so.
@@ -283,6 +287,8 @@ impl<'a> AnalyzeFrame<'a> {
 pub struct Analysis<'m> {
     model: &'m Model,
     trajectory: Trajectory,
+    /// Per coordinate: its moment arms are not defined at some frame (module doc, step 2).
+    undefined: Vec<bool>,
     names: Vec<String>,
     kinds: Vec<ElementKind>,
     paths: Vec<&'m GeometryPath>,
@@ -336,6 +342,7 @@ impl<'m> Analysis<'m> {
         for (name, p) in names.iter().zip(&paths) {
             warn_unsupported_wraps(model, name, p, &mut warnings);
         }
+        let undefined = undefined_moment_arms(model, &trajectory, &mut warnings);
         if let Some(why) = Coupling::new(model).error() {
             warnings.warn(
                 WarningCode::Unsupported,
@@ -349,6 +356,7 @@ impl<'m> Analysis<'m> {
         Ok(Self {
             model,
             trajectory,
+            undefined,
             names,
             kinds,
             paths,
@@ -425,6 +433,11 @@ impl<'m> Analysis<'m> {
             for (e, p) in self.paths.iter().enumerate() {
                 let (l, v) = path_kinematics_into(model, &ws, p, q, qd, &mut ma);
                 coupling.moment_arms_along(&mut ma);
+                for (r, u) in ma.iter_mut().zip(&self.undefined) {
+                    if *u {
+                        *r = 0.0;
+                    }
+                }
                 length[e] = l;
                 speed[e] = v;
                 if e < nlig {
@@ -445,6 +458,41 @@ impl<'m> Analysis<'m> {
         }
         Ok(())
     }
+}
+
+/// The coordinates whose moment arms are not defined at some frame of `trajectory`:
+/// dependents of enforced couplers whose coupling factor is 0 there (module doc, step 2),
+/// each named in a warning with its first such frame.
+fn undefined_moment_arms(
+    model: &Model,
+    trajectory: &Trajectory,
+    warnings: &mut Diagnostics,
+) -> Vec<bool> {
+    let mut coupling = Coupling::new(model);
+    let mut undefined = vec![false; model.nq()];
+    if !coupling.is_active() {
+        return undefined;
+    }
+    for fi in 0..trajectory.nframes() {
+        coupling.update(model, trajectory.q(fi));
+        for (k, c) in coupling.factors().iter().enumerate() {
+            if *c == 0.0 && !undefined[k] {
+                undefined[k] = true;
+                let name = &model.coordinates()[k].name;
+                warnings.warn(
+                    WarningCode::Other,
+                    Some(name),
+                    Some(fi),
+                    format!(
+                        "moment arms about '{name}' are not defined: its coupler's slope is 0 \
+                         (at t = {} s first; OpenSim writes NaN); not written",
+                        trajectory.time()[fi]
+                    ),
+                );
+            }
+        }
+    }
+    undefined
 }
 
 /// Analyses every ligament, path actuator and muscle of `model` over the motion in

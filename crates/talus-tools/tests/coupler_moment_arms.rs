@@ -192,9 +192,9 @@ fn kernels(model: &Model, r: &Reference) -> Worst {
 
 /// `talus analyze` on the poses as the rows of a motion (1 s apart; the interpolating
 /// splines pass through the rows): the largest difference of its moment-arm tables to the
-/// kernels' (`ours`, as in [`Worst`]), relative to `max(1, |r|)`. Where a moment arm is not
-/// a number, analyze refuses to write it (`None`, the error checked).
-fn through_analyze(model: &Model, r: &Reference, ours: &[f64]) -> Option<f64> {
+/// kernels' (`ours`, as in [`Worst`]), relative to `max(1, |r|)`. About a coordinate whose
+/// moment arms are not a number at some pose, analyze writes none (zeros, no file) and warns.
+fn through_analyze(model: &Model, r: &Reference, ours: &[f64]) -> f64 {
     let labels = r.coordinates.clone();
     let time: Vec<f64> = (0..r.poses.len()).map(|i| i as f64).collect();
     let data: Vec<f64> = r.poses.iter().flat_map(|p| p.q.iter().copied()).collect();
@@ -208,21 +208,22 @@ fn through_analyze(model: &Model, r: &Reference, ours: &[f64]) -> Option<f64> {
             coordinates: &table,
         },
         &AnalyzeSettings::default(),
-    );
-    let any_nan = r
-        .poses
-        .iter()
-        .any(|p| p.muscles.values().any(|m| !m.nan.is_empty()));
-    if any_nan {
-        let e = out.expect_err("a moment arm that is not a number");
-        assert!(e.to_string().contains("moment arm about"), "{e}");
-        return None;
-    }
-    let out = out.expect("analyze");
+    )
+    .expect("analyze");
     let (nq, nm) = (model.nq(), model.muscles().len());
+    let warnings = out.warning_lines();
     let mut worst = 0.0f64;
     for (k, (name, t)) in out.moment_arms.iter().enumerate() {
         assert_eq!(name, &model.coordinates()[k].name);
+        let warned = warnings
+            .iter()
+            .any(|w| w.contains(&format!("moment arms about '{name}' are not defined")));
+        if ours.iter().skip(k).step_by(nq).any(|v| v.is_nan()) {
+            assert!(warned, "no warning about {name}: {warnings:?}");
+            assert!(t.data.iter().all(|v| *v == 0.0), "{name} written");
+            continue;
+        }
+        assert!(!warned, "{name} warned");
         for i in 0..r.poses.len() {
             for (e, mname) in out.names.iter().enumerate() {
                 let mi = model
@@ -231,11 +232,11 @@ fn through_analyze(model: &Model, r: &Reference, ours: &[f64]) -> Option<f64> {
                     .position(|m| &m.name == mname)
                     .expect("a muscle");
                 let b = ours[(i * nm + mi) * nq + k];
-                worst = worst.max(diff(t.row(i)[e], b) / b.abs().max(1.0));
+                worst = worst.max((t.row(i)[e] - b).abs() / b.abs().max(1.0));
             }
         }
     }
-    Some(worst)
+    worst
 }
 
 fn check(path: &Path, r: &Reference) {
@@ -255,7 +256,7 @@ fn check(path: &Path, r: &Reference) {
         "{}: {} moment arms ({} NaN as OpenSim's, {} NaN where OpenSim's is rounding) at {} \
          poses; max |talus - OpenSim| about \
          independent / dependent coordinates: partial derivatives {:.3e} / {:.3e}, along the \
-         constraint {:.3e} / {:.3e} m or m/m (analyze vs the kernels: {:?} relative); lengths \
+         constraint {:.3e} / {:.3e} m or m/m (analyze vs the kernels: {:.1e} relative); lengths \
          {:.3e} m",
         r.model,
         w.compared,
@@ -284,9 +285,10 @@ fn check(path: &Path, r: &Reference) {
     );
     // Through the splines of analyze: the interpolating quintic passes through the rows to
     // rounding (~1e-15 rad); moment arms move by far less than 1e-9 of themselves for that.
-    if let Some(a) = analyzed {
-        assert!(a < 1e-9, "analyze's moment arms differ by {a:e} relative");
-    }
+    assert!(
+        analyzed < 1e-9,
+        "analyze's moment arms differ by {analyzed:e} relative"
+    );
 }
 
 #[test]
