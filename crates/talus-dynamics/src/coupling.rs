@@ -188,6 +188,33 @@ impl Coupling {
         }
     }
 
+    /// Sets every enforced coupler's dependent coordinate in `q` from its independent one,
+    /// along the chains (a dependent that is another coupler's independent first), whatever
+    /// order the model declares them in. With couplers that cannot be honoured
+    /// ([`Coupling::error`]), in the model's order.
+    ///
+    /// # Panics
+    /// If `q` does not have one entry per coordinate.
+    #[track_caller]
+    pub fn satisfy(&self, model: &Model, q: &mut [f64]) {
+        assert_eq!(
+            q.len(),
+            self.factor.len(),
+            "q needs one entry per coordinate"
+        );
+        let couplers = model.couplers();
+        let mut set = |ci: usize| {
+            let cp = &couplers[ci];
+            q[cp.dependent.index()] = cp.function.value(q[cp.independent.index()]);
+        };
+        match &self.plan {
+            Ok(plan) => plan.order.iter().for_each(|&ci| set(ci)),
+            Err(_) => (0..couplers.len())
+                .filter(|&ci| couplers[ci].enforced)
+                .for_each(set),
+        }
+    }
+
     /// Per coordinate, its chain's number (the coordinates that move together on the
     /// couplers share it; a coordinate in no coupler has its own), or `None` when the couplers
     /// cannot be honoured.

@@ -144,3 +144,43 @@ fn forward_dynamics_equals_simbody_with_the_couplers_enforced() {
     // leaves room for the conditioning (a 0.1 kg patella beside an 8 kg thigh).
     assert!(worst < 1e-9 * peak, "accelerations differ by {worst:e}");
 }
+
+/// The default pose satisfies a chain of couplers declared dependent-first (OpenSim's
+/// assembled default state does): `coupler_knee.osim` with its two couplers swapped.
+#[test]
+fn default_pose_follows_coupler_chains_in_any_order() {
+    let text = std::fs::read_to_string(fixture("coupler_knee.osim")).expect("model");
+    let block = |name: &str| {
+        let start = text
+            .find(&format!("<CoordinateCouplerConstraint name=\"{name}\">"))
+            .expect("coupler");
+        let end = start
+            + text[start..]
+                .find("</CoordinateCouplerConstraint>")
+                .expect("end");
+        &text[start..end + "</CoordinateCouplerConstraint>".len()]
+    };
+    let (beta, ty) = (block("patella_beta_con"), block("patella_ty_con"));
+    let swapped = text
+        .replace(beta, "@BETA@")
+        .replace(ty, beta)
+        .replace("@BETA@", ty);
+    assert_ne!(swapped, text);
+    let dir = std::env::temp_dir().join(format!("talus_coupler_order_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let path = dir.join("coupler_knee_swapped.osim");
+    std::fs::write(&path, swapped).expect("write");
+    let m = talus_osim::load_model(&path).expect("swapped model").model;
+    std::fs::remove_dir_all(&dir).ok();
+    assert_eq!(
+        m.coordinate(m.couplers()[0].dependent).name,
+        "pat_ty",
+        "declared dependent-first"
+    );
+    let q = talus_tools::scale::default_pose(&m);
+    for cp in m.couplers() {
+        let want = cp.function.value(q[cp.independent.index()]);
+        // The coupler's own function at the pose: exact.
+        assert_eq!(q[cp.dependent.index()], want, "{}", cp.name);
+    }
+}

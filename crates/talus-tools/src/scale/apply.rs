@@ -13,13 +13,12 @@ use super::ScaleFactors;
 use crate::ToolError;
 
 /// The default pose: every coordinate at its default value, then each enforced coupler's
-/// dependent coordinate set from its independent one (OpenSim assembles the default state,
-/// which satisfies the couplers).
+/// dependent coordinate set from its independent one, along the coupler chains
+/// ([`talus_dynamics::Coupling::satisfy`]; OpenSim assembles the default state, which
+/// satisfies the couplers).
 pub fn default_pose(model: &Model) -> Vec<f64> {
     let mut q = model.default_q();
-    for c in model.couplers().iter().filter(|c| c.enforced) {
-        q[c.dependent.index()] = c.function.value(q[c.independent.index()]);
-    }
+    talus_dynamics::Coupling::new(model).satisfy(model, &mut q);
     q
 }
 
