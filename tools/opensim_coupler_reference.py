@@ -23,6 +23,11 @@ Writes, into crates/talus-tools/tests/fixtures/couplers/:
 * ``coupler_knee_forward.json``: at 10 random states on the constraint manifold (dependents'
   q and u from the couplers), half with a random generalized force ``tau`` on every
   coordinate, Simbody's accelerations with the couplers enforced (muscles not applying force).
+* ``coupler_knee_markers.osim``: the same with eight markers (thigh, shank, patella);
+  ``coupler_knee_static.trc``: 7 frames of them at a pose (hip 0.35, knee -0.9 rad, the
+  dependents from the couplers), each displaced by a fixed few millimetres;
+  ``coupler_knee_Setup_Scale.xml``: a ScaleTool setup with marker placement only;
+  ``coupler_knee_placed.osim``, ``coupler_knee_static_pose.sto``: OpenSim's ScaleTool on it.
 * ``<model>_arms.json``, one per model (the synthetic one and, when the files are given, the
   Rajagopal-family models that have muscles; Rajagopal_2015_opensense_core has none):
   ``coordinates`` (names, OpenSim's order), ``dependent``
@@ -333,6 +338,81 @@ def forward_reference(model, rng):
     return {"coordinates": names, "states": states}
 
 
+MARKERS = [("T1", "thigh", (0.06, -0.1, 0.03)), ("T2", "thigh", (-0.05, -0.2, 0.04)),
+           ("T3", "thigh", (0.03, -0.32, -0.05)), ("S1", "shank", (0.05, -0.1, 0.02)),
+           ("S2", "shank", (-0.04, -0.25, 0.04)), ("S3", "shank", (0.02, -0.35, -0.05)),
+           ("P1", "patella", (0.03, 0.01, 0.02)), ("P2", "patella", (0.025, -0.02, -0.02))]
+STATIC_POSE = {"hip_flex": 0.35, "knee_angle": -0.9}
+NSTATIC = 7
+
+
+def scale_reference(rng):
+    """OpenSim's ScaleTool, marker placement only, on coupler_knee with markers: the static
+    pose (IK with the couplers enforced) and the placed markers."""
+    m = osim.Model(os.path.join(FIXTURES, "coupler_knee.osim"))
+    for name, body, loc in MARKERS:
+        m.addMarker(osim.Marker(name, m.getBodySet().get(body), v3(*loc)))
+    m.finalizeConnections()
+    m.printToXML(os.path.join(FIXTURES, "coupler_knee_markers.osim"))
+    m = osim.Model(os.path.join(FIXTURES, "coupler_knee_markers.osim"))
+    s = m.initSystem()
+    cset = m.getCoordinateSet()
+    q = dict(STATIC_POSE)
+    for d, i, fun in couplers(m):
+        q[d] = fun.calcValue(osim.Vector(1, q[i]))
+    for n, v in q.items():
+        cset.get(n).setValue(s, v, False)
+    m.realizePosition(s)
+    # Each marker displaced by a fixed few millimetres (the same in every frame).
+    rows = []
+    for name, _, _ in MARKERS:
+        x = m.getMarkerSet().get(name).getLocationInGround(s)
+        off = rng.normal(0.0, 0.004, 3)
+        rows.append([1000.0 * (x.get(k) + off[k]) for k in range(3)])
+    trc = os.path.join(FIXTURES, "coupler_knee_static.trc")
+    with open(trc, "w") as f:
+        f.write("PathFileType\t4\t(X/Y/Z)\tcoupler_knee_static.trc\n")
+        f.write("DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\t"
+                "OrigDataStartFrame\tOrigNumFrames\n")
+        f.write(f"60\t60\t{NSTATIC}\t{len(MARKERS)}\tmm\t60\t1\t{NSTATIC}\n")
+        f.write("Frame#\tTime\t" + "\t\t\t".join(n for n, _, _ in MARKERS) + "\n")
+        f.write("\t\t" + "\t".join(f"X{i + 1}\tY{i + 1}\tZ{i + 1}"
+                                      for i in range(len(MARKERS))) + "\n\n")
+        for fr in range(NSTATIC):
+            vals = "\t".join("%.6f" % v for row in rows for v in row)
+            f.write(f"{fr + 1}\t{fr / 60.0:.6f}\t{vals}\n")
+    tasks = "".join(f"<IKMarkerTask name=\"{n}\"><apply>true</apply><weight>1</weight>"
+                    "</IKMarkerTask>" for n, _, _ in MARKERS)
+    setup = os.path.join(FIXTURES, "coupler_knee_Setup_Scale.xml")
+    with open(setup, "w") as f:
+        f.write(f"""<?xml version="1.0" encoding="UTF-8" ?>
+<OpenSimDocument Version="40000">
+<ScaleTool name="coupler_knee_placed">
+<mass>-1</mass>
+<GenericModelMaker><model_file>coupler_knee_markers.osim</model_file></GenericModelMaker>
+<ModelScaler><apply>false</apply></ModelScaler>
+<MarkerPlacer>
+<apply>true</apply>
+<IKTaskSet><objects>{tasks}</objects></IKTaskSet>
+<marker_file>coupler_knee_static.trc</marker_file>
+<time_range>0 0.1</time_range>
+<output_model_file>coupler_knee_placed.osim</output_model_file>
+<output_motion_file>coupler_knee_static_pose.sto</output_motion_file>
+<max_marker_movement>-1</max_marker_movement>
+</MarkerPlacer>
+</ScaleTool>
+</OpenSimDocument>
+""")
+    here = os.getcwd()
+    os.chdir(FIXTURES)
+    try:
+        tool = osim.ScaleTool("coupler_knee_Setup_Scale.xml")
+        if not tool.run():
+            raise RuntimeError("ScaleTool failed")
+    finally:
+        os.chdir(here)
+
+
 def main():
     os.makedirs(FIXTURES, exist_ok=True)
     rng = np.random.default_rng(20261221)
@@ -356,6 +436,7 @@ def main():
         models += [(os.path.join(root, rel), rel,
                     "opensim-core_" + os.path.splitext(os.path.basename(rel))[0])
                    for rel in OPENSIM_CORE_MODELS]
+    scale_reference(np.random.default_rng(20261223))
     for path, source, name in models:
         model = osim.Model(path)
         if model.getMuscles().getSize() == 0:

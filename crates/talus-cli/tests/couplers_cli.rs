@@ -4,7 +4,9 @@
 //! * `talus inspect` says which coordinates are dependent and on what, in text and JSON;
 //! * `talus analyze` writes moment-arm files about the coupled coordinates, as OpenSim's
 //!   MuscleAnalysis does, holding OpenSim's `computeMomentArm` (its values in the fixture's
-//!   JSON) at the poses given as the rows of the motion.
+//!   JSON) at the poses given as the rows of the motion;
+//! * `talus scale` (marker placement) solves the static pose with the couplers enforced and
+//!   places the markers as OpenSim's ScaleTool does.
 //!
 //! No shared data needed.
 
@@ -115,4 +117,91 @@ fn analyze_writes_moment_arms_about_coupled_coordinates() {
     // 1e-9 as the moment-arm requirement; the files are written to 17 significant digits
     // and OpenSim's own projection is good to ~1e-11 relative (coupler_moment_arms.rs).
     assert!(worst < 1e-9, "moment arms in the files differ by {worst:e}");
+}
+
+/// OpenSim's ScaleTool, marker placement only, on `coupler_knee_markers.osim` (markers on the
+/// thigh, the shank and the coupled patella; a static trial at a pose with every marker
+/// displaced by a few millimetres): talus's static pose solves IK with the couplers enforced
+/// as OpenSim's Assembler does, and places the markers where OpenSim does.
+#[test]
+fn scale_places_markers_on_a_coupled_model_as_opensim() {
+    use talus_cli::scale_cmd::{compute, read_setup};
+    let setup = fixture("coupler_knee_Setup_Scale.xml");
+    let job = read_setup(&setup).expect("setup");
+    let (out, _) = compute(&job, &setup, false).expect("scale");
+    let placement = out.placement.as_ref().expect("placement");
+    let model = &placement.model;
+    let pose = talus_io::read_sto(fixture("coupler_knee_static_pose.sto")).expect("pose");
+    let mut worst_q = 0.0f64;
+    for (k, c) in model.coordinates().iter().enumerate() {
+        let label = format!(
+            "/jointset/{}/{}/value",
+            model.joints()[c.joint.index()].name,
+            c.name
+        );
+        let col = pose
+            .labels
+            .iter()
+            .position(|l| *l == label)
+            .expect("column");
+        worst_q = worst_q.max((placement.q[k] - pose.row(0)[col]).abs());
+    }
+    for cp in model.couplers() {
+        let want = cp.function.value(placement.q[cp.independent.index()]);
+        // The couplers hold at the pose to rounding.
+        assert!(
+            (placement.q[cp.dependent.index()] - want).abs() < 1e-12,
+            "{}",
+            cp.name
+        );
+    }
+    let reference = talus_osim::load_model(fixture("coupler_knee_placed.osim"))
+        .expect("OpenSim's placed model")
+        .model;
+    let mut worst_m = 0.0f64;
+    for m in reference.markers() {
+        let id = model.find_marker(&m.name).expect("marker");
+        worst_m = worst_m.max(
+            (model.markers()[id.index()].location - m.location)
+                .abs()
+                .max(),
+        );
+    }
+    // The IK objective at OpenSim's pose, by talus (the pose given, no solve).
+    let trial = talus_io::read_trc(fixture("coupler_knee_static.trc"))
+        .and_then(|t| t.to_markers("coupler_knee_static.trc"))
+        .expect("static trial");
+    let placer = job.settings.placer.as_ref().expect("placer settings");
+    let mut q_os = vec![0.0; model.nq()];
+    for (k, c) in model.coordinates().iter().enumerate() {
+        let label = format!(
+            "/jointset/{}/{}/value",
+            model.joints()[c.joint.index()].name,
+            c.name
+        );
+        let col = pose
+            .labels
+            .iter()
+            .position(|l| *l == label)
+            .expect("column");
+        q_os[k] = pose.row(0)[col];
+    }
+    let at_os = talus_tools::scale::place_markers_at(&out.scaled, &trial, placer, Some(&q_os))
+        .expect("objective at OpenSim's pose")
+        .objective;
+    eprintln!(
+        "static pose max |talus - OpenSim| {worst_q:.2e} rad or m, IK objective talus {:.9e} \
+         OpenSim {at_os:.9e} m^2; placed markers {worst_m:.2e} m",
+        placement.objective
+    );
+    // OpenSim's Assembler (its interior-point optimizer with the couplers as constraints)
+    // stops at its accuracy and writes the pose with 8 decimals: talus's pose is as good or
+    // better (its objective not above OpenSim's, up to the 8 decimals' effect, ~1e-12 m^2),
+    // within 1e-4 rad of OpenSim's, and the placed markers within 0.1 mm (issue 5's bound).
+    assert!(
+        placement.objective <= at_os + 1e-12,
+        "talus's pose is worse than OpenSim's"
+    );
+    assert!(worst_q < 1e-4, "static pose differs by {worst_q:e}");
+    assert!(worst_m < 1e-4, "placed markers differ by {worst_m:e} m");
 }
