@@ -19,7 +19,7 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
-use talus_dynamics::{Coupling, Workspace, path_kinematics_into};
+use talus_dynamics::{Coupling, Workspace, path_kinematics_into, path_length};
 use talus_model::Model;
 use talus_tools::analyze::{AnalyzeInput, AnalyzeSettings};
 use talus_trial::Table;
@@ -239,6 +239,70 @@ fn through_analyze(model: &Model, r: &Reference, ours: &[f64]) -> f64 {
     worst
 }
 
+/// An OpenSim-independent truth for the moment arms about coupled coordinates: central
+/// differences along each coupler chain (its root moved by `+-h`, the dependents from the
+/// couplers, `Coupling::satisfy`), `r_k = -(L(+h) - L(-h)) / (q_k(+h) - q_k(-h))`, against
+/// `ours` (as in [`Worst`]). Returns the largest difference over its tolerance, and the
+/// number of arms compared. The tolerance is `1e-7 / |c_k|` plus `1e-6 |r|` (differences of
+/// lengths ~0.5 m over 2h = 2e-6: rounding 1e-10 m per unit of the root; truncation h^2 ~
+/// 1e-12 relative), plus the rounding of the difference of `q_k`, `4 eps (|q_k+| + |q_k-|) /
+/// |q_k+ - q_k-|` relative (it is `2 h c_k`, ~1e-13 where a coupler is nearly flat). Paths
+/// without wrap objects only: a wrapped path's moment arm is, in OpenSim as in talus, `J^T`
+/// of its wrapped points' forces, which differs from the derivative of its length (by up to
+/// 1e-2 m on Rajagopal2016's gastrocnemii, where talus equals OpenSim to 1e-14 m).
+fn finite_differences(model: &Model, r: &Reference, ours: &[f64]) -> (f64, usize) {
+    const H: f64 = 1e-6;
+    let mut ws = Workspace::new(model);
+    let mut coupling = Coupling::new(model);
+    let (nq, nm) = (model.nq(), model.muscles().len());
+    let chains = coupling.chains().expect("couplers honoured").to_vec();
+    let mut members = vec![0usize; nq];
+    for c in &chains {
+        members[*c] += 1;
+    }
+    let (mut excess, mut compared) = (0.0f64, 0usize);
+    for (pi, pose) in r.poses.iter().enumerate() {
+        let q = pose_q(model, r, pose);
+        coupling.update(model, &q);
+        let factors = coupling.factors().to_vec();
+        for root in 0..nq {
+            let dependent = model
+                .couplers()
+                .iter()
+                .any(|c| c.enforced && c.dependent.index() == root);
+            if members[chains[root]] < 2 || dependent {
+                continue;
+            }
+            let side = |s: f64, ws: &mut Workspace| {
+                let mut qs = q.clone();
+                qs[root] += s * H;
+                coupling.satisfy(model, &mut qs);
+                ws.update_positions(model, &qs);
+                let l: Vec<f64> = model
+                    .muscles()
+                    .iter()
+                    .map(|m| path_length(model, ws, &m.path, &qs))
+                    .collect();
+                (qs, l)
+            };
+            let ((qp, lp), (qm, lm)) = (side(1.0, &mut ws), side(-1.0, &mut ws));
+            for k in (0..nq).filter(|&k| chains[k] == chains[root] && factors[k] != 0.0) {
+                for mi in (0..nm).filter(|&mi| model.muscles()[mi].path.wraps.is_empty()) {
+                    let fd = -(lp[mi] - lm[mi]) / (qp[k] - qm[k]);
+                    let a = ours[(pi * nm + mi) * nq + k];
+                    let dq = qp[k] - qm[k];
+                    let tol = 1e-7 / factors[k].abs()
+                        + 1e-6 * a.abs()
+                        + a.abs() * 4.0 * f64::EPSILON * (qp[k].abs() + qm[k].abs()) / dq.abs();
+                    excess = excess.max((fd - a).abs() / tol);
+                    compared += 1;
+                }
+            }
+        }
+    }
+    (excess, compared)
+}
+
 fn check(path: &Path, r: &Reference) {
     let model = talus_osim::load_model(path).expect("model").model;
     assert_eq!(model.muscles().len(), r.poses[0].muscles.len(), "muscles");
@@ -252,6 +316,17 @@ fn check(path: &Path, r: &Reference) {
     }
     let w = kernels(&model, r);
     let analyzed = through_analyze(&model, r, &w.ours);
+    let (fd_excess, fd_compared) = finite_differences(&model, r, &w.ours);
+    eprintln!(
+        "{}: {fd_compared} moment arms about coupler chains against central differences \
+         along the chain: largest difference {fd_excess:.2e} of the tolerance",
+        r.model
+    );
+    assert!(fd_compared > 0, "no chain");
+    assert!(
+        fd_excess < 1.0,
+        "finite differences: {fd_excess:.2} of the tolerance"
+    );
     eprintln!(
         "{}: {} moment arms ({} NaN as OpenSim's, {} NaN where OpenSim's is rounding) at {} \
          poses; max |talus - OpenSim| about \
