@@ -130,6 +130,18 @@ impl<'a> Row<'a> {
     /// # Errors
     /// [`FootError::Data`] for a malformed point or fewer than two points.
     pub fn path(&self, name: &str) -> Result<Vec<(String, Vec3)>, FootError> {
+        let pts = self.points(name)?;
+        if pts.len() < 2 {
+            return Err(self.err(name, "a path needs at least two points"));
+        }
+        Ok(pts)
+    }
+
+    /// Column `name` as one or more `segment:x:y:z` points separated by `|` (part of a path).
+    ///
+    /// # Errors
+    /// [`FootError::Data`] for a malformed point.
+    pub fn points(&self, name: &str) -> Result<Vec<(String, Vec3)>, FootError> {
         let s = self.str(name)?;
         let mut pts = Vec::new();
         for (k, p) in s.split('|').enumerate() {
@@ -152,9 +164,6 @@ impl<'a> Row<'a> {
                     .ok_or_else(bad)?;
             }
             pts.push((parts[0].to_string(), Vec3::from(v)));
-        }
-        if pts.len() < 2 {
-            return Err(self.err(name, "a path needs at least two points"));
         }
         Ok(pts)
     }

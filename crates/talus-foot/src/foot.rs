@@ -38,6 +38,20 @@ pub(crate) struct Mount {
     pub tibia: String,
     /// Ankle frame F in the shank body (`tibia_from_f`).
     pub ankle_in_tibia: Transform,
+    /// A graft's host joints, which replace the KUL ankle and subtalar axes (8 DOF; README
+    /// "Grafting"); `None` keeps the KUL ones.
+    pub host_joints: Option<HostJoints>,
+}
+
+/// The host's talocrural and subtalar axes in the new foot's frames at the default pose.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct HostJoints {
+    /// The host's ankle axis in F (unit); its centre is F's origin.
+    pub ankle_axis: Vec3,
+    /// A point of the host's subtalar axis in the new talus frame.
+    pub subtalar_centre: Vec3,
+    /// The host's subtalar axis (unit) in the new talus frame.
+    pub subtalar_axis: Vec3,
 }
 
 /// The law for a ligament with thesis parameters `(F_nom N, eps_nom, a0, a1)` under `opts`:
@@ -316,15 +330,29 @@ fn add_joints(
             message: format!("no {dof}-DOF row for joint '{joint}'"),
         })?;
         let loc = first.vec3("loc")?;
-        let parent_from_f = if joint == "ankle" {
+        let mut parent_from_f = if joint == "ankle" {
             kul_ankle = Some(loc);
             bodies.mount.ankle_in_tibia
         } else {
             Transform::new(Mat3::identity(), mirror_point(side, loc))
         };
+        // The host's axis replaces a one-coordinate ankle or subtalar joint's; the subtalar
+        // joint turns about the host's centre, the calcaneus frame staying where it was.
+        let host = bodies.mount.host_joints.filter(|_| rows.len() == 1);
+        let mut child_from_m = Transform::identity();
+        let host_axis = match (joint, host) {
+            ("ankle", Some(h)) => Some(h.ankle_axis),
+            ("subtalar", Some(h)) => {
+                child_from_m =
+                    Transform::new(Mat3::identity(), h.subtalar_centre - parent_from_f.p);
+                parent_from_f = Transform::new(Mat3::identity(), h.subtalar_centre);
+                Some(h.subtalar_axis)
+            }
+            _ => None,
+        };
         let mut coords = Vec::new();
         for r in &rows {
-            let axis = mirror_axis(side, r.vec3("axis")?);
+            let axis = host_axis.unwrap_or(mirror_axis(side, r.vec3("axis")?));
             coords.push((
                 rot_coord(
                     side_name(r.str("coordinate")?, side),
@@ -333,13 +361,15 @@ fn add_joints(
                 axis,
             ));
         }
-        mb.add_joint(rotation_joint(
+        let mut spec = rotation_joint(
             format!("{joint}_{}", side.suffix()),
             bodies.body(first.str("parent")?),
             parent_from_f,
             bodies.body(first.str("child")?),
             coords,
-        ));
+        );
+        spec.child_from_m = child_from_m;
+        mb.add_joint(spec);
     }
     Ok(kul_ankle.unwrap_or_default())
 }
@@ -393,7 +423,7 @@ fn add_ligaments(
 }
 
 /// `pts` rebuilt by `name`'s rule in `rules`, if it has one (unchanged otherwise).
-fn rerouted(
+pub(crate) fn rerouted(
     heads: &Heads,
     rules: &[RerouteRule],
     name: &str,
@@ -584,6 +614,7 @@ pub fn build_foot(opts: &FootOptions) -> Result<Model, FootError> {
         let mount = Mount {
             tibia,
             ankle_in_tibia: Transform::new(Mat3::identity(), mirror_point(side, kul_ankle)),
+            host_joints: None,
         };
         add_foot(
             &mut mb,

@@ -8,7 +8,7 @@
 
 use std::collections::{HashMap, HashSet};
 
-use talus_dynamics::Workspace;
+use talus_dynamics::{Workspace, path_length};
 use talus_model::{
     AxisSpec, BodyId, CoordinateSpec, GeometryPath, JointSpec, Model, ModelBuilder, PathPoint,
     PathPointSpec, PathSpec, Vec3,
@@ -28,6 +28,12 @@ pub struct GraftReport {
     pub dropped: Vec<String>,
     /// Foot markers not added because the leg already has a marker of that name.
     pub skipped_markers: Vec<String>,
+    /// `(muscle, host foot points, new foot points, insertion segment)` for every muscle whose
+    /// foot points were replaced by its KUL foot path (`extrinsic_muscles.csv`).
+    pub replaced: Vec<(String, usize, usize, String)>,
+    /// `(muscle, grafted / host default-pose path length)`: the factor applied to its optimal
+    /// fibre and tendon slack lengths.
+    pub length_ratios: Vec<(String, f64)>,
     /// Muscles with foot points that have no insertion rule (region rule used for all points).
     pub unruled_muscles: Vec<String>,
     /// Mass of the removed bodies, both sides (kg).
@@ -135,7 +141,7 @@ pub fn graft_with_report(
         }
     }
     let mover = Relocator::new(leg, &skeleton, &feet, &removed_coords)?;
-    let rules = insertion_rules(&def)?;
+    let rules = extrinsic_rules(&def)?;
     let dropped_wraps = copy_wrap_objects(&mut mb, leg, &feet.removed, &mut report);
     add_forces(&mut mb, &mover, &rules, &dropped_wraps, &mut report)?;
     add_leg_markers(&mut mb, &mover, &mut report)?;
@@ -143,6 +149,7 @@ pub fn graft_with_report(
     let mut model = mb.build()?;
     let sides: Vec<Side> = feet.mounts.iter().map(|(s, _)| *s).collect();
     crate::foot::finish_model(&mut model, &def, &sides)?;
+    keep_operating_points(&mut model, leg, &mut report);
     Ok((model, report))
 }
 
@@ -195,10 +202,77 @@ fn find_old_feet(leg: &Model, opts: &FootOptions) -> Result<OldFeet, FootError> 
             Mount {
                 tibia: bname(leg, ankle.parent),
                 ankle_in_tibia: ankle.parent_from_f,
+                host_joints: match opts.dof {
+                    crate::Dof::Eight => host_joints(leg, talus, calcn, j)?,
+                    crate::Dof::Fifteen => None,
+                },
             },
         ));
     }
     Ok(OldFeet { removed, mounts })
+}
+
+/// The one driven rotation axis (in F) of a joint whose only coordinate turns it by its own
+/// value and whose other axes are constant zero; `None` otherwise.
+fn single_axis(j: &talus_model::Joint) -> Option<Vec3> {
+    if j.coordinates.len() != 1 {
+        return None;
+    }
+    let mut axis = None;
+    for (k, a) in j.transform.axes.iter().enumerate() {
+        match a.coordinate {
+            Some(_) if k < 3 && axis.is_none() => {
+                let f = &a.function;
+                if f.value(0.0).abs() > 1e-12 || (f.value(1.0) - 1.0).abs() > 1e-12 {
+                    return None;
+                }
+                axis = Some(a.axis.normalize());
+            }
+            Some(_) => return None,
+            None if a.function.value(0.0).abs() > 1e-12 => return None,
+            None => {}
+        }
+    }
+    axis
+}
+
+/// The host's ankle (into `top`) and subtalar (into `calcn`, from `talus`) axes in the new
+/// foot's frames at the host's default pose (README "Grafting"): `None` without a host talus
+/// or when either joint is not a single rotation by its coordinate.
+fn host_joints(
+    leg: &Model,
+    talus: Option<BodyId>,
+    calcn: BodyId,
+    ankle: talus_model::JointId,
+) -> Result<Option<crate::foot::HostJoints>, FootError> {
+    let Some(talus) = talus else { return Ok(None) };
+    let ankle = &leg.joints()[ankle.index()];
+    let Some(sub) = leg.body(calcn).joint.map(|j| &leg.joints()[j.index()]) else {
+        return Ok(None);
+    };
+    let (Some(a_axis), Some(s_axis)) = (single_axis(ankle), single_axis(sub)) else {
+        return Ok(None);
+    };
+    if sub.parent != talus {
+        return Err(graft_error(
+            leg,
+            format!(
+                "the subtalar joint '{}' does not hang from the talus",
+                sub.name
+            ),
+        ));
+    }
+    let mut ws = Workspace::new(leg);
+    ws.update_positions(leg, &leg.default_q());
+    // The new talus frame at the default pose: F in ground (the new ankle is at 0).
+    let g_f = ws.pose(ankle.parent).compose(&ankle.parent_from_f);
+    let g_s = ws.pose(talus).compose(&sub.parent_from_f);
+    let to_talus = g_f.inverse();
+    Ok(Some(crate::foot::HostJoints {
+        ankle_axis: a_axis,
+        subtalar_centre: to_talus.apply(&g_s.p),
+        subtalar_axis: to_talus.r * (g_s.r * s_axis),
+    }))
 }
 
 /// The mass of the removed bodies per mount (in `feet.mounts`' order), checking that no
@@ -321,17 +395,43 @@ fn add_new_feet(
     Ok(())
 }
 
-/// The extrinsic muscles' insertion segments, by muscle name without side suffix.
-fn insertion_rules(def: &Definition) -> Result<HashMap<String, String>, FootError> {
-    def.extrinsic
-        .iter()
-        .map(|r| {
-            Ok((
-                r.str("muscle")?.to_string(),
-                r.str("insertion_segment")?.to_string(),
-            ))
-        })
-        .collect()
+/// An extrinsic muscle's graft rule (`extrinsic_muscles.csv`, README "Grafting").
+#[derive(Debug, Clone)]
+struct ExtrinsicRule {
+    /// Segment of the insertion (the last point of `foot_path`).
+    segment: String,
+    /// The KUL foot part of the path (definition segments, right side), origin side first,
+    /// rebuilt at the metatarsal heads for the long toe flexors and extensors.
+    foot_path: Vec<(String, Vec3)>,
+}
+
+/// The extrinsic muscles' rules by muscle name without side suffix, under every alias too.
+fn extrinsic_rules(def: &Definition) -> Result<HashMap<String, ExtrinsicRule>, FootError> {
+    let heads = crate::reroute::Heads::new(def)?;
+    let reroutes = crate::reroute::rules(def)?;
+    let mut out = HashMap::new();
+    for r in def.extrinsic.iter() {
+        let name = r.str("muscle")?;
+        let pts = r.points("foot_path")?;
+        let foot_path = crate::foot::rerouted(&heads, &reroutes, name, pts)?.points;
+        let rule = ExtrinsicRule {
+            segment: r.str("insertion_segment")?.to_string(),
+            foot_path,
+        };
+        if rule.foot_path.last().map(|p| p.0.as_str()) != Some(rule.segment.as_str()) {
+            return Err(FootError::Data {
+                file: "extrinsic_muscles.csv".into(),
+                line: r.line,
+                field: "foot_path".into(),
+                message: format!("{name}: the path does not end on {}", rule.segment),
+            });
+        }
+        for alias in r.str("aliases")?.split('|').filter(|a| *a != "-") {
+            out.insert(alias.to_string(), rule.clone());
+        }
+        out.insert(name.to_string(), rule);
+    }
+    Ok(out)
 }
 
 /// Moves points on the removed bodies onto the new segments, their positions in both models'
@@ -478,6 +578,63 @@ impl<'l> Relocator<'l> {
                 range: w.range,
             })
             .collect();
+        Ok(PathSpec { points, wraps })
+    }
+
+    /// A ruled muscle's path: its points off the foot kept, its foot points (which must end
+    /// the path) replaced by the rule's KUL foot path on the new segments (reported in
+    /// `replaced`); a wrap must not range over the replaced points.
+    fn graft_path(
+        &self,
+        owner: &str,
+        path: &GeometryPath,
+        rule: &ExtrinsicRule,
+        report: &mut GraftReport,
+    ) -> Result<PathSpec, FootError> {
+        let first = path
+            .points
+            .iter()
+            .position(|p| self.on_foot(p.body()))
+            .ok_or_else(|| self.gerr(format!("internal: {owner} has no foot point")))?;
+        if path.points[first..].iter().any(|p| !self.on_foot(p.body())) {
+            return Err(self.gerr(format!(
+                "{owner}: a point off the foot follows its foot points"
+            )));
+        }
+        let mut points = Vec::with_capacity(first + rule.foot_path.len());
+        for p in &path.points[..first] {
+            let (b, l) = self.point_place(owner, p, None, None, report)?;
+            points.push(self.point_spec(owner, p, b, l)?);
+        }
+        let (side, _) = self.removed[&path.points[first].body()];
+        for (k, (seg, loc)) in rule.foot_path.iter().enumerate() {
+            points.push(PathPointSpec::Fixed {
+                name: format!("{owner}-foot{}", k + 1),
+                body: format!("{seg}_{}", side.suffix()),
+                location: crate::foot::mirror_point(side, *loc),
+            });
+        }
+        let mut wraps = Vec::with_capacity(path.wraps.len());
+        for w in &path.wraps {
+            let name = &self.leg.wrap_object(w.wrap_object).name;
+            // Below 1: to the last point, whatever their number (OpenSim's -1).
+            if w.range[1] >= 1 && w.range[1] as usize > first {
+                return Err(self.gerr(format!(
+                    "{owner}: wrap '{name}' ranges over the foot points the graft replaces"
+                )));
+            }
+            wraps.push(talus_model::PathWrapSpec {
+                wrap_object: name.clone(),
+                method: w.method,
+                range: w.range,
+            });
+        }
+        report.replaced.push((
+            owner.to_string(),
+            path.points.len() - first,
+            rule.foot_path.len(),
+            rule.segment.clone(),
+        ));
         Ok(PathSpec { points, wraps })
     }
 
@@ -630,7 +787,7 @@ fn strip_wraps(mut p: PathSpec, dropped_wraps: &HashSet<String>) -> PathSpec {
 fn add_forces(
     mb: &mut ModelBuilder,
     mover: &Relocator,
-    rules: &HashMap<String, String>,
+    rules: &HashMap<String, ExtrinsicRule>,
     dropped_wraps: &HashSet<String>,
     report: &mut GraftReport,
 ) -> Result<(), FootError> {
@@ -659,14 +816,47 @@ fn add_forces(
             .strip_suffix("_r")
             .or_else(|| m.name.strip_suffix("_l"))
             .unwrap_or(&m.name);
-        let rule = rules.get(base).map(String::as_str);
-        if rule.is_none() && m.path.points.iter().any(|p| mover.on_foot(p.body())) {
-            report.unruled_muscles.push(m.name.clone());
-        }
-        let p = mover.convert_path(&m.name, &m.path, rule, report)?;
+        let on_foot = m.path.points.iter().any(|p| mover.on_foot(p.body()));
+        let p = match rules.get(base) {
+            Some(rule) if on_foot => mover.graft_path(&m.name, &m.path, rule, report)?,
+            _ => {
+                if on_foot {
+                    report.unruled_muscles.push(m.name.clone());
+                }
+                mover.convert_path(&m.name, &m.path, None, report)?
+            }
+        };
         mb.add_muscle(m.clone(), strip_wraps(p, dropped_wraps));
     }
     Ok(())
+}
+
+/// Scales the optimal fibre and tendon slack lengths of every muscle whose foot path was
+/// replaced by its default-pose path length ratio (grafted / host), as OpenSim's ScaleTool
+/// does, so that its normalised fibre length in the default pose is the host's; the ratios are
+/// reported in `length_ratios`.
+fn keep_operating_points(model: &mut Model, leg: &Model, report: &mut GraftReport) {
+    let (q_new, q_leg) = (model.default_q(), leg.default_q());
+    let mut ws_new = Workspace::new(model);
+    ws_new.update_positions(model, &q_new);
+    let mut ws_leg = Workspace::new(leg);
+    ws_leg.update_positions(leg, &q_leg);
+    let mut ratios = Vec::new();
+    for (name, ..) in &report.replaced {
+        let find = |m: &Model| m.muscles().iter().position(|x| x.name == *name);
+        let (Some(a), Some(b)) = (find(leg), find(model)) else {
+            continue;
+        };
+        let l_leg = path_length(leg, &ws_leg, &leg.muscles()[a].path, &q_leg);
+        let l_new = path_length(model, &ws_new, &model.muscles()[b].path, &q_new);
+        ratios.push((talus_model::MuscleId(b as u32), name.clone(), l_new / l_leg));
+    }
+    for (b, name, k) in ratios {
+        let m = model.muscle_mut(b);
+        *m.optimal_fiber_length *= k;
+        *m.tendon_slack_length *= k;
+        report.length_ratios.push((name, k));
+    }
 }
 
 /// The leg's markers, those on removed bodies moved by region (and reported).

@@ -60,9 +60,9 @@ fn grafted_gait2354_structure_and_masses() {
 }
 
 #[test]
-fn extrinsic_attachments_move_to_the_right_segment_and_keep_their_place() {
+fn extrinsic_attachments_take_the_kul_foot_path_and_keep_their_operating_point() {
     let Some(leg) = leg() else { return };
-    let g = talus_foot::graft(&leg, &FootOptions::with_dof(Dof::Eight)).unwrap();
+    let (g, rep) = talus_foot::graft_with_report(&leg, &FootOptions::with_dof(Dof::Eight)).unwrap();
     let insertion = |name: &str| {
         let m = g.muscles().iter().find(|m| m.name == name).unwrap();
         g.body(m.path.points.last().unwrap().body()).name.clone()
@@ -73,17 +73,41 @@ fn extrinsic_attachments_move_to_the_right_segment_and_keep_their_place() {
         assert_eq!(insertion(&format!("tib_post_{s}")), format!("midfoot_{s}"));
         assert_eq!(insertion(&format!("tib_ant_{s}")), format!("midfoot_{s}"));
     }
-    // Muscle lengths in the default pose are unchanged by the move.
+    // gait2354's four foot muscles per side get their KUL foot path (tib_post: sustentaculum
+    // via point on the calcaneus, navicular insertion); nothing follows the region rule.
+    assert_eq!(rep.replaced.len(), 8);
+    assert!(rep.unruled_muscles.is_empty());
+    let tp = g.muscles().iter().find(|m| m.name == "tib_post_r").unwrap();
+    let bodies: Vec<_> = tp
+        .path
+        .points
+        .iter()
+        .map(|p| g.body(p.body()).name.as_str())
+        .collect();
+    assert_eq!(&bodies[bodies.len() - 2..], ["calcn_r", "midfoot_r"]);
+    // Default-pose lengths: unchanged for muscles off the foot; for the replaced ones the
+    // optimal fibre and tendon slack lengths scale with the path, so that their ratios to the
+    // path length are the host's (round-off: 1e-12).
     let (mut wl, mut wg) = (Workspace::new(&leg), Workspace::new(&g));
     let (ql, qg) = (leg.default_q(), g.default_q());
     wl.update_positions(&leg, &ql);
     wg.update_positions(&g, &qg);
     for (a, b) in leg.muscles().iter().zip(g.muscles()) {
+        assert_eq!(a.name, b.name);
         let (la, lb) = (
             path_length(&leg, &wl, &a.path, &ql),
             path_length(&g, &wg, &b.path, &qg),
         );
-        // Points re-expressed through two rigid transforms: round-off (1e-12 m).
-        assert!((la - lb).abs() <= 1e-12, "{}: {la} vs {lb}", a.name);
+        if rep.replaced.iter().any(|r| r.0 == a.name) {
+            let k = rep.length_ratios.iter().find(|r| r.0 == a.name).unwrap().1;
+            assert!((lb / la - k).abs() < 1e-12, "{}", a.name);
+            assert!((b.optimal_fiber_length / lb - a.optimal_fiber_length / la).abs() < 1e-12);
+            assert!((b.tendon_slack_length / lb - a.tendon_slack_length / la).abs() < 1e-12);
+            // The KUL foot path is within 5 % of the host's length (same tendon, other foot).
+            assert!((k - 1.0).abs() < 0.05, "{}: {k}", a.name);
+        } else {
+            // Points re-expressed through two rigid transforms: round-off (1e-12 m).
+            assert!((la - lb).abs() <= 1e-12, "{}: {la} vs {lb}", a.name);
+        }
     }
 }
