@@ -199,3 +199,77 @@ fn grafted_gait2354_matches_opensim() {
         "analytic law vs OpenSim: {analytic:e} of F_nom"
     );
 }
+
+/// The model file named by environment variable `var` (a model of the public
+/// opensim-models repository, not in this one), or `None` with the reason printed.
+fn model_from_env(var: &str, test: &str) -> Option<Model> {
+    match std::env::var_os(var) {
+        Some(p) => Some(
+            talus_osim::load_model(std::path::Path::new(&p))
+                .unwrap()
+                .model,
+        ),
+        None => {
+            eprintln!("{test}: skipped ({var} is not set to the model file)");
+            None
+        }
+    }
+}
+
+/// gait2392 (opensim-models Models/Gait2392_Simbody/gait2392_thelen2003muscle.osim, in
+/// `TALUS_GAIT2392`) and Rajagopal et al. 2016 (opensim-models Models/Rajagopal/
+/// Rajagopal2016.osim, in `TALUS_RAJAGOPAL`) grafted with 8 DOF; fixtures made as above from
+/// `foot_osim -- graft 8 MODEL OUT`.
+#[test]
+fn grafted_gait2392_and_rajagopal_match_opensim() {
+    for (var, fx, label, couplers) in [
+        (
+            "TALUS_GAIT2392",
+            "opensim_gait2392_foot8.json",
+            "gait2392_foot8",
+            0,
+        ),
+        (
+            "TALUS_RAJAGOPAL",
+            "opensim_rajagopal2016_foot8.json",
+            "rajagopal2016_foot8",
+            0,
+        ),
+    ] {
+        let Some(leg) = model_from_env(var, "grafted_gait2392_and_rajagopal_match_opensim") else {
+            continue;
+        };
+        let (m, rep) =
+            talus_foot::graft_with_report(&leg, &FootOptions::with_dof(Dof::Eight)).unwrap();
+        // Total mass kept: round-off, 1e-12 relative.
+        assert!((m.total_mass() - leg.total_mass()).abs() <= 1e-12 * leg.total_mass());
+        // Every host body but the feet survives (Rajagopal's patellae), and every coupler
+        // that does not use a foot coordinate.
+        for b in leg.bodies().iter().skip(1) {
+            let foot = ["talus_", "calcn_", "toes_"]
+                .iter()
+                .any(|p| b.name.starts_with(p));
+            assert!(
+                foot || m.find_body(&b.name).is_some(),
+                "{label}: {}",
+                b.name
+            );
+        }
+        assert_eq!(
+            m.couplers().len(),
+            leg.couplers().len() - couplers,
+            "{label}"
+        );
+        assert!(
+            rep.unruled_muscles.is_empty(),
+            "{label}: {:?}",
+            rep.unruled_muscles
+        );
+        let (_, analytic) = check(&m, &fixture(fx), label);
+        // As above.
+        assert!(
+            analytic < 1e-6,
+            "{label}: analytic law vs OpenSim: {analytic:e} of F_nom"
+        );
+    }
+}
