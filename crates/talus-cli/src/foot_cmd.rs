@@ -118,6 +118,16 @@ pub fn graft(flags: &FootFlags, model: &Path, out: &Path, g: Global) -> Result<S
     for (owner, point, from, to) in &report.moved {
         sum.line(format!("moved {owner} {point}: {from} -> {to}"));
     }
+    for (m, old, new, seg) in &report.replaced {
+        let k = report
+            .length_ratios
+            .iter()
+            .find(|r| r.0 == *m)
+            .map_or(1.0, |r| r.1);
+        sum.line(format!(
+            "replaced {m}: {old} foot point(s) by the KUL foot path's {new}, insertion on {seg}; fibre and tendon slack lengths x {k:.4}"
+        ));
+    }
     for d in &report.dropped {
         sum.line(format!("dropped {d}"));
     }

@@ -1,10 +1,13 @@
 //! Grafting the five-segment foot onto a lower-limb model (gait2354, gait2392, ...).
 //!
 //! The leg's `talus_<s>`, `calcn_<s>` and `toes_<s>` are removed with their joints; the new
-//! foot hangs from the leg's ankle frame F in the shank. Every path point and marker that was
+//! foot hangs from the leg's ankle frame F in the shank. An extrinsic muscle's points on the
+//! removed bodies are replaced by its KUL foot path (`extrinsic_muscles.csv`), its fibre and
+//! tendon slack lengths scaled with its default-pose length; every other path point and marker
 //! on a removed body is moved onto a new segment with its position in the default pose
-//! unchanged (README "Grafting" gives the rule per muscle). The new feet take the removed
-//! bodies' mass, so the host's total mass is kept (README "Masses").
+//! unchanged; an 8-DOF graft turns its ankle and subtalar joints about the host's axes (README
+//! "Grafting"). The new feet take the removed bodies' mass, so the host's total mass is kept
+//! (README "Masses").
 
 use std::collections::{HashMap, HashSet};
 
@@ -71,17 +74,6 @@ fn coordinate_spec(m: &Model, c: talus_model::CoordId) -> CoordinateSpec {
         clamped: c.clamped,
         locked: c.locked,
         prescribed: c.prescribed.clone(),
-    }
-}
-
-/// Segment order along the foot (for "never distal to the insertion").
-fn seg_rank(seg: &str) -> usize {
-    match seg {
-        "talus" => 0,
-        "calcn" => 1,
-        "midfoot" => 2,
-        "forefoot" => 3,
-        _ => 4,
     }
 }
 
@@ -524,49 +516,27 @@ impl<'l> Relocator<'l> {
         })
     }
 
-    /// Moves a point on a removed body to its region's segment, never distal to `cap`:
-    /// returns (new body, new location).
-    fn relocate(
-        &self,
-        old: BodyId,
-        loc: &Vec3,
-        cap: Option<&str>,
-    ) -> Result<(String, Vec3), FootError> {
+    /// Moves a point on a removed body to its region's segment: returns (new body, new
+    /// location).
+    fn relocate(&self, old: BodyId, loc: &Vec3) -> Result<(String, Vec3), FootError> {
         let (side, seg) = self.removed[&old];
         let g = self.ws_leg.point_position(old, loc);
-        let region = self.region(side, seg, &g)?;
-        let seg = match cap {
-            Some(c) if seg_rank(region) > seg_rank(c) => c,
-            _ => region,
-        };
-        let name = format!("{seg}_{}", side.suffix());
+        let name = format!("{}_{}", self.region(side, seg, &g)?, side.suffix());
         let local = self.new_pose(&name)?.inverse().apply(&g);
         Ok((name, local))
     }
 
-    /// Moves a point on a removed body to the segment `seg` whatever its region.
-    fn move_to(&self, old: BodyId, loc: &Vec3, seg: &str) -> Result<(String, Vec3), FootError> {
-        let (side, _) = self.removed[&old];
-        let name = format!("{seg}_{}", side.suffix());
-        let g = self.ws_leg.point_position(old, loc);
-        Ok((name.clone(), self.new_pose(&name)?.inverse().apply(&g)))
-    }
-
-    /// A leg path with its points on removed bodies moved (the last of them, the insertion,
-    /// to `rule`'s segment when there is a rule; the others never distal to it), each move
+    /// A leg path with its points on removed bodies moved by the region rule, each move
     /// reported; the wraps as they were (points map one to one, so their ranges stay valid).
     fn convert_path(
         &self,
         owner: &str,
         path: &GeometryPath,
-        rule: Option<&str>,
         report: &mut GraftReport,
     ) -> Result<PathSpec, FootError> {
-        let last_foot = path.points.iter().rposition(|p| self.on_foot(p.body()));
         let mut points = Vec::with_capacity(path.points.len());
-        for (k, p) in path.points.iter().enumerate() {
-            let cap = if Some(k) == last_foot { rule } else { None };
-            let (new_body, new_loc) = self.point_place(owner, p, cap, rule, report)?;
+        for p in &path.points {
+            let (new_body, new_loc) = self.point_place(owner, p, report)?;
             points.push(self.point_spec(owner, p, new_body, new_loc)?);
         }
         let wraps = path
@@ -603,7 +573,7 @@ impl<'l> Relocator<'l> {
         }
         let mut points = Vec::with_capacity(first + rule.foot_path.len());
         for p in &path.points[..first] {
-            let (b, l) = self.point_place(owner, p, None, None, report)?;
+            let (b, l) = self.point_place(owner, p, report)?;
             points.push(self.point_spec(owner, p, b, l)?);
         }
         let (side, _) = self.removed[&path.points[first].body()];
@@ -638,15 +608,12 @@ impl<'l> Relocator<'l> {
         Ok(PathSpec { points, wraps })
     }
 
-    /// The new body and location of a path point: moved (and reported) if on a removed body,
-    /// where the insertion rule `cap` or the region rule capped by `rule` says; moving points
-    /// on a removed body are an error.
+    /// The new body and location of a path point: moved by the region rule (and reported) if
+    /// on a removed body; moving points on a removed body are an error.
     fn point_place(
         &self,
         owner: &str,
         p: &PathPoint,
-        cap: Option<&str>,
-        rule: Option<&str>,
         report: &mut GraftReport,
     ) -> Result<(String, Vec3), FootError> {
         let body = p.body();
@@ -654,10 +621,7 @@ impl<'l> Relocator<'l> {
         Ok(match p {
             PathPoint::Fixed { location, .. } | PathPoint::Conditional { location, .. } => {
                 if on_foot {
-                    let (b, l) = match cap {
-                        Some(c) => self.move_to(body, location, c)?,
-                        None => self.relocate(body, location, rule)?,
-                    };
+                    let (b, l) = self.relocate(body, location)?;
                     report.moved.push((
                         owner.to_string(),
                         p.name().to_string(),
@@ -793,7 +757,7 @@ fn add_forces(
 ) -> Result<(), FootError> {
     let leg = mover.leg;
     for l in leg.ligaments() {
-        let p = mover.convert_path(&l.name, &l.path, None, report)?;
+        let p = mover.convert_path(&l.name, &l.path, report)?;
         mb.add_ligament(
             l.name.clone(),
             strip_wraps(p, dropped_wraps),
@@ -802,7 +766,7 @@ fn add_forces(
         );
     }
     for a in leg.actuators() {
-        let p = mover.convert_path(&a.name, &a.path, None, report)?;
+        let p = mover.convert_path(&a.name, &a.path, report)?;
         mb.add_actuator(
             a.name.clone(),
             strip_wraps(p, dropped_wraps),
@@ -823,7 +787,7 @@ fn add_forces(
                 if on_foot {
                     report.unruled_muscles.push(m.name.clone());
                 }
-                mover.convert_path(&m.name, &m.path, None, report)?
+                mover.convert_path(&m.name, &m.path, report)?
             }
         };
         mb.add_muscle(m.clone(), strip_wraps(p, dropped_wraps));
@@ -868,7 +832,7 @@ fn add_leg_markers(
     let leg = mover.leg;
     for mk in leg.markers() {
         if mover.on_foot(mk.body) {
-            let (b, l) = mover.relocate(mk.body, &mk.location, None)?;
+            let (b, l) = mover.relocate(mk.body, &mk.location)?;
             report.moved.push((
                 mk.name.clone(),
                 mk.name.clone(),
