@@ -118,6 +118,13 @@ pub fn graft(flags: &FootFlags, model: &Path, out: &Path, g: Global) -> Result<S
     for (owner, point, from, to) in &report.moved {
         sum.line(format!("moved {owner} {point}: {from} -> {to}"));
     }
+    for (side, host, kul, k) in &report.scales {
+        sum.line(format!(
+            "foot {side:?} scaled x {k:.4} on every axis: host ankle-to-MTP {:.1} mm, KUL {:.1} mm",
+            1e3 * host,
+            1e3 * kul
+        ));
+    }
     for (m, old, new, seg) in &report.replaced {
         let k = report
             .length_ratios

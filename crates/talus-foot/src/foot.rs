@@ -41,6 +41,11 @@ pub(crate) struct Mount {
     /// A graft's host joints, which replace the KUL ankle and subtalar axes (8 DOF; README
     /// "Grafting"); `None` keeps the KUL ones.
     pub host_joints: Option<HostJoints>,
+    /// Factor on every KUL length of the foot (1 standalone; README "Scaling to the host"):
+    /// joint centres, segment centres of mass, points and markers on the foot, ligament
+    /// points on the tibia about the ankle centre, wrap cylinders, resting lengths; inertias
+    /// by its square.
+    pub scale: f64,
 }
 
 /// The host's talocrural and subtalar axes in the new foot's frames at the default pose.
@@ -229,14 +234,19 @@ impl Placement<'_> {
     /// A definition point on `seg` in its body: mirrored for the side, and on the tibia moved
     /// from the KUL ankle centre to the mount's ankle frame.
     fn place(&self, seg: &str, p: Vec3) -> Vec3 {
+        self.place_scaled(seg, p, self.bodies.mount.scale)
+    }
+
+    /// As [`Placement::place`], scaling by `k` (about the ankle centre on the tibia).
+    fn place_scaled(&self, seg: &str, p: Vec3, k: f64) -> Vec3 {
         let side = self.bodies.side;
         if seg == "tibia" {
             self.bodies
                 .mount
                 .ankle_in_tibia
-                .apply(&(mirror_point(side, p) - mirror_point(side, self.kul_ankle)))
+                .apply(&((mirror_point(side, p) - mirror_point(side, self.kul_ankle)) * k))
         } else {
-            mirror_point(side, p)
+            mirror_point(side, p) * k
         }
     }
 
@@ -288,11 +298,12 @@ fn add_segments(
             r.num("iyy_per_kg")?,
             r.num("izz_per_kg")?,
         );
+        let k = bodies.mount.scale;
         mb.add_body(
             bodies.body(seg),
             m,
-            mirror_point(bodies.side, r.vec3("com")?),
-            Mat3::from_diagonal(&(ik * m)),
+            mirror_point(bodies.side, r.vec3("com")?) * k,
+            Mat3::from_diagonal(&(ik * (m * k * k))),
         );
     }
     Ok(())
@@ -334,7 +345,10 @@ fn add_joints(
             kul_ankle = Some(loc);
             bodies.mount.ankle_in_tibia
         } else {
-            Transform::new(Mat3::identity(), mirror_point(side, loc))
+            Transform::new(
+                Mat3::identity(),
+                mirror_point(side, loc) * bodies.mount.scale,
+            )
         };
         // The host's axis replaces a one-coordinate ankle or subtalar joint's; the subtalar
         // joint turns about the host's centre, the calcaneus frame staying where it was.
@@ -414,10 +428,12 @@ fn add_ligaments(
                 (head, heads.band_axis(origin, head)),
                 side,
             );
+            let w = reroute::scaled_wrap(w, placement.bodies.mount.scale);
             mb.add_wrap_object(w);
             p.wraps.push(pw);
         }
-        mb.add_ligament(name, p, r.num("resting_length_m")?, law);
+        let l0 = r.num("resting_length_m")? * placement.bodies.mount.scale;
+        mb.add_ligament(name, p, l0, law);
     }
     Ok(())
 }
@@ -502,10 +518,16 @@ fn add_markers(
             continue;
         }
         let seg = r.str("segment")?;
+        // Shank markers belong to the host's shank: not scaled.
+        let k = if seg == "tibia" {
+            1.0
+        } else {
+            placement.bodies.mount.scale
+        };
         mb.add_marker(
             name.clone(),
             placement.bodies.body(seg),
-            placement.place(seg, r.vec3("")?),
+            placement.place_scaled(seg, r.vec3("")?, k),
             false,
         );
         added.push(name);
@@ -615,6 +637,7 @@ pub fn build_foot(opts: &FootOptions) -> Result<Model, FootError> {
             tibia,
             ankle_in_tibia: Transform::new(Mat3::identity(), mirror_point(side, kul_ankle)),
             host_joints: None,
+            scale: 1.0,
         };
         add_foot(
             &mut mb,

@@ -13,8 +13,8 @@ use std::collections::{HashMap, HashSet};
 
 use talus_dynamics::{Workspace, path_length};
 use talus_model::{
-    AxisSpec, BodyId, CoordinateSpec, GeometryPath, JointSpec, Model, ModelBuilder, PathPoint,
-    PathPointSpec, PathSpec, Vec3,
+    AxisSpec, BodyId, CoordinateSpec, GeometryPath, JointSpec, Mat3, Model, ModelBuilder,
+    PathPoint, PathPointSpec, PathSpec, Transform, Vec3,
 };
 
 use crate::data::Definition;
@@ -34,6 +34,9 @@ pub struct GraftReport {
     /// `(muscle, host foot points, new foot points, insertion segment)` for every muscle whose
     /// foot points were replaced by its KUL foot path (`extrinsic_muscles.csv`).
     pub replaced: Vec<(String, usize, usize, String)>,
+    /// `(side, host ankle-to-MTP distance m, KUL's m, scale factor)` per scaled foot: the
+    /// factor is the same on the three axes (README "Scaling to the host").
+    pub scales: Vec<(Side, f64, f64, f64)>,
     /// `(muscle, grafted / host default-pose path length)`: the factor applied to its optimal
     /// fibre and tendon slack lengths.
     pub length_ratios: Vec<(String, f64)>,
@@ -101,7 +104,8 @@ pub fn graft_with_report(
     check_options(opts, body_mass)?;
     let def = Definition::load()?;
     let mut report = GraftReport::default();
-    let feet = find_old_feet(leg, opts)?;
+    let mut feet = find_old_feet(leg, opts)?;
+    scale_to_host(leg, &def, opts, &mut feet, &mut report)?;
     let host_feet = weigh_old_feet(leg, &feet)?;
     report.old_foot_mass = host_feet.iter().sum();
     let removed_coords = removed_coordinates(leg, &feet.removed);
@@ -193,15 +197,68 @@ fn find_old_feet(leg: &Model, opts: &FootOptions) -> Result<OldFeet, FootError> 
             side,
             Mount {
                 tibia: bname(leg, ankle.parent),
-                ankle_in_tibia: ankle.parent_from_f,
+                // The KUL foot is defined in the shank's axes: the new F has the host's ankle
+                // centre and the shank body's orientation (a host F may be turned to put its
+                // axis on z, as Rajagopal 2016's is).
+                ankle_in_tibia: Transform::new(Mat3::identity(), ankle.parent_from_f.p),
                 host_joints: match opts.dof {
                     crate::Dof::Eight => host_joints(leg, talus, calcn, j)?,
                     crate::Dof::Fifteen => None,
                 },
+                scale: 1.0,
             },
         ));
     }
     Ok(OldFeet { removed, mounts })
+}
+
+/// Sets each mount's scale to the host's ankle-to-MTP distance over the KUL foot's (README
+/// "Scaling to the host"), reported in `scales`; 1 when `opts.scale_to_host` is off or the
+/// host has no toes body on that side.
+fn scale_to_host(
+    leg: &Model,
+    def: &Definition,
+    opts: &FootOptions,
+    feet: &mut OldFeet,
+    report: &mut GraftReport,
+) -> Result<(), FootError> {
+    if !opts.scale_to_host {
+        return Ok(());
+    }
+    let kul = crate::reroute::neutral_origin(def, "toes")? + kul_subtalar(def)?;
+    let mut ws = Workspace::new(leg);
+    ws.update_positions(leg, &leg.default_q());
+    for (side, mount) in &mut feet.mounts {
+        let Some(toes) = leg.find_body(&format!("toes_{}", side.suffix())) else {
+            continue;
+        };
+        let Some(mtp) = leg.body(toes).joint.map(|j| &leg.joints()[j.index()]) else {
+            continue;
+        };
+        let tibia = leg
+            .find_body(&mount.tibia)
+            .ok_or_else(|| graft_error(leg, "internal: no shank body".into()))?;
+        let ankle = ws.pose(tibia).apply(&mount.ankle_in_tibia.p);
+        let head = ws.pose(mtp.parent).apply(&mtp.parent_from_f.p);
+        let host = (head - ankle).norm();
+        mount.scale = host / kul.norm();
+        report.scales.push((*side, host, kul.norm(), mount.scale));
+    }
+    Ok(())
+}
+
+/// The KUL subtalar centre in the talus frame (the ankle centre is the talus origin).
+fn kul_subtalar(def: &Definition) -> Result<Vec3, FootError> {
+    def.joints
+        .iter()
+        .find(|r| r.str("joint").is_ok_and(|j| j == "subtalar"))
+        .ok_or_else(|| FootError::Data {
+            file: "joints.csv".into(),
+            line: 0,
+            field: "joint".into(),
+            message: "no subtalar row".into(),
+        })?
+        .vec3("loc")
 }
 
 /// The one driven rotation axis (in F) of a joint whose only coordinate turns it by its own
@@ -256,12 +313,16 @@ fn host_joints(
     }
     let mut ws = Workspace::new(leg);
     ws.update_positions(leg, &leg.default_q());
-    // The new talus frame at the default pose: F in ground (the new ankle is at 0).
-    let g_f = ws.pose(ankle.parent).compose(&ankle.parent_from_f);
+    // The new talus frame at the default pose: the new F in ground (the new ankle is at 0),
+    // the host's ankle centre in the shank's axes.
+    let f = ankle.parent_from_f;
+    let g_f = ws
+        .pose(ankle.parent)
+        .compose(&Transform::new(Mat3::identity(), f.p));
     let g_s = ws.pose(talus).compose(&sub.parent_from_f);
     let to_talus = g_f.inverse();
     Ok(Some(crate::foot::HostJoints {
-        ankle_axis: a_axis,
+        ankle_axis: f.r * a_axis,
         subtalar_centre: to_talus.apply(&g_s.p),
         subtalar_axis: to_talus.r * (g_s.r * s_axis),
     }))
@@ -438,6 +499,8 @@ struct Relocator<'l> {
     /// Region boundaries along the new calcaneus's x axis, by side prefix: Chopart, TMT and
     /// MTP centres.
     bounds: HashMap<char, [f64; 3]>,
+    /// Each side's foot scale.
+    scales: Vec<(Side, f64)>,
 }
 
 impl<'l> Relocator<'l> {
@@ -460,6 +523,7 @@ impl<'l> Relocator<'l> {
             ws_leg,
             ws_new,
             bounds: HashMap::new(),
+            scales: feet.mounts.iter().map(|(s, m)| (*s, m.scale)).collect(),
         };
         for (side, _) in &feet.mounts {
             let s = side.suffix();
@@ -478,6 +542,14 @@ impl<'l> Relocator<'l> {
 
     fn gerr(&self, message: String) -> FootError {
         graft_error(self.leg, message)
+    }
+
+    /// The scale of the new foot on `side`.
+    fn scale_of(&self, side: Side) -> f64 {
+        self.scales
+            .iter()
+            .find(|(s, _)| *s == side)
+            .map_or(1.0, |(_, k)| *k)
     }
 
     fn on_foot(&self, body: BodyId) -> bool {
@@ -581,7 +653,7 @@ impl<'l> Relocator<'l> {
             points.push(PathPointSpec::Fixed {
                 name: format!("{owner}-foot{}", k + 1),
                 body: format!("{seg}_{}", side.suffix()),
-                location: crate::foot::mirror_point(side, *loc),
+                location: crate::foot::mirror_point(side, *loc) * self.scale_of(side),
             });
         }
         let mut wraps = Vec::with_capacity(path.wraps.len());

@@ -175,6 +175,9 @@ pub struct FootOptions {
     pub law: LawChoice,
     /// Polynomial law beyond the nominal strain: the thesis' plateau or a linear continuation.
     pub yield_region: YieldRegion,
+    /// Grafting: scale each foot to the host's (ankle-to-MTP distance; README "Scaling to
+    /// the host"). `false` keeps the KUL size. Ignored standalone.
+    pub scale_to_host: bool,
 }
 
 impl Default for FootOptions {
@@ -187,6 +190,7 @@ impl Default for FootOptions {
             graft_mass: GraftMass::Host,
             law: LawChoice::Polynomial,
             yield_region: YieldRegion::Plateau,
+            scale_to_host: true,
         }
     }
 }

@@ -253,6 +253,17 @@ pub(crate) fn head_cylinder(
     (w, PathWrapSpec::new(name))
 }
 
+/// Wrap object `w` (on a foot segment) with its position and size scaled by `k` (README
+/// "Scaling to the host").
+pub(crate) fn scaled_wrap(mut w: WrapObjectSpec, k: f64) -> WrapObjectSpec {
+    w.body_from_wrap.p *= k;
+    if let WrapShape::Cylinder { radius, length } = &mut w.shape {
+        *radius *= k;
+        *length *= k;
+    }
+    w
+}
+
 /// Sets each windlass ligament's resting length so that its strain in the default pose is
 /// the KUL path's (`kul_strain` per ligament name). The default pose has every foot angle 0.
 pub(crate) fn windlass_resting_lengths(model: &mut Model, kul_strain: &[(String, f64)]) {

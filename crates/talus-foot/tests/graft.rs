@@ -103,8 +103,6 @@ fn extrinsic_attachments_take_the_kul_foot_path_and_keep_their_operating_point()
             assert!((lb / la - k).abs() < 1e-12, "{}", a.name);
             assert!((b.optimal_fiber_length / lb - a.optimal_fiber_length / la).abs() < 1e-12);
             assert!((b.tendon_slack_length / lb - a.tendon_slack_length / la).abs() < 1e-12);
-            // The KUL foot path is within 5 % of the host's length (same tendon, other foot).
-            assert!((k - 1.0).abs() < 0.05, "{}: {k}", a.name);
         } else {
             // Points re-expressed through two rigid transforms: round-off (1e-12 m).
             assert!((la - lb).abs() <= 1e-12, "{}: {la} vs {lb}", a.name);

@@ -109,8 +109,10 @@ fn total_mass_kept_on_gait2354_generic_and_scaled() {
                         body.mass,
                         share * old
                     );
-                    // Inertia scaled with the mass: the per-kg table times the segment mass.
-                    let d = body.inertia.diagonal() / body.mass;
+                    // Inertia scaled with the mass and the square of the foot's scale (README
+                    // "Scaling to the host"): the per-kg table times mass times k^2.
+                    let k = rep.scales.iter().find(|x| x.0.suffix() == s).unwrap().3;
+                    let d = body.inertia.diagonal() / (body.mass * k * k);
                     assert!(
                         (d - ik).norm() <= 1e-12 * ik.norm(),
                         "{name} {seg}_{s}: {d:?} vs {ik:?}"
