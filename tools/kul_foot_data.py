@@ -187,6 +187,7 @@ JOINTS = [("ankle", "Ankle_r", "tibia", "talus"), ("subtalar", "Subtalar_r", "ta
           ("chopart", "Chopart_r", "calcn", "midfoot"), ("tarsometatarsal", "Tarsometatarsal_r", "midfoot", "forefoot"),
           ("metatarsophalangeal", "Metatarsophalangeal_r", "forefoot", "toes")]
 MANTER_OBL = unit([1.0, math.tan(math.radians(52)), -math.tan(math.radians(57))])
+MANTER_LONG = unit([1.0, math.tan(math.radians(15)), -math.tan(math.radians(9))])
 jrows = []
 for short, kname, parent, child in JOINTS:
     ln, loc, axes = joint_info(kname)
@@ -200,6 +201,11 @@ for short, kname, parent, child in JOINTS:
             ax = MANTER_OBL
             cite_ax = ("DEV-1: Manter 1941 midtarsal oblique axis 52 deg from transverse / 57 deg from sagittal, projected-angle "
                        "unit vector (foot-model-sources.md 2 and 8(a)); KUL line %d holds a copy of the first-ray axis" % aln)
+        if coord == "chopart_antpos_r":
+            ax = MANTER_LONG
+            cite_ax = ("DEV-9: Manter 1941 midtarsal longitudinal axis 15 deg from transverse / 9 deg from sagittal, projected-angle "
+                       "unit vector (foot-model-sources.md 2; thesis: Manter's longitudinal axis); KUL line %d is 19.7/43.6 deg, "
+                       "19 deg from the oblique axis" % aln)
         lo, hi, cr = RANGES[coord]
         jrows.append(["8", short, parent, child, *map(fmt, loc), coord, *map(fmt, ax), lo, hi, POSITIVE[coord],
                       cite_loc, cite_ax, cr])

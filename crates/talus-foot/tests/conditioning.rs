@@ -76,14 +76,14 @@ fn table_angle(a: [f64; 3], b: [f64; 3]) -> f64 {
     (a.dot(&b) / (a.norm() * b.norm())).acos().to_degrees()
 }
 
-/// README axis table: `chopart_obl` [0.4468, 0.5719, -0.6880], `chopart_antpos`
-/// [0.6814, 0.3371, -0.6496].
+/// README axis table: `chopart_obl` [0.4468, 0.5719, -0.6880] (Manter's oblique axis, DEV-1),
+/// `chopart_antpos` [0.9548, 0.2558, -0.1512] (Manter's longitudinal axis, DEV-9).
 const OBL: [f64; 3] = [0.4468, 0.5719, -0.6880];
-const ANTPOS: [f64; 3] = [0.6814, 0.3371, -0.6496];
+const ANTPOS: [f64; 3] = [0.9548, 0.2558, -0.1512];
 /// Tolerance on the angle from the table's rounding: each component is off by up to 5e-5, so
 /// the cosine by up to about 2 x 1.7 x 5e-5 = 1.7e-4, and the angle (d acos / d cos =
-/// 1 / sin 19.2 deg = 3.0) by 5.2e-4 rad = 0.03 degrees.
-const TABLE_ANGLE_TOL_DEG: f64 = 0.03;
+/// 1 / sin 47.4 deg = 1.36) by 2.3e-4 rad = 0.013 degrees.
+const TABLE_ANGLE_TOL_DEG: f64 = 0.015;
 
 /// Per-frame IK (OpenSim's objective, unit weights, no outlier rule, so that the errors are
 /// the least-squares errors the closed form describes) of `markers`; returns per frame the
@@ -224,13 +224,23 @@ fn eight_dof_chopart_correlation_closed_form_matches_per_frame_ik() {
     }
     let empirical = sample_correlation(&errors);
     let tol = tolerance(closed, errors.len());
+    let rms = |k: usize| {
+        (errors.iter().map(|e| e[k] * e[k]).sum::<f64>() / errors.len() as f64)
+            .sqrt()
+            .to_degrees()
+    };
     println!(
         "8 DOF stance: closed-form r {closed:.3} (shank held: {held_min:.3} to {held_max:.3}), \
-         per-frame IK r {empirical:.3} over {} frames (tolerance {tol:.3}); issue 12's demo: -0.84",
-        errors.len()
+         per-frame IK r {empirical:.3} over {} frames (tolerance {tol:.3}); RMS error \
+         chopart_obl {:.3} deg, chopart_antpos {:.3} deg; issue 12's demo: -0.84",
+        errors.len(),
+        rms(0),
+        rms(1)
     );
     assert!((empirical - closed).abs() < tol, "{empirical} vs {closed}");
-    // Strongly negative: the pair shares more than a quarter of its error variance (r^2 > 0.25).
+    // Still negative with Manter's two axes 47 deg apart (-0.525; with the KUL longitudinal
+    // axis 19 deg from the oblique one it was -0.756): the pair shares a quarter of its error
+    // variance (r^2 > 0.25) where it shared 57 %.
     assert!(closed < -0.5, "{closed}");
 }
 

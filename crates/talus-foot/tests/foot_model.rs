@@ -336,8 +336,9 @@ fn geometry_matches_kul_generic_model() {
         let mut q = pose(&m, k);
         let mut qk = kul.default_q();
         for (i, c) in m.coordinates().iter().enumerate() {
-            if c.name.starts_with("chopart_obl") {
-                q[i] = 0.0; // DEV-1: our oblique axis is Manter's, KUL's is a copy of the 1st ray
+            if c.name.starts_with("chopart_obl") || c.name.starts_with("chopart_antpos") {
+                // DEV-1, DEV-9: both Chopart axes are Manter's, KUL's the first ray's and its own.
+                q[i] = 0.0;
             }
             if let Some(j) = kul.find_coordinate(&c.name) {
                 // DEV-4: our subtalar axis is KUL's with the sign flipped.
@@ -575,12 +576,11 @@ fn axes_within_literature_ranges() {
     let o = axis("chopart_obl_r");
     assert!(((o.y / o.x).atan().to_degrees() - 52.0).abs() < 1e-9);
     assert!(((-o.z / o.x).atan().to_degrees() - 57.0).abs() < 1e-9);
-    // Chopart longitudinal: Manter 15 deg / 9 deg; KUL 19.7 / 43.6 — deviation kept (DEV-9).
-    let (i, d) = incl_dev(axis("chopart_antpos_r"));
-    assert!(
-        (5.0..=25.0).contains(&i) && (d - 43.6).abs() < 0.1,
-        "chopart_antpos {i} {d}"
-    );
+    // Chopart longitudinal = Manter (15 deg / 9 deg projected) by construction (DEV-9; KUL's
+    // 19.7 / 43.6 deg lay 19 deg from the oblique axis).
+    let l = axis("chopart_antpos_r");
+    assert!(((l.y / l.x).atan().to_degrees() - 15.0).abs() < 1e-9);
+    assert!(((-l.z / l.x).atan().to_degrees() - 9.0).abs() < 1e-9);
     // First ray (Hicks): nearly horizontal (within 10 deg), 45 +- 10 deg to the sagittal plane.
     let f = axis("tarsometatarsal_1r_r");
     let (i, d) = (
