@@ -206,9 +206,11 @@ pub fn check_actions(model: &Model, side: Side, samples: usize) -> Result<Action
         .iter()
         .map(|&c| sweep_angles(model, c, samples))
         .collect();
+    let aliases = extrinsic_aliases()?;
     let mut report = ActionReport::default();
     for (name, path) in side_muscles(model, side) {
         let base = base_name(name, side).unwrap_or(name);
+        let base = aliases.get(base).map_or(base, String::as_str);
         let row = tab
             .iter()
             .find(|r| r.str("muscle").is_ok_and(|m| m == base));
@@ -243,6 +245,19 @@ pub fn check_actions(model: &Model, side: Side, samples: usize) -> Result<Action
         }
     }
     Ok(report)
+}
+
+/// Other hosts' names of the extrinsic muscles (`extrinsic_muscles.csv` aliases, e.g.
+/// Rajagopal 2016's `tibant`) to the action table's.
+fn extrinsic_aliases() -> Result<std::collections::HashMap<String, String>, FootError> {
+    let t = Table::parse("extrinsic_muscles.csv", crate::data::EXTRINSIC)?;
+    let mut out = std::collections::HashMap::new();
+    for r in t.iter() {
+        for a in r.str("aliases")?.split('|').filter(|a| *a != "-") {
+            out.insert(a.to_string(), r.str("muscle")?.to_string());
+        }
+    }
+    Ok(out)
 }
 
 /// A documented disagreement (`data/muscle_action_deviations.csv`).

@@ -5,7 +5,9 @@
 //! tibia, in the 8-DOF (Hicks axes) or 15-DOF (three rotations per joint) variant, with 30
 //! intrinsic muscles as path actuators, 36 ligaments (thesis law, eq. 3.3-3.4, or Blankevoort's)
 //! and a multi-segment foot marker set — either standalone ([`build_foot`]: the shank on a
-//! six-DOF joint to ground) or grafted onto a gait2354/gait2392-style leg model ([`graft`]).
+//! six-DOF joint to ground) or grafted onto a gait2354/gait2392 or Rajagopal 2016 leg model
+//! ([`graft`]: the host's mass kept, the foot scaled to the host's, each extrinsic muscle on its
+//! KUL foot path, the 8-DOF ankle and subtalar joints about the host's axes).
 //! The definition lives in `data/*.csv` in this crate, every number with a citation; the
 //! crate README lists every deviation from the KU Leuven generic model. Toe muscles and the
 //! plantar-fascia bands are rebuilt at the metatarsal heads (the bands wrap one cylinder per
@@ -13,7 +15,7 @@
 //! cited action table `data/muscle_actions.csv`.
 //!
 //! What it does not do: file I/O (the CLI reads and writes `.osim`), kinematics or dynamics
-//! (talus-dynamics), scaling to a subject.
+//! (talus-dynamics), scaling to a subject (beyond the graft's one foot factor).
 //!
 //! Conventions: OpenSim axes (x anterior, y superior, z to the right); SI units; the left foot
 //! is the mirror image of the right (points `z -> -z`, axes `[-ax, -ay, az]`), so a coordinate

@@ -158,3 +158,29 @@ fn foreign_foot_coordinates_are_refused() {
     let e = check_actions(&leg, Side::Right, SAMPLES).unwrap_err();
     assert!(e.to_string().contains("ankle_angle_r"), "{e}");
 }
+
+/// gait2392 (`TALUS_GAIT2392`: opensim-models gait2392_thelen2003muscle.osim, 12 foot muscles
+/// per side) and Rajagopal 2016 (`TALUS_RAJAGOPAL`: Rajagopal2016.osim, 11, named by the
+/// aliases of `extrinsic_muscles.csv`) grafted with 8 DOF; skipped when unset.
+#[test]
+fn grafted_gait2392_and_rajagopal_agree_with_the_action_table() {
+    for (var, label, foot_muscles) in [
+        ("TALUS_GAIT2392", "gait2392_foot8", 12),
+        ("TALUS_RAJAGOPAL", "rajagopal2016_foot8", 11),
+    ] {
+        let Some(p) = std::env::var_os(var) else {
+            eprintln!("{label}: skipped ({var} is not set to the model file)");
+            continue;
+        };
+        let leg = talus_osim::load_model(std::path::Path::new(&p))
+            .unwrap()
+            .model;
+        let m = talus_foot::graft(&leg, &FootOptions::with_dof(Dof::Eight)).unwrap();
+        // 30 intrinsic + the host's foot muscles, 8 foot coordinates, 2 sides.
+        assert_eq!(
+            check(&m, label, false),
+            2 * (30 + foot_muscles) * 8,
+            "{label}"
+        );
+    }
+}

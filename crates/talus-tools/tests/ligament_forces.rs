@@ -47,6 +47,10 @@ fn poses(model: &Model) -> Vec<Vec<f64>> {
 
 /// `integral from a to b of T(l) dl` by 5-point Gauss-Legendre (T is a polynomial of low
 /// degree in l between the two nearby lengths, where it is smooth).
+/// Bound (m) on a windlass band's moment arm against -dL/dq: talus-foot's `WRAPPED_FD`
+/// (measured 7.8e-4 m at poses up to 1 rad from neutral on every foot coordinate).
+const WRAPPED_FD: f64 = 1e-3;
+
 fn tension_integral(lig: &talus_model::Ligament, a: f64, b: f64) -> f64 {
     const X: [f64; 5] = [
         0.0,
@@ -107,6 +111,7 @@ fn generalized_forces_are_minus_the_strain_energy_gradient() {
     let h = 1e-6;
     let mut ws = Workspace::new(&model);
     let mut worst = 0.0f64;
+    let mut worst_wrapped = 0.0f64;
     let mut peak = 0.0f64;
     for (f, q) in qs.iter().enumerate() {
         for (l, lig) in model.ligaments().iter().enumerate() {
@@ -121,7 +126,22 @@ fn generalized_forces_are_minus_the_strain_energy_gradient() {
                 ws.update_positions(&model, &qm);
                 let lm = path_length(&model, &ws, &lig.path, &qm);
                 let fd = -tension_integral(lig, lm, lp) / (2.0 * h);
-                worst = worst.max((per[k] - fd).abs());
+                if lig.path.wraps.is_empty() {
+                    worst = worst.max((per[k] - fd).abs());
+                } else {
+                    // A windlass band over its cylinder: OpenSim's 3D cylinder tangent points
+                    // (an axial-slide heuristic, which talus reproduces) are not exact tangents
+                    // away from the plane normal to the cylinder, so the moment arm departs from
+                    // -dL/dq by up to WRAPPED_FD (talus-foot tests/foot_model.rs).
+                    let t = out.tension.row(f)[l];
+                    worst_wrapped = worst_wrapped.max((per[k] - fd).abs());
+                    assert!(
+                        (per[k] - fd).abs() <= t * WRAPPED_FD + 1e-8,
+                        "frame {f} {}: {} vs {fd} (T {t} N)",
+                        lig.name,
+                        per[k]
+                    );
+                }
                 peak = peak.max(fd.abs());
             }
         }
@@ -131,7 +151,9 @@ fn generalized_forces_are_minus_the_strain_energy_gradient() {
             assert_eq!(out.generalized_forces.row(f)[k], sum, "frame {f}, q {k}");
         }
     }
-    eprintln!("ligament tau vs -dE/dq: worst {worst:.3e} N m, peak {peak:.3} N m");
+    eprintln!(
+        "ligament tau vs -dE/dq: worst {worst:.3e} N m (wrapped bands {worst_wrapped:.3e} N m), peak {peak:.3} N m"
+    );
     assert!(peak > 1.0, "the ligaments apply real moments");
     // Central differences with h = 1e-6 rad: truncation ~ h^2 |d3E/dq3| ~ 1e-10 N m; rounding
     // of the lengths ~ T * 1e-16 m / 1e-6 ~ 1e-8 N m for T ~ 100 N. A moment arm of the wrong
