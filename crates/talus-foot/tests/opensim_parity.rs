@@ -8,7 +8,12 @@
 //! cargo run -p talus-foot --example foot_osim -- graft 8 $SHARED/data/opensim/subject01_gait2354/gait2354_simbody.osim /tmp/gait2354_foot8.osim
 //! /work/.venv-osim/bin/python tools/opensim_check_export.py /tmp/foot8.osim --poses 20 --out crates/talus-foot/tests/fixtures/opensim_foot8.json
 //! (same for foot15 and gait2354_foot8)
+//! cargo run -p talus-foot --example foot_osim -- graft 8 $TALUS_GAIT2392 /tmp/gait2392_foot8.osim
+//! cargo run -p talus-foot --example foot_osim -- graft 8 $TALUS_RAJAGOPAL /tmp/rajagopal2016_foot8.osim
+//! (then the script as above -> opensim_gait2392_foot8.json, opensim_rajagopal2016_foot8.json)
 //! ```
+//! (`TALUS_GAIT2392`: opensim-models Models/Gait2392_Simbody/gait2392_thelen2003muscle.osim;
+//! `TALUS_RAJAGOPAL`: Models/Rajagopal/Rajagopal2016.osim.)
 //! The script loads each file with `initSystem()` (a failure raises), so the fixtures also
 //! record that OpenSim accepts the models. The test compares the in-memory talus model (the
 //! analytic ligament law) and the model read back from its own export (the exporter's spline
