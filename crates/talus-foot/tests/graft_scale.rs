@@ -73,20 +73,36 @@ fn grafted_foot_scaled_to_the_host_about_the_ankle() {
                 let ig = g.body(bg).inertia;
                 assert!((ig - u.body(bu).inertia * (k * k)).norm() < 1e-12 * ig.norm());
             }
-            // Markers on the foot k times as far from the ankle; shank markers unchanged.
+            // talus-foot's markers on the foot k times as far from the ankle; its shank markers
+            // and the host's own markers (their ground positions kept) unchanged.
+            let def = talus_foot::data::Definition::load().unwrap();
+            let prefix = side.prefix();
+            let mut scaled = 0;
             for (mg, mu) in g.markers().iter().zip(u.markers()) {
                 assert_eq!(mg.name, mu.name);
+                if !g.body(mg.body).name.ends_with(&format!("_{s}")) {
+                    continue; // the other side's or the trunk's
+                }
                 let xg = wg.pose(mg.body).apply(&mg.location) - ankle;
                 let xu = wu.pose(mu.body).apply(&mu.location) - ankle;
-                let on_foot = ["talus_", "calcn_", "midfoot_", "forefoot_", "toes_"]
+                let foot_marker = def
+                    .markers
                     .iter()
-                    .any(|p| g.body(mg.body).name == format!("{p}{s}"));
-                if on_foot {
-                    assert!((xg - xu * k).norm() < 1e-12, "{}", mg.name);
-                } else if g.body(mg.body).name.ends_with(s) {
-                    assert!((xg - xu).norm() < 1e-12, "{}", mg.name);
+                    .find(|r| format!("{prefix}{}", r.str("name").unwrap()) == mg.name);
+                match foot_marker.map(|r| r.str("segment").unwrap()) {
+                    Some("tibia") | None => {
+                        assert!((xg - xu).norm() < 1e-12, "{}", mg.name);
+                    }
+                    Some(_) => {
+                        assert!((xg - xu * k).norm() < 1e-12, "{}", mg.name);
+                        scaled += 1;
+                    }
                 }
             }
+            // The 17 markers on calcaneus, midfoot, forefoot and toes (README "Markers" list), and the
+            // 3 talus markers with 15 DOF.
+            let want = if dof == Dof::Eight { 17 } else { 20 };
+            assert_eq!(scaled, want, "{dof:?} {s}");
         }
         // Ligaments and intrinsic muscles of each side: default-pose length k times (wrapped
         // fascia bands too: their cylinders scale), resting lengths k times, so every strain
