@@ -92,14 +92,24 @@ pub fn export(flags: &FootFlags, out: &Path, g: Global) -> Result<Summary> {
 
 /// `talus foot graft --model LEG.osim --dof 8|15 --out OUT.osim`: replaces the leg model's
 /// talus/calcn/toes with the five-segment foot on both sides, keeping the host's total mass
-/// (with `--body-mass` or `--foot-mass-fraction`: the feet weigh that fraction instead).
+/// (with `--body-mass` or `--foot-mass-fraction`: the feet weigh that fraction instead), the
+/// foot scaled to the host's unless `scale_to_host` is false (`--kul-size`).
 ///
 /// # Errors
 /// A refused output (usage error), the leg cannot be read or grafted, or the output cannot
 /// be written.
-pub fn graft(flags: &FootFlags, model: &Path, out: &Path, g: Global) -> Result<Summary> {
+pub fn graft(
+    flags: &FootFlags,
+    scale_to_host: bool,
+    model: &Path,
+    out: &Path,
+    g: Global,
+) -> Result<Summary> {
     let mut sum = Summary::new("foot graft");
-    let options = flags.options()?;
+    let options = FootOptions {
+        scale_to_host,
+        ..flags.options()?
+    };
     sum.files = FilePlan::new();
     sum.files.input("leg model", model).output("model", out);
     sum.files.check(g.force)?;

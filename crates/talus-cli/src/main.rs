@@ -278,6 +278,9 @@ enum FootAction {
         /// The grafted model (.osim).
         #[arg(long)]
         out: PathBuf,
+        /// Keep the KU Leuven foot's size (default: scaled to the host's ankle-to-MTP distance).
+        #[arg(long)]
+        kul_size: bool,
         #[command(flatten)]
         foot: FootArgs,
     },
@@ -414,9 +417,12 @@ fn main() -> ExitCode {
             };
             talus_cli::ik_cmd::run(&flags, g).map(Some)
         }
-        Command::Foot(FootAction::Graft { model, out, foot }) => {
-            foot_cmd::graft(&foot.flags(), &model, &out, g).map(Some)
-        }
+        Command::Foot(FootAction::Graft {
+            model,
+            out,
+            kul_size,
+            foot,
+        }) => foot_cmd::graft(&foot.flags(), !kul_size, &model, &out, g).map(Some),
         Command::Foot(FootAction::Conditioning { dof, model, side }) => {
             foot_cmd::conditioning(dof, model.as_deref(), side_of(&side), g).map(Some)
         }

@@ -48,3 +48,33 @@ fn graft_summary_prints_host_and_grafted_mass() {
         }
     }
 }
+
+/// The foot is scaled to the host unless `--kul-size`: the summary says by how much, and the
+/// written feet's ankle-to-MTP distance is the host's (137.6 mm) or the KUL foot's (127.4 mm).
+#[test]
+fn graft_scales_the_foot_unless_kul_size() {
+    let Some(host) = talus_testkit::shared_or_skip("foot graft scale", HOST) else {
+        return;
+    };
+    let d = temp_dir("foot_graft", "scale");
+    for (extra, want_mm) in [(vec![], 137.6), (vec!["--kul-size"], 127.4)] {
+        let out = d.join("g.osim");
+        let mut args = vec!["foot", "graft", "--force", "--model"];
+        args.extend([host.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+        args.extend(extra.iter().copied());
+        let (code, stdout, stderr) = talus(&args);
+        assert_eq!(code, 0, "{stderr}");
+        assert_eq!(
+            stdout.contains("foot Right scaled x 1.0797 on every axis"),
+            extra.is_empty(),
+            "{extra:?}:\n{stdout}"
+        );
+        let m = talus_osim::load_model(&out).unwrap().model;
+        let mut ws = talus_dynamics::Workspace::new(&m);
+        ws.update_positions(&m, &m.default_q());
+        let at = |b: &str| ws.pose(m.find_body(b).unwrap()).p;
+        let mm = 1e3 * (at("toes_r") - at("talus_r")).norm();
+        // The summary's figures are rounded to 0.1 mm.
+        assert!((mm - want_mm).abs() < 0.05, "{extra:?}: {mm} mm");
+    }
+}
