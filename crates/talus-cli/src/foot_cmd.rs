@@ -92,14 +92,24 @@ pub fn export(flags: &FootFlags, out: &Path, g: Global) -> Result<Summary> {
 
 /// `talus foot graft --model LEG.osim --dof 8|15 --out OUT.osim`: replaces the leg model's
 /// talus/calcn/toes with the five-segment foot on both sides, keeping the host's total mass
-/// (with `--body-mass` or `--foot-mass-fraction`: the feet weigh that fraction instead).
+/// (with `--body-mass` or `--foot-mass-fraction`: the feet weigh that fraction instead), the
+/// foot scaled to the host's unless `scale_to_host` is false (`--kul-size`).
 ///
 /// # Errors
 /// A refused output (usage error), the leg cannot be read or grafted, or the output cannot
 /// be written.
-pub fn graft(flags: &FootFlags, model: &Path, out: &Path, g: Global) -> Result<Summary> {
+pub fn graft(
+    flags: &FootFlags,
+    scale_to_host: bool,
+    model: &Path,
+    out: &Path,
+    g: Global,
+) -> Result<Summary> {
     let mut sum = Summary::new("foot graft");
-    let options = flags.options()?;
+    let options = FootOptions {
+        scale_to_host,
+        ..flags.options()?
+    };
     sum.files = FilePlan::new();
     sum.files.input("leg model", model).output("model", out);
     sum.files.check(g.force)?;
@@ -117,6 +127,23 @@ pub fn graft(flags: &FootFlags, model: &Path, out: &Path, g: Global) -> Result<S
     sum.written = w.commit()?;
     for (owner, point, from, to) in &report.moved {
         sum.line(format!("moved {owner} {point}: {from} -> {to}"));
+    }
+    for (side, host, kul, k) in &report.scales {
+        sum.line(format!(
+            "foot {side:?} scaled x {k:.4} on every axis: host ankle-to-MTP {:.1} mm, KUL {:.1} mm",
+            1e3 * host,
+            1e3 * kul
+        ));
+    }
+    for (m, old, new, seg) in &report.replaced {
+        let k = report
+            .length_ratios
+            .iter()
+            .find(|r| r.0 == *m)
+            .map_or(1.0, |r| r.1);
+        sum.line(format!(
+            "replaced {m}: {old} foot point(s) by the KUL foot path's {new}, insertion on {seg}; fibre and tendon slack lengths x {k:.4}"
+        ));
     }
     for d in &report.dropped {
         sum.line(format!("dropped {d}"));

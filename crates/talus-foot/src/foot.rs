@@ -38,6 +38,25 @@ pub(crate) struct Mount {
     pub tibia: String,
     /// Ankle frame F in the shank body (`tibia_from_f`).
     pub ankle_in_tibia: Transform,
+    /// A graft's host joints, which replace the KUL ankle and subtalar axes (8 DOF; README
+    /// "Grafting"); `None` keeps the KUL ones.
+    pub host_joints: Option<HostJoints>,
+    /// Factor on every KUL length of the foot (1 standalone; README "Scaling to the host"):
+    /// joint centres, segment centres of mass, points and markers on the foot, ligament
+    /// points on the tibia about the ankle centre, wrap cylinders, resting lengths; inertias
+    /// by its square.
+    pub scale: f64,
+}
+
+/// The host's talocrural and subtalar axes in the new foot's frames at the default pose.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct HostJoints {
+    /// The host's ankle axis in F (unit); its centre is F's origin.
+    pub ankle_axis: Vec3,
+    /// A point of the host's subtalar axis in the new talus frame.
+    pub subtalar_centre: Vec3,
+    /// The host's subtalar axis (unit) in the new talus frame.
+    pub subtalar_axis: Vec3,
 }
 
 /// The law for a ligament with thesis parameters `(F_nom N, eps_nom, a0, a1)` under `opts`:
@@ -215,14 +234,19 @@ impl Placement<'_> {
     /// A definition point on `seg` in its body: mirrored for the side, and on the tibia moved
     /// from the KUL ankle centre to the mount's ankle frame.
     fn place(&self, seg: &str, p: Vec3) -> Vec3 {
+        self.place_scaled(seg, p, self.bodies.mount.scale)
+    }
+
+    /// As [`Placement::place`], scaling by `k` (about the ankle centre on the tibia).
+    fn place_scaled(&self, seg: &str, p: Vec3, k: f64) -> Vec3 {
         let side = self.bodies.side;
         if seg == "tibia" {
             self.bodies
                 .mount
                 .ankle_in_tibia
-                .apply(&(mirror_point(side, p) - mirror_point(side, self.kul_ankle)))
+                .apply(&((mirror_point(side, p) - mirror_point(side, self.kul_ankle)) * k))
         } else {
-            mirror_point(side, p)
+            mirror_point(side, p) * k
         }
     }
 
@@ -274,11 +298,12 @@ fn add_segments(
             r.num("iyy_per_kg")?,
             r.num("izz_per_kg")?,
         );
+        let k = bodies.mount.scale;
         mb.add_body(
             bodies.body(seg),
             m,
-            mirror_point(bodies.side, r.vec3("com")?),
-            Mat3::from_diagonal(&(ik * m)),
+            mirror_point(bodies.side, r.vec3("com")?) * k,
+            Mat3::from_diagonal(&(ik * (m * k * k))),
         );
     }
     Ok(())
@@ -316,15 +341,32 @@ fn add_joints(
             message: format!("no {dof}-DOF row for joint '{joint}'"),
         })?;
         let loc = first.vec3("loc")?;
-        let parent_from_f = if joint == "ankle" {
+        let mut parent_from_f = if joint == "ankle" {
             kul_ankle = Some(loc);
             bodies.mount.ankle_in_tibia
         } else {
-            Transform::new(Mat3::identity(), mirror_point(side, loc))
+            Transform::new(
+                Mat3::identity(),
+                mirror_point(side, loc) * bodies.mount.scale,
+            )
+        };
+        // The host's axis replaces a one-coordinate ankle or subtalar joint's; the subtalar
+        // joint turns about the host's centre, the calcaneus frame staying where it was.
+        let host = bodies.mount.host_joints.filter(|_| rows.len() == 1);
+        let mut child_from_m = Transform::identity();
+        let host_axis = match (joint, host) {
+            ("ankle", Some(h)) => Some(h.ankle_axis),
+            ("subtalar", Some(h)) => {
+                child_from_m =
+                    Transform::new(Mat3::identity(), h.subtalar_centre - parent_from_f.p);
+                parent_from_f = Transform::new(Mat3::identity(), h.subtalar_centre);
+                Some(h.subtalar_axis)
+            }
+            _ => None,
         };
         let mut coords = Vec::new();
         for r in &rows {
-            let axis = mirror_axis(side, r.vec3("axis")?);
+            let axis = host_axis.unwrap_or(mirror_axis(side, r.vec3("axis")?));
             coords.push((
                 rot_coord(
                     side_name(r.str("coordinate")?, side),
@@ -333,13 +375,15 @@ fn add_joints(
                 axis,
             ));
         }
-        mb.add_joint(rotation_joint(
+        let mut spec = rotation_joint(
             format!("{joint}_{}", side.suffix()),
             bodies.body(first.str("parent")?),
             parent_from_f,
             bodies.body(first.str("child")?),
             coords,
-        ));
+        );
+        spec.child_from_m = child_from_m;
+        mb.add_joint(spec);
     }
     Ok(kul_ankle.unwrap_or_default())
 }
@@ -384,16 +428,18 @@ fn add_ligaments(
                 (head, heads.band_axis(origin, head)),
                 side,
             );
+            let w = reroute::scaled_wrap(w, placement.bodies.mount.scale);
             mb.add_wrap_object(w);
             p.wraps.push(pw);
         }
-        mb.add_ligament(name, p, r.num("resting_length_m")?, law);
+        let l0 = r.num("resting_length_m")? * placement.bodies.mount.scale;
+        mb.add_ligament(name, p, l0, law);
     }
     Ok(())
 }
 
 /// `pts` rebuilt by `name`'s rule in `rules`, if it has one (unchanged otherwise).
-fn rerouted(
+pub(crate) fn rerouted(
     heads: &Heads,
     rules: &[RerouteRule],
     name: &str,
@@ -472,10 +518,16 @@ fn add_markers(
             continue;
         }
         let seg = r.str("segment")?;
+        // Shank markers belong to the host's shank: not scaled.
+        let k = if seg == "tibia" {
+            1.0
+        } else {
+            placement.bodies.mount.scale
+        };
         mb.add_marker(
             name.clone(),
             placement.bodies.body(seg),
-            placement.place(seg, r.vec3("")?),
+            placement.place_scaled(seg, r.vec3("")?, k),
             false,
         );
         added.push(name);
@@ -584,6 +636,8 @@ pub fn build_foot(opts: &FootOptions) -> Result<Model, FootError> {
         let mount = Mount {
             tibia,
             ankle_in_tibia: Transform::new(Mat3::identity(), mirror_point(side, kul_ankle)),
+            host_joints: None,
+            scale: 1.0,
         };
         add_foot(
             &mut mb,

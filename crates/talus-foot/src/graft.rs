@@ -1,17 +1,20 @@
 //! Grafting the five-segment foot onto a lower-limb model (gait2354, gait2392, ...).
 //!
 //! The leg's `talus_<s>`, `calcn_<s>` and `toes_<s>` are removed with their joints; the new
-//! foot hangs from the leg's ankle frame F in the shank. Every path point and marker that was
+//! foot hangs from the leg's ankle frame F in the shank. An extrinsic muscle's points on the
+//! removed bodies are replaced by its KUL foot path (`extrinsic_muscles.csv`), its fibre and
+//! tendon slack lengths scaled with its default-pose length; every other path point and marker
 //! on a removed body is moved onto a new segment with its position in the default pose
-//! unchanged (README "Grafting" gives the rule per muscle). The new feet take the removed
-//! bodies' mass, so the host's total mass is kept (README "Masses").
+//! unchanged; an 8-DOF graft turns its ankle and subtalar joints about the host's axes (README
+//! "Grafting"). The new feet take the removed bodies' mass, so the host's total mass is kept
+//! (README "Masses").
 
 use std::collections::{HashMap, HashSet};
 
-use talus_dynamics::Workspace;
+use talus_dynamics::{Workspace, path_length};
 use talus_model::{
-    AxisSpec, BodyId, CoordinateSpec, GeometryPath, JointSpec, Model, ModelBuilder, PathPoint,
-    PathPointSpec, PathSpec, Vec3,
+    AxisSpec, BodyId, CoordinateSpec, GeometryPath, JointSpec, Mat3, Model, ModelBuilder,
+    PathPoint, PathPointSpec, PathSpec, Transform, Vec3,
 };
 
 use crate::data::Definition;
@@ -28,6 +31,15 @@ pub struct GraftReport {
     pub dropped: Vec<String>,
     /// Foot markers not added because the leg already has a marker of that name.
     pub skipped_markers: Vec<String>,
+    /// `(muscle, host foot points, new foot points, insertion segment)` for every muscle whose
+    /// foot points were replaced by its KUL foot path (`extrinsic_muscles.csv`).
+    pub replaced: Vec<(String, usize, usize, String)>,
+    /// `(side, host ankle-to-MTP distance m, KUL's m, scale factor)` per scaled foot: the
+    /// factor is the same on the three axes (README "Scaling to the host").
+    pub scales: Vec<(Side, f64, f64, f64)>,
+    /// `(muscle, grafted / host default-pose path length)`: the factor applied to its optimal
+    /// fibre and tendon slack lengths.
+    pub length_ratios: Vec<(String, f64)>,
     /// Muscles with foot points that have no insertion rule (region rule used for all points).
     pub unruled_muscles: Vec<String>,
     /// Mass of the removed bodies, both sides (kg).
@@ -68,17 +80,6 @@ fn coordinate_spec(m: &Model, c: talus_model::CoordId) -> CoordinateSpec {
     }
 }
 
-/// Segment order along the foot (for "never distal to the insertion").
-fn seg_rank(seg: &str) -> usize {
-    match seg {
-        "talus" => 0,
-        "calcn" => 1,
-        "midfoot" => 2,
-        "forefoot" => 3,
-        _ => 4,
-    }
-}
-
 /// Replaces the leg model's feet with the five-segment foot on `opts.sides`.
 ///
 /// The leg must have, per side `s`, a body `calcn_<s>` (and optionally `talus_<s>` and
@@ -103,7 +104,8 @@ pub fn graft_with_report(
     check_options(opts, body_mass)?;
     let def = Definition::load()?;
     let mut report = GraftReport::default();
-    let feet = find_old_feet(leg, opts)?;
+    let mut feet = find_old_feet(leg, opts)?;
+    scale_to_host(leg, &def, opts, &mut feet, &mut report)?;
     let host_feet = weigh_old_feet(leg, &feet)?;
     report.old_foot_mass = host_feet.iter().sum();
     let removed_coords = removed_coordinates(leg, &feet.removed);
@@ -135,7 +137,7 @@ pub fn graft_with_report(
         }
     }
     let mover = Relocator::new(leg, &skeleton, &feet, &removed_coords)?;
-    let rules = insertion_rules(&def)?;
+    let rules = extrinsic_rules(&def)?;
     let dropped_wraps = copy_wrap_objects(&mut mb, leg, &feet.removed, &mut report);
     add_forces(&mut mb, &mover, &rules, &dropped_wraps, &mut report)?;
     add_leg_markers(&mut mb, &mover, &mut report)?;
@@ -143,6 +145,7 @@ pub fn graft_with_report(
     let mut model = mb.build()?;
     let sides: Vec<Side> = feet.mounts.iter().map(|(s, _)| *s).collect();
     crate::foot::finish_model(&mut model, &def, &sides)?;
+    keep_operating_points(&mut model, leg, &mut report);
     Ok((model, report))
 }
 
@@ -194,11 +197,135 @@ fn find_old_feet(leg: &Model, opts: &FootOptions) -> Result<OldFeet, FootError> 
             side,
             Mount {
                 tibia: bname(leg, ankle.parent),
-                ankle_in_tibia: ankle.parent_from_f,
+                // The KUL foot is defined in the shank's axes: the new F has the host's ankle
+                // centre and the shank body's orientation (a host F may be turned to put its
+                // axis on z, as Rajagopal 2016's is).
+                ankle_in_tibia: Transform::new(Mat3::identity(), ankle.parent_from_f.p),
+                host_joints: match opts.dof {
+                    crate::Dof::Eight => host_joints(leg, talus, calcn, j)?,
+                    crate::Dof::Fifteen => None,
+                },
+                scale: 1.0,
             },
         ));
     }
     Ok(OldFeet { removed, mounts })
+}
+
+/// Sets each mount's scale to the host's ankle-to-MTP distance over the KUL foot's (README
+/// "Scaling to the host"), reported in `scales`; 1 when `opts.scale_to_host` is off or the
+/// host has no toes body on that side.
+fn scale_to_host(
+    leg: &Model,
+    def: &Definition,
+    opts: &FootOptions,
+    feet: &mut OldFeet,
+    report: &mut GraftReport,
+) -> Result<(), FootError> {
+    if !opts.scale_to_host {
+        return Ok(());
+    }
+    let kul = crate::reroute::neutral_origin(def, "toes")? + kul_subtalar(def)?;
+    let mut ws = Workspace::new(leg);
+    ws.update_positions(leg, &leg.default_q());
+    for (side, mount) in &mut feet.mounts {
+        let Some(toes) = leg.find_body(&format!("toes_{}", side.suffix())) else {
+            continue;
+        };
+        let Some(mtp) = leg.body(toes).joint.map(|j| &leg.joints()[j.index()]) else {
+            continue;
+        };
+        let tibia = leg
+            .find_body(&mount.tibia)
+            .ok_or_else(|| graft_error(leg, "internal: no shank body".into()))?;
+        let ankle = ws.pose(tibia).apply(&mount.ankle_in_tibia.p);
+        let head = ws.pose(mtp.parent).apply(&mtp.parent_from_f.p);
+        let host = (head - ankle).norm();
+        mount.scale = host / kul.norm();
+        report.scales.push((*side, host, kul.norm(), mount.scale));
+    }
+    Ok(())
+}
+
+/// The KUL subtalar centre in the talus frame (the ankle centre is the talus origin).
+fn kul_subtalar(def: &Definition) -> Result<Vec3, FootError> {
+    def.joints
+        .iter()
+        .find(|r| r.str("joint").is_ok_and(|j| j == "subtalar"))
+        .ok_or_else(|| FootError::Data {
+            file: "joints.csv".into(),
+            line: 0,
+            field: "joint".into(),
+            message: "no subtalar row".into(),
+        })?
+        .vec3("loc")
+}
+
+/// The one driven rotation axis (in F) of a joint whose only coordinate turns it by its own
+/// value and whose other axes are constant zero; `None` otherwise.
+fn single_axis(j: &talus_model::Joint) -> Option<Vec3> {
+    if j.coordinates.len() != 1 {
+        return None;
+    }
+    let mut axis = None;
+    for (k, a) in j.transform.axes.iter().enumerate() {
+        match a.coordinate {
+            Some(_) if k < 3 && axis.is_none() => {
+                let f = &a.function;
+                if f.value(0.0).abs() > 1e-12 || (f.value(1.0) - 1.0).abs() > 1e-12 {
+                    return None;
+                }
+                axis = Some(a.axis.normalize());
+            }
+            Some(_) => return None,
+            None if a.function.value(0.0).abs() > 1e-12 => return None,
+            None => {}
+        }
+    }
+    axis
+}
+
+/// The host's ankle (into `top`) and subtalar (into `calcn`, from `talus`) axes in the new
+/// foot's frames at the host's default pose (README "Grafting"): `None` without a host talus
+/// or when either joint is not a single rotation by its coordinate.
+fn host_joints(
+    leg: &Model,
+    talus: Option<BodyId>,
+    calcn: BodyId,
+    ankle: talus_model::JointId,
+) -> Result<Option<crate::foot::HostJoints>, FootError> {
+    let Some(talus) = talus else { return Ok(None) };
+    let ankle = &leg.joints()[ankle.index()];
+    let Some(sub) = leg.body(calcn).joint.map(|j| &leg.joints()[j.index()]) else {
+        return Ok(None);
+    };
+    let (Some(a_axis), Some(s_axis)) = (single_axis(ankle), single_axis(sub)) else {
+        return Ok(None);
+    };
+    if sub.parent != talus {
+        return Err(graft_error(
+            leg,
+            format!(
+                "the subtalar joint '{}' does not hang from the talus",
+                sub.name
+            ),
+        ));
+    }
+    let mut ws = Workspace::new(leg);
+    ws.update_positions(leg, &leg.default_q());
+    // The new talus frame at the default pose: the new F in ground (the new ankle is at 0),
+    // the host's ankle centre in the shank's axes.
+    let f = ankle.parent_from_f;
+    let g_f = ws
+        .pose(ankle.parent)
+        .compose(&Transform::new(Mat3::identity(), f.p));
+    let g_s = ws.pose(talus).compose(&sub.parent_from_f);
+    let to_talus = g_f.inverse();
+    Ok(Some(crate::foot::HostJoints {
+        ankle_axis: f.r * a_axis,
+        subtalar_centre: to_talus.apply(&g_s.p),
+        subtalar_axis: to_talus.r * (g_s.r * s_axis),
+    }))
 }
 
 /// The mass of the removed bodies per mount (in `feet.mounts`' order), checking that no
@@ -321,17 +448,43 @@ fn add_new_feet(
     Ok(())
 }
 
-/// The extrinsic muscles' insertion segments, by muscle name without side suffix.
-fn insertion_rules(def: &Definition) -> Result<HashMap<String, String>, FootError> {
-    def.extrinsic
-        .iter()
-        .map(|r| {
-            Ok((
-                r.str("muscle")?.to_string(),
-                r.str("insertion_segment")?.to_string(),
-            ))
-        })
-        .collect()
+/// An extrinsic muscle's graft rule (`extrinsic_muscles.csv`, README "Grafting").
+#[derive(Debug, Clone)]
+struct ExtrinsicRule {
+    /// Segment of the insertion (the last point of `foot_path`).
+    segment: String,
+    /// The KUL foot part of the path (definition segments, right side), origin side first,
+    /// rebuilt at the metatarsal heads for the long toe flexors and extensors.
+    foot_path: Vec<(String, Vec3)>,
+}
+
+/// The extrinsic muscles' rules by muscle name without side suffix, under every alias too.
+fn extrinsic_rules(def: &Definition) -> Result<HashMap<String, ExtrinsicRule>, FootError> {
+    let heads = crate::reroute::Heads::new(def)?;
+    let reroutes = crate::reroute::rules(def)?;
+    let mut out = HashMap::new();
+    for r in def.extrinsic.iter() {
+        let name = r.str("muscle")?;
+        let pts = r.points("foot_path")?;
+        let foot_path = crate::foot::rerouted(&heads, &reroutes, name, pts)?.points;
+        let rule = ExtrinsicRule {
+            segment: r.str("insertion_segment")?.to_string(),
+            foot_path,
+        };
+        if rule.foot_path.last().map(|p| p.0.as_str()) != Some(rule.segment.as_str()) {
+            return Err(FootError::Data {
+                file: "extrinsic_muscles.csv".into(),
+                line: r.line,
+                field: "foot_path".into(),
+                message: format!("{name}: the path does not end on {}", rule.segment),
+            });
+        }
+        for alias in r.str("aliases")?.split('|').filter(|a| *a != "-") {
+            out.insert(alias.to_string(), rule.clone());
+        }
+        out.insert(name.to_string(), rule);
+    }
+    Ok(out)
 }
 
 /// Moves points on the removed bodies onto the new segments, their positions in both models'
@@ -346,6 +499,8 @@ struct Relocator<'l> {
     /// Region boundaries along the new calcaneus's x axis, by side prefix: Chopart, TMT and
     /// MTP centres.
     bounds: HashMap<char, [f64; 3]>,
+    /// Each side's foot scale.
+    scales: Vec<(Side, f64)>,
 }
 
 impl<'l> Relocator<'l> {
@@ -368,6 +523,7 @@ impl<'l> Relocator<'l> {
             ws_leg,
             ws_new,
             bounds: HashMap::new(),
+            scales: feet.mounts.iter().map(|(s, m)| (*s, m.scale)).collect(),
         };
         for (side, _) in &feet.mounts {
             let s = side.suffix();
@@ -386,6 +542,14 @@ impl<'l> Relocator<'l> {
 
     fn gerr(&self, message: String) -> FootError {
         graft_error(self.leg, message)
+    }
+
+    /// The scale of the new foot on `side`.
+    fn scale_of(&self, side: Side) -> f64 {
+        self.scales
+            .iter()
+            .find(|(s, _)| *s == side)
+            .map_or(1.0, |(_, k)| *k)
     }
 
     fn on_foot(&self, body: BodyId) -> bool {
@@ -424,49 +588,27 @@ impl<'l> Relocator<'l> {
         })
     }
 
-    /// Moves a point on a removed body to its region's segment, never distal to `cap`:
-    /// returns (new body, new location).
-    fn relocate(
-        &self,
-        old: BodyId,
-        loc: &Vec3,
-        cap: Option<&str>,
-    ) -> Result<(String, Vec3), FootError> {
+    /// Moves a point on a removed body to its region's segment: returns (new body, new
+    /// location).
+    fn relocate(&self, old: BodyId, loc: &Vec3) -> Result<(String, Vec3), FootError> {
         let (side, seg) = self.removed[&old];
         let g = self.ws_leg.point_position(old, loc);
-        let region = self.region(side, seg, &g)?;
-        let seg = match cap {
-            Some(c) if seg_rank(region) > seg_rank(c) => c,
-            _ => region,
-        };
-        let name = format!("{seg}_{}", side.suffix());
+        let name = format!("{}_{}", self.region(side, seg, &g)?, side.suffix());
         let local = self.new_pose(&name)?.inverse().apply(&g);
         Ok((name, local))
     }
 
-    /// Moves a point on a removed body to the segment `seg` whatever its region.
-    fn move_to(&self, old: BodyId, loc: &Vec3, seg: &str) -> Result<(String, Vec3), FootError> {
-        let (side, _) = self.removed[&old];
-        let name = format!("{seg}_{}", side.suffix());
-        let g = self.ws_leg.point_position(old, loc);
-        Ok((name.clone(), self.new_pose(&name)?.inverse().apply(&g)))
-    }
-
-    /// A leg path with its points on removed bodies moved (the last of them, the insertion,
-    /// to `rule`'s segment when there is a rule; the others never distal to it), each move
+    /// A leg path with its points on removed bodies moved by the region rule, each move
     /// reported; the wraps as they were (points map one to one, so their ranges stay valid).
     fn convert_path(
         &self,
         owner: &str,
         path: &GeometryPath,
-        rule: Option<&str>,
         report: &mut GraftReport,
     ) -> Result<PathSpec, FootError> {
-        let last_foot = path.points.iter().rposition(|p| self.on_foot(p.body()));
         let mut points = Vec::with_capacity(path.points.len());
-        for (k, p) in path.points.iter().enumerate() {
-            let cap = if Some(k) == last_foot { rule } else { None };
-            let (new_body, new_loc) = self.point_place(owner, p, cap, rule, report)?;
+        for p in &path.points {
+            let (new_body, new_loc) = self.point_place(owner, p, report)?;
             points.push(self.point_spec(owner, p, new_body, new_loc)?);
         }
         let wraps = path
@@ -481,15 +623,69 @@ impl<'l> Relocator<'l> {
         Ok(PathSpec { points, wraps })
     }
 
-    /// The new body and location of a path point: moved (and reported) if on a removed body,
-    /// where the insertion rule `cap` or the region rule capped by `rule` says; moving points
-    /// on a removed body are an error.
+    /// A ruled muscle's path: its points off the foot kept, its foot points (which must end
+    /// the path) replaced by the rule's KUL foot path on the new segments (reported in
+    /// `replaced`); a wrap must not range over the replaced points.
+    fn graft_path(
+        &self,
+        owner: &str,
+        path: &GeometryPath,
+        rule: &ExtrinsicRule,
+        report: &mut GraftReport,
+    ) -> Result<PathSpec, FootError> {
+        let first = path
+            .points
+            .iter()
+            .position(|p| self.on_foot(p.body()))
+            .ok_or_else(|| self.gerr(format!("internal: {owner} has no foot point")))?;
+        if path.points[first..].iter().any(|p| !self.on_foot(p.body())) {
+            return Err(self.gerr(format!(
+                "{owner}: a point off the foot follows its foot points"
+            )));
+        }
+        let mut points = Vec::with_capacity(first + rule.foot_path.len());
+        for p in &path.points[..first] {
+            let (b, l) = self.point_place(owner, p, report)?;
+            points.push(self.point_spec(owner, p, b, l)?);
+        }
+        let (side, _) = self.removed[&path.points[first].body()];
+        for (k, (seg, loc)) in rule.foot_path.iter().enumerate() {
+            points.push(PathPointSpec::Fixed {
+                name: format!("{owner}-foot{}", k + 1),
+                body: format!("{seg}_{}", side.suffix()),
+                location: crate::foot::mirror_point(side, *loc) * self.scale_of(side),
+            });
+        }
+        let mut wraps = Vec::with_capacity(path.wraps.len());
+        for w in &path.wraps {
+            let name = &self.leg.wrap_object(w.wrap_object).name;
+            // Below 1: to the last point, whatever their number (OpenSim's -1).
+            if w.range[1] >= 1 && w.range[1] as usize > first {
+                return Err(self.gerr(format!(
+                    "{owner}: wrap '{name}' ranges over the foot points the graft replaces"
+                )));
+            }
+            wraps.push(talus_model::PathWrapSpec {
+                wrap_object: name.clone(),
+                method: w.method,
+                range: w.range,
+            });
+        }
+        report.replaced.push((
+            owner.to_string(),
+            path.points.len() - first,
+            rule.foot_path.len(),
+            rule.segment.clone(),
+        ));
+        Ok(PathSpec { points, wraps })
+    }
+
+    /// The new body and location of a path point: moved by the region rule (and reported) if
+    /// on a removed body; moving points on a removed body are an error.
     fn point_place(
         &self,
         owner: &str,
         p: &PathPoint,
-        cap: Option<&str>,
-        rule: Option<&str>,
         report: &mut GraftReport,
     ) -> Result<(String, Vec3), FootError> {
         let body = p.body();
@@ -497,10 +693,7 @@ impl<'l> Relocator<'l> {
         Ok(match p {
             PathPoint::Fixed { location, .. } | PathPoint::Conditional { location, .. } => {
                 if on_foot {
-                    let (b, l) = match cap {
-                        Some(c) => self.move_to(body, location, c)?,
-                        None => self.relocate(body, location, rule)?,
-                    };
+                    let (b, l) = self.relocate(body, location)?;
                     report.moved.push((
                         owner.to_string(),
                         p.name().to_string(),
@@ -630,13 +823,13 @@ fn strip_wraps(mut p: PathSpec, dropped_wraps: &HashSet<String>) -> PathSpec {
 fn add_forces(
     mb: &mut ModelBuilder,
     mover: &Relocator,
-    rules: &HashMap<String, String>,
+    rules: &HashMap<String, ExtrinsicRule>,
     dropped_wraps: &HashSet<String>,
     report: &mut GraftReport,
 ) -> Result<(), FootError> {
     let leg = mover.leg;
     for l in leg.ligaments() {
-        let p = mover.convert_path(&l.name, &l.path, None, report)?;
+        let p = mover.convert_path(&l.name, &l.path, report)?;
         mb.add_ligament(
             l.name.clone(),
             strip_wraps(p, dropped_wraps),
@@ -645,7 +838,7 @@ fn add_forces(
         );
     }
     for a in leg.actuators() {
-        let p = mover.convert_path(&a.name, &a.path, None, report)?;
+        let p = mover.convert_path(&a.name, &a.path, report)?;
         mb.add_actuator(
             a.name.clone(),
             strip_wraps(p, dropped_wraps),
@@ -659,14 +852,47 @@ fn add_forces(
             .strip_suffix("_r")
             .or_else(|| m.name.strip_suffix("_l"))
             .unwrap_or(&m.name);
-        let rule = rules.get(base).map(String::as_str);
-        if rule.is_none() && m.path.points.iter().any(|p| mover.on_foot(p.body())) {
-            report.unruled_muscles.push(m.name.clone());
-        }
-        let p = mover.convert_path(&m.name, &m.path, rule, report)?;
+        let on_foot = m.path.points.iter().any(|p| mover.on_foot(p.body()));
+        let p = match rules.get(base) {
+            Some(rule) if on_foot => mover.graft_path(&m.name, &m.path, rule, report)?,
+            _ => {
+                if on_foot {
+                    report.unruled_muscles.push(m.name.clone());
+                }
+                mover.convert_path(&m.name, &m.path, report)?
+            }
+        };
         mb.add_muscle(m.clone(), strip_wraps(p, dropped_wraps));
     }
     Ok(())
+}
+
+/// Scales the optimal fibre and tendon slack lengths of every muscle whose foot path was
+/// replaced by its default-pose path length ratio (grafted / host), as OpenSim's ScaleTool
+/// does, so that its normalised fibre length in the default pose is the host's; the ratios are
+/// reported in `length_ratios`.
+fn keep_operating_points(model: &mut Model, leg: &Model, report: &mut GraftReport) {
+    let (q_new, q_leg) = (model.default_q(), leg.default_q());
+    let mut ws_new = Workspace::new(model);
+    ws_new.update_positions(model, &q_new);
+    let mut ws_leg = Workspace::new(leg);
+    ws_leg.update_positions(leg, &q_leg);
+    let mut ratios = Vec::new();
+    for (name, ..) in &report.replaced {
+        let find = |m: &Model| m.muscles().iter().position(|x| x.name == *name);
+        let (Some(a), Some(b)) = (find(leg), find(model)) else {
+            continue;
+        };
+        let l_leg = path_length(leg, &ws_leg, &leg.muscles()[a].path, &q_leg);
+        let l_new = path_length(model, &ws_new, &model.muscles()[b].path, &q_new);
+        ratios.push((talus_model::MuscleId(b as u32), name.clone(), l_new / l_leg));
+    }
+    for (b, name, k) in ratios {
+        let m = model.muscle_mut(b);
+        *m.optimal_fiber_length *= k;
+        *m.tendon_slack_length *= k;
+        report.length_ratios.push((name, k));
+    }
 }
 
 /// The leg's markers, those on removed bodies moved by region (and reported).
@@ -678,7 +904,7 @@ fn add_leg_markers(
     let leg = mover.leg;
     for mk in leg.markers() {
         if mover.on_foot(mk.body) {
-            let (b, l) = mover.relocate(mk.body, &mk.location, None)?;
+            let (b, l) = mover.relocate(mk.body, &mk.location)?;
             report.moved.push((
                 mk.name.clone(),
                 mk.name.clone(),
