@@ -1,0 +1,148 @@
+//! The peak-pressure picture of a contact (as thesis fig. 3.14): the sensors coloured by peak
+//! value, the foot axis, the landmarks and the region borders. Viewed from above: plate `x`
+//! to the right, plate `y` up, 3 px per mm.
+
+use std::fmt::Write;
+
+use crate::Recording;
+use crate::contacts::Contact;
+use crate::regions::{Landmarks, Regions};
+
+const PX_PER_M: f64 = 3000.0;
+
+/// A colour from dark blue (0) through green and yellow to red (1).
+fn colour(a: f64) -> String {
+    let stops = [
+        (0.0, [20.0, 30.0, 110.0]),
+        (0.33, [30.0, 150.0, 140.0]),
+        (0.66, [240.0, 220.0, 40.0]),
+        (1.0, [200.0, 20.0, 20.0]),
+    ];
+    let a = a.clamp(0.0, 1.0);
+    let k = stops.iter().rposition(|s| s.0 <= a).unwrap_or(0).min(2);
+    let (t0, c0) = stops[k];
+    let (t1, c1) = stops[k + 1];
+    let f = (a - t0) / (t1 - t0);
+    let c: Vec<u8> = (0..3)
+        .map(|i| (c0[i] + f * (c1[i] - c0[i])).round() as u8)
+        .collect();
+    format!("#{:02x}{:02x}{:02x}", c[0], c[1], c[2])
+}
+
+/// The SVG text (unsigned; the caller signs it) of `contact`'s peak image with its `title`,
+/// the `regions` (borders and landmarks) where given.
+pub fn peak_svg(
+    rec: &Recording,
+    contact: &Contact,
+    regions: Option<&Regions>,
+    title: &str,
+) -> String {
+    let [r0, r1, c0, c1] = contact.bbox;
+    let margin = 0.02;
+    let (x0, x1) = (
+        r0 as f64 * rec.pitch[0] - margin,
+        (r1 + 1) as f64 * rec.pitch[0] + margin,
+    );
+    let (y0, y1) = (
+        c0 as f64 * rec.pitch[1] - margin,
+        (c1 + 1) as f64 * rec.pitch[1] + margin,
+    );
+    let px = |x: f64| (x - x0) * PX_PER_M;
+    let py = |y: f64| (y1 - y) * PX_PER_M + 30.0;
+    let (w, h) = ((x1 - x0) * PX_PER_M, (y1 - y0) * PX_PER_M + 60.0);
+    let peak = contact.peak.iter().copied().fold(0.0, f64::max);
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w:.0}" height="{h:.0}" viewBox="0 0 {w:.1} {h:.1}" font-family="sans-serif" font-size="12">"#
+    );
+    let _ = writeln!(s, r#"<rect width="100%" height="100%" fill="white"/>"#);
+    let _ = writeln!(s, r#"<text x="4" y="16">{}</text>"#, escape(title));
+    let _ = writeln!(
+        s,
+        r#"<defs><clipPath id="box"><rect x="0" y="30" width="{w:.1}" height="{:.1}"/></clipPath></defs>"#,
+        h - 60.0
+    );
+    let (sw, sh) = (rec.pitch[0] * PX_PER_M, rec.pitch[1] * PX_PER_M);
+    for r in r0..=r1 {
+        for c in c0..=c1 {
+            let v = contact.peak_at(r, c);
+            if v <= 0.0 {
+                continue;
+            }
+            let x = r as f64 * rec.pitch[0];
+            let y = (c + 1) as f64 * rec.pitch[1];
+            let _ = writeln!(
+                s,
+                r#"<rect x="{:.2}" y="{:.2}" width="{sw:.2}" height="{sh:.2}" fill="{}"/>"#,
+                px(x),
+                py(y),
+                colour(v / peak)
+            );
+        }
+    }
+    let a = &contact.axis;
+    let _ = writeln!(
+        s,
+        r#"<line x1="{:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="black" stroke-dasharray="4 3"/>"#,
+        px(a.heel[0]),
+        py(a.heel[1]),
+        px(a.forefoot[0]),
+        py(a.forefoot[1])
+    );
+    if let Some(reg) = regions {
+        let _ = writeln!(
+            s,
+            r#"<g clip-path="url(#box)" stroke="black" stroke-width="2">"#
+        );
+        for (p, d) in reg.borders() {
+            let l = 0.3;
+            let _ = writeln!(
+                s,
+                r#"<line x1="{:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}"/>"#,
+                px(p[0] - l * d[0]),
+                py(p[1] - l * d[1]),
+                px(p[0] + l * d[0]),
+                py(p[1] + l * d[1])
+            );
+        }
+        let _ = writeln!(s, "</g>");
+        landmarks(&mut s, &reg.landmarks, &px, &py);
+    }
+    let _ = writeln!(
+        s,
+        r#"<text x="4" y="{:.0}">peak {peak:.1} {} ; frames {}-{} ; {}{}</text>"#,
+        h - 10.0,
+        rec.unit,
+        contact.first_frame,
+        contact.last_frame,
+        contact.side.name(),
+        if contact.partial { " ; partial" } else { "" }
+    );
+    s.push_str("</svg>\n");
+    s
+}
+
+fn landmarks(s: &mut String, lm: &Landmarks, px: &dyn Fn(f64) -> f64, py: &dyn Fn(f64) -> f64) {
+    for (p, name) in [
+        (lm.calcaneus, "C"),
+        (lm.met5, "M5"),
+        (lm.met1, "M1"),
+        (lm.toes, "T"),
+    ] {
+        let _ = writeln!(
+            s,
+            r#"<circle cx="{:.1}" cy="{:.1}" r="5" fill="white" stroke="black" stroke-width="2"/><text x="{:.1}" y="{:.1}" font-weight="bold">{name}</text>"#,
+            px(p[0]),
+            py(p[1]),
+            px(p[0]) + 7.0,
+            py(p[1]) - 7.0
+        );
+    }
+}
+
+fn escape(t: &str) -> String {
+    t.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
