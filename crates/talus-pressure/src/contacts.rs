@@ -83,7 +83,7 @@ impl Side {
 ///    of the sensors beyond `s0 + 0.6 L` (forefoot and toes).
 /// 3. The axis `u` is the unit vector from the heel centre to the forefoot point; `v = z × u`
 ///    points to the walker's left.
-/// 4. Side: the lateral longitudinal arch touches the floor, the medial one does not, so the
+/// 4. Side (see also [`WEAK_SIDE_OFFSET`]): the lateral longitudinal arch touches the floor, the medial one does not, so the
 ///    midfoot's load lies lateral of the axis. `lateral_offset` is the `P`-weighted mean of
 ///    `(p - heel) · v` over the midfoot band (0.35 L to 0.55 L from the heel centre; the
 ///    whole footprint if that band is empty): negative (load to the right of the axis) means
@@ -117,6 +117,8 @@ pub struct Contact {
     pub touches_border: bool,
     /// Side, from the footprint (or as overridden).
     pub side: Side,
+    /// How the side was decided: `footprint`, `placement` or `given`.
+    pub side_from: &'static str,
     /// Rows `[r0, r1]` and columns `[c0, c1]` (inclusive) the contact covers.
     pub bbox: [usize; 4],
     /// The foot axis.
@@ -251,6 +253,7 @@ pub fn find_contacts(rec: &Recording, s: &ContactSettings) -> Contacts {
         }
     }
     contacts.sort_by_key(|c| (c.first_frame, c.bbox[0], c.bbox[2]));
+    sides_by_placement(&mut contacts);
     Contacts {
         contacts,
         dropped,
@@ -311,6 +314,7 @@ fn build_contact(rec: &Recording, cells: Vec<(u32, u32)>, s: &ContactSettings) -
         partial,
         touches_border,
         side: Side::Right,
+        side_from: "footprint",
         bbox: [r0, r1, c0, c1],
         axis: FootAxis {
             heel: [0.0; 2],
@@ -332,6 +336,44 @@ fn build_contact(rec: &Recording, cells: Vec<(u32, u32)>, s: &ContactSettings) -
         Side::Right
     };
     Some(contact)
+}
+
+/// Below this midfoot offset (m) the footprint does not tell the side.
+pub const WEAK_SIDE_OFFSET: f64 = 0.005;
+
+/// A contact whose footprint's lateral offset is below [`WEAK_SIDE_OFFSET`] (a short or
+/// partial print) takes its side from its placement: the side whose clear contacts' heel
+/// centres lie nearer across the mean walking direction (left feet are on the walker's left).
+/// Without clear contacts of both sides the footprint's guess stays.
+fn sides_by_placement(contacts: &mut [Contact]) {
+    let clear = |c: &Contact| c.axis.lateral_offset.abs() >= WEAK_SIDE_OFFSET;
+    let mut d = [0.0; 2];
+    for c in contacts.iter().filter(|c| clear(c)) {
+        d[0] += c.axis.direction[0];
+        d[1] += c.axis.direction[1];
+    }
+    let v = [-d[1], d[0]];
+    let across = |c: &Contact| dot(c.axis.heel, v);
+    let mean = |side: Side| {
+        let xs: Vec<f64> = contacts
+            .iter()
+            .filter(|c| clear(c) && c.side == side)
+            .map(across)
+            .collect();
+        (!xs.is_empty()).then(|| xs.iter().sum::<f64>() / xs.len() as f64)
+    };
+    let (Some(left), Some(right)) = (mean(Side::Left), mean(Side::Right)) else {
+        return;
+    };
+    for c in contacts.iter_mut().filter(|c| !clear(c)) {
+        let l = across(c);
+        c.side = if (l - left).abs() < (l - right).abs() {
+            Side::Left
+        } else {
+            Side::Right
+        };
+        c.side_from = "placement";
+    }
 }
 
 /// The loaded sensors of a contact's peak image: (centre in m, peak value).

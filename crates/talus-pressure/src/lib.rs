@@ -13,7 +13,7 @@
 //!   (`footprint`).
 //! * [`split`]: the force plate's load divided over the segments in proportion to their
 //!   vertical pressure force (the thesis' rule).
-//! * [`svg`]: the peak-pressure picture of a contact with landmarks and region borders.
+//! * [`picture`]: the peak-pressure picture (SVG and PNG) of a contact with landmarks and region borders.
 //!
 //! The plate frame (NOTATION.md): origin at the outer corner of sensor (0, 0); `x` along the
 //! row index, `y` along the column index, `z = x × y` taken as up; sensor `(r, c)` has its
@@ -25,7 +25,7 @@ pub mod contacts;
 pub mod read;
 pub mod regions;
 pub mod split;
-pub mod svg;
+pub mod picture;
 pub mod write;
 
 pub use contacts::{Contact, ContactSettings, Side, find_contacts};

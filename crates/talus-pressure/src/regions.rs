@@ -19,9 +19,11 @@
 //!
 //! # `footprint`: the landmarks from the peak-pressure image ([`footprint_landmarks`])
 //! With the contact's foot axis (heel centre `H`, direction `u`, `v = z × u`, footprint
-//! length `L` from its rear end `s0`): `C` = `H` (the heel centroid); `M1` and `M5` = the
-//! sensors of largest peak pressure in the metatarsal band (`0.55 L` to `0.82 L` from `s0`)
-//! on the medial and the lateral side of the axis (medial is `+v` for a right foot); `T` =
+//! length `L` from its rear end `s0`): `C` = `H` (the heel centroid); in the metatarsal band
+//! (`0.55 L` to `0.82 L` from `s0`), whose loaded sensors span `[l0, l1]` across the axis
+//! (`l = ±(p - H) · v`, medial positive: `+v` for a right foot), `M1` = the sensor of largest
+//! peak pressure in its medial third (`l >= l1 - (l1 - l0) / 3`) and `M5` that in its lateral
+//! third (`l <= l0 + (l1 - l0) / 3`); `T` =
 //! the sensor of largest peak pressure beyond `M` by more than 40 % of the distance from `M`
 //! to the footprint's front end (the hallux in a normal footprint).
 
@@ -243,10 +245,17 @@ pub fn footprint_landmarks(
             contact.first_frame, contact.last_frame
         ))
     };
-    let met1 = argmax(&|i| in_band(i) && lateral(i) > 0.0)
-        .ok_or_else(|| missing("on the medial side of the metatarsal band"))?;
-    let met5 = argmax(&|i| in_band(i) && lateral(i) <= 0.0)
-        .ok_or_else(|| missing("on the lateral side of the metatarsal band"))?;
+    let band: Vec<f64> = (0..pts.len()).filter(|&i| in_band(i)).map(lateral).collect();
+    if band.is_empty() {
+        return Err(missing("in the metatarsal band"));
+    }
+    let l0 = band.iter().copied().fold(f64::INFINITY, f64::min);
+    let l1 = band.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let third = (l1 - l0) / 3.0;
+    let met1 = argmax(&|i| in_band(i) && lateral(i) >= l1 - third)
+        .ok_or_else(|| missing("in the medial third of the metatarsal band"))?;
+    let met5 = argmax(&|i| in_band(i) && lateral(i) <= l0 + third)
+        .ok_or_else(|| missing("in the lateral third of the metatarsal band"))?;
     let m = [(met1[0] + met5[0]) / 2.0, (met1[1] + met5[1]) / 2.0];
     let sm = dot(sub(m, h), u);
     let toes =

@@ -1,6 +1,8 @@
 //! The peak-pressure picture of a contact (as thesis fig. 3.14): the sensors coloured by peak
 //! value, the foot axis, the landmarks and the region borders. Viewed from above: plate `x`
-//! to the right, plate `y` up, 3 px per mm.
+//! to the right, plate `y` up. SVG ([`peak_svg`], 3 px per mm, with labels) and PNG
+//! ([`peak_png`], 2 px per mm: the borders are drawn where the region of neighbouring pixels
+//! changes, so they are the regions the split uses, landmarks as black rings).
 
 use std::fmt::Write;
 
@@ -11,7 +13,7 @@ use crate::regions::{Landmarks, Regions};
 const PX_PER_M: f64 = 3000.0;
 
 /// A colour from dark blue (0) through green and yellow to red (1).
-fn colour(a: f64) -> String {
+fn rgb(a: f64) -> [u8; 3] {
     let stops = [
         (0.0, [20.0, 30.0, 110.0]),
         (0.33, [30.0, 150.0, 140.0]),
@@ -23,10 +25,78 @@ fn colour(a: f64) -> String {
     let (t0, c0) = stops[k];
     let (t1, c1) = stops[k + 1];
     let f = (a - t0) / (t1 - t0);
-    let c: Vec<u8> = (0..3)
-        .map(|i| (c0[i] + f * (c1[i] - c0[i])).round() as u8)
-        .collect();
+    [0, 1, 2].map(|i| (c0[i] + f * (c1[i] - c0[i])).round() as u8)
+}
+
+fn colour(a: f64) -> String {
+    let c = rgb(a);
     format!("#{:02x}{:02x}{:02x}", c[0], c[1], c[2])
+}
+
+/// The PNG bytes of `contact`'s peak image with the `regions` where given (module doc).
+///
+/// # Errors
+/// The encoder's (it writes to memory; none expected).
+pub fn peak_png(
+    rec: &Recording,
+    contact: &Contact,
+    regions: Option<&Regions>,
+) -> Result<Vec<u8>, png::EncodingError> {
+    const PX: f64 = 2000.0;
+    let [r0, r1, c0, c1] = contact.bbox;
+    let margin = 0.015;
+    let x0 = r0 as f64 * rec.pitch[0] - margin;
+    let y1 = (c1 + 1) as f64 * rec.pitch[1] + margin;
+    let w = (((r1 + 1 - r0) as f64 * rec.pitch[0] + 2.0 * margin) * PX).ceil() as usize;
+    let h = (((c1 + 1 - c0) as f64 * rec.pitch[1] + 2.0 * margin) * PX).ceil() as usize;
+    let at = |i: usize, j: usize| [x0 + (i as f64 + 0.5) / PX, y1 - (j as f64 + 0.5) / PX];
+    let peak = contact.peak.iter().copied().fold(0.0, f64::max);
+    let mut img = vec![255u8; w * h * 3];
+    let seg = |p: [f64; 2]| regions.map(|g| g.segment_of(p).index());
+    for j in 0..h {
+        for i in 0..w {
+            let p = at(i, j);
+            let (r, c) = ((p[0] / rec.pitch[0]).floor(), (p[1] / rec.pitch[1]).floor());
+            let v = if r < 0.0 || c < 0.0 {
+                0.0
+            } else {
+                contact.peak_at(r as usize, c as usize)
+            };
+            let mut px = if v > 0.0 { rgb(v / peak) } else { [255; 3] };
+            let border = seg(p).is_some_and(|s| {
+                (i + 1 < w && seg(at(i + 1, j)) != Some(s)) || (j + 1 < h && seg(at(i, j + 1)) != Some(s))
+            });
+            if border {
+                px = [0; 3];
+            }
+            img[(j * w + i) * 3..(j * w + i) * 3 + 3].copy_from_slice(&px);
+        }
+    }
+    if let Some(g) = regions {
+        let lm = g.landmarks;
+        for p in [lm.calcaneus, lm.met5, lm.met1, lm.toes] {
+            let (ci, cj) = ((p[0] - x0) * PX, (y1 - p[1]) * PX);
+            for j in 0..h {
+                for i in 0..w {
+                    let d = ((i as f64 + 0.5 - ci).powi(2) + (j as f64 + 0.5 - cj).powi(2)).sqrt();
+                    if (4.0..=7.0).contains(&d) {
+                        img[(j * w + i) * 3..(j * w + i) * 3 + 3].copy_from_slice(&[0; 3]);
+                    } else if d < 4.0 {
+                        img[(j * w + i) * 3..(j * w + i) * 3 + 3].copy_from_slice(&[255; 3]);
+                    }
+                }
+            }
+        }
+    }
+    let mut out = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut out, w as u32, h as u32);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut wr = enc.write_header()?;
+        wr.write_image_data(&img)?;
+    }
+    Ok(out)
 }
 
 /// The SVG text (unsigned; the caller signs it) of `contact`'s peak image with its `title`,
