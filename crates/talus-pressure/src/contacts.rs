@@ -2,9 +2,11 @@
 //!
 //! A sensor is *loaded* in a frame when its value exceeds [`ContactSettings::threshold`] (in
 //! the recording's unit; default 0, i.e. any reading: the RSscan samples are zero wherever
-//! nothing stands). Two loaded sensors belong to one contact when they are neighbours in a
-//! frame (8-neighbourhood) or a sensor and one of its 9 neighbours-or-itself in the next
-//! frame (26-connectivity in rows, columns and time). A region whose peak image (each
+//! nothing stands). Two loaded sensors belong to one contact when they are at most
+//! [`ContactSettings::link`] sensors apart in rows and in columns (Chebyshev distance;
+//! default 3, so that gaps of up to two unloaded sensors, as between the toes and the
+//! metatarsal heads, stay inside one foot) in the same frame or in consecutive frames. A
+//! region whose peak image (each
 //! sensor's largest value over the contact) has fewer than [`ContactSettings::min_sensors`]
 //! loaded sensors is noise and dropped (counted in [`Contacts::dropped`]).
 //!
@@ -25,6 +27,8 @@ pub struct ContactSettings {
     pub threshold: f64,
     /// Fewest loaded sensors in a contact's peak image.
     pub min_sensors: usize,
+    /// Largest row and column distance (sensors) between two loaded sensors of one contact.
+    pub link: usize,
 }
 
 impl Default for ContactSettings {
@@ -32,6 +36,7 @@ impl Default for ContactSettings {
         ContactSettings {
             threshold: 0.0,
             min_sensors: 8,
+            link: 3,
         }
     }
 }
@@ -85,7 +90,7 @@ impl Side {
 ///    points to the walker's left.
 /// 4. Side (see also [`WEAK_SIDE_OFFSET`]): the lateral longitudinal arch touches the floor, the medial one does not, so the
 ///    midfoot's load lies lateral of the axis. `lateral_offset` is the `P`-weighted mean of
-///    `(p - heel) · v` over the midfoot band (0.35 L to 0.55 L from the heel centre; the
+///    `(p - heel) · v` over the midfoot band (0.3 L to 0.5 L from the footprint's rear end; the
 ///    whole footprint if that band is empty): negative (load to the right of the axis) means
 ///    a right foot, positive a left one. This assumes `z = x × y` is up (NOTATION.md): a
 ///    plate whose rows or columns run the other way mirrors every footprint, so sides can be
@@ -213,8 +218,9 @@ pub fn find_contacts(rec: &Recording, s: &ContactSettings) -> Contacts {
                 cells.push((f as u32, k as u32));
                 dsu.0.push(id);
                 cur[k] = id;
-                for dr in -1i64..=1 {
-                    for dc in -1i64..=1 {
+                let l = s.link as i64;
+                for dr in -l..=l {
+                    for dc in -l..=l {
                         let (rr, cc) = (r as i64 + dr, c as i64 + dc);
                         if rr < 0 || cc < 0 || rr >= rows as i64 || cc >= cols as i64 {
                             continue;
@@ -444,8 +450,7 @@ fn foot_axis(rec: &Recording, c: &Contact, threshold: f64) -> FootAxis {
     let n = dot(d, d).sqrt();
     let u = if n > 0.0 { [d[0] / n, d[1] / n] } else { e };
     let v = [-u[1], u[0]];
-    let from_heel = |p: &[f64; 2]| dot(sub(*p, heel), u);
-    let band = |p: &[f64; 2]| (0.35 * len..=0.55 * len).contains(&from_heel(p));
+    let band = |p: &[f64; 2]| (0.3 * len..0.5 * len).contains(&along(p));
     let offset =
         |keep: &dyn Fn(&[f64; 2]) -> bool| centroid(&pts, keep).map(|q| dot(sub(q, heel), v));
     let lateral_offset = offset(&band).or_else(|| offset(&|_| true)).unwrap_or(0.0);

@@ -22,10 +22,10 @@
 //! No function of this crate reads a path it was not given or writes a file.
 
 pub mod contacts;
+pub mod picture;
 pub mod read;
 pub mod regions;
 pub mod split;
-pub mod picture;
 pub mod write;
 
 pub use contacts::{Contact, ContactSettings, Side, find_contacts};

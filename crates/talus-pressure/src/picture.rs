@@ -64,7 +64,8 @@ pub fn peak_png(
             };
             let mut px = if v > 0.0 { rgb(v / peak) } else { [255; 3] };
             let border = seg(p).is_some_and(|s| {
-                (i + 1 < w && seg(at(i + 1, j)) != Some(s)) || (j + 1 < h && seg(at(i, j + 1)) != Some(s))
+                (i + 1 < w && seg(at(i + 1, j)) != Some(s))
+                    || (j + 1 < h && seg(at(i, j + 1)) != Some(s))
             });
             if border {
                 px = [0; 3];

@@ -245,7 +245,10 @@ pub fn footprint_landmarks(
             contact.first_frame, contact.last_frame
         ))
     };
-    let band: Vec<f64> = (0..pts.len()).filter(|&i| in_band(i)).map(lateral).collect();
+    let band: Vec<f64> = (0..pts.len())
+        .filter(|&i| in_band(i))
+        .map(lateral)
+        .collect();
     if band.is_empty() {
         return Err(missing("in the metatarsal band"));
     }

@@ -36,6 +36,8 @@ pub fn zip_entry(path: &Path) -> (String, u64, Box<dyn BufRead>) {
     (name, size, stream)
 }
 
+pub mod synth;
+
 /// The whole first entry as bytes.
 pub fn zip_bytes(path: &Path) -> Vec<u8> {
     let (_, size, mut s) = zip_entry(path);
