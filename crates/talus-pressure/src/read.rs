@@ -28,8 +28,9 @@
 //! readers it names; no public sample file exists, so the tests use files written to it.
 //!
 //! **Zebris raw export** ([`Format::Zebris`]): per frame `Frame N {`, then lines whose first
-//! field starts with `y` followed by that row's values (whitespace separated), then `}`; other
-//! lines, inside or outside frames, are skipped (as Pawlabeling's `load_zebris` does). No
+//! field starts with `y` followed by that row's values (whitespace separated), then `}`; the
+//! file begins with its first `Frame N {` line, other lines inside or between frames are
+//! skipped (as Pawlabeling's `load_zebris` does). No
 //! times: the rate comes from the settings. Also from the layout only, no public sample.
 //!
 //! **talus grid** ([`Format::TalusGrid`], written by [`crate::write::write_grid`]):
