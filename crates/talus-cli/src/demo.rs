@@ -633,18 +633,27 @@ fn moment_labels(model: &Model) -> Vec<String> {
 
 /// The ExternalLoads file applying each region's columns of `datafile` to its body.
 fn external_loads_xml(datafile: &str, bodies: &[&str]) -> String {
-    let mut s = String::from(
-        "<?xml version=\"1.0\" encoding=\"UTF-8\" ?>\n<OpenSimDocument Version=\"40000\">\n\t<ExternalLoads name=\"talus_demo_grf\">\n\t\t<objects>\n",
-    );
-    for body in bodies {
-        s.push_str(&format!(
-            "\t\t\t<ExternalForce name=\"grf_{body}\">\n\t\t\t\t<applied_to_body>{body}</applied_to_body>\n\t\t\t\t<force_expressed_in_body>ground</force_expressed_in_body>\n\t\t\t\t<point_expressed_in_body>ground</point_expressed_in_body>\n\t\t\t\t<force_identifier>{body}_ground_force_v</force_identifier>\n\t\t\t\t<point_identifier>{body}_ground_force_p</point_identifier>\n\t\t\t\t<torque_identifier>{body}_ground_torque_</torque_identifier>\n\t\t\t\t<data_source_name>{datafile}</data_source_name>\n\t\t\t</ExternalForce>\n"
-        ));
+    talus_osim::setup::ExternalLoads {
+        name: "talus_demo_grf".into(),
+        forces: bodies
+            .iter()
+            .map(|body| talus_osim::setup::ExternalForce {
+                name: format!("grf_{body}"),
+                applied_to_body: body.to_string(),
+                force_expressed_in_body: "ground".into(),
+                point_expressed_in_body: "ground".into(),
+                force_identifier: Some(format!("{body}_ground_force_v")),
+                point_identifier: Some(format!("{body}_ground_force_p")),
+                torque_identifier: Some(format!("{body}_ground_torque_")),
+                data_source_name: Some(datafile.into()),
+                ..Default::default()
+            })
+            .collect(),
+        datafile: Some(datafile.into()),
+        lowpass_cutoff_frequency_for_load_kinematics: Some(-1.0),
+        ..Default::default()
     }
-    s.push_str(&format!(
-        "\t\t</objects>\n\t\t<groups />\n\t\t<datafile>{datafile}</datafile>\n\t\t<external_loads_model_kinematics_file />\n\t\t<lowpass_cutoff_frequency_for_load_kinematics>-1</lowpass_cutoff_frequency_for_load_kinematics>\n\t</ExternalLoads>\n</OpenSimDocument>\n"
-    ));
-    s
+    .to_xml()
 }
 
 /// The GRF table: per region force, point and torque, then the total and its centre of

@@ -294,3 +294,48 @@ fn corrupted_files() {
         panic!("{e}");
     }
 }
+
+/// `ExternalLoads::to_xml` reads back as what it wrote: the shared walk1 file and one with a
+/// disabled force, absent identifiers and names needing escapes (lines aside; an absent
+/// cut-off is written as OpenSim's -1).
+#[test]
+fn to_xml_reads_back() {
+    let mut cases = Vec::new();
+    if let Some((p, _)) = shared_text("to_xml_reads_back") {
+        cases.push(ExternalLoads::read(&p).unwrap());
+    }
+    let mut odd = ExternalLoads {
+        name: "a<b&\"c\"".into(),
+        datafile: Some("x & y.mot".into()),
+        lowpass_cutoff_frequency_for_load_kinematics: Some(6.0),
+        ..Default::default()
+    };
+    odd.forces.push(talus_osim::setup::ExternalForce {
+        name: "f1".into(),
+        is_disabled: true,
+        applied_to_body: "calcn_r".into(),
+        force_expressed_in_body: "ground".into(),
+        point_expressed_in_body: "ground".into(),
+        force_identifier: Some("calcn_r_force_v".into()),
+        point_identifier: None,
+        torque_identifier: Some("calcn_r_torque_".into()),
+        data_source_name: None,
+        line: 0,
+    });
+    cases.push(odd);
+    for x in cases {
+        let back = ExternalLoads::from_str(&x.to_xml(), "back.xml").unwrap();
+        let clear = |mut e: ExternalLoads| {
+            e.line = 0;
+            for f in &mut e.forces {
+                f.line = 0;
+            }
+            e.lowpass_cutoff_frequency_for_load_kinematics = Some(
+                e.lowpass_cutoff_frequency_for_load_kinematics
+                    .unwrap_or(-1.0),
+            );
+            e
+        };
+        assert_eq!(clear(back), clear(x));
+    }
+}

@@ -134,6 +134,85 @@ impl ExternalLoads {
     }
 }
 
+impl ExternalLoads {
+    /// The OpenSim 4 XML text of these loads (`<OpenSimDocument Version="40000">`, tabs), as
+    /// [`ExternalLoads::read`] reads it back: `isDisabled` written only when true, an absent
+    /// identifier or kinematics file as an empty element, an absent cut-off as `-1` (OpenSim's
+    /// "no filter"). Names and texts are XML-escaped. Unsigned (the caller signs it).
+    pub fn to_xml(&self) -> String {
+        let esc = |t: &str| {
+            t.replace('&', "&amp;")
+                .replace('<', "&lt;")
+                .replace('>', "&gt;")
+                .replace('"', "&quot;")
+        };
+        let leaf = |s: &mut String, tabs: usize, tag: &str, v: Option<&str>| {
+            s.push_str(&"\t".repeat(tabs));
+            match v {
+                Some(v) => s.push_str(&format!("<{tag}>{}</{tag}>\n", esc(v))),
+                None => s.push_str(&format!("<{tag} />\n")),
+            }
+        };
+        let mut s = format!(
+            "<?xml version=\"1.0\" encoding=\"UTF-8\" ?>\n<OpenSimDocument Version=\"40000\">\n\t<ExternalLoads name=\"{}\">\n\t\t<objects>\n",
+            esc(&self.name)
+        );
+        for f in &self.forces {
+            s.push_str(&format!(
+                "\t\t\t<ExternalForce name=\"{}\">\n",
+                esc(&f.name)
+            ));
+            if f.is_disabled {
+                leaf(&mut s, 4, "isDisabled", Some("true"));
+            }
+            leaf(&mut s, 4, "applied_to_body", Some(&f.applied_to_body));
+            leaf(
+                &mut s,
+                4,
+                "force_expressed_in_body",
+                Some(&f.force_expressed_in_body),
+            );
+            leaf(
+                &mut s,
+                4,
+                "point_expressed_in_body",
+                Some(&f.point_expressed_in_body),
+            );
+            leaf(&mut s, 4, "force_identifier", f.force_identifier.as_deref());
+            leaf(&mut s, 4, "point_identifier", f.point_identifier.as_deref());
+            leaf(
+                &mut s,
+                4,
+                "torque_identifier",
+                f.torque_identifier.as_deref(),
+            );
+            if let Some(d) = &f.data_source_name {
+                leaf(&mut s, 4, "data_source_name", Some(d));
+            }
+            s.push_str("\t\t\t</ExternalForce>\n");
+        }
+        s.push_str("\t\t</objects>\n\t\t<groups />\n");
+        leaf(&mut s, 2, "datafile", self.datafile.as_deref());
+        leaf(
+            &mut s,
+            2,
+            "external_loads_model_kinematics_file",
+            self.external_loads_model_kinematics_file.as_deref(),
+        );
+        let cutoff = self
+            .lowpass_cutoff_frequency_for_load_kinematics
+            .unwrap_or(-1.0);
+        leaf(
+            &mut s,
+            2,
+            "lowpass_cutoff_frequency_for_load_kinematics",
+            Some(&format!("{cutoff}")),
+        );
+        s.push_str("\t</ExternalLoads>\n</OpenSimDocument>\n");
+        s
+    }
+}
+
 /// The values per row of the three columns of `data` whose label starts with the
 /// `what` identifier of force `f` (`None` when it has none).
 fn identifier_columns(
