@@ -11,6 +11,7 @@ pub mod ik_cmd;
 pub mod info;
 pub mod inspect;
 pub mod plan;
+pub mod pressure_cmd;
 pub mod report;
 pub mod run_cmd;
 pub mod scale_cmd;

@@ -6,7 +6,9 @@ use talus_cli::analyze_cmd;
 use talus_cli::plan::UsageError;
 use talus_cli::report::{self, Global, Summary};
 use talus_cli::values::{cutoff_hz, dof, finite, positive};
-use talus_cli::{completions, demo, foot_cmd, id_cmd, info, inspect, run_cmd, scale_cmd};
+use talus_cli::{
+    completions, demo, foot_cmd, id_cmd, info, inspect, pressure_cmd, run_cmd, scale_cmd,
+};
 
 /// talus: ankle-foot kinematics and kinetics from motion capture, force plates and plantar
 /// pressure, on OpenSim models. Reads and writes OpenSim's files.
@@ -74,6 +76,18 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Plantar-pressure recordings: what a file holds, its foot contacts.
+    #[command(
+        subcommand,
+        after_help = "Examples:\n  talus pressure info walk.txt --pitch 7.62 5.08 --unit N\n  talus pressure contacts walk.txt --pitch 7.62 5.08 --unit N --out contacts"
+    )]
+    Pressure(pressure_cmd::PressureAction),
+    /// Ground reactions: the force plate's load split over the foot segments by plantar pressure.
+    #[command(
+        subcommand,
+        after_help = "Example:\n  talus grf split --pressure walk.txt --pitch 7.62 5.08 --unit N --grf walk_grf.mot --method footprint --out-dir split"
+    )]
+    Grf(pressure_cmd::GrfAction),
     /// Run the whole workflow on built-in data and print a summary.
     #[command(after_help = "Example:\n  talus demo --out talus-demo")]
     Demo {
@@ -399,6 +413,8 @@ fn main() -> ExitCode {
         Command::Foot(FootAction::Export { out, foot }) => {
             foot_cmd::export(&foot.flags(), &out, g).map(Some)
         }
+        Command::Pressure(action) => pressure_cmd::run_pressure(action, g),
+        Command::Grf(action) => pressure_cmd::run_grf(action, g).map(Some),
         Command::Inspect { model } => inspect::run(&model, g.json).map(|()| None),
         Command::Info { file } => info::run(&file, g.json).map(|()| None),
         Command::Id {

@@ -33,15 +33,57 @@ fn colour(a: f64) -> String {
     format!("#{:02x}{:02x}{:02x}", c[0], c[1], c[2])
 }
 
-/// The PNG bytes of `contact`'s peak image with the `regions` where given (module doc).
+/// An RGB raster.
+struct Rgb {
+    w: usize,
+    h: usize,
+    data: Vec<u8>,
+}
+
+/// The PNG bytes of the panels' rasters side by side (10 px apart; titles are in the SVG).
 ///
 /// # Errors
 /// The encoder's (it writes to memory; none expected).
+pub fn contacts_png(rec: &Recording, panels: &[Panel]) -> Result<Vec<u8>, png::EncodingError> {
+    let rasters: Vec<Rgb> = panels
+        .iter()
+        .map(|(c, r, _)| peak_rgb(rec, c, *r))
+        .collect();
+    let w = rasters.iter().map(|r| r.w + 10).sum::<usize>().max(1);
+    let h = rasters.iter().map(|r| r.h).max().unwrap_or(1).max(1);
+    let mut img = vec![255u8; w * h * 3];
+    let mut x = 0;
+    for r in &rasters {
+        for j in 0..r.h {
+            let dst = (j * w + x) * 3;
+            img[dst..dst + r.w * 3].copy_from_slice(&r.data[j * r.w * 3..(j + 1) * r.w * 3]);
+        }
+        x += r.w + 10;
+    }
+    let mut out = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut out, w as u32, h as u32);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut wr = enc.write_header()?;
+        wr.write_image_data(&img)?;
+    }
+    Ok(out)
+}
+
+/// The PNG bytes of one contact's peak image with the `regions` where given (module doc).
+///
+/// # Errors
+/// As [`contacts_png`].
 pub fn peak_png(
     rec: &Recording,
     contact: &Contact,
     regions: Option<&Regions>,
 ) -> Result<Vec<u8>, png::EncodingError> {
+    contacts_png(rec, &[(contact, regions, String::new())])
+}
+
+fn peak_rgb(rec: &Recording, contact: &Contact, regions: Option<&Regions>) -> Rgb {
     const PX: f64 = 2000.0;
     let [r0, r1, c0, c1] = contact.bbox;
     let margin = 0.015;
@@ -89,25 +131,49 @@ pub fn peak_png(
             }
         }
     }
-    let mut out = Vec::new();
-    {
-        let mut enc = png::Encoder::new(&mut out, w as u32, h as u32);
-        enc.set_color(png::ColorType::Rgb);
-        enc.set_depth(png::BitDepth::Eight);
-        let mut wr = enc.write_header()?;
-        wr.write_image_data(&img)?;
-    }
-    Ok(out)
+    Rgb { w, h, data: img }
 }
 
-/// The SVG text (unsigned; the caller signs it) of `contact`'s peak image with its `title`,
-/// the `regions` (borders and landmarks) where given.
+/// One panel of a picture: a contact, its regions where known, a title.
+pub type Panel<'a> = (&'a Contact, Option<&'a Regions>, String);
+
+/// The SVG text (unsigned; the caller signs it) of the panels side by side.
+pub fn contacts_svg(rec: &Recording, panels: &[Panel]) -> String {
+    let mut inner = String::new();
+    let (mut x, mut h) = (0.0f64, 0.0f64);
+    for (k, (c, r, title)) in panels.iter().enumerate() {
+        let (svg, w, ph) = panel_svg(rec, c, *r, title, k);
+        let _ = writeln!(inner, r#"<g transform="translate({x:.1} 0)">"#);
+        inner.push_str(&svg);
+        inner.push_str("</g>\n");
+        x += w + 10.0;
+        h = h.max(ph);
+    }
+    format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{x:.0}\" height=\"{h:.0}\" viewBox=\"0 0 {x:.1} {h:.1}\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n{inner}</svg>\n"
+    )
+}
+
+/// The SVG text (unsigned) of one contact's peak image with its `title` and the `regions`
+/// (borders and landmarks) where given.
 pub fn peak_svg(
     rec: &Recording,
     contact: &Contact,
     regions: Option<&Regions>,
     title: &str,
 ) -> String {
+    contacts_svg(rec, &[(contact, regions, title.to_string())])
+}
+
+/// One panel's SVG elements (from its top left corner), its width and height; `k` makes its
+/// clip path's id unique.
+fn panel_svg(
+    rec: &Recording,
+    contact: &Contact,
+    regions: Option<&Regions>,
+    title: &str,
+    k: usize,
+) -> (String, f64, f64) {
     let [r0, r1, c0, c1] = contact.bbox;
     let margin = 0.02;
     let (x0, x1) = (
@@ -123,15 +189,10 @@ pub fn peak_svg(
     let (w, h) = ((x1 - x0) * PX_PER_M, (y1 - y0) * PX_PER_M + 60.0);
     let peak = contact.peak.iter().copied().fold(0.0, f64::max);
     let mut s = String::new();
-    let _ = writeln!(
-        s,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w:.0}" height="{h:.0}" viewBox="0 0 {w:.1} {h:.1}" font-family="sans-serif" font-size="12">"#
-    );
-    let _ = writeln!(s, r#"<rect width="100%" height="100%" fill="white"/>"#);
     let _ = writeln!(s, r#"<text x="4" y="16">{}</text>"#, escape(title));
     let _ = writeln!(
         s,
-        r#"<defs><clipPath id="box"><rect x="0" y="30" width="{w:.1}" height="{:.1}"/></clipPath></defs>"#,
+        r#"<defs><clipPath id="box{k}"><rect x="0" y="30" width="{w:.1}" height="{:.1}"/></clipPath></defs>"#,
         h - 60.0
     );
     let (sw, sh) = (rec.pitch[0] * PX_PER_M, rec.pitch[1] * PX_PER_M);
@@ -164,7 +225,7 @@ pub fn peak_svg(
     if let Some(reg) = regions {
         let _ = writeln!(
             s,
-            r#"<g clip-path="url(#box)" stroke="black" stroke-width="2">"#
+            r#"<g clip-path="url(#box{k})" stroke="black" stroke-width="2">"#
         );
         for (p, d) in reg.borders() {
             let l = 0.3;
@@ -190,8 +251,7 @@ pub fn peak_svg(
         contact.side.name(),
         if contact.partial { " ; partial" } else { "" }
     );
-    s.push_str("</svg>\n");
-    s
+    (s, w, h)
 }
 
 fn landmarks(s: &mut String, lm: &Landmarks, px: &dyn Fn(f64) -> f64, py: &dyn Fn(f64) -> f64) {

@@ -270,3 +270,97 @@ pub fn footprint_landmarks(
         toes,
     })
 }
+
+/// Reads a points file: the four landmarks of one or more contacts, plate frame, mm.
+///
+/// ```text
+/// # contact landmark x_mm y_mm   (contact: its index in `talus pressure contacts`)
+/// 1 calcaneus 685.2 195.4
+/// 1 met5      834.0 231.1
+/// 1 met1      842.0 201.2
+/// 1 toes      880.0 191.0
+/// ```
+/// Landmarks: `calcaneus`, `met5`, `met1`, `toes`; `#` starts a comment; fields are separated
+/// by whitespace or commas.
+///
+/// # Errors
+/// [`PressureError::Parse`] naming the file and line: a line that is not four fields, an
+/// unknown landmark, a number that is not finite, a landmark given twice; or a contact
+/// without all four.
+pub fn read_points(
+    text: &str,
+    file: &str,
+) -> Result<std::collections::BTreeMap<usize, Landmarks>, PressureError> {
+    let mut got: std::collections::BTreeMap<usize, [Option<[f64; 2]>; 4]> = Default::default();
+    const NAMES: [&str; 4] = ["calcaneus", "met5", "met1", "toes"];
+    let mut last_line = 0;
+    for (i, line) in text.lines().enumerate() {
+        last_line = i + 1;
+        let err = |msg: String| PressureError::Parse {
+            file: file.to_string(),
+            line: i + 1,
+            frame: None,
+            msg,
+        };
+        let content = line.split('#').next().unwrap_or("").trim();
+        if content.is_empty() {
+            continue;
+        }
+        let f: Vec<&str> = content
+            .split(|c: char| c.is_ascii_whitespace() || c == ',')
+            .filter(|s| !s.is_empty())
+            .collect();
+        let [contact, name, x, y] = f[..] else {
+            return Err(err(format!(
+                "expected 'contact landmark x_mm y_mm', got '{content}'"
+            )));
+        };
+        let contact: usize = contact
+            .parse()
+            .map_err(|_| err(format!("contact '{contact}' is not an index")))?;
+        let k = NAMES
+            .iter()
+            .position(|n| n.eq_ignore_ascii_case(name))
+            .ok_or_else(|| err(format!("landmark '{name}' (calcaneus, met5, met1, toes)")))?;
+        let num = |s: &str| {
+            talus_text::parse_f64(s)
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| err(format!("'{s}' is not a finite number")))
+        };
+        let p = [num(x)? * 1e-3, num(y)? * 1e-3];
+        let slot = &mut got.entry(contact).or_default()[k];
+        if slot.is_some() {
+            return Err(err(format!("contact {contact}: {name} given twice")));
+        }
+        *slot = Some(p);
+    }
+    let mut out = std::collections::BTreeMap::new();
+    for (c, v) in got {
+        match v {
+            [Some(calcaneus), Some(met5), Some(met1), Some(toes)] => {
+                out.insert(
+                    c,
+                    Landmarks {
+                        calcaneus,
+                        met5,
+                        met1,
+                        toes,
+                    },
+                );
+            }
+            _ => {
+                let missing: Vec<&str> = (0..4)
+                    .filter(|k| v[*k].is_none())
+                    .map(|k| NAMES[k])
+                    .collect();
+                return Err(PressureError::Parse {
+                    file: file.to_string(),
+                    line: last_line.max(1),
+                    frame: None,
+                    msg: format!("contact {c}: no {}", missing.join(", ")),
+                });
+            }
+        }
+    }
+    Ok(out)
+}
