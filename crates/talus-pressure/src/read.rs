@@ -299,12 +299,14 @@ impl Frames {
         Ok(())
     }
 
-    /// One row of the open frame, from the fields of `text` separated by `comma` or
-    /// whitespace.
+    /// One row of the open frame, from the fields of `text` separated by commas (`comma`;
+    /// spaces around them and one trailing comma allowed) or by ASCII whitespace. Numbers are
+    /// parsed straight from the bytes (Clinger's fast path of talus-text, the standard
+    /// library's parser for anything else: the same values as `str::parse`).
     fn row<R: BufRead>(
         &mut self,
         lines: &Lines<R>,
-        text: &str,
+        text: &[u8],
         comma: bool,
     ) -> Result<(), PressureError> {
         if self.rows > 0 && self.rows_now == self.rows {
@@ -314,28 +316,69 @@ impl Frames {
             )));
         }
         let start = self.values.len();
-        let mut push = |field: &str, k: usize| -> Result<(), PressureError> {
-            let field = field.trim();
-            match talus_text::parse_f64(field) {
-                Some(v) if v.is_finite() => {
-                    self.values.push(v);
-                    Ok(())
+        let (n, mut i, mut k) = (text.len(), 0, 0);
+        let ws = |b: u8| b == b' ' || b == b'\t';
+        let sep = |b: u8| ws(b) || (comma && b == b',');
+        loop {
+            while i < n && ws(text[i]) {
+                i += 1;
+            }
+            if i >= n {
+                break;
+            }
+            // Most sensors of a plate read `0.0`: taken without parsing.
+            let zero = text[i..].starts_with(b"0.0") && (i + 3 == n || sep(text[i + 3]));
+            let fast = if zero {
+                Some((0.0, 3))
+            } else {
+                talus_text::parse_f64_prefix(&text[i..])
+                    .filter(|(_, l)| i + l == n || sep(text[i + l]))
+            };
+            let (v, len) = match fast {
+                Some(x) => x,
+                None => {
+                    let end = (i..n).find(|&j| sep(text[j])).unwrap_or(n);
+                    let field = String::from_utf8_lossy(&text[i..end]);
+                    let v = talus_text::parse_f64(&field).unwrap_or(f64::NAN);
+                    (v, end - i)
                 }
-                _ => Err(lines.err(format!(
-                    "row {}, value {}: '{field}' is not a finite number",
+            };
+            if !v.is_finite() {
+                let end = (i..n).find(|&j| sep(text[j])).unwrap_or(n);
+                return Err(lines.err(format!(
+                    "row {}, value {}: '{}' is not a finite number",
                     self.rows_now + 1,
-                    k + 1
-                ))),
+                    k + 1,
+                    String::from_utf8_lossy(&text[i..end])
+                )));
             }
-        };
-        if comma {
-            let text = text.strip_suffix(',').unwrap_or(text);
-            for (k, f) in text.split(',').enumerate() {
-                push(f, k)?;
-            }
-        } else {
-            for (k, f) in text.split_ascii_whitespace().enumerate() {
-                push(f, k)?;
+            self.values.push(v);
+            k += 1;
+            i += len;
+            if comma {
+                while i < n && ws(text[i]) {
+                    i += 1;
+                }
+                if i < n {
+                    if text[i] != b',' {
+                        return Err(lines.err(format!(
+                            "row {}, value {}: no comma after it",
+                            self.rows_now + 1,
+                            k
+                        )));
+                    }
+                    i += 1;
+                    while i < n && ws(text[i]) {
+                        i += 1;
+                    }
+                    if i < n && text[i] == b',' {
+                        return Err(lines.err(format!(
+                            "row {}, value {}: empty",
+                            self.rows_now + 1,
+                            k + 1
+                        )));
+                    }
+                }
             }
         }
         let n = self.values.len() - start;
@@ -402,11 +445,10 @@ fn rsscan_header(text: &str) -> Option<(i64, f64)> {
 fn read_rsscan<R: BufRead>(lines: &mut Lines<R>, frames: &mut Frames) -> Result<(), PressureError> {
     let mut started = false;
     while lines.next()? {
-        let text = lines.text()?;
-        let t = text.trim();
-        let is_header = t.starts_with("Frame") || t.starts_with("Beeld");
-        if is_header {
+        let b = lines.buf.trim_ascii();
+        if b.starts_with(b"Frame") || b.starts_with(b"Beeld") {
             frames.end(lines)?;
+            let t = lines.text()?.trim();
             let (n, time) = rsscan_header(t).ok_or_else(|| {
                 lines.err(format!(
                     "a frame header must read 'Frame N (t ms)', not '{t}'"
@@ -414,18 +456,21 @@ fn read_rsscan<R: BufRead>(lines: &mut Lines<R>, frames: &mut Frames) -> Result<
             })?;
             frames.begin(lines, n, time)?;
             started = true;
-        } else if t.is_empty() {
+        } else if b.is_empty() {
             frames.end(lines)?;
         } else if started {
             if !frames.open {
                 return Err(lines.err("values after the frame's blank line, before a header"));
             }
-            if t.contains(',') {
-                let fixed = t.replace(',', ".");
-                frames.row(lines, &fixed, false)?;
-            } else {
-                frames.row(lines, t, false)?;
+            // Decimal commas (tab-separated fields): made points in place.
+            if b.contains(&b',') {
+                for c in lines.buf.iter_mut() {
+                    if *c == b',' {
+                        *c = b'.';
+                    }
+                }
             }
+            frames.row(lines, lines.buf.trim_ascii(), false)?;
         }
     }
     frames.end(lines)
@@ -440,7 +485,7 @@ fn read_zebris<R: BufRead>(lines: &mut Lines<R>, frames: &mut Frames) -> Result<
                 lines.frame = None;
             } else if text.starts_with('y') {
                 let values = text.split_once(char::is_whitespace).map_or("", |x| x.1);
-                frames.row(lines, values, false)?;
+                frames.row(lines, values.as_bytes(), false)?;
             }
         } else if text.starts_with("Frame") && text.ends_with('{') {
             let n = text
@@ -549,7 +594,7 @@ fn read_tekscan<R: BufRead>(
                 })?;
             frames.begin(lines, n, f64::NAN)?;
         } else if frames.open {
-            frames.row(lines, text, true)?;
+            frames.row(lines, text.as_bytes(), true)?;
         } else {
             return Err(lines.err("values before the first 'Frame N' line"));
         }
@@ -614,7 +659,7 @@ fn read_grid<R: BufRead>(
                         return Err(lines.err("the input ends inside a frame (a truncated frame)"));
                     }
                     let row = lines.text()?.trim();
-                    frames.row(lines, row, false)?;
+                    frames.row(lines, row.as_bytes(), false)?;
                 }
                 frames.end(lines)?;
             }

@@ -277,6 +277,18 @@ fn malformed_tekscan_input_is_refused() {
         e.contains("frame 2") && e.contains("more than 4 rows"),
         "{e}"
     );
+    // A trailing comma is taken; an empty value between commas is not.
+    let trailing = text.replace("\n3,3.1,3.2\n", "\n3,3.1,3.2,\n");
+    assert_ne!(trailing, text);
+    assert_eq!(
+        read(&trailing, &flags(false, false, None)).unwrap().values,
+        small().values
+    );
+    let empty = text.replace("\n3,3.1,3.2\n", "\n3,,3.2\n");
+    let e = read(&empty, &flags(false, false, None))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("frame 0") && e.contains("value 2: empty"), "{e}");
     let bad_spacing = text.replace("0.762 cm", "0.762 furlong");
     let e = read(&bad_spacing, &flags(false, false, None))
         .unwrap_err()
