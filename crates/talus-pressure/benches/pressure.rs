@@ -93,6 +93,9 @@ fn bench(c: &mut Criterion) {
     });
     let rec = read_file(&path, &settings()).expect("reads");
     let load = plate(&rec);
+    g.bench_function("contacts_only", |b| {
+        b.iter(|| find_contacts(&rec, &ContactSettings::default()))
+    });
     g.bench_function("contacts_and_split_whole_recording", |b| {
         b.iter(|| contacts_and_split(&rec, &load))
     });
