@@ -9,7 +9,7 @@ use serde_json::json;
 use talus_pressure::contacts::Contacts;
 use talus_pressure::picture::{Panel, contacts_png, contacts_svg};
 use talus_pressure::regions::{Regions, SEGMENTS, footprint_landmarks, read_points};
-use talus_pressure::split::{SegmentSplit, segment_pressure};
+use talus_pressure::split::{Registration, SegmentSplit, contact_pressure, segment_pressure};
 use talus_pressure::{
     Contact, ContactSettings, Landmarks, PlateLoad, PlatePose, PlateSettings, Recording,
     RegionRule, Side, Unit, find_contacts, split_contact,
@@ -336,6 +336,8 @@ pub struct SplitFlags {
     pub plate_yaw_deg: f64,
     /// `--time-offset` (s): pressure time = plate time + offset.
     pub time_offset: f64,
+    /// `--register`: time offset and plate pose estimated.
+    pub register: bool,
     /// `--out-dir`.
     pub out_dir: PathBuf,
 }
@@ -568,18 +570,29 @@ pub fn split(f: &SplitFlags, g: Global) -> Result<Summary> {
         .plate_origin
         .as_ref()
         .map_or([0.0; 3], |o| [o[0], o[1], o[2]]);
-    let pose = PlatePose::with_yaw(f.plate_yaw_deg.to_radians(), origin);
+    let mut pose = PlatePose::with_yaw(f.plate_yaw_deg.to_radians(), origin);
+    let mut offset = f.time_offset;
     sum.step("contacts");
     let mut cs = find_contacts(&rec, &f.plate.contact_settings());
-    let k = match f.contact {
-        Some(k) if k < cs.contacts.len() => k,
-        Some(k) => {
-            return Err(anyhow!(
-                "--contact {k}: the recording has {} contacts",
-                cs.contacts.len()
-            ));
+    if let Some(k) = f.contact
+        && k >= cs.contacts.len()
+    {
+        return Err(anyhow!(
+            "--contact {k}: the recording has {} contacts",
+            cs.contacts.len()
+        ));
+    }
+    let mut registration = None;
+    let k = if f.register {
+        let (k, reg) = register_contact(&rec, &cs, &load, f.contact)?;
+        (pose, offset) = (reg.pose, reg.time_offset);
+        registration = Some(reg);
+        k
+    } else {
+        match f.contact {
+            Some(k) => k,
+            None => pick_contact(&rec, &cs, &load, &pose, offset)?,
         }
-        None => pick_contact(&rec, &cs, &load, &pose, f.time_offset)?,
     };
     if let Some(s) = &f.side {
         cs.contacts[k].side =
@@ -590,7 +603,7 @@ pub fn split(f: &SplitFlags, g: Global) -> Result<Summary> {
     let regions = choose_regions(f, &rec, c, k)?;
     sum.step("split");
     let sp = segment_pressure(&rec, c, &regions);
-    let s = split_contact(&sp, &load, &pose, f.time_offset)?;
+    let s = split_contact(&sp, &load, &pose, offset)?;
     let comments = vec![
         format!("pressure {}: {}", f.pressure.display(), settings_line(&rec)),
         format!(
@@ -604,8 +617,15 @@ pub fn split(f: &SplitFlags, g: Global) -> Result<Summary> {
             f.grf.display()
         ),
         format!(
-            "plate pose: yaw {} deg, origin {:?} m (lab Y up); time offset {} s (pressure time = plate time + offset)",
-            f.plate_yaw_deg, origin, f.time_offset
+            "plate pose: yaw {} deg, origin {:?} m (lab Y up); time offset {} s (pressure time = plate time + offset){}",
+            pose_yaw_deg(&pose),
+            pose.origin,
+            offset,
+            if registration.is_some() {
+                ", both registered"
+            } else {
+                ""
+            }
         ),
         "forces N, points m, torques N m, in ground; the four segments sum to the plate's load"
             .into(),
@@ -634,7 +654,83 @@ pub fn split(f: &SplitFlags, g: Global) -> Result<Summary> {
     )?;
     sum.written = w.commit()?;
     split_report(&mut sum, &rec, k, c, &regions, &s, f);
+    if let Some(r) = &registration {
+        registration_report(&mut sum, r);
+    }
     Ok(sum)
+}
+
+/// The yaw (deg) of a pose made by `PlatePose::with_yaw`.
+fn pose_yaw_deg(p: &PlatePose) -> f64 {
+    // Plate x maps to (cos, 0, -sin) of the yaw.
+    (-p.rotation[2][0]).atan2(p.rotation[0][0]).to_degrees()
+}
+
+/// `--register`: the named contact, or the whole contact whose force correlates best with
+/// the plate's, and its registration.
+fn register_contact(
+    rec: &Recording,
+    cs: &Contacts,
+    load: &PlateLoad,
+    contact: Option<usize>,
+) -> Result<(usize, Registration)> {
+    let candidates: Vec<usize> = match contact {
+        Some(k) => vec![k],
+        None => (0..cs.contacts.len())
+            .filter(|k| !cs.contacts[*k].partial)
+            .collect(),
+    };
+    let mut best: Option<(usize, Registration)> = None;
+    let mut last_err = None;
+    for k in candidates {
+        match talus_pressure::register(&contact_pressure(rec, &cs.contacts[k]), load) {
+            Ok(r) => {
+                if best
+                    .as_ref()
+                    .is_none_or(|b| r.correlation > b.1.correlation)
+                {
+                    best = Some((k, r));
+                }
+            }
+            Err(e) => last_err = Some(e),
+        }
+    }
+    match (best, last_err) {
+        (Some(b), _) => Ok(b),
+        (None, Some(e)) => {
+            Err(anyhow::Error::new(e).context("registering the plate to the pressure"))
+        }
+        (None, None) => Err(anyhow!(
+            "no whole contact to register the plate to (partial ones only when named with --contact)"
+        )),
+    }
+}
+
+fn registration_report(sum: &mut Summary, r: &Registration) {
+    sum.line(format!(
+        "registered: time offset {:.6} s (correlation {:.6}, force RMS {:.2} N); plate yaw {:.4} deg, origin [{:.4}, {:.4}, {:.4}] m (COP RMS {:.2} mm over {} samples)",
+        r.time_offset,
+        r.correlation,
+        r.force_rms,
+        r.yaw.to_degrees(),
+        r.pose.origin[0],
+        r.pose.origin[1],
+        r.pose.origin[2],
+        r.cop_rms * 1e3,
+        r.samples
+    ));
+    sum.figure(
+        "registration",
+        json!({
+            "time_offset_s": r.time_offset,
+            "correlation": r.correlation,
+            "force_rms_n": r.force_rms,
+            "yaw_deg": r.yaw.to_degrees(),
+            "origin_m": r.pose.origin,
+            "cop_rms_m": r.cop_rms,
+            "samples": r.samples,
+        }),
+    );
 }
 
 fn split_report(
@@ -762,7 +858,7 @@ pub enum GrfAction {
     /// Split a force plate's load over the four foot segments in contact with the floor
     /// (calcaneus, midfoot, forefoot, toes) by the plantar pressure on the plate (thesis 3.4.2).
     #[command(
-        after_help = "Examples:\n  talus grf split --pressure walk.txt --pitch 7.62 5.08 --unit N --grf walk_grf.mot --method footprint --out-dir split\n  talus grf split --pressure walk.txt --pitch 7.62 5.08 --unit N --grf walk_grf.mot --method points --points walk_points.txt --out-dir split\n  talus id --model foot.osim --coordinates ik.mot --external-loads split/walk_grf_segments.xml --out id.sto\n\nEach segment gets the plate's 3-D force and free moment times its share of the vertical\npressure force, applied at its own centre of pressure; the four forces sum to the plate's.\nRegions: from four landmarks (calcaneus, 5th and 1st metatarsal heads, toes), given\n(--method points, a file of `contact landmark x_mm y_mm` lines in the plate frame) or found in the\npeak-pressure image (--method footprint); borders by the rule of talus_pressure::regions.\nThe plate frame maps to the lab (OpenSim, Y up) as x -> X, y -> -Z, z -> Y, turned by\n--plate-yaw about Y and moved to --plate-origin; pressure time = plate time + --time-offset.\n\nWrites into --out-dir: <grf>_segments.mot (per body <body>_force_vx.. <body>_force_px..\n<body>_torque_x..), <grf>_segments.xml (ExternalLoads applying each to calcn_<s>, midfoot_<s>,\nforefoot_<s>, toes_<s>) and <grf>_segments.svg/.png (the regions). Reports the moment residual\nabout the lab origin (zero when the pressure's centre of pressure is the plate's)."
+        after_help = "Examples:\n  talus grf split --pressure walk.txt --pitch 7.62 5.08 --unit N --grf walk_grf.mot --method footprint --out-dir split\n  talus grf split --pressure walk.txt --pitch 7.62 5.08 --unit N --grf walk_grf.mot --method points --points walk_points.txt --out-dir split\n  talus id --model foot.osim --coordinates ik.mot --external-loads split/walk_grf_segments.xml --out id.sto\n\nEach segment gets the plate's 3-D force and free moment times its share of the vertical\npressure force, applied at its own centre of pressure; the four forces sum to the plate's.\nRegions: from four landmarks (calcaneus, 5th and 1st metatarsal heads, toes), given\n(--method points, a file of `contact landmark x_mm y_mm` lines in the plate frame) or found in the\npeak-pressure image (--method footprint); borders by the rule of talus_pressure::regions.\nThe plate frame maps to the lab (OpenSim, Y up) as x -> X, y -> -Z, z -> Y, turned by\n--plate-yaw about Y and moved to --plate-origin; pressure time = plate time + --time-offset;\n--register estimates the three instead (and picks the whole contact that correlates best).\n\nWrites into --out-dir: <grf>_segments.mot (per body <body>_force_vx.. <body>_force_px..\n<body>_torque_x..), <grf>_segments.xml (ExternalLoads applying each to calcn_<s>, midfoot_<s>,\nforefoot_<s>, toes_<s>) and <grf>_segments.svg/.png (the regions). Reports the moment residual\nabout the lab origin (zero when the pressure's centre of pressure is the plate's)."
     )]
     Split {
         /// The pressure recording.
@@ -798,6 +894,11 @@ pub enum GrfAction {
         /// Pressure time minus plate time (s).
         #[arg(long, default_value_t = 0.0, allow_negative_numbers = true, value_parser = finite)]
         time_offset: f64,
+        /// Estimate the time offset (correlation of the plate's vertical force with the
+        /// contact's pressure force) and the plate's yaw and origin (least squares between the
+        /// two centres of pressure); reports both residuals.
+        #[arg(long, conflicts_with_all = ["time_offset", "plate_yaw", "plate_origin"])]
+        register: bool,
         /// Folder for the outputs (created if missing).
         #[arg(long)]
         out_dir: PathBuf,
@@ -837,6 +938,7 @@ pub fn run_grf(action: GrfAction, g: Global) -> Result<Summary> {
         plate_origin,
         plate_yaw,
         time_offset,
+        register,
         out_dir,
     } = action;
     split(
@@ -852,6 +954,7 @@ pub fn run_grf(action: GrfAction, g: Global) -> Result<Summary> {
             plate_origin,
             plate_yaw_deg: plate_yaw,
             time_offset,
+            register,
             out_dir,
         },
         g,

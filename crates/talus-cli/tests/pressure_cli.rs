@@ -91,6 +91,12 @@ fn info_and_contacts_of_the_synthetic_stance() {
 /// The plate's load at the pressure frames: vertical = the pressure's total, a shear and a
 /// free moment, applied at the pressure's centre of pressure (computed here sensor by sensor).
 fn plate_table(rec: &Recording) -> Table {
+    plate_table_at(rec, 0.0, &PlatePose::default())
+}
+
+/// As [`plate_table`], the plate's clock behind the pressure's by `offset` and the plate
+/// placed at `pose`.
+fn plate_table_at(rec: &Recording, offset: f64, pose: &PlatePose) -> Table {
     let labels: Vec<String> = [
         "force_vx", "force_vy", "force_vz", "force_px", "force_py", "force_pz", "torque_x",
         "torque_y", "torque_z",
@@ -101,7 +107,6 @@ fn plate_table(rec: &Recording) -> Table {
     let mut t = Table::new(labels);
     t.meta.name = "plate".into();
     t.meta.version = Some(1);
-    let pose = PlatePose::default();
     for f in 0..rec.nframes() {
         let (mut w, mut x, mut y) = (0.0, 0.0, 0.0);
         for r in 0..rec.rows {
@@ -129,7 +134,7 @@ fn plate_table(rec: &Recording) -> Table {
             0.002 * w,
             0.0,
         ];
-        t.push_row(rec.times[f], &row).unwrap();
+        t.push_row(rec.times[f] - offset, &row).unwrap();
     }
     t
 }
@@ -221,6 +226,79 @@ fn grf_split_by_points_and_footprint_gives_each_segment_its_share() {
             assert!(out.join(format!("plate_grf_segments.{e}")).exists());
         }
     }
+}
+
+#[test]
+fn grf_split_register_recovers_offset_and_pose() {
+    let d = temp_dir("pressure_cli", "register");
+    let (p, rec, _) = write_stance(&d);
+    let grf = d.join("plate_grf.mot");
+    let pose = PlatePose::with_yaw(20f64.to_radians(), [0.8, 0.0, 0.25]);
+    talus_io::write_sto(&grf, &plate_table_at(&rec, 0.0312, &pose)).unwrap();
+    let out = d.join("out");
+    let (code, stdout, err) = talus(
+        &[
+            &[
+                "grf",
+                "split",
+                "--pressure",
+                p.to_str().unwrap(),
+                "--grf",
+                grf.to_str().unwrap(),
+                "--method",
+                "footprint",
+                "--out-dir",
+                out.to_str().unwrap(),
+                "--register",
+                "--json",
+            ][..],
+            &PLATE,
+        ]
+        .concat(),
+    );
+    assert_eq!(code, 0, "{err}");
+    let v = json(&stdout);
+    let r = &v["result"]["registration"];
+    // The plate samples fall on the pressure frames at the true offset, where the correlation
+    // is 1; the search stops at 1e-7 s (the .mot's times keep their digits).
+    assert!(
+        (r["time_offset_s"].as_f64().unwrap() - 0.0312).abs() < 2e-7,
+        "{r}"
+    );
+    assert!((r["yaw_deg"].as_f64().unwrap() - 20.0).abs() < 1e-3, "{r}");
+    let o = r["origin_m"].as_array().unwrap();
+    for (got, want) in o.iter().zip([0.8, 0.0, 0.25]) {
+        assert!((got.as_f64().unwrap() - want).abs() < 1e-5, "{r}");
+    }
+    // Registered, the split's moment residual is that of the fit (COP RMS < 1e-6 m x ~700 N).
+    assert!(
+        v["result"]["max_moment_residual_nm"].as_f64().unwrap() < 1e-3,
+        "{v}"
+    );
+    // --register with a given offset is a usage error.
+    let (code, _, _) = talus(
+        &[
+            &[
+                "grf",
+                "split",
+                "--pressure",
+                p.to_str().unwrap(),
+                "--grf",
+                grf.to_str().unwrap(),
+                "--method",
+                "footprint",
+                "--out-dir",
+                out.to_str().unwrap(),
+                "--register",
+                "--time-offset",
+                "0.1",
+                "--force",
+            ][..],
+            &PLATE,
+        ]
+        .concat(),
+    );
+    assert_eq!(code, 2);
 }
 
 #[test]

@@ -31,7 +31,7 @@ pub mod write;
 pub use contacts::{Contact, ContactSettings, Side, find_contacts};
 pub use read::{Format, read_file, read_from};
 pub use regions::{Landmarks, RegionRule, Segment};
-pub use split::{PlateLoad, PlatePose, SegmentSplit, split_contact};
+pub use split::{PlateLoad, PlatePose, Registration, SegmentSplit, register, split_contact};
 
 use serde::Serialize;
 use std::fmt;

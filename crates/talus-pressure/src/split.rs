@@ -80,10 +80,15 @@ pub struct PlateLoad {
     pub torque: Vec<[f64; 3]>,
 }
 
-/// Per pressure frame of a contact, each segment's vertical force and first moment.
+/// Per pressure frame of a contact, each segment's vertical force and first moment; the
+/// frames of the contact and, where the recording has them, the unloaded frame before and
+/// after it (so that the interpolated pressure ramps to zero over one frame interval, as the
+/// recording does).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SegmentPressure {
-    /// Times of the contact's frames, s.
+    /// The recording's frame of index 0.
+    pub first_frame: usize,
+    /// Times of the frames, s.
     pub times: Vec<f64>,
     /// `Fz_k` per frame, N.
     pub force: Vec<[f64; 4]>,
@@ -132,13 +137,28 @@ impl SegmentPressure {
 
 /// Each segment's vertical pressure force and first moment per frame of `contact`.
 pub fn segment_pressure(rec: &Recording, contact: &Contact, regions: &Regions) -> SegmentPressure {
-    let nf = contact.last_frame - contact.first_frame + 1;
+    pressure_by(rec, contact, |p| regions.segment_of(p).index())
+}
+
+/// The contact's whole pressure as segment 0 (what [`register`] needs; no regions).
+pub fn contact_pressure(rec: &Recording, contact: &Contact) -> SegmentPressure {
+    pressure_by(rec, contact, |_| 0)
+}
+
+fn pressure_by(
+    rec: &Recording,
+    contact: &Contact,
+    segment_of: impl Fn([f64; 2]) -> usize,
+) -> SegmentPressure {
+    let first = contact.first_frame.saturating_sub(1);
+    let last = (contact.last_frame + 1).min(rec.nframes() - 1);
+    let nf = last - first + 1;
     let [r0, r1, c0, c1] = contact.bbox;
     let w = c1 - c0 + 1;
     let mut seg_of = vec![0usize; (r1 - r0 + 1) * w];
     for r in r0..=r1 {
         for c in c0..=c1 {
-            seg_of[(r - r0) * w + c - c0] = regions.segment_of(rec.sensor_centre(r, c)).index();
+            seg_of[(r - r0) * w + c - c0] = segment_of(rec.sensor_centre(r, c));
         }
     }
     let factor = rec.force_factor();
@@ -149,13 +169,14 @@ pub fn segment_pressure(rec: &Recording, contact: &Contact, regions: &Regions) -
         let s = seg_of[(r - r0) * w + c - c0];
         let v = rec.frame(f as usize)[k as usize] * factor;
         let p = rec.sensor_centre(r, c);
-        let i = f as usize - contact.first_frame;
+        let i = f as usize - first;
         force[i][s] += v;
         moment[i][s][0] += v * p[0];
         moment[i][s][1] += v * p[1];
     }
     SegmentPressure {
-        times: rec.times[contact.first_frame..=contact.last_frame].to_vec(),
+        first_frame: first,
+        times: rec.times[first..=last].to_vec(),
         force,
         moment,
     }
@@ -275,4 +296,210 @@ pub fn split_contact(
         out.share.push(share);
     }
     Ok(out)
+}
+
+/// The plate's registration to the pressure (issue 14): the time offset and the plate pose
+/// that make the pressure agree with the force plate.
+///
+/// * **Time**: the offset `τ` maximising the normalised correlation
+///   `r(τ) = Σ Fz(t) P(t + τ) / sqrt(Σ Fz(t)² Σ P(t + τ)²)` of the plate's vertical force with
+///   the contact's total pressure force (linear between frames, zero outside), over every
+///   offset at which they overlap: a grid of an eighth of the pressure's frame interval, then
+///   a golden-section search to 1e-7 s around the best. `r = 1` when the two are proportional.
+/// * **Pose**: the yaw about the lab vertical and the origin (the default axis mapping of
+///   [`PlatePose`] kept) minimising the force-weighted squared distances between the
+///   pressure's centre of pressure (at the registered times) and the plate's, over the samples
+///   where both forces exceed 5 % of the plate's peak (2-D Kabsch, closed form); the origin's
+///   height is the weighted mean height of the plate's centre of pressure.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Registration {
+    /// Pressure time minus plate time, s.
+    pub time_offset: f64,
+    /// `r` at the offset.
+    pub correlation: f64,
+    /// RMS of `Fz - P` at the offset over the plate's samples, N (the units and calibration
+    /// of the two differ in practice: a scale shows here, not in `r`).
+    pub force_rms: f64,
+    /// The fitted pose.
+    pub pose: PlatePose,
+    /// Its yaw, rad.
+    pub yaw: f64,
+    /// Force-weighted RMS distance between the two centres of pressure after the fit, m.
+    pub cop_rms: f64,
+    /// Plate samples the pose fit used.
+    pub samples: usize,
+}
+
+impl SegmentPressure {
+    /// Total force and first moment at `t` (interpolated as [`split_contact`] does).
+    fn total_at(&self, t: f64) -> (f64, [f64; 2]) {
+        let (f, m) = self.at(t);
+        let mut mm = [0.0; 2];
+        for k in 0..4 {
+            mm[0] += m[k][0];
+            mm[1] += m[k][1];
+        }
+        (f.iter().sum(), mm)
+    }
+}
+
+fn vertical(pose: &PlatePose) -> [f64; 3] {
+    [
+        pose.rotation[0][2],
+        pose.rotation[1][2],
+        pose.rotation[2][2],
+    ]
+}
+
+fn correlation(sp: &SegmentPressure, plate: &PlateLoad, fz: &[f64], tau: f64) -> f64 {
+    let (mut sxy, mut syy) = (0.0, 0.0);
+    for (t, f) in plate.times.iter().zip(fz) {
+        let p = sp.total_at(t + tau).0;
+        sxy += f * p;
+        syy += p * p;
+    }
+    let sxx: f64 = fz.iter().map(|f| f * f).sum();
+    if sxx > 0.0 && syy > 0.0 {
+        sxy / (sxx * syy).sqrt()
+    } else {
+        0.0
+    }
+}
+
+/// Registers `plate` to the contact's pressure `sp` (see [`Registration`]).
+///
+/// # Errors
+/// No overlap possible (empty inputs), no plate or pressure force, or too few loaded samples
+/// (fewer than 3) for the pose.
+pub fn register(sp: &SegmentPressure, plate: &PlateLoad) -> Result<Registration, PressureError> {
+    let base = PlatePose::default();
+    let up = vertical(&base);
+    let fz: Vec<f64> = plate
+        .force
+        .iter()
+        .map(|f| f[0] * up[0] + f[1] * up[1] + f[2] * up[2])
+        .collect();
+    let (n, m) = (plate.times.len(), sp.times.len());
+    if n == 0 || m < 2 {
+        return Err(PressureError::Invalid(
+            "registration needs plate samples and at least two pressure frames".into(),
+        ));
+    }
+    let lo = sp.times[0] - plate.times[n - 1];
+    let hi = sp.times[m - 1] - plate.times[0];
+    let step = (sp.times[m - 1] - sp.times[0]) / (m - 1) as f64 / 8.0;
+    let steps = ((hi - lo) / step).ceil() as usize;
+    let (mut best, mut best_r) = (lo, f64::NEG_INFINITY);
+    for i in 0..=steps {
+        let tau = lo + i as f64 * step;
+        let r = correlation(sp, plate, &fz, tau);
+        if r > best_r {
+            (best, best_r) = (tau, r);
+        }
+    }
+    if best_r <= 0.0 {
+        return Err(PressureError::Invalid(
+            "the plate's vertical force and the pressure never overlap with force".into(),
+        ));
+    }
+    // Golden-section search in [best - step, best + step].
+    let g = (5f64.sqrt() - 1.0) / 2.0;
+    let (mut a, mut b) = (best - step, best + step);
+    let mut c = b - g * (b - a);
+    let mut d = a + g * (b - a);
+    let (mut rc, mut rd) = (
+        correlation(sp, plate, &fz, c),
+        correlation(sp, plate, &fz, d),
+    );
+    while b - a > 1e-7 {
+        if rc > rd {
+            (b, d, rd) = (d, c, rc);
+            c = b - g * (b - a);
+            rc = correlation(sp, plate, &fz, c);
+        } else {
+            (a, c, rc) = (c, d, rd);
+            d = a + g * (b - a);
+            rd = correlation(sp, plate, &fz, d);
+        }
+    }
+    let mid = 0.5 * (a + b);
+    let tau = if correlation(sp, plate, &fz, mid) >= best_r {
+        mid
+    } else {
+        best
+    };
+    let r = correlation(sp, plate, &fz, tau);
+    let force_rms = (plate
+        .times
+        .iter()
+        .zip(&fz)
+        .map(|(t, f)| (f - sp.total_at(t + tau).0).powi(2))
+        .sum::<f64>()
+        / n as f64)
+        .sqrt();
+    let (pose, yaw, cop_rms, samples) = fit_pose(sp, plate, &fz, tau)?;
+    Ok(Registration {
+        time_offset: tau,
+        correlation: r,
+        force_rms,
+        pose,
+        yaw,
+        cop_rms,
+        samples,
+    })
+}
+
+/// The pose part of [`register`]: pairs (pressure COP in the plate frame, plate COP in the
+/// lab's horizontal coordinates `(X, -Z)`), weighted by the plate's vertical force.
+fn fit_pose(
+    sp: &SegmentPressure,
+    plate: &PlateLoad,
+    fz: &[f64],
+    tau: f64,
+) -> Result<(PlatePose, f64, f64, usize), PressureError> {
+    let peak = fz.iter().copied().fold(0.0, f64::max);
+    let mut pairs = Vec::new();
+    for (i, t) in plate.times.iter().enumerate() {
+        let (p, m) = sp.total_at(t + tau);
+        if fz[i] > 0.05 * peak && p > 0.05 * peak {
+            let q = plate.point[i];
+            pairs.push(([m[0] / p, m[1] / p], [q[0], -q[2]], q[1], fz[i]));
+        }
+    }
+    if pairs.len() < 3 {
+        return Err(PressureError::Invalid(format!(
+            "{} plate samples with both forces above 5 % of the peak: too few to fit the plate's pose",
+            pairs.len()
+        )));
+    }
+    let w: f64 = pairs.iter().map(|p| p.3).sum();
+    let mean = |f: &dyn Fn(&([f64; 2], [f64; 2], f64, f64)) -> f64| {
+        pairs.iter().map(|p| p.3 * f(p)).sum::<f64>() / w
+    };
+    let a = [mean(&|p| p.0[0]), mean(&|p| p.0[1])];
+    let b = [mean(&|p| p.1[0]), mean(&|p| p.1[1])];
+    let height = mean(&|p| p.2);
+    let (mut h00, mut h01, mut h10, mut h11) = (0.0, 0.0, 0.0, 0.0);
+    for (pa, pb, _, wi) in &pairs {
+        let (x, y) = (pa[0] - a[0], pa[1] - a[1]);
+        let (u, v) = (pb[0] - b[0], pb[1] - b[1]);
+        h00 += wi * x * u;
+        h01 += wi * x * v;
+        h10 += wi * y * u;
+        h11 += wi * y * v;
+    }
+    let yaw = (h01 - h10).atan2(h00 + h11);
+    let (s, c) = yaw.sin_cos();
+    let o2 = [b[0] - (c * a[0] - s * a[1]), b[1] - (s * a[0] + c * a[1])];
+    let pose = PlatePose::with_yaw(yaw, [o2[0], height, -o2[1]]);
+    let mut sq = 0.0;
+    for (i, t) in plate.times.iter().enumerate() {
+        let (p, m) = sp.total_at(t + tau);
+        if fz[i] > 0.05 * peak && p > 0.05 * peak {
+            let l = pose.to_lab([m[0] / p, m[1] / p]);
+            let q = plate.point[i];
+            sq += fz[i] * ((l[0] - q[0]).powi(2) + (l[2] - q[2]).powi(2));
+        }
+    }
+    Ok((pose, yaw, (sq / w).sqrt(), pairs.len()))
 }

@@ -93,7 +93,8 @@ fn borders_between_patches(regions: &Regions, rec: &talus_pressure::Recording) {
     }
 }
 
-fn check_segments(sp: &SegmentPressure, truth: &synth::Truth, first: usize) {
+fn check_segments(sp: &SegmentPressure, truth: &synth::Truth) {
+    let first = sp.first_frame;
     for (i, f) in (first..first + sp.times.len()).enumerate() {
         let total: f64 = truth.force[f].iter().sum();
         for k in 0..4 {
@@ -125,7 +126,7 @@ fn points_method_recovers_each_segment() {
     let regions = Regions::new(synth::landmarks(), RegionRule::default()).unwrap();
     borders_between_patches(&regions, &rec);
     let sp = segment_pressure(&rec, c, &regions);
-    check_segments(&sp, &truth, c.first_frame);
+    check_segments(&sp, &truth);
 }
 
 #[test]
@@ -154,7 +155,7 @@ fn footprint_method_finds_the_landmarks_and_recovers_each_segment() {
     let regions = Regions::new(lm, RegionRule::default()).unwrap();
     borders_between_patches(&regions, &rec);
     let sp = segment_pressure(&rec, c, &regions);
-    check_segments(&sp, &truth, c.first_frame);
+    check_segments(&sp, &truth);
 }
 
 #[test]
@@ -176,8 +177,8 @@ fn split_gives_each_segment_its_share_of_the_plate_load() {
     for f in 0..rec.nframes() {
         let total: f64 = truth.force[f].iter().sum();
         let (mut mx, mut my) = (0.0, 0.0);
-        if (c.first_frame..=c.last_frame).contains(&f) {
-            for m in &sp.moment[f - c.first_frame] {
+        if (sp.first_frame..sp.first_frame + sp.times.len()).contains(&f) {
+            for m in &sp.moment[f - sp.first_frame] {
                 mx += m[0];
                 my += m[1];
             }
@@ -220,4 +221,54 @@ fn split_gives_each_segment_its_share_of_the_plate_load() {
         );
         assert!(!s.unassigned[f] || total == 0.0);
     }
+}
+
+#[test]
+fn registration_recovers_a_known_time_offset_and_plate_pose() {
+    let (rec, cs) = contact();
+    let (_, truth) = synth::stance();
+    let c = &cs.contacts[0];
+    let regions = Regions::new(synth::landmarks(), RegionRule::default()).unwrap();
+    let sp = segment_pressure(&rec, c, &regions);
+    let (tau0, yaw0, origin0) = (0.0437, 0.35, [1.2, 0.004, -0.3]);
+    let pose0 = PlatePose::with_yaw(yaw0, origin0);
+    // The plate samples the stance at the pressure's frames shifted by tau0 (so its truth is
+    // the frames' own totals and centres of pressure, computed here sensor by sensor).
+    let mut plate = PlateLoad {
+        times: Vec::new(),
+        force: Vec::new(),
+        point: Vec::new(),
+        torque: Vec::new(),
+    };
+    for f in 0..rec.nframes() {
+        let (mut w, mut x, mut y) = (0.0, 0.0, 0.0);
+        for r in 0..rec.rows {
+            for cc in 0..rec.cols {
+                let v = rec.frame(f)[r * rec.cols + cc];
+                let p = rec.sensor_centre(r, cc);
+                (w, x, y) = (w + v, x + v * p[0], y + v * p[1]);
+            }
+        }
+        assert!((w - truth.force[f].iter().sum::<f64>()).abs() <= 1e-9 * w.max(1.0));
+        plate.times.push(rec.times[f] - tau0);
+        plate.force.push([0.1 * w, w, 0.0]);
+        plate.point.push(if w > 0.0 {
+            pose0.to_lab([x / w, y / w])
+        } else {
+            [0.0; 3]
+        });
+        plate.torque.push([0.0; 3]);
+    }
+    let reg = talus_pressure::register(&sp, &plate).unwrap();
+    // r(tau) is 1 exactly at tau0 (the plate's samples fall on the frames) and the search
+    // stops at 1e-7 s: 2e-7 s.
+    assert!((reg.time_offset - tau0).abs() < 2e-7, "{reg:?}");
+    assert!(reg.correlation > 1.0 - 1e-9, "{reg:?}");
+    // The centres of pressure then differ by their speed (< 2 m/s) x 2e-7 s: yaw within 1e-5
+    // rad over a ~0.1 m spread of points, origin within 1e-5 m, residual below 1e-6 m.
+    assert!((reg.yaw - yaw0).abs() < 1e-5, "{reg:?}");
+    for d in 0..3 {
+        assert!((reg.pose.origin[d] - origin0[d]).abs() < 1e-5, "{reg:?}");
+    }
+    assert!(reg.cop_rms < 1e-6, "{reg:?}");
 }
