@@ -449,6 +449,15 @@ pub fn register(sp: &SegmentPressure, plate: &PlateLoad) -> Result<Registration,
     })
 }
 
+/// One sample of the pose fit: pressure COP (plate frame), plate COP (lab `(X, -Z)`), the
+/// plate COP's height, the weight.
+struct Pair {
+    a: [f64; 2],
+    b: [f64; 2],
+    height: f64,
+    w: f64,
+}
+
 /// The pose part of [`register`]: pairs (pressure COP in the plate frame, plate COP in the
 /// lab's horizontal coordinates `(X, -Z)`), weighted by the plate's vertical force.
 fn fit_pose(
@@ -463,7 +472,12 @@ fn fit_pose(
         let (p, m) = sp.total_at(t + tau);
         if fz[i] > 0.05 * peak && p > 0.05 * peak {
             let q = plate.point[i];
-            pairs.push(([m[0] / p, m[1] / p], [q[0], -q[2]], q[1], fz[i]));
+            pairs.push(Pair {
+                a: [m[0] / p, m[1] / p],
+                b: [q[0], -q[2]],
+                height: q[1],
+                w: fz[i],
+            });
         }
     }
     if pairs.len() < 3 {
@@ -472,34 +486,30 @@ fn fit_pose(
             pairs.len()
         )));
     }
-    let w: f64 = pairs.iter().map(|p| p.3).sum();
-    let mean = |f: &dyn Fn(&([f64; 2], [f64; 2], f64, f64)) -> f64| {
-        pairs.iter().map(|p| p.3 * f(p)).sum::<f64>() / w
-    };
-    let a = [mean(&|p| p.0[0]), mean(&|p| p.0[1])];
-    let b = [mean(&|p| p.1[0]), mean(&|p| p.1[1])];
-    let height = mean(&|p| p.2);
+    let w: f64 = pairs.iter().map(|p| p.w).sum();
+    let mean = |f: &dyn Fn(&Pair) -> f64| pairs.iter().map(|p| p.w * f(p)).sum::<f64>() / w;
+    let a = [mean(&|p| p.a[0]), mean(&|p| p.a[1])];
+    let b = [mean(&|p| p.b[0]), mean(&|p| p.b[1])];
+    let height = mean(&|p| p.height);
     let (mut h00, mut h01, mut h10, mut h11) = (0.0, 0.0, 0.0, 0.0);
-    for (pa, pb, _, wi) in &pairs {
-        let (x, y) = (pa[0] - a[0], pa[1] - a[1]);
-        let (u, v) = (pb[0] - b[0], pb[1] - b[1]);
-        h00 += wi * x * u;
-        h01 += wi * x * v;
-        h10 += wi * y * u;
-        h11 += wi * y * v;
+    for p in &pairs {
+        let (x, y) = (p.a[0] - a[0], p.a[1] - a[1]);
+        let (u, v) = (p.b[0] - b[0], p.b[1] - b[1]);
+        h00 += p.w * x * u;
+        h01 += p.w * x * v;
+        h10 += p.w * y * u;
+        h11 += p.w * y * v;
     }
     let yaw = (h01 - h10).atan2(h00 + h11);
     let (s, c) = yaw.sin_cos();
     let o2 = [b[0] - (c * a[0] - s * a[1]), b[1] - (s * a[0] + c * a[1])];
     let pose = PlatePose::with_yaw(yaw, [o2[0], height, -o2[1]]);
-    let mut sq = 0.0;
-    for (i, t) in plate.times.iter().enumerate() {
-        let (p, m) = sp.total_at(t + tau);
-        if fz[i] > 0.05 * peak && p > 0.05 * peak {
-            let l = pose.to_lab([m[0] / p, m[1] / p]);
-            let q = plate.point[i];
-            sq += fz[i] * ((l[0] - q[0]).powi(2) + (l[2] - q[2]).powi(2));
-        }
-    }
+    let sq: f64 = pairs
+        .iter()
+        .map(|p| {
+            let l = pose.to_lab(p.a);
+            p.w * ((l[0] - p.b[0]).powi(2) + (-l[2] - p.b[1]).powi(2))
+        })
+        .sum();
     Ok((pose, yaw, (sq / w).sqrt(), pairs.len()))
 }
