@@ -32,6 +32,8 @@ pub struct PlateFlags {
     pub rate: Option<f64>,
     /// `--threshold`: a sensor is loaded above this value.
     pub threshold: f64,
+    /// `--link`: sensors this far apart (rows and columns) stay in one contact.
+    pub link: usize,
 }
 
 impl PlateFlags {
@@ -56,6 +58,7 @@ impl PlateFlags {
     fn contact_settings(&self) -> ContactSettings {
         ContactSettings {
             threshold: self.threshold,
+            link: self.link,
             ..ContactSettings::default()
         }
     }
@@ -375,7 +378,8 @@ fn grf_prefix(t: &Table, given: Option<&str>, path: &Path) -> Result<String> {
     }
 }
 
-/// The plate's force, point and torque columns.
+/// The plate's force, point and torque columns (`<prefix>force_vx..`, `<prefix>force_px..`,
+/// `<prefix>torque_x..`; a file without any torque column has no free moment).
 fn plate_load(t: &Table, prefix: &str, path: &Path) -> Result<PlateLoad> {
     let col = |name: String| {
         t.labels
@@ -392,7 +396,15 @@ fn plate_load(t: &Table, prefix: &str, path: &Path) -> Result<PlateLoad> {
     };
     let fc = triple("force_v", ["x", "y", "z"])?;
     let pc = triple("force_p", ["x", "y", "z"])?;
-    let tc = triple("torque_", ["x", "y", "z"])?;
+    // No torque columns at all: a plate without a free moment (zero); some of them: an error.
+    let has_torque = ["x", "y", "z"]
+        .iter()
+        .any(|x| t.labels.contains(&format!("{prefix}torque_{x}")));
+    let tc = if has_torque {
+        Some(triple("torque_", ["x", "y", "z"])?)
+    } else {
+        None
+    };
     let get = |r: usize, c: [usize; 3]| {
         let row = t.row(r);
         [row[c[0]], row[c[1]], row[c[2]]]
@@ -401,7 +413,9 @@ fn plate_load(t: &Table, prefix: &str, path: &Path) -> Result<PlateLoad> {
         times: t.time.clone(),
         force: (0..t.nrows()).map(|r| get(r, fc)).collect(),
         point: (0..t.nrows()).map(|r| get(r, pc)).collect(),
-        torque: (0..t.nrows()).map(|r| get(r, tc)).collect(),
+        torque: (0..t.nrows())
+            .map(|r| tc.map_or([0.0; 3], |c| get(r, c)))
+            .collect(),
     })
 }
 
@@ -807,6 +821,10 @@ pub struct PlateArgs {
     /// A sensor is loaded when its value is above this (the file's unit).
     #[arg(long, default_value_t = 0.0, value_parser = finite)]
     pub threshold: f64,
+    /// Loaded sensors up to this many rows and columns apart, in the same or the next frame,
+    /// belong to one contact (3: gaps of two unloaded sensors, e.g. before the toes).
+    #[arg(long, default_value_t = 3)]
+    pub link: usize,
 }
 
 impl PlateArgs {
@@ -817,6 +835,7 @@ impl PlateArgs {
             unit: self.unit.clone(),
             rate: self.rate,
             threshold: self.threshold,
+            link: self.link,
         }
     }
 }
