@@ -370,9 +370,50 @@ fn bad_pressure_input_is_refused_and_nothing_written() {
     assert_eq!(code, 1, "{err}");
     assert!(err.contains("--time-offset"), "{err}");
     assert!(!out.exists());
+    // An output that is the input: refused before anything is read (exit 2), the input kept.
+    let pics = d.join("pics");
+    std::fs::create_dir_all(&pics).unwrap();
+    let inside = pics.join("contacts.svg");
+    std::fs::copy(&p, &inside).unwrap();
+    let before = std::fs::read(&inside).unwrap();
+    let (code, _, err) = talus(
+        &[
+            &[
+                "pressure",
+                "contacts",
+                inside.to_str().unwrap(),
+                "--out",
+                pics.to_str().unwrap(),
+            ][..],
+            &PLATE,
+        ]
+        .concat(),
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("it is an input"), "{err}");
+    assert_eq!(std::fs::read(&inside).unwrap(), before);
+    assert!(!pics.join("contacts.png").exists());
     // --method points without --points: exit 2.
-    let (code, _, err) = split(&p, &[&PLATE[..], &["--method", "points"]].concat());
-    assert_ne!(code, 0, "{err}");
+    let (code, _, err) = talus(
+        &[
+            &[
+                "grf",
+                "split",
+                "--pressure",
+                p.to_str().unwrap(),
+                "--grf",
+                grf.to_str().unwrap(),
+                "--method",
+                "points",
+                "--out-dir",
+                out.to_str().unwrap(),
+            ][..],
+            &PLATE,
+        ]
+        .concat(),
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--points"), "{err}");
 }
 
 #[test]
