@@ -278,7 +278,7 @@ impl Frames {
         let index = self.times.len();
         lines.frame = Some(index);
         if let Some(&prev) = self.numbers.last()
-            && number != prev + 1
+            && prev.checked_add(1) != Some(number)
         {
             return Err(lines.err(format!(
                 "frame number {number} follows frame number {prev} (a frame missing or repeated)"
@@ -422,7 +422,7 @@ impl Frames {
             && bytes_so_far > 0
         {
             let frames = (total as f64 / bytes_so_far as f64 * 1.02).ceil() as usize + 1;
-            let want = frames.saturating_mul(self.rows * self.cols);
+            let want = frames.saturating_mul(self.rows.saturating_mul(self.cols));
             self.values
                 .reserve(want.saturating_sub(self.values.len()).min(1 << 31));
         }

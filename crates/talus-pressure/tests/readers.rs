@@ -298,3 +298,20 @@ fn malformed_tekscan_input_is_refused() {
         "{e}"
     );
 }
+
+/// i64::MIN after i64::MAX: what `prev + 1` would wrap to in a release build.
+#[test]
+fn frame_numbers_at_the_integer_limit_are_refused_not_overflowed() {
+    let text = format!(
+        "Frame {} (0 ms)\r\n1\t2\r\n\r\nFrame {} (1 ms)\r\n1\t2\r\n",
+        i64::MAX,
+        i64::MIN
+    );
+    let e = read(&text, &flags(true, true, None))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("x.txt, line 4, frame 1") && e.contains("follows"),
+        "{e}"
+    );
+}
