@@ -218,20 +218,19 @@ pub fn find_contacts(rec: &Recording, s: &ContactSettings) -> Contacts {
                 cells.push((f as u32, k as u32));
                 dsu.0.push(id);
                 cur[k] = id;
-                let l = s.link as i64;
-                for dr in -l..=l {
-                    for dc in -l..=l {
-                        let (rr, cc) = (r as i64 + dr, c as i64 + dc);
-                        if rr < 0 || cc < 0 || rr >= rows as i64 || cc >= cols as i64 {
-                            continue;
+                let l = s.link;
+                let (ra, rb) = (r.saturating_sub(l), (r + l).min(rows - 1));
+                let (ca, cb) = (c.saturating_sub(l), (c + l).min(cols - 1));
+                for rr in ra..=rb {
+                    let row = rr * cols;
+                    for (kk, &p) in prev[row + ca..=row + cb].iter().enumerate() {
+                        if p != NONE {
+                            dsu.union(id, p);
                         }
-                        let kk = rr as usize * cols + cc as usize;
-                        if prev[kk] != NONE {
-                            dsu.union(id, prev[kk]);
-                        }
-                        // Cells of this frame already visited: the row above and the left one.
-                        if (dr < 0 || (dr == 0 && dc < 0)) && cur[kk] != NONE {
-                            dsu.union(id, cur[kk]);
+                        // Cells of this frame already visited: the rows above, the left ones.
+                        let q = cur[row + ca + kk];
+                        if q != NONE && (rr < r || (rr == r && ca + kk < c)) {
+                            dsu.union(id, q);
                         }
                     }
                 }
