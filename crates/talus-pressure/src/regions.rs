@@ -12,6 +12,9 @@
 //! * else **midfoot** when `s >= chopart · D` (Chopart border, default 0.30);
 //! * else **calcaneus**.
 //!
+//! Figure: `crates/talus-pressure/doc/regions.svg` (written by `examples/regions_figure.rs`),
+//! the rule on the synthetic stance of the tests with the landmarks given and found.
+//!
 //! The default fractions put the borders where the joints lie on an average adult foot
 //! seen from below, with the calcaneus point at the heel's pressure centre: the Chopart
 //! joint ~5 cm and the tarsometatarsal joints ~10 cm ahead of it, of ~16.5 cm from it to the
