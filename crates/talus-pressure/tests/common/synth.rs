@@ -110,3 +110,129 @@ pub fn landmarks() -> Landmarks {
         toes: at(32.0, 23.0),
     }
 }
+
+/// A second family of truths, not the one the rule's fractions were checked on: a foot of
+/// either side, turned by any heading on the plate, any pitch, noise below the threshold in
+/// every sensor. Patches are rectangles in the foot frame (mm; `u` from the heel centre
+/// forward, `v` to the walker's left; a left foot mirrors `v`): heel u -30..30 v -25..25,
+/// midfoot u 45..70 v -30..-10 (lateral), forefoot u 85..150 v -35..35 (bumps at the heads,
+/// u 130, v -25 and 25), toes u 165..200 v 5..30 (medial): gaps of 15 mm (up to 3 unloaded
+/// sensors at 5 mm: the tests link contacts over 4). A sensor belongs to the patch its
+/// centre lies in.
+pub struct FootSpec {
+    pub left: bool,
+    /// Heading of `u` on the plate, rad from +x.
+    pub heading: f64,
+    /// Heel centre on the plate, m.
+    pub origin: [f64; 2],
+    pub pitch: [f64; 2],
+    pub rows: usize,
+    pub cols: usize,
+    /// Noise amplitude (uniform in [0, noise)) in every sensor and frame.
+    pub noise: f64,
+    /// The contact threshold the test uses (above the noise).
+    pub threshold: f64,
+}
+
+const FOOT_PATCHES: [[f64; 4]; 4] = [
+    [-30.0, 30.0, -25.0, 25.0],
+    [45.0, 70.0, -30.0, -10.0],
+    [85.0, 150.0, -35.0, 35.0],
+    [165.0, 200.0, 5.0, 30.0],
+];
+const FOOT_BUMPS: [&[[f64; 2]]; 4] = [
+    &[[0.0, 0.0]],
+    &[[57.5, -20.0]],
+    &[[130.0, -25.0], [130.0, 25.0]],
+    &[[185.0, 17.5]],
+];
+
+impl FootSpec {
+    fn side(&self) -> f64 {
+        if self.left { -1.0 } else { 1.0 }
+    }
+
+    /// Foot frame (mm) to plate (m).
+    pub fn to_plate(&self, u: f64, v: f64) -> [f64; 2] {
+        let (s, c) = self.heading.sin_cos();
+        let v = v * self.side();
+        [
+            self.origin[0] + (c * u - s * v) * 1e-3,
+            self.origin[1] + (s * u + c * v) * 1e-3,
+        ]
+    }
+
+    /// Plate (m) to foot frame (mm).
+    pub fn to_foot(&self, p: [f64; 2]) -> [f64; 2] {
+        let (s, c) = self.heading.sin_cos();
+        let (x, y) = ((p[0] - self.origin[0]) * 1e3, (p[1] - self.origin[1]) * 1e3);
+        [c * x + s * y, (-s * x + c * y) * self.side()]
+    }
+
+    /// The patch holding plate point `p`, if any.
+    pub fn patch_of(&self, p: [f64; 2]) -> Option<usize> {
+        let [u, v] = self.to_foot(p);
+        FOOT_PATCHES
+            .iter()
+            .position(|r| u >= r[0] && u <= r[1] && v >= r[2] && v <= r[3])
+    }
+
+    /// The design landmarks on the plate.
+    pub fn landmarks(&self) -> Landmarks {
+        Landmarks {
+            calcaneus: self.to_plate(0.0, 0.0),
+            met5: self.to_plate(130.0, -25.0),
+            met1: self.to_plate(130.0, 25.0),
+            toes: self.to_plate(185.0, 17.5),
+        }
+    }
+
+    /// The recording (N per sensor) and per frame each patch's force over its sensors above
+    /// the threshold.
+    pub fn stance(&self) -> (Recording, Vec<[f64; 4]>) {
+        let n = self.rows * self.cols;
+        let mut values = vec![0.0; FRAMES * n];
+        let mut force = vec![[0.0; 4]; FRAMES];
+        let mut seed: u64 = 0x9e37_79b9_7f4a_7c15;
+        let mut rnd = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for f in 0..FRAMES {
+            let t = tau(f);
+            for r in 0..self.rows {
+                for c in 0..self.cols {
+                    let p = [
+                        (r as f64 + 0.5) * self.pitch[0],
+                        (c as f64 + 0.5) * self.pitch[1],
+                    ];
+                    let mut v = self.noise * rnd();
+                    if let Some(k) = self.patch_of(p) {
+                        let e = envelope(k, t);
+                        let [u, w] = self.to_foot(p);
+                        for b in FOOT_BUMPS[k] {
+                            let d2 = (u - b[0]).powi(2) + (w - b[1]).powi(2);
+                            v += AMPLITUDE[k] * e * (0.02 + (-d2 / (2.0 * 64.0)).exp());
+                        }
+                        if v > self.threshold {
+                            force[f][k] += v;
+                        }
+                    }
+                    values[f * n + r * self.cols + c] = v;
+                }
+            }
+        }
+        let rec = Recording {
+            times: (0..FRAMES).map(|f| f as f64 * DT).collect(),
+            rows: self.rows,
+            cols: self.cols,
+            pitch: self.pitch,
+            unit: Unit::Newton,
+            values,
+            format: Format::RsScan,
+        };
+        (rec, force)
+    }
+}
