@@ -180,6 +180,14 @@ fn contact_json(
         "direction": c.axis.direction,
         "midfoot_lateral_offset_mm": c.axis.lateral_offset * 1e3,
         "footprint_landmarks_mm": regions.map(|r| landmarks_json(&r.landmarks)),
+        // Per frame from first_frame to last_frame: total force and centre of pressure
+        // (null where the contact has no force in that frame).
+        "force_n": c.force.iter().map(|f| (f * 1e3).round() / 1e3).collect::<Vec<_>>(),
+        "cop_mm": c
+            .cop
+            .iter()
+            .map(|p| p[0].is_finite().then(|| mm(*p)))
+            .collect::<Vec<_>>(),
     })
 }
 

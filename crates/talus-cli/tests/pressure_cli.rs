@@ -67,6 +67,20 @@ fn info_and_contacts_of_the_synthetic_stance() {
     assert_eq!(list[0]["last_frame"], 84);
     assert_eq!(list[0]["side"], "right");
     assert_eq!(list[0]["partial"], false);
+    // Per-frame force: frames 6 to 84, the synthetic patches' total (N per sensor) to the
+    // JSON's 1e-3 N rounding.
+    let (_, truth) = synth::stance();
+    let force = list[0]["force_n"].as_array().unwrap();
+    assert_eq!(force.len(), 79);
+    for (i, f) in force.iter().enumerate() {
+        let want: f64 = truth.force[6 + i].iter().sum();
+        assert!(
+            (f.as_f64().unwrap() - want).abs() <= 5e-4 + 1e-12 * want,
+            "frame {}",
+            6 + i
+        );
+    }
+    assert_eq!(list[0]["cop_mm"].as_array().unwrap().len(), 79);
     let svg = std::fs::read_to_string(pics.join("contacts.svg")).unwrap();
     assert!(
         talus_text::signature::is_signed(svg.as_bytes()) && svg.contains("pitch 7.62 x 5.08 mm")
