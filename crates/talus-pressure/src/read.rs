@@ -16,8 +16,8 @@
 //! `../shared/data/pressure`): per frame a header line `Frame N (t ms)` (Dutch: `Beeld N (t
 //! ms)`), then one line per sensor row (the samples: 256 rows of 63 values), values separated
 //! by tabs (any ASCII whitespace is taken), decimal point or comma, then a blank line. CRLF or
-//! LF. Lines before the first header are skipped (the samples have none). No pitch, unit or
-//! rate in the file; times from the headers.
+//! LF. The first non-blank line is the first frame's header (the samples have no other
+//! header). No pitch, unit or rate in the file; times from the headers.
 //!
 //! **Tekscan ASCII** ([`Format::Tekscan`], `.asf`/`.csv`): header lines `KEY value [unit]`
 //! (whitespace or comma separated; keys case-insensitive): `ROWS`, `COLS` (required),
@@ -144,6 +144,9 @@ pub fn read_from<R: BufRead>(
         Format::Tekscan => read_tekscan(&mut lines, &mut frames)?,
         Format::TalusGrid => read_grid(&mut lines, &mut frames)?,
     };
+    if frames.times.is_empty() {
+        return Err(lines.err("no frame in the file"));
+    }
     finish(file, format, frames, header, settings)
 }
 
@@ -689,9 +692,6 @@ fn finish(
         file: file.to_string(),
         msg,
     };
-    if frames.times.is_empty() {
-        return Err(err("no frame in the file".into()));
-    }
     let flag_pitch = match s.pitch_mm {
         Some([x, y]) if x > 0.0 && y > 0.0 && x.is_finite() && y.is_finite() => {
             Some([x * 1e-3, y * 1e-3])

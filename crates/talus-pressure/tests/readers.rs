@@ -315,3 +315,10 @@ fn frame_numbers_at_the_integer_limit_are_refused_not_overflowed() {
         "{e}"
     );
 }
+
+#[test]
+fn a_header_without_frames_is_malformed_input() {
+    let e = read("ROWS 2\nCOLS 2\n", &flags(true, true, Some(100.0))).unwrap_err();
+    assert!(matches!(e, PressureError::Parse { line: 2, .. }), "{e}");
+    assert!(e.to_string().contains("no frame"), "{e}");
+}
