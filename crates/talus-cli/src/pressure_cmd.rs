@@ -872,7 +872,7 @@ pub enum PressureAction {
         plate: PlateArgs,
         /// The side of every contact in order (left/right, comma-separated), instead of the
         /// footprint's.
-        #[arg(long, value_delimiter = ',')]
+        #[arg(long, value_delimiter = ',', value_parser = ["left", "right", "l", "r"])]
         sides: Option<Vec<String>>,
         /// Folder for the pictures (created if missing).
         #[arg(long)]
@@ -910,7 +910,7 @@ pub enum GrfAction {
         #[arg(long)]
         contact: Option<usize>,
         /// The contact's side (left/right), instead of the footprint's.
-        #[arg(long)]
+        #[arg(long, value_parser = ["left", "right", "l", "r"])]
         side: Option<String>,
         /// Lab position of the plate frame's origin (m).
         #[arg(long, num_args = 3, value_names = ["X", "Y", "Z"], allow_negative_numbers = true, value_parser = finite)]

@@ -100,6 +100,15 @@ fn info_and_contacts_of_the_synthetic_stance() {
     );
     assert_eq!(code, 0);
     assert_eq!(json(&out)[0]["side"], "left");
+    // A side that is neither: the command line is refused before anything is read.
+    let (code, _, err) =
+        talus(&[&["pressure", "contacts", ps, "--sides", "up"][..], &PLATE].concat());
+    assert_eq!(code, 2, "{err}");
+    // A count that is not the contacts': found after reading (exit 1).
+    let (code, _, err) =
+        talus(&[&["pressure", "contacts", ps, "--sides", "l,r"][..], &PLATE].concat());
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("2 sides for 1 contacts"), "{err}");
 }
 
 /// The plate's load at the pressure frames: vertical = the pressure's total, a shear and a
