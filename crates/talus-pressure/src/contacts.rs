@@ -187,12 +187,16 @@ impl Dsu {
         }
         a
     }
-    fn union(&mut self, a: u32, b: u32) {
-        let (ra, rb) = (self.find(a), self.find(b));
-        if ra != rb {
-            let (lo, hi) = if ra < rb { (ra, rb) } else { (rb, ra) };
-            self.0[hi as usize] = lo;
+    /// Joins `b`'s set to the set whose root is `root`; returns the joined set's root (the
+    /// smaller of the two).
+    fn union_root(&mut self, root: u32, b: u32) -> u32 {
+        let rb = self.find(b);
+        if rb == root {
+            return root;
         }
+        let (lo, hi) = if root < rb { (root, rb) } else { (rb, root) };
+        self.0[hi as usize] = lo;
+        lo
     }
 }
 
@@ -221,16 +225,18 @@ pub fn find_contacts(rec: &Recording, s: &ContactSettings) -> Contacts {
                 let l = s.link;
                 let (ra, rb) = (r.saturating_sub(l), (r + l).min(rows - 1));
                 let (ca, cb) = (c.saturating_sub(l), (c + l).min(cols - 1));
+                // The new cell's set root, kept while joining its neighbours' sets.
+                let mut root = id;
                 for rr in ra..=rb {
                     let row = rr * cols;
                     for (kk, &p) in prev[row + ca..=row + cb].iter().enumerate() {
                         if p != NONE {
-                            dsu.union(id, p);
+                            root = dsu.union_root(root, p);
                         }
                         // Cells of this frame already visited: the rows above, the left ones.
                         let q = cur[row + ca + kk];
                         if q != NONE && (rr < r || (rr == r && ca + kk < c)) {
-                            dsu.union(id, q);
+                            root = dsu.union_root(root, q);
                         }
                     }
                 }
@@ -238,16 +244,16 @@ pub fn find_contacts(rec: &Recording, s: &ContactSettings) -> Contacts {
         }
         std::mem::swap(&mut prev, &mut cur);
     }
-    // Group the cells by root, keeping frame order.
-    let mut group_of_root = std::collections::HashMap::new();
+    // Group the cells by root, keeping frame order (roots are cell ids: a table by id).
+    let mut group_of_root = vec![u32::MAX; cells.len()];
     let mut groups: Vec<Vec<(u32, u32)>> = Vec::new();
     for (i, cell) in cells.iter().enumerate() {
-        let root = dsu.find(i as u32);
-        let g = *group_of_root.entry(root).or_insert_with(|| {
+        let root = dsu.find(i as u32) as usize;
+        if group_of_root[root] == u32::MAX {
+            group_of_root[root] = groups.len() as u32;
             groups.push(Vec::new());
-            groups.len() - 1
-        });
-        groups[g].push(*cell);
+        }
+        groups[group_of_root[root] as usize].push(*cell);
     }
     let mut contacts = Vec::new();
     let mut dropped = 0;
