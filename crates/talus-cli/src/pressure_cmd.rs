@@ -795,6 +795,16 @@ fn split_report(
         "moment residual about the lab origin: max {max_res:.4} N m; {unassigned} of {} plate samples had load but no pressure (left unassigned)",
         s.times.len()
     ));
+    if c.partial {
+        sum.line(format!(
+            "note: contact {k} is partial ({}): its pressure may miss part of the foot, so its shares and the landmarks found may be off",
+            if c.touches_border {
+                "it touches the plate's border"
+            } else {
+                "it runs into the recording's first or last frame"
+            }
+        ));
+    }
     sum.figure("contact", k);
     sum.figure("first_frame", c.first_frame);
     sum.figure("last_frame", c.last_frame);
