@@ -271,6 +271,44 @@ impl<'a> AnalyzeFrame<'a> {
     }
 }
 
+/// Step 1 of the module doc: the coordinates of `input` filtered and splined (q, qd, qdd at
+/// the output times, labelled with the model's coordinates in q order), and a warning per
+/// model coordinate the table lacks (held at its default, speed 0).
+///
+/// # Errors
+/// [`ToolError::CoordinateProcessing`] when the coordinates cannot be splined,
+/// [`ToolError::EmptyCoordinateRange`] when the time range is empty.
+pub fn coordinates(
+    model: &Model,
+    input: &AnalyzeInput,
+    settings: &AnalyzeSettings,
+) -> Result<(Trajectory, Diagnostics), ToolError> {
+    let mut warnings = Diagnostics::default();
+    let sc = crate::motion::splined_coordinates(
+        model,
+        input.coordinates,
+        settings.lowpass_cutoff_hz,
+        settings.time_range,
+        settings.spline_fit,
+    )?;
+    for m in &sc.missing {
+        warnings.warn(
+            WarningCode::CoordinateMissing,
+            Some(m),
+            None,
+            format!("coordinate '{m}' is not in the coordinates file; held at its default"),
+        );
+    }
+    let trajectory = sc.trajectory;
+    if trajectory.nframes() == 0 {
+        return Err(ToolError::EmptyCoordinateRange {
+            start: settings.time_range.0,
+            end: settings.time_range.1,
+        });
+    }
+    Ok((trajectory, warnings))
+}
+
 /// An analysis prepared over a motion (module doc): the coordinates splined, the elements
 /// listed and the warnings raised; its frames come from [`Analysis::for_each_frame`].
 #[derive(Debug, Clone)]
@@ -295,29 +333,7 @@ impl<'m> Analysis<'m> {
         input: &AnalyzeInput,
         settings: &AnalyzeSettings,
     ) -> Result<Self, ToolError> {
-        let mut warnings = Diagnostics::default();
-        let sc = crate::motion::splined_coordinates(
-            model,
-            input.coordinates,
-            settings.lowpass_cutoff_hz,
-            settings.time_range,
-            settings.spline_fit,
-        )?;
-        for m in &sc.missing {
-            warnings.warn(
-                WarningCode::CoordinateMissing,
-                Some(m),
-                None,
-                format!("coordinate '{m}' is not in the coordinates file; held at its default"),
-            );
-        }
-        let trajectory = sc.trajectory;
-        if trajectory.nframes() == 0 {
-            return Err(ToolError::EmptyCoordinateRange {
-                start: settings.time_range.0,
-                end: settings.time_range.1,
-            });
-        }
+        let (trajectory, mut warnings) = coordinates(model, input, settings)?;
         let (names, kinds, paths) = elements(model);
         if !model.actuators().is_empty() || !model.muscles().is_empty() {
             warnings.warn(

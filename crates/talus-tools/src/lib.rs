@@ -12,6 +12,8 @@
 //! * [`id`]: inverse dynamics of a trial as OpenSim's InverseDynamicsTool;
 //! * [`scale`]: OpenSim's ScaleTool (factors, model scaling, marker placement);
 //! * [`analyze`]: path lengths, speeds, tensions and moment arms over a motion;
+//! * [`body_kinematics`]: positions, orientations, velocities and accelerations of the bodies'
+//!   centres of mass and of the whole model's (OpenSim's BodyKinematics);
 //! * [`power`]: joint powers `tau * qd`;
 //! * [`ligament_forces`]: ligament tensions and their generalized forces over a trajectory.
 //!
@@ -22,6 +24,7 @@
 //! files (talus-cli does), or know about paths and working directories.
 
 pub mod analyze;
+pub mod body_kinematics;
 mod error;
 mod finite;
 pub mod id;
