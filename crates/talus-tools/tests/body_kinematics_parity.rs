@@ -144,13 +144,205 @@ fn walk1_positions_and_velocities_equal_opensim() {
     );
 }
 
-#[test]
-fn velocities_and_accelerations_are_time_derivatives_and_com_is_mass_weighted() {
-    let Some(dir) = talus_testkit::shared_or_skip(
+/// Fourth-order central difference of `f` at frame `i` (step `dt`).
+fn d4(f: &dyn Fn(usize) -> f64, i: usize, dt: f64) -> f64 {
+    (-f(i + 2) + 8.0 * f(i + 1) - 8.0 * f(i - 1) + f(i - 2)) / (12.0 * dt)
+}
+
+/// Worst differences of a run on a smooth motion from its own finite differences and
+/// identities (`Worst`); the coordinates named in `still` are held at their default.
+fn finite_difference_check(model: &talus_model::Model, still: &[&str]) -> Worst {
+    // Every other coordinate on its own smooth sine (0.7 .. 2 Hz), 1 kHz, 1 s, in radians and
+    // metres.
+    let names: Vec<String> = model.coordinates().iter().map(|c| c.name.clone()).collect();
+    let q0 = model.default_q();
+    let mut t = Table::new(names.clone());
+    t.meta.in_degrees = Some(false);
+    let dt = 1e-3;
+    for i in 0..=1000 {
+        let time = i as f64 * dt;
+        let row: Vec<f64> = (0..names.len())
+            .map(|k| {
+                let amp = match model.coordinates()[k].motion_type {
+                    _ if still.contains(&names[k].as_str()) => 0.0,
+                    talus_model::MotionType::Translational => 0.05,
+                    _ => 0.4,
+                };
+                let f = 0.7 + 1.3 * k as f64 / names.len() as f64;
+                q0[k] + amp * (2.0 * std::f64::consts::PI * f * time + k as f64).sin()
+            })
+            .collect();
+        t.push_row(time, &row).unwrap();
+    }
+    let input = AnalyzeInput { coordinates: &t };
+    let settings = AnalyzeSettings::default();
+    let rad = BodyKinematicsOptions {
+        in_degrees: false,
+        ..BodyKinematicsOptions::default()
+    };
+    let g = run(&model, &input, &settings, &rad).unwrap();
+    let local = run(
+        &model,
+        &input,
+        &settings,
+        &BodyKinematicsOptions {
+            local_frame: true,
+            ..rad.clone()
+        },
+    )
+    .unwrap();
+    // The pure function over the same trajectory gives the same tables.
+    let (traj, _) = talus_tools::analyze::coordinates(&model, &input, &settings).unwrap();
+    assert_eq!(
+        body_kinematics(&model, &traj, &rad).unwrap().positions,
+        g.positions
+    );
+    let nf = g.positions.nrows();
+    let (p, v, a) = (&g.positions, &g.velocities, &g.accelerations);
+    let bodies: Vec<&talus_model::Body> = model.bodies().iter().skip(1).collect();
+    let (mut wv, mut ww, mut wa, mut wal, mut wcom, mut wloc) =
+        (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    let (mut pv, mut pa, mut pw, mut pwd) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    let rot = |f: usize, b: &str| {
+        let c = p.col_index(&format!("{b}_Ox")).unwrap();
+        let e = &p.row(f)[c..c + 3];
+        talus_model::spatial::body_fixed_xyz([e[0], e[1], e[2]])
+    };
+    // Frames within 20 samples of the ends are left out (the quintic splines' end conditions).
+    for f in 20..nf - 20 {
+        let mut m = 0.0;
+        let mut com = [0.0; 3];
+        for b in &bodies {
+            let c = p.col_index(&format!("{}_X", b.name)).unwrap();
+            for i in 0..3 {
+                let x = |g: usize| p.row(g)[c + i];
+                let vx = |g: usize| v.row(g)[c + i];
+                wv = wv.max((v.row(f)[c + i] - d4(&x, f, dt)).abs());
+                wa = wa.max((a.row(f)[c + i] - d4(&vx, f, dt)).abs());
+                let w = |g: usize| v.row(g)[c + 3 + i];
+                wal = wal.max((a.row(f)[c + 3 + i] - d4(&w, f, dt)).abs());
+                pv = pv.max(v.row(f)[c + i].abs());
+                pa = pa.max(a.row(f)[c + i].abs());
+                pw = pw.max(v.row(f)[c + 3 + i].abs());
+                pwd = pwd.max(a.row(f)[c + 3 + i].abs());
+                com[i] += b.mass * p.row(f)[c + i];
+            }
+            m += b.mass;
+            // Angular velocity from the angles: [w]x = Rdot R^T.
+            let rd = (rot(f + 1, &b.name) - rot(f - 1, &b.name)) * (0.5 / dt)
+                - (rot(f + 2, &b.name) - rot(f - 2, &b.name)) * (1.0 / (12.0 * dt))
+                + (rot(f + 1, &b.name) - rot(f - 1, &b.name)) * (1.0 / (6.0 * dt));
+            let wx = rd * rot(f, &b.name).transpose();
+            let w_fd = [wx[(2, 1)], wx[(0, 2)], wx[(1, 0)]];
+            let r = rot(f, &b.name);
+            let wg = talus_model::Vec3::new(v.row(f)[c + 3], v.row(f)[c + 4], v.row(f)[c + 5]);
+            let vg = talus_model::Vec3::new(v.row(f)[c], v.row(f)[c + 1], v.row(f)[c + 2]);
+            let (wl, vl) = (r.transpose() * wg, r.transpose() * vg);
+            for i in 0..3 {
+                ww = ww.max((wg[i] - w_fd[i]).abs());
+                wloc = wloc.max((local.velocities.row(f)[c + 3 + i] - wl[i]).abs());
+                wloc = wloc.max((local.velocities.row(f)[c + i] - vl[i]).abs());
+            }
+        }
+        let cc = p.col_index("center_of_mass_X").unwrap();
+        for i in 0..3 {
+            wcom = wcom.max((p.row(f)[cc + i] - com[i] / m).abs());
+        }
+    }
+    Worst {
+        v: wv,
+        a: wa,
+        w: ww,
+        wdot: wal,
+        com: wcom,
+        local: wloc,
+        peak_v: pv,
+        peak_a: pa,
+        peak_w: pw,
+        peak_wdot: pwd,
+    }
+}
+
+/// What [`finite_difference_check`] measures.
+#[derive(Debug)]
+struct Worst {
+    /// Velocities vs 4th-order central differences of the positions (m/s).
+    v: f64,
+    /// Accelerations vs differences of the velocities (m/s^2).
+    a: f64,
+    /// Angular velocities vs `[w]x = Rdot R^T` from the angles (rad/s).
+    w: f64,
+    /// Angular accelerations vs differences of the angular velocities (rad/s^2).
+    wdot: f64,
+    /// Whole-model COM vs the mass-weighted body COMs (m).
+    com: f64,
+    /// Local-frame tables vs `R^T` times the ground ones.
+    local: f64,
+    /// Peak speed of a body COM (m/s).
+    peak_v: f64,
+    /// Peak acceleration of a body COM (m/s^2).
+    peak_a: f64,
+    /// Peak angular velocity component (rad/s).
+    peak_w: f64,
+    /// Peak angular acceleration component (rad/s^2).
+    peak_wdot: f64,
+}
+
+fn gait2354() -> Option<talus_model::Model> {
+    let dir = talus_testkit::shared_or_skip(
         "body_kinematics_fd",
         "data/opensim/reference/subject01_gait2354",
-    ) else {
+    )?;
+    Some(
+        talus_osim::load_model(dir.join("subject01_simbody.osim"))
+            .unwrap()
+            .model,
+    )
+}
+
+#[test]
+fn velocities_and_accelerations_are_time_derivatives_and_com_is_mass_weighted() {
+    let Some(model) = gait2354() else {
         return;
     };
-    let _ = (dir, body_kinematics);
+    // Knees still: gait2354's knee moves the tibia along natural cubic splines of the knee
+    // angle (C2 only), which the next test covers.
+    let w = finite_difference_check(&model, &["knee_angle_r", "knee_angle_l"]);
+    eprintln!("knees still: {w:?}");
+    assert!(w.peak_v > 0.5 && w.peak_a > 1.0, "motion too small to test");
+    // Fourth-order differences at 1 ms: truncation ~ (2 pi f)^4 dt^4 / 30 of the peak, with
+    // f up to ~6 Hz for the products of the joints' sines (2 Hz each): <= 6e-8; round-off
+    // ~ 1e-16 m / 1e-3 s. Measured <= 1.1e-8 of the peak in all four. A wrong term (a missing
+    // w x (w x r), a velocity in the wrong frame) is off by 1e-2 of the peak or more.
+    assert!(w.v <= 1e-7 * w.peak_v && w.a <= 1e-7 * w.peak_a, "{w:?}");
+    assert!(
+        w.w <= 1e-7 * w.peak_w && w.wdot <= 1e-7 * w.peak_wdot,
+        "{w:?}"
+    );
+    // Mass-weighted mean of the body columns: round-off only.
+    assert!(w.com <= 1e-12, "COM {w:?}");
+    // The local-frame tables are R^T times the ground ones: round-off only.
+    assert!(w.local <= 1e-10, "local frame {w:?}");
+}
+
+#[test]
+fn accelerations_with_moving_knees_are_time_derivatives_to_the_coupler_splines_smoothness() {
+    let Some(model) = gait2354() else {
+        return;
+    };
+    let w = finite_difference_check(&model, &[]);
+    eprintln!("knees moving: {w:?}");
+    // The tibia's translations are natural cubic splines of the knee angle: their third
+    // derivative jumps at the knots, so near a knot crossing a difference of the velocities
+    // is off by ~dt * (jump of da/dt) (measured 2.4e-3 m/s^2 = 6e-5 of the peak, only on the
+    // bodies below the knees, only at knot crossings) where a smooth motion gives 1e-9. A
+    // missing acceleration term is 1e-2 of the peak or more: 3e-4 of the peak separates both.
+    // (Measured: velocities 8.5e-8 of the peak, as positions are C2 along the knee angle.)
+    assert!(w.v <= 1e-6 * w.peak_v && w.a <= 3e-4 * w.peak_a, "{w:?}");
+    // Rotations do not go through the knee's splines: the smooth bound of the previous test.
+    assert!(
+        w.w <= 1e-7 * w.peak_w && w.wdot <= 1e-7 * w.peak_wdot,
+        "{w:?}"
+    );
+    assert!(w.com <= 1e-12 && w.local <= 1e-10, "{w:?}");
 }
