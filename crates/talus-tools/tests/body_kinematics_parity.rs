@@ -180,9 +180,9 @@ fn finite_difference_check(model: &talus_model::Model, still: &[&str]) -> Worst 
         in_degrees: false,
         ..BodyKinematicsOptions::default()
     };
-    let g = run(&model, &input, &settings, &rad).unwrap();
+    let g = run(model, &input, &settings, &rad).unwrap();
     let local = run(
-        &model,
+        model,
         &input,
         &settings,
         &BodyKinematicsOptions {
@@ -192,9 +192,9 @@ fn finite_difference_check(model: &talus_model::Model, still: &[&str]) -> Worst 
     )
     .unwrap();
     // The pure function over the same trajectory gives the same tables.
-    let (traj, _) = talus_tools::analyze::coordinates(&model, &input, &settings).unwrap();
+    let (traj, _) = talus_tools::analyze::coordinates(model, &input, &settings).unwrap();
     assert_eq!(
-        body_kinematics(&model, &traj, &rad).unwrap().positions,
+        body_kinematics(model, &traj, &rad).unwrap().positions,
         g.positions
     );
     let nf = g.positions.nrows();
