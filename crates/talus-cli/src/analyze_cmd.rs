@@ -98,14 +98,7 @@ pub fn resolve(
     let mut settings = AnalyzeSettings {
         lowpass_cutoff_hz: flags
             .lowpass
-            .or_else(|| {
-                setup.and_then(|s| {
-                    s.doc
-                        .lowpass_cutoff_frequency_for_coordinates
-                        .as_ref()
-                        .map(|v| v.value)
-                })
-            })
+            .or_else(|| setup_lowpass(setup))
             .unwrap_or(defaults.lowpass_cutoff_hz),
         ..defaults
     };
@@ -118,17 +111,7 @@ pub fn resolve(
     if let Some(r) = flags.time_range {
         settings.time_range = r;
     }
-    let out_dir = flags.out.clone().unwrap_or_else(|| match setup {
-        Some(s) => s.results_dir(&s.doc.results_directory),
-        None => PathBuf::from(DEFAULT_OUT),
-    });
-    let prefix = match setup {
-        Some(s) if !s.doc.name.is_empty() => s.doc.name.clone(),
-        _ => coordinates
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "trial".into()),
-    };
+    let (out_dir, prefix) = out_dir_and_prefix(&flags.out, setup, &coordinates, DEFAULT_OUT);
     Ok(AnalyzeJob {
         setup: setup.map(|s| s.path.clone()),
         model,
@@ -138,6 +121,38 @@ pub fn resolve(
         settings,
         notes,
     })
+}
+
+/// The setup's `lowpass_cutoff_frequency_for_coordinates`, if any.
+pub(crate) fn setup_lowpass(setup: Option<&SetupFile<AnalyzeSetup>>) -> Option<f64> {
+    setup.and_then(|s| {
+        s.doc
+            .lowpass_cutoff_frequency_for_coordinates
+            .as_ref()
+            .map(|v| v.value)
+    })
+}
+
+/// The output folder (`out`, else the setup's results_directory, else `default`) and the
+/// prefix of the output files (the setup's tool name, else the coordinates file's stem).
+pub(crate) fn out_dir_and_prefix(
+    out: &Option<PathBuf>,
+    setup: Option<&SetupFile<AnalyzeSetup>>,
+    coordinates: &std::path::Path,
+    default: &str,
+) -> (PathBuf, String) {
+    let out_dir = out.clone().unwrap_or_else(|| match setup {
+        Some(s) => s.results_dir(&s.doc.results_directory),
+        None => PathBuf::from(default),
+    });
+    let prefix = match setup {
+        Some(s) if !s.doc.name.is_empty() => s.doc.name.clone(),
+        _ => coordinates
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "trial".into()),
+    };
+    (out_dir, prefix)
 }
 
 /// The setup's first MuscleAnalysis that is on.
@@ -177,7 +192,7 @@ fn muscle_analysis(s: &SetupFile<AnalyzeSetup>) -> Result<&Analysis> {
 
 /// The tool's `initial_time`..`final_time` (the whole motion where absent), narrowed to the
 /// analysis' own `start_time`..`end_time`.
-fn setup_time_range(doc: &AnalyzeSetup, ma: &Analysis) -> (f64, f64) {
+pub(crate) fn setup_time_range(doc: &AnalyzeSetup, ma: &Analysis) -> (f64, f64) {
     let start = doc
         .initial_time
         .as_ref()
@@ -224,8 +239,33 @@ fn setup_notes(s: &SetupFile<AnalyzeSetup>, ma: &Analysis) -> Vec<String> {
     notes
 }
 
+/// Reads the coordinates at `path` and narrows `settings.time_range` to the rows within the
+/// data, never the filter's padding (see `data_range`), printing its note unless quiet.
+///
+/// # Errors
+/// An unreadable file, or a time range or cut-off [`crate::data_range::within_data`] refuses.
+pub(crate) fn read_coordinates(
+    path: &std::path::Path,
+    settings: &mut AnalyzeSettings,
+    g: Global,
+) -> Result<talus_io::Table> {
+    let table = talus_io::read_sto(path)
+        .with_context(|| format!("cannot read coordinates {}", path.display()))?;
+    let (range, note) = crate::data_range::within_data(
+        &table,
+        settings.time_range,
+        settings.lowpass_cutoff_hz,
+        &path.display().to_string(),
+    )?;
+    settings.time_range = range;
+    if !g.quiet {
+        note.into_iter().for_each(|n| eprintln!("{n}"));
+    }
+    Ok(table)
+}
+
 /// Step 1 of the tool: the coordinates splined, the elements listed, the warnings raised.
-fn prepare<'m>(
+pub(crate) fn prepare<'m>(
     model: &'m talus_model::Model,
     table: &talus_io::Table,
     job: &AnalyzeJob,
@@ -297,20 +337,8 @@ pub fn execute(
         return Ok(None);
     }
     sum.step("read coordinates");
-    let table = talus_io::read_sto(&job.coordinates)
-        .with_context(|| format!("cannot read coordinates {}", job.coordinates.display()))?;
-    // Only rows within the data, never the filter's padding (see `data_range`).
     let mut job = job.clone();
-    let (range, note) = crate::data_range::within_data(
-        &table,
-        job.settings.time_range,
-        job.settings.lowpass_cutoff_hz,
-        &job.coordinates.display().to_string(),
-    )?;
-    job.settings.time_range = range;
-    if !g.quiet {
-        note.into_iter().for_each(|n| eprintln!("{n}"));
-    }
+    let table = read_coordinates(&job.coordinates, &mut job.settings, g)?;
     let job = &job;
     sum.step("compute and write");
     let analysis = prepare(&lm.model, &table, job)?;
@@ -360,6 +388,22 @@ fn write(
 ) -> Result<Vec<PathBuf>> {
     let mut outputs = Outputs::new(plan)?;
     let none = outputs.none_written();
+    stage(job, model, analysis, &mut outputs, progress)
+        .map_err(|e| anyhow::anyhow!("{e:#}; {none}"))?;
+    outputs.commit()
+}
+
+/// The files of [`write`], staged into `outputs` (not committed).
+///
+/// # Errors
+/// A non-finite value (naming file, column and time), a file that cannot be written.
+pub(crate) fn stage(
+    job: &AnalyzeJob,
+    model: &talus_model::Model,
+    analysis: &talus_tools::analyze::Analysis,
+    outputs: &mut Outputs,
+    progress: &mut dyn FnMut(usize),
+) -> Result<()> {
     let nframes = analysis.nframes();
     let path = |q: Quantity| output_path(job, model, q);
     // (the writer's errors name the file)
@@ -404,13 +448,12 @@ fn write(
         })?;
         Ok(writers)
     })();
-    let writers = streamed.map_err(|e| anyhow::anyhow!("{e:#}; {none}"))?;
-    for (_, w) in writers {
+    for (_, w) in streamed? {
         if let Some(w) = w {
             outputs.adopt(w.finish()?)?;
         }
     }
-    outputs.commit()
+    Ok(())
 }
 
 /// The command: returns the summary for the caller to print.

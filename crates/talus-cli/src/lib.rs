@@ -10,6 +10,7 @@ pub mod id_cmd;
 pub mod ik_cmd;
 pub mod info;
 pub mod inspect;
+pub mod kinematics_cmd;
 pub mod plan;
 pub mod report;
 pub mod run_cmd;

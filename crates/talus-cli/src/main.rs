@@ -74,6 +74,39 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Positions, orientations, velocities and accelerations of every body's centre of mass
+    /// and of the whole model's over a motion (OpenSim's BodyKinematics), three .sto files.
+    #[command(
+        after_help = "Examples:\n  talus kinematics --model subject01_simbody.osim --coordinates subject01_walk1_ik.mot --lowpass 6 --out bk\n  talus kinematics --setup subject01_Setup_BodyKinematics.xml\n  talus kinematics --model m.osim --coordinates ik.mot --local --bodies calcn_r center_of_mass --out bk\n\nWrites <trial>_BodyKinematics_pos_global.sto, _vel_global.sto and _acc_global.sto (with\n--local: _vel_bodyLocal, _acc_bodyLocal), OpenSim 4.6's names, headers and columns:\n<body>_X _Y _Z (centre of mass in ground, m), <body>_Ox _Oy _Oz (body-fixed X-Y-Z Euler\nangles of the body in ground, degrees; in the velocity and acceleration files the angular\nvelocity and acceleration), center_of_mass_X _Y _Z (whole model, always in ground). <trial>\nis the setup's tool name, else the coordinates file's name. Speeds and accelerations come\nfrom the quintic GCV splines of the coordinates, as OpenSim's tools compute them.\n\nAccelerations are the motion's. OpenSim's AnalyzeTool writes, in the acc file, the forward\ndynamics of the free model under gravity and its muscles' default states (its whole-model\ncentre of mass falls at -9.80665 m/s^2); talus does not reproduce those.\n\nFrom an AnalyzeTool setup (paths relative to its folder; flags override it) talus reads\nmodel_file, coordinates_file, initial_time, final_time, lowpass_cutoff_frequency_for_coordinates,\nresults_directory and the first BodyKinematics that is on (name, start_time, end_time,\nin_degrees, bodies, express_results_in_body_local_frame). Rows: those of the data only (see\ntalus analyze --help)."
+    )]
+    Kinematics {
+        /// An OpenSim AnalyzeTool setup file with a BodyKinematics analysis.
+        #[arg(long)]
+        setup: Option<PathBuf>,
+        /// An OpenSim model (.osim); overrides model_file.
+        #[arg(long)]
+        model: Option<PathBuf>,
+        /// Coordinates (.mot/.sto, degrees or radians); overrides coordinates_file.
+        #[arg(long)]
+        coordinates: Option<PathBuf>,
+        /// Low-pass cut-off for the coordinates (Hz, not 0); negative = no filtering.
+        #[arg(long, allow_negative_numbers = true, value_parser = cutoff_hz)]
+        lowpass: Option<f64>,
+        /// Time range, two numbers in seconds; overrides initial_time/final_time.
+        #[arg(long, num_args = 2, value_names = ["START", "END"], allow_negative_numbers = true, value_parser = finite)]
+        time_range: Option<Vec<f64>>,
+        /// Velocities and accelerations in each body's frame (OpenSim's
+        /// express_results_in_body_local_frame).
+        #[arg(long)]
+        local: bool,
+        /// Bodies to report (names, all, center_of_mass); default all.
+        #[arg(long, num_args = 1..)]
+        bodies: Option<Vec<String>>,
+        /// Output folder (created if missing); default: the setup's results_directory, else
+        /// talus-kinematics.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Run the whole workflow on built-in data and print a summary.
     #[command(after_help = "Example:\n  talus demo --out talus-demo")]
     Demo {
@@ -192,10 +225,10 @@ enum Command {
         keep_outliers: bool,
     },
     /// Run an OpenSim tool setup as `opensim-cmd run-tool SETUP.xml` does: the ScaleTool,
-    /// InverseKinematicsTool, InverseDynamicsTool or AnalyzeTool (with a MuscleAnalysis) it
-    /// holds, by the talus command of that tool.
+    /// InverseKinematicsTool, InverseDynamicsTool or AnalyzeTool (with a MuscleAnalysis and/or
+    /// a BodyKinematics) it holds, by the talus command of that tool.
     #[command(
-        after_help = "Examples:\n  talus run subject01_Setup_IK.xml\n  talus run gait2354_Setup_Scale.xml\n\n`talus run X.xml` is `talus scale|ik|id|analyze --setup X.xml`, chosen by the setup's tool\nelement (OpenSim 3 and 4 layouts, <OpenSimDocument><Tool> or the tool as root): same inputs,\nsame outputs, where the setup names them. See that command's --help for what it reads\nfrom the setup. Another tool (CMCTool, ForwardTool, an AnalyzeTool without a\nMuscleAnalysis, ...) is an error (exit 1) that lists what talus runs."
+        after_help = "Examples:\n  talus run subject01_Setup_IK.xml\n  talus run gait2354_Setup_Scale.xml\n  talus run subject01_Setup_BodyKinematics.xml\n\n`talus run X.xml` is `talus scale|ik|id|analyze|kinematics --setup X.xml`, chosen by the setup's tool\nelement (OpenSim 3 and 4 layouts, <OpenSimDocument><Tool> or the tool as root): same inputs,\nsame outputs, where the setup names them. See that command's --help for what it reads\nfrom the setup. An AnalyzeTool with a MuscleAnalysis and a BodyKinematics runs both (their\nfiles all written or none). Another tool (CMCTool, ForwardTool, an AnalyzeTool without a\nMuscleAnalysis or BodyKinematics, ...) is an error (exit 1) that lists what talus runs."
     )]
     Run {
         /// An OpenSim tool setup file (.xml).
@@ -370,6 +403,29 @@ fn main() -> ExitCode {
                 coordinates,
                 lowpass,
                 time_range: time_range.map(|v| (v[0], v[1])),
+                out,
+            },
+            g,
+        )
+        .map(Some),
+        Command::Kinematics {
+            setup,
+            model,
+            coordinates,
+            lowpass,
+            time_range,
+            local,
+            bodies,
+            out,
+        } => talus_cli::kinematics_cmd::run(
+            &talus_cli::kinematics_cmd::KinematicsFlags {
+                setup,
+                model,
+                coordinates,
+                lowpass,
+                time_range: time_range.map(|v| (v[0], v[1])),
+                local,
+                bodies,
                 out,
             },
             g,
