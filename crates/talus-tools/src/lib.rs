@@ -14,6 +14,7 @@
 //! * [`analyze`]: path lengths, speeds, tensions and moment arms over a motion;
 //! * [`body_kinematics`]: positions, orientations, velocities and accelerations of the bodies'
 //!   centres of mass and of the whole model's (OpenSim's BodyKinematics);
+//! * [`segment_angles`]: relative foot segment angles in the anatomical planes (thesis 3.4.1);
 //! * [`power`]: joint powers `tau * qd`;
 //! * [`ligament_forces`]: ligament tensions and their generalized forces over a trajectory.
 //!
@@ -33,6 +34,7 @@ pub mod ligament_forces;
 pub mod motion;
 pub mod power;
 pub mod scale;
+pub mod segment_angles;
 mod serde_f64;
 
 pub use error::{LoadComponent, TaskKind, ToolError};
