@@ -10,6 +10,7 @@ use talus_io::StoWriter;
 use talus_osim::setup::{Analysis, AnalysisKind, AnalyzeSetup};
 use talus_tools::analyze::{AnalyzeInput, AnalyzeSettings};
 use talus_tools::body_kinematics::{BodyKinematics, BodyKinematicsOptions, Table3};
+use talus_tools::segment_angles::{foot_pairs, relative_angles};
 
 use crate::analyze_cmd::{out_dir_and_prefix, read_coordinates, setup_lowpass, setup_time_range};
 use crate::plan::{FilePlan, Outputs};
@@ -208,8 +209,18 @@ fn output_path(job: &KinematicsJob, which: Table3) -> PathBuf {
     ))
 }
 
-/// Adds the job's outputs to `p`: the positions, velocities and accelerations tables.
-pub fn add_outputs(job: &KinematicsJob, p: &mut FilePlan) {
+/// The file of the relative foot segment angles.
+fn angles_path(job: &KinematicsJob) -> PathBuf {
+    job.out_dir.join(format!(
+        "{}_{}_foot_segment_angles.sto",
+        job.prefix, job.name
+    ))
+}
+
+/// Adds the job's outputs to `p`: the positions, velocities and accelerations tables, and,
+/// for a model with talus-foot's segments, the relative foot segment angles
+/// (`<prefix>_<name>_foot_segment_angles.sto`, [`talus_tools::segment_angles`]).
+pub fn add_outputs(job: &KinematicsJob, model: &talus_model::Model, p: &mut FilePlan) {
     for (role, w) in [
         ("body positions", Table3::Positions),
         ("body velocities", Table3::Velocities),
@@ -217,17 +228,20 @@ pub fn add_outputs(job: &KinematicsJob, p: &mut FilePlan) {
     ] {
         p.output(role, &output_path(job, w));
     }
+    if !foot_pairs(model).is_empty() {
+        p.output("foot segment angles", &angles_path(job));
+    }
 }
 
 /// The files a job reads (setup, model, coordinates) and writes.
-pub fn files(job: &KinematicsJob) -> FilePlan {
+pub fn files(job: &KinematicsJob, model: &talus_model::Model) -> FilePlan {
     let mut p = FilePlan::new();
     if let Some(s) = &job.setup {
         p.input("setup", s);
     }
     p.input("model", &job.model)
         .input("coordinates", &job.coordinates);
-    add_outputs(job, &mut p);
+    add_outputs(job, model, &mut p);
     p
 }
 
@@ -265,13 +279,15 @@ pub(crate) fn prepare<'m>(
     Ok((bk, traj))
 }
 
-/// Streams the three tables of `bk` along `traj` into `outputs` (staged, not committed); every
-/// value is checked to be finite before it is written.
+/// Streams the three tables of `bk` along `traj` into `outputs` (staged, not committed), and
+/// the relative foot segment angles of a model with talus-foot's segments; every value is
+/// checked to be finite before it is written.
 ///
 /// # Errors
 /// A non-finite value (naming file, column and time), a file that cannot be written.
 pub(crate) fn stage(
     job: &KinematicsJob,
+    model: &talus_model::Model,
     bk: &BodyKinematics,
     traj: &talus_trial::Trajectory,
     outputs: &mut Outputs,
@@ -307,6 +323,11 @@ pub(crate) fn stage(
     for w in writers {
         outputs.adopt(w.finish()?)?;
     }
+    let pairs = foot_pairs(model);
+    if !pairs.is_empty() {
+        let angles = relative_angles(model, traj, &pairs)?;
+        outputs.sto(&angles_path(job), &angles, false)?;
+    }
     Ok(())
 }
 
@@ -319,7 +340,8 @@ pub struct KinematicsSummary {
     pub columns: usize,
 }
 
-/// Runs a job and writes its three `.sto` files into the job's folder (created if missing),
+/// Runs a job and writes its `.sto` files (three, and the foot segment angles, see
+/// [`add_outputs`]) into the job's folder (created if missing),
 /// all or none, after checking the job's [`files`]; records the steps into `sum`. `None` for
 /// a dry run.
 ///
@@ -334,7 +356,7 @@ pub fn execute(
     sum.step("read model");
     let lm = load_model(&job.model)
         .with_context(|| format!("cannot load model {}", job.model.display()))?;
-    sum.files = files(job);
+    sum.files = files(job, &lm.model);
     sum.files.check(g.force)?;
     if g.dry_run {
         return Ok(None);
@@ -342,7 +364,8 @@ pub fn execute(
     let (bk, traj) = prepare(job, &lm, g, sum)?;
     let mut outputs = Outputs::new(&sum.files)?;
     let none = outputs.none_written();
-    stage(job, &bk, &traj, &mut outputs).map_err(|e| anyhow::anyhow!("{e:#}; {none}"))?;
+    stage(job, &lm.model, &bk, &traj, &mut outputs)
+        .map_err(|e| anyhow::anyhow!("{e:#}; {none}"))?;
     let written = outputs.commit()?;
     sum.end_step();
     let summary = KinematicsSummary {

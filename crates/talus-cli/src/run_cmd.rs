@@ -176,7 +176,7 @@ fn analyze_and_kinematics(
     let lm = load_model(&aj.model)
         .with_context(|| format!("cannot load model {}", aj.model.display()))?;
     let mut plan = analyze_cmd::files(&aj, &lm.model);
-    kinematics_cmd::add_outputs(&kj, &mut plan);
+    kinematics_cmd::add_outputs(&kj, &lm.model, &mut plan);
     sum.files = plan;
     sum.files.check(g.force)?;
     if g.dry_run {
@@ -191,7 +191,7 @@ fn analyze_and_kinematics(
     let mut outputs = crate::plan::Outputs::new(&sum.files)?;
     let none = outputs.none_written();
     analyze_cmd::stage(&aj, &lm.model, &analysis, &mut outputs, &mut |_| {})
-        .and_then(|()| kinematics_cmd::stage(&kj, &bk, &traj, &mut outputs))
+        .and_then(|()| kinematics_cmd::stage(&kj, &lm.model, &bk, &traj, &mut outputs))
         .map_err(|e| anyhow::anyhow!("{e:#}; {none}"))?;
     sum.written = outputs.commit()?;
     sum.end_step();

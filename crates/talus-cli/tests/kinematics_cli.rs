@@ -215,3 +215,59 @@ fn kinematics_flags_local_frame_and_refusals() {
     ]);
     assert_eq!(code, 2, "{err}");
 }
+
+#[test]
+fn kinematics_on_a_talus_foot_model_writes_the_segment_angles() {
+    let d = temp_dir("kinematics_cli", "foot");
+    let model = d.join("foot15.osim");
+    let (code, _, err) = talus(&[
+        "foot",
+        "export",
+        "--dof",
+        "15",
+        "--out",
+        model.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let m = talus_osim::load_model(&model).unwrap().model;
+    // A smooth motion of every coordinate (radians, metres), 101 frames at 100 Hz.
+    let names: Vec<String> = m.coordinates().iter().map(|c| c.name.clone()).collect();
+    let mut t = talus_io::Table::new(names.clone());
+    t.meta.in_degrees = Some(false);
+    for i in 0..=100 {
+        let time = i as f64 / 100.0;
+        let row: Vec<f64> = (0..names.len())
+            .map(|k| 0.2 * (2.0 * std::f64::consts::PI * (0.5 + 0.1 * k as f64) * time).sin())
+            .collect();
+        t.push_row(time, &row).unwrap();
+    }
+    let q = d.join("motion.mot");
+    talus_io::write_sto(&q, &t).unwrap();
+    let out = d.join("bk");
+    let (code, _, err) = talus(&[
+        "kinematics",
+        "--model",
+        model.to_str().unwrap(),
+        "--coordinates",
+        q.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let angles =
+        talus_io::read_sto(out.join("motion_BodyKinematics_foot_segment_angles.sto")).unwrap();
+    assert_eq!(angles.ncols(), 2 * 4 * 3, "{:?}", angles.labels);
+    assert_eq!(angles.labels[0], "shank_calcaneus_r_sagittal");
+    // The file holds the library's angles over the same splined coordinates.
+    let (traj, _) = talus_tools::analyze::coordinates(
+        &m,
+        &talus_tools::analyze::AnalyzeInput { coordinates: &t },
+        &talus_tools::analyze::AnalyzeSettings::default(),
+    )
+    .unwrap();
+    let pairs = talus_tools::segment_angles::foot_pairs(&m);
+    let lib = talus_tools::segment_angles::relative_angles(&m, &traj, &pairs).unwrap();
+    // the file's numbers are shortest round-trip: exact
+    assert_eq!(angles.data, lib.data);
+    assert!(lib.data.iter().any(|v| v.abs() > 5.0), "motion too small");
+}
