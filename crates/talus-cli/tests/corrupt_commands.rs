@@ -2,7 +2,7 @@
 //! trial's markers, its IK motion, the GRF data and their ExternalLoads file, the scaled
 //! model; the edits of `talus_testkit::corrupt`: cut, flipped byte, line duplicated, dropped
 //! or swapped, columns swapped, a field replaced by a hostile number). Every command that reads
-//! the corrupted file (`ik`, `id`, `analyze`) either
+//! the corrupted file (`ik`, `id`, `analyze`, `kinematics`) either
 //!
 //! * succeeds (exit 0), has written exactly the files its JSON summary lists, and every number
 //!   in them is finite (NaN only where a format means "missing": a marker error at a frame the
@@ -32,10 +32,10 @@ const REFERENCE: &str = "data/opensim/reference/subject01_gait2354";
 /// The inputs a case may corrupt, and the commands that read each.
 const FILES: [(&str, &[&str]); 5] = [
     ("walk.trc", &["ik"]),
-    ("walk_ik.mot", &["id", "analyze"]),
+    ("walk_ik.mot", &["id", "analyze", "kinematics"]),
     ("subject01_walk1_grf.mot", &["id"]),
     ("grf.xml", &["id"]),
-    ("model.osim", &["ik", "id", "analyze"]),
+    ("model.osim", &["ik", "id", "analyze", "kinematics"]),
 ];
 
 /// The clean inputs (name, bytes).
@@ -97,6 +97,17 @@ fn command_line(cmd: &str, dir: &Path, out: &Path) -> Vec<String> {
             "6".into(),
             "--out".into(),
             o("id.sto"),
+        ],
+        "kinematics" => vec![
+            "kinematics".into(),
+            "--model".into(),
+            p("model.osim"),
+            "--coordinates".into(),
+            p("walk_ik.mot"),
+            "--lowpass".into(),
+            "6".into(),
+            "--out".into(),
+            out.display().to_string(),
         ],
         _ => vec![
             "analyze".into(),
