@@ -26,7 +26,9 @@
 //! Accelerations differ from OpenSim's file on purpose: OpenSim's AnalyzeTool sets only q and
 //! u, and BodyKinematics realizes the state to `Stage::Acceleration`, so its accelerations
 //! are the forward dynamics of the model under gravity and its muscles' default states, with
-//! no ground contact (its whole-model centre of mass falls at exactly -g). talus reports the
+//! no ground contact (its whole-model centre of mass falls at exactly -g; OpenSim's forward
+//! dynamics at the states it reports equal its file to 2.9e-8 of each value,
+//! `tools/opensim_bodykinematics_acc.py`). talus reports the
 //! accelerations of the motion (the coordinates' spline second derivatives), which are what
 //! the columns describe.
 //!
