@@ -1,7 +1,9 @@
 //! `body_kinematics` against OpenSim 4.6's BodyKinematics on subject01 walk1 (reference made
 //! by OpenSim 4.6's AnalyzeTool with ../shared/data/opensim/reference/subject01_gait2354/
 //! subject01_Setup_BodyKinematics.xml), and against its own finite differences and the
-//! mass-weighted body centres of mass on a smooth synthetic motion.
+//! mass-weighted body centres of mass on a smooth synthetic motion; the body-local frame in
+//! radians against OpenSim's output for that setup (a fixture made by
+//! tools/opensim_bodykinematics_local.py).
 
 use talus_io::Table;
 use talus_tools::analyze::{AnalyzeInput, AnalyzeSettings};
@@ -345,4 +347,100 @@ fn accelerations_with_moving_knees_are_time_derivatives_to_the_coupler_splines_s
         "{w:?}"
     );
     assert!(w.com <= 1e-12 && w.local <= 1e-10, "{w:?}");
+}
+
+#[test]
+fn walk1_local_frame_in_radians_equals_opensim() {
+    let Some(dir) = talus_testkit::shared_or_skip(
+        "body_kinematics_local",
+        "data/opensim/reference/subject01_gait2354",
+    ) else {
+        return;
+    };
+    // OpenSim 4.6's output for the same setup with express_results_in_body_local_frame and
+    // in_degrees false, every 8th row (tools/opensim_bodykinematics_local.py).
+    let fixture: serde_json::Value = serde_json::from_str(include_str!(
+        "fixtures/bodykinematics_local/walk1_vel_bodyLocal_rad.json"
+    ))
+    .unwrap();
+    let loaded = talus_osim::load_model(dir.join("subject01_simbody.osim")).unwrap();
+    let ik = talus_io::read_sto(dir.join("subject01_walk1_ik.mot")).unwrap();
+    let settings = AnalyzeSettings {
+        lowpass_cutoff_hz: 6.0,
+        time_range: (0.0, 2.5),
+        ..AnalyzeSettings::default()
+    };
+    let options = BodyKinematicsOptions {
+        in_degrees: false,
+        local_frame: true,
+        body_order: loaded
+            .document
+            .bodies
+            .iter()
+            .map(|b| b.name.clone())
+            .collect(),
+        ..BodyKinematicsOptions::default()
+    };
+    let out = run(
+        &loaded.model,
+        &AnalyzeInput { coordinates: &ik },
+        &settings,
+        &options,
+    )
+    .unwrap();
+    // OpenSim's file names.
+    let mut names: Vec<String> = out
+        .tables(&options)
+        .iter()
+        .map(|(s, _)| format!("subject01_walk1_{s}.sto"))
+        .collect();
+    names.sort();
+    let files: Vec<String> = fixture["files"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f.as_str().unwrap().to_string())
+        .collect();
+    assert_eq!(names, files);
+    assert_eq!(fixture["in_degrees_line"][0], "inDegrees=no");
+    assert_eq!(out.velocities.meta.in_degrees, Some(false));
+    let labels: Vec<&str> = fixture["labels"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|l| l.as_str().unwrap())
+        .collect();
+    assert_eq!(
+        labels[1..],
+        out.velocities
+            .labels
+            .iter()
+            .map(|s| s.as_str())
+            .collect::<Vec<_>>()[..]
+    );
+    let rows = fixture["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), out.velocities.nrows().div_ceil(8));
+    let mut worst = 0.0f64;
+    for (i, row) in rows.iter().enumerate() {
+        let row: Vec<f64> = row
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        let r = 8 * i;
+        assert!(
+            (row[0] - out.velocities.time[r]).abs() < 1e-8,
+            "time of row {r}"
+        );
+        for (c, v) in out.velocities.row(r).iter().enumerate() {
+            worst = worst.max((v - row[c + 1]).abs());
+        }
+    }
+    eprintln!(
+        "local frame, radians: {} rows, worst {worst:.2e}",
+        rows.len()
+    );
+    // the file's 8 decimals (rounding 5e-9), as for the global files
+    assert!(worst <= 1e-8, "{worst}");
 }
