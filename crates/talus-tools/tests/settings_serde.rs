@@ -5,6 +5,7 @@
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 use talus_tools::analyze::AnalyzeSettings;
+use talus_tools::body_kinematics::BodyKinematicsOptions;
 use talus_tools::id::IdSettings;
 use talus_tools::ik::{
     CoordinateTaskSpec, CoordinateValue, IkMethod, IkSettings, ImdWeightSettings, MarkerWeights,
@@ -127,6 +128,16 @@ fn id_analyze_power_ligament_settings_round_trip() {
         ..AnalyzeSettings::default()
     });
     refuses_unknown::<AnalyzeSettings>(r#"{"cutoff": 6}"#, "cutoff");
+    round_trip(&BodyKinematicsOptions {
+        in_degrees: false,
+        local_frame: true,
+        bodies: vec!["calcn_r".into(), "center_of_mass".into()],
+        body_order: vec!["pelvis".into()],
+        physical_speeds: true,
+    });
+    let d: BodyKinematicsOptions = serde_json::from_str("{}").unwrap();
+    assert_eq!(d, BodyKinematicsOptions::default());
+    refuses_unknown::<BodyKinematicsOptions>(r#"{"local": true}"#, "local");
     round_trip(&PowerSettings {
         coordinates: Some(vec!["ankle_pfdf_r".into()]),
     });
