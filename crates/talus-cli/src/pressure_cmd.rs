@@ -34,6 +34,71 @@ pub struct PlateFlags {
     pub threshold: f64,
     /// `--link`: sensors this far apart (rows and columns) stay in one contact.
     pub link: usize,
+    /// `--plate`: the plate file the settings came from (an input of the command).
+    pub file: Option<PathBuf>,
+}
+
+/// A plate file (`--plate PLATE.toml`): the settings a recording does not hold, for a plate
+/// used in many trials. Every key optional; a flag given on the command line wins.
+///
+/// ```toml
+/// pitch_mm = [7.62, 5.08]   # sensor pitch along rows (x) and columns (y)
+/// unit = "N"                # N (per sensor), N/cm2 or kPa
+/// rate_hz = 126.0           # frame rate (Zebris files; checked against the file's times)
+/// threshold = 0.0           # a sensor is loaded above this (the file's unit)
+/// link = 3                  # loaded sensors this far apart stay in one contact
+/// ```
+#[derive(Debug, Default, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PlateFile {
+    pitch_mm: Option<[f64; 2]>,
+    unit: Option<String>,
+    rate_hz: Option<f64>,
+    threshold: Option<f64>,
+    link: Option<usize>,
+}
+
+impl PlateFile {
+    /// Reads and checks `path`: a TOML error names the file, line and column; a pitch or rate
+    /// that is not a positive finite number, or a threshold that is not finite, names the key.
+    fn read(path: &Path) -> Result<PlateFile> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| anyhow::anyhow!("cannot read plate file {}: {e}", path.display()))?;
+        let pf: PlateFile = toml::from_str(&text).map_err(|e| {
+            let at = e.span().map_or(String::new(), |sp| {
+                let line = text[..sp.start].matches('\n').count() + 1;
+                let col = sp.start - text[..sp.start].rfind('\n').map_or(0, |i| i + 1) + 1;
+                format!(":{line}:{col}")
+            });
+            anyhow::anyhow!("{}{at}: {}", path.display(), e.message())
+        })?;
+        let bad = |key: &str, v: f64| {
+            anyhow::anyhow!(
+                "{}: {key} = {v}: not a positive finite number",
+                path.display()
+            )
+        };
+        for (key, v) in pf
+            .pitch_mm
+            .iter()
+            .flatten()
+            .map(|v| ("pitch_mm", *v))
+            .chain(pf.rate_hz.map(|v| ("rate_hz", v)))
+        {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(bad(key, v));
+            }
+        }
+        if let Some(t) = pf.threshold
+            && !t.is_finite()
+        {
+            return Err(anyhow::anyhow!(
+                "{}: threshold = {t}: not finite",
+                path.display()
+            ));
+        }
+        Ok(pf)
+    }
 }
 
 impl PlateFlags {
@@ -95,6 +160,9 @@ fn settings_line(rec: &Recording) -> String {
 pub fn info(file: &Path, plate: &PlateFlags, as_json: bool) -> Result<()> {
     let mut p = FilePlan::new();
     p.input("pressure recording", file);
+    if let Some(pf) = &plate.file {
+        p.input("plate file", pf);
+    }
     p.check(false)?;
     let rec = read(file, plate)?;
     let totals: Vec<f64> = (0..rec.nframes()).map(|f| rec.total_force(f)).collect();
@@ -223,6 +291,9 @@ pub fn contacts(
 ) -> Result<Option<Summary>> {
     let mut sum = Summary::new("pressure contacts");
     sum.files.input("pressure recording", file);
+    if let Some(pf) = &plate.file {
+        sum.files.input("plate file", pf);
+    }
     let pictures = out.map(|d| (d.join("contacts.svg"), d.join("contacts.png")));
     if let Some((svg, png)) = &pictures {
         sum.files.output("peak pictures (SVG)", svg);
@@ -570,6 +641,9 @@ pub fn split(f: &SplitFlags, g: Global) -> Result<Summary> {
     sum.files
         .input("pressure recording", &f.pressure)
         .input("plate GRF", &f.grf);
+    if let Some(pf) = &f.plate.file {
+        sum.files.input("plate file", pf);
+    }
     if let Some(p) = &f.points {
         sum.files.input("points", p);
     }
@@ -836,25 +910,39 @@ pub struct PlateArgs {
     /// Frame rate, Hz (needed for Zebris files; checked against the file's times otherwise).
     #[arg(long, value_parser = positive)]
     pub rate: Option<f64>,
-    /// A sensor is loaded when its value is above this (the file's unit).
-    #[arg(long, default_value_t = 0.0, value_parser = finite)]
-    pub threshold: f64,
+    /// A sensor is loaded when its value is above this (the file's unit) [default: 0].
+    #[arg(long, value_parser = finite)]
+    pub threshold: Option<f64>,
     /// Loaded sensors up to this many rows and columns apart, in the same or the next frame,
-    /// belong to one contact (3: gaps of two unloaded sensors, e.g. before the toes).
-    #[arg(long, default_value_t = 3)]
-    pub link: usize,
+    /// belong to one contact (3: gaps of two unloaded sensors, e.g. before the toes)
+    /// [default: 3].
+    #[arg(long)]
+    pub link: Option<usize>,
+    /// A plate file (TOML: pitch_mm = [DX, DY], unit, rate_hz, threshold, link) for the
+    /// settings not given as flags; a flag wins over the file.
+    #[arg(long, value_name = "PLATE.toml")]
+    pub plate: Option<PathBuf>,
 }
 
 impl PlateArgs {
-    /// The flags as the commands take them.
-    pub fn flags(&self) -> PlateFlags {
-        PlateFlags {
-            pitch: self.pitch.clone(),
-            unit: self.unit.clone(),
-            rate: self.rate,
-            threshold: self.threshold,
-            link: self.link,
-        }
+    /// The flags as the commands take them: each flag given, else the plate file's value,
+    /// else the default (threshold 0, link 3).
+    ///
+    /// # Errors
+    /// The plate file cannot be read or is not a valid plate file (named with its line).
+    pub fn flags(&self) -> Result<PlateFlags> {
+        let pf = match &self.plate {
+            Some(p) => PlateFile::read(p)?,
+            None => PlateFile::default(),
+        };
+        Ok(PlateFlags {
+            pitch: self.pitch.clone().or(pf.pitch_mm.map(|p| p.to_vec())),
+            unit: self.unit.clone().or(pf.unit),
+            rate: self.rate.or(pf.rate_hz),
+            threshold: self.threshold.or(pf.threshold).unwrap_or(0.0),
+            link: self.link.or(pf.link).unwrap_or(3),
+            file: self.plate.clone(),
+        })
     }
 }
 
@@ -948,13 +1036,13 @@ pub enum GrfAction {
 /// As [`info`] and [`contacts`].
 pub fn run_pressure(action: PressureAction, g: Global) -> Result<Option<Summary>> {
     match action {
-        PressureAction::Info { file, plate } => info(&file, &plate.flags(), g.json).map(|()| None),
+        PressureAction::Info { file, plate } => info(&file, &plate.flags()?, g.json).map(|()| None),
         PressureAction::Contacts {
             file,
             plate,
             sides,
             out,
-        } => contacts(&file, &plate.flags(), sides.as_deref(), out.as_deref(), g),
+        } => contacts(&file, &plate.flags()?, sides.as_deref(), out.as_deref(), g),
     }
 }
 
@@ -981,7 +1069,7 @@ pub fn run_grf(action: GrfAction, g: Global) -> Result<Summary> {
     split(
         &SplitFlags {
             pressure,
-            plate: plate.flags(),
+            plate: plate.flags()?,
             grf,
             grf_prefix,
             method,

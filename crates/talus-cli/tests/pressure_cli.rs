@@ -508,3 +508,44 @@ fn real_samples_contacts() {
         assert_eq!(got_ref, want, "sample {n}");
     }
 }
+
+/// `--plate PLATE.toml` gives what the flags would; a flag wins over the file; a bad plate file
+/// is refused (exit 1) naming the file and the line and column, or the key.
+#[test]
+fn a_plate_file_holds_the_settings() {
+    let d = temp_dir("pressure_cli", "plate_file");
+    let (p, _, _) = write_stance(&d);
+    let ps = p.to_str().unwrap();
+    let plate = d.join("rsscan.toml");
+    std::fs::write(&plate, "pitch_mm = [7.62, 5.08]\nunit = \"N\"\nlink = 3\n").unwrap();
+    let pl = plate.to_str().unwrap();
+    let (code, with_file, err) = talus(&["pressure", "info", ps, "--json", "--plate", pl]);
+    assert_eq!(code, 0, "{err}");
+    let (code, with_flags, err) =
+        talus(&[&["pressure", "info", ps, "--json"][..], &PLATE].concat());
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(json(&with_file), json(&with_flags));
+    // A flag wins: the pitch given on the command line, not the file's.
+    let (code, out, err) = talus(&[
+        "pressure", "info", ps, "--json", "--plate", pl, "--pitch", "5", "5",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(json(&out)["pitch_mm"], serde_json::json!([5.0, 5.0]));
+    for (text, needle) in [
+        (
+            "pitch_mm = [7.62, 5.08]\nunits = \"N\"\n",
+            "rsscan.toml:2:1",
+        ),
+        ("pitch_mm = [7.62, 5.08\nunit = \"N\"\n", "rsscan.toml:"),
+        (
+            "pitch_mm = [7.62, -5.08]\nunit = \"N\"\n",
+            "pitch_mm = -5.08",
+        ),
+        ("pitch_mm = [7.62, 5.08]\nrate_hz = 0.0\n", "rate_hz = 0"),
+    ] {
+        std::fs::write(&plate, text).unwrap();
+        let (code, _, err) = talus(&["pressure", "info", ps, "--plate", pl]);
+        assert_eq!(code, 1, "{text:?}: {err}");
+        assert!(err.contains(needle), "{text:?}: {err}");
+    }
+}
