@@ -5,6 +5,7 @@ pub mod analyze_cmd;
 pub mod completions;
 pub mod data_range;
 pub mod demo;
+pub mod events_cmd;
 pub mod foot_cmd;
 pub mod id_cmd;
 pub mod ik_cmd;

@@ -121,6 +121,38 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Gait events: foot strike and foot off from the force plates (each plate's foot from the
+    /// ExternalLoads), and from the markers (Zeni et al. 2008) where no plate saw the foot.
+    #[command(
+        after_help = "Example:\n  talus events --grf subject01_walk1_grf.mot --external-loads subject01_walk1_grf.xml \\\n      --markers subject01_walk1.trc --sacrum V.Sacral --heel R.Heel L.Heel --toe R.Toe.Tip L.Toe.Tip \\\n      --out walk1_events.tsv\n\nPlates: a contact while the vertical force (the ExternalForce's force_identifier + \"y\",\nY up) exceeds --threshold, at least 50 ms long; strike and off at the threshold crossings,\ninterpolated between samples. Markers: strike at the heel's furthest point ahead of the\nsacrum, off at the toe's furthest behind, along the foot's heel-to-toe direction (works on a\ntreadmill); a marker event within 0.1 s of a plate event of the same foot and kind is the\nplate's. On walk1 Zeni's strikes come 21-28 ms before the plates', its offs 7-12 ms after.\nThe table: time (s), side (left/right), event (foot_strike/foot_off), source; '#' lines\nare comments (pandas: comment=\"#\")."
+    )]
+    Events {
+        /// GRF table (.mot/.sto) with each plate's force columns.
+        #[arg(long)]
+        grf: PathBuf,
+        /// ExternalLoads (.xml) naming each plate's columns and the body it is applied to
+        /// (its foot from the name's _r/_l ending).
+        #[arg(long)]
+        external_loads: PathBuf,
+        /// Vertical force above which a plate has a foot on it (N).
+        #[arg(long, default_value_t = talus_tools::events::PLATE_THRESHOLD_N, value_parser = positive)]
+        threshold: f64,
+        /// Marker trial (.trc) for the events no plate saw (needs --sacrum, --heel, --toe).
+        #[arg(long, requires_all = ["sacrum", "heel", "toe"])]
+        markers: Option<PathBuf>,
+        /// Sacrum marker (or a marker midway between the posterior iliac spines).
+        #[arg(long)]
+        sacrum: Option<String>,
+        /// Right and left heel markers.
+        #[arg(long, num_args = 2, value_names = ["RIGHT", "LEFT"])]
+        heel: Option<Vec<String>>,
+        /// Right and left toe markers.
+        #[arg(long, num_args = 2, value_names = ["RIGHT", "LEFT"])]
+        toe: Option<Vec<String>>,
+        /// The events table (.tsv).
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Run the whole workflow on built-in data and print a summary.
     #[command(after_help = "Example:\n  talus demo --out talus-demo")]
     Demo {
@@ -448,6 +480,37 @@ fn main() -> ExitCode {
             g,
         )
         .map(Some),
+        Command::Events {
+            grf,
+            external_loads,
+            threshold,
+            markers,
+            sacrum,
+            heel,
+            toe,
+            out,
+        } => {
+            let pair = |v: Option<Vec<String>>| v.unwrap_or_else(|| vec![String::new(); 2]);
+            let (heel, toe) = (pair(heel), pair(toe));
+            talus_cli::events_cmd::run(
+                &talus_cli::events_cmd::EventsJob {
+                    grf,
+                    external_loads,
+                    threshold,
+                    markers,
+                    names: [
+                        sacrum.unwrap_or_default(),
+                        heel[0].clone(),
+                        heel[1].clone(),
+                        toe[0].clone(),
+                        toe[1].clone(),
+                    ],
+                    out,
+                },
+                g,
+            )
+            .map(Some)
+        }
         Command::Demo { out } => demo::run(&out, g).map(Some),
         Command::Run { setup } => run_cmd::run(&setup, g).map(Some),
         Command::Completions { shell } => {

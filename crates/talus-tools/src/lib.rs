@@ -27,6 +27,7 @@
 pub mod analyze;
 pub mod body_kinematics;
 mod error;
+pub mod events;
 mod finite;
 pub mod id;
 pub mod ik;
