@@ -560,12 +560,8 @@ fn add_forces(
                 line: s.line,
                 message: "PathSpring is not modelled yet; ignored".into(),
             }),
-            Force::Unsupported(u) => warnings.push(Warning {
-                element_type: u.force_type.clone(),
-                name: u.name.clone(),
-                line: u.line,
-                message: "force type not modelled by talus; ignored".into(),
-            }),
+            // Named once, by the reader, where it kept the force by type and name.
+            Force::Unsupported(_) => {}
         }
     }
     Ok(())

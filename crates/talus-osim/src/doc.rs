@@ -44,7 +44,9 @@ pub use types::*;
 use std::collections::HashSet;
 use std::path::Path;
 
-use forces::{Links, parse_coupler, parse_force, parse_marker, parse_wrap_objects, wrap_names};
+use forces::{
+    Links, is_force_tag, parse_coupler, parse_force, parse_marker, parse_wrap_objects, wrap_names,
+};
 use frames::{FrameEntry, Refs};
 use joints::{parse_joint_v3, parse_joint_v4};
 use tree::Node;
@@ -282,7 +284,7 @@ fn parse_document<'a, 'input>(ctx: &mut Ctx<'a, 'input>) -> Res<OsimDocument> {
     };
     let markers = read_markers(ctx, &links, model)?;
     let constraints = read_constraints(ctx, &links, model)?;
-    let forces = read_forces(ctx, &links, model)?;
+    let forces = read_forces(ctx, &links, model, &comps)?;
     warn_unused_sets(ctx, model);
 
     Ok(OsimDocument {
@@ -543,7 +545,7 @@ fn add_v4_offset_frames<'a, 'input>(
         let tag = c.tag_name();
         if tag == "PhysicalOffsetFrame" {
             add_offset_frame(ctx, refs, *c, Vec::new())?;
-        } else if tag != "Body" && !tag.ends_with("Joint") {
+        } else if tag != "Body" && !tag.ends_with("Joint") && !is_force_tag(tag) {
             ctx.warn(*c, "model component not used by talus; ignored");
         }
     }
@@ -667,18 +669,48 @@ fn read_constraints(
     Ok(constraints)
 }
 
-/// The `ForceSet`'s forces (names unique).
-fn read_forces(ctx: &mut Ctx, links: &Links, model: Node) -> Res<Vec<Force>> {
+/// The forces of the `ForceSet`, then those declared in the model's `<components>` and in
+/// their components, at any depth (Moco-era models hold their muscles there); names unique.
+fn read_forces<'a, 'input>(
+    ctx: &mut Ctx,
+    links: &Links,
+    model: Node<'a, 'input>,
+    comps: &[Node<'a, 'input>],
+) -> Res<Vec<Force>> {
     let forceset_name = set_name(child(model, "ForceSet"), "forceset");
+    let mut nodes: Vec<(Node, Vec<String>)> = set_objects(model, "ForceSet")
+        .into_iter()
+        .map(|f| (f, vec![forceset_name.clone()]))
+        .collect();
+    component_forces(comps, &[], &mut nodes);
     let mut forces: Vec<Force> = Vec::new();
-    for f in set_objects(model, "ForceSet") {
-        let force = parse_force(ctx, links, f, &forceset_name)?;
+    for (f, owner) in nodes {
+        let force = parse_force(ctx, links, f, &owner)?;
         if forces.iter().any(|o| o.name() == force.name()) {
             return Err(ctx.err(f, format!("force name '{}' used twice", force.name())));
         }
         forces.push(force);
     }
     Ok(forces)
+}
+
+/// The forces among `comps` (owned by the component at `owner`) and, depth first, those in
+/// each component's own `<components>`, each with its owner's path.
+fn component_forces<'a, 'input>(
+    comps: &[Node<'a, 'input>],
+    owner: &[String],
+    out: &mut Vec<(Node<'a, 'input>, Vec<String>)>,
+) {
+    for c in comps {
+        if is_force_tag(c.tag_name()) {
+            out.push((*c, owner.to_vec()));
+        }
+        if let Some(inner) = child(*c, "components") {
+            let mut own = owner.to_vec();
+            own.push(comp_name(*c));
+            component_forces(&elements(inner).collect::<Vec<_>>(), &own, out);
+        }
+    }
 }
 
 /// Warns about every controller, probe and contact geometry (talus models none).

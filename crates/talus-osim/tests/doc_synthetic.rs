@@ -753,3 +753,65 @@ fn v4_blankevoort_ligament_is_read() {
     assert_eq!(e.line, line_of(&bad, "<Blankevoort1991Ligament"), "{e}");
     assert!(e.to_string().contains("slack_length"), "{e}");
 }
+
+/// A muscle path from `a` to `b`: the first point by an absolute socket, the second by one
+/// relative to the point itself (`up` steps of `..` reach the model).
+fn path_a_to_b(up: usize) -> String {
+    let rel = "../".repeat(up);
+    format!(
+        r#"<GeometryPath name="geometrypath"><PathPointSet><objects>
+<PathPoint name="p1"><location>0.1 0 0</location><socket_parent_frame>/bodyset/a</socket_parent_frame></PathPoint>
+<PathPoint name="p2"><location>0 0.1 0</location><socket_parent_frame>{rel}bodyset/b</socket_parent_frame></PathPoint>
+</objects></PathPointSet></GeometryPath>"#
+    )
+}
+
+#[test]
+fn v4_forces_in_components_and_nested_components_are_read() {
+    // Moco-era models declare their muscles under the model's <components>; a component may
+    // own further components (OpenSim applies every Force of the component tree). Relative
+    // sockets resolve from each force's own place: /m/geometrypath/p2 climbs 3 levels,
+    // /grp/act/geometrypath/p2 climbs 4.
+    let extra = format!(
+        r#"<components>
+<DeGrooteFregly2016Muscle name="m"><max_isometric_force>900</max_isometric_force>{}</DeGrooteFregly2016Muscle>
+<CoordinateLimitForce name="lim"><coordinate>q</coordinate></CoordinateLimitForce>
+<Component name="grp"><components><PathActuator name="act">{}</PathActuator></components></Component>
+</components>
+<ForceSet name="forceset"><objects><Thelen2003Muscle name="fs">{}</Thelen2003Muscle></objects></ForceSet>"#,
+        path_a_to_b(3),
+        path_a_to_b(4),
+        path_a_to_b(4)
+    );
+    let text = v4("", CHILD_B, &extra);
+    let d = parse(&text);
+    let names: Vec<&str> = d.forces.iter().map(|f| f.name()).collect();
+    assert_eq!(names, ["fs", "m", "lim", "act"]);
+    let Some(Force::Muscle(m)) = d.force("m") else {
+        panic!("m")
+    };
+    assert_eq!(m.muscle_type, "DeGrooteFregly2016Muscle");
+    assert_eq!(m.max_isometric_force, 900.0);
+    let Some(Force::PathActuator(a)) = d.force("act") else {
+        panic!("act")
+    };
+    for path in [&m.path, &a.path] {
+        let bodies: Vec<&str> = path.points.iter().map(|p| p.body.as_str()).collect();
+        assert_eq!(bodies, ["a", "b"]);
+    }
+    // Forces are components talus reads: no "component not used" warning for them; the
+    // unsupported one is named once, by the reader, and not again when the model is built.
+    assert!(
+        !d.warnings
+            .iter()
+            .any(|w| ["m", "act"].contains(&w.name.as_str())),
+        "{:?}",
+        d.warnings
+    );
+    let (model, warnings) = talus_osim::to_model(&d).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(model.muscles().len(), 2);
+    // to_model's warnings begin with the reader's.
+    let lim: Vec<_> = warnings.iter().filter(|w| w.name == "lim").collect();
+    assert_eq!(lim.len(), 1, "{lim:?}");
+    assert_eq!(lim[0].line, line_of(&text, "<CoordinateLimitForce"));
+}

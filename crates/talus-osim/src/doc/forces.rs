@@ -229,8 +229,23 @@ fn applies_force(ctx: &Ctx, node: Node) -> Res<bool> {
     }
 }
 
-/// Parse one force of the `ForceSet`.
-pub(crate) fn parse_force(ctx: &mut Ctx, links: &Links, node: Node, set_name: &str) -> Res<Force> {
+/// Whether a model component's element names a force (OpenSim's force classes: muscles,
+/// ligaments, springs, actuators and every `...Force`), read wherever it is declared.
+pub(crate) fn is_force_tag(tag: &str) -> bool {
+    tag.contains("Muscle")
+        || ["Force", "Actuator", "Ligament", "Spring"]
+            .iter()
+            .any(|end| tag.ends_with(end))
+}
+
+/// Parse one force, owned by the component at `owner` (`["forceset"]` for the `ForceSet`'s,
+/// empty for the model's `<components>`, the owners' names for nested ones).
+pub(crate) fn parse_force(
+    ctx: &mut Ctx,
+    links: &Links,
+    node: Node,
+    owner: &[String],
+) -> Res<Force> {
     let tag = node.tag_name();
     let name = comp_name(node);
     let is_path_force = tag.contains("Muscle")
@@ -239,10 +254,7 @@ pub(crate) fn parse_force(ctx: &mut Ctx, links: &Links, node: Node, set_name: &s
             "Ligament" | "Blankevoort1991Ligament" | "PathActuator" | "PathSpring"
         );
     if !is_path_force {
-        ctx.warn(
-            node,
-            "force type not modelled by talus; kept as UnsupportedForce",
-        );
+        ctx.warn(node, "force type not modelled by talus; ignored");
         return Ok(Force::Unsupported(UnsupportedForce {
             force_type: tag.to_string(),
             name,
@@ -257,7 +269,7 @@ pub(crate) fn parse_force(ctx: &mut Ctx, links: &Links, node: Node, set_name: &s
         ctx.warn(
             other,
             format!(
-                "{} paths are not supported; force '{name}' kept as UnsupportedForce",
+                "{} paths are not supported; force '{name}' ignored",
                 other.tag_name()
             ),
         );
@@ -267,7 +279,9 @@ pub(crate) fn parse_force(ctx: &mut Ctx, links: &Links, node: Node, set_name: &s
             line: ctx.line(node),
         }));
     }
-    let path = parse_path(ctx, links, node, &[set_name.to_string(), name.clone()])?;
+    let mut own = owner.to_vec();
+    own.push(name.clone());
+    let path = parse_path(ctx, links, node, &own)?;
     let line = ctx.line(node);
     let applies = applies_force(ctx, node)?;
     Ok(match tag {
