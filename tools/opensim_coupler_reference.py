@@ -184,7 +184,9 @@ def reference(model, rng):
     names = [cset.get(i).getName() for i in range(cset.getSize())]
     cps = couplers(model)
     dependent = {d: i for d, i, _ in cps}
-    muscles = model.getMuscles()
+    # Every muscle of the component tree (getMuscles() lists the ForceSet's only; Moco-era
+    # models declare theirs under <components>), by name.
+    muscles = list(model.getMuscleList())
     poses = []
     for _ in range(NPOSES):
         q = {}
@@ -200,8 +202,7 @@ def reference(model, rng):
         for n in names:
             assert cset.get(n).getValue(s) == q[n], n
         per = {}
-        for k in range(muscles.getSize()):
-            mus = muscles.get(k)
+        for mus in muscles:
             arms, nan = {}, []
             for n in names:
                 r = mus.computeMomentArm(s, cset.get(n))

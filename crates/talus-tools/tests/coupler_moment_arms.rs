@@ -9,7 +9,10 @@
 //! - eight models of opensim-core with couplers and muscles (gait models with coupled knee
 //!   translations and patellae, OpenSim's own moment-arm tests with constraints), read from a
 //!   checkout of opensim-core at `TALUS_OPENSIM_CORE` (measured at commit 0435b081), skipped
-//!   likewise.
+//!   likewise;
+//! - opensim-core's models whose muscles are declared under `<components>` (the Moco 2-D
+//!   walking model; fixtures from `tools/opensim_components_reference.py` in
+//!   `tests/fixtures/components/`), no couplers: lengths and partial derivatives.
 //!
 //! Each check goes through `talus analyze` (the poses as the rows of a motion) and through the
 //! dynamics kernels directly, and prints the largest difference before the couplers are
@@ -52,13 +55,22 @@ struct MuscleRef {
 }
 
 fn fixture(name: &str) -> PathBuf {
+    fixture_in("couplers", name)
+}
+
+fn fixture_in(dir: &str, name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/fixtures/couplers")
+        .join("tests/fixtures")
+        .join(dir)
         .join(name)
 }
 
 fn reference(name: &str) -> Reference {
-    let text = std::fs::read_to_string(fixture(name)).expect("fixture");
+    reference_at(&fixture(name))
+}
+
+fn reference_at(path: &Path) -> Reference {
+    let text = std::fs::read_to_string(path).expect("fixture");
     serde_json::from_str(&text).expect("fixture JSON")
 }
 
@@ -322,7 +334,8 @@ fn check(path: &Path, r: &Reference) {
          along the chain: largest difference {fd_excess:.2e} of the tolerance",
         r.model
     );
-    assert!(fd_compared > 0, "no chain");
+    // Models without couplers (the components fixtures) have no chain to difference along.
+    assert!(fd_compared > 0 || r.dependent.is_empty(), "no chain");
     assert!(
         fd_excess < 1.0,
         "finite differences: {fd_excess:.2} of the tolerance"
@@ -399,32 +412,31 @@ fn rajagopal_models_equal_compute_moment_arm() {
     }
 }
 
-/// The fixtures of opensim-core's models (`opensim-core_*_arms.json`).
-fn opensim_core_fixtures() -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(fixture(""))
+/// The fixtures of opensim-core's models in `tests/fixtures/<dir>` (`opensim-core_*_arms.json`).
+fn opensim_core_fixtures(dir: &str) -> Vec<PathBuf> {
+    let mut paths: Vec<PathBuf> = std::fs::read_dir(fixture_in(dir, ""))
         .expect("fixtures")
-        .map(|e| e.expect("entry").file_name().into_string().expect("UTF-8"))
-        .filter(|n| n.starts_with("opensim-core_") && n.ends_with("_arms.json"))
+        .map(|e| e.expect("entry").path())
+        .filter(|p| {
+            let n = p.file_name().and_then(|n| n.to_str()).unwrap_or_default();
+            n.starts_with("opensim-core_") && n.ends_with("_arms.json")
+        })
         .collect();
-    names.sort();
-    names
+    paths.sort();
+    paths
 }
 
-/// opensim-core's models with couplers and muscles (the list in the script), read from a
-/// checkout of opensim-core at `TALUS_OPENSIM_CORE`: the Rajagopal family, gait models whose
-/// knee translations and patella are coupled, and OpenSim's own moment-arm tests with
-/// constraints (moving path points on coupled coordinates; a dependent whose coupler's slope
-/// is 0, not a number as OpenSim's).
-#[test]
-fn opensim_core_models_equal_compute_moment_arm() {
+/// Checks every opensim-core fixture of `tests/fixtures/<dir>` against its model, read from a
+/// checkout of opensim-core at `TALUS_OPENSIM_CORE` (skipped with the reason printed without).
+fn check_opensim_core(dir: &str) {
     let Some(root) = std::env::var_os("TALUS_OPENSIM_CORE").map(PathBuf::from) else {
         eprintln!("SKIP opensim-core models: set TALUS_OPENSIM_CORE to a checkout of opensim-core");
         return;
     };
-    let names = opensim_core_fixtures();
-    assert!(!names.is_empty(), "no opensim-core fixtures");
-    for name in names {
-        let r = reference(&name);
+    let paths = opensim_core_fixtures(dir);
+    assert!(!paths.is_empty(), "no opensim-core fixtures in {dir}");
+    for p in paths {
+        let r = reference_at(&p);
         let path = root.join(&r.model);
         if !path.is_file() {
             eprintln!("SKIP {}: not in {}", r.model, root.display());
@@ -432,4 +444,23 @@ fn opensim_core_models_equal_compute_moment_arm() {
         }
         check(&path, &r);
     }
+}
+
+/// opensim-core's models with couplers and muscles (the list in the script): the Rajagopal
+/// family, gait models whose knee translations and patella are coupled, and OpenSim's own
+/// moment-arm tests with constraints (moving path points on coupled coordinates; a dependent
+/// whose coupler's slope is 0, not a number as OpenSim's).
+#[test]
+fn opensim_core_models_equal_compute_moment_arm() {
+    check_opensim_core("couplers");
+}
+
+/// opensim-core's models whose muscles are declared under `<components>`, not in the
+/// `ForceSet` (fixtures from `tools/opensim_components_reference.py` in
+/// `tests/fixtures/components/`: the Moco 2-D walking model's 18 DeGroote-Fregly muscles).
+/// Before talus read forces from `<components>`, the model had no muscle and this failed on
+/// the muscle count.
+#[test]
+fn opensim_core_component_forces_equal_compute_moment_arm() {
+    check_opensim_core("components");
 }
