@@ -4,8 +4,10 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
+use talus_osim::id_forces::{LeftOutForce, forces_id_leaves_out, left_out_message};
 use talus_osim::setup::{IdSetup, Located};
 use talus_tools::id::{IdInput, IdOutput, IdSettings};
+use talus_trial::WarningCode;
 
 use crate::plan::{FilePlan, Outputs};
 use crate::report::{Global, Summary, print_tool_warnings};
@@ -159,6 +161,9 @@ struct IdInputs {
     coordinates: talus_io::Table,
     /// The external loads (none when the job has no ExternalLoads file).
     loads: talus_trial::Loads,
+    /// The forces OpenSim's tool would apply with the job's `forces_to_exclude` that talus
+    /// leaves out.
+    left_out: Vec<LeftOutForce>,
 }
 
 /// Reads the model (printing its load warnings), the coordinates and the external loads with
@@ -195,6 +200,7 @@ fn read_inputs(job: &IdJob) -> Result<IdInputs> {
         }
     };
     Ok(IdInputs {
+        left_out: forces_id_leaves_out(&lm.document, &job.settings.forces_to_exclude),
         model: lm.model,
         coordinates,
         loads,
@@ -235,9 +241,13 @@ pub fn compute(job: &IdJob) -> Result<IdOutput> {
             pb.set_position(done as u64);
         }
     };
-    let out = run_tool(job, &inputs, &mut report)?;
+    let mut out = run_tool(job, &inputs, &mut report)?;
     if let Some(pb) = bar {
         pb.finish_and_clear();
+    }
+    if let Some(m) = left_out_message(&inputs.left_out) {
+        out.diagnostics
+            .warn(WarningCode::Unsupported, None, None, m);
     }
     Ok(out)
 }

@@ -284,6 +284,7 @@ fn parse_document<'a, 'input>(ctx: &mut Ctx<'a, 'input>) -> Res<OsimDocument> {
     };
     let markers = read_markers(ctx, &links, model)?;
     let constraints = read_constraints(ctx, &links, model)?;
+    let force_set_len = set_objects(model, "ForceSet").len();
     let forces = read_forces(ctx, &links, model, &comps)?;
     warn_unused_sets(ctx, model);
 
@@ -303,6 +304,7 @@ fn parse_document<'a, 'input>(ctx: &mut Ctx<'a, 'input>) -> Res<OsimDocument> {
         markers,
         constraints,
         forces,
+        force_set_len,
         warnings: Vec::new(),
     })
 }

@@ -4,6 +4,8 @@
 //!   semantics) with line numbers and warnings;
 //! * [`convert`]: `OsimDocument -> Model` ([`load_model`]);
 //! * [`export`]: any `Model` to an OpenSim 4 `.osim` ([`write_osim`]);
+//! * [`id_forces`]: the forces OpenSim's `InverseDynamicsTool` applies that talus's ID
+//!   leaves out;
 //! * [`setup`]: typed readings of the tool setups (inverse kinematics, inverse dynamics,
 //!   scaling, analyses), of standalone marker and IK task sets and of ExternalLoads files
 //!   (with the [`talus_trial::Loads`] they make from their data), every value with its line.
@@ -18,6 +20,7 @@ pub mod convert;
 
 pub use convert::{LoadedModel, load_model, to_model};
 pub mod export;
+pub mod id_forces;
 pub mod setup;
 
 pub use export::{model_to_osim_string, polynomial_law_curve, write_osim};

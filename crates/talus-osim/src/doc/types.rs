@@ -35,8 +35,11 @@ pub struct OsimDocument {
     pub markers: Vec<Marker>,
     /// Supported constraints in file order (others are in `warnings`).
     pub constraints: Vec<CoordinateCouplerConstraint>,
-    /// Every force of the `ForceSet`, in file order.
+    /// Every force: the `ForceSet`'s in file order, then those declared under `<components>`
+    /// (depth first).
     pub forces: Vec<Force>,
+    /// How many of `forces` (the first ones) are the `ForceSet`'s.
+    pub force_set_len: usize,
     /// Everything read but not modelled by talus, and suspicious but legal data.
     pub warnings: Vec<Warning>,
 }
