@@ -12,11 +12,13 @@
 //! What it does not do: kinematics, dynamics and force laws (talus-dynamics), file formats
 //! (talus-io, talus-osim).
 
+pub mod coordinate_force;
 pub mod edit;
 pub mod function;
 pub mod model;
 pub mod spatial;
 
+pub use coordinate_force::{CoordinateForce, CoordinateForceLaw};
 pub use function::{CubicSpline, Function, PiecewiseLinear, SplineKind};
 pub use model::*;
 pub use spatial::{Mat3, Transform, Vec3};

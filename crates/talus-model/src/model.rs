@@ -611,6 +611,7 @@ pub struct Model {
     pub(crate) muscles: Vec<Muscle>,
     pub(crate) wrap_objects: Vec<WrapObject>,
     pub(crate) couplers: Vec<CoordinateCoupler>,
+    pub(crate) coordinate_forces: Vec<crate::CoordinateForce>,
     pub(crate) body_names: HashMap<String, BodyId>,
     pub(crate) coord_names: HashMap<String, CoordId>,
     pub(crate) marker_names: HashMap<String, MarkerId>,
@@ -636,6 +637,10 @@ impl Model {
     /// Markers.
     pub fn markers(&self) -> &[Marker] {
         &self.markers
+    }
+    /// Generalized forces on single coordinates (springs, limit forces), in the order added.
+    pub fn coordinate_forces(&self) -> &[crate::CoordinateForce] {
+        &self.coordinate_forces
     }
     /// Ligaments.
     pub fn ligaments(&self) -> &[Ligament] {
@@ -1075,6 +1080,7 @@ pub struct ModelBuilder {
     muscles: Vec<(Muscle, PathSpec)>,
     wraps: Vec<WrapObjectSpec>,
     couplers: Vec<(String, String, String, Function, bool)>,
+    coordinate_forces: Vec<(String, &'static str, String, crate::CoordinateForceLaw)>,
 }
 
 impl ModelBuilder {
@@ -1129,6 +1135,18 @@ impl ModelBuilder {
     ) -> &mut Self {
         self.ligaments
             .push((name.into(), path, resting_length, law));
+        self
+    }
+    /// Adds a generalized force of OpenSim class `kind` on the coordinate named `coordinate`.
+    pub fn add_coordinate_force(
+        &mut self,
+        name: impl Into<String>,
+        kind: &'static str,
+        coordinate: impl Into<String>,
+        law: crate::CoordinateForceLaw,
+    ) -> &mut Self {
+        self.coordinate_forces
+            .push((name.into(), kind, coordinate.into(), law));
         self
     }
     /// Adds a path actuator.
@@ -1202,6 +1220,15 @@ impl ModelBuilder {
         let (wrap_objects, wrap_names) = self.resolve_wraps(&names)?;
         let (ligaments, actuators, muscles) = self.resolve_forces(&names, &wrap_names)?;
         let couplers = self.resolve_couplers(&names)?;
+        let mut coordinate_forces = Vec::with_capacity(self.coordinate_forces.len());
+        for (name, kind, coord, law) in &self.coordinate_forces {
+            coordinate_forces.push(crate::CoordinateForce {
+                name: name.clone(),
+                kind,
+                coordinate: names.coord(coord, &format!("{kind} '{name}'"))?,
+                law: *law,
+            });
+        }
         let support = supports(&bodies, &joints);
         let angular_velocity_joints = joints
             .iter()
@@ -1221,6 +1248,7 @@ impl ModelBuilder {
             muscles,
             wrap_objects,
             couplers,
+            coordinate_forces,
             body_names: names.bodies,
             coord_names: names.coords,
             marker_names,

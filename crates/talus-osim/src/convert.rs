@@ -560,11 +560,61 @@ fn add_forces(
                 line: s.line,
                 message: "PathSpring is not modelled yet; ignored".into(),
             }),
+            Force::Coordinate(c) if c.applies_force => {
+                mb.add_coordinate_force(
+                    c.name.clone(),
+                    c.params.type_name(),
+                    c.coordinate.clone(),
+                    coordinate_force_law(d, c),
+                );
+            }
+            Force::Coordinate(_) => {}
             // Named once, by the reader, where it kept the force by type and name.
             Force::Unsupported(_) => {}
         }
     }
     Ok(())
+}
+
+/// A coordinate force's law in SI units: OpenSim's `CoordinateLimitForce` takes its limits and
+/// transition in degrees and its stiffness and damping per degree for a rotational coordinate
+/// (`extendConnectToModel`: `w` = pi/180, limits times `w`, stiffness and damping over `w`).
+fn coordinate_force_law(d: &OsimDocument, c: &doc::CoordinateForce) -> tm::CoordinateForceLaw {
+    match c.params {
+        doc::CoordinateForceParams::Spring {
+            stiffness,
+            rest_length,
+            viscosity,
+        } => tm::CoordinateForceLaw::Spring {
+            stiffness,
+            rest_length,
+            viscosity,
+        },
+        doc::CoordinateForceParams::Limit {
+            upper_stiffness,
+            upper_limit,
+            lower_stiffness,
+            lower_limit,
+            damping,
+            transition,
+        } => {
+            let rotational = d
+                .joints
+                .iter()
+                .flat_map(|j| &j.coordinates)
+                .find(|k| k.name == c.coordinate)
+                .is_some_and(|k| k.motion_type == doc::MotionType::Rotational);
+            let w = if rotational { 1f64.to_radians() } else { 1.0 };
+            tm::CoordinateForceLaw::Limit {
+                upper_limit: w * upper_limit,
+                upper_stiffness: upper_stiffness / w,
+                lower_limit: w * lower_limit,
+                lower_stiffness: lower_stiffness / w,
+                damping: damping / w,
+                transition: w * transition,
+            }
+        }
+    }
 }
 
 /// Stage 5: wrap objects (ground's, then each body's) with OpenSim's checks.

@@ -7,8 +7,9 @@
 //! (keywords case-insensitive); otherwise a `ForceSet` group or force of that name
 //! (case-sensitive). It never reaches a force declared under `<components>`: those always
 //! apply, muscles included (at the state's default activation and fibre length).
-//! talus computes gravity, external loads and ligaments (`Ligament`,
-//! `Blankevoort1991Ligament`) in ID; every other force is left out.
+//! talus computes gravity, external loads, ligaments (`Ligament`,
+//! `Blankevoort1991Ligament`), `SpringGeneralizedForce` and `CoordinateLimitForce` in ID;
+//! every other force is left out.
 //! `ForceSet` groups are not read by talus: a group name in `forces_to_exclude` matches no
 //! force here (talus's ID warns that it names none).
 
@@ -73,7 +74,10 @@ pub fn left_out_message(left: &[LeftOutForce]) -> Option<String> {
 
 /// Whether talus's inverse dynamics computes this force type.
 fn computed_by_talus(f: &Force) -> bool {
-    matches!(f, Force::Ligament(_) | Force::Blankevoort(_))
+    matches!(
+        f,
+        Force::Ligament(_) | Force::Blankevoort(_) | Force::Coordinate(_)
+    )
 }
 
 /// Whether the force applies at all (`appliesForce`; read for the path forces).
@@ -84,6 +88,7 @@ fn applies(f: &Force) -> bool {
         Force::PathSpring(s) => s.applies_force,
         Force::Ligament(l) => l.applies_force,
         Force::Blankevoort(l) => l.applies_force,
+        Force::Coordinate(c) => c.applies_force,
         Force::Unsupported(_) => true,
     }
 }

@@ -1,7 +1,9 @@
 //! `talus_osim::doc` on small hand-written documents: the 3.x → 4 conversion rules taken from
 //! opensim-core's XML updaters, frame chaining, functions, warnings and error positions.
 
-use talus_osim::doc::{Force, Function, JointType, MotionType, OsimDocument, PathPointKind};
+use talus_osim::doc::{
+    CoordinateForceParams, Force, Function, JointType, MotionType, OsimDocument, PathPointKind,
+};
 
 /// 1-based line of the first occurrence of `needle` (plain text search, independent of the parser).
 fn line_of(text: &str, needle: &str) -> u32 {
@@ -290,7 +292,7 @@ fn v4_marker_and_path_point_on_offset_frame_are_expressed_in_the_body() {
 <ConditionalPathPoint name="p2"><socket_parent_frame>/bodyset/b</socket_parent_frame><location>0 0 1</location>
 <socket_coordinate>/jointset/j/q</socket_coordinate><range>-0.5 0.5</range></ConditionalPathPoint>
 </objects></PathPointSet></GeometryPath><optimal_force>50</optimal_force></PathActuator>
-<CoordinateLimitForce name="lim"><coordinate>q</coordinate></CoordinateLimitForce>
+<ExpressionBasedCoordinateForce name="lim"><coordinate>q</coordinate></ExpressionBasedCoordinateForce>
 </objects></ForceSet>"#;
     let text = v4("", CHILD_B, extra);
     let d = parse(&text);
@@ -334,12 +336,12 @@ fn v4_marker_and_path_point_on_offset_frame_are_expressed_in_the_body() {
     let Some(Force::Unsupported(u)) = d.force("lim") else {
         panic!("lim")
     };
-    assert_eq!(u.force_type, "CoordinateLimitForce");
-    assert_eq!(u.line, line_of(&text, "<CoordinateLimitForce"));
+    assert_eq!(u.force_type, "ExpressionBasedCoordinateForce");
+    assert_eq!(u.line, line_of(&text, "<ExpressionBasedCoordinateForce"));
     assert!(
         d.warnings
             .iter()
-            .any(|w| w.element_type == "CoordinateLimitForce" && w.name == "lim")
+            .any(|w| w.element_type == "ExpressionBasedCoordinateForce" && w.name == "lim")
     );
 }
 
@@ -775,7 +777,8 @@ fn v4_forces_in_components_and_nested_components_are_read() {
     let extra = format!(
         r#"<components>
 <DeGrooteFregly2016Muscle name="m"><max_isometric_force>900</max_isometric_force>{}</DeGrooteFregly2016Muscle>
-<CoordinateLimitForce name="lim"><coordinate>q</coordinate></CoordinateLimitForce>
+<CoordinateLimitForce name="lim"><coordinate>q</coordinate><upper_limit>20</upper_limit></CoordinateLimitForce>
+<ExpressionBasedCoordinateForce name="ebcf"><coordinate>q</coordinate></ExpressionBasedCoordinateForce>
 <Component name="grp"><components><PathActuator name="act">{}</PathActuator></components></Component>
 </components>
 <ForceSet name="forceset"><objects><Thelen2003Muscle name="fs">{}</Thelen2003Muscle></objects></ForceSet>"#,
@@ -786,7 +789,23 @@ fn v4_forces_in_components_and_nested_components_are_read() {
     let text = v4("", CHILD_B, &extra);
     let d = parse(&text);
     let names: Vec<&str> = d.forces.iter().map(|f| f.name()).collect();
-    assert_eq!(names, ["fs", "m", "lim", "act"]);
+    assert_eq!(names, ["fs", "m", "lim", "ebcf", "act"]);
+    assert_eq!(d.force_set_len, 1);
+    // CoordinateLimitForce: OpenSim's defaults where absent, values as written (degrees).
+    let Some(Force::Coordinate(lim)) = d.force("lim") else {
+        panic!("lim")
+    };
+    assert_eq!(
+        lim.params,
+        CoordinateForceParams::Limit {
+            upper_stiffness: 1.0,
+            upper_limit: 20.0,
+            lower_stiffness: 1.0,
+            lower_limit: 0.0,
+            damping: 0.001,
+            transition: 0.1
+        }
+    );
     let Some(Force::Muscle(m)) = d.force("m") else {
         panic!("m")
     };
@@ -811,7 +830,23 @@ fn v4_forces_in_components_and_nested_components_are_read() {
     let (model, warnings) = talus_osim::to_model(&d).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(model.muscles().len(), 2);
     // to_model's warnings begin with the reader's.
-    let lim: Vec<_> = warnings.iter().filter(|w| w.name == "lim").collect();
-    assert_eq!(lim.len(), 1, "{lim:?}");
-    assert_eq!(lim[0].line, line_of(&text, "<CoordinateLimitForce"));
+    let ebcf: Vec<_> = warnings.iter().filter(|w| w.name == "ebcf").collect();
+    assert_eq!(ebcf.len(), 1, "{ebcf:?}");
+    assert_eq!(
+        ebcf[0].line,
+        line_of(&text, "<ExpressionBasedCoordinateForce")
+    );
+    assert!(!warnings.iter().any(|w| w.name == "lim"), "{warnings:?}");
+    assert_eq!(model.coordinate_forces().len(), 1);
+    // OpenSim's ID excludes ForceSet forces only: with `All`, every force under <components>
+    // that talus does not compute is named (the muscle and the expression-based force; the
+    // path actuator too), the ForceSet's muscle not.
+    let left = talus_osim::id_forces::forces_id_leaves_out(&d, &["All".to_string()]);
+    let left: Vec<&str> = left.iter().map(|f| f.name.as_str()).collect();
+    assert_eq!(left, ["m", "ebcf", "act"]);
+    let left = talus_osim::id_forces::forces_id_leaves_out(&d, &["Muscles".to_string()]);
+    assert_eq!(left.len(), 3, "{left:?}");
+    let left = talus_osim::id_forces::forces_id_leaves_out(&d, &[]);
+    assert_eq!(left[0].name, "fs");
+    assert!(!left[0].in_components);
 }

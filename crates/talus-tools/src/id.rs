@@ -13,11 +13,15 @@
 //! 3. External loads: every force, point and torque component a cubic GCV spline over the
 //!    loads' times ([`LoadFunctions`]), evaluated at each output time; forces and points expressed in a body are re-expressed in
 //!    ground at the current pose.
-//! 4. Applied forces: gravity, external loads and ligaments (unless excluded; their share by
-//!    [`crate::ligament_forces::LigamentKernel`]); muscles and
+//! 4. Applied forces: gravity, external loads, ligaments (unless excluded; their share by
+//!    [`crate::ligament_forces::LigamentKernel`]) and the model's coordinate forces
+//!    (`SpringGeneralizedForce`, `CoordinateLimitForce`, unless excluded by name or `All`;
+//!    each at the coordinate's value and speed, OpenSim's `calcLimitForce` /
+//!    `computeForceMagnitude`); muscles and
 //!    path actuators produce no force here (OpenSim's ID setups exclude muscles; an actuator's
 //!    default control is 0).
-//! 5. `tau = M qdd + C - G - J^T F_ext - tau_ligaments` by RNEA, one workspace per thread.
+//! 5. `tau = M qdd + C - G - J^T F_ext - tau_ligaments - tau_coordinate_forces` by RNEA, one
+//!    workspace per thread.
 
 use serde::{Deserialize, Serialize};
 use talus_dynamics::{BodyLoad, Workspace, inverse_dynamics};
@@ -88,6 +92,10 @@ pub struct IdOutput {
     /// Generalized forces of the ligaments (included in `generalized_forces`' balance), same
     /// columns; `None` when no ligament applies force.
     pub ligament_forces: Option<Table>,
+    /// Each applied coordinate force's generalized force on its coordinate (N m or N), one
+    /// column per force named as the force, at the output times (included in
+    /// `generalized_forces`' balance); `None` when none applies.
+    pub coordinate_forces: Option<Table>,
     /// Warnings: missing coordinates, forces named for exclusion that do not exist.
     pub diagnostics: Diagnostics,
 }
@@ -109,6 +117,17 @@ impl IdOutput {
     }
 }
 
+/// Which coordinate forces apply after `forces_to_exclude` (`All`, or by name).
+fn applied_coordinate_forces(model: &Model, exclude: &[String]) -> Vec<usize> {
+    (0..model.coordinate_forces().len())
+        .filter(|&i| {
+            !exclude
+                .iter()
+                .any(|e| e.eq_ignore_ascii_case("ALL") || *e == model.coordinate_forces()[i].name)
+        })
+        .collect()
+}
+
 /// Which ligaments apply force after `forces_to_exclude` (warnings into `warnings`).
 fn applied_ligaments(model: &Model, exclude: &[String], warnings: &mut Diagnostics) -> Vec<bool> {
     let mut lig_on = vec![true; model.ligaments().len()];
@@ -126,6 +145,7 @@ fn applied_ligaments(model: &Model, exclude: &[String], warnings: &mut Diagnosti
                     lig_on[k] = false;
                 } else if !model.muscles().iter().any(|m| &m.name == e)
                     && !model.actuators().iter().any(|a| &a.name == e)
+                    && !model.coordinate_forces().iter().any(|c| &c.name == e)
                 {
                     warnings.warn(
                         WarningCode::NotFound,
@@ -306,7 +326,9 @@ pub fn run_with_progress(
         .iter()
         .any(|x| *x)
         .then(|| LigamentKernel::new(model, &lig_on));
+    let coord_on = applied_coordinate_forces(model, &settings.forces_to_exclude);
     let nf = traj.nframes();
+    let mut tau_coord = Vec::with_capacity(nf * coord_on.len());
     let mut ws = Workspace::new(model);
     let mut loads = Vec::new();
     let mut tau = Vec::with_capacity(nf * nq);
@@ -342,6 +364,13 @@ pub fn run_with_progress(
             }
             tau_lig.extend(lt);
         }
+        for &i in &coord_on {
+            let c = &model.coordinate_forces()[i];
+            let k = c.coordinate.index();
+            let g = c.law.generalized_force(q[k], u[k]);
+            row[k] -= g;
+            tau_coord.push(g);
+        }
         tau.extend(row);
         if f % 64 == 63 || f + 1 == nf {
             progress(f + 1, nf);
@@ -351,15 +380,26 @@ pub fn run_with_progress(
     let time = traj.time();
     let ligament_forces =
         kernel.map(|_| result_table("ligament generalized forces", labels.clone(), time, tau_lig));
+    let coordinate_forces = (!coord_on.is_empty()).then(|| {
+        let names = coord_on
+            .iter()
+            .map(|&i| model.coordinate_forces()[i].name.clone())
+            .collect();
+        result_table("coordinate forces", names, time, tau_coord)
+    });
     let generalized_forces = result_table("Inverse Dynamics Generalized Forces", labels, time, tau);
     crate::finite::trajectory("ID coordinates", &traj)?;
     crate::finite::table("ID generalized forces", &generalized_forces)?;
     if let Some(t) = &ligament_forces {
         crate::finite::table("ID ligament generalized forces", t)?;
     }
+    if let Some(t) = &coordinate_forces {
+        crate::finite::table("ID coordinate forces", t)?;
+    }
     Ok(IdOutput {
         generalized_forces,
         ligament_forces,
+        coordinate_forces,
         trajectory: traj,
         diagnostics: warnings,
     })

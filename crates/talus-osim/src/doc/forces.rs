@@ -5,9 +5,9 @@ use super::tree::Node;
 use super::frames::{Refs, Resolved, to_body};
 use super::function::function_property;
 use super::types::{
-    BlankevoortLigament, CoordinateCouplerConstraint, Force, Function, GeometryPath, Ligament,
-    Marker, MovingAxis, Muscle, PathActuator, PathPoint, PathPointKind, PathSpring, PathWrap,
-    UnsupportedForce, WrapObject, WrapShape,
+    BlankevoortLigament, CoordinateCouplerConstraint, CoordinateForce, CoordinateForceParams,
+    Force, Function, GeometryPath, Ligament, Marker, MovingAxis, Muscle, PathActuator, PathPoint,
+    PathPointKind, PathSpring, PathWrap, UnsupportedForce, WrapObject, WrapShape,
 };
 use super::xml::{Ctx, Res, child, comp_name, elements, name_of, set_objects, text};
 
@@ -248,6 +248,9 @@ pub(crate) fn parse_force(
 ) -> Res<Force> {
     let tag = node.tag_name();
     let name = comp_name(node);
+    if matches!(tag, "SpringGeneralizedForce" | "CoordinateLimitForce") {
+        return parse_coordinate_force(ctx, links, node);
+    }
     let is_path_force = tag.contains("Muscle")
         || matches!(
             tag,
@@ -357,6 +360,42 @@ pub(crate) fn parse_force(
         }),
         _ => Force::Muscle(parse_muscle(ctx, node, name, applies, path, links.version)?),
     })
+}
+
+/// A `SpringGeneralizedForce` or `CoordinateLimitForce` (its coordinate must exist).
+fn parse_coordinate_force(ctx: &mut Ctx, links: &Links, node: Node) -> Res<Force> {
+    let name = comp_name(node);
+    let c = ctx.req_child(node, "coordinate")?;
+    let coordinate = text(c);
+    if !links.refs.coord_names.contains(&coordinate) {
+        return Err(ctx.err(
+            c,
+            format!("coordinate '{coordinate}' does not exist in the model"),
+        ));
+    }
+    let params = if node.tag_name() == "SpringGeneralizedForce" {
+        CoordinateForceParams::Spring {
+            stiffness: ctx.f64_or(node, "stiffness", 0.0)?,
+            rest_length: ctx.f64_or(node, "rest_length", 0.0)?,
+            viscosity: ctx.f64_or(node, "viscosity", 0.0)?,
+        }
+    } else {
+        CoordinateForceParams::Limit {
+            upper_stiffness: ctx.f64_or(node, "upper_stiffness", 1.0)?,
+            upper_limit: ctx.f64_or(node, "upper_limit", 0.0)?,
+            lower_stiffness: ctx.f64_or(node, "lower_stiffness", 1.0)?,
+            lower_limit: ctx.f64_or(node, "lower_limit", 0.0)?,
+            damping: ctx.f64_or(node, "damping", 0.001)?,
+            transition: ctx.f64_or(node, "transition", 0.1)?,
+        }
+    };
+    Ok(Force::Coordinate(CoordinateForce {
+        applies_force: applies_force(ctx, node)?,
+        coordinate,
+        params,
+        line: ctx.line(node),
+        name,
+    }))
 }
 
 fn parse_muscle(

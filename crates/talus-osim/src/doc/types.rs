@@ -451,6 +451,9 @@ pub enum Force {
     PathActuator(PathActuator),
     /// `PathSpring`.
     PathSpring(PathSpring),
+    /// `SpringGeneralizedForce` or `CoordinateLimitForce`: a generalized force on one
+    /// coordinate.
+    Coordinate(CoordinateForce),
     /// Any other force, kept by type and name only.
     Unsupported(UnsupportedForce),
 }
@@ -464,6 +467,7 @@ impl Force {
             Force::Blankevoort(l) => &l.name,
             Force::PathActuator(a) => &a.name,
             Force::PathSpring(s) => &s.name,
+            Force::Coordinate(c) => &c.name,
             Force::Unsupported(u) => &u.name,
         }
     }
@@ -476,6 +480,7 @@ impl Force {
             Force::Blankevoort(_) => "Blankevoort1991Ligament",
             Force::PathActuator(_) => "PathActuator",
             Force::PathSpring(_) => "PathSpring",
+            Force::Coordinate(c) => c.params.type_name(),
             Force::Unsupported(u) => &u.force_type,
         }
     }
@@ -488,7 +493,64 @@ impl Force {
             Force::Blankevoort(l) => Some(&l.path),
             Force::PathActuator(a) => Some(&a.path),
             Force::PathSpring(s) => Some(&s.path),
-            Force::Unsupported(_) => None,
+            Force::Coordinate(_) | Force::Unsupported(_) => None,
+        }
+    }
+}
+
+/// A generalized force on one coordinate, its properties as written (OpenSim's units:
+/// `CoordinateLimitForce`'s limits and transition in degrees, stiffness and damping per
+/// degree, for a rotational coordinate).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CoordinateForce {
+    /// Name.
+    pub name: String,
+    /// `appliesForce`.
+    pub applies_force: bool,
+    /// The coordinate's name.
+    pub coordinate: String,
+    /// The type's properties.
+    pub params: CoordinateForceParams,
+    /// 1-based line.
+    pub line: u32,
+}
+
+/// The properties of a [`CoordinateForce`] (OpenSim's defaults where absent).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum CoordinateForceParams {
+    /// `SpringGeneralizedForce` (defaults 0).
+    Spring {
+        /// `stiffness`.
+        stiffness: f64,
+        /// `rest_length`.
+        rest_length: f64,
+        /// `viscosity`.
+        viscosity: f64,
+    },
+    /// `CoordinateLimitForce` (defaults: stiffnesses 1, limits 0, damping 0.001,
+    /// transition 0.1).
+    Limit {
+        /// `upper_stiffness`.
+        upper_stiffness: f64,
+        /// `upper_limit`.
+        upper_limit: f64,
+        /// `lower_stiffness`.
+        lower_stiffness: f64,
+        /// `lower_limit`.
+        lower_limit: f64,
+        /// `damping`.
+        damping: f64,
+        /// `transition`.
+        transition: f64,
+    },
+}
+
+impl CoordinateForceParams {
+    /// The OpenSim class.
+    pub fn type_name(&self) -> &'static str {
+        match self {
+            CoordinateForceParams::Spring { .. } => "SpringGeneralizedForce",
+            CoordinateForceParams::Limit { .. } => "CoordinateLimitForce",
         }
     }
 }

@@ -1,0 +1,149 @@
+//! Coordinate forces in inverse dynamics against OpenSim 4.6's InverseDynamicsTool (fixtures
+//! from `tools/opensim_coordinate_forces_reference.py` in `tests/fixtures/coordinate_forces/`):
+//! a hip-knee-slider model with CoordinateLimitForces on a rotational coordinate (OpenSim's
+//! per-degree properties) and on a translational one, and SpringGeneralizedForces, two in the
+//! ForceSet and two under `<components>`; a smooth motion drives every limit force through
+//! both limits and their transitions.
+//! * the generalized forces with OpenSim's default setup (`Muscles` excluded: every
+//!   coordinate force applies) equal OpenSim's to 1e-6 of each column's peak;
+//! * each force's own generalized force (`IdOutput::coordinate_forces`), summed per
+//!   coordinate, equals the difference of OpenSim's results with and without the forces;
+//! * excluding one by name, or `All`, leaves it out.
+//!
+//! No shared data needed.
+
+use std::path::PathBuf;
+
+use talus_model::Model;
+use talus_tools::IdSettings;
+use talus_tools::id::{IdInput, IdOutput};
+use talus_trial::{Loads, Table};
+
+fn fixture(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures/coordinate_forces")
+        .join(name)
+}
+
+fn model() -> Model {
+    talus_osim::load_model(fixture("coordinate_forces.osim"))
+        .expect("coordinate_forces.osim")
+        .model
+}
+
+fn id(m: &Model, exclude: &[&str]) -> IdOutput {
+    let coords: Table =
+        talus_io::read_sto(fixture("coordinate_forces_motion.mot")).expect("motion");
+    let settings = IdSettings {
+        lowpass_cutoff_hz: -1.0,
+        forces_to_exclude: exclude.iter().map(|s| s.to_string()).collect(),
+        ..Default::default()
+    };
+    talus_tools::id::run(
+        m,
+        &IdInput {
+            coordinates: &coords,
+            loads: &Loads::none(),
+        },
+        &settings,
+    )
+    .expect("id")
+}
+
+/// Per column of `theirs`: label, largest |ours - theirs|, peak |theirs|.
+fn compare(ours: &Table, theirs: &Table) -> Vec<(String, f64, f64)> {
+    assert_eq!(ours.labels, theirs.labels, "labels");
+    assert_eq!(ours.nrows(), theirs.nrows(), "rows");
+    let nc = theirs.ncols();
+    (0..nc)
+        .map(|c| {
+            let (mut worst, mut peak) = (0.0f64, 0.0f64);
+            for r in 0..theirs.nrows() {
+                let b = theirs.data[r * nc + c];
+                worst = worst.max((ours.row(r)[c] - b).abs());
+                peak = peak.max(b.abs());
+            }
+            (theirs.labels[c].clone(), worst, peak)
+        })
+        .collect()
+}
+
+#[test]
+fn coordinate_forces_equal_inverse_dynamics_tool() {
+    let m = model();
+    assert_eq!(
+        m.coordinate_forces().len(),
+        4,
+        "two in the ForceSet, two in <components>"
+    );
+    let out = id(&m, &["Muscles"]);
+    let theirs = talus_io::read_sto(fixture("coordinate_forces_id.sto")).expect("OpenSim ID");
+    for (label, worst, peak) in compare(&out.generalized_forces, &theirs) {
+        eprintln!("{label}: max |talus - OpenSim| {worst:.2e} (peak {peak:.3e})");
+        // OpenSim prints 8 decimals; 1e-6 of the peak is the bar (issue 13).
+        assert!(worst <= 1e-6 * peak, "{label}: {worst:e} of peak {peak:e}");
+    }
+
+    // Each force's share: OpenSim without the forces minus with them is, per coordinate, the
+    // sum of the coordinate forces on it (tau = ... - tau_forces).
+    let off = talus_io::read_sto(fixture("coordinate_forces_id_off.sto")).expect("OpenSim off");
+    let shares = out.coordinate_forces.as_ref().expect("coordinate forces");
+    let mut sums = Table::new(theirs.labels.clone());
+    sums.time = theirs.time.clone();
+    sums.data = vec![0.0; theirs.data.len()];
+    let nc = theirs.ncols();
+    for (j, name) in shares.labels.iter().enumerate() {
+        let f = m
+            .coordinate_forces()
+            .iter()
+            .find(|f| &f.name == name)
+            .expect("force");
+        let c = f.coordinate.index();
+        for r in 0..shares.nrows() {
+            sums.data[r * nc + c] += shares.row(r)[j];
+        }
+    }
+    let mut want = off.clone();
+    for (w, t) in want.data.iter_mut().zip(&theirs.data) {
+        *w -= t;
+    }
+    for (label, worst, peak) in compare(&sums, &want) {
+        eprintln!(
+            "{label}: coordinate forces vs OpenSim's difference {worst:.2e} (peak {peak:.3e})"
+        );
+        // Two printed results subtracted: 1e-8 rounding each.
+        assert!(
+            worst <= 2e-8 + 1e-6 * peak,
+            "{label}: {worst:e} of peak {peak:e}"
+        );
+        assert!(peak > 1.0, "{label}: the motion does not engage its forces");
+    }
+}
+
+#[test]
+fn excluded_coordinate_forces_are_left_out() {
+    let m = model();
+    let all = id(&m, &["Muscles"]);
+    let named = id(&m, &["knee_spring"]);
+    let shares = named.coordinate_forces.as_ref().expect("three left");
+    assert_eq!(
+        shares.labels,
+        ["hip_flex_LimitForce", "foot_limit", "hip_spring"]
+    );
+    let knee = m.find_coordinate("knee_angle").expect("knee").index();
+    let full = all.coordinate_forces.as_ref().expect("four");
+    let j = full
+        .labels
+        .iter()
+        .position(|l| l == "knee_spring")
+        .expect("knee_spring");
+    for r in 0..full.nrows() {
+        let d = named.generalized_forces.row(r)[knee] - all.generalized_forces.row(r)[knee];
+        // Without the spring, ID's torque no longer subtracts it: tau rises by its share.
+        assert!(
+            (d - full.row(r)[j]).abs() <= 1e-9 * (1.0 + d.abs()),
+            "row {r}"
+        );
+    }
+    assert!(id(&m, &["All"]).coordinate_forces.is_none());
+}

@@ -1,0 +1,136 @@
+"""OpenSim 4.6's InverseDynamicsTool on a small model with coordinate forces.
+
+Writes, into crates/talus-tools/tests/fixtures/coordinate_forces/:
+
+* ``coordinate_forces.osim``: ground -> ``thigh`` (PinJoint ``hip``, ``hip_flex``) ->
+  ``shank`` (PinJoint ``knee``, ``knee_angle``) -> ``foot`` (SliderJoint ``slide``, ``foot_tx``),
+  with a CoordinateLimitForce on ``hip_flex`` (limits in degrees, stiffness and damping per
+  degree), a SpringGeneralizedForce on ``knee_angle`` (in the ForceSet), and, under the
+  model's ``<components>``, a CoordinateLimitForce on the translational ``foot_tx`` (metres)
+  and a SpringGeneralizedForce on ``hip_flex``;
+* ``coordinate_forces_motion.mot``: a smooth motion (sums of sines, 201 rows at 100 Hz,
+  degrees for rotations) that drives each coordinate through both limits of its limit force
+  and into their transitions;
+* ``coordinate_forces_id.sto``: the tool with its default ``forces_to_exclude`` (``Muscles``),
+  no filter: every coordinate force applies;
+* ``coordinate_forces_id_off.sto``: the same with every force switched off (``appliesForce``
+  false): the difference to the above is each coordinate's sum of coordinate forces.
+
+Run from any folder (OpenSim writes opensim.log into the current folder, so use a temporary one):
+    cd $(mktemp -d) && /work/main/.venv-osim/bin/python /path/to/tools/opensim_coordinate_forces_reference.py
+"""
+
+import math
+import os
+
+import opensim as osim
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+FIXTURES = os.path.join(HERE, "..", "crates", "talus-tools", "tests", "fixtures",
+                        "coordinate_forces")
+DT = 0.01
+NROWS = 201
+# q(t) = a + b sin(2 pi f t + phi) (degrees for rotations, m for foot_tx).
+MOTION = {
+    "hip_flex": (5.0, 40.0, 0.7, 0.2),
+    "knee_angle": (-40.0, 35.0, 1.1, -0.4),
+    "foot_tx": (0.0, 0.06, 0.9, 0.5),
+}
+
+
+def v3(x, y, z):
+    return osim.Vec3(x, y, z)
+
+
+def build_model():
+    m = osim.Model()
+    m.setName("coordinate_forces")
+    g = m.getGround()
+    thigh = osim.Body("thigh", 8.0, v3(0, -0.2, 0), osim.Inertia(0.12, 0.03, 0.12))
+    shank = osim.Body("shank", 3.5, v3(0, -0.19, 0), osim.Inertia(0.05, 0.005, 0.05))
+    foot = osim.Body("foot", 1.2, v3(0.05, -0.02, 0), osim.Inertia(0.004, 0.004, 0.003))
+    for b in (thigh, shank, foot):
+        m.addBody(b)
+    hip = osim.PinJoint("hip", g, v3(0, 0.9, 0), v3(0, 0, 0), thigh, v3(0, 0, 0), v3(0, 0, 0))
+    hip.updCoordinate().setName("hip_flex")
+    knee = osim.PinJoint("knee", thigh, v3(0, -0.4, 0), v3(0, 0, 0), shank, v3(0, 0, 0),
+                         v3(0, 0, 0))
+    knee.updCoordinate().setName("knee_angle")
+    slide = osim.SliderJoint("slide", shank, v3(0, -0.4, 0), v3(0, 0, 0), foot, v3(0, 0, 0),
+                             v3(0, 0, 0))
+    slide.updCoordinate().setName("foot_tx")
+    for j in (hip, knee, slide):
+        m.addJoint(j)
+    # ForceSet: a limit force on the hip (degrees), a spring on the knee.
+    m.addForce(osim.CoordinateLimitForce("hip_flex", 30.0, 20.0, -15.0, 12.0, 0.5, 4.0))
+    knee_spring = osim.SpringGeneralizedForce("knee_angle")
+    knee_spring.setName("knee_spring")
+    knee_spring.setStiffness(40.0)
+    knee_spring.setRestLength(-0.5)
+    knee_spring.setViscosity(2.0)
+    m.addForce(knee_spring)
+    # <components>: a limit force on the slider (metres), a second spring on the hip.
+    foot_limit = osim.CoordinateLimitForce("foot_tx", 0.03, 5000.0, -0.04, 8000.0, 30.0,
+                                           0.01)
+    foot_limit.setName("foot_limit")
+    m.addComponent(foot_limit)
+    hip_spring = osim.SpringGeneralizedForce("hip_flex")
+    hip_spring.setName("hip_spring")
+    hip_spring.setStiffness(15.0)
+    hip_spring.setRestLength(0.1)
+    hip_spring.setViscosity(0.7)
+    m.addComponent(hip_spring)
+    m.finalizeConnections()
+    return m
+
+
+def write_motion(path):
+    names = list(MOTION)
+    with open(path, "w") as f:
+        f.write("coordinate_forces_motion\nversion=1\nnRows=%d\nnColumns=%d\ninDegrees=yes\n"
+                "endheader\n" % (NROWS, len(names) + 1))
+        f.write("time\t" + "\t".join(names) + "\n")
+        for r in range(NROWS):
+            t = r * DT
+            row = [a + b * math.sin(2 * math.pi * fr * t + ph)
+                   for a, b, fr, ph in MOTION.values()]
+            f.write("%.17g\t" % t + "\t".join("%.17g" % v for v in row) + "\n")
+
+
+def inverse_dynamics(model, motion, out_name):
+    tool = osim.InverseDynamicsTool()
+    tool.setName(out_name)
+    tool.setModel(model)
+    tool.setCoordinatesFileName(motion)
+    tool.setLowpassCutoffFrequency(-1)
+    tool.setStartTime(0.0)
+    tool.setEndTime((NROWS - 1) * DT)
+    excluded = osim.ArrayStr()
+    excluded.append("Muscles")
+    tool.setExcludedForces(excluded)
+    tool.setResultsDir(FIXTURES)
+    tool.setOutputGenForceFileName(out_name)
+    if not tool.run():
+        raise RuntimeError("InverseDynamicsTool failed for " + out_name)
+
+
+def main():
+    os.makedirs(FIXTURES, exist_ok=True)
+    path = os.path.join(FIXTURES, "coordinate_forces.osim")
+    build_model().printToXML(path)
+    motion = os.path.join(FIXTURES, "coordinate_forces_motion.mot")
+    write_motion(motion)
+    model = osim.Model(path)
+    inverse_dynamics(model, motion, "coordinate_forces_id.sto")
+    off = osim.Model(path)
+    off.finalizeFromProperties()
+    paths = [c.getAbsolutePathString() for c in off.getComponentsList()
+             if osim.Force.safeDownCast(c) is not None]
+    for p in paths:
+        osim.Force.safeDownCast(off.updComponent(p)).set_appliesForce(False)
+    print(f"switched off {len(paths)} forces")
+    inverse_dynamics(off, motion, "coordinate_forces_id_off.sto")
+
+
+if __name__ == "__main__":
+    main()
