@@ -16,10 +16,20 @@ Writes, into crates/talus-tools/tests/fixtures/coordinate_forces/:
 * ``coordinate_forces_id_off.sto``: the same with every force switched off (``appliesForce``
   false): the difference to the above is each coordinate's sum of coordinate forces.
 
+With ``OPENSIM_CORE`` set to a checkout of opensim-core, also, per model of
+``OPENSIM_CORE_MODELS`` (public opensim-core repository, Apache-2.0; read there, not copied),
+``opensim-core_<model>_motion.mot`` (every unlocked coordinate a sine; one with a
+CoordinateLimitForce sweeps 2 transitions beyond both its limits, the others +-10 degrees or
++-2 cm about their default), ``opensim-core_<model>_id.sto`` (the tool, default
+``forces_to_exclude``, no filter; the types in ``OFF`` switched off first, and named in) and
+``opensim-core_<model>.json`` (``model``: the path in that repository; ``off``: those types).
+
 Run from any folder (OpenSim writes opensim.log into the current folder, so use a temporary one):
-    cd $(mktemp -d) && /work/main/.venv-osim/bin/python /path/to/tools/opensim_coordinate_forces_reference.py
+    cd $(mktemp -d) && OPENSIM_CORE=/path/to/opensim-core /work/main/.venv-osim/bin/python \
+        /path/to/tools/opensim_coordinate_forces_reference.py
 """
 
+import json
 import math
 import os
 
@@ -114,6 +124,72 @@ def inverse_dynamics(model, motion, out_name):
         raise RuntimeError("InverseDynamicsTool failed for " + out_name)
 
 
+# Models of opensim-core with CoordinateLimitForces (and no ScapulothoracicJoint, which talus
+# does not read yet): its ankle-spring gait model (18 muscles, excluded; actuators at zero
+# control) and the Matlab passive walker (its HuntCrossleyForce contacts switched off: talus
+# does not compute contacts yet, and names them).
+OPENSIM_CORE_MODELS = {
+    "Applications/Analyze/tests/resources/subject01_adjusted_spring.osim": [],
+    "Bindings/Java/Matlab/WalkerModel.osim": ["HuntCrossleyForce"],
+}
+
+
+def limit_forces(model):
+    """Coordinate name -> (lower, upper, transition) of its CoordinateLimitForce, in the
+    file's units."""
+    out = {}
+    fs = model.getForceSet()
+    for i in range(fs.getSize()):
+        c = osim.CoordinateLimitForce.safeDownCast(fs.get(i))
+        if c is not None:
+            out[c.get_coordinate()] = (c.getLowerLimit(), c.getUpperLimit(), c.getTransition())
+    return out
+
+
+def write_generic_motion(model, path, seed):
+    s = model.initSystem()
+    cset = model.getCoordinateSet()
+    limits = limit_forces(model)
+    cols = {}
+    for i in range(cset.getSize()):
+        c = cset.get(i)
+        if c.getLocked(s):
+            continue
+        rot = c.getMotionType() == 1
+        default = math.degrees(c.getDefaultValue()) if rot else c.getDefaultValue()
+        if c.getName() in limits:
+            lo, up, tr = limits[c.getName()]
+            a, b = (lo + up) / 2, (up - lo) / 2 + 2 * tr
+        else:
+            a, b = default, (10.0 if rot else 0.02)
+        cols[c.getName()] = (a, b, 0.6 + 0.1 * ((i + seed) % 5), 0.7 * i)
+    names = list(cols)
+    with open(path, "w") as f:
+        f.write("motion\nversion=1\nnRows=%d\nnColumns=%d\ninDegrees=yes\nendheader\n"
+                % (NROWS, len(names) + 1))
+        f.write("time\t" + "\t".join(names) + "\n")
+        for r in range(NROWS):
+            t = r * DT
+            row = [a + b * math.sin(2 * math.pi * fr * t + ph) for a, b, fr, ph in cols.values()]
+            f.write("%.17g\t" % t + "\t".join("%.17g" % v for v in row) + "\n")
+
+
+def opensim_core_reference(root):
+    for seed, (rel, off_types) in enumerate(OPENSIM_CORE_MODELS.items()):
+        name = "opensim-core_" + os.path.splitext(os.path.basename(rel))[0]
+        motion = os.path.join(FIXTURES, name + "_motion.mot")
+        write_generic_motion(osim.Model(os.path.join(root, rel)), motion, seed)
+        model = osim.Model(os.path.join(root, rel))
+        fs = model.updForceSet()
+        for i in range(fs.getSize()):
+            if fs.get(i).getConcreteClassName() in off_types:
+                fs.get(i).set_appliesForce(False)
+        inverse_dynamics(model, motion, name + "_id.sto")
+        with open(os.path.join(FIXTURES, name + ".json"), "w") as f:
+            json.dump({"model": rel, "off": off_types}, f)
+            f.write("\n")
+
+
 def main():
     os.makedirs(FIXTURES, exist_ok=True)
     path = os.path.join(FIXTURES, "coordinate_forces.osim")
@@ -130,6 +206,9 @@ def main():
         osim.Force.safeDownCast(off.updComponent(p)).set_appliesForce(False)
     print(f"switched off {len(paths)} forces")
     inverse_dynamics(off, motion, "coordinate_forces_id_off.sto")
+    root = os.environ.get("OPENSIM_CORE")
+    if root:
+        opensim_core_reference(root)
 
 
 if __name__ == "__main__":

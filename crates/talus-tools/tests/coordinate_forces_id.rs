@@ -8,7 +8,11 @@
 //!   coordinate force applies) equal OpenSim's to 1e-6 of each column's peak;
 //! * each force's own generalized force (`IdOutput::coordinate_forces`), summed per
 //!   coordinate, equals the difference of OpenSim's results with and without the forces;
-//! * excluding one by name, or `All`, leaves it out.
+//! * excluding one by name, or `All`, leaves it out;
+//! * opensim-core's models with CoordinateLimitForces (the ankle-spring gait model, the
+//!   Matlab passive walker with its contacts off in OpenSim), read from a checkout at
+//!   `TALUS_OPENSIM_CORE` (skipped with the reason printed without it): equal to 1e-6 of peak
+//!   on a motion sweeping each limited coordinate beyond both limits.
 //!
 //! No shared data needed.
 
@@ -32,8 +36,11 @@ fn model() -> Model {
 }
 
 fn id(m: &Model, exclude: &[&str]) -> IdOutput {
-    let coords: Table =
-        talus_io::read_sto(fixture("coordinate_forces_motion.mot")).expect("motion");
+    id_on(m, "coordinate_forces_motion.mot", exclude)
+}
+
+fn id_on(m: &Model, motion: &str, exclude: &[&str]) -> IdOutput {
+    let coords: Table = talus_io::read_sto(fixture(motion)).expect("motion");
     let settings = IdSettings {
         lowpass_cutoff_hz: -1.0,
         forces_to_exclude: exclude.iter().map(|s| s.to_string()).collect(),
@@ -146,4 +153,48 @@ fn excluded_coordinate_forces_are_left_out() {
         );
     }
     assert!(id(&m, &["All"]).coordinate_forces.is_none());
+}
+
+#[test]
+fn opensim_core_models_equal_inverse_dynamics_tool() {
+    let Some(root) = std::env::var_os("TALUS_OPENSIM_CORE").map(PathBuf::from) else {
+        eprintln!("SKIP opensim-core models: set TALUS_OPENSIM_CORE to a checkout of opensim-core");
+        return;
+    };
+    for name in [
+        "opensim-core_subject01_adjusted_spring",
+        "opensim-core_WalkerModel",
+    ] {
+        let meta: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(fixture(&format!("{name}.json"))).expect("fixture"),
+        )
+        .expect("JSON");
+        let path = root.join(meta["model"].as_str().expect("model"));
+        if !path.is_file() {
+            eprintln!("SKIP {}: not found", path.display());
+            continue;
+        }
+        let m = talus_osim::load_model(&path).expect("model").model;
+        assert!(!m.coordinate_forces().is_empty(), "{name}");
+        let motion = format!("{name}_motion.mot");
+        let out = id_on(&m, &motion, &["Muscles"]);
+        let theirs = talus_io::read_sto(fixture(&format!("{name}_id.sto"))).expect("OpenSim ID");
+        // Without the coordinate forces, talus's result moves by more than print precision:
+        // the motion engages them.
+        let bare = id_on(&m, &motion, &["All"]);
+        let engaged = compare(&bare.generalized_forces, &theirs)
+            .iter()
+            .map(|c| c.1)
+            .fold(0.0, f64::max);
+        assert!(engaged > 1e-3, "{name}: forces not engaged ({engaged:e})");
+        for (label, worst, peak) in compare(&out.generalized_forces, &theirs) {
+            eprintln!("{name}: {label}: max |talus - OpenSim| {worst:.2e} (peak {peak:.3e})");
+            // OpenSim prints 8 decimals; 1e-6 of the peak is the bar (issue 13).
+            assert!(
+                worst <= 1e-6 * peak,
+                "{name} {label}: {worst:e} of peak {peak:e}"
+            );
+        }
+        eprintln!("{name}: without the coordinate forces up to {engaged:.3e} off");
+    }
 }
