@@ -46,8 +46,8 @@ use std::path::Path;
 
 use talus_model::spatial::to_body_fixed_xyz;
 use talus_model::{
-    BodyId, CubicSpline, Function, GeometryPath, Joint, JointType, LigamentLaw, Model, PathPoint,
-    SplineKind, Transform, Vec3, WrapShape, YieldRegion,
+    BodyId, CoordinateForceLaw, CubicSpline, Function, GeometryPath, Joint, JointType, LigamentLaw,
+    Model, PathPoint, SplineKind, Transform, Vec3, WrapShape, YieldRegion,
 };
 
 /// The `.osim` text (OpenSim 4.6 format) of `model`. See the module documentation for what is
@@ -169,10 +169,14 @@ fn constraint_set(w: &mut Xml, model: &Model) {
     w.close("ConstraintSet");
 }
 
-/// `ForceSet`: the muscles, then the path actuators, then the ligaments.
+/// `ForceSet`: the muscles, then the path actuators, the ligaments, the coordinate forces.
 fn force_set(w: &mut Xml, model: &Model) {
     w.open("ForceSet name=\"forceset\"");
-    if model.ligaments().is_empty() && model.actuators().is_empty() && model.muscles().is_empty() {
+    if model.ligaments().is_empty()
+        && model.actuators().is_empty()
+        && model.muscles().is_empty()
+        && model.coordinate_forces().is_empty()
+    {
         w.empty("objects");
     } else {
         w.open("objects");
@@ -184,6 +188,9 @@ fn force_set(w: &mut Xml, model: &Model) {
         }
         for l in model.ligaments() {
             ligament_of_law(w, model, l);
+        }
+        for c in model.coordinate_forces() {
+            coordinate_force(w, model, c);
         }
         w.close("objects");
     }
@@ -221,6 +228,47 @@ fn path_actuator(w: &mut Xml, model: &Model, a: &talus_model::PathActuator) {
     geometry_path(w, model, &a.path);
     w.leaf("optimal_force", &num(a.optimal_force));
     w.close("PathActuator");
+}
+
+/// A `SpringGeneralizedForce` or `CoordinateLimitForce`, the latter's properties per degree
+/// for a rotational coordinate (OpenSim's units; talus keeps SI).
+fn coordinate_force(w: &mut Xml, model: &Model, c: &talus_model::CoordinateForce) {
+    let coord = model.coordinate(c.coordinate);
+    w.open(&format!("{} name=\"{}\"", c.kind, esc(&c.name)));
+    w.leaf("appliesForce", "true");
+    w.leaf("coordinate", &esc(&coord.name));
+    match c.law {
+        CoordinateForceLaw::Spring {
+            stiffness,
+            rest_length,
+            viscosity,
+        } => {
+            w.leaf("stiffness", &num(stiffness));
+            w.leaf("rest_length", &num(rest_length));
+            w.leaf("viscosity", &num(viscosity));
+        }
+        CoordinateForceLaw::Limit {
+            upper_limit,
+            upper_stiffness,
+            lower_limit,
+            lower_stiffness,
+            damping,
+            transition,
+        } => {
+            let w_deg = if coord.motion_type == talus_model::MotionType::Rotational {
+                1f64.to_radians()
+            } else {
+                1.0
+            };
+            w.leaf("upper_stiffness", &num(upper_stiffness * w_deg));
+            w.leaf("upper_limit", &num(upper_limit / w_deg));
+            w.leaf("lower_stiffness", &num(lower_stiffness * w_deg));
+            w.leaf("lower_limit", &num(lower_limit / w_deg));
+            w.leaf("damping", &num(damping * w_deg));
+            w.leaf("transition", &num(transition / w_deg));
+        }
+    }
+    w.close(c.kind);
 }
 
 /// A ligament by its law: `Blankevoort1991Ligament`, or a `Ligament` with its own curve or
