@@ -14,7 +14,10 @@ Writes, into crates/talus-tools/tests/fixtures/coordinate_forces/:
 * ``coordinate_forces_id.sto``: the tool with its default ``forces_to_exclude`` (``Muscles``),
   no filter: every coordinate force applies;
 * ``coordinate_forces_id_off.sto``: the same with every force switched off (``appliesForce``
-  false): the difference to the above is each coordinate's sum of coordinate forces.
+  false): the difference to the above is each coordinate's sum of coordinate forces;
+* ``point_springs.osim``: the same chain with two PointToPointSprings (ground -> shank in the
+  ForceSet, thigh -> foot under ``<components>``), and ``point_springs_id.sto``,
+  ``point_springs_id_off.sto``: the tool on the same motion, with and without them.
 
 With ``OPENSIM_CORE`` set to a checkout of opensim-core, also, per model of
 ``OPENSIM_CORE_MODELS`` (public opensim-core repository, Apache-2.0; read there, not copied),
@@ -52,9 +55,10 @@ def v3(x, y, z):
     return osim.Vec3(x, y, z)
 
 
-def build_model():
+def build_bodies(name):
+    """The hip-knee-slider chain; returns the model and its bodies."""
     m = osim.Model()
-    m.setName("coordinate_forces")
+    m.setName(name)
     g = m.getGround()
     thigh = osim.Body("thigh", 8.0, v3(0, -0.2, 0), osim.Inertia(0.12, 0.03, 0.12))
     shank = osim.Body("shank", 3.5, v3(0, -0.19, 0), osim.Inertia(0.05, 0.005, 0.05))
@@ -71,6 +75,27 @@ def build_model():
     slide.updCoordinate().setName("foot_tx")
     for j in (hip, knee, slide):
         m.addJoint(j)
+    return m, (thigh, shank, foot)
+
+
+def build_spring_model():
+    """The chain with PointToPointSprings: ground -> shank in the ForceSet, thigh -> foot
+    under <components> (stretched and compressed by the motion)."""
+    m, (thigh, shank, foot) = build_bodies("point_springs")
+    s1 = osim.PointToPointSpring(m.getGround(), v3(0.3, 0.5, 0.1), shank, v3(0.02, -0.1, 0),
+                                 300.0, 0.6)
+    s1.setName("ground_shank")
+    m.addForce(s1)
+    s2 = osim.PointToPointSpring(thigh, v3(-0.05, -0.1, 0.02), foot, v3(0.04, 0.0, -0.01),
+                                 900.0, 0.45)
+    s2.setName("thigh_foot")
+    m.addComponent(s2)
+    m.finalizeConnections()
+    return m
+
+
+def build_model():
+    m, _ = build_bodies("coordinate_forces")
     # ForceSet: a limit force on the hip (degrees), a spring on the knee.
     m.addForce(osim.CoordinateLimitForce("hip_flex", 30.0, 20.0, -15.0, 12.0, 0.5, 4.0))
     knee_spring = osim.SpringGeneralizedForce("knee_angle")
@@ -190,6 +215,18 @@ def opensim_core_reference(root):
             f.write("\n")
 
 
+def switched_off(path):
+    """The model at ``path`` with every force's appliesForce false."""
+    off = osim.Model(path)
+    off.finalizeFromProperties()
+    paths = [c.getAbsolutePathString() for c in off.getComponentsList()
+             if osim.Force.safeDownCast(c) is not None]
+    for p in paths:
+        osim.Force.safeDownCast(off.updComponent(p)).set_appliesForce(False)
+    print(f"switched off {len(paths)} forces")
+    return off
+
+
 def main():
     os.makedirs(FIXTURES, exist_ok=True)
     path = os.path.join(FIXTURES, "coordinate_forces.osim")
@@ -198,14 +235,11 @@ def main():
     write_motion(motion)
     model = osim.Model(path)
     inverse_dynamics(model, motion, "coordinate_forces_id.sto")
-    off = osim.Model(path)
-    off.finalizeFromProperties()
-    paths = [c.getAbsolutePathString() for c in off.getComponentsList()
-             if osim.Force.safeDownCast(c) is not None]
-    for p in paths:
-        osim.Force.safeDownCast(off.updComponent(p)).set_appliesForce(False)
-    print(f"switched off {len(paths)} forces")
-    inverse_dynamics(off, motion, "coordinate_forces_id_off.sto")
+    inverse_dynamics(switched_off(path), motion, "coordinate_forces_id_off.sto")
+    springs = os.path.join(FIXTURES, "point_springs.osim")
+    build_spring_model().printToXML(springs)
+    inverse_dynamics(osim.Model(springs), motion, "point_springs_id.sto")
+    inverse_dynamics(switched_off(springs), motion, "point_springs_id_off.sto")
     root = os.environ.get("OPENSIM_CORE")
     if root:
         opensim_core_reference(root)

@@ -1,7 +1,30 @@
 //! Forces that act on one coordinate as a generalized force: OpenSim's
-//! `SpringGeneralizedForce` and `CoordinateLimitForce`.
+//! `SpringGeneralizedForce` and `CoordinateLimitForce`; and OpenSim's `PointToPointSpring`,
+//! a linear spring between two body points.
 
-use crate::model::CoordId;
+use crate::model::{BodyId, CoordId};
+use crate::spatial::Vec3;
+
+/// OpenSim's `PointToPointSpring`: with `r = p2 - p1` (points in ground) and `d = |r|`, the
+/// tension `T = stiffness (d - rest_length)` pulls `p1` toward `p2` (`T r/d` on body 1 at
+/// `p1`, the opposite on body 2 at `p2`); a compressed spring pushes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PointSpring {
+    /// Name.
+    pub name: String,
+    /// First body and its point (m, body frame).
+    pub body1: BodyId,
+    /// Point on `body1`.
+    pub point1: Vec3,
+    /// Second body.
+    pub body2: BodyId,
+    /// Point on `body2`.
+    pub point2: Vec3,
+    /// N/m.
+    pub stiffness: f64,
+    /// m.
+    pub rest_length: f64,
+}
 
 /// The law of a [`CoordinateForce`], in SI units (rad or m for coordinate values).
 #[derive(Debug, Clone, Copy, PartialEq)]

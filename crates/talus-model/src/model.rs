@@ -612,6 +612,7 @@ pub struct Model {
     pub(crate) wrap_objects: Vec<WrapObject>,
     pub(crate) couplers: Vec<CoordinateCoupler>,
     pub(crate) coordinate_forces: Vec<crate::CoordinateForce>,
+    pub(crate) point_springs: Vec<crate::PointSpring>,
     pub(crate) body_names: HashMap<String, BodyId>,
     pub(crate) coord_names: HashMap<String, CoordId>,
     pub(crate) marker_names: HashMap<String, MarkerId>,
@@ -641,6 +642,10 @@ impl Model {
     /// Generalized forces on single coordinates (springs, limit forces), in the order added.
     pub fn coordinate_forces(&self) -> &[crate::CoordinateForce] {
         &self.coordinate_forces
+    }
+    /// Linear springs between two body points, in the order added.
+    pub fn point_springs(&self) -> &[crate::PointSpring] {
+        &self.point_springs
     }
     /// Ligaments.
     pub fn ligaments(&self) -> &[Ligament] {
@@ -1067,6 +1072,9 @@ impl WrapObjectSpec {
     }
 }
 
+/// A point spring before names are resolved: name, (body, point) twice, stiffness, rest length.
+type PointSpringSpec = (String, [(String, Vec3); 2], f64, f64);
+
 /// Builds a [`Model`]; all names are resolved and the model validated in [`ModelBuilder::build`].
 #[derive(Debug, Clone, Default)]
 pub struct ModelBuilder {
@@ -1081,6 +1089,7 @@ pub struct ModelBuilder {
     wraps: Vec<WrapObjectSpec>,
     couplers: Vec<(String, String, String, Function, bool)>,
     coordinate_forces: Vec<(String, &'static str, String, crate::CoordinateForceLaw)>,
+    point_springs: Vec<PointSpringSpec>,
 }
 
 impl ModelBuilder {
@@ -1147,6 +1156,18 @@ impl ModelBuilder {
     ) -> &mut Self {
         self.coordinate_forces
             .push((name.into(), kind, coordinate.into(), law));
+        self
+    }
+    /// Adds a linear spring between `ends[0]` and `ends[1]` (body name, point in the body).
+    pub fn add_point_spring(
+        &mut self,
+        name: impl Into<String>,
+        ends: [(String, Vec3); 2],
+        stiffness: f64,
+        rest_length: f64,
+    ) -> &mut Self {
+        self.point_springs
+            .push((name.into(), ends, stiffness, rest_length));
         self
     }
     /// Adds a path actuator.
@@ -1229,6 +1250,19 @@ impl ModelBuilder {
                 law: *law,
             });
         }
+        let mut point_springs = Vec::with_capacity(self.point_springs.len());
+        for (name, [(b1, p1), (b2, p2)], k, l0) in &self.point_springs {
+            let ctx = format!("PointToPointSpring '{name}'");
+            point_springs.push(crate::PointSpring {
+                name: name.clone(),
+                body1: names.body(b1, &ctx)?,
+                point1: *p1,
+                body2: names.body(b2, &ctx)?,
+                point2: *p2,
+                stiffness: *k,
+                rest_length: *l0,
+            });
+        }
         let support = supports(&bodies, &joints);
         let angular_velocity_joints = joints
             .iter()
@@ -1249,6 +1283,7 @@ impl ModelBuilder {
             wrap_objects,
             couplers,
             coordinate_forces,
+            point_springs,
             body_names: names.bodies,
             coord_names: names.coords,
             marker_names,

@@ -569,6 +569,18 @@ fn add_forces(
                 );
             }
             Force::Coordinate(_) => {}
+            Force::PointSpring(p) if p.applies_force => {
+                mb.add_point_spring(
+                    p.name.clone(),
+                    [
+                        (paths.names.of(&p.body1), Vec3::from(p.point1)),
+                        (paths.names.of(&p.body2), Vec3::from(p.point2)),
+                    ],
+                    p.stiffness,
+                    p.rest_length,
+                );
+            }
+            Force::PointSpring(_) => {}
             // Named once, by the reader, where it kept the force by type and name.
             Force::Unsupported(_) => {}
         }

@@ -96,6 +96,10 @@ pub struct IdOutput {
     /// column per force named as the force, at the output times (included in
     /// `generalized_forces`' balance); `None` when none applies.
     pub coordinate_forces: Option<Table>,
+    /// Each applied PointToPointSpring's generalized forces `J^T F` on every coordinate
+    /// (included in `generalized_forces`' balance), columns `<spring>:<label>` for each label
+    /// of `generalized_forces`, springs in model order; `None` when none applies.
+    pub point_springs: Option<Table>,
     /// Warnings: missing coordinates, forces named for exclusion that do not exist.
     pub diagnostics: Diagnostics,
 }
@@ -119,13 +123,59 @@ impl IdOutput {
 
 /// Which coordinate forces apply after `forces_to_exclude` (`All`, or by name).
 fn applied_coordinate_forces(model: &Model, exclude: &[String]) -> Vec<usize> {
-    (0..model.coordinate_forces().len())
-        .filter(|&i| {
+    applied_by_name(
+        model.coordinate_forces().iter().map(|c| c.name.as_str()),
+        exclude,
+    )
+}
+
+/// The indices of the forces `names` that `forces_to_exclude` leaves (`All`, or by name).
+fn applied_by_name<'a>(names: impl Iterator<Item = &'a str>, exclude: &[String]) -> Vec<usize> {
+    names
+        .enumerate()
+        .filter(|(_, n)| {
             !exclude
                 .iter()
-                .any(|e| e.eq_ignore_ascii_case("ALL") || *e == model.coordinate_forces()[i].name)
+                .any(|e| e.eq_ignore_ascii_case("ALL") || e == n)
         })
+        .map(|(i, _)| i)
         .collect()
+}
+
+/// A PointToPointSpring's two body loads at the current positions of `ws` (OpenSim's
+/// `computeForce`: `T = k (d - L0)`, `T r/d` on body 1 at its point, the opposite on body 2).
+fn point_spring_loads(s: &talus_model::PointSpring, ws: &Workspace, out: &mut Vec<BodyLoad>) {
+    let p1 = ws.pose(s.body1).apply(&s.point1);
+    let p2 = ws.pose(s.body2).apply(&s.point2);
+    let r = p2 - p1;
+    let d = r.norm();
+    let f = r * (s.stiffness * (d - s.rest_length) / d);
+    for (body, point, force) in [(s.body1, p1, f), (s.body2, p2, -f)] {
+        out.push(BodyLoad {
+            body,
+            force,
+            point,
+            torque: Vec3::zeros(),
+        });
+    }
+}
+
+/// Each spring's generalized forces `J^T F` (two loads per spring in `spring_loads`),
+/// appended to `out`: RNEA at rest with and without its loads (gravity cancels).
+fn point_spring_shares(
+    model: &Model,
+    ws: &mut Workspace,
+    q: &[f64],
+    spring_loads: &[BodyLoad],
+    out: &mut Vec<f64>,
+) {
+    let zero = vec![0.0; model.nq()];
+    let base = inverse_dynamics(model, ws, q, &zero, &zero, &[]).to_vec();
+    for pair in spring_loads.chunks(2) {
+        let with = inverse_dynamics(model, ws, q, &zero, &zero, pair);
+        // tau = ... - J^T F: the share is base - with.
+        out.extend(base.iter().zip(with).map(|(b, w)| b - w));
+    }
 }
 
 /// Which ligaments apply force after `forces_to_exclude` (warnings into `warnings`).
@@ -146,6 +196,7 @@ fn applied_ligaments(model: &Model, exclude: &[String], warnings: &mut Diagnosti
                 } else if !model.muscles().iter().any(|m| &m.name == e)
                     && !model.actuators().iter().any(|a| &a.name == e)
                     && !model.coordinate_forces().iter().any(|c| &c.name == e)
+                    && !model.point_springs().iter().any(|p| &p.name == e)
                 {
                     warnings.warn(
                         WarningCode::NotFound,
@@ -327,6 +378,11 @@ pub fn run_with_progress(
         .any(|x| *x)
         .then(|| LigamentKernel::new(model, &lig_on));
     let coord_on = applied_coordinate_forces(model, &settings.forces_to_exclude);
+    let spring_on = applied_by_name(
+        model.point_springs().iter().map(|p| p.name.as_str()),
+        &settings.forces_to_exclude,
+    );
+    let mut tau_spring = Vec::new();
     let nf = traj.nframes();
     let mut tau_coord = Vec::with_capacity(nf * coord_on.len());
     let mut ws = Workspace::new(model);
@@ -348,6 +404,10 @@ pub fn run_with_progress(
         );
         ws.update_positions(model, q);
         forces.body_loads_at(&ws, t, &mut loads);
+        let springs_from = loads.len();
+        for &i in &spring_on {
+            point_spring_loads(&model.point_springs()[i], &ws, &mut loads);
+        }
         let (u, udot) = if settings.physical_speeds {
             model.u_from_qdot(q, qd, &mut u_buf);
             model.udot_from_qddot(q, qd, qdd, &mut udot_buf);
@@ -355,6 +415,9 @@ pub fn run_with_progress(
         } else {
             (qd, qdd)
         };
+        if !spring_on.is_empty() {
+            point_spring_shares(model, &mut ws, q, &loads[springs_from..], &mut tau_spring);
+        }
         let mut row = inverse_dynamics(model, &mut ws, q, u, udot, &loads).to_vec();
         if let Some(k) = kernel.as_mut() {
             let mut lt = vec![0.0; nq];
@@ -387,6 +450,14 @@ pub fn run_with_progress(
             .collect();
         result_table("coordinate forces", names, time, tau_coord)
     });
+    let point_springs = (!spring_on.is_empty()).then(|| {
+        let per = |i: usize| {
+            let name = &model.point_springs()[i].name;
+            labels.iter().map(move |l| format!("{name}:{l}"))
+        };
+        let names = spring_on.iter().flat_map(|&i| per(i)).collect();
+        result_table("point spring generalized forces", names, time, tau_spring)
+    });
     let generalized_forces = result_table("Inverse Dynamics Generalized Forces", labels, time, tau);
     crate::finite::trajectory("ID coordinates", &traj)?;
     crate::finite::table("ID generalized forces", &generalized_forces)?;
@@ -396,10 +467,14 @@ pub fn run_with_progress(
     if let Some(t) = &coordinate_forces {
         crate::finite::table("ID coordinate forces", t)?;
     }
+    if let Some(t) = &point_springs {
+        crate::finite::table("ID point spring generalized forces", t)?;
+    }
     Ok(IdOutput {
         generalized_forces,
         ligament_forces,
         coordinate_forces,
+        point_springs,
         trajectory: traj,
         diagnostics: warnings,
     })

@@ -198,3 +198,47 @@ fn opensim_core_models_equal_inverse_dynamics_tool() {
         eprintln!("{name}: without the coordinate forces up to {engaged:.3e} off");
     }
 }
+
+#[test]
+fn point_to_point_springs_equal_inverse_dynamics_tool() {
+    // Two PointToPointSprings on the same chain (ground -> shank in the ForceSet, thigh ->
+    // foot under <components>), same motion.
+    let m = talus_osim::load_model(fixture("point_springs.osim"))
+        .expect("point_springs.osim")
+        .model;
+    assert_eq!(m.point_springs().len(), 2);
+    let out = id_on(&m, "coordinate_forces_motion.mot", &["Muscles"]);
+    let theirs = talus_io::read_sto(fixture("point_springs_id.sto")).expect("OpenSim ID");
+    for (label, worst, peak) in compare(&out.generalized_forces, &theirs) {
+        eprintln!("point springs: {label}: max |talus - OpenSim| {worst:.2e} (peak {peak:.3e})");
+        // OpenSim prints 8 decimals; 1e-6 of the peak is the bar (issue 13).
+        assert!(worst <= 1e-6 * peak, "{label}: {worst:e} of peak {peak:e}");
+    }
+    // The springs' shares (J^T F), summed, are OpenSim's without-minus-with.
+    let off = talus_io::read_sto(fixture("point_springs_id_off.sto")).expect("OpenSim off");
+    let shares = out.point_springs.as_ref().expect("shares");
+    let nc = theirs.ncols();
+    assert_eq!(shares.ncols(), 2 * nc);
+    let mut sums = off.clone();
+    let mut want = off.clone();
+    for r in 0..sums.nrows() {
+        for c in 0..nc {
+            sums.data[r * nc + c] = shares.row(r)[c] + shares.row(r)[nc + c];
+            want.data[r * nc + c] -= theirs.data[r * nc + c];
+        }
+    }
+    for (label, worst, peak) in compare(&sums, &want) {
+        eprintln!(
+            "point springs: {label}: shares vs OpenSim's difference {worst:.2e} (peak {peak:.3e})"
+        );
+        // Two printed results subtracted: 1e-8 rounding each.
+        assert!(
+            worst <= 2e-8 + 1e-6 * peak,
+            "{label}: {worst:e} of peak {peak:e}"
+        );
+        assert!(peak > 1.0, "{label}: the springs do not act on it");
+    }
+    let ground_shank = id_on(&m, "coordinate_forces_motion.mot", &["thigh_foot"]);
+    let only = ground_shank.point_springs.as_ref().expect("one left");
+    assert!(only.labels.iter().all(|l| l.starts_with("ground_shank:")));
+}

@@ -7,7 +7,8 @@ use super::function::function_property;
 use super::types::{
     BlankevoortLigament, CoordinateCouplerConstraint, CoordinateForce, CoordinateForceParams,
     Force, Function, GeometryPath, Ligament, Marker, MovingAxis, Muscle, PathActuator, PathPoint,
-    PathPointKind, PathSpring, PathWrap, UnsupportedForce, WrapObject, WrapShape,
+    PathPointKind, PathSpring, PathWrap, PointToPointSpring, UnsupportedForce, WrapObject,
+    WrapShape,
 };
 use super::xml::{Ctx, Res, child, comp_name, elements, name_of, set_objects, text};
 
@@ -82,17 +83,29 @@ pub(crate) struct Links<'r, 'a, 'input> {
 impl Links<'_, '_, '_> {
     /// The frame an object is attached to: 3.x `<body>` name, 4.x `<socket_parent_frame>`.
     fn frame(&self, ctx: &Ctx, node: Node, owner: &[String]) -> Res<Resolved> {
+        self.frame_of(ctx, node, owner, "body", "socket_parent_frame")
+    }
+
+    /// A frame reference: 3.x body name in `legacy_tag`, 4.x socket path in `socket_tag`.
+    fn frame_of(
+        &self,
+        ctx: &Ctx,
+        node: Node,
+        owner: &[String],
+        legacy_tag: &str,
+        socket_tag: &str,
+    ) -> Res<Resolved> {
         if self.legacy {
             // Some files labelled 3.x were written by OpenSim 4 (socket paths, no <body>);
             // OpenSim reads the socket then, and so do we (by the path's last element).
-            let (b, body) = match (child(node, "body"), child(node, "socket_parent_frame")) {
+            let (b, body) = match (child(node, legacy_tag), child(node, socket_tag)) {
                 (None, Some(s)) => {
                     let t = text(s);
                     let last = t.rsplit('/').next().unwrap_or("").to_string();
                     (s, last)
                 }
                 _ => {
-                    let b = ctx.req_child(node, "body")?;
+                    let b = ctx.req_child(node, legacy_tag)?;
                     (b, text(b))
                 }
             };
@@ -108,7 +121,7 @@ impl Links<'_, '_, '_> {
                 is_body: true,
             })
         } else {
-            let s = ctx.req_child(node, "socket_parent_frame")?;
+            let s = ctx.req_child(node, socket_tag)?;
             let path = text(s);
             self.refs.resolve_frame(ctx, s, owner, &path, 0)
         }
@@ -250,6 +263,9 @@ pub(crate) fn parse_force(
     let name = comp_name(node);
     if matches!(tag, "SpringGeneralizedForce" | "CoordinateLimitForce") {
         return parse_coordinate_force(ctx, links, node);
+    }
+    if tag == "PointToPointSpring" {
+        return parse_point_spring(ctx, links, node, owner);
     }
     let is_path_force = tag.contains("Muscle")
         || matches!(
@@ -393,6 +409,29 @@ fn parse_coordinate_force(ctx: &mut Ctx, links: &Links, node: Node) -> Res<Force
         applies_force: applies_force(ctx, node)?,
         coordinate,
         params,
+        line: ctx.line(node),
+        name,
+    }))
+}
+
+/// A `PointToPointSpring`: its points expressed in their bodies (3.x `body1`/`body2`, 4.x
+/// `socket_body1`/`socket_body2`, which may name offset frames).
+fn parse_point_spring(ctx: &mut Ctx, links: &Links, node: Node, owner: &[String]) -> Res<Force> {
+    let name = comp_name(node);
+    let mut own = owner.to_vec();
+    own.push(name.clone());
+    let f1 = links.frame_of(ctx, node, &own, "body1", "socket_body1")?;
+    let f2 = links.frame_of(ctx, node, &own, "body2", "socket_body2")?;
+    let point1 = to_body(&f1, ctx.geometry_or(node, "point1", [0.0; 3])?);
+    let point2 = to_body(&f2, ctx.geometry_or(node, "point2", [0.0; 3])?);
+    Ok(Force::PointSpring(PointToPointSpring {
+        applies_force: applies_force(ctx, node)?,
+        body1: f1.body,
+        point1,
+        body2: f2.body,
+        point2,
+        stiffness: ctx.f64_or(node, "stiffness", 1.0)?,
+        rest_length: ctx.f64_or(node, "rest_length", 0.0)?,
         line: ctx.line(node),
         name,
     }))

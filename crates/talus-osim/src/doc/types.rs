@@ -454,6 +454,8 @@ pub enum Force {
     /// `SpringGeneralizedForce` or `CoordinateLimitForce`: a generalized force on one
     /// coordinate.
     Coordinate(CoordinateForce),
+    /// `PointToPointSpring`.
+    PointSpring(PointToPointSpring),
     /// Any other force, kept by type and name only.
     Unsupported(UnsupportedForce),
 }
@@ -468,6 +470,7 @@ impl Force {
             Force::PathActuator(a) => &a.name,
             Force::PathSpring(s) => &s.name,
             Force::Coordinate(c) => &c.name,
+            Force::PointSpring(p) => &p.name,
             Force::Unsupported(u) => &u.name,
         }
     }
@@ -481,6 +484,7 @@ impl Force {
             Force::PathActuator(_) => "PathActuator",
             Force::PathSpring(_) => "PathSpring",
             Force::Coordinate(c) => c.params.type_name(),
+            Force::PointSpring(_) => "PointToPointSpring",
             Force::Unsupported(u) => &u.force_type,
         }
     }
@@ -493,7 +497,7 @@ impl Force {
             Force::Blankevoort(l) => Some(&l.path),
             Force::PathActuator(a) => Some(&a.path),
             Force::PathSpring(s) => Some(&s.path),
-            Force::Coordinate(_) | Force::Unsupported(_) => None,
+            Force::Coordinate(_) | Force::PointSpring(_) | Force::Unsupported(_) => None,
         }
     }
 }
@@ -553,6 +557,30 @@ impl CoordinateForceParams {
             CoordinateForceParams::Limit { .. } => "CoordinateLimitForce",
         }
     }
+}
+
+/// A `PointToPointSpring`: tension `stiffness (d - rest_length)` between two points (OpenSim's
+/// defaults: stiffness 1, rest length 0).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PointToPointSpring {
+    /// Name.
+    pub name: String,
+    /// `appliesForce`.
+    pub applies_force: bool,
+    /// First body and the point in it (m, in the body's frame).
+    pub body1: String,
+    /// `point1` in `body1`.
+    pub point1: [f64; 3],
+    /// Second body.
+    pub body2: String,
+    /// `point2` in `body2`.
+    pub point2: [f64; 3],
+    /// N/m.
+    pub stiffness: f64,
+    /// m.
+    pub rest_length: f64,
+    /// 1-based line.
+    pub line: u32,
 }
 
 /// A force talus does not model.
