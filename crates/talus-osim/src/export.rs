@@ -169,13 +169,15 @@ fn constraint_set(w: &mut Xml, model: &Model) {
     w.close("ConstraintSet");
 }
 
-/// `ForceSet`: the muscles, then the path actuators, the ligaments, the coordinate forces.
+/// `ForceSet`: the muscles, then the path actuators, the ligaments, the coordinate forces, the
+/// point springs.
 fn force_set(w: &mut Xml, model: &Model) {
     w.open("ForceSet name=\"forceset\"");
     if model.ligaments().is_empty()
         && model.actuators().is_empty()
         && model.muscles().is_empty()
         && model.coordinate_forces().is_empty()
+        && model.point_springs().is_empty()
     {
         w.empty("objects");
     } else {
@@ -191,6 +193,9 @@ fn force_set(w: &mut Xml, model: &Model) {
         }
         for c in model.coordinate_forces() {
             coordinate_force(w, model, c);
+        }
+        for p in model.point_springs() {
+            point_spring(w, model, p);
         }
         w.close("objects");
     }
@@ -269,6 +274,19 @@ fn coordinate_force(w: &mut Xml, model: &Model, c: &talus_model::CoordinateForce
         }
     }
     w.close(c.kind);
+}
+
+/// A `PointToPointSpring`.
+fn point_spring(w: &mut Xml, model: &Model, p: &talus_model::PointSpring) {
+    w.open(&format!("PointToPointSpring name=\"{}\"", esc(&p.name)));
+    w.leaf("appliesForce", "true");
+    w.leaf("socket_body1", &frame_path(model, p.body1));
+    w.leaf("socket_body2", &frame_path(model, p.body2));
+    w.leaf("point1", &nums(p.point1.as_slice()));
+    w.leaf("point2", &nums(p.point2.as_slice()));
+    w.leaf("stiffness", &num(p.stiffness));
+    w.leaf("rest_length", &num(p.rest_length));
+    w.close("PointToPointSpring");
 }
 
 /// A ligament by its law: `Blankevoort1991Ligament`, or a `Ligament` with its own curve or

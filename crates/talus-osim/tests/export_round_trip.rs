@@ -652,3 +652,14 @@ fn coordinate_forces_round_trip() {
         }
     }
 }
+
+#[test]
+fn point_springs_round_trip() {
+    let file = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../talus-tools/tests/fixtures/coordinate_forces/point_springs.osim");
+    let model = load_model(&file).expect("model").model;
+    assert_eq!(model.point_springs().len(), 2);
+    let back = round_trip(&model, "point_springs.osim", "point_springs");
+    // Numbers are written with round-trip digits: equal.
+    assert_eq!(back.point_springs(), model.point_springs());
+}
