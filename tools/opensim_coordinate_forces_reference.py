@@ -17,7 +17,10 @@ Writes, into crates/talus-tools/tests/fixtures/coordinate_forces/:
   false): the difference to the above is each coordinate's sum of coordinate forces;
 * ``point_springs.osim``: the same chain with two PointToPointSprings (ground -> shank in the
   ForceSet, thigh -> foot under ``<components>``), and ``point_springs_id.sto``,
-  ``point_springs_id_off.sto``: the tool on the same motion, with and without them.
+  ``point_springs_id_off.sto``: the tool on the same motion, with and without them;
+* ``expression_forces.osim``: the chain with two ExpressionBasedCoordinateForces
+  (``EXPRESSIONS``, one in the ForceSet, one under ``<components>``), and
+  ``expression_forces_id.sto``, ``expression_forces_id_off.sto`` likewise.
 
 With ``OPENSIM_CORE`` set to a checkout of opensim-core, also, per model of
 ``OPENSIM_CORE_MODELS`` (public opensim-core repository, Apache-2.0; read there, not copied),
@@ -90,6 +93,29 @@ def build_spring_model():
                                  900.0, 0.45)
     s2.setName("thigh_foot")
     m.addComponent(s2)
+    m.finalizeConnections()
+    return m
+
+
+# ExpressionBasedCoordinateForces: polynomial, trigonometric, step-switched and max-clipped
+# terms, Lepton's precedence (-, ^) exercised.
+EXPRESSIONS = {
+    "hip_expr": ("hip_flex", "-12*q^3 - 1.5*qdot + 0.8*sin(3*q) + step(q-0.3)*(-200*(q-0.3)^2)"),
+    "foot_expr": ("foot_tx", "-3000*q - 25*qdot*abs(q) + max(0, -q-0.03)*5e4 - -q^2"),
+}
+
+
+def build_expression_model():
+    """The chain with two ExpressionBasedCoordinateForces: hip_expr in the ForceSet,
+    foot_expr under <components>."""
+    m, _ = build_bodies("expression_forces")
+    for i, (name, (coord, text)) in enumerate(EXPRESSIONS.items()):
+        f = osim.ExpressionBasedCoordinateForce(coord, text)
+        f.setName(name)
+        if i == 0:
+            m.addForce(f)
+        else:
+            m.addComponent(f)
     m.finalizeConnections()
     return m
 
@@ -240,6 +266,10 @@ def main():
     build_spring_model().printToXML(springs)
     inverse_dynamics(osim.Model(springs), motion, "point_springs_id.sto")
     inverse_dynamics(switched_off(springs), motion, "point_springs_id_off.sto")
+    exprs = os.path.join(FIXTURES, "expression_forces.osim")
+    build_expression_model().printToXML(exprs)
+    inverse_dynamics(osim.Model(exprs), motion, "expression_forces_id.sto")
+    inverse_dynamics(switched_off(exprs), motion, "expression_forces_id_off.sto")
     root = os.environ.get("OPENSIM_CORE")
     if root:
         opensim_core_reference(root)

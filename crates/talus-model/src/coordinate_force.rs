@@ -27,7 +27,7 @@ pub struct PointSpring {
 }
 
 /// The law of a [`CoordinateForce`], in SI units (rad or m for coordinate values).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum CoordinateForceLaw {
     /// `SpringGeneralizedForce`: `tau = -stiffness (q - rest_length) - viscosity qdot`.
     Spring {
@@ -58,6 +58,13 @@ pub enum CoordinateForceLaw {
         /// Width of the stiffness's rise (rad or m).
         transition: f64,
     },
+    /// `ExpressionBasedCoordinateForce`: `tau = expression(q, qdot)` (SI units).
+    Expression {
+        /// The expression as written.
+        text: String,
+        /// Parsed ([`crate::expression`]).
+        expr: crate::expression::Expr,
+    },
 }
 
 /// A generalized force on one coordinate.
@@ -83,6 +90,7 @@ impl CoordinateForceLaw {
     /// The generalized force at coordinate value `q` and speed `qdot`.
     pub fn generalized_force(&self, q: f64, qdot: f64) -> f64 {
         match *self {
+            CoordinateForceLaw::Expression { ref expr, .. } => expr.eval(q, qdot),
             CoordinateForceLaw::Spring {
                 stiffness,
                 rest_length,

@@ -14,6 +14,7 @@
 
 pub mod coordinate_force;
 pub mod edit;
+pub mod expression;
 pub mod function;
 pub mod model;
 pub mod spatial;

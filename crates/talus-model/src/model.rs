@@ -1247,7 +1247,7 @@ impl ModelBuilder {
                 name: name.clone(),
                 kind,
                 coordinate: names.coord(coord, &format!("{kind} '{name}'"))?,
-                law: *law,
+                law: law.clone(),
             });
         }
         let mut point_springs = Vec::with_capacity(self.point_springs.len());

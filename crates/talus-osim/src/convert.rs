@@ -565,7 +565,7 @@ fn add_forces(
                     c.name.clone(),
                     c.params.type_name(),
                     c.coordinate.clone(),
-                    coordinate_force_law(d, c),
+                    coordinate_force_law(d, c)?,
                 );
             }
             Force::Coordinate(_) => {}
@@ -591,8 +591,25 @@ fn add_forces(
 /// A coordinate force's law in SI units: OpenSim's `CoordinateLimitForce` takes its limits and
 /// transition in degrees and its stiffness and damping per degree for a rotational coordinate
 /// (`extendConnectToModel`: `w` = pi/180, limits times `w`, stiffness and damping over `w`).
-fn coordinate_force_law(d: &OsimDocument, c: &doc::CoordinateForce) -> tm::CoordinateForceLaw {
-    match c.params {
+fn coordinate_force_law(
+    d: &OsimDocument,
+    c: &doc::CoordinateForce,
+) -> Result<tm::CoordinateForceLaw, OsimError> {
+    Ok(match c.params {
+        doc::CoordinateForceParams::Expression { ref expression } => {
+            let expr = tm::expression::Expr::parse(expression).map_err(|m| {
+                err(
+                    d,
+                    c.line,
+                    "ExpressionBasedCoordinateForce",
+                    format!("'{}': {m}", c.name),
+                )
+            })?;
+            tm::CoordinateForceLaw::Expression {
+                text: expression.clone(),
+                expr,
+            }
+        }
         doc::CoordinateForceParams::Spring {
             stiffness,
             rest_length,
@@ -626,7 +643,7 @@ fn coordinate_force_law(d: &OsimDocument, c: &doc::CoordinateForce) -> tm::Coord
                 transition: w * transition,
             }
         }
-    }
+    })
 }
 
 /// Stage 5: wrap objects (ground's, then each body's) with OpenSim's checks.

@@ -243,6 +243,7 @@ fn coordinate_force(w: &mut Xml, model: &Model, c: &talus_model::CoordinateForce
     w.leaf("appliesForce", "true");
     w.leaf("coordinate", &esc(&coord.name));
     match c.law {
+        CoordinateForceLaw::Expression { ref text, .. } => w.leaf("expression", &esc(text)),
         CoordinateForceLaw::Spring {
             stiffness,
             rest_length,

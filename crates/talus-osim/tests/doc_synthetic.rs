@@ -292,7 +292,7 @@ fn v4_marker_and_path_point_on_offset_frame_are_expressed_in_the_body() {
 <ConditionalPathPoint name="p2"><socket_parent_frame>/bodyset/b</socket_parent_frame><location>0 0 1</location>
 <socket_coordinate>/jointset/j/q</socket_coordinate><range>-0.5 0.5</range></ConditionalPathPoint>
 </objects></PathPointSet></GeometryPath><optimal_force>50</optimal_force></PathActuator>
-<ExpressionBasedCoordinateForce name="lim"><coordinate>q</coordinate></ExpressionBasedCoordinateForce>
+<BushingForce name="lim"><stiffness>1</stiffness></BushingForce>
 </objects></ForceSet>"#;
     let text = v4("", CHILD_B, extra);
     let d = parse(&text);
@@ -336,12 +336,12 @@ fn v4_marker_and_path_point_on_offset_frame_are_expressed_in_the_body() {
     let Some(Force::Unsupported(u)) = d.force("lim") else {
         panic!("lim")
     };
-    assert_eq!(u.force_type, "ExpressionBasedCoordinateForce");
-    assert_eq!(u.line, line_of(&text, "<ExpressionBasedCoordinateForce"));
+    assert_eq!(u.force_type, "BushingForce");
+    assert_eq!(u.line, line_of(&text, "<BushingForce"));
     assert!(
         d.warnings
             .iter()
-            .any(|w| w.element_type == "ExpressionBasedCoordinateForce" && w.name == "lim")
+            .any(|w| w.element_type == "BushingForce" && w.name == "lim")
     );
 }
 
@@ -778,7 +778,7 @@ fn v4_forces_in_components_and_nested_components_are_read() {
         r#"<components>
 <DeGrooteFregly2016Muscle name="m"><max_isometric_force>900</max_isometric_force>{}</DeGrooteFregly2016Muscle>
 <CoordinateLimitForce name="lim"><coordinate>q</coordinate><upper_limit>20</upper_limit></CoordinateLimitForce>
-<ExpressionBasedCoordinateForce name="ebcf"><coordinate>q</coordinate></ExpressionBasedCoordinateForce>
+<BushingForce name="ebcf"><stiffness>1</stiffness></BushingForce>
 <Component name="grp"><components><PathActuator name="act">{}</PathActuator></components></Component>
 </components>
 <ForceSet name="forceset"><objects><Thelen2003Muscle name="fs">{}</Thelen2003Muscle></objects></ForceSet>"#,
@@ -832,15 +832,12 @@ fn v4_forces_in_components_and_nested_components_are_read() {
     // to_model's warnings begin with the reader's.
     let ebcf: Vec<_> = warnings.iter().filter(|w| w.name == "ebcf").collect();
     assert_eq!(ebcf.len(), 1, "{ebcf:?}");
-    assert_eq!(
-        ebcf[0].line,
-        line_of(&text, "<ExpressionBasedCoordinateForce")
-    );
+    assert_eq!(ebcf[0].line, line_of(&text, "<BushingForce"));
     assert!(!warnings.iter().any(|w| w.name == "lim"), "{warnings:?}");
     assert_eq!(model.coordinate_forces().len(), 1);
     // OpenSim's ID excludes ForceSet forces only: with `All`, every force under <components>
-    // that talus does not compute is named (the muscle and the expression-based force; the
-    // path actuator too), the ForceSet's muscle not.
+    // that talus does not compute is named (the muscle and the bushing; the path actuator
+    // too), the ForceSet's muscle not.
     let left = talus_osim::id_forces::forces_id_leaves_out(&d, &["All".to_string()]);
     let left: Vec<&str> = left.iter().map(|f| f.name.as_str()).collect();
     assert_eq!(left, ["m", "ebcf", "act"]);

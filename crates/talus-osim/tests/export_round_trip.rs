@@ -618,37 +618,40 @@ fn same_function(a: &talus_model::Function, b: &talus_model::Function, what: &st
 
 #[test]
 fn coordinate_forces_round_trip() {
-    // The synthetic model of talus-tools' coordinate-force fixtures (OpenSim 4.6 wrote it):
+    // The synthetic models of talus-tools' coordinate-force fixtures (OpenSim 4.6 wrote them):
     // limit forces on a rotational coordinate (per-degree properties in the file) and a
-    // translational one, springs in the ForceSet and under <components>.
-    let file = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../talus-tools/tests/fixtures/coordinate_forces/coordinate_forces.osim");
-    let model = load_model(&file).expect("model").model;
-    assert_eq!(model.coordinate_forces().len(), 4);
-    let back = round_trip(&model, "coordinate_forces.osim", "coordinate_forces");
-    assert_eq!(back.coordinate_forces().len(), 4);
-    for (a, b) in model
-        .coordinate_forces()
-        .iter()
-        .zip(back.coordinate_forces())
-    {
-        assert_eq!(
-            (&a.name, a.kind, a.coordinate),
-            (&b.name, b.kind, b.coordinate)
-        );
-        // The generalized force over a sweep through both limits: per degree and back is a
-        // product and a quotient by pi/180 per property, a few ulps.
-        for k in 0..=200 {
-            let q = -1.5 + 0.015 * k as f64;
-            let (x, y) = (
-                a.law.generalized_force(q, 0.3),
-                b.law.generalized_force(q, 0.3),
+    // translational one, springs, expressions; in the ForceSet and under <components>.
+    for (file, n) in [("coordinate_forces.osim", 4), ("expression_forces.osim", 2)] {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../talus-tools/tests/fixtures/coordinate_forces")
+            .join(file);
+        let model = load_model(&path).expect("model").model;
+        assert_eq!(model.coordinate_forces().len(), n, "{file}");
+        let back = round_trip(&model, file, "coordinate_forces");
+        assert_eq!(back.coordinate_forces().len(), n);
+        for (a, b) in model
+            .coordinate_forces()
+            .iter()
+            .zip(back.coordinate_forces())
+        {
+            assert_eq!(
+                (&a.name, a.kind, a.coordinate),
+                (&b.name, b.kind, b.coordinate)
             );
-            assert!(
-                (x - y).abs() <= 1e-12 * (1.0 + x.abs()),
-                "{}: {x} vs {y}",
-                a.name
-            );
+            // The generalized force over a sweep through both limits: per degree and back is
+            // a product and a quotient by pi/180 per property, a few ulps.
+            for k in 0..=200 {
+                let q = -1.5 + 0.015 * k as f64;
+                let (x, y) = (
+                    a.law.generalized_force(q, 0.3),
+                    b.law.generalized_force(q, 0.3),
+                );
+                assert!(
+                    (x - y).abs() <= 1e-12 * (1.0 + x.abs()),
+                    "{}: {x} vs {y}",
+                    a.name
+                );
+            }
         }
     }
 }

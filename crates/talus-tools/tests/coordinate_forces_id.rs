@@ -75,30 +75,27 @@ fn compare(ours: &Table, theirs: &Table) -> Vec<(String, f64, f64)> {
         .collect()
 }
 
-#[test]
-fn coordinate_forces_equal_inverse_dynamics_tool() {
-    let m = model();
-    assert_eq!(
-        m.coordinate_forces().len(),
-        4,
-        "two in the ForceSet, two in <components>"
-    );
-    let out = id(&m, &["Muscles"]);
-    let theirs = talus_io::read_sto(fixture("coordinate_forces_id.sto")).expect("OpenSim ID");
+/// talus's ID of `m` on the motion against OpenSim's `<stem>_id.sto` (1e-6 of peak), and the
+/// coordinate forces' shares, summed per coordinate, against OpenSim's `<stem>_id_off.sto`
+/// minus `<stem>_id.sto`; every coordinate a force acts on is engaged (> 1 N m or N).
+fn check_coordinate_forces(m: &Model, stem: &str) {
+    let out = id(m, &["Muscles"]);
+    let theirs = talus_io::read_sto(fixture(&format!("{stem}_id.sto"))).expect("OpenSim ID");
     for (label, worst, peak) in compare(&out.generalized_forces, &theirs) {
-        eprintln!("{label}: max |talus - OpenSim| {worst:.2e} (peak {peak:.3e})");
+        eprintln!("{stem}: {label}: max |talus - OpenSim| {worst:.2e} (peak {peak:.3e})");
         // OpenSim prints 8 decimals; 1e-6 of the peak is the bar (issue 13).
         assert!(worst <= 1e-6 * peak, "{label}: {worst:e} of peak {peak:e}");
     }
 
     // Each force's share: OpenSim without the forces minus with them is, per coordinate, the
     // sum of the coordinate forces on it (tau = ... - tau_forces).
-    let off = talus_io::read_sto(fixture("coordinate_forces_id_off.sto")).expect("OpenSim off");
+    let off = talus_io::read_sto(fixture(&format!("{stem}_id_off.sto"))).expect("OpenSim off");
     let shares = out.coordinate_forces.as_ref().expect("coordinate forces");
     let mut sums = Table::new(theirs.labels.clone());
     sums.time = theirs.time.clone();
     sums.data = vec![0.0; theirs.data.len()];
     let nc = theirs.ncols();
+    let mut acted_on = vec![false; nc];
     for (j, name) in shares.labels.iter().enumerate() {
         let f = m
             .coordinate_forces()
@@ -106,6 +103,7 @@ fn coordinate_forces_equal_inverse_dynamics_tool() {
             .find(|f| &f.name == name)
             .expect("force");
         let c = f.coordinate.index();
+        acted_on[c] = true;
         for r in 0..shares.nrows() {
             sums.data[r * nc + c] += shares.row(r)[j];
         }
@@ -114,17 +112,42 @@ fn coordinate_forces_equal_inverse_dynamics_tool() {
     for (w, t) in want.data.iter_mut().zip(&theirs.data) {
         *w -= t;
     }
-    for (label, worst, peak) in compare(&sums, &want) {
+    for (c, (label, worst, peak)) in compare(&sums, &want).into_iter().enumerate() {
         eprintln!(
-            "{label}: coordinate forces vs OpenSim's difference {worst:.2e} (peak {peak:.3e})"
+            "{stem}: {label}: coordinate forces vs OpenSim's difference {worst:.2e} (peak {peak:.3e})"
         );
         // Two printed results subtracted: 1e-8 rounding each.
         assert!(
             worst <= 2e-8 + 1e-6 * peak,
             "{label}: {worst:e} of peak {peak:e}"
         );
-        assert!(peak > 1.0, "{label}: the motion does not engage its forces");
+        assert!(
+            !acted_on[c] || peak > 1.0,
+            "{label}: the motion does not engage its forces"
+        );
     }
+}
+
+#[test]
+fn coordinate_forces_equal_inverse_dynamics_tool() {
+    let m = model();
+    assert_eq!(
+        m.coordinate_forces().len(),
+        4,
+        "two in the ForceSet, two in <components>"
+    );
+    check_coordinate_forces(&m, "coordinate_forces");
+}
+
+#[test]
+fn expression_based_coordinate_forces_equal_inverse_dynamics_tool() {
+    // Two ExpressionBasedCoordinateForces (Lepton's grammar: powers, sin, step, max, abs,
+    // a unary minus before a power), one in the ForceSet, one under <components>.
+    let m = talus_osim::load_model(fixture("expression_forces.osim"))
+        .expect("expression_forces.osim")
+        .model;
+    assert_eq!(m.coordinate_forces().len(), 2);
+    check_coordinate_forces(&m, "expression_forces");
 }
 
 #[test]

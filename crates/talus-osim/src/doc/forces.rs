@@ -261,7 +261,10 @@ pub(crate) fn parse_force(
 ) -> Res<Force> {
     let tag = node.tag_name();
     let name = comp_name(node);
-    if matches!(tag, "SpringGeneralizedForce" | "CoordinateLimitForce") {
+    if matches!(
+        tag,
+        "SpringGeneralizedForce" | "CoordinateLimitForce" | "ExpressionBasedCoordinateForce"
+    ) {
         return parse_coordinate_force(ctx, links, node);
     }
     if tag == "PointToPointSpring" {
@@ -378,7 +381,8 @@ pub(crate) fn parse_force(
     })
 }
 
-/// A `SpringGeneralizedForce` or `CoordinateLimitForce` (its coordinate must exist).
+/// A `SpringGeneralizedForce`, `CoordinateLimitForce` or `ExpressionBasedCoordinateForce`
+/// (its coordinate must exist; an expression talus cannot read is an error at the element).
 fn parse_coordinate_force(ctx: &mut Ctx, links: &Links, node: Node) -> Res<Force> {
     let name = comp_name(node);
     let c = ctx.req_child(node, "coordinate")?;
@@ -389,7 +393,16 @@ fn parse_coordinate_force(ctx: &mut Ctx, links: &Links, node: Node) -> Res<Force
             format!("coordinate '{coordinate}' does not exist in the model"),
         ));
     }
-    let params = if node.tag_name() == "SpringGeneralizedForce" {
+    let params = if node.tag_name() == "ExpressionBasedCoordinateForce" {
+        let expression = child(node, "expression").map_or("0.0".to_string(), text);
+        if let Err(e) = talus_model::expression::Expr::parse(&expression) {
+            return Err(ctx.err(
+                node,
+                format!("{name}: expression '{expression}' not read: {e}"),
+            ));
+        }
+        CoordinateForceParams::Expression { expression }
+    } else if node.tag_name() == "SpringGeneralizedForce" {
         CoordinateForceParams::Spring {
             stiffness: ctx.f64_or(node, "stiffness", 0.0)?,
             rest_length: ctx.f64_or(node, "rest_length", 0.0)?,

@@ -502,7 +502,8 @@ impl Force {
     }
 }
 
-/// A generalized force on one coordinate, its properties as written (OpenSim's units:
+/// A generalized force on one coordinate (SpringGeneralizedForce, CoordinateLimitForce,
+/// ExpressionBasedCoordinateForce), its properties as written (OpenSim's units:
 /// `CoordinateLimitForce`'s limits and transition in degrees, stiffness and damping per
 /// degree, for a rotational coordinate).
 #[derive(Debug, Clone, PartialEq)]
@@ -520,7 +521,7 @@ pub struct CoordinateForce {
 }
 
 /// The properties of a [`CoordinateForce`] (OpenSim's defaults where absent).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum CoordinateForceParams {
     /// `SpringGeneralizedForce` (defaults 0).
     Spring {
@@ -547,6 +548,12 @@ pub enum CoordinateForceParams {
         /// `transition`.
         transition: f64,
     },
+    /// `ExpressionBasedCoordinateForce` (default expression `0.0`; checked by
+    /// `talus_model::expression::Expr::parse`).
+    Expression {
+        /// `expression`.
+        expression: String,
+    },
 }
 
 impl CoordinateForceParams {
@@ -555,6 +562,7 @@ impl CoordinateForceParams {
         match self {
             CoordinateForceParams::Spring { .. } => "SpringGeneralizedForce",
             CoordinateForceParams::Limit { .. } => "CoordinateLimitForce",
+            CoordinateForceParams::Expression { .. } => "ExpressionBasedCoordinateForce",
         }
     }
 }
