@@ -175,13 +175,16 @@ def inverse_dynamics(model, motion, out_name):
         raise RuntimeError("InverseDynamicsTool failed for " + out_name)
 
 
-# Models of opensim-core with CoordinateLimitForces (and no ScapulothoracicJoint, which talus
-# does not read yet): its ankle-spring gait model (18 muscles, excluded; actuators at zero
-# control) and the Matlab passive walker (its HuntCrossleyForce contacts switched off: talus
-# does not compute contacts yet, and names them).
+# Models of opensim-core with the forces talus computes in ID (and no ScapulothoracicJoint,
+# which talus does not read yet): its ankle-spring gait model (18 muscles, excluded; actuators
+# at zero control), the Matlab passive walker (its HuntCrossleyForce contacts switched off:
+# talus does not compute contacts yet, and names them), a toy model with a spring.
 OPENSIM_CORE_MODELS = {
     "Applications/Analyze/tests/resources/subject01_adjusted_spring.osim": [],
     "Bindings/Java/Matlab/WalkerModel.osim": ["HuntCrossleyForce"],
+    # A free block with two pinned links: a PointToPointSpring and a CoordinateLimitForce
+    # (its HuntCrossleyForce and BushingForce off).
+    "OpenSim/Simulation/Test/bouncing_block_30000.osim": ["HuntCrossleyForce", "BushingForce"],
 }
 
 

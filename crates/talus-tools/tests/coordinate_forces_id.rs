@@ -10,7 +10,8 @@
 //!   coordinate, equals the difference of OpenSim's results with and without the forces;
 //! * excluding one by name, or `All`, leaves it out;
 //! * opensim-core's models with CoordinateLimitForces (the ankle-spring gait model, the
-//!   Matlab passive walker with its contacts off in OpenSim), read from a checkout at
+//!   Matlab passive walker with its contacts off in OpenSim; a toy model with a
+//!   PointToPointSpring, its contact and bushing off), read from a checkout at
 //!   `TALUS_OPENSIM_CORE` (skipped with the reason printed without it): equal to 1e-6 of peak
 //!   on a motion sweeping each limited coordinate beyond both limits.
 //!
@@ -187,6 +188,7 @@ fn opensim_core_models_equal_inverse_dynamics_tool() {
     for name in [
         "opensim-core_subject01_adjusted_spring",
         "opensim-core_WalkerModel",
+        "opensim-core_bouncing_block_30000",
     ] {
         let meta: serde_json::Value = serde_json::from_str(
             &std::fs::read_to_string(fixture(&format!("{name}.json"))).expect("fixture"),
@@ -198,7 +200,10 @@ fn opensim_core_models_equal_inverse_dynamics_tool() {
             continue;
         }
         let m = talus_osim::load_model(&path).expect("model").model;
-        assert!(!m.coordinate_forces().is_empty(), "{name}");
+        assert!(
+            !m.coordinate_forces().is_empty() || !m.point_springs().is_empty(),
+            "{name}"
+        );
         let motion = format!("{name}_motion.mot");
         let out = id_on(&m, &motion, &["Muscles"]);
         let theirs = talus_io::read_sto(fixture(&format!("{name}_id.sto"))).expect("OpenSim ID");
@@ -218,7 +223,7 @@ fn opensim_core_models_equal_inverse_dynamics_tool() {
                 "{name} {label}: {worst:e} of peak {peak:e}"
             );
         }
-        eprintln!("{name}: without the coordinate forces up to {engaged:.3e} off");
+        eprintln!("{name}: without its coordinate forces and springs up to {engaged:.3e} off");
     }
 }
 
