@@ -20,7 +20,10 @@ Writes, into crates/talus-tools/tests/fixtures/coordinate_forces/:
   ``point_springs_id_off.sto``: the tool on the same motion, with and without them;
 * ``expression_forces.osim``: the chain with two ExpressionBasedCoordinateForces
   (``EXPRESSIONS``, one in the ForceSet, one under ``<components>``), and
-  ``expression_forces_id.sto``, ``expression_forces_id_off.sto`` likewise.
+  ``expression_forces_id.sto``, ``expression_forces_id_off.sto`` likewise;
+* ``prescribed_forces.osim``: the chain with two PrescribedForces (local and global force,
+  point and torque; ``build_prescribed_model``), ``prescribed_forces_id.sto``,
+  ``prescribed_forces_id_off.sto`` likewise.
 
 With ``OPENSIM_CORE`` set to a checkout of opensim-core, also, per model of
 ``OPENSIM_CORE_MODELS`` (public opensim-core repository, Apache-2.0; read there, not copied),
@@ -118,6 +121,37 @@ def build_expression_model():
             m.addComponent(f)
     m.finalizeConnections()
     return m
+
+
+def build_prescribed_model():
+    """The chain with two PrescribedForces: ``shank_push`` in the ForceSet (force and torque
+    in the shank's frame, point in the shank: SimmSplines and a polynomial of time),
+    ``foot_pull`` under <components> (force in ground, point in ground, no torque)."""
+    m, (thigh, shank, foot) = build_bodies("prescribed_forces")
+    ts = [0.0, 0.5, 1.0, 1.5, 2.0]
+    a = osim.PrescribedForce("shank_push", shank)
+    a.set_forceIsGlobal(False)
+    a.setForceFunctions(spline(ts, [20, -35, 10, 40, -5]), osim.Constant(-12.0),
+                        osim.PolynomialFunction(osim.Vector([3.0, -8.0, 5.0])))
+    a.setPointFunctions(osim.Constant(0.03), spline(ts, [-0.1, -0.2, -0.15, -0.3, -0.25]),
+                        osim.Constant(0.01))
+    a.setTorqueFunctions(osim.Constant(0.0), osim.Constant(1.5), spline(ts, [2, -4, 3, 0, 1]))
+    m.addForce(a)
+    b = osim.PrescribedForce("foot_pull", foot)
+    b.set_pointIsGlobal(True)
+    b.setForceFunctions(osim.LinearFunction(30.0, -20.0), spline(ts, [5, 60, -20, 15, 0]),
+                        osim.Constant(4.0))
+    b.setPointFunctions(osim.Constant(0.05), osim.LinearFunction(-0.05, 0.2), osim.Constant(0.0))
+    m.addComponent(b)
+    m.finalizeConnections()
+    return m
+
+
+def spline(xs, ys):
+    s = osim.SimmSpline()
+    for x, y in zip(xs, ys):
+        s.addPoint(x, y)
+    return s
 
 
 def build_model():
@@ -273,6 +307,10 @@ def main():
     build_expression_model().printToXML(exprs)
     inverse_dynamics(osim.Model(exprs), motion, "expression_forces_id.sto")
     inverse_dynamics(switched_off(exprs), motion, "expression_forces_id_off.sto")
+    presc = os.path.join(FIXTURES, "prescribed_forces.osim")
+    build_prescribed_model().printToXML(presc)
+    inverse_dynamics(osim.Model(presc), motion, "prescribed_forces_id.sto")
+    inverse_dynamics(switched_off(presc), motion, "prescribed_forces_id_off.sto")
     root = os.environ.get("OPENSIM_CORE")
     if root:
         opensim_core_reference(root)

@@ -5,6 +5,38 @@
 use crate::model::{BodyId, CoordId};
 use crate::spatial::Vec3;
 
+/// OpenSim's `PrescribedForce`, as given to [`crate::ModelBuilder::add_prescribed_force`]
+/// (body by name). Each component is a function of time; `None` applies nothing (a missing
+/// point: the frame's origin).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PrescribedForceSpec {
+    /// Name.
+    pub name: String,
+    /// The body of its frame.
+    pub body: String,
+    /// The frame in the body (`body_from_frame`).
+    pub frame: crate::Transform,
+    /// Force (N): in ground when `force_is_global`, else in the frame.
+    pub force: Option<[crate::Function; 3]>,
+    /// Point (m): in ground when `point_is_global`, else in the frame.
+    pub point: Option<[crate::Function; 3]>,
+    /// Torque (N m), expressed as the force.
+    pub torque: Option<[crate::Function; 3]>,
+    /// `pointIsGlobal`.
+    pub point_is_global: bool,
+    /// `forceIsGlobal`.
+    pub force_is_global: bool,
+}
+
+/// A [`PrescribedForceSpec`] with its body resolved.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PrescribedForce {
+    /// The spec (its `body` the name).
+    pub spec: PrescribedForceSpec,
+    /// The body.
+    pub body: BodyId,
+}
+
 /// OpenSim's `PointToPointSpring`: with `r = p2 - p1` (points in ground) and `d = |r|`, the
 /// tension `T = stiffness (d - rest_length)` pulls `p1` toward `p2` (`T r/d` on body 1 at
 /// `p1`, the opposite on body 2 at `p2`); a compressed spring pushes.

@@ -19,7 +19,9 @@ pub mod function;
 pub mod model;
 pub mod spatial;
 
-pub use coordinate_force::{CoordinateForce, CoordinateForceLaw, PointSpring};
+pub use coordinate_force::{
+    CoordinateForce, CoordinateForceLaw, PointSpring, PrescribedForce, PrescribedForceSpec,
+};
 pub use function::{CubicSpline, Function, PiecewiseLinear, SplineKind};
 pub use model::*;
 pub use spatial::{Mat3, Transform, Vec3};

@@ -613,6 +613,7 @@ pub struct Model {
     pub(crate) couplers: Vec<CoordinateCoupler>,
     pub(crate) coordinate_forces: Vec<crate::CoordinateForce>,
     pub(crate) point_springs: Vec<crate::PointSpring>,
+    pub(crate) prescribed_forces: Vec<crate::PrescribedForce>,
     pub(crate) body_names: HashMap<String, BodyId>,
     pub(crate) coord_names: HashMap<String, CoordId>,
     pub(crate) marker_names: HashMap<String, MarkerId>,
@@ -646,6 +647,10 @@ impl Model {
     /// Linear springs between two body points, in the order added.
     pub fn point_springs(&self) -> &[crate::PointSpring] {
         &self.point_springs
+    }
+    /// Prescribed forces (functions of time on a body frame), in the order added.
+    pub fn prescribed_forces(&self) -> &[crate::PrescribedForce] {
+        &self.prescribed_forces
     }
     /// Ligaments.
     pub fn ligaments(&self) -> &[Ligament] {
@@ -1090,6 +1095,7 @@ pub struct ModelBuilder {
     couplers: Vec<(String, String, String, Function, bool)>,
     coordinate_forces: Vec<(String, &'static str, String, crate::CoordinateForceLaw)>,
     point_springs: Vec<PointSpringSpec>,
+    prescribed_forces: Vec<crate::PrescribedForceSpec>,
 }
 
 impl ModelBuilder {
@@ -1168,6 +1174,11 @@ impl ModelBuilder {
     ) -> &mut Self {
         self.point_springs
             .push((name.into(), ends, stiffness, rest_length));
+        self
+    }
+    /// Adds a prescribed force.
+    pub fn add_prescribed_force(&mut self, spec: crate::PrescribedForceSpec) -> &mut Self {
+        self.prescribed_forces.push(spec);
         self
     }
     /// Adds a path actuator.
@@ -1263,6 +1274,14 @@ impl ModelBuilder {
                 rest_length: *l0,
             });
         }
+        let mut prescribed_forces = Vec::with_capacity(self.prescribed_forces.len());
+        for spec in &self.prescribed_forces {
+            let ctx = format!("PrescribedForce '{}'", spec.name);
+            prescribed_forces.push(crate::PrescribedForce {
+                body: names.body(&spec.body, &ctx)?,
+                spec: spec.clone(),
+            });
+        }
         let support = supports(&bodies, &joints);
         let angular_velocity_joints = joints
             .iter()
@@ -1284,6 +1303,7 @@ impl ModelBuilder {
             couplers,
             coordinate_forces,
             point_springs,
+            prescribed_forces,
             body_names: names.bodies,
             coord_names: names.coords,
             marker_names,

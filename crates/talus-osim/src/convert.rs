@@ -581,6 +581,27 @@ fn add_forces(
                 );
             }
             Force::PointSpring(_) => {}
+            Force::Prescribed(p) if p.applies_force => {
+                let fns = |set: &Option<[doc::Function; 3]>, what: &str| {
+                    set.as_ref()
+                        .map(|fs| -> Result<[tm::Function; 3], OsimError> {
+                            let one = |f| function(d, f, p.line, &format!("'{}' {what}", p.name));
+                            Ok([one(&fs[0])?, one(&fs[1])?, one(&fs[2])?])
+                        })
+                        .transpose()
+                };
+                mb.add_prescribed_force(tm::PrescribedForceSpec {
+                    name: p.name.clone(),
+                    body: paths.names.of(&p.body),
+                    frame: Transform::from_opensim(p.frame_translation, p.frame_orientation),
+                    force: fns(&p.force, "forceFunctions")?,
+                    point: fns(&p.point, "pointFunctions")?,
+                    torque: fns(&p.torque, "torqueFunctions")?,
+                    point_is_global: p.point_is_global,
+                    force_is_global: p.force_is_global,
+                });
+            }
+            Force::Prescribed(_) => {}
             // Named once, by the reader, where it kept the force by type and name.
             Force::Unsupported(_) => {}
         }

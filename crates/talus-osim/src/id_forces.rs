@@ -8,7 +8,8 @@
 //! (case-sensitive). It never reaches a force declared under `<components>`: those always
 //! apply, muscles included (at the state's default activation and fibre length).
 //! talus computes gravity, external loads, ligaments (`Ligament`,
-//! `Blankevoort1991Ligament`), `SpringGeneralizedForce`, `CoordinateLimitForce` and `PointToPointSpring` in ID;
+//! `Blankevoort1991Ligament`), `SpringGeneralizedForce`, `CoordinateLimitForce`, `ExpressionBasedCoordinateForce`, `PointToPointSpring` and
+//! `PrescribedForce` in ID;
 //! every other force is left out.
 //! `ForceSet` groups are not read by talus: a group name in `forces_to_exclude` matches no
 //! force here (talus's ID warns that it names none).
@@ -76,7 +77,11 @@ pub fn left_out_message(left: &[LeftOutForce]) -> Option<String> {
 fn computed_by_talus(f: &Force) -> bool {
     matches!(
         f,
-        Force::Ligament(_) | Force::Blankevoort(_) | Force::Coordinate(_) | Force::PointSpring(_)
+        Force::Ligament(_)
+            | Force::Blankevoort(_)
+            | Force::Coordinate(_)
+            | Force::PointSpring(_)
+            | Force::Prescribed(_)
     )
 }
 
@@ -90,6 +95,7 @@ fn applies(f: &Force) -> bool {
         Force::Blankevoort(l) => l.applies_force,
         Force::Coordinate(c) => c.applies_force,
         Force::PointSpring(p) => p.applies_force,
+        Force::Prescribed(p) => p.applies_force,
         Force::Unsupported(_) => true,
     }
 }

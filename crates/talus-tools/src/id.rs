@@ -100,6 +100,8 @@ pub struct IdOutput {
     /// (included in `generalized_forces`' balance), columns `<spring>:<label>` for each label
     /// of `generalized_forces`, springs in model order; `None` when none applies.
     pub point_springs: Option<Table>,
+    /// Each applied PrescribedForce's generalized forces, as `point_springs`.
+    pub prescribed_forces: Option<Table>,
     /// Warnings: missing coordinates, forces named for exclusion that do not exist.
     pub diagnostics: Diagnostics,
 }
@@ -160,21 +162,53 @@ fn point_spring_loads(s: &talus_model::PointSpring, ws: &Workspace, out: &mut Ve
     }
 }
 
-/// Each spring's generalized forces `J^T F` (two loads per spring in `spring_loads`),
-/// appended to `out`: RNEA at rest with and without its loads (gravity cancels).
-fn point_spring_shares(
+/// Each force's generalized forces `J^T F` (`per` consecutive loads of `loads` per force),
+/// appended to `out`: RNEA at rest with its loads, subtracted from `base`, RNEA at rest
+/// without loads (gravity cancels; `tau = ... - J^T F`).
+fn load_shares(
     model: &Model,
     ws: &mut Workspace,
     q: &[f64],
-    spring_loads: &[BodyLoad],
+    base: &[f64],
+    loads: &[BodyLoad],
+    per: usize,
     out: &mut Vec<f64>,
 ) {
     let zero = vec![0.0; model.nq()];
-    let base = inverse_dynamics(model, ws, q, &zero, &zero, &[]).to_vec();
-    for pair in spring_loads.chunks(2) {
-        let with = inverse_dynamics(model, ws, q, &zero, &zero, pair);
-        // tau = ... - J^T F: the share is base - with.
+    for group in loads.chunks(per) {
+        let with = inverse_dynamics(model, ws, q, &zero, &zero, group);
         out.extend(base.iter().zip(with).map(|(b, w)| b - w));
+    }
+}
+
+/// A PrescribedForce's load at time `t` and the current positions of `ws` (OpenSim's
+/// `implProduceForces`): force and torque in ground, or in the frame unless
+/// `force_is_global`; the point in the frame, or in ground with `point_is_global`, or the
+/// frame's origin.
+fn prescribed_load(p: &talus_model::PrescribedForce, ws: &Workspace, t: f64) -> BodyLoad {
+    let s = &p.spec;
+    let ground_from_frame = ws.pose(p.body).compose(&s.frame);
+    let at = |fs: &Option<[talus_model::Function; 3]>| {
+        fs.as_ref()
+            .map(|f| Vec3::new(f[0].value(t), f[1].value(t), f[2].value(t)))
+    };
+    let in_ground = |v: Vec3| {
+        if s.force_is_global {
+            v
+        } else {
+            ground_from_frame.r * v
+        }
+    };
+    let point = match at(&s.point) {
+        Some(x) if s.point_is_global => x,
+        Some(x) => ground_from_frame.apply(&x),
+        None => ground_from_frame.p,
+    };
+    BodyLoad {
+        body: p.body,
+        force: at(&s.force).map_or(Vec3::zeros(), in_ground),
+        point,
+        torque: at(&s.torque).map_or(Vec3::zeros(), in_ground),
     }
 }
 
@@ -197,6 +231,7 @@ fn applied_ligaments(model: &Model, exclude: &[String], warnings: &mut Diagnosti
                     && !model.actuators().iter().any(|a| &a.name == e)
                     && !model.coordinate_forces().iter().any(|c| &c.name == e)
                     && !model.point_springs().iter().any(|p| &p.name == e)
+                    && !model.prescribed_forces().iter().any(|p| &p.spec.name == e)
                 {
                     warnings.warn(
                         WarningCode::NotFound,
@@ -383,6 +418,14 @@ pub fn run_with_progress(
         &settings.forces_to_exclude,
     );
     let mut tau_spring = Vec::new();
+    let prescribed_on = applied_by_name(
+        model
+            .prescribed_forces()
+            .iter()
+            .map(|p| p.spec.name.as_str()),
+        &settings.forces_to_exclude,
+    );
+    let mut tau_prescribed = Vec::new();
     let nf = traj.nframes();
     let mut tau_coord = Vec::with_capacity(nf * coord_on.len());
     let mut ws = Workspace::new(model);
@@ -408,6 +451,10 @@ pub fn run_with_progress(
         for &i in &spring_on {
             point_spring_loads(&model.point_springs()[i], &ws, &mut loads);
         }
+        let prescribed_from = loads.len();
+        for &i in &prescribed_on {
+            loads.push(prescribed_load(&model.prescribed_forces()[i], &ws, t));
+        }
         let (u, udot) = if settings.physical_speeds {
             model.u_from_qdot(q, qd, &mut u_buf);
             model.udot_from_qddot(q, qd, qdd, &mut udot_buf);
@@ -415,8 +462,13 @@ pub fn run_with_progress(
         } else {
             (qd, qdd)
         };
-        if !spring_on.is_empty() {
-            point_spring_shares(model, &mut ws, q, &loads[springs_from..], &mut tau_spring);
+        if springs_from < loads.len() {
+            let zero = vec![0.0; nq];
+            let base = inverse_dynamics(model, &mut ws, q, &zero, &zero, &[]).to_vec();
+            let (springs, prescribed) =
+                loads[springs_from..].split_at(prescribed_from - springs_from);
+            load_shares(model, &mut ws, q, &base, springs, 2, &mut tau_spring);
+            load_shares(model, &mut ws, q, &base, prescribed, 1, &mut tau_prescribed);
         }
         let mut row = inverse_dynamics(model, &mut ws, q, u, udot, &loads).to_vec();
         if let Some(k) = kernel.as_mut() {
@@ -450,14 +502,31 @@ pub fn run_with_progress(
             .collect();
         result_table("coordinate forces", names, time, tau_coord)
     });
-    let point_springs = (!spring_on.is_empty()).then(|| {
-        let per = |i: usize| {
-            let name = &model.point_springs()[i].name;
-            labels.iter().map(move |l| format!("{name}:{l}"))
-        };
-        let names = spring_on.iter().flat_map(|&i| per(i)).collect();
-        result_table("point spring generalized forces", names, time, tau_spring)
-    });
+    let per_force = |names: Vec<&str>, what: &str, data: Vec<f64>| {
+        (!names.is_empty()).then(|| {
+            let cols = names
+                .iter()
+                .flat_map(|n| labels.iter().map(move |l| format!("{n}:{l}")))
+                .collect();
+            result_table(what, cols, time, data)
+        })
+    };
+    let point_springs = per_force(
+        spring_on
+            .iter()
+            .map(|&i| model.point_springs()[i].name.as_str())
+            .collect(),
+        "point spring generalized forces",
+        tau_spring,
+    );
+    let prescribed_forces = per_force(
+        prescribed_on
+            .iter()
+            .map(|&i| model.prescribed_forces()[i].spec.name.as_str())
+            .collect(),
+        "prescribed force generalized forces",
+        tau_prescribed,
+    );
     let generalized_forces = result_table("Inverse Dynamics Generalized Forces", labels, time, tau);
     crate::finite::trajectory("ID coordinates", &traj)?;
     crate::finite::table("ID generalized forces", &generalized_forces)?;
@@ -470,11 +539,15 @@ pub fn run_with_progress(
     if let Some(t) = &point_springs {
         crate::finite::table("ID point spring generalized forces", t)?;
     }
+    if let Some(t) = &prescribed_forces {
+        crate::finite::table("ID prescribed force generalized forces", t)?;
+    }
     Ok(IdOutput {
         generalized_forces,
         ligament_forces,
         coordinate_forces,
         point_springs,
+        prescribed_forces,
         trajectory: traj,
         diagnostics: warnings,
     })

@@ -227,6 +227,41 @@ fn opensim_core_models_equal_inverse_dynamics_tool() {
     }
 }
 
+/// talus's ID of `m` (its body-load forces: `n` of them, their shares by `shares`) against
+/// OpenSim's `<stem>_id.sto` to 1e-6 of peak, and the shares, summed over the forces, against
+/// OpenSim's `<stem>_id_off.sto` minus `<stem>_id.sto`, every coordinate engaged.
+fn check_load_forces(m: &Model, stem: &str, n: usize, shares: fn(&IdOutput) -> Option<&Table>) {
+    let out = id_on(m, "coordinate_forces_motion.mot", &["Muscles"]);
+    let theirs = talus_io::read_sto(fixture(&format!("{stem}_id.sto"))).expect("OpenSim ID");
+    for (label, worst, peak) in compare(&out.generalized_forces, &theirs) {
+        eprintln!("{stem}: {label}: max |talus - OpenSim| {worst:.2e} (peak {peak:.3e})");
+        // OpenSim prints 8 decimals; 1e-6 of the peak is the bar (issue 13).
+        assert!(worst <= 1e-6 * peak, "{label}: {worst:e} of peak {peak:e}");
+    }
+    // The forces' shares (J^T F), summed, are OpenSim's without-minus-with.
+    let off = talus_io::read_sto(fixture(&format!("{stem}_id_off.sto"))).expect("OpenSim off");
+    let shares = shares(&out).expect("shares");
+    let nc = theirs.ncols();
+    assert_eq!(shares.ncols(), n * nc);
+    let mut sums = off.clone();
+    let mut want = off.clone();
+    for r in 0..sums.nrows() {
+        for c in 0..nc {
+            sums.data[r * nc + c] = (0..n).map(|k| shares.row(r)[k * nc + c]).sum();
+            want.data[r * nc + c] -= theirs.data[r * nc + c];
+        }
+    }
+    for (label, worst, peak) in compare(&sums, &want) {
+        eprintln!("{stem}: {label}: shares vs OpenSim's difference {worst:.2e} (peak {peak:.3e})");
+        // Two printed results subtracted: 1e-8 rounding each.
+        assert!(
+            worst <= 2e-8 + 1e-6 * peak,
+            "{label}: {worst:e} of peak {peak:e}"
+        );
+        assert!(peak > 1.0, "{label}: the forces do not act on it");
+    }
+}
+
 #[test]
 fn point_to_point_springs_equal_inverse_dynamics_tool() {
     // Two PointToPointSprings on the same chain (ground -> shank in the ForceSet, thigh ->
@@ -235,38 +270,19 @@ fn point_to_point_springs_equal_inverse_dynamics_tool() {
         .expect("point_springs.osim")
         .model;
     assert_eq!(m.point_springs().len(), 2);
-    let out = id_on(&m, "coordinate_forces_motion.mot", &["Muscles"]);
-    let theirs = talus_io::read_sto(fixture("point_springs_id.sto")).expect("OpenSim ID");
-    for (label, worst, peak) in compare(&out.generalized_forces, &theirs) {
-        eprintln!("point springs: {label}: max |talus - OpenSim| {worst:.2e} (peak {peak:.3e})");
-        // OpenSim prints 8 decimals; 1e-6 of the peak is the bar (issue 13).
-        assert!(worst <= 1e-6 * peak, "{label}: {worst:e} of peak {peak:e}");
-    }
-    // The springs' shares (J^T F), summed, are OpenSim's without-minus-with.
-    let off = talus_io::read_sto(fixture("point_springs_id_off.sto")).expect("OpenSim off");
-    let shares = out.point_springs.as_ref().expect("shares");
-    let nc = theirs.ncols();
-    assert_eq!(shares.ncols(), 2 * nc);
-    let mut sums = off.clone();
-    let mut want = off.clone();
-    for r in 0..sums.nrows() {
-        for c in 0..nc {
-            sums.data[r * nc + c] = shares.row(r)[c] + shares.row(r)[nc + c];
-            want.data[r * nc + c] -= theirs.data[r * nc + c];
-        }
-    }
-    for (label, worst, peak) in compare(&sums, &want) {
-        eprintln!(
-            "point springs: {label}: shares vs OpenSim's difference {worst:.2e} (peak {peak:.3e})"
-        );
-        // Two printed results subtracted: 1e-8 rounding each.
-        assert!(
-            worst <= 2e-8 + 1e-6 * peak,
-            "{label}: {worst:e} of peak {peak:e}"
-        );
-        assert!(peak > 1.0, "{label}: the springs do not act on it");
-    }
+    check_load_forces(&m, "point_springs", 2, |o| o.point_springs.as_ref());
     let ground_shank = id_on(&m, "coordinate_forces_motion.mot", &["thigh_foot"]);
     let only = ground_shank.point_springs.as_ref().expect("one left");
     assert!(only.labels.iter().all(|l| l.starts_with("ground_shank:")));
+}
+
+#[test]
+fn prescribed_forces_equal_inverse_dynamics_tool() {
+    // Two PrescribedForces: force and torque in the shank's frame at a point in the shank
+    // (ForceSet); force in ground at a point in ground on the foot (<components>).
+    let m = talus_osim::load_model(fixture("prescribed_forces.osim"))
+        .expect("prescribed_forces.osim")
+        .model;
+    assert_eq!(m.prescribed_forces().len(), 2);
+    check_load_forces(&m, "prescribed_forces", 2, |o| o.prescribed_forces.as_ref());
 }

@@ -3,12 +3,12 @@
 use super::tree::Node;
 
 use super::frames::{Refs, Resolved, to_body};
-use super::function::function_property;
+use super::function::{function_property, parse_function};
 use super::types::{
     BlankevoortLigament, CoordinateCouplerConstraint, CoordinateForce, CoordinateForceParams,
     Force, Function, GeometryPath, Ligament, Marker, MovingAxis, Muscle, PathActuator, PathPoint,
-    PathPointKind, PathSpring, PathWrap, PointToPointSpring, UnsupportedForce, WrapObject,
-    WrapShape,
+    PathPointKind, PathSpring, PathWrap, PointToPointSpring, PrescribedForce, UnsupportedForce,
+    WrapObject, WrapShape,
 };
 use super::xml::{Ctx, Res, child, comp_name, elements, name_of, set_objects, text};
 
@@ -270,6 +270,9 @@ pub(crate) fn parse_force(
     if tag == "PointToPointSpring" {
         return parse_point_spring(ctx, links, node, owner);
     }
+    if tag == "PrescribedForce" {
+        return parse_prescribed(ctx, links, node, owner);
+    }
     let is_path_force = tag.contains("Muscle")
         || matches!(
             tag,
@@ -448,6 +451,51 @@ fn parse_point_spring(ctx: &mut Ctx, links: &Links, node: Node, owner: &[String]
         line: ctx.line(node),
         name,
     }))
+}
+
+/// A `PrescribedForce` (its frame `socket_frame`, 3.x `body`).
+fn parse_prescribed(ctx: &mut Ctx, links: &Links, node: Node, owner: &[String]) -> Res<Force> {
+    let name = comp_name(node);
+    let mut own = owner.to_vec();
+    own.push(name.clone());
+    let frame = links.frame_of(ctx, node, &own, "body", "socket_frame")?;
+    let set = |ctx: &mut Ctx, prop: &str| -> Res<Option<[Function; 3]>> {
+        let holder = elements(node).find(|c| {
+            c.tag_name() == prop || (c.tag_name() == "FunctionSet" && name_of(*c) == prop)
+        });
+        let Some(objs) = holder.and_then(|h| child(h, "objects")) else {
+            return Ok(None);
+        };
+        let fs: Vec<Function> = elements(objs)
+            .map(|f| parse_function(ctx, f, 0))
+            .collect::<Res<_>>()?;
+        Ok(fs.try_into().ok())
+    };
+    let force = set(ctx, "forceFunctions")?;
+    let point = set(ctx, "pointFunctions")?;
+    let torque = set(ctx, "torqueFunctions")?;
+    let origin = if frame.is_body {
+        [0.0; 3]
+    } else {
+        frame.translation
+    };
+    Ok(Force::Prescribed(Box::new(PrescribedForce {
+        applies_force: applies_force(ctx, node)?,
+        body: frame.body.clone(),
+        frame_translation: origin,
+        frame_orientation: if frame.is_body {
+            [0.0; 3]
+        } else {
+            super::frames::euler_xyz(&frame.rot)
+        },
+        point_is_global: ctx.bool_or(node, "pointIsGlobal", false)?,
+        force_is_global: ctx.bool_or(node, "forceIsGlobal", true)?,
+        force,
+        point,
+        torque,
+        line: ctx.line(node),
+        name,
+    })))
 }
 
 fn parse_muscle(

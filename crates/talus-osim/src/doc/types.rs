@@ -456,6 +456,8 @@ pub enum Force {
     Coordinate(CoordinateForce),
     /// `PointToPointSpring`.
     PointSpring(PointToPointSpring),
+    /// `PrescribedForce` (boxed: nine functions).
+    Prescribed(Box<PrescribedForce>),
     /// Any other force, kept by type and name only.
     Unsupported(UnsupportedForce),
 }
@@ -471,6 +473,7 @@ impl Force {
             Force::PathSpring(s) => &s.name,
             Force::Coordinate(c) => &c.name,
             Force::PointSpring(p) => &p.name,
+            Force::Prescribed(p) => &p.name,
             Force::Unsupported(u) => &u.name,
         }
     }
@@ -485,6 +488,7 @@ impl Force {
             Force::PathSpring(_) => "PathSpring",
             Force::Coordinate(c) => c.params.type_name(),
             Force::PointSpring(_) => "PointToPointSpring",
+            Force::Prescribed(_) => "PrescribedForce",
             Force::Unsupported(u) => &u.force_type,
         }
     }
@@ -497,7 +501,10 @@ impl Force {
             Force::Blankevoort(l) => Some(&l.path),
             Force::PathActuator(a) => Some(&a.path),
             Force::PathSpring(s) => Some(&s.path),
-            Force::Coordinate(_) | Force::PointSpring(_) | Force::Unsupported(_) => None,
+            Force::Coordinate(_)
+            | Force::PointSpring(_)
+            | Force::Prescribed(_)
+            | Force::Unsupported(_) => None,
         }
     }
 }
@@ -587,6 +594,35 @@ pub struct PointToPointSpring {
     pub stiffness: f64,
     /// m.
     pub rest_length: f64,
+    /// 1-based line.
+    pub line: u32,
+}
+
+/// A `PrescribedForce`: a force (at a point) and a torque on a frame, each component a
+/// function of time; a `FunctionSet` that does not hold 3 functions is not applied (as
+/// OpenSim).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PrescribedForce {
+    /// Name.
+    pub name: String,
+    /// `appliesForce`.
+    pub applies_force: bool,
+    /// The body of the frame (`socket_frame`, 3.x `body`).
+    pub body: String,
+    /// The frame's origin in the body (m).
+    pub frame_translation: [f64; 3],
+    /// The frame's orientation in the body (XYZ body-fixed angles, rad).
+    pub frame_orientation: [f64; 3],
+    /// `pointIsGlobal` (default false): the point is in ground, else in the frame.
+    pub point_is_global: bool,
+    /// `forceIsGlobal` (default true): force and torque in ground, else in the frame.
+    pub force_is_global: bool,
+    /// `forceFunctions` (N).
+    pub force: Option<[Function; 3]>,
+    /// `pointFunctions` (m); the frame's origin without them.
+    pub point: Option<[Function; 3]>,
+    /// `torqueFunctions` (N m).
+    pub torque: Option<[Function; 3]>,
     /// 1-based line.
     pub line: u32,
 }
