@@ -68,10 +68,10 @@ pub fn model_to_osim_string(model: &Model) -> String {
     for set in [
         "ContactGeometrySet name=\"contactgeometryset\"",
         "ProbeSet name=\"probeset\"",
-        "ComponentSet name=\"componentset\"",
     ] {
         empty_set(&mut w, set);
     }
+    component_set(&mut w, model);
     w.close("Model");
     w.close("OpenSimDocument");
     w.out
@@ -178,6 +178,7 @@ fn force_set(w: &mut Xml, model: &Model) {
         && model.muscles().is_empty()
         && model.coordinate_forces().is_empty()
         && model.point_springs().is_empty()
+        && model.prescribed_forces().is_empty()
     {
         w.empty("objects");
     } else {
@@ -196,6 +197,9 @@ fn force_set(w: &mut Xml, model: &Model) {
         }
         for p in model.point_springs() {
             point_spring(w, model, p);
+        }
+        for p in model.prescribed_forces() {
+            prescribed_force(w, model, p);
         }
         w.close("objects");
     }
@@ -288,6 +292,84 @@ fn point_spring(w: &mut Xml, model: &Model, p: &talus_model::PointSpring) {
     w.leaf("stiffness", &num(p.stiffness));
     w.leaf("rest_length", &num(p.rest_length));
     w.close("PointToPointSpring");
+}
+
+/// Whether a prescribed force acts on its body's own frame (else on an offset frame, written
+/// to the `ComponentSet` as `<force>_frame`).
+fn on_body_frame(p: &talus_model::PrescribedForce) -> bool {
+    p.spec.frame.r == talus_model::Mat3::identity() && p.spec.frame.p == Vec3::zeros()
+}
+
+/// `ComponentSet`: the offset frames of prescribed forces not on their body's own frame.
+fn component_set(w: &mut Xml, model: &Model) {
+    let frames: Vec<_> = model
+        .prescribed_forces()
+        .iter()
+        .filter(|p| !on_body_frame(p))
+        .collect();
+    if frames.is_empty() {
+        empty_set(w, "ComponentSet name=\"componentset\"");
+        return;
+    }
+    w.open("ComponentSet name=\"componentset\"");
+    w.open("objects");
+    for p in frames {
+        w.open(&format!(
+            "PhysicalOffsetFrame name=\"{}_frame\"",
+            esc(&p.spec.name)
+        ));
+        w.leaf("socket_parent", &frame_path(model, p.body));
+        w.leaf("translation", &nums(p.spec.frame.p.as_slice()));
+        w.leaf("orientation", &nums(&to_body_fixed_xyz(&p.spec.frame.r)));
+        w.close("PhysicalOffsetFrame");
+    }
+    w.close("objects");
+    w.empty("groups");
+    w.close("ComponentSet");
+}
+
+/// A `PrescribedForce`: its frame (the body's, or its offset frame in the `ComponentSet`), its
+/// three `FunctionSet`s.
+fn prescribed_force(w: &mut Xml, model: &Model, p: &talus_model::PrescribedForce) {
+    let s = &p.spec;
+    w.open(&format!("PrescribedForce name=\"{}\"", esc(&s.name)));
+    w.leaf("appliesForce", "true");
+    if on_body_frame(p) {
+        w.leaf("socket_frame", &frame_path(model, p.body));
+    } else {
+        w.leaf(
+            "socket_frame",
+            &format!("/componentset/{}_frame", esc(&s.name)),
+        );
+    }
+    w.leaf(
+        "pointIsGlobal",
+        if s.point_is_global { "true" } else { "false" },
+    );
+    w.leaf(
+        "forceIsGlobal",
+        if s.force_is_global { "true" } else { "false" },
+    );
+    for (name, fs) in [
+        ("forceFunctions", &s.force),
+        ("pointFunctions", &s.point),
+        ("torqueFunctions", &s.torque),
+    ] {
+        w.open(&format!("FunctionSet name=\"{name}\""));
+        match fs {
+            Some(fs) => {
+                w.open("objects");
+                for f in fs {
+                    function(w, f, None);
+                }
+                w.close("objects");
+            }
+            None => w.empty("objects"),
+        }
+        w.empty("groups");
+        w.close("FunctionSet");
+    }
+    w.close("PrescribedForce");
 }
 
 /// A ligament by its law: `Blankevoort1991Ligament`, or a `Ligament` with its own curve or

@@ -666,3 +666,64 @@ fn point_springs_round_trip() {
     // Numbers are written with round-trip digits: equal.
     assert_eq!(back.point_springs(), model.point_springs());
 }
+
+#[test]
+fn prescribed_forces_round_trip() {
+    let file = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../talus-tools/tests/fixtures/coordinate_forces/prescribed_forces.osim");
+    let model = load_model(&file).expect("model").model;
+    assert_eq!(model.prescribed_forces().len(), 2);
+    let back = round_trip(&model, "prescribed_forces.osim", "prescribed_forces");
+    assert_eq!(back.prescribed_forces().len(), 2);
+    for (a, b) in model
+        .prescribed_forces()
+        .iter()
+        .zip(back.prescribed_forces())
+    {
+        assert_eq!(a.body, b.body);
+        assert_eq!(
+            (&a.spec.name, a.spec.point_is_global, a.spec.force_is_global),
+            (&b.spec.name, b.spec.point_is_global, b.spec.force_is_global)
+        );
+        same_transform(&a.spec.frame, &b.spec.frame, &a.spec.name);
+        for (x, y) in [
+            (&a.spec.force, &b.spec.force),
+            (&a.spec.point, &b.spec.point),
+            (&a.spec.torque, &b.spec.torque),
+        ] {
+            assert_eq!(x.is_some(), y.is_some(), "{}", a.spec.name);
+            if let (Some(x), Some(y)) = (x, y) {
+                for (f, g) in x.iter().zip(y) {
+                    same_function(f, g, &a.spec.name);
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn prescribed_force_on_an_offset_frame_round_trips() {
+    // The shank's prescribed force moved onto an offset frame of the shank (ComponentSet):
+    // the export writes the frame there and the force's socket to it.
+    let file = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../talus-tools/tests/fixtures/coordinate_forces/prescribed_forces.osim");
+    let text = std::fs::read_to_string(file).expect("fixture");
+    let old = "<socket_frame>/bodyset/shank</socket_frame>";
+    assert!(text.contains(old));
+    let text = text.replacen(old, "<socket_frame>/componentset/f</socket_frame>", 1).replacen(
+        "</Model>",
+        "<ComponentSet name=\"componentset\"><objects><PhysicalOffsetFrame name=\"f\">\
+         <socket_parent>/bodyset/shank</socket_parent><translation>0.01 -0.2 0.03</translation>\
+         <orientation>0.3 -0.2 0.5</orientation></PhysicalOffsetFrame></objects></ComponentSet></Model>",
+        1,
+    );
+    let doc = talus_osim::OsimDocument::from_str(&text, "pf.osim").expect("document");
+    let (model, _) = talus_osim::to_model(&doc).expect("model");
+    let shank_push = &model.prescribed_forces()[0];
+    assert_eq!(shank_push.spec.name, "shank_push");
+    assert!((shank_push.spec.frame.p - Vec3::new(0.01, -0.2, 0.03)).norm() < 1e-15);
+    let back = round_trip(&model, "pf_offset.osim", "pf_offset");
+    let b = &back.prescribed_forces()[0];
+    assert_eq!(b.body, shank_push.body);
+    same_transform(&shank_push.spec.frame, &b.spec.frame, "shank_push frame");
+}
