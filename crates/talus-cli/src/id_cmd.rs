@@ -4,7 +4,9 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use talus_osim::id_forces::{LeftOutForce, forces_id_leaves_out, left_out_message};
+use talus_osim::id_forces::{
+    LeftOutForce, excluded_only_by_talus, forces_id_leaves_out, left_out_message,
+};
 use talus_osim::setup::{IdSetup, Located};
 use talus_tools::id::{IdInput, IdOutput, IdSettings};
 use talus_trial::WarningCode;
@@ -164,6 +166,8 @@ struct IdInputs {
     /// The forces OpenSim's tool would apply with the job's `forces_to_exclude` that talus
     /// leaves out.
     left_out: Vec<LeftOutForce>,
+    /// Forces under `<components>` the job's exclusion removes in talus, not in OpenSim.
+    excluded_here: Vec<String>,
 }
 
 /// Reads the model (printing its load warnings), the coordinates and the external loads with
@@ -201,6 +205,7 @@ fn read_inputs(job: &IdJob) -> Result<IdInputs> {
     };
     Ok(IdInputs {
         left_out: forces_id_leaves_out(&lm.document, &job.settings.forces_to_exclude),
+        excluded_here: excluded_only_by_talus(&lm.document, &job.settings.forces_to_exclude),
         model: lm.model,
         coordinates,
         loads,
@@ -248,6 +253,17 @@ pub fn compute(job: &IdJob) -> Result<IdOutput> {
     if let Some(m) = left_out_message(&inputs.left_out) {
         out.diagnostics
             .warn(WarningCode::Unsupported, None, None, m);
+    }
+    if !inputs.excluded_here.is_empty() {
+        out.diagnostics.warn(
+            WarningCode::Other,
+            None,
+            None,
+            format!(
+                "excluded by forces_to_exclude, which OpenSim's InverseDynamicsTool still applies (declared under <components>, where its exclusion does not reach): {}",
+                inputs.excluded_here.join(", ")
+            ),
+        );
     }
     Ok(out)
 }

@@ -100,3 +100,38 @@ fn id_names_the_component_forces_opensim_applies() {
         .count();
     assert_eq!(contact, 1, "{err}");
 }
+
+#[test]
+fn id_warns_of_component_forces_it_excludes_and_opensim_keeps() {
+    // talus-tools' coordinate-force model: two of its four forces are under <components>.
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../talus-tools/tests/fixtures/coordinate_forces");
+    let d = temp_dir("component_forces_id", "exclude_all");
+    let out = d.join("id.sto");
+    let (code, _, err) = talus(&[
+        "id",
+        "--model",
+        dir.join("coordinate_forces.osim").to_str().expect("UTF-8"),
+        "--coordinates",
+        dir.join("coordinate_forces_motion.mot")
+            .to_str()
+            .expect("UTF-8"),
+        "--exclude",
+        "All",
+        "--out",
+        out.to_str().expect("UTF-8"),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let w: Vec<&str> = err
+        .lines()
+        .filter(|l| l.contains("still applies"))
+        .collect();
+    assert_eq!(w.len(), 1, "{err}");
+    assert!(
+        w[0].contains("CoordinateLimitForce 'foot_limit'")
+            && w[0].contains("SpringGeneralizedForce 'hip_spring'")
+            && !w[0].contains("knee_spring"),
+        "{}",
+        w[0]
+    );
+}

@@ -131,3 +131,22 @@ pub fn forces_id_leaves_out(doc: &OsimDocument, forces_to_exclude: &[String]) ->
         })
         .collect()
 }
+
+/// The forces of `doc` declared under `<components>` that talus's ID computes and that
+/// `forces_to_exclude` removes there (by `All`, `Ligaments` or by name; talus's rule), where
+/// OpenSim's tool, whose exclusion reaches the `ForceSet` only, still applies them.
+pub fn excluded_only_by_talus(doc: &OsimDocument, forces_to_exclude: &[String]) -> Vec<String> {
+    doc.forces
+        .iter()
+        .skip(doc.force_set_len)
+        .filter(|f| applies(f) && computed_by_talus(f))
+        .filter(|f| {
+            let ligament = matches!(f, Force::Ligament(_) | Force::Blankevoort(_));
+            forces_to_exclude.iter().any(|e| {
+                let k = e.to_uppercase();
+                k == "ALL" || (ligament && k == "LIGAMENTS") || e == f.name()
+            })
+        })
+        .map(|f| format!("{} '{}'", f.type_name(), f.name()))
+        .collect()
+}

@@ -843,6 +843,11 @@ fn v4_forces_in_components_and_nested_components_are_read() {
     assert_eq!(left, ["m", "ebcf", "act"]);
     let left = talus_osim::id_forces::forces_id_leaves_out(&d, &["Muscles".to_string()]);
     assert_eq!(left.len(), 3, "{left:?}");
+    // `lim` (a CoordinateLimitForce under <components>) talus computes: excluded by `All` in
+    // talus, still applied by OpenSim.
+    let here = talus_osim::id_forces::excluded_only_by_talus(&d, &["All".to_string()]);
+    assert_eq!(here, ["CoordinateLimitForce 'lim'"]);
+    assert!(talus_osim::id_forces::excluded_only_by_talus(&d, &["Muscles".to_string()]).is_empty());
     let left = talus_osim::id_forces::forces_id_leaves_out(&d, &[]);
     assert_eq!(left[0].name, "fs");
     assert!(!left[0].in_components);
