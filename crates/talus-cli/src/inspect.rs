@@ -146,7 +146,14 @@ pub fn text(path: &Path, lm: &LoadedModel) -> String {
             dependence_text(m, i)
         ));
     }
-    if !m.ligaments().is_empty() || !m.actuators().is_empty() || !m.muscles().is_empty() {
+    let other_forces = !m.coordinate_forces().is_empty()
+        || !m.point_springs().is_empty()
+        || !m.prescribed_forces().is_empty();
+    if !m.ligaments().is_empty()
+        || !m.actuators().is_empty()
+        || !m.muscles().is_empty()
+        || other_forces
+    {
         out.push_str("\nForces:\n");
         for l in m.ligaments() {
             out.push_str(&format!(
@@ -172,6 +179,33 @@ pub fn text(path: &Path, lm: &LoadedModel) -> String {
                 mu.name,
                 mu.max_isometric_force,
                 mu.path.points.len()
+            ));
+        }
+        for c in m.coordinate_forces() {
+            out.push_str(&format!(
+                "  {:<13} {:<32} on {}\n",
+                c.kind,
+                c.name,
+                m.coordinate(c.coordinate).name
+            ));
+        }
+        for p in m.point_springs() {
+            out.push_str(&format!(
+                "  {:<13} {:<32} {} -> {}  k {} N/m  L0 {:.5} m\n",
+                "PointToPointSpring",
+                p.name,
+                m.body(p.body1).name,
+                m.body(p.body2).name,
+                p.stiffness,
+                p.rest_length
+            ));
+        }
+        for p in m.prescribed_forces() {
+            out.push_str(&format!(
+                "  {:<13} {:<32} on {}\n",
+                "PrescribedForce",
+                p.spec.name,
+                m.body(p.body).name
             ));
         }
     }

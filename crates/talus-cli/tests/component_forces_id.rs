@@ -135,3 +135,26 @@ fn id_warns_of_component_forces_it_excludes_and_opensim_keeps() {
         w[0]
     );
 }
+
+#[test]
+fn inspect_lists_the_forces_id_computes() {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../talus-tools/tests/fixtures/coordinate_forces");
+    for (file, want) in [
+        ("coordinate_forces.osim", "CoordinateLimitForce foot_limit"),
+        ("point_springs.osim", "PointToPointSpring thigh_foot"),
+        ("prescribed_forces.osim", "PrescribedForce foot_pull"),
+        (
+            "expression_forces.osim",
+            "ExpressionBasedCoordinateForce foot_expr",
+        ),
+    ] {
+        let (code, out, err) = talus(&["inspect", dir.join(file).to_str().expect("UTF-8")]);
+        assert_eq!(code, 0, "{err}");
+        let line = out
+            .lines()
+            .map(|l| l.split_whitespace().collect::<Vec<_>>().join(" "))
+            .find(|l| l.starts_with(want));
+        assert!(line.is_some(), "{want} not in\n{out}");
+    }
+}
