@@ -4,8 +4,12 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
+use talus_osim::id_forces::{
+    LeftOutForce, excluded_only_by_talus, forces_id_leaves_out, left_out_message,
+};
 use talus_osim::setup::{IdSetup, Located};
 use talus_tools::id::{IdInput, IdOutput, IdSettings};
+use talus_trial::WarningCode;
 
 use crate::plan::{FilePlan, Outputs};
 use crate::report::{Global, Summary, print_tool_warnings};
@@ -159,6 +163,11 @@ struct IdInputs {
     coordinates: talus_io::Table,
     /// The external loads (none when the job has no ExternalLoads file).
     loads: talus_trial::Loads,
+    /// The forces OpenSim's tool would apply with the job's `forces_to_exclude` that talus
+    /// leaves out.
+    left_out: Vec<LeftOutForce>,
+    /// Forces under `<components>` the job's exclusion removes in talus, not in OpenSim.
+    excluded_here: Vec<String>,
 }
 
 /// Reads the model (printing its load warnings), the coordinates and the external loads with
@@ -195,6 +204,8 @@ fn read_inputs(job: &IdJob) -> Result<IdInputs> {
         }
     };
     Ok(IdInputs {
+        left_out: forces_id_leaves_out(&lm.document, &job.settings.forces_to_exclude),
+        excluded_here: excluded_only_by_talus(&lm.document, &job.settings.forces_to_exclude),
         model: lm.model,
         coordinates,
         loads,
@@ -235,9 +246,24 @@ pub fn compute(job: &IdJob) -> Result<IdOutput> {
             pb.set_position(done as u64);
         }
     };
-    let out = run_tool(job, &inputs, &mut report)?;
+    let mut out = run_tool(job, &inputs, &mut report)?;
     if let Some(pb) = bar {
         pb.finish_and_clear();
+    }
+    if let Some(m) = left_out_message(&inputs.left_out) {
+        out.diagnostics
+            .warn(WarningCode::Unsupported, None, None, m);
+    }
+    if !inputs.excluded_here.is_empty() {
+        out.diagnostics.warn(
+            WarningCode::Other,
+            None,
+            None,
+            format!(
+                "excluded by forces_to_exclude, which OpenSim's InverseDynamicsTool still applies (declared under <components>, where its exclusion does not reach): {}",
+                inputs.excluded_here.join(", ")
+            ),
+        );
     }
     Ok(out)
 }

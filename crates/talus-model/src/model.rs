@@ -611,6 +611,9 @@ pub struct Model {
     pub(crate) muscles: Vec<Muscle>,
     pub(crate) wrap_objects: Vec<WrapObject>,
     pub(crate) couplers: Vec<CoordinateCoupler>,
+    pub(crate) coordinate_forces: Vec<crate::CoordinateForce>,
+    pub(crate) point_springs: Vec<crate::PointSpring>,
+    pub(crate) prescribed_forces: Vec<crate::PrescribedForce>,
     pub(crate) body_names: HashMap<String, BodyId>,
     pub(crate) coord_names: HashMap<String, CoordId>,
     pub(crate) marker_names: HashMap<String, MarkerId>,
@@ -636,6 +639,18 @@ impl Model {
     /// Markers.
     pub fn markers(&self) -> &[Marker] {
         &self.markers
+    }
+    /// Generalized forces on single coordinates (springs, limit forces), in the order added.
+    pub fn coordinate_forces(&self) -> &[crate::CoordinateForce] {
+        &self.coordinate_forces
+    }
+    /// Linear springs between two body points, in the order added.
+    pub fn point_springs(&self) -> &[crate::PointSpring] {
+        &self.point_springs
+    }
+    /// Prescribed forces (functions of time on a body frame), in the order added.
+    pub fn prescribed_forces(&self) -> &[crate::PrescribedForce] {
+        &self.prescribed_forces
     }
     /// Ligaments.
     pub fn ligaments(&self) -> &[Ligament] {
@@ -1062,6 +1077,9 @@ impl WrapObjectSpec {
     }
 }
 
+/// A point spring before names are resolved: name, (body, point) twice, stiffness, rest length.
+type PointSpringSpec = (String, [(String, Vec3); 2], f64, f64);
+
 /// Builds a [`Model`]; all names are resolved and the model validated in [`ModelBuilder::build`].
 #[derive(Debug, Clone, Default)]
 pub struct ModelBuilder {
@@ -1075,6 +1093,9 @@ pub struct ModelBuilder {
     muscles: Vec<(Muscle, PathSpec)>,
     wraps: Vec<WrapObjectSpec>,
     couplers: Vec<(String, String, String, Function, bool)>,
+    coordinate_forces: Vec<(String, &'static str, String, crate::CoordinateForceLaw)>,
+    point_springs: Vec<PointSpringSpec>,
+    prescribed_forces: Vec<crate::PrescribedForceSpec>,
 }
 
 impl ModelBuilder {
@@ -1129,6 +1150,35 @@ impl ModelBuilder {
     ) -> &mut Self {
         self.ligaments
             .push((name.into(), path, resting_length, law));
+        self
+    }
+    /// Adds a generalized force of OpenSim class `kind` on the coordinate named `coordinate`.
+    pub fn add_coordinate_force(
+        &mut self,
+        name: impl Into<String>,
+        kind: &'static str,
+        coordinate: impl Into<String>,
+        law: crate::CoordinateForceLaw,
+    ) -> &mut Self {
+        self.coordinate_forces
+            .push((name.into(), kind, coordinate.into(), law));
+        self
+    }
+    /// Adds a linear spring between `ends[0]` and `ends[1]` (body name, point in the body).
+    pub fn add_point_spring(
+        &mut self,
+        name: impl Into<String>,
+        ends: [(String, Vec3); 2],
+        stiffness: f64,
+        rest_length: f64,
+    ) -> &mut Self {
+        self.point_springs
+            .push((name.into(), ends, stiffness, rest_length));
+        self
+    }
+    /// Adds a prescribed force.
+    pub fn add_prescribed_force(&mut self, spec: crate::PrescribedForceSpec) -> &mut Self {
+        self.prescribed_forces.push(spec);
         self
     }
     /// Adds a path actuator.
@@ -1202,6 +1252,36 @@ impl ModelBuilder {
         let (wrap_objects, wrap_names) = self.resolve_wraps(&names)?;
         let (ligaments, actuators, muscles) = self.resolve_forces(&names, &wrap_names)?;
         let couplers = self.resolve_couplers(&names)?;
+        let mut coordinate_forces = Vec::with_capacity(self.coordinate_forces.len());
+        for (name, kind, coord, law) in &self.coordinate_forces {
+            coordinate_forces.push(crate::CoordinateForce {
+                name: name.clone(),
+                kind,
+                coordinate: names.coord(coord, &format!("{kind} '{name}'"))?,
+                law: law.clone(),
+            });
+        }
+        let mut point_springs = Vec::with_capacity(self.point_springs.len());
+        for (name, [(b1, p1), (b2, p2)], k, l0) in &self.point_springs {
+            let ctx = format!("PointToPointSpring '{name}'");
+            point_springs.push(crate::PointSpring {
+                name: name.clone(),
+                body1: names.body(b1, &ctx)?,
+                point1: *p1,
+                body2: names.body(b2, &ctx)?,
+                point2: *p2,
+                stiffness: *k,
+                rest_length: *l0,
+            });
+        }
+        let mut prescribed_forces = Vec::with_capacity(self.prescribed_forces.len());
+        for spec in &self.prescribed_forces {
+            let ctx = format!("PrescribedForce '{}'", spec.name);
+            prescribed_forces.push(crate::PrescribedForce {
+                body: names.body(&spec.body, &ctx)?,
+                spec: spec.clone(),
+            });
+        }
         let support = supports(&bodies, &joints);
         let angular_velocity_joints = joints
             .iter()
@@ -1221,6 +1301,9 @@ impl ModelBuilder {
             muscles,
             wrap_objects,
             couplers,
+            coordinate_forces,
+            point_springs,
+            prescribed_forces,
             body_names: names.bodies,
             coord_names: names.coords,
             marker_names,

@@ -560,15 +560,111 @@ fn add_forces(
                 line: s.line,
                 message: "PathSpring is not modelled yet; ignored".into(),
             }),
-            Force::Unsupported(u) => warnings.push(Warning {
-                element_type: u.force_type.clone(),
-                name: u.name.clone(),
-                line: u.line,
-                message: "force type not modelled by talus; ignored".into(),
-            }),
+            Force::Coordinate(c) if c.applies_force => {
+                mb.add_coordinate_force(
+                    c.name.clone(),
+                    c.params.type_name(),
+                    c.coordinate.clone(),
+                    coordinate_force_law(d, c)?,
+                );
+            }
+            Force::Coordinate(_) => {}
+            Force::PointSpring(p) if p.applies_force => {
+                mb.add_point_spring(
+                    p.name.clone(),
+                    [
+                        (paths.names.of(&p.body1), Vec3::from(p.point1)),
+                        (paths.names.of(&p.body2), Vec3::from(p.point2)),
+                    ],
+                    p.stiffness,
+                    p.rest_length,
+                );
+            }
+            Force::PointSpring(_) => {}
+            Force::Prescribed(p) if p.applies_force => {
+                let fns = |set: &Option<[doc::Function; 3]>, what: &str| {
+                    set.as_ref()
+                        .map(|fs| -> Result<[tm::Function; 3], OsimError> {
+                            let one = |f| function(d, f, p.line, &format!("'{}' {what}", p.name));
+                            Ok([one(&fs[0])?, one(&fs[1])?, one(&fs[2])?])
+                        })
+                        .transpose()
+                };
+                mb.add_prescribed_force(tm::PrescribedForceSpec {
+                    name: p.name.clone(),
+                    body: paths.names.of(&p.body),
+                    frame: Transform::from_opensim(p.frame_translation, p.frame_orientation),
+                    force: fns(&p.force, "forceFunctions")?,
+                    point: fns(&p.point, "pointFunctions")?,
+                    torque: fns(&p.torque, "torqueFunctions")?,
+                    point_is_global: p.point_is_global,
+                    force_is_global: p.force_is_global,
+                });
+            }
+            Force::Prescribed(_) => {}
+            // Named once, by the reader, where it kept the force by type and name.
+            Force::Unsupported(_) => {}
         }
     }
     Ok(())
+}
+
+/// A coordinate force's law in SI units: OpenSim's `CoordinateLimitForce` takes its limits and
+/// transition in degrees and its stiffness and damping per degree for a rotational coordinate
+/// (`extendConnectToModel`: `w` = pi/180, limits times `w`, stiffness and damping over `w`).
+fn coordinate_force_law(
+    d: &OsimDocument,
+    c: &doc::CoordinateForce,
+) -> Result<tm::CoordinateForceLaw, OsimError> {
+    Ok(match c.params {
+        doc::CoordinateForceParams::Expression { ref expression } => {
+            let expr = tm::expression::Expr::parse(expression).map_err(|m| {
+                err(
+                    d,
+                    c.line,
+                    "ExpressionBasedCoordinateForce",
+                    format!("'{}': {m}", c.name),
+                )
+            })?;
+            tm::CoordinateForceLaw::Expression {
+                text: expression.clone(),
+                expr,
+            }
+        }
+        doc::CoordinateForceParams::Spring {
+            stiffness,
+            rest_length,
+            viscosity,
+        } => tm::CoordinateForceLaw::Spring {
+            stiffness,
+            rest_length,
+            viscosity,
+        },
+        doc::CoordinateForceParams::Limit {
+            upper_stiffness,
+            upper_limit,
+            lower_stiffness,
+            lower_limit,
+            damping,
+            transition,
+        } => {
+            let rotational = d
+                .joints
+                .iter()
+                .flat_map(|j| &j.coordinates)
+                .find(|k| k.name == c.coordinate)
+                .is_some_and(|k| k.motion_type == doc::MotionType::Rotational);
+            let w = if rotational { 1f64.to_radians() } else { 1.0 };
+            tm::CoordinateForceLaw::Limit {
+                upper_limit: w * upper_limit,
+                upper_stiffness: upper_stiffness / w,
+                lower_limit: w * lower_limit,
+                lower_stiffness: lower_stiffness / w,
+                damping: damping / w,
+                transition: w * transition,
+            }
+        }
+    })
 }
 
 /// Stage 5: wrap objects (ground's, then each body's) with OpenSim's checks.

@@ -46,8 +46,8 @@ use std::path::Path;
 
 use talus_model::spatial::to_body_fixed_xyz;
 use talus_model::{
-    BodyId, CubicSpline, Function, GeometryPath, Joint, JointType, LigamentLaw, Model, PathPoint,
-    SplineKind, Transform, Vec3, WrapShape, YieldRegion,
+    BodyId, CoordinateForceLaw, CubicSpline, Function, GeometryPath, Joint, JointType, LigamentLaw,
+    Model, PathPoint, SplineKind, Transform, Vec3, WrapShape, YieldRegion,
 };
 
 /// The `.osim` text (OpenSim 4.6 format) of `model`. See the module documentation for what is
@@ -68,10 +68,10 @@ pub fn model_to_osim_string(model: &Model) -> String {
     for set in [
         "ContactGeometrySet name=\"contactgeometryset\"",
         "ProbeSet name=\"probeset\"",
-        "ComponentSet name=\"componentset\"",
     ] {
         empty_set(&mut w, set);
     }
+    component_set(&mut w, model);
     w.close("Model");
     w.close("OpenSimDocument");
     w.out
@@ -169,10 +169,17 @@ fn constraint_set(w: &mut Xml, model: &Model) {
     w.close("ConstraintSet");
 }
 
-/// `ForceSet`: the muscles, then the path actuators, then the ligaments.
+/// `ForceSet`: the muscles, then the path actuators, the ligaments, the coordinate forces, the
+/// point springs.
 fn force_set(w: &mut Xml, model: &Model) {
     w.open("ForceSet name=\"forceset\"");
-    if model.ligaments().is_empty() && model.actuators().is_empty() && model.muscles().is_empty() {
+    if model.ligaments().is_empty()
+        && model.actuators().is_empty()
+        && model.muscles().is_empty()
+        && model.coordinate_forces().is_empty()
+        && model.point_springs().is_empty()
+        && model.prescribed_forces().is_empty()
+    {
         w.empty("objects");
     } else {
         w.open("objects");
@@ -184,6 +191,15 @@ fn force_set(w: &mut Xml, model: &Model) {
         }
         for l in model.ligaments() {
             ligament_of_law(w, model, l);
+        }
+        for c in model.coordinate_forces() {
+            coordinate_force(w, model, c);
+        }
+        for p in model.point_springs() {
+            point_spring(w, model, p);
+        }
+        for p in model.prescribed_forces() {
+            prescribed_force(w, model, p);
         }
         w.close("objects");
     }
@@ -221,6 +237,139 @@ fn path_actuator(w: &mut Xml, model: &Model, a: &talus_model::PathActuator) {
     geometry_path(w, model, &a.path);
     w.leaf("optimal_force", &num(a.optimal_force));
     w.close("PathActuator");
+}
+
+/// A `SpringGeneralizedForce` or `CoordinateLimitForce`, the latter's properties per degree
+/// for a rotational coordinate (OpenSim's units; talus keeps SI).
+fn coordinate_force(w: &mut Xml, model: &Model, c: &talus_model::CoordinateForce) {
+    let coord = model.coordinate(c.coordinate);
+    w.open(&format!("{} name=\"{}\"", c.kind, esc(&c.name)));
+    w.leaf("appliesForce", "true");
+    w.leaf("coordinate", &esc(&coord.name));
+    match c.law {
+        CoordinateForceLaw::Expression { ref text, .. } => w.leaf("expression", &esc(text)),
+        CoordinateForceLaw::Spring {
+            stiffness,
+            rest_length,
+            viscosity,
+        } => {
+            w.leaf("stiffness", &num(stiffness));
+            w.leaf("rest_length", &num(rest_length));
+            w.leaf("viscosity", &num(viscosity));
+        }
+        CoordinateForceLaw::Limit {
+            upper_limit,
+            upper_stiffness,
+            lower_limit,
+            lower_stiffness,
+            damping,
+            transition,
+        } => {
+            let w_deg = if coord.motion_type == talus_model::MotionType::Rotational {
+                1f64.to_radians()
+            } else {
+                1.0
+            };
+            w.leaf("upper_stiffness", &num(upper_stiffness * w_deg));
+            w.leaf("upper_limit", &num(upper_limit / w_deg));
+            w.leaf("lower_stiffness", &num(lower_stiffness * w_deg));
+            w.leaf("lower_limit", &num(lower_limit / w_deg));
+            w.leaf("damping", &num(damping * w_deg));
+            w.leaf("transition", &num(transition / w_deg));
+        }
+    }
+    w.close(c.kind);
+}
+
+/// A `PointToPointSpring`.
+fn point_spring(w: &mut Xml, model: &Model, p: &talus_model::PointSpring) {
+    w.open(&format!("PointToPointSpring name=\"{}\"", esc(&p.name)));
+    w.leaf("appliesForce", "true");
+    w.leaf("socket_body1", &frame_path(model, p.body1));
+    w.leaf("socket_body2", &frame_path(model, p.body2));
+    w.leaf("point1", &nums(p.point1.as_slice()));
+    w.leaf("point2", &nums(p.point2.as_slice()));
+    w.leaf("stiffness", &num(p.stiffness));
+    w.leaf("rest_length", &num(p.rest_length));
+    w.close("PointToPointSpring");
+}
+
+/// Whether a prescribed force acts on its body's own frame (else on an offset frame, written
+/// to the `ComponentSet` as `<force>_frame`).
+fn on_body_frame(p: &talus_model::PrescribedForce) -> bool {
+    p.spec.frame.r == talus_model::Mat3::identity() && p.spec.frame.p == Vec3::zeros()
+}
+
+/// `ComponentSet`: the offset frames of prescribed forces not on their body's own frame.
+fn component_set(w: &mut Xml, model: &Model) {
+    let frames: Vec<_> = model
+        .prescribed_forces()
+        .iter()
+        .filter(|p| !on_body_frame(p))
+        .collect();
+    if frames.is_empty() {
+        empty_set(w, "ComponentSet name=\"componentset\"");
+        return;
+    }
+    w.open("ComponentSet name=\"componentset\"");
+    w.open("objects");
+    for p in frames {
+        w.open(&format!(
+            "PhysicalOffsetFrame name=\"{}_frame\"",
+            esc(&p.spec.name)
+        ));
+        w.leaf("socket_parent", &frame_path(model, p.body));
+        w.leaf("translation", &nums(p.spec.frame.p.as_slice()));
+        w.leaf("orientation", &nums(&to_body_fixed_xyz(&p.spec.frame.r)));
+        w.close("PhysicalOffsetFrame");
+    }
+    w.close("objects");
+    w.empty("groups");
+    w.close("ComponentSet");
+}
+
+/// A `PrescribedForce`: its frame (the body's, or its offset frame in the `ComponentSet`), its
+/// three `FunctionSet`s.
+fn prescribed_force(w: &mut Xml, model: &Model, p: &talus_model::PrescribedForce) {
+    let s = &p.spec;
+    w.open(&format!("PrescribedForce name=\"{}\"", esc(&s.name)));
+    w.leaf("appliesForce", "true");
+    if on_body_frame(p) {
+        w.leaf("socket_frame", &frame_path(model, p.body));
+    } else {
+        w.leaf(
+            "socket_frame",
+            &format!("/componentset/{}_frame", esc(&s.name)),
+        );
+    }
+    w.leaf(
+        "pointIsGlobal",
+        if s.point_is_global { "true" } else { "false" },
+    );
+    w.leaf(
+        "forceIsGlobal",
+        if s.force_is_global { "true" } else { "false" },
+    );
+    for (name, fs) in [
+        ("forceFunctions", &s.force),
+        ("pointFunctions", &s.point),
+        ("torqueFunctions", &s.torque),
+    ] {
+        w.open(&format!("FunctionSet name=\"{name}\""));
+        match fs {
+            Some(fs) => {
+                w.open("objects");
+                for f in fs {
+                    function(w, f, None);
+                }
+                w.close("objects");
+            }
+            None => w.empty("objects"),
+        }
+        w.empty("groups");
+        w.close("FunctionSet");
+    }
+    w.close("PrescribedForce");
 }
 
 /// A ligament by its law: `Blankevoort1991Ligament`, or a `Ligament` with its own curve or

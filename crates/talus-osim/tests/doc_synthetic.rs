@@ -1,7 +1,9 @@
 //! `talus_osim::doc` on small hand-written documents: the 3.x → 4 conversion rules taken from
 //! opensim-core's XML updaters, frame chaining, functions, warnings and error positions.
 
-use talus_osim::doc::{Force, Function, JointType, MotionType, OsimDocument, PathPointKind};
+use talus_osim::doc::{
+    CoordinateForceParams, Force, Function, JointType, MotionType, OsimDocument, PathPointKind,
+};
 
 /// 1-based line of the first occurrence of `needle` (plain text search, independent of the parser).
 fn line_of(text: &str, needle: &str) -> u32 {
@@ -290,7 +292,7 @@ fn v4_marker_and_path_point_on_offset_frame_are_expressed_in_the_body() {
 <ConditionalPathPoint name="p2"><socket_parent_frame>/bodyset/b</socket_parent_frame><location>0 0 1</location>
 <socket_coordinate>/jointset/j/q</socket_coordinate><range>-0.5 0.5</range></ConditionalPathPoint>
 </objects></PathPointSet></GeometryPath><optimal_force>50</optimal_force></PathActuator>
-<CoordinateLimitForce name="lim"><coordinate>q</coordinate></CoordinateLimitForce>
+<BushingForce name="lim"><stiffness>1</stiffness></BushingForce>
 </objects></ForceSet>"#;
     let text = v4("", CHILD_B, extra);
     let d = parse(&text);
@@ -334,12 +336,12 @@ fn v4_marker_and_path_point_on_offset_frame_are_expressed_in_the_body() {
     let Some(Force::Unsupported(u)) = d.force("lim") else {
         panic!("lim")
     };
-    assert_eq!(u.force_type, "CoordinateLimitForce");
-    assert_eq!(u.line, line_of(&text, "<CoordinateLimitForce"));
+    assert_eq!(u.force_type, "BushingForce");
+    assert_eq!(u.line, line_of(&text, "<BushingForce"));
     assert!(
         d.warnings
             .iter()
-            .any(|w| w.element_type == "CoordinateLimitForce" && w.name == "lim")
+            .any(|w| w.element_type == "BushingForce" && w.name == "lim")
     );
 }
 
@@ -752,4 +754,101 @@ fn v4_blankevoort_ligament_is_read() {
     let e = OsimDocument::from_str(&bad, "t.osim").unwrap_err();
     assert_eq!(e.line, line_of(&bad, "<Blankevoort1991Ligament"), "{e}");
     assert!(e.to_string().contains("slack_length"), "{e}");
+}
+
+/// A muscle path from `a` to `b`: the first point by an absolute socket, the second by one
+/// relative to the point itself (`up` steps of `..` reach the model).
+fn path_a_to_b(up: usize) -> String {
+    let rel = "../".repeat(up);
+    format!(
+        r#"<GeometryPath name="geometrypath"><PathPointSet><objects>
+<PathPoint name="p1"><location>0.1 0 0</location><socket_parent_frame>/bodyset/a</socket_parent_frame></PathPoint>
+<PathPoint name="p2"><location>0 0.1 0</location><socket_parent_frame>{rel}bodyset/b</socket_parent_frame></PathPoint>
+</objects></PathPointSet></GeometryPath>"#
+    )
+}
+
+#[test]
+fn v4_forces_in_components_and_nested_components_are_read() {
+    // Moco-era models declare their muscles under the model's <components>; a component may
+    // own further components (OpenSim applies every Force of the component tree). Relative
+    // sockets resolve from each force's own place: /m/geometrypath/p2 climbs 3 levels,
+    // /grp/act/geometrypath/p2 climbs 4.
+    let extra = format!(
+        r#"<components>
+<DeGrooteFregly2016Muscle name="m"><max_isometric_force>900</max_isometric_force>{}</DeGrooteFregly2016Muscle>
+<CoordinateLimitForce name="lim"><coordinate>q</coordinate><upper_limit>20</upper_limit></CoordinateLimitForce>
+<BushingForce name="ebcf"><stiffness>1</stiffness></BushingForce>
+<Component name="grp"><components><PathActuator name="act">{}</PathActuator></components></Component>
+</components>
+<ForceSet name="forceset"><objects><Thelen2003Muscle name="fs">{}</Thelen2003Muscle></objects></ForceSet>"#,
+        path_a_to_b(3),
+        path_a_to_b(4),
+        path_a_to_b(4)
+    );
+    let text = v4("", CHILD_B, &extra);
+    let d = parse(&text);
+    let names: Vec<&str> = d.forces.iter().map(|f| f.name()).collect();
+    assert_eq!(names, ["fs", "m", "lim", "ebcf", "act"]);
+    assert_eq!(d.force_set_len, 1);
+    // CoordinateLimitForce: OpenSim's defaults where absent, values as written (degrees).
+    let Some(Force::Coordinate(lim)) = d.force("lim") else {
+        panic!("lim")
+    };
+    assert_eq!(
+        lim.params,
+        CoordinateForceParams::Limit {
+            upper_stiffness: 1.0,
+            upper_limit: 20.0,
+            lower_stiffness: 1.0,
+            lower_limit: 0.0,
+            damping: 0.001,
+            transition: 0.1
+        }
+    );
+    let Some(Force::Muscle(m)) = d.force("m") else {
+        panic!("m")
+    };
+    assert_eq!(m.muscle_type, "DeGrooteFregly2016Muscle");
+    assert_eq!(m.max_isometric_force, 900.0);
+    let Some(Force::PathActuator(a)) = d.force("act") else {
+        panic!("act")
+    };
+    for path in [&m.path, &a.path] {
+        let bodies: Vec<&str> = path.points.iter().map(|p| p.body.as_str()).collect();
+        assert_eq!(bodies, ["a", "b"]);
+    }
+    // Forces are components talus reads: no "component not used" warning for them; the
+    // unsupported one is named once, by the reader, and not again when the model is built.
+    assert!(
+        !d.warnings
+            .iter()
+            .any(|w| ["m", "act"].contains(&w.name.as_str())),
+        "{:?}",
+        d.warnings
+    );
+    let (model, warnings) = talus_osim::to_model(&d).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(model.muscles().len(), 2);
+    // to_model's warnings begin with the reader's.
+    let ebcf: Vec<_> = warnings.iter().filter(|w| w.name == "ebcf").collect();
+    assert_eq!(ebcf.len(), 1, "{ebcf:?}");
+    assert_eq!(ebcf[0].line, line_of(&text, "<BushingForce"));
+    assert!(!warnings.iter().any(|w| w.name == "lim"), "{warnings:?}");
+    assert_eq!(model.coordinate_forces().len(), 1);
+    // OpenSim's ID excludes ForceSet forces only: with `All`, every force under <components>
+    // that talus does not compute is named (the muscle and the bushing; the path actuator
+    // too), the ForceSet's muscle not.
+    let left = talus_osim::id_forces::forces_id_leaves_out(&d, &["All".to_string()]);
+    let left: Vec<&str> = left.iter().map(|f| f.name.as_str()).collect();
+    assert_eq!(left, ["m", "ebcf", "act"]);
+    let left = talus_osim::id_forces::forces_id_leaves_out(&d, &["Muscles".to_string()]);
+    assert_eq!(left.len(), 3, "{left:?}");
+    // `lim` (a CoordinateLimitForce under <components>) talus computes: excluded by `All` in
+    // talus, still applied by OpenSim.
+    let here = talus_osim::id_forces::excluded_only_by_talus(&d, &["All".to_string()]);
+    assert_eq!(here, ["CoordinateLimitForce 'lim'"]);
+    assert!(talus_osim::id_forces::excluded_only_by_talus(&d, &["Muscles".to_string()]).is_empty());
+    let left = talus_osim::id_forces::forces_id_leaves_out(&d, &[]);
+    assert_eq!(left[0].name, "fs");
+    assert!(!left[0].in_components);
 }

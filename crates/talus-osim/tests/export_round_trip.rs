@@ -615,3 +615,115 @@ fn same_function(a: &talus_model::Function, b: &talus_model::Function, what: &st
     }
     assert_eq!(a, b, "{what}");
 }
+
+#[test]
+fn coordinate_forces_round_trip() {
+    // The synthetic models of talus-tools' coordinate-force fixtures (OpenSim 4.6 wrote them):
+    // limit forces on a rotational coordinate (per-degree properties in the file) and a
+    // translational one, springs, expressions; in the ForceSet and under <components>.
+    for (file, n) in [("coordinate_forces.osim", 4), ("expression_forces.osim", 2)] {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../talus-tools/tests/fixtures/coordinate_forces")
+            .join(file);
+        let model = load_model(&path).expect("model").model;
+        assert_eq!(model.coordinate_forces().len(), n, "{file}");
+        let back = round_trip(&model, file, "coordinate_forces");
+        assert_eq!(back.coordinate_forces().len(), n);
+        for (a, b) in model
+            .coordinate_forces()
+            .iter()
+            .zip(back.coordinate_forces())
+        {
+            assert_eq!(
+                (&a.name, a.kind, a.coordinate),
+                (&b.name, b.kind, b.coordinate)
+            );
+            // The generalized force over a sweep through both limits: per degree and back is
+            // a product and a quotient by pi/180 per property, a few ulps.
+            for k in 0..=200 {
+                let q = -1.5 + 0.015 * k as f64;
+                let (x, y) = (
+                    a.law.generalized_force(q, 0.3),
+                    b.law.generalized_force(q, 0.3),
+                );
+                assert!(
+                    (x - y).abs() <= 1e-12 * (1.0 + x.abs()),
+                    "{}: {x} vs {y}",
+                    a.name
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn point_springs_round_trip() {
+    let file = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../talus-tools/tests/fixtures/coordinate_forces/point_springs.osim");
+    let model = load_model(&file).expect("model").model;
+    assert_eq!(model.point_springs().len(), 2);
+    let back = round_trip(&model, "point_springs.osim", "point_springs");
+    // Numbers are written with round-trip digits: equal.
+    assert_eq!(back.point_springs(), model.point_springs());
+}
+
+#[test]
+fn prescribed_forces_round_trip() {
+    let file = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../talus-tools/tests/fixtures/coordinate_forces/prescribed_forces.osim");
+    let model = load_model(&file).expect("model").model;
+    assert_eq!(model.prescribed_forces().len(), 2);
+    let back = round_trip(&model, "prescribed_forces.osim", "prescribed_forces");
+    assert_eq!(back.prescribed_forces().len(), 2);
+    for (a, b) in model
+        .prescribed_forces()
+        .iter()
+        .zip(back.prescribed_forces())
+    {
+        assert_eq!(a.body, b.body);
+        assert_eq!(
+            (&a.spec.name, a.spec.point_is_global, a.spec.force_is_global),
+            (&b.spec.name, b.spec.point_is_global, b.spec.force_is_global)
+        );
+        same_transform(&a.spec.frame, &b.spec.frame, &a.spec.name);
+        for (x, y) in [
+            (&a.spec.force, &b.spec.force),
+            (&a.spec.point, &b.spec.point),
+            (&a.spec.torque, &b.spec.torque),
+        ] {
+            assert_eq!(x.is_some(), y.is_some(), "{}", a.spec.name);
+            if let (Some(x), Some(y)) = (x, y) {
+                for (f, g) in x.iter().zip(y) {
+                    same_function(f, g, &a.spec.name);
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn prescribed_force_on_an_offset_frame_round_trips() {
+    // The shank's prescribed force moved onto an offset frame of the shank (ComponentSet):
+    // the export writes the frame there and the force's socket to it.
+    let file = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../talus-tools/tests/fixtures/coordinate_forces/prescribed_forces.osim");
+    let text = std::fs::read_to_string(file).expect("fixture");
+    let old = "<socket_frame>/bodyset/shank</socket_frame>";
+    assert!(text.contains(old));
+    let text = text.replacen(old, "<socket_frame>/componentset/f</socket_frame>", 1).replacen(
+        "</Model>",
+        "<ComponentSet name=\"componentset\"><objects><PhysicalOffsetFrame name=\"f\">\
+         <socket_parent>/bodyset/shank</socket_parent><translation>0.01 -0.2 0.03</translation>\
+         <orientation>0.3 -0.2 0.5</orientation></PhysicalOffsetFrame></objects></ComponentSet></Model>",
+        1,
+    );
+    let doc = talus_osim::OsimDocument::from_str(&text, "pf.osim").expect("document");
+    let (model, _) = talus_osim::to_model(&doc).expect("model");
+    let shank_push = &model.prescribed_forces()[0];
+    assert_eq!(shank_push.spec.name, "shank_push");
+    assert!((shank_push.spec.frame.p - Vec3::new(0.01, -0.2, 0.03)).norm() < 1e-15);
+    let back = round_trip(&model, "pf_offset.osim", "pf_offset");
+    let b = &back.prescribed_forces()[0];
+    assert_eq!(b.body, shank_push.body);
+    same_transform(&shank_push.spec.frame, &b.spec.frame, "shank_push frame");
+}

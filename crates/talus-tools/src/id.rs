@@ -13,11 +13,15 @@
 //! 3. External loads: every force, point and torque component a cubic GCV spline over the
 //!    loads' times ([`LoadFunctions`]), evaluated at each output time; forces and points expressed in a body are re-expressed in
 //!    ground at the current pose.
-//! 4. Applied forces: gravity, external loads and ligaments (unless excluded; their share by
-//!    [`crate::ligament_forces::LigamentKernel`]); muscles and
+//! 4. Applied forces: gravity, external loads, ligaments (unless excluded; their share by
+//!    [`crate::ligament_forces::LigamentKernel`]) and the model's coordinate forces
+//!    (`SpringGeneralizedForce`, `CoordinateLimitForce`, unless excluded by name or `All`;
+//!    each at the coordinate's value and speed, OpenSim's `calcLimitForce` /
+//!    `computeForceMagnitude`); muscles and
 //!    path actuators produce no force here (OpenSim's ID setups exclude muscles; an actuator's
 //!    default control is 0).
-//! 5. `tau = M qdd + C - G - J^T F_ext - tau_ligaments` by RNEA, one workspace per thread.
+//! 5. `tau = M qdd + C - G - J^T F_ext - tau_ligaments - tau_coordinate_forces` by RNEA, one
+//!    workspace per thread.
 
 use serde::{Deserialize, Serialize};
 use talus_dynamics::{BodyLoad, Workspace, inverse_dynamics};
@@ -88,6 +92,16 @@ pub struct IdOutput {
     /// Generalized forces of the ligaments (included in `generalized_forces`' balance), same
     /// columns; `None` when no ligament applies force.
     pub ligament_forces: Option<Table>,
+    /// Each applied coordinate force's generalized force on its coordinate (N m or N), one
+    /// column per force named as the force, at the output times (included in
+    /// `generalized_forces`' balance); `None` when none applies.
+    pub coordinate_forces: Option<Table>,
+    /// Each applied PointToPointSpring's generalized forces `J^T F` on every coordinate
+    /// (included in `generalized_forces`' balance), columns `<spring>:<label>` for each label
+    /// of `generalized_forces`, springs in model order; `None` when none applies.
+    pub point_springs: Option<Table>,
+    /// Each applied PrescribedForce's generalized forces, as `point_springs`.
+    pub prescribed_forces: Option<Table>,
     /// Warnings: missing coordinates, forces named for exclusion that do not exist.
     pub diagnostics: Diagnostics,
 }
@@ -109,6 +123,95 @@ impl IdOutput {
     }
 }
 
+/// Which coordinate forces apply after `forces_to_exclude` (`All`, or by name).
+fn applied_coordinate_forces(model: &Model, exclude: &[String]) -> Vec<usize> {
+    applied_by_name(
+        model.coordinate_forces().iter().map(|c| c.name.as_str()),
+        exclude,
+    )
+}
+
+/// The indices of the forces `names` that `forces_to_exclude` leaves (`All`, or by name).
+fn applied_by_name<'a>(names: impl Iterator<Item = &'a str>, exclude: &[String]) -> Vec<usize> {
+    names
+        .enumerate()
+        .filter(|(_, n)| {
+            !exclude
+                .iter()
+                .any(|e| e.eq_ignore_ascii_case("ALL") || e == n)
+        })
+        .map(|(i, _)| i)
+        .collect()
+}
+
+/// A PointToPointSpring's two body loads at the current positions of `ws` (OpenSim's
+/// `computeForce`: `T = k (d - L0)`, `T r/d` on body 1 at its point, the opposite on body 2).
+fn point_spring_loads(s: &talus_model::PointSpring, ws: &Workspace, out: &mut Vec<BodyLoad>) {
+    let p1 = ws.pose(s.body1).apply(&s.point1);
+    let p2 = ws.pose(s.body2).apply(&s.point2);
+    let r = p2 - p1;
+    let d = r.norm();
+    let f = r * (s.stiffness * (d - s.rest_length) / d);
+    for (body, point, force) in [(s.body1, p1, f), (s.body2, p2, -f)] {
+        out.push(BodyLoad {
+            body,
+            force,
+            point,
+            torque: Vec3::zeros(),
+        });
+    }
+}
+
+/// Each force's generalized forces `J^T F` (`per` consecutive loads of `loads` per force),
+/// appended to `out`: RNEA at rest with its loads, subtracted from `base`, RNEA at rest
+/// without loads (gravity cancels; `tau = ... - J^T F`).
+fn load_shares(
+    model: &Model,
+    ws: &mut Workspace,
+    q: &[f64],
+    base: &[f64],
+    loads: &[BodyLoad],
+    per: usize,
+    out: &mut Vec<f64>,
+) {
+    let zero = vec![0.0; model.nq()];
+    for group in loads.chunks(per) {
+        let with = inverse_dynamics(model, ws, q, &zero, &zero, group);
+        out.extend(base.iter().zip(with).map(|(b, w)| b - w));
+    }
+}
+
+/// A PrescribedForce's load at time `t` and the current positions of `ws` (OpenSim's
+/// `implProduceForces`): force and torque in ground, or in the frame unless
+/// `force_is_global`; the point in the frame, or in ground with `point_is_global`, or the
+/// frame's origin.
+fn prescribed_load(p: &talus_model::PrescribedForce, ws: &Workspace, t: f64) -> BodyLoad {
+    let s = &p.spec;
+    let ground_from_frame = ws.pose(p.body).compose(&s.frame);
+    let at = |fs: &Option<[talus_model::Function; 3]>| {
+        fs.as_ref()
+            .map(|f| Vec3::new(f[0].value(t), f[1].value(t), f[2].value(t)))
+    };
+    let in_ground = |v: Vec3| {
+        if s.force_is_global {
+            v
+        } else {
+            ground_from_frame.r * v
+        }
+    };
+    let point = match at(&s.point) {
+        Some(x) if s.point_is_global => x,
+        Some(x) => ground_from_frame.apply(&x),
+        None => ground_from_frame.p,
+    };
+    BodyLoad {
+        body: p.body,
+        force: at(&s.force).map_or(Vec3::zeros(), in_ground),
+        point,
+        torque: at(&s.torque).map_or(Vec3::zeros(), in_ground),
+    }
+}
+
 /// Which ligaments apply force after `forces_to_exclude` (warnings into `warnings`).
 fn applied_ligaments(model: &Model, exclude: &[String], warnings: &mut Diagnostics) -> Vec<bool> {
     let mut lig_on = vec![true; model.ligaments().len()];
@@ -126,6 +229,9 @@ fn applied_ligaments(model: &Model, exclude: &[String], warnings: &mut Diagnosti
                     lig_on[k] = false;
                 } else if !model.muscles().iter().any(|m| &m.name == e)
                     && !model.actuators().iter().any(|a| &a.name == e)
+                    && !model.coordinate_forces().iter().any(|c| &c.name == e)
+                    && !model.point_springs().iter().any(|p| &p.name == e)
+                    && !model.prescribed_forces().iter().any(|p| &p.spec.name == e)
                 {
                     warnings.warn(
                         WarningCode::NotFound,
@@ -306,7 +412,22 @@ pub fn run_with_progress(
         .iter()
         .any(|x| *x)
         .then(|| LigamentKernel::new(model, &lig_on));
+    let coord_on = applied_coordinate_forces(model, &settings.forces_to_exclude);
+    let spring_on = applied_by_name(
+        model.point_springs().iter().map(|p| p.name.as_str()),
+        &settings.forces_to_exclude,
+    );
+    let mut tau_spring = Vec::new();
+    let prescribed_on = applied_by_name(
+        model
+            .prescribed_forces()
+            .iter()
+            .map(|p| p.spec.name.as_str()),
+        &settings.forces_to_exclude,
+    );
+    let mut tau_prescribed = Vec::new();
     let nf = traj.nframes();
+    let mut tau_coord = Vec::with_capacity(nf * coord_on.len());
     let mut ws = Workspace::new(model);
     let mut loads = Vec::new();
     let mut tau = Vec::with_capacity(nf * nq);
@@ -326,6 +447,14 @@ pub fn run_with_progress(
         );
         ws.update_positions(model, q);
         forces.body_loads_at(&ws, t, &mut loads);
+        let springs_from = loads.len();
+        for &i in &spring_on {
+            point_spring_loads(&model.point_springs()[i], &ws, &mut loads);
+        }
+        let prescribed_from = loads.len();
+        for &i in &prescribed_on {
+            loads.push(prescribed_load(&model.prescribed_forces()[i], &ws, t));
+        }
         let (u, udot) = if settings.physical_speeds {
             model.u_from_qdot(q, qd, &mut u_buf);
             model.udot_from_qddot(q, qd, qdd, &mut udot_buf);
@@ -333,6 +462,14 @@ pub fn run_with_progress(
         } else {
             (qd, qdd)
         };
+        if springs_from < loads.len() {
+            let zero = vec![0.0; nq];
+            let base = inverse_dynamics(model, &mut ws, q, &zero, &zero, &[]).to_vec();
+            let (springs, prescribed) =
+                loads[springs_from..].split_at(prescribed_from - springs_from);
+            load_shares(model, &mut ws, q, &base, springs, 2, &mut tau_spring);
+            load_shares(model, &mut ws, q, &base, prescribed, 1, &mut tau_prescribed);
+        }
         let mut row = inverse_dynamics(model, &mut ws, q, u, udot, &loads).to_vec();
         if let Some(k) = kernel.as_mut() {
             let mut lt = vec![0.0; nq];
@@ -341,6 +478,13 @@ pub fn run_with_progress(
                 row[k] -= lt[k];
             }
             tau_lig.extend(lt);
+        }
+        for &i in &coord_on {
+            let c = &model.coordinate_forces()[i];
+            let k = c.coordinate.index();
+            let g = c.law.generalized_force(q[k], u[k]);
+            row[k] -= g;
+            tau_coord.push(g);
         }
         tau.extend(row);
         if f % 64 == 63 || f + 1 == nf {
@@ -351,15 +495,59 @@ pub fn run_with_progress(
     let time = traj.time();
     let ligament_forces =
         kernel.map(|_| result_table("ligament generalized forces", labels.clone(), time, tau_lig));
+    let coordinate_forces = (!coord_on.is_empty()).then(|| {
+        let names = coord_on
+            .iter()
+            .map(|&i| model.coordinate_forces()[i].name.clone())
+            .collect();
+        result_table("coordinate forces", names, time, tau_coord)
+    });
+    let per_force = |names: Vec<&str>, what: &str, data: Vec<f64>| {
+        (!names.is_empty()).then(|| {
+            let cols = names
+                .iter()
+                .flat_map(|n| labels.iter().map(move |l| format!("{n}:{l}")))
+                .collect();
+            result_table(what, cols, time, data)
+        })
+    };
+    let point_springs = per_force(
+        spring_on
+            .iter()
+            .map(|&i| model.point_springs()[i].name.as_str())
+            .collect(),
+        "point spring generalized forces",
+        tau_spring,
+    );
+    let prescribed_forces = per_force(
+        prescribed_on
+            .iter()
+            .map(|&i| model.prescribed_forces()[i].spec.name.as_str())
+            .collect(),
+        "prescribed force generalized forces",
+        tau_prescribed,
+    );
     let generalized_forces = result_table("Inverse Dynamics Generalized Forces", labels, time, tau);
     crate::finite::trajectory("ID coordinates", &traj)?;
     crate::finite::table("ID generalized forces", &generalized_forces)?;
     if let Some(t) = &ligament_forces {
         crate::finite::table("ID ligament generalized forces", t)?;
     }
+    if let Some(t) = &coordinate_forces {
+        crate::finite::table("ID coordinate forces", t)?;
+    }
+    if let Some(t) = &point_springs {
+        crate::finite::table("ID point spring generalized forces", t)?;
+    }
+    if let Some(t) = &prescribed_forces {
+        crate::finite::table("ID prescribed force generalized forces", t)?;
+    }
     Ok(IdOutput {
         generalized_forces,
         ligament_forces,
+        coordinate_forces,
+        point_springs,
+        prescribed_forces,
         trajectory: traj,
         diagnostics: warnings,
     })

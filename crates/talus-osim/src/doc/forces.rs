@@ -3,11 +3,12 @@
 use super::tree::Node;
 
 use super::frames::{Refs, Resolved, to_body};
-use super::function::function_property;
+use super::function::{function_property, parse_function};
 use super::types::{
-    BlankevoortLigament, CoordinateCouplerConstraint, Force, Function, GeometryPath, Ligament,
-    Marker, MovingAxis, Muscle, PathActuator, PathPoint, PathPointKind, PathSpring, PathWrap,
-    UnsupportedForce, WrapObject, WrapShape,
+    BlankevoortLigament, CoordinateCouplerConstraint, CoordinateForce, CoordinateForceParams,
+    Force, Function, GeometryPath, Ligament, Marker, MovingAxis, Muscle, PathActuator, PathPoint,
+    PathPointKind, PathSpring, PathWrap, PointToPointSpring, PrescribedForce, UnsupportedForce,
+    WrapObject, WrapShape,
 };
 use super::xml::{Ctx, Res, child, comp_name, elements, name_of, set_objects, text};
 
@@ -82,17 +83,29 @@ pub(crate) struct Links<'r, 'a, 'input> {
 impl Links<'_, '_, '_> {
     /// The frame an object is attached to: 3.x `<body>` name, 4.x `<socket_parent_frame>`.
     fn frame(&self, ctx: &Ctx, node: Node, owner: &[String]) -> Res<Resolved> {
+        self.frame_of(ctx, node, owner, "body", "socket_parent_frame")
+    }
+
+    /// A frame reference: 3.x body name in `legacy_tag`, 4.x socket path in `socket_tag`.
+    fn frame_of(
+        &self,
+        ctx: &Ctx,
+        node: Node,
+        owner: &[String],
+        legacy_tag: &str,
+        socket_tag: &str,
+    ) -> Res<Resolved> {
         if self.legacy {
             // Some files labelled 3.x were written by OpenSim 4 (socket paths, no <body>);
             // OpenSim reads the socket then, and so do we (by the path's last element).
-            let (b, body) = match (child(node, "body"), child(node, "socket_parent_frame")) {
+            let (b, body) = match (child(node, legacy_tag), child(node, socket_tag)) {
                 (None, Some(s)) => {
                     let t = text(s);
                     let last = t.rsplit('/').next().unwrap_or("").to_string();
                     (s, last)
                 }
                 _ => {
-                    let b = ctx.req_child(node, "body")?;
+                    let b = ctx.req_child(node, legacy_tag)?;
                     (b, text(b))
                 }
             };
@@ -108,7 +121,7 @@ impl Links<'_, '_, '_> {
                 is_body: true,
             })
         } else {
-            let s = ctx.req_child(node, "socket_parent_frame")?;
+            let s = ctx.req_child(node, socket_tag)?;
             let path = text(s);
             self.refs.resolve_frame(ctx, s, owner, &path, 0)
         }
@@ -229,20 +242,44 @@ fn applies_force(ctx: &Ctx, node: Node) -> Res<bool> {
     }
 }
 
-/// Parse one force of the `ForceSet`.
-pub(crate) fn parse_force(ctx: &mut Ctx, links: &Links, node: Node, set_name: &str) -> Res<Force> {
+/// Whether a model component's element names a force (OpenSim's force classes: muscles,
+/// ligaments, springs, actuators and every `...Force`), read wherever it is declared.
+pub(crate) fn is_force_tag(tag: &str) -> bool {
+    tag.contains("Muscle")
+        || ["Force", "Actuator", "Ligament", "Spring"]
+            .iter()
+            .any(|end| tag.ends_with(end))
+}
+
+/// Parse one force, owned by the component at `owner` (`["forceset"]` for the `ForceSet`'s,
+/// empty for the model's `<components>`, the owners' names for nested ones).
+pub(crate) fn parse_force(
+    ctx: &mut Ctx,
+    links: &Links,
+    node: Node,
+    owner: &[String],
+) -> Res<Force> {
     let tag = node.tag_name();
     let name = comp_name(node);
+    if matches!(
+        tag,
+        "SpringGeneralizedForce" | "CoordinateLimitForce" | "ExpressionBasedCoordinateForce"
+    ) {
+        return parse_coordinate_force(ctx, links, node);
+    }
+    if tag == "PointToPointSpring" {
+        return parse_point_spring(ctx, links, node, owner);
+    }
+    if tag == "PrescribedForce" {
+        return parse_prescribed(ctx, links, node, owner);
+    }
     let is_path_force = tag.contains("Muscle")
         || matches!(
             tag,
             "Ligament" | "Blankevoort1991Ligament" | "PathActuator" | "PathSpring"
         );
     if !is_path_force {
-        ctx.warn(
-            node,
-            "force type not modelled by talus; kept as UnsupportedForce",
-        );
+        ctx.warn(node, "force type not modelled by talus; ignored");
         return Ok(Force::Unsupported(UnsupportedForce {
             force_type: tag.to_string(),
             name,
@@ -257,7 +294,7 @@ pub(crate) fn parse_force(ctx: &mut Ctx, links: &Links, node: Node, set_name: &s
         ctx.warn(
             other,
             format!(
-                "{} paths are not supported; force '{name}' kept as UnsupportedForce",
+                "{} paths are not supported; force '{name}' ignored",
                 other.tag_name()
             ),
         );
@@ -267,7 +304,9 @@ pub(crate) fn parse_force(ctx: &mut Ctx, links: &Links, node: Node, set_name: &s
             line: ctx.line(node),
         }));
     }
-    let path = parse_path(ctx, links, node, &[set_name.to_string(), name.clone()])?;
+    let mut own = owner.to_vec();
+    own.push(name.clone());
+    let path = parse_path(ctx, links, node, &own)?;
     let line = ctx.line(node);
     let applies = applies_force(ctx, node)?;
     Ok(match tag {
@@ -343,6 +382,120 @@ pub(crate) fn parse_force(ctx: &mut Ctx, links: &Links, node: Node, set_name: &s
         }),
         _ => Force::Muscle(parse_muscle(ctx, node, name, applies, path, links.version)?),
     })
+}
+
+/// A `SpringGeneralizedForce`, `CoordinateLimitForce` or `ExpressionBasedCoordinateForce`
+/// (its coordinate must exist; an expression talus cannot read is an error at the element).
+fn parse_coordinate_force(ctx: &mut Ctx, links: &Links, node: Node) -> Res<Force> {
+    let name = comp_name(node);
+    let c = ctx.req_child(node, "coordinate")?;
+    let coordinate = text(c);
+    if !links.refs.coord_names.contains(&coordinate) {
+        return Err(ctx.err(
+            c,
+            format!("coordinate '{coordinate}' does not exist in the model"),
+        ));
+    }
+    let params = if node.tag_name() == "ExpressionBasedCoordinateForce" {
+        let expression = child(node, "expression").map_or("0.0".to_string(), text);
+        if let Err(e) = talus_model::expression::Expr::parse(&expression) {
+            return Err(ctx.err(
+                node,
+                format!("{name}: expression '{expression}' not read: {e}"),
+            ));
+        }
+        CoordinateForceParams::Expression { expression }
+    } else if node.tag_name() == "SpringGeneralizedForce" {
+        CoordinateForceParams::Spring {
+            stiffness: ctx.f64_or(node, "stiffness", 0.0)?,
+            rest_length: ctx.f64_or(node, "rest_length", 0.0)?,
+            viscosity: ctx.f64_or(node, "viscosity", 0.0)?,
+        }
+    } else {
+        CoordinateForceParams::Limit {
+            upper_stiffness: ctx.f64_or(node, "upper_stiffness", 1.0)?,
+            upper_limit: ctx.f64_or(node, "upper_limit", 0.0)?,
+            lower_stiffness: ctx.f64_or(node, "lower_stiffness", 1.0)?,
+            lower_limit: ctx.f64_or(node, "lower_limit", 0.0)?,
+            damping: ctx.f64_or(node, "damping", 0.001)?,
+            transition: ctx.f64_or(node, "transition", 0.1)?,
+        }
+    };
+    Ok(Force::Coordinate(CoordinateForce {
+        applies_force: applies_force(ctx, node)?,
+        coordinate,
+        params,
+        line: ctx.line(node),
+        name,
+    }))
+}
+
+/// A `PointToPointSpring`: its points expressed in their bodies (3.x `body1`/`body2`, 4.x
+/// `socket_body1`/`socket_body2`, which may name offset frames).
+fn parse_point_spring(ctx: &mut Ctx, links: &Links, node: Node, owner: &[String]) -> Res<Force> {
+    let name = comp_name(node);
+    let mut own = owner.to_vec();
+    own.push(name.clone());
+    let f1 = links.frame_of(ctx, node, &own, "body1", "socket_body1")?;
+    let f2 = links.frame_of(ctx, node, &own, "body2", "socket_body2")?;
+    let point1 = to_body(&f1, ctx.geometry_or(node, "point1", [0.0; 3])?);
+    let point2 = to_body(&f2, ctx.geometry_or(node, "point2", [0.0; 3])?);
+    Ok(Force::PointSpring(PointToPointSpring {
+        applies_force: applies_force(ctx, node)?,
+        body1: f1.body,
+        point1,
+        body2: f2.body,
+        point2,
+        stiffness: ctx.f64_or(node, "stiffness", 1.0)?,
+        rest_length: ctx.f64_or(node, "rest_length", 0.0)?,
+        line: ctx.line(node),
+        name,
+    }))
+}
+
+/// A `PrescribedForce` (its frame `socket_frame`, 3.x `body`).
+fn parse_prescribed(ctx: &mut Ctx, links: &Links, node: Node, owner: &[String]) -> Res<Force> {
+    let name = comp_name(node);
+    let mut own = owner.to_vec();
+    own.push(name.clone());
+    let frame = links.frame_of(ctx, node, &own, "body", "socket_frame")?;
+    let set = |ctx: &mut Ctx, prop: &str| -> Res<Option<[Function; 3]>> {
+        let holder = elements(node).find(|c| {
+            c.tag_name() == prop || (c.tag_name() == "FunctionSet" && name_of(*c) == prop)
+        });
+        let Some(objs) = holder.and_then(|h| child(h, "objects")) else {
+            return Ok(None);
+        };
+        let fs: Vec<Function> = elements(objs)
+            .map(|f| parse_function(ctx, f, 0))
+            .collect::<Res<_>>()?;
+        Ok(fs.try_into().ok())
+    };
+    let force = set(ctx, "forceFunctions")?;
+    let point = set(ctx, "pointFunctions")?;
+    let torque = set(ctx, "torqueFunctions")?;
+    let origin = if frame.is_body {
+        [0.0; 3]
+    } else {
+        frame.translation
+    };
+    Ok(Force::Prescribed(Box::new(PrescribedForce {
+        applies_force: applies_force(ctx, node)?,
+        body: frame.body.clone(),
+        frame_translation: origin,
+        frame_orientation: if frame.is_body {
+            [0.0; 3]
+        } else {
+            super::frames::euler_xyz(&frame.rot)
+        },
+        point_is_global: ctx.bool_or(node, "pointIsGlobal", false)?,
+        force_is_global: ctx.bool_or(node, "forceIsGlobal", true)?,
+        force,
+        point,
+        torque,
+        line: ctx.line(node),
+        name,
+    })))
 }
 
 fn parse_muscle(

@@ -35,8 +35,11 @@ pub struct OsimDocument {
     pub markers: Vec<Marker>,
     /// Supported constraints in file order (others are in `warnings`).
     pub constraints: Vec<CoordinateCouplerConstraint>,
-    /// Every force of the `ForceSet`, in file order.
+    /// Every force: the `ForceSet`'s in file order, then those declared under `<components>`
+    /// (depth first).
     pub forces: Vec<Force>,
+    /// How many of `forces` (the first ones) are the `ForceSet`'s.
+    pub force_set_len: usize,
     /// Everything read but not modelled by talus, and suspicious but legal data.
     pub warnings: Vec<Warning>,
 }
@@ -448,6 +451,13 @@ pub enum Force {
     PathActuator(PathActuator),
     /// `PathSpring`.
     PathSpring(PathSpring),
+    /// `SpringGeneralizedForce` or `CoordinateLimitForce`: a generalized force on one
+    /// coordinate.
+    Coordinate(CoordinateForce),
+    /// `PointToPointSpring`.
+    PointSpring(PointToPointSpring),
+    /// `PrescribedForce` (boxed: nine functions).
+    Prescribed(Box<PrescribedForce>),
     /// Any other force, kept by type and name only.
     Unsupported(UnsupportedForce),
 }
@@ -461,6 +471,9 @@ impl Force {
             Force::Blankevoort(l) => &l.name,
             Force::PathActuator(a) => &a.name,
             Force::PathSpring(s) => &s.name,
+            Force::Coordinate(c) => &c.name,
+            Force::PointSpring(p) => &p.name,
+            Force::Prescribed(p) => &p.name,
             Force::Unsupported(u) => &u.name,
         }
     }
@@ -473,6 +486,9 @@ impl Force {
             Force::Blankevoort(_) => "Blankevoort1991Ligament",
             Force::PathActuator(_) => "PathActuator",
             Force::PathSpring(_) => "PathSpring",
+            Force::Coordinate(c) => c.params.type_name(),
+            Force::PointSpring(_) => "PointToPointSpring",
+            Force::Prescribed(_) => "PrescribedForce",
             Force::Unsupported(u) => &u.force_type,
         }
     }
@@ -485,9 +501,130 @@ impl Force {
             Force::Blankevoort(l) => Some(&l.path),
             Force::PathActuator(a) => Some(&a.path),
             Force::PathSpring(s) => Some(&s.path),
-            Force::Unsupported(_) => None,
+            Force::Coordinate(_)
+            | Force::PointSpring(_)
+            | Force::Prescribed(_)
+            | Force::Unsupported(_) => None,
         }
     }
+}
+
+/// A generalized force on one coordinate (SpringGeneralizedForce, CoordinateLimitForce,
+/// ExpressionBasedCoordinateForce), its properties as written (OpenSim's units:
+/// `CoordinateLimitForce`'s limits and transition in degrees, stiffness and damping per
+/// degree, for a rotational coordinate).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CoordinateForce {
+    /// Name.
+    pub name: String,
+    /// `appliesForce`.
+    pub applies_force: bool,
+    /// The coordinate's name.
+    pub coordinate: String,
+    /// The type's properties.
+    pub params: CoordinateForceParams,
+    /// 1-based line.
+    pub line: u32,
+}
+
+/// The properties of a [`CoordinateForce`] (OpenSim's defaults where absent).
+#[derive(Debug, Clone, PartialEq)]
+pub enum CoordinateForceParams {
+    /// `SpringGeneralizedForce` (defaults 0).
+    Spring {
+        /// `stiffness`.
+        stiffness: f64,
+        /// `rest_length`.
+        rest_length: f64,
+        /// `viscosity`.
+        viscosity: f64,
+    },
+    /// `CoordinateLimitForce` (defaults: stiffnesses 1, limits 0, damping 0.001,
+    /// transition 0.1).
+    Limit {
+        /// `upper_stiffness`.
+        upper_stiffness: f64,
+        /// `upper_limit`.
+        upper_limit: f64,
+        /// `lower_stiffness`.
+        lower_stiffness: f64,
+        /// `lower_limit`.
+        lower_limit: f64,
+        /// `damping`.
+        damping: f64,
+        /// `transition`.
+        transition: f64,
+    },
+    /// `ExpressionBasedCoordinateForce` (default expression `0.0`; checked by
+    /// `talus_model::expression::Expr::parse`).
+    Expression {
+        /// `expression`.
+        expression: String,
+    },
+}
+
+impl CoordinateForceParams {
+    /// The OpenSim class.
+    pub fn type_name(&self) -> &'static str {
+        match self {
+            CoordinateForceParams::Spring { .. } => "SpringGeneralizedForce",
+            CoordinateForceParams::Limit { .. } => "CoordinateLimitForce",
+            CoordinateForceParams::Expression { .. } => "ExpressionBasedCoordinateForce",
+        }
+    }
+}
+
+/// A `PointToPointSpring`: tension `stiffness (d - rest_length)` between two points (OpenSim's
+/// defaults: stiffness 1, rest length 0).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PointToPointSpring {
+    /// Name.
+    pub name: String,
+    /// `appliesForce`.
+    pub applies_force: bool,
+    /// First body and the point in it (m, in the body's frame).
+    pub body1: String,
+    /// `point1` in `body1`.
+    pub point1: [f64; 3],
+    /// Second body.
+    pub body2: String,
+    /// `point2` in `body2`.
+    pub point2: [f64; 3],
+    /// N/m.
+    pub stiffness: f64,
+    /// m.
+    pub rest_length: f64,
+    /// 1-based line.
+    pub line: u32,
+}
+
+/// A `PrescribedForce`: a force (at a point) and a torque on a frame, each component a
+/// function of time; a `FunctionSet` that does not hold 3 functions is not applied (as
+/// OpenSim).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PrescribedForce {
+    /// Name.
+    pub name: String,
+    /// `appliesForce`.
+    pub applies_force: bool,
+    /// The body of the frame (`socket_frame`, 3.x `body`).
+    pub body: String,
+    /// The frame's origin in the body (m).
+    pub frame_translation: [f64; 3],
+    /// The frame's orientation in the body (XYZ body-fixed angles, rad).
+    pub frame_orientation: [f64; 3],
+    /// `pointIsGlobal` (default false): the point is in ground, else in the frame.
+    pub point_is_global: bool,
+    /// `forceIsGlobal` (default true): force and torque in ground, else in the frame.
+    pub force_is_global: bool,
+    /// `forceFunctions` (N).
+    pub force: Option<[Function; 3]>,
+    /// `pointFunctions` (m); the frame's origin without them.
+    pub point: Option<[Function; 3]>,
+    /// `torqueFunctions` (N m).
+    pub torque: Option<[Function; 3]>,
+    /// 1-based line.
+    pub line: u32,
 }
 
 /// A force talus does not model.
