@@ -67,6 +67,37 @@ pub fn job_from(flags: &AnalyzeFlags) -> Result<AnalyzeJob> {
     resolve(flags, setup.as_ref())
 }
 
+/// The model and coordinates files and the coordinate processing of an AnalyzeTool job
+/// (`talus analyze`, `talus kinematics`): each flag over the setup's `model_file`,
+/// `coordinates_file` and `lowpass_cutoff_frequency_for_coordinates`, over the defaults.
+///
+/// # Errors
+/// No model or no coordinates.
+pub(crate) fn analyze_inputs(
+    model: &Option<PathBuf>,
+    coordinates: &Option<PathBuf>,
+    lowpass: Option<f64>,
+    setup: Option<&SetupFile<AnalyzeSetup>>,
+) -> Result<(PathBuf, PathBuf, AnalyzeSettings)> {
+    let model = required_model(model, setup, |d| &d.model_file)?;
+    let coordinates = required_path(
+        coordinates,
+        setup,
+        |d| &d.coordinates_file,
+        "coordinates",
+        "coordinates_file",
+        "--coordinates Q.mot",
+    )?;
+    let defaults = AnalyzeSettings::default();
+    let settings = AnalyzeSettings {
+        lowpass_cutoff_hz: lowpass
+            .or_else(|| setup_lowpass(setup))
+            .unwrap_or(defaults.lowpass_cutoff_hz),
+        ..defaults
+    };
+    Ok((model, coordinates, settings))
+}
+
 /// Resolves every input, output and setting once: flags over the setup over the defaults
 /// (no filtering, the whole motion, output folder `talus-analyze`), setup paths relative to
 /// the setup's folder.
@@ -85,23 +116,8 @@ pub fn resolve(
     flags: &AnalyzeFlags,
     setup: Option<&SetupFile<AnalyzeSetup>>,
 ) -> Result<AnalyzeJob> {
-    let model = required_model(&flags.model, setup, |d| &d.model_file)?;
-    let coordinates = required_path(
-        &flags.coordinates,
-        setup,
-        |d| &d.coordinates_file,
-        "coordinates",
-        "coordinates_file",
-        "--coordinates Q.mot",
-    )?;
-    let defaults = AnalyzeSettings::default();
-    let mut settings = AnalyzeSettings {
-        lowpass_cutoff_hz: flags
-            .lowpass
-            .or_else(|| setup_lowpass(setup))
-            .unwrap_or(defaults.lowpass_cutoff_hz),
-        ..defaults
-    };
+    let (model, coordinates, mut settings) =
+        analyze_inputs(&flags.model, &flags.coordinates, flags.lowpass, setup)?;
     let mut notes = Vec::new();
     if let Some(s) = setup {
         let ma = muscle_analysis(s)?;

@@ -12,10 +12,10 @@ use talus_tools::analyze::{AnalyzeInput, AnalyzeSettings};
 use talus_tools::body_kinematics::{BodyKinematics, BodyKinematicsOptions, Table3};
 use talus_tools::segment_angles::{foot_pairs, relative_angles};
 
-use crate::analyze_cmd::{out_dir_and_prefix, read_coordinates, setup_lowpass, setup_time_range};
+use crate::analyze_cmd::{out_dir_and_prefix, read_coordinates, setup_time_range};
 use crate::plan::{FilePlan, Outputs};
 use crate::report::{Global, Summary, print_tool_warnings};
-use crate::setup::{SetupFile, required_model, required_path};
+use crate::setup::SetupFile;
 use crate::warnings::{load_model, print_warnings};
 
 /// Flags of `talus kinematics`.
@@ -95,23 +95,8 @@ pub fn resolve(
     flags: &KinematicsFlags,
     setup: Option<&SetupFile<AnalyzeSetup>>,
 ) -> Result<KinematicsJob> {
-    let model = required_model(&flags.model, setup, |d| &d.model_file)?;
-    let coordinates = required_path(
-        &flags.coordinates,
-        setup,
-        |d| &d.coordinates_file,
-        "coordinates",
-        "coordinates_file",
-        "--coordinates Q.mot",
-    )?;
-    let defaults = AnalyzeSettings::default();
-    let mut settings = AnalyzeSettings {
-        lowpass_cutoff_hz: flags
-            .lowpass
-            .or_else(|| setup_lowpass(setup))
-            .unwrap_or(defaults.lowpass_cutoff_hz),
-        ..defaults
-    };
+    let (model, coordinates, mut settings) =
+        crate::analyze_cmd::analyze_inputs(&flags.model, &flags.coordinates, flags.lowpass, setup)?;
     let mut options = BodyKinematicsOptions::default();
     let mut name = "BodyKinematics".to_string();
     let mut notes = Vec::new();
