@@ -30,6 +30,30 @@ fn json(out: &str) -> serde_json::Value {
     serde_json::from_str(out).unwrap_or_else(|e| panic!("{e}: {out}"))
 }
 
+/// `talus grf split --pressure P --grf G --method M --out-dir O EXTRA... PLATE...`.
+fn grf_split(
+    pressure: &Path,
+    grf: &Path,
+    method: &str,
+    out: &Path,
+    extra: &[&str],
+    plate: &[&str],
+) -> (i32, String, String) {
+    let base = [
+        "grf",
+        "split",
+        "--pressure",
+        pressure.to_str().unwrap(),
+        "--grf",
+        grf.to_str().unwrap(),
+        "--method",
+        method,
+        "--out-dir",
+        out.to_str().unwrap(),
+    ];
+    talus(&[&base[..], extra, plate].concat())
+}
+
 #[test]
 fn info_and_contacts_of_the_synthetic_stance() {
     let d = temp_dir("pressure_cli", "info");
@@ -182,23 +206,11 @@ fn grf_split_by_points_and_footprint_gives_each_segment_its_share() {
     std::fs::write(&points, text).unwrap();
     for method in ["points", "footprint"] {
         let out = d.join(format!("out_{method}"));
-        let mut args = vec![
-            "grf",
-            "split",
-            "--pressure",
-            p.to_str().unwrap(),
-            "--grf",
-            grf.to_str().unwrap(),
-            "--method",
-            method,
-            "--out-dir",
-            out.to_str().unwrap(),
-            "--json",
-        ];
+        let mut extra = vec!["--json"];
         if method == "points" {
-            args.extend(["--points", points.to_str().unwrap()]);
+            extra.extend(["--points", points.to_str().unwrap()]);
         }
-        let (code, stdout, err) = talus(&[&args[..], &PLATE].concat());
+        let (code, stdout, err) = grf_split(&p, &grf, method, &out, &extra, &PLATE);
         assert_eq!(code, 0, "{err}");
         let v = json(&stdout);
         // Plate COP = pressure COP: the residual is rounding of the .mot's values (1e-9 N m).
@@ -259,25 +271,13 @@ fn grf_split_register_recovers_offset_and_pose() {
     let pose = PlatePose::with_yaw(20f64.to_radians(), [0.8, 0.0, 0.25]);
     talus_io::write_sto(&grf, &plate_table_at(&rec, 0.0312, &pose)).unwrap();
     let out = d.join("out");
-    let (code, stdout, err) = talus(
-        &[
-            &[
-                "grf",
-                "split",
-                "--pressure",
-                p.to_str().unwrap(),
-                "--grf",
-                grf.to_str().unwrap(),
-                "--method",
-                "footprint",
-                "--out-dir",
-                out.to_str().unwrap(),
-                "--register",
-                "--json",
-            ][..],
-            &PLATE,
-        ]
-        .concat(),
+    let (code, stdout, err) = grf_split(
+        &p,
+        &grf,
+        "footprint",
+        &out,
+        &["--register", "--json"],
+        &PLATE,
     );
     assert_eq!(code, 0, "{err}");
     let v = json(&stdout);
@@ -299,27 +299,13 @@ fn grf_split_register_recovers_offset_and_pose() {
         "{v}"
     );
     // --register with a given offset is a usage error.
-    let (code, _, _) = talus(
-        &[
-            &[
-                "grf",
-                "split",
-                "--pressure",
-                p.to_str().unwrap(),
-                "--grf",
-                grf.to_str().unwrap(),
-                "--method",
-                "footprint",
-                "--out-dir",
-                out.to_str().unwrap(),
-                "--register",
-                "--time-offset",
-                "0.1",
-                "--force",
-            ][..],
-            &PLATE,
-        ]
-        .concat(),
+    let (code, _, _) = grf_split(
+        &p,
+        &grf,
+        "footprint",
+        &out,
+        &["--register", "--time-offset", "0.1", "--force"],
+        &PLATE,
     );
     assert_eq!(code, 2);
 }
@@ -337,26 +323,7 @@ fn bad_pressure_input_is_refused_and_nothing_written() {
     let cut = d.join("cut.txt");
     std::fs::write(&cut, lines[..40 * 50 + 20].join("\r\n")).unwrap();
     let out = d.join("out");
-    let split = |file: &Path, plate: &[&str]| {
-        talus(
-            &[
-                &[
-                    "grf",
-                    "split",
-                    "--pressure",
-                    file.to_str().unwrap(),
-                    "--grf",
-                    grf.to_str().unwrap(),
-                    "--method",
-                    "footprint",
-                    "--out-dir",
-                    out.to_str().unwrap(),
-                ][..],
-                plate,
-            ]
-            .concat(),
-        )
-    };
+    let split = |file: &Path, plate: &[&str]| grf_split(file, &grf, "footprint", &out, &[], plate);
     let (code, _, err) = split(&cut, &PLATE);
     assert_eq!(code, 1, "{err}");
     assert!(
@@ -370,26 +337,7 @@ fn bad_pressure_input_is_refused_and_nothing_written() {
     assert!(err.contains("--pitch"), "{err}");
     assert!(!out.exists());
     // A time offset that moves the plate off the recording: no contact overlaps it.
-    let (code, _, err) = talus(
-        &[
-            &[
-                "grf",
-                "split",
-                "--pressure",
-                p.to_str().unwrap(),
-                "--grf",
-                grf.to_str().unwrap(),
-                "--method",
-                "footprint",
-                "--out-dir",
-                out.to_str().unwrap(),
-                "--time-offset",
-                "5",
-            ][..],
-            &PLATE,
-        ]
-        .concat(),
-    );
+    let (code, _, err) = grf_split(&p, &grf, "footprint", &out, &["--time-offset", "5"], &PLATE);
     assert_eq!(code, 1, "{err}");
     assert!(err.contains("--time-offset"), "{err}");
     assert!(!out.exists());
@@ -417,24 +365,7 @@ fn bad_pressure_input_is_refused_and_nothing_written() {
     assert_eq!(std::fs::read(&inside).unwrap(), before);
     assert!(!pics.join("contacts.png").exists());
     // --method points without --points: exit 2.
-    let (code, _, err) = talus(
-        &[
-            &[
-                "grf",
-                "split",
-                "--pressure",
-                p.to_str().unwrap(),
-                "--grf",
-                grf.to_str().unwrap(),
-                "--method",
-                "points",
-                "--out-dir",
-                out.to_str().unwrap(),
-            ][..],
-            &PLATE,
-        ]
-        .concat(),
-    );
+    let (code, _, err) = grf_split(&p, &grf, "points", &out, &[], &PLATE);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("--points"), "{err}");
 }
